@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(holefill VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HOLEFILL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HOLEFILL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(HOLEFILL_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(HOLEFILL_WERROR "Treat warnings as errors" OFF)
+
+find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PNG REQUIRED)
+
+# Warnings for every holefill target, applied through this interface target.
+add_library(holefill_warnings INTERFACE)
+target_compile_options(holefill_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${HOLEFILL_WERROR}>:-Werror>)
+
+# holefill_module(NAME SOURCES... DEPS ...): one static library per module,
+# exported as holefill::NAME, its public header at src/NAME/NAME.h.
+function(holefill_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(holefill_${name} STATIC ${M_SOURCES})
+  add_library(holefill::${name} ALIAS holefill_${name})
+  target_include_directories(holefill_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(holefill_${name} PUBLIC ${M_DEPS} PRIVATE holefill_warnings)
+endfunction()
+
+add_subdirectory(src)
+add_subdirectory(apps/holefill)
+
+if(HOLEFILL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(HOLEFILL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+if(HOLEFILL_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

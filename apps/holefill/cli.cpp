@@ -1,0 +1,96 @@
+#include "cli.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace holefill::cli {
+
+namespace {
+std::vector<Command>& registry() {
+  static std::vector<Command> commands;
+  return commands;
+}
+
+bool parse_int(std::string_view s, int& value) {
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+  return ec == std::errc{} && ptr == s.data() + s.size();
+}
+}  // namespace
+
+bool register_command(Command command) {
+  registry().push_back(std::move(command));
+  return true;
+}
+
+const std::vector<Command>& commands() { return registry(); }
+
+ProgressFn terminal_progress() {
+  if (!::isatty(STDERR_FILENO)) return {};
+  // Redraw at most ten times a second: the library may report very often.
+  struct State {
+    std::string stage;
+    int percent = -1;
+    std::chrono::steady_clock::time_point last{};
+  };
+  auto state = std::make_shared<State>();
+  return [state](std::string_view stage, double fraction) {
+    const int percent = static_cast<int>(std::lround(std::clamp(fraction, 0.0, 1.0) * 100));
+    const auto now = std::chrono::steady_clock::now();
+    const bool new_stage = stage != state->stage;
+    if (!new_stage && (percent == state->percent ||
+                       (percent < 100 && now - state->last < std::chrono::milliseconds(100))))
+      return;
+    if (new_stage && !state->stage.empty() && state->percent < 100) std::fputc('\n', stderr);
+    state->stage = stage;
+    state->percent = percent;
+    state->last = now;
+    std::fprintf(stderr, "\r%-12.*s %3d%%", static_cast<int>(stage.size()), stage.data(), percent);
+    if (percent >= 100) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  };
+}
+
+Box parse_box(const std::string& text, const std::string& option) {
+  auto fail = [&] {
+    throw InputError(option + ": '" + text + "' is not a box x0:x1,y0:y1,z0:z1 with x0 <= x1 etc.");
+  };
+  int v[6];
+  std::size_t pos = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::size_t comma = axis < 2 ? text.find(',', pos) : text.size();
+    if (comma == std::string::npos) fail();
+    const std::string_view part(text.data() + pos, comma - pos);
+    const std::size_t colon = part.find(':');
+    if (colon == std::string_view::npos) fail();
+    if (!parse_int(part.substr(0, colon), v[2 * axis]) || !parse_int(part.substr(colon + 1), v[2 * axis + 1]))
+      fail();
+    if (v[2 * axis] > v[2 * axis + 1]) fail();
+    pos = comma + 1;
+  }
+  return {v[0], v[1], v[2], v[3], v[4], v[5]};
+}
+
+double parse_length_m(const std::string& text, const std::string& option) {
+  double scale = 1.0;
+  std::string number = text;
+  for (const auto& [suffix, factor] : {std::pair{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}}) {
+    const std::string s = suffix;
+    if (number.size() > s.size() && number.compare(number.size() - s.size(), s.size(), s) == 0) {
+      number.resize(number.size() - s.size());
+      scale = factor;
+      break;
+    }
+  }
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(number.data(), number.data() + number.size(), value);
+  if (ec != std::errc{} || ptr != number.data() + number.size() || !std::isfinite(value) || value <= 0)
+    throw InputError(option + ": '" + text + "' is not a positive length (e.g. 0.0005 or 0.5mm)");
+  return value * scale;
+}
+
+}  // namespace holefill::cli

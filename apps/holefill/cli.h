@@ -1,0 +1,50 @@
+#pragma once
+// The holefill command line: each subcommand lives in its own cmd_<name>.cpp
+// and registers itself at static-initialisation time:
+//
+//   const bool kRegistered = cli::register_command({"stats", "Topology report of a mesh",
+//       [](CLI::App& app) -> cli::RunFn {
+//         auto args = std::make_shared<Args>();
+//         app.add_option("MESH", args->mesh, "input mesh (PLY)")->required();
+//         return [args] { ...; return 0; };
+//       }});
+//
+// The run function returns the exit status; it may throw holefill's errors,
+// which main() turns into one line on stderr and a distinct status:
+// InputError 2, IoError 3, NumericError 4, anything else 5; usage errors 1.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/core.h"
+
+namespace holefill::cli {
+
+using RunFn = std::function<int()>;
+
+struct Command {
+  std::string name;
+  std::string description;
+  // Adds the command's options to `app` and returns the function to run.
+  std::function<RunFn(CLI::App& app)> setup;
+};
+
+bool register_command(Command command);
+const std::vector<Command>& commands();
+
+// Progress on stderr as one rewritten line when stderr is a terminal
+// ("merge  42%"), nothing otherwise.
+ProgressFn terminal_progress();
+
+// Parses "x0:x1,y0:y1,z0:z1" (inclusive voxel bounds); InputError naming
+// `option` otherwise.
+Box parse_box(const std::string& text, const std::string& option);
+
+// Parses a length in metres: "0.0005", "0.5mm", "2cm", "1m"; InputError
+// naming `option` if not a positive finite length.
+double parse_length_m(const std::string& text, const std::string& option);
+
+}  // namespace holefill::cli

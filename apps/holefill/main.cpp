@@ -1,0 +1,40 @@
+// holefill: range scans to clean, watertight meshes. See README.md.
+#include <cstdio>
+#include <exception>
+#include <map>
+
+#include "cli.h"
+
+int main(int argc, char** argv) {
+  using namespace holefill;
+  CLI::App app{"holefill: turn laser range scans into clean, watertight meshes"};
+  app.require_subcommand(1);
+  std::map<CLI::App*, cli::RunFn> runs;
+  for (const cli::Command& command : cli::commands()) {
+    CLI::App* sub = app.add_subcommand(command.name, command.description);
+    runs[sub] = command.setup(*sub);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 1;
+  }
+  try {
+    for (auto& [sub, run] : runs)
+      if (sub->parsed()) return run();
+    return 1;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "holefill: %s\n", e.what());
+    return 2;
+  } catch (const IoError& e) {
+    std::fprintf(stderr, "holefill: %s\n", e.what());
+    return 3;
+  } catch (const NumericError& e) {
+    std::fprintf(stderr, "holefill: %s\n", e.what());
+    return 4;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "holefill: internal error: %s\n", e.what());
+    return 5;
+  }
+}

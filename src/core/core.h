@@ -1,0 +1,102 @@
+#pragma once
+// holefill::core: the small value types every module shares (vectors, the
+// indexed triangle mesh, voxel boxes), progress reporting, and atomic file
+// output. No module below this one; everything else depends on it.
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <string_view>
+#include <vector>
+
+#include "core/errors.h"
+
+namespace holefill {
+
+// A 3-vector of float; the frame (scan, world, voxel index) is named by the
+// variable that holds it.
+struct Vec3f {
+  float x = 0, y = 0, z = 0;
+
+  constexpr float& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
+  constexpr float operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
+  friend constexpr Vec3f operator+(Vec3f a, Vec3f b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+  friend constexpr Vec3f operator-(Vec3f a, Vec3f b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+  friend constexpr Vec3f operator-(Vec3f a) { return {-a.x, -a.y, -a.z}; }
+  friend constexpr Vec3f operator*(Vec3f a, float s) { return {a.x * s, a.y * s, a.z * s}; }
+  friend constexpr Vec3f operator*(float s, Vec3f a) { return a * s; }
+  friend constexpr Vec3f operator/(Vec3f a, float s) { return {a.x / s, a.y / s, a.z / s}; }
+  constexpr Vec3f& operator+=(Vec3f b) { return *this = *this + b; }
+  constexpr Vec3f& operator-=(Vec3f b) { return *this = *this - b; }
+  friend constexpr bool operator==(Vec3f a, Vec3f b) = default;
+};
+
+constexpr float dot(Vec3f a, Vec3f b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+constexpr Vec3f cross(Vec3f a, Vec3f b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline float norm(Vec3f a) { return std::sqrt(dot(a, a)); }
+// a / |a|, or the zero vector when |a| is zero.
+inline Vec3f normalized(Vec3f a) {
+  const float n = norm(a);
+  return n > 0 ? a / n : Vec3f{};
+}
+
+// An indexed triangle mesh with shared vertices, structure of arrays: one
+// array per attribute. Triangles are counter-clockwise seen from outside
+// (outward normals by the right-hand rule).
+struct Mesh {
+  std::vector<Vec3f> positions;                    // vertex positions, metres (world) unless said
+  std::vector<std::array<uint32_t, 3>> triangles;  // vertex indices into positions
+
+  std::size_t vertex_count() const { return positions.size(); }
+  std::size_t face_count() const { return triangles.size(); }
+};
+
+// Grid dimensions in voxels (or samples), x fastest.
+struct Dims {
+  int x = 0, y = 0, z = 0;
+  constexpr std::int64_t count() const { return std::int64_t{x} * y * z; }
+  friend constexpr bool operator==(Dims, Dims) = default;
+};
+
+// An axis-aligned box of voxel indices, bounds inclusive on both ends:
+// x0 <= x <= x1 and likewise for y and z.
+struct Box {
+  int x0 = 0, x1 = -1, y0 = 0, y1 = -1, z0 = 0, z1 = -1;
+
+  constexpr bool is_empty() const { return x1 < x0 || y1 < y0 || z1 < z0; }
+  constexpr bool contains(int x, int y, int z) const {
+    return x >= x0 && x <= x1 && y >= y0 && y <= y1 && z >= z0 && z <= z1;
+  }
+  // The whole grid.
+  static constexpr Box of(Dims d) { return {0, d.x - 1, 0, d.y - 1, 0, d.z - 1}; }
+  // The intersection of two boxes (possibly empty).
+  friend constexpr Box intersect(Box a, Box b) {
+    return {a.x0 > b.x0 ? a.x0 : b.x0, a.x1 < b.x1 ? a.x1 : b.x1,
+            a.y0 > b.y0 ? a.y0 : b.y0, a.y1 < b.y1 ? a.y1 : b.y1,
+            a.z0 > b.z0 ? a.z0 : b.z0, a.z1 < b.z1 ? a.z1 : b.z1};
+  }
+  friend constexpr bool operator==(Box, Box) = default;
+};
+
+// Progress of long work: stage names a step ("merge", "extract"), fraction
+// is in [0, 1]. The library calls it from the calling thread only, and may
+// call it often; an empty function means no reporting.
+using ProgressFn = std::function<void(std::string_view stage, double fraction)>;
+
+// Writes a file atomically: `write` fills a stream that goes to a temporary
+// file next to `path`, which is renamed over `path` only once `write`
+// returned and the stream was flushed without error. On any failure the
+// temporary file is removed and `path` is untouched; errors of the stream or
+// the rename throw IoError naming the path; exceptions of `write` propagate.
+void write_file_atomically(const std::filesystem::path& path,
+                           const std::function<void(std::ostream&)>& write);
+
+// Reads a whole file into memory; throws IoError naming the path when it
+// cannot be opened or read.
+std::vector<char> read_file_bytes(const std::filesystem::path& path);
+
+}  // namespace holefill

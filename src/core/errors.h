@@ -1,0 +1,30 @@
+#pragma once
+// The exceptions holefill throws. Each message says where (file, line,
+// element, field) and what is wrong, so the CLI can print it as one line.
+#include <stdexcept>
+#include <string>
+
+namespace holefill {
+
+// Bad input data or arguments: a malformed file, an index out of range, a
+// value out of its documented range. The CLI exits with status 2.
+class InputError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// The operating system refused: a file cannot be opened, read, written or
+// renamed. The CLI exits with status 3.
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A computation produced a non-finite or otherwise unusable number.
+// The CLI exits with status 4.
+class NumericError : public std::range_error {
+ public:
+  using std::range_error::range_error;
+};
+
+}  // namespace holefill

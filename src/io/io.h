@@ -1,0 +1,109 @@
+#pragma once
+// holefill::io: PLY (ascii, binary little and big endian) and OBJ files.
+//
+// Two levels: a generic PLY reader/writer that keeps every element and
+// property (the range scans of holefill::scan use `range_grid` lists and
+// `obj_info` lines), and mesh-level helpers on top of it.
+//
+// Every reader validates everything it reads and throws InputError whose
+// message names the file and the place at fault, e.g.
+//   "bun000.ply: header line 12: unknown property type 'flot'"
+//   "bun000.ply: element face 17: vertex index 99999 >= vertex count 40256"
+//   "bun000.ply: element vertex 3, property y: not finite"
+//   "bun000.ply: element vertex 120: truncated data (binary, byte offset 2891)"
+// It never crashes, hangs or allocates without bound on hostile input (the
+// counts of a header are checked against the size of the file before any
+// allocation). Writers go through write_file_atomically: no partial output.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/core.h"
+
+namespace holefill::io {
+
+enum class PlyFormat { kAscii, kBinaryLittleEndian, kBinaryBigEndian };
+
+enum class PlyType { kInt8, kUInt8, kInt16, kUInt16, kInt32, kUInt32, kFloat32, kFloat64 };
+
+// One property of an element. Scalar properties hold `count` values in
+// `values`; list properties hold, for item i, the values
+// values[offsets[i] .. offsets[i+1]) (offsets has count + 1 entries).
+// Values are stored as double whatever the file type (exact for every PLY
+// type); `type` (and `count_type` for lists) say what the file used.
+struct PlyProperty {
+  std::string name;
+  PlyType type = PlyType::kFloat32;
+  bool is_list = false;
+  PlyType count_type = PlyType::kUInt8;  // lists only
+  std::vector<double> values;
+  std::vector<std::uint64_t> offsets;    // lists only
+};
+
+struct PlyElement {
+  std::string name;
+  std::size_t count = 0;
+  std::vector<PlyProperty> properties;
+
+  // The property called `name`, or nullptr.
+  const PlyProperty* find(std::string_view name) const;
+  PlyProperty* find(std::string_view name);
+};
+
+struct PlyData {
+  PlyFormat format = PlyFormat::kBinaryLittleEndian;
+  std::vector<std::string> comments;  // text after "comment "
+  std::vector<std::string> obj_info;  // text after "obj_info "
+  std::vector<PlyElement> elements;   // in file order
+
+  // The element called `name`, or nullptr.
+  const PlyElement* find(std::string_view name) const;
+  PlyElement* find(std::string_view name);
+  // The value of an "obj_info KEY VALUE" line, if present.
+  std::optional<std::string> obj_info_value(std::string_view key) const;
+};
+
+// Parses a PLY file held in memory. `name` is used in error messages only.
+// Accepts LF and CRLF line endings in the header (and in ascii bodies) and
+// tolerates lines it can safely ignore between header keywords (e.g. the
+// stray "bye" lines of some Stanford scans), but rejects anything that
+// would change the meaning of the data.
+PlyData parse_ply(std::span<const char> bytes, std::string_view name);
+
+// Reads a PLY file; IoError if it cannot be read, InputError if malformed.
+PlyData read_ply(const std::filesystem::path& path);
+
+// Writes a PLY file with every element and property of `data`, in `format`
+// (data.format is ignored). Values are converted to each property's type.
+void write_ply(const PlyData& data, const std::filesystem::path& path, PlyFormat format);
+
+// Reads a triangle mesh from a PLY file: element "vertex" with float/double
+// x, y, z (other properties skipped), element "face" with a list property
+// "vertex_indices" or "vertex_index" (polygons are triangulated as fans;
+// faces with fewer than 3 vertices are an error). Non-finite coordinates and
+// out-of-range indices are errors. Other elements are skipped.
+Mesh read_mesh(const std::filesystem::path& path);
+Mesh mesh_from_ply(const PlyData& data, std::string_view name);
+
+struct MeshWriteOptions {
+  PlyFormat format = PlyFormat::kBinaryLittleEndian;  // PLY only
+};
+
+// Writes a mesh as PLY (vertex x y z float32, face vertex_indices
+// uchar/int32 list).
+void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path,
+                    const MeshWriteOptions& options = {});
+
+// Writes a mesh as Wavefront OBJ ("v x y z" and "f a b c", 1-based).
+void write_mesh_obj(const Mesh& mesh, const std::filesystem::path& path);
+
+// Writes by extension: ".ply" or ".obj" (case-insensitive); anything else
+// throws InputError naming the path.
+void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
+                const MeshWriteOptions& options = {});
+
+}  // namespace holefill::io

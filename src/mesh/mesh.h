@@ -1,0 +1,130 @@
+#pragma once
+// holefill::mesh: what is computed on triangle meshes: marching cubes over a
+// sampled scalar field, the topology report, and the triangle-fan hole
+// filler of Firestone's thesis (section 2.2.1), extended to meshes of
+// several components.
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/core.h"
+
+namespace holefill::mesh {
+
+// ---------------------------------------------------------------------------
+// Marching cubes
+
+// A scalar field sampled on a regular grid of dims() samples. Values below
+// the iso level are inside, values at or above it outside. NaN means "no
+// data": a cube with a NaN corner emits no triangles (the result then has
+// boundaries there). Implementations must allow concurrent calls of
+// sample_row from several threads (the contouring runs over z slabs in
+// parallel) and are asked for each row a bounded number of times.
+class ScalarSampler {
+ public:
+  virtual ~ScalarSampler() = default;
+  virtual Dims dims() const = 0;
+  // Fills out[0 .. dims().x) with the samples of row (y, z).
+  virtual void sample_row(int y, int z, std::span<float> out) const = 0;
+};
+
+// A dense field held in memory, x fastest, then y, then z.
+class DenseSampler final : public ScalarSampler {
+ public:
+  DenseSampler(std::span<const float> values, Dims dims);
+  Dims dims() const override { return dims_; }
+  void sample_row(int y, int z, std::span<float> out) const override;
+
+ private:
+  std::span<const float> values_;
+  Dims dims_;
+};
+
+struct MarchingCubesOptions {
+  float iso = 0.0f;          // iso level, in the field's units
+  Vec3f origin{};            // position of sample (0,0,0), output units
+  float voxel_size = 1.0f;   // spacing of samples, output units (> 0)
+  int threads = 0;           // worker threads; 0 = all cores
+  ProgressFn progress;       // optional, stage "extract"
+};
+
+// Contours the field at opts.iso into an indexed mesh without duplicate
+// vertices (one vertex per crossed grid edge). Samples outside the grid
+// count as outside, so with no NaN samples the result is always a closed
+// 2-manifold (every edge in exactly two faces, every vertex link a single
+// cycle), whatever the values, including values exactly at the iso level:
+// ambiguous faces are resolved by one fixed rule that depends only on the
+// face's four corners (inside corners are kept apart), so neighbouring cubes
+// always agree. Triangles face outward (toward larger values). The result
+// is the same for any number of threads. Throws InputError if the options
+// are invalid.
+Mesh marching_cubes(const ScalarSampler& field, const MarchingCubesOptions& opts = {});
+
+// ---------------------------------------------------------------------------
+// Topology report
+
+struct TopologyReport {
+  std::size_t vertices = 0;             // referenced by at least one face
+  std::size_t isolated_vertices = 0;    // referenced by no face (not counted above)
+  std::size_t edges = 0;                // distinct undirected edges
+  std::size_t faces = 0;
+  std::size_t components = 0;           // connected through shared vertices
+  std::size_t boundary_loops = 0;       // closed chains of boundary edges
+  std::size_t boundary_edges = 0;       // edges in exactly one face
+  std::size_t nonmanifold_edges = 0;    // edges in three or more faces
+  std::size_t nonmanifold_vertices = 0; // faces around it not one edge-connected fan
+  std::size_t degenerate_faces = 0;     // a repeated index or zero area
+  std::size_t duplicate_faces = 0;      // same vertex set as an earlier face
+  std::int64_t euler = 0;               // V - E + F
+  bool is_manifold = false;             // no non-manifold edge or vertex
+  bool is_closed = false;               // manifold and no boundary edge
+  // Sum over components of (2 - chi - b) / 2; only for a manifold mesh.
+  std::optional<std::int64_t> genus;
+  // Genus of the component with most faces; only for a manifold mesh.
+  std::optional<std::int64_t> largest_component_genus;
+  std::size_t largest_component_faces = 0;
+};
+
+// Computes the report in O(F log F). Indices must be < positions.size()
+// (InputError otherwise).
+TopologyReport topology_report(const Mesh& mesh);
+
+// ---------------------------------------------------------------------------
+// Triangle-fan hole filling
+
+struct FanFillOptions {
+  // Components (connected across edges) with fewer faces than this are
+  // dropped as debris before filling; the faces kept are those reachable
+  // across edges from every component at least this large. >= 1.
+  std::size_t min_component_faces = 16;
+};
+
+struct FanFillStats {
+  std::size_t removed_faces = 0;     // hole-spanning faces and debris
+  std::size_t filled_holes = 0;      // boundary loops closed by a fan
+  std::size_t added_vertices = 0;    // fan centres
+  std::size_t split_vertices = 0;    // extra copies made at non-manifold vertices
+};
+
+struct FanFillResult {
+  Mesh mesh;
+  FanFillStats stats;
+};
+
+// The triangle-fan filler: (1) mark faces by a sweep across edges from every
+// component of at least opts.min_component_faces faces; unmarked faces
+// (reachable only through a vertex: hole-spanning) are removed; (2) every
+// boundary loop, including loops that pass twice through a vertex, is closed
+// by a fan around its centroid; (3) every non-manifold vertex is split into
+// one copy per edge-connected fan of faces. The output is closed and
+// manifold. Throws InputError on out-of-range indices.
+FanFillResult fill_fan(const Mesh& mesh, const FanFillOptions& opts = {});
+
+// ---------------------------------------------------------------------------
+// Small utilities
+
+// Drops vertices no face references, renumbering the faces.
+Mesh compact(const Mesh& mesh);
+
+}  // namespace holefill::mesh

@@ -1,0 +1,21 @@
+# holefill_test(NAME SOURCES... DEPS ...): one GoogleTest executable, its
+# tests registered with ctest. HOLEFILL_SHARED_DIR and HOLEFILL_DATA_DIR give
+# tests the bundled data (data/) and, where present, ../shared/data.
+function(holefill_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest_main holefill_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    HOLEFILL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+    HOLEFILL_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+    HOLEFILL_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+include(GoogleTest)
+foreach(module core io mesh shapes render volume ops synth scan merge pipeline cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+holefill_test(core_test SOURCES files_test.cpp DEPS holefill::core)
