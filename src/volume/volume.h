@@ -84,4 +84,18 @@ class Volume {
   std::vector<std::vector<std::uint8_t>> lines_;  // one encoded line per (y, z)
 };
 
+// Counts of a volume, for `holefill info` and tests.
+struct VolumeStats {
+  std::int64_t empty = 0, unseen = 0, seen = 0;  // voxels by state
+  std::int64_t runs = 0;                         // runs over all lines
+  std::size_t memory_bytes = 0;                  // as Volume::memory_bytes()
+};
+VolumeStats volume_stats(const Volume& volume);
+
+// The native .hfv file (documented in docs/hfv-format.md): read_volume
+// throws InputError naming the file and the place for damaged, truncated or
+// foreign files, IoError if it cannot be read; write_volume is atomic.
+Volume read_volume(const std::filesystem::path& path);
+void write_volume(const Volume& volume, const std::filesystem::path& path);
+
 }  // namespace holefill::volume
