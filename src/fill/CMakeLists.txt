@@ -1,0 +1,1 @@
+holefill_module(fill SOURCES fill_mincut.cpp DEPS holefill::volume)
