@@ -1,0 +1,1 @@
+holefill_module(eval SOURCES eval.cpp DEPS holefill::core TBB::tbb)

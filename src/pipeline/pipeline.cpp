@@ -1,0 +1,143 @@
+#include "pipeline/pipeline.h"
+
+#include <sys/resource.h>
+
+#include <chrono>
+
+#include "extract/extract.h"
+#include "fill/fill.h"
+#include "merge/merge.h"
+#include "ops/ops.h"
+#include "scan/scan.h"
+
+namespace holefill::pipeline {
+namespace {
+
+class Stopwatch {
+ public:
+  double lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+// Drops the vertex-connected components with fewer than min_faces faces.
+Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
+  const std::size_t n = mesh.positions.size();
+  std::vector<std::uint32_t> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
+  auto find = [&](std::uint32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (const auto& t : mesh.triangles) {
+    const std::uint32_t a = find(t[0]);
+    parent[find(t[1])] = a;
+    parent[find(t[2])] = a;
+  }
+  std::vector<std::size_t> faces(n, 0);
+  for (const auto& t : mesh.triangles) ++faces[find(t[0])];
+  Mesh kept;
+  kept.positions = mesh.positions;
+  for (const auto& t : mesh.triangles)
+    if (faces[find(t[0])] >= min_faces) kept.triangles.push_back(t);
+  return mesh::compact(kept);
+}
+
+void validate(const ReconstructOptions& opts) {
+  if (!(opts.voxel_size_m > 0)) throw InputError("--voxel: must be a positive length");
+  if (opts.threads < 0) throw InputError("--threads: must be >= 0");
+}
+
+}  // namespace
+
+Filler parse_filler(std::string_view text) {
+  if (text == "cut") return Filler::kCut;
+  if (text == "vrip") return Filler::kVrip;
+  if (text == "fan") return Filler::kFan;
+  if (text == "none") return Filler::kNone;
+  throw InputError("--fill: '" + std::string(text) + "' is not one of cut, vrip, fan, none");
+}
+
+std::string_view name(Filler filler) {
+  switch (filler) {
+    case Filler::kCut: return "cut";
+    case Filler::kVrip: return "vrip";
+    case Filler::kFan: return "fan";
+    case Filler::kNone: return "none";
+  }
+  return "?";
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // KiB on Linux
+}
+
+ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {
+  validate(opts);
+  const auto steps = ops::parse_recipe(opts.recipe);
+  ReconstructResult result;
+  Stopwatch clock;
+  result.ops_changed_voxels =
+      ops::apply_recipe(volume, steps, {.threads = opts.threads, .progress = opts.progress});
+  result.timings.ops_s = clock.lap();
+
+  if (opts.filler == Filler::kCut) {
+    result.cut_outside_voxels = fill::fill_mincut(volume, {.progress = opts.progress}).outside;
+  }
+  result.timings.fill_s = clock.lap();
+
+  const bool volume_filled = opts.filler == Filler::kCut || opts.filler == Filler::kVrip;
+  result.mesh = extract::extract_mesh(
+      volume, {.fill = volume_filled ? extract::Fill::kVrip : extract::Fill::kNone,
+               .threads = opts.threads,
+               .progress = opts.progress});
+  result.timings.extract_s = clock.lap();
+
+  if (opts.filler == Filler::kFan) result.mesh = mesh::fill_fan(result.mesh).mesh;
+  if (opts.min_component_faces > 0) result.mesh = drop_small_components(result.mesh, opts.min_component_faces);
+  result.timings.fan_s = clock.lap();
+
+  result.report = mesh::topology_report(result.mesh);
+  const Timings& t = result.timings;
+  result.timings.total_s = t.ops_s + t.fill_s + t.extract_s + t.fan_s;
+  result.timings.peak_rss_mb = peak_rss_mb();
+  if (opts.keep_volume) result.volume.emplace(std::move(volume));
+  return result;
+}
+
+ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts) {
+  validate(opts);
+  ops::parse_recipe(opts.recipe);  // fail on a bad recipe before the long work
+  Stopwatch clock, total;
+  const auto scans = scan::load_scans(conf, {}, opts.progress);
+  const double load_s = clock.lap();
+  volume::Volume merged = merge::merge_scans(scans, {.voxel_size_m = opts.voxel_size_m,
+                                                     .ramp_voxels = opts.ramp_voxels,
+                                                     .carve = opts.carve,
+                                                     .threads = opts.threads,
+                                                     .progress = opts.progress});
+  const double merge_s = clock.lap();
+  const volume::VolumeStats merged_stats = volume::volume_stats(merged);
+  std::size_t points = 0;
+  for (const auto& s : scans) points += s.scan.points.size();
+
+  ReconstructResult result = reconstruct_volume(std::move(merged), opts);
+  result.timings.load_s = load_s;
+  result.timings.merge_s = merge_s;
+  result.timings.total_s = total.lap();
+  result.timings.peak_rss_mb = peak_rss_mb();
+  result.merged = merged_stats;
+  result.scans = scans.size();
+  result.scan_points = points;
+  return result;
+}
+
+}  // namespace holefill::pipeline

@@ -1,0 +1,73 @@
+#pragma once
+// holefill::pipeline: range scans in, a mesh out: merge (VRIP-style, with
+// space carving), the volume operators of a recipe, hole filling, marching
+// cubes, optional mesh-domain fan filling, and the topology report.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "core/core.h"
+#include "mesh/mesh.h"
+#include "volume/volume.h"
+
+namespace holefill::pipeline {
+
+// How holes are closed.
+enum class Filler {
+  kCut,   // default: UNSEEN voxels labelled inside/outside by a minimum cut (fill.h), then VRIP's rule
+  kVrip,  // VRIP's rule on the merged volume: every UNSEEN voxel is inside (the baseline)
+  kFan,   // no volume filling; the open mesh is closed by the triangle-fan filler
+  kNone,  // no filling at all: the mesh has boundaries where the scans had holes
+};
+
+Filler parse_filler(std::string_view text);  // "cut", "vrip", "fan", "none"; InputError otherwise
+std::string_view name(Filler filler);
+
+// The default recipe of `reconstruct` (see docs/pipeline.md for the
+// evidence): applied to the merged volume before filling.
+inline constexpr std::string_view kDefaultRecipe = "dilate:1,erode:1";
+
+struct ReconstructOptions {
+  double voxel_size_m = 0.0005;            // voxel edge, metres (> 0)
+  float ramp_voxels = 3.0f;                // SEEN band half-width, voxels [1, 16]
+  bool carve = true;                       // space carving
+  std::string recipe{kDefaultRecipe};      // operators, as ops::parse_recipe; "none" = no operators
+  Filler filler = Filler::kCut;
+  // Connected components with fewer faces are dropped from the final mesh
+  // (specks of isolated SEEN voxels); 0 keeps everything.
+  std::size_t min_component_faces = 0;
+  bool keep_volume = false;                // return the volume after operators and filling
+  int threads = 0;                         // 0 = all cores
+  ProgressFn progress;
+};
+
+// Seconds per stage, and the peak resident memory of the process.
+struct Timings {
+  double load_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, extract_s = 0, fan_s = 0, total_s = 0;
+  double peak_rss_mb = 0;
+};
+
+struct ReconstructResult {
+  Mesh mesh;                               // world metres
+  mesh::TopologyReport report;
+  Timings timings;
+  volume::VolumeStats merged;              // state counts after merging
+  std::int64_t ops_changed_voxels = 0;
+  std::int64_t cut_outside_voxels = 0;     // kCut: UNSEEN voxels labelled outside
+  std::size_t scans = 0;
+  std::size_t scan_points = 0;
+  std::optional<volume::Volume> volume;    // if keep_volume
+};
+
+// Runs the whole pipeline on a .conf of aligned range scans. Throws
+// InputError for bad input or options (naming the file, line or option).
+ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts = {});
+
+// The same from a volume that was already merged (e.g. a .hfv file).
+ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts = {});
+
+// Peak resident set size of this process so far, in MiB.
+double peak_rss_mb();
+
+}  // namespace holefill::pipeline
