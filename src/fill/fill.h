@@ -37,8 +37,8 @@ namespace holefill::fill {
 struct MinCutOptions {
   // Only UNSEEN voxels in the box are nodes; UNSEEN voxels outside it keep
   // their state and count as sink (inside). None = the whole volume.
-  std::optional<Box> box;
-  ProgressFn progress;  // stage "min-cut"
+  std::optional<Box> box{};
+  ProgressFn progress{};  // stage "min-cut"
 };
 
 struct MinCutStats {

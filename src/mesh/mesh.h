@@ -46,14 +46,15 @@ struct MarchingCubesOptions {
   Vec3f origin{};            // position of sample (0,0,0), output units
   float voxel_size = 1.0f;   // spacing of samples, output units (> 0)
   int threads = 0;           // worker threads; 0 = all cores
-  ProgressFn progress;       // optional, stage "extract"
+  ProgressFn progress{};     // optional, stage "extract"
 };
 
 // Contours the field at opts.iso into an indexed mesh without duplicate
 // vertices (one vertex per crossed grid edge). Samples outside the grid
 // count as outside, so with no NaN samples the result is always a closed
 // 2-manifold (every edge in exactly two faces, every vertex link a single
-// cycle), whatever the values, including values exactly at the iso level:
+// cycle), whatever the values, including values exactly at the iso level
+// (a surface cut by the grid border is closed half a voxel outside the grid):
 // ambiguous faces are resolved by one fixed rule that depends only on the
 // face's four corners (inside corners are kept apart), so neighbouring cubes
 // always agree. Triangles face outward (toward larger values). The result

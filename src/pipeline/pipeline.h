@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "core/core.h"
+#include "eval/eval.h"
 #include "mesh/mesh.h"
 #include "volume/volume.h"
 
@@ -38,13 +39,18 @@ struct ReconstructOptions {
   // (specks of isolated SEEN voxels); 0 keeps everything.
   std::size_t min_component_faces = 0;
   bool keep_volume = false;                // return the volume after operators and filling
+  // Measure fidelity against the scan points (eval.h): scan point to mesh
+  // distances, and the area farther than invented_threshold_m from any point.
+  bool evaluate = false;
+  double invented_threshold_m = 0.002;
   int threads = 0;                         // 0 = all cores
-  ProgressFn progress;
+  ProgressFn progress{};
 };
 
 // Seconds per stage, and the peak resident memory of the process.
 struct Timings {
   double load_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, extract_s = 0, fan_s = 0, total_s = 0;
+  double eval_s = 0;  // not part of total_s
   double peak_rss_mb = 0;
 };
 
@@ -58,6 +64,8 @@ struct ReconstructResult {
   std::size_t scans = 0;
   std::size_t scan_points = 0;
   std::optional<volume::Volume> volume;    // if keep_volume
+  std::optional<eval::PointToMesh> scan_to_mesh;  // if evaluate
+  std::optional<eval::InventedSurface> invented;  // if evaluate
 };
 
 // Runs the whole pipeline on a .conf of aligned range scans. Throws

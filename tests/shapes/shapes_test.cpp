@@ -1,0 +1,217 @@
+#include <gtest/gtest.h>
+
+// See tests/mesh/marching_cubes_test.cpp: designated initializers of options.
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+
+#include <cmath>
+#include <random>
+
+#include "mesh/mesh.h"
+#include "shapes/closed_manifold_check.h"
+#include "shapes/shapes.h"
+
+namespace holefill::shapes {
+namespace {
+
+using test::check_closed_manifold;
+
+constexpr Kind kAllKinds[] = {Kind::kSphere, Kind::kTorus, Kind::kDoubleTorus, Kind::kTripleTorus,
+                              Kind::kPocketSphere};
+
+// Contours the shape on a grid fitted to it and then shifted by `shift`
+// voxels, so the surface meets the grid at other places.
+Mesh mesh_on_shifted_grid(const Shape& shape, float voxel, Vec3f shift) {
+  GridFit fit = fit_grid(shape, voxel, 3);
+  fit.origin += shift * voxel;
+  const std::vector<float> values = sample(shape, fit.dims, fit.origin, voxel);
+  return mesh::marching_cubes(mesh::DenseSampler(values, fit.dims),
+                              {.origin = fit.origin, .voxel_size = voxel, .threads = 1});
+}
+
+TEST(Shapes, NamesRoundTrip) {
+  for (const Kind k : kAllKinds) EXPECT_EQ(parse_kind(name(k)), k);
+  EXPECT_EQ(parse_kind("double-torus"), Kind::kDoubleTorus);
+}
+
+TEST(Shapes, UnknownNameThrowsInputErrorNamingIt) {
+  try {
+    parse_kind("klein-bottle");
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("klein-bottle"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Shapes, GenusIsDeclared) {
+  EXPECT_EQ((Shape{.kind = Kind::kSphere}).genus(), 0);
+  EXPECT_EQ((Shape{.kind = Kind::kTorus}).genus(), 1);
+  EXPECT_EQ((Shape{.kind = Kind::kDoubleTorus}).genus(), 2);
+  EXPECT_EQ((Shape{.kind = Kind::kTripleTorus}).genus(), 3);
+  EXPECT_EQ((Shape{.kind = Kind::kPocketSphere}).genus(), 0);
+}
+
+TEST(Shapes, MeshHasTheShapesGenusAtSeveralResolutionsAndOffsets) {
+  const Vec3f shifts[] = {{0, 0, 0}, {0.5f, 0.25f, 0.125f}, {0.37f, 0.81f, 0.59f}};
+  for (const Kind k : kAllKinds) {
+    const Shape shape{.kind = k, .center = {0.3f, -1.2f, 2.0f}, .scale = 1.5f};
+    for (const float voxel : {0.12f, 0.08f, 0.05f}) {
+      for (const Vec3f shift : shifts) {
+        SCOPED_TRACE(std::string(name(k)) + " voxel " + std::to_string(voxel) + " shift " +
+                     std::to_string(shift.x));
+        const auto check = check_closed_manifold(mesh_on_shifted_grid(shape, voxel, shift));
+        ASSERT_TRUE(check.is_closed_manifold) << check.problem;
+        EXPECT_EQ(check.components, 1u);
+        EXPECT_EQ(check.genus, shape.genus());
+      }
+    }
+  }
+}
+
+TEST(Shapes, ShapeMeshIsClosedWithTheShapesGenus) {
+  for (const Kind k : kAllKinds) {
+    SCOPED_TRACE(name(k));
+    const Shape shape{.kind = k, .center = {1, 2, 3}, .scale = 0.02f};  // 2 cm shapes
+    const auto check = check_closed_manifold(shape_mesh(shape, 0.001f));
+    ASSERT_TRUE(check.is_closed_manifold) << check.problem;
+    EXPECT_EQ(check.components, 1u);
+    EXPECT_EQ(check.genus, shape.genus());
+    EXPECT_GT(check.signed_volume, 0.0);
+  }
+}
+
+TEST(Shapes, MeshVerticesLieOnTheSurfaceWithinAFractionOfAVoxel) {
+  for (const Kind k : kAllKinds) {
+    SCOPED_TRACE(name(k));
+    const Shape shape{.kind = k, .center = {-0.5f, 0.2f, 0.1f}, .scale = 2.0f};
+    const float voxel = 0.1f;
+    const Mesh m = shape_mesh(shape, voxel);
+    ASSERT_FALSE(m.positions.empty());
+    for (const Vec3f p : m.positions) ASSERT_LT(std::abs(shape.value(p)), 0.25f * voxel);
+  }
+}
+
+TEST(Shapes, ValueIsNearlyASignedDistanceNearTheSurface) {
+  std::mt19937 rng(3);
+  for (const Kind k : kAllKinds) {
+    SCOPED_TRACE(name(k));
+    const Shape shape{.kind = k, .center = {0.1f, 0.2f, 0.3f}, .scale = 3.0f};
+    const Vec3f lo = shape.bounds_min(), hi = shape.bounds_max();
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int tested = 0;
+    for (int i = 0; i < 20000 && tested < 500; ++i) {
+      const Vec3f p{lo.x + (hi.x - lo.x) * u(rng), lo.y + (hi.y - lo.y) * u(rng), lo.z + (hi.z - lo.z) * u(rng)};
+      if (std::abs(shape.value(p)) > 0.05f * shape.scale) continue;
+      const float h = 1e-3f * shape.scale;
+      const Vec3f g = Vec3f{shape.value(p + Vec3f{h, 0, 0}) - shape.value(p - Vec3f{h, 0, 0}),
+                            shape.value(p + Vec3f{0, h, 0}) - shape.value(p - Vec3f{0, h, 0}),
+                            shape.value(p + Vec3f{0, 0, h}) - shape.value(p - Vec3f{0, 0, h})} /
+                      (2 * h);
+      EXPECT_GT(norm(g), 0.75f);
+      EXPECT_LT(norm(g), 1.05f);
+      EXPECT_NEAR(norm(shape.normal(p)), 1.0f, 1e-4f);
+      ++tested;
+    }
+    EXPECT_GT(tested, 100);
+  }
+}
+
+TEST(Shapes, SphereValueIsTheExactDistance) {
+  const Shape s{.kind = Kind::kSphere, .center = {1, 1, 1}, .scale = 2.0f};
+  EXPECT_FLOAT_EQ(s.value({1, 1, 1}), -2.0f);
+  EXPECT_FLOAT_EQ(s.value({4, 1, 1}), 1.0f);
+  const Vec3f n = s.normal({1, 3.5f, 1});
+  EXPECT_NEAR(n.y, 1.0f, 1e-4f);
+}
+
+TEST(Shapes, NormalPointsOutward) {
+  const Shape s{.kind = Kind::kTorus};
+  const Vec3f n = s.normal({1.35f, 0, 0});  // outer equator of the tube
+  EXPECT_NEAR(n.x, 1.0f, 1e-3f);
+  const Vec3f m = s.normal({0.65f, 0, 0});  // inner equator, facing the hole
+  EXPECT_NEAR(m.x, -1.0f, 1e-3f);
+}
+
+TEST(Shapes, BoundsHoldTheSurfaceTightly) {
+  for (const Kind k : kAllKinds) {
+    SCOPED_TRACE(name(k));
+    const Shape shape{.kind = k, .center = {0.5f, -0.5f, 2.0f}, .scale = 1.0f};
+    const float voxel = 0.02f;
+    const Mesh m = shape_mesh(shape, voxel);
+    Vec3f lo = m.positions.front(), hi = lo;
+    for (const Vec3f p : m.positions)
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(lo[a], shape.bounds_min()[a] - 1e-4f);
+      EXPECT_LE(hi[a], shape.bounds_max()[a] + 1e-4f);
+      EXPECT_LT(lo[a], shape.bounds_min()[a] + 0.06f);
+      EXPECT_GT(hi[a], shape.bounds_max()[a] - 0.06f);
+    }
+  }
+}
+
+TEST(Shapes, FitGridLeavesTheMarginOutside) {
+  for (const Kind k : kAllKinds) {
+    SCOPED_TRACE(name(k));
+    const Shape shape{.kind = k, .center = {3, 0, -1}, .scale = 0.5f};
+    const float voxel = 0.04f;
+    const GridFit fit = fit_grid(shape, voxel, 2);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_LE(fit.origin[a], shape.bounds_min()[a] - 2 * voxel + 1e-4f);
+      EXPECT_GE(fit.origin[a] + voxel * float(fit.dims.x * (a == 0) + fit.dims.y * (a == 1) + fit.dims.z * (a == 2) - 1),
+                shape.bounds_max()[a] + 2 * voxel - 1e-4f);
+    }
+    const std::vector<float> v = sample(shape, fit.dims, fit.origin, voxel);
+    const auto at = [&](int x, int y, int z) { return v[(std::size_t(z) * fit.dims.y + y) * fit.dims.x + x]; };
+    for (int z = 0; z < fit.dims.z; ++z)
+      for (int y = 0; y < fit.dims.y; ++y)
+        for (int x = 0; x < fit.dims.x; ++x) {
+          const bool border = x < 2 || y < 2 || z < 2 || x >= fit.dims.x - 2 || y >= fit.dims.y - 2 ||
+                              z >= fit.dims.z - 2;
+          if (border) {
+            ASSERT_GT(at(x, y, z), 0.0f);
+          }
+        }
+  }
+}
+
+TEST(Shapes, SampleIsXFastestAtTheGivenOrigin) {
+  const Shape s{.kind = Kind::kTorus, .scale = 1.0f};
+  const Dims d{5, 4, 3};
+  const Vec3f origin{-1.0f, -0.5f, -0.25f};
+  const std::vector<float> v = sample(s, d, origin, 0.25f);
+  ASSERT_EQ(v.size(), 60u);
+  EXPECT_FLOAT_EQ(v[(2 * 4 + 3) * 5 + 4], s.value(origin + Vec3f{4, 3, 2} * 0.25f));
+}
+
+TEST(Shapes, PocketSphereHasAHiddenChamberOpenToTheOutside) {
+  const Shape s{.kind = Kind::kPocketSphere};
+  EXPECT_GT(s.value({0, 0, -0.1f}), 0.0f);   // the chamber is outside the solid
+  EXPECT_GT(s.value({0, 0, 0.9f}), 0.0f);    // so is the channel through the mouth
+  EXPECT_LT(s.value({0.6f, 0, 0.9f * 0.6f}), 0.0f);  // beside the channel: solid
+  EXPECT_LT(s.value({0, 0, -0.8f}), 0.0f);   // below the chamber: solid
+  // The chamber is wider than the mouth: a point in the chamber wall's shadow.
+  EXPECT_GT(s.value({0.35f, 0, -0.1f}), 0.0f);
+  const double sphere_volume = 4.0 / 3.0 * 3.14159265;
+  const auto check = check_closed_manifold(shape_mesh(s, 0.03f));
+  ASSERT_TRUE(check.is_closed_manifold) << check.problem;
+  EXPECT_EQ(check.components, 1u);
+  EXPECT_EQ(check.genus, 0);
+  EXPECT_LT(check.signed_volume, 0.95 * sphere_volume);  // chamber and channel: about 10%
+  EXPECT_GT(check.signed_volume, 0.8 * sphere_volume);
+}
+
+TEST(Shapes, InvalidVoxelOrMarginThrowsInputError) {
+  const Shape s;
+  EXPECT_THROW(fit_grid(s, 0.0f), InputError);
+  EXPECT_THROW(fit_grid(s, -1.0f), InputError);
+  EXPECT_THROW(fit_grid(s, 0.1f, -1), InputError);
+  EXPECT_THROW(fit_grid(s, 1e-9f), InputError);  // far too many samples
+  EXPECT_THROW(sample(s, {2, 2, 2}, {}, 0.0f), InputError);
+  EXPECT_THROW(shape_mesh(s, std::nanf("")), InputError);
+}
+
+}  // namespace
+}  // namespace holefill::shapes
