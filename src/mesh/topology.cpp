@@ -1,0 +1,294 @@
+// The topology report, and the edge table, corner fans and boundary loops
+// it shares with the triangle-fan filler (detail/topo_graph.h).
+#include <algorithm>
+#include <limits>
+#include <string>
+
+#include "mesh/detail/topo_graph.h"
+#include "mesh/mesh.h"
+
+namespace holefill::mesh {
+namespace detail {
+
+void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count,
+                      std::string_view where) {
+  // Occurrence and corner ids are 3 * face + k in 32 bits.
+  if (tris.size() > (std::numeric_limits<std::uint32_t>::max() - 3) / 3 ||
+      vertex_count >= std::numeric_limits<std::uint32_t>::max())
+    throw InputError(std::string(where) + ": mesh too large (" + std::to_string(tris.size()) +
+                     " faces, " + std::to_string(vertex_count) + " vertices)");
+  for (std::size_t f = 0; f < tris.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (tris[f][k] >= vertex_count)
+        throw InputError(std::string(where) + ": face " + std::to_string(f) + ", corner " +
+                         std::to_string(k) + ": vertex index " + std::to_string(tris[f][k]) +
+                         " >= vertex count " + std::to_string(vertex_count));
+}
+
+EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_count) {
+  // Counting sort by the lower endpoint keeps this linear and cache friendly;
+  // the per-vertex buckets are as small as the vertex valences.
+  std::vector<std::uint32_t> start(vertex_count + 1, 0);
+  for (const Triangle& t : tris)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      if (a != b) ++start[std::min(a, b) + 1];
+    }
+  for (std::size_t v = 0; v < vertex_count; ++v) start[v + 1] += start[v];
+  // Key: higher endpoint in the top half, occurrence in the bottom half.
+  std::vector<std::uint64_t> keys(start[vertex_count]);
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t f = 0; f < tris.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = tris[f][k], b = tris[f][(k + 1) % 3];
+      if (a == b) continue;
+      keys[fill[std::min(a, b)]++] =
+          (std::uint64_t{std::max(a, b)} << 32) | static_cast<std::uint32_t>(3 * f + k);
+    }
+  EdgeTable table;
+  table.occ.resize(keys.size());
+  table.first.reserve(keys.size() / 2 + 1);
+  table.lo.reserve(keys.size() / 2);
+  table.hi.reserve(keys.size() / 2);
+  for (std::size_t v = 0; v < vertex_count; ++v) {
+    std::sort(keys.begin() + start[v], keys.begin() + start[v + 1]);
+    for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
+      const auto h = static_cast<std::uint32_t>(keys[i] >> 32);
+      if (i == start[v] || static_cast<std::uint32_t>(keys[i - 1] >> 32) != h) {
+        table.lo.push_back(static_cast<std::uint32_t>(v));
+        table.hi.push_back(h);
+        table.first.push_back(i);
+      }
+      table.occ[i] = static_cast<std::uint32_t>(keys[i]);
+    }
+  }
+  table.first.push_back(static_cast<std::uint32_t>(keys.size()));
+  return table;
+}
+
+std::vector<std::uint32_t> corner_fans(std::span<const Triangle> tris, const EdgeTable& edges) {
+  DisjointSets sets(3 * tris.size());
+  for (std::size_t e = 0; e < edges.edge_count(); ++e) {
+    if (edges.occurrences(e) != 2) continue;
+    const std::uint32_t o1 = edges.occ[edges.first[e]], o2 = edges.occ[edges.first[e] + 1];
+    sets.unite(corner_at(tris, o1, edges.lo[e]), corner_at(tris, o2, edges.lo[e]));
+    sets.unite(corner_at(tris, o1, edges.hi[e]), corner_at(tris, o2, edges.hi[e]));
+  }
+  std::vector<std::uint32_t> root(3 * tris.size());
+  for (std::size_t c = 0; c < root.size(); ++c) root[c] = sets.find(static_cast<std::uint32_t>(c));
+  return root;
+}
+
+namespace {
+
+struct EndKey {
+  std::uint32_t vertex, fan, end;  // end = 2 * boundary index + side (0 at lo, 1 at hi)
+  friend bool operator<(const EndKey& a, const EndKey& b) {
+    if (a.vertex != b.vertex) return a.vertex < b.vertex;
+    if (a.fan != b.fan) return a.fan < b.fan;
+    return a.end < b.end;
+  }
+};
+
+}  // namespace
+
+BoundaryLoops trace_boundary_loops(std::span<const Triangle> tris, const EdgeTable& edges,
+                                   std::span<const std::uint32_t> fan_root,
+                                   std::size_t vertex_count) {
+  std::vector<std::uint32_t> boundary;  // edge ids of the boundary edges
+  for (std::size_t e = 0; e < edges.edge_count(); ++e)
+    if (edges.occurrences(e) == 1) boundary.push_back(static_cast<std::uint32_t>(e));
+  auto end_vertex = [&](std::uint32_t end) {
+    const std::uint32_t e = boundary[end / 2];
+    return end % 2 == 0 ? edges.lo[e] : edges.hi[e];
+  };
+
+  std::vector<EndKey> ends(2 * boundary.size());
+  for (std::uint32_t i = 0; i < ends.size(); ++i) {
+    const std::uint32_t v = end_vertex(i);
+    const std::uint32_t o = edges.occ[edges.first[boundary[i / 2]]];
+    ends[i] = {v, fan_root[corner_at(tris, o, v)], i};
+  }
+  std::sort(ends.begin(), ends.end());
+  std::vector<std::uint32_t> mate(ends.size(), kNone);
+  std::vector<std::uint32_t> leftover;
+  for (std::size_t i = 0; i < ends.size();) {
+    std::size_t j = i;
+    leftover.clear();
+    while (j < ends.size() && ends[j].vertex == ends[i].vertex) {
+      std::size_t k = j;
+      while (k < ends.size() && ends[k].vertex == ends[j].vertex && ends[k].fan == ends[j].fan) ++k;
+      // A fan that is a path has exactly two ends: the boundary comes in on
+      // one side of it and leaves on the other.
+      std::size_t m = j;
+      for (; m + 1 < k; m += 2) {
+        mate[ends[m].end] = ends[m + 1].end;
+        mate[ends[m + 1].end] = ends[m].end;
+      }
+      if (m < k) leftover.push_back(ends[m].end);
+      j = k;
+    }
+    for (std::size_t m = 0; m + 1 < leftover.size(); m += 2) {
+      mate[leftover[m]] = leftover[m + 1];
+      mate[leftover[m + 1]] = leftover[m];
+    }
+    i = j;
+  }
+
+  BoundaryLoops loops;
+  loops.first.push_back(0);
+  std::vector<std::uint8_t> visited(boundary.size(), 0);
+  auto close_loop = [&](bool closed) {
+    loops.first.push_back(static_cast<std::uint32_t>(loops.edges.size()));
+    loops.is_closed.push_back(closed ? 1 : 0);
+  };
+
+  // Open chains first, each from one of its dangling ends, so that what
+  // remains is a set of closed walks.
+  for (std::uint32_t start = 0; start < mate.size(); ++start) {
+    if (mate[start] != kNone || visited[start / 2]) continue;
+    std::uint32_t end = start;
+    while (true) {
+      const std::uint32_t b = end / 2;
+      visited[b] = 1;
+      loops.vertices.push_back(end_vertex(end));
+      loops.edges.push_back(boundary[b]);
+      const std::uint32_t next = mate[end ^ 1u];
+      if (next == kNone) break;
+      end = next;
+    }
+    close_loop(false);
+  }
+
+  // Closed walks, split into simple loops with a stack: arriving at a vertex
+  // already on the stack closes the loop from its first visit.
+  std::vector<std::uint32_t> stack_pos(vertex_count, kNone);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;  // (vertex, edge leaving it)
+  auto emit = [&](std::size_t from) {
+    for (std::size_t s = from; s < stack.size(); ++s) {
+      loops.vertices.push_back(stack[s].first);
+      loops.edges.push_back(stack[s].second);
+      stack_pos[stack[s].first] = kNone;
+    }
+    stack.resize(from);
+    close_loop(true);
+  };
+  for (std::uint32_t b0 = 0; b0 < boundary.size(); ++b0) {
+    if (visited[b0]) continue;
+    std::uint32_t end = 2 * b0;
+    do {
+      const std::uint32_t b = end / 2;
+      visited[b] = 1;
+      const std::uint32_t v = end_vertex(end);
+      if (stack_pos[v] != kNone) emit(stack_pos[v]);
+      stack_pos[v] = static_cast<std::uint32_t>(stack.size());
+      stack.emplace_back(v, boundary[b]);
+      end = mate[end ^ 1u];
+    } while (end != 2 * b0);
+    emit(0);
+  }
+  return loops;
+}
+
+}  // namespace detail
+
+TopologyReport topology_report(const Mesh& mesh) {
+  using detail::Triangle;
+  const std::span<const Triangle> tris(mesh.triangles);
+  const std::size_t nv = mesh.vertex_count();
+  detail::validate_indices(tris, nv, "topology_report");
+
+  TopologyReport report;
+  report.faces = tris.size();
+  std::vector<std::uint8_t> referenced(nv, 0), nonmanifold(nv, 0);
+  for (const Triangle& t : tris) {
+    for (std::uint32_t v : t) referenced[v] = 1;
+    if (detail::has_repeated_index(t)) {
+      // A face that visits a vertex twice cannot be part of a surface.
+      ++report.degenerate_faces;
+      for (std::uint32_t v : t) nonmanifold[v] = 1;
+      continue;
+    }
+    const Vec3f p0 = mesh.positions[t[0]], p1 = mesh.positions[t[1]], p2 = mesh.positions[t[2]];
+    // In double, so that only truly collinear corners count as zero area.
+    const double ax = double{p1.x} - p0.x, ay = double{p1.y} - p0.y, az = double{p1.z} - p0.z;
+    const double bx = double{p2.x} - p0.x, by = double{p2.y} - p0.y, bz = double{p2.z} - p0.z;
+    if (ay * bz - az * by == 0 && az * bx - ax * bz == 0 && ax * by - ay * bx == 0)
+      ++report.degenerate_faces;
+  }
+  for (std::size_t v = 0; v < nv; ++v) report.vertices += referenced[v];
+  report.isolated_vertices = nv - report.vertices;
+
+  {
+    std::vector<Triangle> sorted(tris.begin(), tris.end());
+    for (Triangle& t : sorted) std::sort(t.begin(), t.end());
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t f = 1; f < sorted.size(); ++f)
+      if (sorted[f] == sorted[f - 1]) ++report.duplicate_faces;
+  }
+
+  const detail::EdgeTable edges = detail::build_edge_table(tris, nv);
+  report.edges = edges.edge_count();
+  for (std::size_t e = 0; e < edges.edge_count(); ++e) {
+    const std::uint32_t n = edges.occurrences(e);
+    if (n == 1) ++report.boundary_edges;
+    if (n >= 3) {
+      ++report.nonmanifold_edges;
+      nonmanifold[edges.lo[e]] = nonmanifold[edges.hi[e]] = 1;
+    }
+  }
+  const std::vector<std::uint32_t> fan = detail::corner_fans(tris, edges);
+  {
+    std::vector<std::uint32_t> fans_at(nv, 0);
+    for (std::uint32_t c = 0; c < fan.size(); ++c)
+      if (fan[c] == c && ++fans_at[tris[c / 3][c % 3]] > 1) nonmanifold[tris[c / 3][c % 3]] = 1;
+  }
+  for (std::size_t v = 0; v < nv; ++v) report.nonmanifold_vertices += nonmanifold[v];
+  const detail::BoundaryLoops loops = detail::trace_boundary_loops(tris, edges, fan, nv);
+  report.boundary_loops = loops.count();
+
+  // Components through shared vertices, numbered in order of first face.
+  detail::DisjointSets sets(nv);
+  for (const Triangle& t : tris) {
+    sets.unite(t[0], t[1]);
+    sets.unite(t[0], t[2]);
+  }
+  std::vector<std::uint32_t> label(nv, detail::kNone);
+  struct Counts {
+    std::int64_t v = 0, e = 0, f = 0, b = 0;
+  };
+  std::vector<Counts> comps;
+  auto comp_of = [&](std::uint32_t v) -> Counts& {
+    const std::uint32_t r = sets.find(v);
+    if (label[r] == detail::kNone) {
+      label[r] = static_cast<std::uint32_t>(comps.size());
+      comps.emplace_back();
+    }
+    return comps[label[r]];
+  };
+  for (const Triangle& t : tris) ++comp_of(t[0]).f;
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (referenced[v]) ++comp_of(v).v;
+  for (std::size_t e = 0; e < edges.edge_count(); ++e) ++comp_of(edges.lo[e]).e;
+  for (std::size_t l = 0; l < loops.count(); ++l) ++comp_of(loops.vertices[loops.first[l]]).b;
+
+  report.components = comps.size();
+  report.euler = static_cast<std::int64_t>(report.vertices) -
+                 static_cast<std::int64_t>(report.edges) + static_cast<std::int64_t>(report.faces);
+  report.is_manifold = report.nonmanifold_edges == 0 && report.nonmanifold_vertices == 0;
+  report.is_closed = report.is_manifold && report.boundary_edges == 0;
+  std::size_t largest = 0;
+  for (std::size_t c = 0; c < comps.size(); ++c)
+    if (comps[c].f > comps[largest].f) largest = c;
+  if (!comps.empty()) report.largest_component_faces = static_cast<std::size_t>(comps[largest].f);
+  if (report.is_manifold) {
+    auto genus_of = [](const Counts& c) { return (2 - (c.v - c.e + c.f) - c.b) / 2; };
+    std::int64_t genus = 0;
+    for (const Counts& c : comps) genus += genus_of(c);
+    report.genus = genus;
+    if (!comps.empty()) report.largest_component_genus = genus_of(comps[largest]);
+  }
+  return report;
+}
+
+}  // namespace holefill::mesh

@@ -1,0 +1,36 @@
+// holefill stats: the topology report of a mesh.
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "cli.h"
+#include "io/io.h"
+#include "mesh/mesh.h"
+#include "report.h"
+
+namespace holefill {
+namespace {
+
+struct StatsArgs {
+  std::string mesh;
+  bool json = false;
+};
+
+const bool kRegistered = cli::register_command(
+    {"stats", "Topology report of a mesh (V, E, F, components, boundary loops, genus)",
+     [](CLI::App& app) -> cli::RunFn {
+       auto args = std::make_shared<StatsArgs>();
+       app.add_option("MESH", args->mesh, "input mesh (PLY)")->required();
+       app.add_flag("--json", args->json, "print one JSON object instead of a table");
+       return [args] {
+         const mesh::TopologyReport report = mesh::topology_report(io::read_mesh(args->mesh));
+         if (args->json)
+           std::cout << cli::report_json(report).dump(2) << "\n";
+         else
+           std::cout << cli::report_table(report);
+         return 0;
+       };
+     }});
+
+}  // namespace
+}  // namespace holefill

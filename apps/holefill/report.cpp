@@ -1,0 +1,62 @@
+#include "report.h"
+
+#include <fmt/format.h>
+
+#include <utility>
+#include <vector>
+
+namespace holefill::cli {
+
+nlohmann::json report_json(const mesh::TopologyReport& r) {
+  nlohmann::json j;
+  j["vertices"] = r.vertices;
+  j["isolated_vertices"] = r.isolated_vertices;
+  j["edges"] = r.edges;
+  j["faces"] = r.faces;
+  j["components"] = r.components;
+  j["boundary_loops"] = r.boundary_loops;
+  j["boundary_edges"] = r.boundary_edges;
+  j["nonmanifold_edges"] = r.nonmanifold_edges;
+  j["nonmanifold_vertices"] = r.nonmanifold_vertices;
+  j["degenerate_faces"] = r.degenerate_faces;
+  j["duplicate_faces"] = r.duplicate_faces;
+  j["euler"] = r.euler;
+  j["manifold"] = r.is_manifold;
+  j["closed"] = r.is_closed;
+  j["genus"] = r.genus ? nlohmann::json(*r.genus) : nlohmann::json(nullptr);
+  j["largest_component_genus"] = r.largest_component_genus
+                                     ? nlohmann::json(*r.largest_component_genus)
+                                     : nlohmann::json(nullptr);
+  j["largest_component_faces"] = r.largest_component_faces;
+  return j;
+}
+
+std::string report_table(const mesh::TopologyReport& r) {
+  auto genus = [&](const std::optional<std::int64_t>& g) {
+    return g ? std::to_string(*g) : std::string("n/a (not manifold)");
+  };
+  const std::vector<std::pair<const char*, std::string>> rows = {
+      {"Vertices", std::to_string(r.vertices)},
+      {"Isolated vertices", std::to_string(r.isolated_vertices)},
+      {"Edges", std::to_string(r.edges)},
+      {"Faces", std::to_string(r.faces)},
+      {"Components", std::to_string(r.components)},
+      {"Boundary loops", std::to_string(r.boundary_loops)},
+      {"Boundary edges", std::to_string(r.boundary_edges)},
+      {"Non-manifold edges", std::to_string(r.nonmanifold_edges)},
+      {"Non-manifold vertices", std::to_string(r.nonmanifold_vertices)},
+      {"Euler", std::to_string(r.euler)},
+      {"Genus", genus(r.genus)},
+      {"Largest component genus", genus(r.largest_component_genus)},
+      {"Largest component faces", std::to_string(r.largest_component_faces)},
+      {"Manifold", r.is_manifold ? "yes" : "no"},
+      {"Closed", r.is_closed ? "yes" : "no"},
+      {"Degenerate faces", std::to_string(r.degenerate_faces)},
+      {"Duplicate faces", std::to_string(r.duplicate_faces)},
+  };
+  std::string out;
+  for (const auto& [label, value] : rows) out += fmt::format("{:<25}{}\n", label, value);
+  return out;
+}
+
+}  // namespace holefill::cli

@@ -1,0 +1,23 @@
+#pragma once
+// The topology report as the CLI shows it, shared by every command that
+// prints one (stats, fill-fan, extract, reconstruct).
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "mesh/mesh.h"
+
+namespace holefill::cli {
+
+// One JSON object: every field of the report in snake_case (vertices,
+// isolated_vertices, edges, faces, components, boundary_loops,
+// boundary_edges, nonmanifold_edges, nonmanifold_vertices, degenerate_faces,
+// duplicate_faces, euler, manifold, closed, genus, largest_component_genus,
+// largest_component_faces); genus and largest_component_genus are null when
+// the mesh is not manifold.
+nlohmann::json report_json(const mesh::TopologyReport& report);
+
+// A short table, one "Label   value" line per field, values aligned, ending
+// in a newline. Genus reads "n/a (not manifold)" when there is none.
+std::string report_table(const mesh::TopologyReport& report);
+
+}  // namespace holefill::cli

@@ -1,0 +1,104 @@
+#pragma once
+// Internal to holefill::mesh: the combinatorial structures shared by the
+// topology report and the triangle-fan filler (edge table, corner fans,
+// boundary loops). Never included from outside src/mesh.
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "core/core.h"
+
+namespace holefill::mesh::detail {
+
+using Triangle = std::array<std::uint32_t, 3>;
+inline constexpr std::uint32_t kNone = 0xffffffffu;
+
+// Throws InputError "<where>: face F, corner K: vertex index I >= vertex
+// count N" for the first out-of-range index, and when the counts do not fit
+// the 32-bit ids used here.
+void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count,
+                      std::string_view where);
+
+// True when two indices of the face are equal.
+inline bool has_repeated_index(const Triangle& t) {
+  return t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+}
+
+// Occurrence o = 3 * face + k stands for the face's directed edge
+// tris[face][k] -> tris[face][(k + 1) % 3]. Self-loop edges (a face with a
+// repeated index) have no occurrence.
+struct EdgeTable {
+  std::vector<std::uint32_t> lo, hi;  // endpoints of edge e, lo < hi; sorted by (lo, hi)
+  std::vector<std::uint32_t> first;   // occurrences of e are occ[first[e] .. first[e + 1])
+  std::vector<std::uint32_t> occ;     // grouped by edge, increasing within an edge
+
+  std::size_t edge_count() const { return lo.size(); }
+  std::uint32_t occurrences(std::size_t e) const { return first[e + 1] - first[e]; }
+};
+
+// O(F) bucket by lower endpoint, then a sort inside each (small) bucket.
+EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_count);
+
+// Corner c = 3 * face + k is the face's corner at vertex tris[face][k].
+// Returns for each corner the representative corner of its fan: the corners
+// at one vertex joined across edges in exactly two faces. A vertex whose
+// corners form one fan has a single representative.
+std::vector<std::uint32_t> corner_fans(std::span<const Triangle> tris, const EdgeTable& edges);
+
+// The corner of occurrence `o` at its endpoint `vertex`.
+inline std::uint32_t corner_at(std::span<const Triangle> tris, std::uint32_t o,
+                               std::uint32_t vertex) {
+  const std::uint32_t f = o / 3, k = o % 3;
+  return tris[f][k] == vertex ? o : 3 * f + (k + 1) % 3;
+}
+
+// Boundary chains: edges in exactly one face. At each vertex the two ends
+// of a fan are paired (the fan's rotation takes the boundary in on one side
+// and out on the other); leftover ends (non-manifold configurations) are
+// paired in a fixed order, and an end left over after that ends an open
+// chain. Every closed walk is split where it passes a vertex a second time,
+// so each closed loop visits its vertices once.
+struct BoundaryLoops {
+  std::vector<std::uint32_t> vertices;  // start vertex of each step, loop by loop
+  std::vector<std::uint32_t> edges;     // edge (EdgeTable id) of each step, from that vertex
+  std::vector<std::uint32_t> first;     // loop l spans [first[l], first[l + 1])
+  std::vector<std::uint8_t> is_closed;  // per loop; open chains end at a dangling end
+
+  std::size_t count() const { return is_closed.size(); }
+};
+
+BoundaryLoops trace_boundary_loops(std::span<const Triangle> tris, const EdgeTable& edges,
+                                   std::span<const std::uint32_t> fan_root,
+                                   std::size_t vertex_count);
+
+// A union-find over dense ids with path halving; unite keeps the smaller id
+// as root so results do not depend on the order of unions.
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n) {
+    for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<std::uint32_t>(i);
+  }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];
+      x = parent_[x];
+    }
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a < b)
+      parent_[b] = a;
+    else
+      parent_[a] = b;
+  }
+
+ private:
+  std::vector<std::uint32_t> parent_;
+};
+
+}  // namespace holefill::mesh::detail
