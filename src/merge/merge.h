@@ -14,12 +14,16 @@ namespace holefill::merge {
 struct MergeOptions {
   double voxel_size_m = 0.0005;       // voxel edge, metres (> 0)
   float ramp_voxels = 3.0f;           // half-width of the SEEN band along the line of sight, voxels [1, 16]
+  // Weights fall linearly to zero over the back half of the ramp (behind the
+  // surface), as VRIP does, so that thin walls seen from both sides keep
+  // their zero crossings; false = constant weight over the whole ramp.
+  bool taper_back = true;
   bool carve = true;                  // mark voxels in front of observed surfaces EMPTY
   float margin_voxels = 4.0f;         // added around the scans' bounding box, voxels
   // World bounding box (min, max corners, metres); none = from the scans.
-  std::optional<std::array<Vec3f, 2>> bounds_m;
+  std::optional<std::array<Vec3f, 2>> bounds_m{};
   int threads = 0;                    // 0 = all cores
-  ProgressFn progress;                // stage "merge"
+  ProgressFn progress{};              // stage "merge"
 };
 
 // Merges the scans into a new volume. SEEN voxels hold the weighted mean
@@ -28,6 +32,35 @@ struct MergeOptions {
 // normal; voxels between a scanner and its observed surface beyond the ramp
 // are EMPTY unless SEEN; the rest UNSEEN. Memory stays near the size of the
 // RLE result (no dense grid of the whole box). InputError on bad options.
+//
+// Method: each scan's triangulated surface (ScanMesh, scan frame) is
+// rendered into an orthographic depth image along the scan's z (pixel edge
+// max(voxel, grid spacing) / 2, coarser if an image would pass 16M pixels;
+// per pixel the front-most depth, the
+// interpolated confidence and the normal in world). A voxel centre is mapped
+// into that image; with the surface depth z_s found there (bilinear where the
+// four pixels around it are surface and agree within 2 voxels, else the
+// nearest pixel) its distance is d = (z - z_s) / voxel_size. For -ramp < d <=
+// ramp the voxel gains weight w = confidence (times the back taper: 1 down
+// to d = -ramp/2, then linear to 0 at -ramp), w * d and w * normal; for
+// d > ramp it is carved. A SEEN voxel stores at least the smallest nonzero
+// weight (1/256). A voxel that maps outside the
+// image or onto a pixel with no surface is untouched by that scan. Scans are
+// applied in order, so the result does not depend on `threads`.
+//
+// Grid: with bounds_m unset, the box of all scan vertices (world) grown by
+// margin_voxels on every side; origin_m is its min corner (a voxel centre)
+// and dims the fewest voxels that cover it. With bounds_m set, that box is
+// used as is (no margin).
+//
+// Cost: one pass over the voxels each scan's image projects onto, work split
+// over (y, z) lines with TBB. Memory: the depth images (about 12 bytes per
+// pixel) plus the RLE result. InputError (naming the field or the scan) for
+// voxel_size_m not finite > 0, ramp_voxels not in [1, 16], margin_voxels
+// not finite >= 0, threads < 0, bounds_m not min < max, no scans without
+// bounds_m, a grid over volume::kMaxDimension voxels along an axis, or scan
+// meshes whose normals/confidence do not match their vertices, whose
+// triangles index past them, or with non-finite values.
 volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {});
 
 }  // namespace holefill::merge

@@ -1,0 +1,87 @@
+// holefill merge: aligned range scans (.conf) to a three-state volume (.hfv),
+// VRIP-style, with space carving.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "cli.h"
+#include "merge/merge.h"
+#include "scan/scan.h"
+#include "volume/volume.h"
+
+namespace holefill {
+namespace {
+
+struct MergeArgs {
+  std::string conf;
+  std::string output;
+  std::string voxel;
+  float ramp_voxels = merge::MergeOptions{}.ramp_voxels;
+  float margin_voxels = merge::MergeOptions{}.margin_voxels;
+  bool no_carve = false;
+  int threads = 0;
+};
+
+const bool kRegistered = cli::register_command(
+    {"merge", "Merge aligned range scans into a volume (VRIP-style, with space carving)",
+     [](CLI::App& app) -> cli::RunFn {
+       auto args = std::make_shared<MergeArgs>();
+       app.add_option("SCANS", args->conf, "scans and their poses (.conf with bmesh lines)")->required();
+       app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
+       app.add_option("--voxel", args->voxel, "voxel edge: metres, or with a unit (0.5mm, 1cm)")->required();
+       app.add_option("--ramp-voxels", args->ramp_voxels,
+                      "half-width of the SEEN band along each line of sight, voxels, in [1, 16] (default 3)");
+       app.add_flag("--no-carve", args->no_carve, "no space carving: nothing becomes EMPTY");
+       app.add_option("--margin-voxels", args->margin_voxels,
+                      "voxels added around the scans' bounding box, >= 0 (default 4)");
+       app.add_option("--threads", args->threads, "worker threads, >= 0 (default 0: all cores)");
+       return [args] {
+         merge::MergeOptions opts;
+         opts.voxel_size_m = cli::parse_length_m(args->voxel, "--voxel");
+         if (!(args->ramp_voxels >= 1 && args->ramp_voxels <= 16))
+           throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", args->ramp_voxels));
+         if (!(args->margin_voxels >= 0) || !std::isfinite(args->margin_voxels))
+           throw InputError(
+               fmt::format("--margin-voxels: {} is not a finite number >= 0", args->margin_voxels));
+         if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
+         opts.ramp_voxels = args->ramp_voxels;
+         opts.margin_voxels = args->margin_voxels;
+         opts.carve = !args->no_carve;
+         opts.threads = args->threads;
+         opts.progress = cli::terminal_progress();
+
+         const auto start = std::chrono::steady_clock::now();
+         const std::vector<scan::AlignedScan> scans = scan::load_scans(args->conf, {}, opts.progress);
+         const auto loaded = std::chrono::steady_clock::now();
+         const volume::Volume vol = merge::merge_scans(scans, opts);
+         const auto merged = std::chrono::steady_clock::now();
+         volume::write_volume(vol, args->output);
+         const auto written = std::chrono::steady_clock::now();
+
+         auto seconds = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+         const volume::VolumeStats stats = volume::volume_stats(vol);
+         const Dims d = vol.dims();
+         const double total = static_cast<double>(d.count());
+         std::printf("%zu scans, voxel %g mm, ramp %g voxels, carving %s\n", scans.size(),
+                     opts.voxel_size_m * 1000.0, opts.ramp_voxels, opts.carve ? "on" : "off");
+         std::printf("dims %d x %d x %d (%lld voxels)\n", d.x, d.y, d.z, static_cast<long long>(d.count()));
+         std::printf("EMPTY %lld (%.1f%%)  UNSEEN %lld (%.1f%%)  SEEN %lld (%.1f%%)\n",
+                     static_cast<long long>(stats.empty), 100.0 * stats.empty / total,
+                     static_cast<long long>(stats.unseen), 100.0 * stats.unseen / total,
+                     static_cast<long long>(stats.seen), 100.0 * stats.seen / total);
+         std::printf("time: load %.2f s, merge %.2f s, write %.2f s\n", seconds(start, loaded),
+                     seconds(loaded, merged), seconds(merged, written));
+         std::printf("%s: %.2f MB (%.2f MB in memory)\n", args->output.c_str(),
+                     static_cast<double>(std::filesystem::file_size(args->output)) / 1e6,
+                     static_cast<double>(stats.memory_bytes) / 1e6);
+         return 0;
+       };
+     }});
+
+}  // namespace
+}  // namespace holefill

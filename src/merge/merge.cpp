@@ -1,0 +1,451 @@
+// Volumetric merging (Curless & Levoy 1996) by depth images: every scan is
+// rendered once into an orthographic depth image of its own frame, then every
+// (y, z) line of the volume is filled by walking each scan's image along the
+// line's projection, which is affine in x. Only one line of accumulators per
+// worker is ever dense.
+#include "merge/merge.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace holefill::merge {
+
+namespace {
+
+constexpr float kNoSurface = -std::numeric_limits<float>::infinity();
+// Bilinear depth only where the four pixels around a sample agree within
+// this many voxels; beyond it they straddle an occlusion edge, where
+// interpolating would invent a surface between two layers.
+constexpr float kMaxBilinearSpreadVoxels = 2.0f;
+// Keeps one depth image within ~200 MB however small the voxel is.
+constexpr double kMaxImagePixels = 16.0 * 1024 * 1024;
+constexpr int kMaxDimVoxels = volume::kMaxDimension;
+// The stored weight has 1/256 steps; a SEEN voxel never rounds to weight 0.
+constexpr float kMinStoredWeight = 1.0f / volume::kWeightUnitsPerOne;
+
+// One scan rendered along its z: pixel (c, r) samples scan-frame (x, y) =
+// (u0_m + c * pixel_m, v0_m + r * pixel_m). Depths are scan-frame z in voxel
+// units. The border pixels are never surface, so a bilinear lookup needs no
+// range check beyond the image.
+struct DepthImage {
+  int width = 0, height = 0;
+  double u0_m = 0, v0_m = 0, pixel_m = 1;
+  float min_depth_vox = 0, max_depth_vox = 0;
+  // Depth and confidence side by side: the voxel loop reads both of a
+  // pixel, while the normals are read only inside the ramp.
+  struct Sample {
+    float depth_vox = kNoSurface;  // scan-frame z / voxel size
+    float confidence = 0;
+  };
+  std::vector<Sample> samples;
+  std::vector<std::array<std::int8_t, 4>> normal_q;  // world frame, x 127; [3] unused
+
+  // Voxel index (i, j, k) to image coordinates: (fu, fv, z) =
+  // to_image[row] . (i, j, k, 1), fu and fv in pixels, z in voxels.
+  std::array<std::array<double, 4>, 3> to_image{};
+  bool is_empty() const { return width == 0; }
+};
+
+std::string scan_label(const scan::AlignedScan& s, std::size_t index) {
+  return s.scan.name.empty() ? "scan #" + std::to_string(index) : s.scan.name;
+}
+
+void validate_scan(const scan::AlignedScan& s, std::size_t index) {
+  const std::size_t n = s.mesh.mesh.positions.size();
+  const std::string label = "merge: " + scan_label(s, index);
+  if (s.mesh.normals.size() != n)
+    throw InputError(label + ": mesh has " + std::to_string(s.mesh.normals.size()) + " normals for " +
+                     std::to_string(n) + " vertices");
+  if (s.mesh.confidence.size() != n)
+    throw InputError(label + ": mesh has " + std::to_string(s.mesh.confidence.size()) + " confidences for " +
+                     std::to_string(n) + " vertices");
+  for (std::size_t v = 0; v < n; ++v) {
+    const Vec3f p = s.mesh.mesh.positions[v];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw InputError(label + ": vertex " + std::to_string(v) + ": position not finite");
+    if (!std::isfinite(s.mesh.confidence[v]))
+      throw InputError(label + ": vertex " + std::to_string(v) + ": confidence not finite");
+  }
+  for (std::size_t t = 0; t < s.mesh.mesh.triangles.size(); ++t)
+    for (std::uint32_t v : s.mesh.mesh.triangles[t])
+      if (v >= n)
+        throw InputError(label + ": triangle " + std::to_string(t) + ": vertex " + std::to_string(v) +
+                         " >= vertex count " + std::to_string(n));
+  for (float c : s.to_world.q)
+    if (!std::isfinite(c)) throw InputError(label + ": transform quaternion not finite");
+  if (!std::isfinite(s.to_world.t.x) || !std::isfinite(s.to_world.t.y) || !std::isfinite(s.to_world.t.z))
+    throw InputError(label + ": transform translation not finite");
+}
+
+void validate_options(const MergeOptions& opts) {
+  if (!(opts.voxel_size_m > 0) || !std::isfinite(opts.voxel_size_m))
+    throw InputError("merge: voxel_size_m: " + std::to_string(opts.voxel_size_m) +
+                     " is not a finite length > 0");
+  if (!(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
+    throw InputError("merge: ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
+  if (!(opts.margin_voxels >= 0) || !std::isfinite(opts.margin_voxels))
+    throw InputError("merge: margin_voxels: " + std::to_string(opts.margin_voxels) + " is not finite >= 0");
+  if (opts.threads < 0) throw InputError("merge: threads: " + std::to_string(opts.threads) + " < 0");
+  if (opts.bounds_m) {
+    const auto& [lo, hi] = *opts.bounds_m;
+    for (int a = 0; a < 3; ++a)
+      if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]) || !(lo[a] < hi[a]))
+        throw InputError("merge: bounds_m: axis " + std::to_string(a) + ": min " + std::to_string(lo[a]) +
+                         " is not < max " + std::to_string(hi[a]));
+  }
+}
+
+struct Grid {
+  Dims dims;
+  std::array<double, 3> origin_m{};
+};
+
+Grid make_grid(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  std::array<double, 3> lo{}, hi{};
+  double margin_m = 0;
+  if (opts.bounds_m) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = (*opts.bounds_m)[0][a];
+      hi[a] = (*opts.bounds_m)[1][a];
+    }
+  } else {
+    lo.fill(std::numeric_limits<double>::infinity());
+    hi.fill(-std::numeric_limits<double>::infinity());
+    for (const scan::AlignedScan& s : scans)
+      for (const Vec3f& p : s.mesh.mesh.positions) {
+        const Vec3f w = s.to_world.to_world(p);
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::min(lo[a], double{w[a]});
+          hi[a] = std::max(hi[a], double{w[a]});
+        }
+      }
+    if (!(lo[0] <= hi[0])) throw InputError("merge: the scans have no vertices and bounds_m is not set");
+    margin_m = opts.margin_voxels * opts.voxel_size_m;
+  }
+  Grid grid;
+  std::array<int, 3> n{};
+  for (int a = 0; a < 3; ++a) {
+    grid.origin_m[a] = lo[a] - margin_m;
+    const double cells = std::ceil((hi[a] + margin_m - grid.origin_m[a]) / opts.voxel_size_m - 1e-4);
+    if (!(cells + 1 <= kMaxDimVoxels))
+      throw InputError("merge: voxel_size_m: " + std::to_string(opts.voxel_size_m) + " gives more than " +
+                       std::to_string(kMaxDimVoxels) + " voxels along axis " + std::to_string(a));
+    n[a] = static_cast<int>(cells) + 1;
+  }
+  grid.dims = {n[0], n[1], n[2]};
+  return grid;
+}
+
+std::array<std::int8_t, 4> quantize_normal(Vec3f n) {
+  n = normalized(n);
+  auto q = [](float c) { return static_cast<std::int8_t>(std::lround(std::clamp(c, -1.0f, 1.0f) * 127.0f)); };
+  return {q(n.x), q(n.y), q(n.z), 0};
+}
+
+// Renders the scan's triangles at pixel centres, keeping the front-most
+// (largest z) surface. Triangles are visited in order and a tie keeps the
+// first, so the image is deterministic.
+DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m) {
+  DepthImage img;
+  const auto& positions = s.mesh.mesh.positions;
+  if (s.mesh.mesh.triangles.empty()) return img;
+  float lo_x = std::numeric_limits<float>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
+  for (const auto& tri : s.mesh.mesh.triangles)
+    for (std::uint32_t v : tri) {
+      lo_x = std::min(lo_x, positions[v].x);
+      hi_x = std::max(hi_x, positions[v].x);
+      lo_y = std::min(lo_y, positions[v].y);
+      hi_y = std::max(hi_y, positions[v].y);
+    }
+  double pixel = 0.5 * std::max(voxel_m, double{s.mesh.grid_spacing_m});
+  const double area_pixels = (double{hi_x} - lo_x) * (double{hi_y} - lo_y) / (pixel * pixel);
+  if (area_pixels > kMaxImagePixels) pixel *= std::sqrt(area_pixels / kMaxImagePixels);
+  img.pixel_m = pixel;
+  img.u0_m = lo_x - pixel;
+  img.v0_m = lo_y - pixel;
+  img.width = static_cast<int>(std::ceil((hi_x - lo_x) / pixel)) + 3;
+  img.height = static_cast<int>(std::ceil((hi_y - lo_y) / pixel)) + 3;
+  const std::size_t count = std::size_t(img.width) * img.height;
+  img.samples.assign(count, {});
+  img.normal_q.assign(count, {0, 0, 0, 0});
+
+  const float inv_pixel = static_cast<float>(1.0 / pixel);
+  const float inv_voxel = static_cast<float>(1.0 / voxel_m);
+  const float u0 = static_cast<float>(img.u0_m), v0 = static_cast<float>(img.v0_m);
+  for (const auto& tri : s.mesh.mesh.triangles) {
+    float pu[3], pv[3], pz[3];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3f& p = positions[tri[k]];
+      pu[k] = (p.x - u0) * inv_pixel;
+      pv[k] = (p.y - v0) * inv_pixel;
+      pz[k] = p.z * inv_voxel;
+    }
+    const float area = (pu[1] - pu[0]) * (pv[2] - pv[0]) - (pu[2] - pu[0]) * (pv[1] - pv[0]);
+    if (!(std::fabs(area) > 1e-12f)) continue;  // seen edge-on: covers no pixel centre
+    const float inv_area = 1.0f / area;
+    const int c_lo = std::max(1, static_cast<int>(std::ceil(std::min({pu[0], pu[1], pu[2]}))));
+    const int c_hi = std::min(img.width - 2, static_cast<int>(std::floor(std::max({pu[0], pu[1], pu[2]}))));
+    const int r_lo = std::max(1, static_cast<int>(std::ceil(std::min({pv[0], pv[1], pv[2]}))));
+    const int r_hi = std::min(img.height - 2, static_cast<int>(std::floor(std::max({pv[0], pv[1], pv[2]}))));
+    // A small tolerance on the barycentrics so that a pixel centre on a
+    // shared edge is never missed by both triangles.
+    constexpr float kEdgeEps = -1e-5f;
+    for (int r = r_lo; r <= r_hi; ++r)
+      for (int c = c_lo; c <= c_hi; ++c) {
+        const float x = static_cast<float>(c), y = static_cast<float>(r);
+        const float b0 = ((pu[1] - x) * (pv[2] - y) - (pu[2] - x) * (pv[1] - y)) * inv_area;
+        const float b1 = ((pu[2] - x) * (pv[0] - y) - (pu[0] - x) * (pv[2] - y)) * inv_area;
+        const float b2 = 1.0f - b0 - b1;
+        if (b0 < kEdgeEps || b1 < kEdgeEps || b2 < kEdgeEps) continue;
+        const float z = b0 * pz[0] + b1 * pz[1] + b2 * pz[2];
+        const std::size_t at = std::size_t(r) * img.width + c;
+        if (!(z > img.samples[at].depth_vox)) continue;
+        img.samples[at].depth_vox = z;
+        img.samples[at].confidence =
+            std::max(0.0f, b0 * s.mesh.confidence[tri[0]] + b1 * s.mesh.confidence[tri[1]] +
+                               b2 * s.mesh.confidence[tri[2]]);
+        const Vec3f n_scan =
+            b0 * s.mesh.normals[tri[0]] + b1 * s.mesh.normals[tri[1]] + b2 * s.mesh.normals[tri[2]];
+        img.normal_q[at] = quantize_normal(s.to_world.direction_to_world(n_scan));
+      }
+  }
+  img.min_depth_vox = std::numeric_limits<float>::infinity();
+  img.max_depth_vox = -std::numeric_limits<float>::infinity();
+  for (const DepthImage::Sample& sample : img.samples)
+    if (const float d = sample.depth_vox; d != kNoSurface) {
+      img.min_depth_vox = std::min(img.min_depth_vox, d);
+      img.max_depth_vox = std::max(img.max_depth_vox, d);
+    }
+  if (!(img.min_depth_vox <= img.max_depth_vox)) return {};  // no pixel centre covered
+
+  // Voxel index -> world -> scan frame -> image, composed once into one
+  // affine map; lines then step it in x.
+  const Vec3f o_scan =
+      s.to_world.to_scan(Vec3f{static_cast<float>(grid.origin_m[0]), static_cast<float>(grid.origin_m[1]),
+                               static_cast<float>(grid.origin_m[2])});
+  const std::array<double, 3> offset = {-img.u0_m, -img.v0_m, 0.0};
+  const std::array<double, 3> scale = {1.0 / pixel, 1.0 / pixel, 1.0 / voxel_m};
+  for (int a = 0; a < 3; ++a) {
+    Vec3f e{};
+    e[a] = 1.0f;
+    const Vec3f col = s.to_world.direction_to_scan(e);  // world axis a in scan frame
+    for (int row = 0; row < 3; ++row) img.to_image[row][a] = col[row] * voxel_m * scale[row];
+  }
+  for (int row = 0; row < 3; ++row) img.to_image[row][3] = (double{o_scan[row]} + offset[row]) * scale[row];
+  return img;
+}
+
+// Narrows [lo, hi] to the i where a + b * i lies in [min, max].
+void clip_affine(double a, double b, double min, double max, int& lo, int& hi) {
+  if (std::fabs(b) < 1e-12) {
+    if (a < min || a > max) hi = lo - 1;
+    return;
+  }
+  double t0 = (min - a) / b, t1 = (max - a) / b;
+  if (t0 > t1) std::swap(t0, t1);
+  // One voxel of slack either way: the loop re-checks every sample, the
+  // clip only has to never cut a voxel that matters.
+  lo = std::max(lo, static_cast<int>(std::max(-1.0, std::floor(t0) - 1)));
+  hi = std::min(hi, static_cast<int>(std::min(double{kMaxDimVoxels}, std::ceil(t1) + 1)));
+}
+
+// Dense accumulators for one line; reused from line to line by one worker.
+struct LineAccumulator {
+  std::vector<float> weight, weighted_distance, nx, ny, nz;
+  std::vector<std::uint8_t> carved;
+  int touched_lo = 0, touched_hi = -1;
+
+  explicit LineAccumulator(int n) : weight(n), weighted_distance(n), nx(n), ny(n), nz(n), carved(n) {}
+
+  void clear() {
+    for (int i = touched_lo; i <= touched_hi; ++i) {
+      weight[i] = weighted_distance[i] = nx[i] = ny[i] = nz[i] = 0;
+      carved[i] = 0;
+    }
+    touched_lo = 0;
+    touched_hi = -1;
+  }
+  void touch(int lo, int hi) {
+    if (touched_hi < touched_lo) {
+      touched_lo = lo;
+      touched_hi = hi;
+    } else {
+      touched_lo = std::min(touched_lo, lo);
+      touched_hi = std::max(touched_hi, hi);
+    }
+  }
+};
+
+class Merger {
+ public:
+  Merger(const std::vector<DepthImage>& images, Dims dims, const MergeOptions& opts)
+      : images_(images), dims_(dims), ramp_(opts.ramp_voxels), carve_(opts.carve), taper_(opts.taper_back) {}
+
+  // Accumulates every scan along line (j, k); returns false when no scan
+  // reached it (the line stays UNSEEN).
+  bool accumulate(int j, int k, LineAccumulator& acc) const {
+    acc.clear();
+    for (const DepthImage& img : images_)
+      if (!img.is_empty()) accumulate_scan(img, j, k, acc);
+    return acc.touched_lo <= acc.touched_hi;
+  }
+
+  void encode(const LineAccumulator& acc, std::span<volume::Element> out) const {
+    std::fill(out.begin(), out.end(), volume::Element::unseen());
+    for (int i = acc.touched_lo; i <= acc.touched_hi; ++i) {
+      const float w = acc.weight[i];
+      if (w > 0)
+        out[i] = volume::Element::seen(acc.weighted_distance[i] / w, std::max(w, kMinStoredWeight),
+                                       Vec3f{acc.nx[i], acc.ny[i], acc.nz[i]});
+      else if (acc.carved[i])
+        out[i] = volume::Element::empty();
+    }
+  }
+
+ private:
+  void accumulate_scan(const DepthImage& img, int j, int k, LineAccumulator& acc) const {
+    const auto& m = img.to_image;
+    const double au = m[0][1] * j + m[0][2] * k + m[0][3], bu = m[0][0];
+    const double av = m[1][1] * j + m[1][2] * k + m[1][3], bv = m[1][0];
+    const double az = m[2][1] * j + m[2][2] * k + m[2][3], bz = m[2][0];
+    int lo = 0, hi = dims_.x - 1;
+    clip_affine(au, bu, 0.0, img.width - 1.0, lo, hi);
+    clip_affine(av, bv, 0.0, img.height - 1.0, lo, hi);
+    const double z_max = carve_ ? std::numeric_limits<double>::max() : img.max_depth_vox + ramp_ + 1.0;
+    clip_affine(az, bz, img.min_depth_vox - ramp_ - 1.0, z_max, lo, hi);
+    if (lo > hi) return;
+
+    const int w = img.width;
+    const float fbu = static_cast<float>(bu), fbv = static_cast<float>(bv), fbz = static_cast<float>(bz);
+    const float fau = static_cast<float>(au), fav = static_cast<float>(av), faz = static_cast<float>(az);
+    const float ramp = ramp_;
+    const float taper_start = -0.5f * ramp, inv_taper_len = 2.0f / ramp;
+    const DepthImage::Sample* px = img.samples.data();
+    // Beyond this distance from the nearest pixel's depth the bilinear depth
+    // cannot bring a voxel into the ramp: it lies within the spread of the
+    // four pixels, which the nearest is one of.
+    const float far = ramp + kMaxBilinearSpreadVoxels;
+    int first = hi + 1, last = lo - 1;
+    for (int i = lo; i <= hi; ++i) {
+      const float fi = static_cast<float>(i);
+      const float fu = fau + fbu * fi, fv = fav + fbv * fi;
+      if (!(fu >= 0.0f && fv >= 0.0f)) continue;
+      const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
+      if (c0 > w - 2 || r0 > img.height - 2) continue;
+      const float tu = fu - c0, tv = fv - r0;
+      const std::size_t p00 = std::size_t(r0) * w + c0;
+      const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
+      const float d_nearest = px[nearest].depth_vox;
+      if (d_nearest == kNoSurface) continue;  // then bilinear is out too
+      const float z = faz + fbz * fi;
+      if (z - d_nearest > far) {
+        if (carve_) {
+          acc.carved[i] = 1;
+          first = std::min(first, i);
+          last = i;
+        }
+        continue;
+      }
+      if (z - d_nearest < -far) continue;
+      const float d00 = px[p00].depth_vox, d10 = px[p00 + 1].depth_vox, d01 = px[p00 + w].depth_vox,
+                  d11 = px[p00 + w + 1].depth_vox;
+      float surface, c;
+      const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
+      const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
+      if (d_lo != kNoSurface && d_hi - d_lo <= kMaxBilinearSpreadVoxels) {
+        const float w00 = (1 - tu) * (1 - tv), w10 = tu * (1 - tv), w01 = (1 - tu) * tv, w11 = tu * tv;
+        surface = w00 * d00 + w10 * d10 + w01 * d01 + w11 * d11;
+        c = w00 * px[p00].confidence + w10 * px[p00 + 1].confidence + w01 * px[p00 + w].confidence +
+            w11 * px[p00 + w + 1].confidence;
+      } else {
+        // The nearest pixel gives everything where bilinear interpolation
+        // does not apply (and the normal always).
+        surface = d_nearest;
+        c = px[nearest].confidence;
+      }
+      const float d = z - surface;
+      if (d > ramp) {
+        if (carve_) {
+          acc.carved[i] = 1;
+          first = std::min(first, i);
+          last = i;
+        }
+        continue;
+      }
+      if (!(d > -ramp)) continue;
+      float weight = c;
+      if (taper_ && d < taper_start) weight *= (d + ramp) * inv_taper_len;
+      if (!(weight > 0)) continue;
+      const auto& n = img.normal_q[nearest];
+      acc.weight[i] += weight;
+      acc.weighted_distance[i] += weight * d;
+      const float wn = weight / volume::kNormalUnits;
+      acc.nx[i] += wn * n[0];
+      acc.ny[i] += wn * n[1];
+      acc.nz[i] += wn * n[2];
+      first = std::min(first, i);
+      last = i;
+    }
+    if (first <= last) acc.touch(first, last);
+  }
+
+  const std::vector<DepthImage>& images_;
+  Dims dims_;
+  float ramp_;
+  bool carve_;
+  bool taper_;
+};
+
+}  // namespace
+
+volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  validate_options(opts);
+  for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
+  const Grid grid = make_grid(scans, opts);
+  if (opts.progress) opts.progress("merge", 0.0);
+
+  tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
+  std::vector<DepthImage> images(scans.size());
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t{0}, scans.size(), [&](std::size_t s) {
+      images[s] = render_depth_image(scans[s], grid, opts.voxel_size_m);
+    });
+  });
+
+  volume::Volume vol(grid.dims, opts.voxel_size_m, grid.origin_m, volume::Element::unseen());
+  const Merger merger(images, grid.dims, opts);
+  const Dims d = grid.dims;
+  // Slabs of z go to the workers one batch at a time, so that progress is
+  // reported from the calling thread between batches.
+  const int batches = std::clamp(d.z / 4, 1, 64);
+  for (int b = 0; b < batches; ++b) {
+    const int z0 = static_cast<int>(std::int64_t{d.z} * b / batches);
+    const int z1 = static_cast<int>(std::int64_t{d.z} * (b + 1) / batches);
+    const std::int64_t first_line = std::int64_t{z0} * d.y, end_line = std::int64_t{z1} * d.y;
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::int64_t>(first_line, end_line, 16),
+                        [&](const tbb::blocked_range<std::int64_t>& lines) {
+                          LineAccumulator acc(d.x);
+                          std::vector<volume::Element> out(d.x);
+                          for (std::int64_t line = lines.begin(); line < lines.end(); ++line) {
+                            const int j = static_cast<int>(line % d.y), k = static_cast<int>(line / d.y);
+                            if (!merger.accumulate(j, k, acc)) continue;
+                            merger.encode(acc, out);
+                            vol.write_line(j, k, out);
+                          }
+                        });
+    });
+    if (opts.progress) opts.progress("merge", double(b + 1) / batches);
+  }
+  return vol;
+}
+
+}  // namespace holefill::merge

@@ -1,0 +1,316 @@
+// merge_scans on hand-made scans with a known answer: a plane and a sphere
+// seen from +z (and from -z through a transform).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "merge/merge.h"
+#include "merge/synthetic_scans.h"
+
+namespace holefill::merge {
+namespace {
+
+using testing::hemisphere_scan;
+using testing::plane_scan;
+using volume::Element;
+using volume::State;
+using volume::Volume;
+
+constexpr float kVoxel = 0.001f;
+constexpr float kPlaneZ = 0.0103f;  // off the voxel centres on purpose
+constexpr float kPlaneHalf = 0.01f;
+constexpr float kSphereR = 0.02f;
+constexpr float kDistanceQuantum = 1.0f / volume::kDistanceUnitsPerVoxel;
+
+std::vector<Element> line(const Volume& vol, int j, int k) {
+  std::vector<Element> out(vol.dims().x);
+  vol.read_line(j, k, out);
+  return out;
+}
+
+Vec3f centre_m(const Volume& vol, int i, int j, int k) {
+  const auto o = vol.origin_m();
+  const double v = vol.voxel_size_m();
+  return {float(o[0] + v * i), float(o[1] + v * j), float(o[2] + v * k)};
+}
+
+// Calls f(i, j, k, element, centre) for every voxel.
+template <class F>
+void for_each_voxel(const Volume& vol, F&& f) {
+  const Dims d = vol.dims();
+  std::vector<Element> buf(d.x);
+  for (int k = 0; k < d.z; ++k)
+    for (int j = 0; j < d.y; ++j) {
+      vol.read_line(j, k, buf);
+      for (int i = 0; i < d.x; ++i) f(i, j, k, buf[i], centre_m(vol, i, j, k));
+    }
+}
+
+Volume merge_plane(const MergeOptions& base = {}) {
+  const std::vector<scan::AlignedScan> scans = {plane_scan(kPlaneZ, kPlaneHalf, 0.0005f)};
+  MergeOptions opts = base;
+  opts.voxel_size_m = kVoxel;
+  opts.bounds_m = std::array<Vec3f, 2>{Vec3f{-0.012f, -0.012f, -0.002f}, Vec3f{0.012f, 0.012f, 0.022f}};
+  return merge_scans(scans, opts);
+}
+
+// The sphere of radius kSphereR about the world origin, its front
+// hemisphere scanned from +z and, if `both`, its back one from -z.
+std::vector<scan::AlignedScan> sphere_scans(bool both) {
+  std::vector<scan::AlignedScan> scans = {hemisphere_scan(kSphereR, 0.0005f)};
+  // Half a turn about x: scan (x, y, z) lands at world (x, -y, -z).
+  if (both) scans.push_back(hemisphere_scan(kSphereR, 0.0005f, {{0, 0, 0}, {1, 0, 0, 0}}));
+  return scans;
+}
+
+Element element_near(const Volume& vol, Vec3f p_m, Vec3f* centre = nullptr) {
+  const auto o = vol.origin_m();
+  const double v = vol.voxel_size_m();
+  const int i = int(std::lround((p_m.x - o[0]) / v)), j = int(std::lround((p_m.y - o[1]) / v)),
+            k = int(std::lround((p_m.z - o[2]) / v));
+  if (centre) *centre = centre_m(vol, i, j, k);
+  return line(vol, j, k)[i];
+}
+
+TEST(MergePlane, SeenBandHoldsSignedDistanceWeightAndNormal) {
+  const MergeOptions opts{.ramp_voxels = 3.0f};
+  const Volume vol = merge_plane(opts);
+  int seen = 0;
+  for_each_voxel(vol, [&](int, int, int, const Element& e, Vec3f p) {
+    if (std::fabs(p.x) > 0.009f || std::fabs(p.y) > 0.009f) return;
+    const float d = (p.z - kPlaneZ) / kVoxel;
+    if (std::fabs(d) >= opts.ramp_voxels - 0.01f) return;
+    ASSERT_EQ(e.state, State::kSeen) << "at z " << p.z;
+    EXPECT_NEAR(e.distance_voxels(), d, 2 * kDistanceQuantum);
+    // Full weight except over the back half of the ramp, where it tapers.
+    const float w = d >= -1.5f ? 1.0f : (d + 3.0f) / 1.5f;
+    EXPECT_NEAR(e.weight(), w, 1.0f / volume::kWeightUnitsPerOne);
+    EXPECT_NEAR(e.normal().z, 1.0f, 0.01f);
+    ++seen;
+  });
+  EXPECT_GT(seen, 17 * 17 * 6);
+}
+
+TEST(MergePlane, CarvesInFrontBeyondRampAndLeavesBehindUnseen) {
+  const Volume vol = merge_plane();
+  int empty = 0, unseen = 0;
+  for_each_voxel(vol, [&](int, int, int, const Element& e, Vec3f p) {
+    if (std::fabs(p.x) > 0.009f || std::fabs(p.y) > 0.009f) return;
+    const float d = (p.z - kPlaneZ) / kVoxel;
+    if (d > 3.01f) {
+      EXPECT_EQ(e.state, State::kEmpty) << "in front at z " << p.z;
+      ++empty;
+    } else if (d < -3.01f) {
+      EXPECT_EQ(e.state, State::kUnseen) << "behind at z " << p.z;
+      ++unseen;
+    }
+  });
+  EXPECT_GT(empty, 0);
+  EXPECT_GT(unseen, 0);
+}
+
+TEST(MergePlane, WithoutCarvingTheFrontStaysUnseen) {
+  const Volume vol = merge_plane({.carve = false});
+  const volume::VolumeStats stats = volume::volume_stats(vol);
+  EXPECT_EQ(stats.empty, 0);
+  EXPECT_EQ(stats.seen, volume::volume_stats(merge_plane()).seen);
+}
+
+TEST(MergePlane, VoxelsOutsideTheScanFootprintAreUntouched) {
+  const Volume vol = merge_plane();
+  for_each_voxel(vol, [&](int, int, int, const Element& e, Vec3f p) {
+    if (std::fabs(p.x) > 0.0106f || std::fabs(p.y) > 0.0106f) {
+      EXPECT_EQ(e.state, State::kUnseen);
+    }
+  });
+}
+
+TEST(MergePlane, TwoScansWeightsAdd) {
+  MergeOptions opts{.voxel_size_m = kVoxel};
+  opts.bounds_m = std::array<Vec3f, 2>{Vec3f{-0.012f, -0.012f, -0.002f}, Vec3f{0.012f, 0.012f, 0.022f}};
+  const std::vector<scan::AlignedScan> one = {plane_scan(kPlaneZ, kPlaneHalf, 0.0005f)};
+  const std::vector<scan::AlignedScan> two = {one[0], one[0]};
+  const Volume v1 = merge_scans(one, opts), v2 = merge_scans(two, opts);
+  int seen = 0;
+  for (int k = 0; k < v1.dims().z; ++k)
+    for (int j = 0; j < v1.dims().y; ++j) {
+      const auto a = line(v1, j, k), b = line(v2, j, k);
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].state, b[i].state);
+        if (a[i].state != State::kSeen) continue;
+        ++seen;
+        EXPECT_EQ(a[i].distance_q, b[i].distance_q);
+        EXPECT_NEAR(b[i].weight_q, 2 * a[i].weight_q, 1);
+      }
+    }
+  EXPECT_GT(seen, 0);
+}
+
+TEST(MergeSphere, FrontScanDistancesMatchLineOfSightAndTrueDistance) {
+  const std::vector<scan::AlignedScan> scans = sphere_scans(false);
+  const Volume vol = merge_scans(scans, {.voxel_size_m = kVoxel, .ramp_voxels = 3.0f});
+  int seen_checked = 0, pole_checked = 0;
+  for_each_voxel(vol, [&](int, int, int, const Element& e, Vec3f p) {
+    const float rho2 = p.x * p.x + p.y * p.y;
+    if (rho2 > 0.64f * kSphereR * kSphereR) return;
+    const float d_los = (p.z - std::sqrt(kSphereR * kSphereR - rho2)) / kVoxel;
+    if (std::fabs(d_los) >= 2.95f) return;
+    ASSERT_EQ(e.state, State::kSeen) << p.x << " " << p.y << " " << p.z;
+    EXPECT_NEAR(e.distance_voxels(), d_los, 0.05f);
+    EXPECT_GT(dot(e.normal(), normalized(p)), 0.98f);
+    ++seen_checked;
+    if (rho2 < 0.04f * kSphereR * kSphereR) {
+      EXPECT_NEAR(e.distance_voxels(), (norm(p) - kSphereR) / kVoxel, 0.1f);
+      ++pole_checked;
+    }
+  });
+  EXPECT_GT(seen_checked, 3000);
+  EXPECT_GT(pole_checked, 50);
+}
+
+TEST(MergeSphere, RigidlyMovedScanKeepsLineOfSightDistancesAndCarving) {
+  const scan::RigidTransform pose{{0.013f, -0.021f, 0.004f}, {0.3f, -0.5f, 0.2f, 0.78f}};
+  const std::vector<scan::AlignedScan> scans = {hemisphere_scan(kSphereR, 0.0005f, pose)};
+  const Volume vol = merge_scans(scans, {.voxel_size_m = kVoxel, .margin_voxels = 6.0f});
+  int seen_checked = 0, empty_checked = 0;
+  for_each_voxel(vol, [&](int, int, int, const Element& e, Vec3f p_world) {
+    const Vec3f p = pose.to_scan(p_world);
+    const float rho2 = p.x * p.x + p.y * p.y;
+    if (rho2 > 0.64f * kSphereR * kSphereR) return;
+    const float d_los = (p.z - std::sqrt(kSphereR * kSphereR - rho2)) / kVoxel;
+    if (std::fabs(d_los) < 2.95f) {
+      ASSERT_EQ(e.state, State::kSeen) << p.x << " " << p.y << " " << p.z;
+      EXPECT_NEAR(e.distance_voxels(), d_los, 0.05f);
+      EXPECT_GT(dot(e.normal(), pose.direction_to_world(normalized(p))), 0.98f);
+      ++seen_checked;
+    } else if (d_los > 3.05f) {
+      ASSERT_EQ(e.state, State::kEmpty) << p.x << " " << p.y << " " << p.z;
+      ++empty_checked;
+    } else if (d_los < -3.05f) {
+      ASSERT_EQ(e.state, State::kUnseen) << p.x << " " << p.y << " " << p.z;
+    }
+  });
+  EXPECT_GT(seen_checked, 3000);
+  EXPECT_GT(empty_checked, 1000);
+}
+
+TEST(MergeSphere, BothSidesCarveOutsideAndLeaveInsideUnseen) {
+  const std::vector<scan::AlignedScan> scans = sphere_scans(true);
+  const Volume vol = merge_scans(scans, {.voxel_size_m = kVoxel, .margin_voxels = 8.0f});
+  const float outside = kSphereR + 6 * kVoxel;
+  EXPECT_EQ(element_near(vol, {0, 0, 0}).state, State::kUnseen);
+  EXPECT_EQ(element_near(vol, {0.005f, -0.004f, 0.003f}).state, State::kUnseen);
+  EXPECT_EQ(element_near(vol, {0, 0, outside}).state, State::kEmpty);
+  EXPECT_EQ(element_near(vol, {0, 0, -outside}).state, State::kEmpty);
+  EXPECT_EQ(element_near(vol, {0.004f, 0.002f, -outside}).state, State::kEmpty);
+  // Beside the sphere: off both images, or on pixels without surface.
+  EXPECT_EQ(element_near(vol, {outside, 0, 0}).state, State::kUnseen);
+  EXPECT_EQ(element_near(vol, {0.9f * kSphereR, 0.9f * kSphereR, 0}).state, State::kUnseen);
+  // Just outside each pole: SEEN, positive (in front of its scanner).
+  for (float side : {1.0f, -1.0f}) {
+    Vec3f c;
+    const Element e = element_near(vol, {0, 0, side * (kSphereR + kVoxel)}, &c);
+    ASSERT_EQ(e.state, State::kSeen);
+    EXPECT_NEAR(e.distance_voxels(), (std::fabs(c.z) - kSphereR) / kVoxel, 0.05f);
+    EXPECT_GT(e.distance_voxels(), 0.5f);
+    EXPECT_NEAR(e.normal().z, side, 0.02f);
+  }
+}
+
+TEST(MergeSphere, SameResultForOneAndTwoThreads) {
+  const std::vector<scan::AlignedScan> scans = sphere_scans(true);
+  const Volume a = merge_scans(scans, {.voxel_size_m = 0.0007, .threads = 1});
+  const Volume b = merge_scans(scans, {.voxel_size_m = 0.0007, .threads = 2});
+  ASSERT_EQ(a.dims(), b.dims());
+  for (int k = 0; k < a.dims().z; ++k)
+    for (int j = 0; j < a.dims().y; ++j) ASSERT_EQ(line(a, j, k), line(b, j, k)) << "line " << j << ", " << k;
+  EXPECT_GT(volume::volume_stats(a).seen, 0);
+}
+
+TEST(MergeGrid, DefaultGridIsTheScanBoxGrownByTheMargin) {
+  const std::vector<scan::AlignedScan> scans = {plane_scan(0.005f, 0.01f, 0.0005f)};
+  const Volume vol = merge_scans(scans, {.voxel_size_m = 0.001, .margin_voxels = 4.0f});
+  EXPECT_EQ(vol.dims(), (Dims{29, 29, 9}));
+  EXPECT_NEAR(vol.origin_m()[0], -0.014, 1e-7);
+  EXPECT_NEAR(vol.origin_m()[2], 0.001, 1e-7);
+  EXPECT_DOUBLE_EQ(vol.voxel_size_m(), 0.001);
+}
+
+TEST(MergeProgress, ReportsMergeFromZeroToOne) {
+  std::vector<double> fractions;
+  const std::vector<scan::AlignedScan> scans = {plane_scan(0.005f, 0.01f, 0.0005f)};
+  merge_scans(scans, {.voxel_size_m = 0.001, .progress = [&](std::string_view stage, double f) {
+                        EXPECT_EQ(stage, "merge");
+                        fractions.push_back(f);
+                      }});
+  ASSERT_GE(fractions.size(), 2u);
+  EXPECT_EQ(fractions.front(), 0.0);
+  EXPECT_EQ(fractions.back(), 1.0);
+  for (std::size_t i = 1; i < fractions.size(); ++i) EXPECT_GE(fractions[i], fractions[i - 1]);
+}
+
+void expect_input_error(const MergeOptions& opts, const std::string& field) {
+  const std::vector<scan::AlignedScan> scans = {plane_scan(0.005f, 0.01f, 0.0005f)};
+  try {
+    merge_scans(scans, opts);
+    ADD_FAILURE() << "no InputError for " << field;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
+TEST(MergeOptionsCheck, VoxelSizeNotPositiveThrowsNamingField) {
+  expect_input_error({.voxel_size_m = 0}, "voxel_size_m");
+  expect_input_error({.voxel_size_m = -0.001}, "voxel_size_m");
+  expect_input_error({.voxel_size_m = std::nan("")}, "voxel_size_m");
+}
+
+TEST(MergeOptionsCheck, RampOutsideOneToSixteenThrowsNamingField) {
+  expect_input_error({.ramp_voxels = 0.5f}, "ramp_voxels");
+  expect_input_error({.ramp_voxels = 17.0f}, "ramp_voxels");
+}
+
+TEST(MergeOptionsCheck, NegativeMarginOrThreadsThrowNamingField) {
+  expect_input_error({.margin_voxels = -1.0f}, "margin_voxels");
+  expect_input_error({.threads = -2}, "threads");
+}
+
+TEST(MergeOptionsCheck, InvertedBoundsThrowNamingField) {
+  MergeOptions opts;
+  opts.bounds_m = std::array<Vec3f, 2>{Vec3f{0, 0, 0}, Vec3f{1, -1, 1}};
+  expect_input_error(opts, "bounds_m");
+}
+
+TEST(MergeOptionsCheck, GridTooLargeThrows) { expect_input_error({.voxel_size_m = 1e-9}, "voxel_size_m"); }
+
+TEST(MergeScanCheck, MismatchedNormalsThrowNamingScan) {
+  std::vector<scan::AlignedScan> scans = {plane_scan(0.005f, 0.01f, 0.0005f)};
+  scans[0].mesh.normals.pop_back();
+  try {
+    merge_scans(scans, {.voxel_size_m = 0.001});
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("synthetic.ply"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("normals"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MergeScanCheck, TriangleIndexPastVerticesThrowsNamingTriangle) {
+  std::vector<scan::AlignedScan> scans = {plane_scan(0.005f, 0.01f, 0.0005f)};
+  scans[0].mesh.mesh.triangles[7][1] = 1u << 30;
+  try {
+    merge_scans(scans, {.voxel_size_m = 0.001});
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("triangle 7"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MergeScanCheck, NoScansAndNoBoundsThrows) {
+  EXPECT_THROW(merge_scans({}, {.voxel_size_m = 0.001}), InputError);
+}
+
+}  // namespace
+}  // namespace holefill::merge
