@@ -72,20 +72,48 @@ struct PlyData {
 // tolerates lines it can safely ignore between header keywords (e.g. the
 // stray "bye" lines of some Stanford scans), but rejects anything that
 // would change the meaning of the data.
+//
+// The rules, precisely:
+// - Header: the first line is "ply"; one "format" line (version 1.0)
+//   before the first element; blank lines are ignored anywhere. An unknown
+//   line is ignored only if it lies before the first "element" line and is
+//   a single word (like "bye"): it cannot be a misspelt element or property
+//   declaration. Any other unknown line is an error. Element names are
+//   unique, and property names unique within their element. An element with
+//   items needs at least one property. List count types must be integers.
+// - Sizes: before anything is allocated, every element count is checked
+//   against the bytes after the header (binary: scalars plus list counts per
+//   item; ascii: at least two characters per value); a list count is checked
+//   against the bytes left before its values are read.
+// - Ascii bodies hold one item per line (blank lines allowed): a line with
+//   too few or too many values is an error at that line. Integer properties
+//   need integer tokens within the type's range; float properties are parsed
+//   as float (correctly rounded), double as double; "nan" and "inf" are
+//   accepted here (mesh_from_ply rejects them in coordinates).
+// - Trailing data: bytes after the last element are an error (binary), as is
+//   anything but whitespace (ascii): the header's counts were too small.
 PlyData parse_ply(std::span<const char> bytes, std::string_view name);
 
 // Reads a PLY file; IoError if it cannot be read, InputError if malformed.
 PlyData read_ply(const std::filesystem::path& path);
 
 // Writes a PLY file with every element and property of `data`, in `format`
-// (data.format is ignored). Values are converted to each property's type.
+// (data.format is ignored). Values are converted to each property's type;
+// ascii output uses the shortest text that reads back exactly, so every
+// format round-trips exactly. InputError naming the path, element, item and
+// property when a value does not fit its type (integer types: an integer in
+// range; float: within float range), when the arrays do not match the counts,
+// or when a name has blanks or a comment a line break; `path` is then
+// left as it was.
 void write_ply(const PlyData& data, const std::filesystem::path& path, PlyFormat format);
 
 // Reads a triangle mesh from a PLY file: element "vertex" with float/double
 // x, y, z (other properties skipped), element "face" with a list property
 // "vertex_indices" or "vertex_index" (polygons are triangulated as fans;
 // faces with fewer than 3 vertices are an error). Non-finite coordinates and
-// out-of-range indices are errors. Other elements are skipped.
+// out-of-range indices are errors. Other elements are skipped; a file with no
+// "face" element gives a mesh without triangles (a range scan's points).
+// Messages of read_mesh name the path as given.
 Mesh read_mesh(const std::filesystem::path& path);
 Mesh mesh_from_ply(const PlyData& data, std::string_view name);
 
@@ -94,7 +122,8 @@ struct MeshWriteOptions {
 };
 
 // Writes a mesh as PLY (vertex x y z float32, face vertex_indices
-// uchar/int32 list).
+// uchar/int32 list). Mesh writers throw InputError naming the path for an
+// index >= vertex count or a non-finite position (nothing is written).
 void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path,
                     const MeshWriteOptions& options = {});
 
