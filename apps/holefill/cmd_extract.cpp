@@ -1,0 +1,56 @@
+// holefill extract: the mesh of a volume by marching cubes, with VRIP's hole
+// filler (closed) or without it (boundaries where the scans had holes).
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "cli.h"
+#include "extract/extract.h"
+#include "io/io.h"
+#include "mesh/mesh.h"
+#include "report.h"
+#include "volume/volume.h"
+
+namespace holefill {
+namespace {
+
+struct ExtractArgs {
+  std::string volume;
+  std::string output;
+  std::string fill = "vrip";
+  int threads = 0;
+  bool json = false;
+};
+
+const bool kRegistered = cli::register_command(
+    {"extract", "Mesh of a volume by marching cubes, hole-filled (vrip) or not (none)",
+     [](CLI::App& app) -> cli::RunFn {
+       auto args = std::make_shared<ExtractArgs>();
+       app.add_option("VOL", args->volume, "input volume (.hfv)")->required();
+       app.add_option("-o,--output", args->output, "output mesh (.ply or .obj)")->required();
+       app.add_option("--fill", args->fill,
+                      "vrip: UNSEEN inside and EMPTY outside, always closed (default); "
+                      "none: SEEN distances only");
+       app.add_option("--threads", args->threads, "worker threads, 0 = all cores (default)");
+       app.add_flag("--json", args->json, "print the topology report as one JSON object");
+       return [args] {
+         extract::ExtractOptions opts;
+         opts.fill = extract::parse_fill(args->fill, "--fill");
+         if (args->threads < 0)
+           throw InputError("--threads: " + std::to_string(args->threads) + " is negative");
+         opts.threads = args->threads;
+         opts.progress = cli::terminal_progress();
+         const volume::Volume vol = volume::read_volume(args->volume);
+         const Mesh mesh = extract::extract_mesh(vol, opts);
+         io::write_mesh(mesh, args->output);
+         const mesh::TopologyReport report = mesh::topology_report(mesh);
+         if (args->json)
+           std::cout << cli::report_json(report).dump(2) << "\n";
+         else
+           std::cout << cli::report_table(report);
+         return 0;
+       };
+     }});
+
+}  // namespace
+}  // namespace holefill

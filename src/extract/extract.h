@@ -1,0 +1,60 @@
+#pragma once
+// holefill::extract: the mesh of a volume, by marching cubes, with or without
+// VRIP's hole filler (Curless & Levoy 1996; Firestone's thesis, 2.2.2).
+//
+// The volume is streamed scanline by scanline through a mesh::ScalarSampler
+// that decodes each line with Volume::read_line (never a dense copy), so the
+// extra memory is a few decoded lines per thread plus the output mesh.
+//
+// The field contoured, per voxel state (distances in voxel units, positive
+// outside, iso level 0):
+//   SEEN    its stored signed distance.
+//   EMPTY   Fill::kNone: NaN (no data).  Fill::kVrip: +kHoleFillDistanceVoxels.
+//   UNSEEN  Fill::kNone: NaN (no data).  Fill::kVrip: -kHoleFillDistanceVoxels.
+// Why +-1 voxel: EMPTY and UNSEEN carry no distance, only a side of the
+// surface (carved = in front, never seen = behind), so only the sign
+// matters. One voxel puts a filled surface on an UNSEEN-EMPTY boundary
+// half-way between the two voxel centres, as a seen surface between
+// distances +0.5 and -0.5 would be; where a SEEN voxel of distance d meets
+// a neighbour of the other sign the crossing is at |d| / (|d| + 1) of the
+// edge, as if that neighbour were one voxel beyond the surface. A large
+// value (VRIP's ramp end) would instead snap such crossings onto the SEEN
+// voxel centre.
+// With Fill::kVrip no sample is NaN and samples outside the grid count as
+// outside, so the mesh is always a closed 2-manifold (see marching_cubes).
+#include <string_view>
+
+#include "core/core.h"
+#include "volume/volume.h"
+
+namespace holefill::extract {
+
+enum class Fill {
+  kNone,  // contour the SEEN distances only: boundaries where the scans had holes
+  kVrip,  // also UNSEEN = inside, EMPTY = outside: always closed
+};
+
+// The sample magnitude given to EMPTY (+) and UNSEEN (-) voxels by kVrip,
+// in voxel units.
+inline constexpr float kHoleFillDistanceVoxels = 1.0f;
+
+// Parses "none" or "vrip"; InputError naming `option` otherwise.
+Fill parse_fill(std::string_view text, std::string_view option = "--fill");
+
+struct ExtractOptions {
+  Fill fill = Fill::kVrip;  // hole filling, see above
+  int threads = 0;          // worker threads, >= 0; 0 = all cores; the mesh does not depend on it
+  ProgressFn progress{};    // optional, stage "extract", from the calling thread
+};
+
+// The mesh of `volume` at distance 0, positions in world metres
+// (origin_m + voxel_size_m * voxel index), triangles facing outward (toward
+// positive distances). Every grid edge crossed gives one shared vertex.
+// Throws InputError if opts.threads < 0.
+Mesh extract_mesh(const volume::Volume& volume, const ExtractOptions& opts = {});
+
+// The sample extract_mesh contours for one element (see the table above);
+// NaN means no data.
+float sample_value(const volume::Element& element, Fill fill);
+
+}  // namespace holefill::extract

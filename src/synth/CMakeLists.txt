@@ -1,0 +1,2 @@
+holefill_module(synth SOURCES synth.cpp
+  DEPS holefill::core holefill::volume holefill::shapes TBB::tbb)

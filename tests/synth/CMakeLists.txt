@@ -1,0 +1,1 @@
+holefill_test(synth_test SOURCES synth_test.cpp DEPS holefill::synth holefill::shapes holefill::volume)
