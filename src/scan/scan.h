@@ -16,7 +16,9 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/core.h"
@@ -34,6 +36,14 @@ struct RigidTransform {
   Vec3f direction_to_scan(Vec3f d_world) const;
 };
 
+// The transform whose scan frame has the given orthonormal, right-handed
+// axes and origin, all in world coordinates:
+// to_world(p) = origin + p.x * x_axis + p.y * y_axis + p.z * z_axis.
+RigidTransform transform_from_axes(Vec3f x_axis, Vec3f y_axis, Vec3f z_axis, Vec3f origin);
+
+// a.then(b): first a, then b, as one transform (b.to_world(a.to_world(p))).
+RigidTransform compose(const RigidTransform& a, const RigidTransform& b);
+
 struct RangeScan {
   std::string name;                 // file name, for messages
   int cols = 0, rows = 0;
@@ -45,7 +55,9 @@ struct RangeScan {
 // Reads a range scan PLY (ascii or binary, LF or CRLF). InputError naming
 // the file and element/cell for: missing range_grid or obj_info sizes, grid
 // size != rows*cols, a cell with more than one index or an index >= vertex
-// count, non-finite coordinates.
+// count, a vertex listed by two cells, non-finite coordinates. A float
+// `confidence` vertex property, if present, is read (clamped to [0, 1]).
+// IoError if the file cannot be read.
 RangeScan read_range_scan(const std::filesystem::path& path);
 
 struct ConfEntry {
@@ -56,8 +68,17 @@ struct ConfEntry {
 
 // Reads a .conf; InputError "bun.conf:3: bmesh needs a file and 7 numbers,
 // found 5" for malformed lines; unknown keywords are errors too, `camera`
-// and `mesh` lines are skipped.
+// and `mesh` lines are skipped. IoError if the file cannot be read.
 std::vector<ConfEntry> read_conf(const std::filesystem::path& path);
+
+// The parser behind read_conf: `text` is the file's contents (LF or CRLF),
+// `name` names it in messages, `folder` resolves the scan files. Blank lines
+// and lines starting with '#' are skipped. Besides malformed lines it
+// rejects non-numeric or non-finite numbers ("bun.conf:4: bmesh field qx:
+// 'abc' is not a number") and a zero quaternion. Never touches the file
+// system.
+std::vector<ConfEntry> parse_conf(std::string_view text, std::string_view name,
+                                  const std::filesystem::path& folder);
 
 struct TriangulateOptions {
   // Triangles with an edge longer than this many times the median grid
@@ -92,5 +113,74 @@ struct AlignedScan {
 std::vector<AlignedScan> load_scans(const std::filesystem::path& conf,
                                     const TriangulateOptions& opts = {},
                                     const ProgressFn& progress = {});
+
+// ---------------------------------------------------------------------------
+// Writing scans in the Stanford format.
+
+enum class ScanFormat { kAscii, kBinary };
+
+// Writes a range scan PLY: obj_info num_cols / num_rows, element vertex
+// (float x y z, plus float confidence when scan.confidence is not empty)
+// and element range_grid (list uchar int vertex_indices), through
+// write_file_atomically. InputError if the scan is inconsistent (grid size,
+// indices).
+void write_range_scan(const RangeScan& scan, const std::filesystem::path& path,
+                      ScanFormat format = ScanFormat::kBinary);
+
+// Writes a .conf of `bmesh FILE tx ty tz qx qy qz qw` lines (FILE as given,
+// normally relative to the .conf's folder), atomically.
+void write_conf(std::span<const ConfEntry> entries, const std::filesystem::path& path);
+
+// ---------------------------------------------------------------------------
+// The virtual scanner: orthographic range grids of a triangle mesh.
+
+enum class ViewLayout {
+  kFibonacci,  // view directions evenly spread on the sphere (Fibonacci spiral)
+  kTurntable,  // a ring around world +y (the turntable axis), plus top and bottom
+               // views when there are at least 4 views
+};
+
+struct SimOptions {
+  int views = 8;                              // number of scans, [1, 1000]
+  ViewLayout layout = ViewLayout::kFibonacci;  // where the scanners sit
+  // Distance between grid samples in metres (> 0); 0 = the bounding box
+  // diagonal / 200.
+  float spacing_m = 0;
+  // Standard deviation of Gaussian noise added to each range (along the
+  // line of sight), metres, >= 0.
+  float noise_sigma_m = 0;
+  // Standard deviation of the random translation (per axis, metres) and of
+  // the random rotation angle (radians) applied to each written transform
+  // (misalignment), >= 0. The points stay exact in their scan frames.
+  float misalign_translation_m = 0;
+  float misalign_rotation_rad = 0;
+  // Hits on surfaces seen at more than this angle from the line of sight
+  // are dropped, as a real triangulation scanner loses them. (0, 90].
+  float max_incidence_deg = 85;
+  int margin_cells = 2;   // empty cells around the object's silhouette, [0, 1000]
+  std::uint64_t seed = 1;  // random seed for noise and misalignment
+};
+
+struct SimulatedScan {
+  RangeScan scan;                // scan frame: scanner on +z looking along -z
+  RigidTransform to_world;       // as written: includes the misalignment
+  RigidTransform true_to_world;  // exact pose of the virtual scanner
+};
+
+// Scans `mesh` (world frame, metres) from opts.views orthographic views
+// around the centre of its bounding box. Each grid sample is a line of sight
+// parallel to the view direction; the first surface hit along it (the
+// nearest to the scanner, whatever its orientation) gives the point.
+// Cost: O(triangles + covered samples) per view (a depth buffer, exact for
+// parallel lines of sight). InputError for an empty mesh, an index out of
+// range, non-finite positions, an option out of range, or a grid that would
+// exceed 64M cells.
+std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts = {});
+
+// Writes DIR/scan_<i>.ply for every scan and DIR/scans.conf (bmesh lines
+// with the written transforms) so that load_scans(DIR/"scans.conf") reads
+// them back. Creates DIR if needed (IoError if it cannot).
+void write_scans(const std::filesystem::path& dir, std::span<const SimulatedScan> scans,
+                 ScanFormat format = ScanFormat::kBinary);
 
 }  // namespace holefill::scan

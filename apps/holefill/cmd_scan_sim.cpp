@@ -1,0 +1,100 @@
+// holefill scan-sim: the virtual scanner. Scans a mesh from N orthographic
+// views and writes Stanford-format range scans plus a .conf.
+#include <algorithm>
+#include <charconv>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "cli.h"
+#include "io/io.h"
+#include "scan/scan.h"
+
+namespace holefill {
+namespace {
+
+struct ScanSimArgs {
+  std::string mesh;
+  std::string output;
+  int views = 8;
+  std::string layout = "fibonacci";
+  std::string spacing;
+  std::string noise;
+  std::string misalign;
+  std::uint64_t seed = 1;
+  bool ascii = false;
+};
+
+// A length that may also be zero ("0" turns noise or misalignment off).
+double parse_length_or_zero(const std::string& text, const std::string& option) {
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec == std::errc{} && ptr == text.data() + text.size() && value == 0) return 0;
+  return cli::parse_length_m(text, option);
+}
+
+const bool kRegistered = cli::register_command(
+    {"scan-sim", "Virtual range scanner: Stanford-format scans + .conf of a mesh",
+     [](CLI::App& app) -> cli::RunFn {
+       auto args = std::make_shared<ScanSimArgs>();
+       app.add_option("MESH", args->mesh, "input mesh (PLY)")->required();
+       app.add_option("-o,--output", args->output, "output folder (scans.conf, scan_<i>.ply)")
+           ->required();
+       app.add_option("--views", args->views, "number of scans, [1, 1000] (default 8)");
+       app.add_option("--layout", args->layout,
+                      "fibonacci (even on the sphere, default) or turntable (ring about +y, "
+                      "plus top and bottom)");
+       app.add_option("--spacing", args->spacing,
+                      "grid spacing, e.g. 0.0005 or 0.5mm (default: bounding box diagonal / 200)");
+       app.add_option("--noise", args->noise, "Gaussian range noise sigma, e.g. 0.1mm (default 0)");
+       app.add_option("--misalign", args->misalign,
+                      "misalignment of the written poses: translation sigma per axis, and a "
+                      "rotation sigma that moves the object's extent by as much (default 0)");
+       app.add_option("--seed", args->seed, "random seed for noise and misalignment (default 1)");
+       app.add_flag("--ascii", args->ascii, "write ascii PLY (default binary little endian)");
+       return [args] {
+         scan::SimOptions opts;
+         if (args->views < 1 || args->views > 1000)
+           throw InputError(fmt::format("--views: {} not in [1, 1000]", args->views));
+         opts.views = args->views;
+         if (args->layout == "fibonacci") {
+           opts.layout = scan::ViewLayout::kFibonacci;
+         } else if (args->layout == "turntable") {
+           opts.layout = scan::ViewLayout::kTurntable;
+         } else {
+           throw InputError("--layout: '" + args->layout + "' is not fibonacci or turntable");
+         }
+         if (!args->spacing.empty())
+           opts.spacing_m = static_cast<float>(cli::parse_length_m(args->spacing, "--spacing"));
+         if (!args->noise.empty())
+           opts.noise_sigma_m = static_cast<float>(parse_length_or_zero(args->noise, "--noise"));
+         opts.seed = args->seed;
+         const Mesh mesh = io::read_mesh(args->mesh);
+         if (!args->misalign.empty()) {
+           const double m = parse_length_or_zero(args->misalign, "--misalign");
+           opts.misalign_translation_m = static_cast<float>(m);
+           // A rotation that moves points at the object's half-diagonal by m.
+           Vec3f lo = mesh.positions.empty() ? Vec3f{} : mesh.positions[0], hi = lo;
+           for (const Vec3f& p : mesh.positions)
+             for (int a = 0; a < 3; ++a) {
+               lo[a] = std::min(lo[a], p[a]);
+               hi[a] = std::max(hi[a], p[a]);
+             }
+           const double radius = norm(hi - lo) / 2;
+           opts.misalign_rotation_rad = radius > 0 ? static_cast<float>(m / radius) : 0.0f;
+         }
+         const auto scans = scan::simulate(mesh, opts);
+         scan::write_scans(args->output, scans,
+                           args->ascii ? scan::ScanFormat::kAscii : scan::ScanFormat::kBinary);
+         std::size_t points = 0;
+         for (const auto& s : scans) points += s.scan.points.size();
+         fmt::print("{} scans, {} points -> {}\n", scans.size(), points,
+                    (std::filesystem::path(args->output) / "scans.conf").string());
+         return 0;
+       };
+     }});
+
+}  // namespace
+}  // namespace holefill

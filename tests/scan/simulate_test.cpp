@@ -1,0 +1,201 @@
+// The virtual scanner on known shapes: a sphere and two parallel squares.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "scan/scan.h"
+#include "scan_test_util.h"
+
+namespace holefill::scan {
+namespace {
+
+constexpr float kRadius = 0.05f;
+const Vec3f kCenter{0.01f, 0.02f, -0.03f};
+constexpr float kSpacing = 0.001f;
+// An icosphere of 5120 faces lies within about 6e-5 m of the true sphere at
+// this radius (its largest faces); allow a little more for round-off.
+constexpr float kTessellation = 1e-4f;
+
+const Mesh& sphere() {
+  static const Mesh mesh = testing::icosphere(kRadius, kCenter, 4);
+  return mesh;
+}
+
+float radial_error(const SimulatedScan& s, Vec3f p_scan) {
+  return norm(s.to_world.to_world(p_scan) - kCenter) - kRadius;
+}
+
+TEST(ScanSimulate, SpherePointsLieOnTheSphere) {
+  const auto scans = simulate(sphere(), {.views = 8, .spacing_m = kSpacing});
+  ASSERT_EQ(scans.size(), 8u);
+  for (const SimulatedScan& s : scans) {
+    // A hemisphere of radius 50 samples minus grazing angles: most of pi 50^2.
+    EXPECT_GT(s.scan.points.size(), 6000u);
+    for (const Vec3f& p : s.scan.points) ASSERT_LT(std::abs(radial_error(s, p)), kTessellation);
+  }
+}
+
+TEST(ScanSimulate, ScannerSeesTheSideFacingIt) {
+  const auto scans = simulate(sphere(), {.views = 5, .spacing_m = kSpacing});
+  for (const SimulatedScan& s : scans) {
+    const Vec3f towards_scanner = s.true_to_world.direction_to_world({0, 0, 1});
+    for (const Vec3f& p : s.scan.points)
+      ASSERT_GT(dot(s.to_world.to_world(p) - kCenter, towards_scanner), 0);
+  }
+}
+
+TEST(ScanSimulate, NoisyPointsLieOnTheSphereWithinTheNoise) {
+  const float sigma = 2e-4f;
+  const auto scans = simulate(sphere(), {.views = 4, .spacing_m = kSpacing, .noise_sigma_m = sigma});
+  double sum2 = 0;
+  std::size_t n = 0;
+  for (const SimulatedScan& s : scans)
+    for (const Vec3f& p : s.scan.points) {
+      const float e = radial_error(s, p);
+      ASSERT_LT(std::abs(e), 6 * sigma + kTessellation);
+      sum2 += double{e} * e;
+      ++n;
+    }
+  const double rms = std::sqrt(sum2 / n);
+  EXPECT_GT(rms, 0.5 * sigma);
+  EXPECT_LT(rms, 1.2 * sigma);
+}
+
+TEST(ScanSimulate, ViewsAgreeInTheWorldFrame) {
+  const auto scans = simulate(sphere(), {.views = 8, .spacing_m = kSpacing});
+  testing::PointHash others(2 * kSpacing);
+  for (std::size_t v = 1; v < scans.size(); ++v)
+    for (const Vec3f& p : scans[v].scan.points) others.insert(scans[v].to_world.to_world(p));
+  std::size_t near = 0;
+  for (const Vec3f& p : scans[0].scan.points) near += others.has_point_within(scans[0].to_world.to_world(p));
+  EXPECT_GT(static_cast<double>(near) / scans[0].scan.points.size(), 0.95);
+}
+
+TEST(ScanSimulate, SameSeedGivesTheSameScans) {
+  const SimOptions opts{.views = 3, .spacing_m = 0.002f, .noise_sigma_m = 1e-4f, .seed = 7};
+  const auto a = simulate(sphere(), opts);
+  const auto b = simulate(sphere(), opts);
+  SimOptions other = opts;
+  other.seed = 8;
+  const auto c = simulate(sphere(), other);
+  for (std::size_t v = 0; v < a.size(); ++v) {
+    EXPECT_EQ(a[v].scan.points, b[v].scan.points);
+    EXPECT_EQ(a[v].scan.grid, c[v].scan.grid);
+    EXPECT_NE(a[v].scan.points, c[v].scan.points);
+  }
+}
+
+TEST(ScanSimulate, MisalignmentMovesOnlyTheWrittenTransform) {
+  const SimOptions exact{.views = 4, .spacing_m = 0.002f};
+  SimOptions off = exact;
+  off.misalign_translation_m = 0.001f;
+  off.misalign_rotation_rad = 0.01f;
+  const auto a = simulate(sphere(), exact);
+  const auto b = simulate(sphere(), off);
+  for (std::size_t v = 0; v < a.size(); ++v) {
+    EXPECT_EQ(a[v].scan.points, b[v].scan.points);
+    EXPECT_EQ(a[v].true_to_world.q, b[v].true_to_world.q);
+    // The written pose moves the scan by about the misalignment.
+    float moved = 0;
+    for (const Vec3f& p : b[v].scan.points)
+      moved = std::max(moved, norm(b[v].to_world.to_world(p) - b[v].true_to_world.to_world(p)));
+    EXPECT_GT(moved, 1e-5f);
+    EXPECT_LT(moved, 0.01f);
+  }
+}
+
+TEST(ScanSimulate, TurntableLayoutIsARingPlusTopAndBottom) {
+  const auto scans = simulate(sphere(), {.views = 6, .layout = ViewLayout::kTurntable, .spacing_m = 0.004f});
+  ASSERT_EQ(scans.size(), 6u);
+  for (std::size_t v = 0; v < 4; ++v)
+    EXPECT_NEAR(scans[v].true_to_world.direction_to_world({0, 0, 1}).y, 0, 1e-6f);
+  EXPECT_NEAR(scans[4].true_to_world.direction_to_world({0, 0, 1}).y, 1, 1e-6f);
+  EXPECT_NEAR(scans[5].true_to_world.direction_to_world({0, 0, 1}).y, -1, 1e-6f);
+}
+
+// Two parallel squares facing +z: the near one (z = 0.1, half size 0.5)
+// hides the centre of the far one (z = 0, half size 1) from a scanner on +z.
+Mesh two_squares() {
+  Mesh m;
+  for (auto [h, z] : {std::pair{1.0f, 0.0f}, std::pair{0.5f, 0.1f}}) {
+    const auto base = static_cast<uint32_t>(m.positions.size());
+    m.positions.insert(m.positions.end(), {{-h, -h, z}, {h, -h, z}, {h, h, z}, {-h, h, z}});
+    m.triangles.push_back({base, base + 1, base + 2});
+    m.triangles.push_back({base, base + 2, base + 3});
+  }
+  return m;
+}
+
+TEST(ScanSimulate, OcclusionHidesTheFarSurfaceBehindTheNearOne) {
+  // One turntable view looks along world -z; a spacing of 1/32 m puts
+  // samples exactly on the squares' edges.
+  const auto scans = simulate(two_squares(), {.views = 1, .layout = ViewLayout::kTurntable,
+                                              .spacing_m = 0.03125f, .margin_cells = 0});
+  ASSERT_EQ(scans.size(), 1u);
+  const SimulatedScan& s = scans[0];
+  EXPECT_EQ(s.scan.cols, 65);
+  EXPECT_EQ(s.scan.rows, 65);
+  std::size_t near = 0, far = 0;
+  for (const Vec3f& p_scan : s.scan.points) {
+    const Vec3f p = s.to_world.to_world(p_scan);
+    const bool covered = std::abs(p.x) <= 0.5f + 1e-4f && std::abs(p.y) <= 0.5f + 1e-4f;
+    if (covered) {
+      ASSERT_NEAR(p.z, 0.1f, 1e-5f) << p.x << " " << p.y;
+      ++near;
+    } else {
+      ASSERT_NEAR(p.z, 0.0f, 1e-5f) << p.x << " " << p.y;
+      ++far;
+    }
+  }
+  EXPECT_EQ(near, 33u * 33u);
+  EXPECT_EQ(far, 65u * 65u - 33u * 33u);
+}
+
+void expect_round_trip(ScanFormat format) {
+  testing::TempDir dir("sim");
+  const auto scans = simulate(sphere(), {.views = 3, .spacing_m = 0.002f, .noise_sigma_m = 1e-4f,
+                                         .misalign_translation_m = 1e-3f, .misalign_rotation_rad = 0.01f});
+  write_scans(dir.path() / "out", scans, format);
+  const auto loaded = load_scans(dir.path() / "out" / "scans.conf");
+  ASSERT_EQ(loaded.size(), scans.size());
+  for (std::size_t v = 0; v < scans.size(); ++v) {
+    EXPECT_EQ(loaded[v].scan.name, "scan_" + std::to_string(v) + ".ply");
+    EXPECT_EQ(loaded[v].scan.cols, scans[v].scan.cols);
+    EXPECT_EQ(loaded[v].scan.rows, scans[v].scan.rows);
+    EXPECT_EQ(loaded[v].scan.grid, scans[v].scan.grid);
+    EXPECT_EQ(loaded[v].scan.points, scans[v].scan.points);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(loaded[v].to_world.t[k], scans[v].to_world.t[k], 1e-7f);
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(loaded[v].to_world.q[k], scans[v].to_world.q[k], 1e-6f);
+    EXPECT_GT(loaded[v].mesh.mesh.face_count(), loaded[v].scan.points.size());
+  }
+}
+
+TEST(ScanWriteScans, BinaryScansLoadBackUnchanged) { expect_round_trip(ScanFormat::kBinary); }
+
+TEST(ScanWriteScans, AsciiScansLoadBackUnchanged) { expect_round_trip(ScanFormat::kAscii); }
+
+TEST(ScanSimulate, TriangulatedSimulatedScanFacesTheScanner) {
+  const auto scans = simulate(sphere(), {.views = 2, .spacing_m = kSpacing});
+  const ScanMesh m = triangulate(scans[0].scan);
+  EXPECT_GT(m.mesh.face_count(), 10000u);
+  for (std::size_t i = 0; i < m.normals.size(); ++i) {
+    // Vertex normals agree with the sphere's outward normal (isolated
+    // grazing points, in no triangle, have confidence 0 and no normal).
+    if (m.confidence[i] == 0) continue;
+    const Vec3f truth = normalized(scans[0].to_world.to_world(m.mesh.positions[i]) - kCenter);
+    ASSERT_GT(dot(scans[0].to_world.direction_to_world(m.normals[i]), truth), 0.9f);
+  }
+}
+
+TEST(ScanSimulate, BadInputIsAnInputError) {
+  EXPECT_THROW(simulate(Mesh{}, {}), InputError);
+  EXPECT_THROW(simulate(sphere(), {.views = 0}), InputError);
+  EXPECT_THROW(simulate(sphere(), {.spacing_m = -1}), InputError);
+  EXPECT_THROW(simulate(sphere(), {.spacing_m = 1e-7f}), InputError);
+  Mesh broken = sphere();
+  broken.triangles[3][1] = 999999;
+  EXPECT_THROW(simulate(broken, {}), InputError);
+}
+
+}  // namespace
+}  // namespace holefill::scan
