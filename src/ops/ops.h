@@ -34,16 +34,73 @@ struct Step {
 std::vector<Step> parse_recipe(std::string_view text);
 std::string format_recipe(std::span<const Step> steps);
 
+// The recipe name of an operator ("erode", "dilate", "expand", "erode-all",
+// "dilate-all").
+std::string_view operator_name(Operator op);
+
 struct SweepOptions {
-  std::optional<Box> box;               // only voxels in the box may change; none = whole volume
+  std::optional<Box> box = {};          // only voxels in the box may change; none = whole volume
   float expand_tolerance_deg = 22.5f;   // expand: max |angle - 90 deg|, in (0, 90]
   int threads = 0;                      // 0 = all cores; results do not depend on it
-  ProgressFn progress;                  // optional, stage = operator name
+  ProgressFn progress = {};             // optional, stage = operator name
+  bool keep_undo = false;               // sweep(): return the replaced lines in SweepResult::undo
 };
+
+// The encoded lines a sweep replaced, in the order it replaced them: enough
+// to undo it with undo(). Costs what the old lines cost (a few bytes per
+// constant run, up to 8 per SEEN voxel), nothing for lines left unchanged.
+struct UndoRecord {
+  struct Line {
+    int y = 0, z = 0;               // the scanline
+    volume::EncodedLine old_line;   // its content before the sweep
+  };
+  std::vector<Line> lines;
+  std::size_t memory_bytes() const;
+};
+
+// What one sweep did. Counters are for tests and benchmarks: a line is
+// "visited" when it lies in the box, "skipped" when its run headers and its
+// neighbours' showed it cannot change (nothing decoded), "decoded" counts
+// every decode of a line into the scanline cache (at most three reads per
+// line and sweep, plus one for the write copy of a line that changes),
+// "encoded" every line re-encoded (only lines with a changed voxel).
+struct SweepResult {
+  std::int64_t voxels_changed = 0;
+  std::int64_t lines_visited = 0;
+  std::int64_t lines_skipped = 0;
+  std::int64_t lines_decoded = 0;
+  std::int64_t lines_encoded = 0;
+  UndoRecord undo;  // filled only with SweepOptions::keep_undo
+};
+
+// One double-buffered sweep of `op` over `volume`: every voxel of the box
+// (less the outer one-voxel border of the volume) is decided from the
+// volume as it was before the sweep; neighbours outside the box are read.
+//   erode:      UNSEEN with an EMPTY 6-neighbour becomes Element::empty()
+//   dilate:     EMPTY with an UNSEEN 6-neighbour becomes Element::unseen()
+//   erode-all:  SEEN or UNSEEN with an EMPTY 6-neighbour becomes empty()
+//   dilate-all: EMPTY with a SEEN or UNSEEN 6-neighbour becomes unseen()
+//   expand:     a voxel T that is not SEEN takes a copy of the element of a
+//               SEEN 26-neighbour S with a normal n when
+//               |dot(normalized(n), normalized(T - S))| < sin(tolerance),
+//               i.e. the angle is within tolerance of 90 degrees (thesis
+//               3.3.2, strict as its cos(112.5) < dot < cos(67.5)); of
+//               several such S the last in x-fastest scan order (largest z,
+//               then y, then x) wins, as in the thesis's sequential loop.
+// Runs over z slabs on opts.threads threads; the result does not depend on
+// the thread count. Cost: O(runs) per line of the box for lines skipped,
+// O(dims.x) for the others. InputError for a tolerance outside (0, 90] or
+// negative threads.
+SweepResult sweep(volume::Volume& volume, Operator op, const SweepOptions& opts = {});
+
+// Restores the lines of `record` (of the last sweep(s) applied to `volume`,
+// undone newest first) so that the volume is as before those sweeps.
+void undo(volume::Volume& volume, UndoRecord record);
 
 // Applies the steps in order to `volume`, each sweep reading the volume as
 // it was before the sweep. Voxels on the volume's outer one-voxel border
-// never change. Returns the number of voxels changed in all.
+// never change. Returns the number of voxels changed in all. InputError for
+// a step with sweeps < 1 and as sweep().
 std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps,
                           const SweepOptions& opts = {});
 

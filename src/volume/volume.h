@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -48,15 +49,95 @@ struct Element {
   static Element unseen() { return {State::kUnseen, {0, 0, 0}, 0, 0}; }
   // A SEEN element; distance is clamped to the storable range, weight to
   // [0, 255.99], the normal is normalized and quantised (zero stays zero).
+  // Each value is rounded to the nearest step. Throws NumericError if any
+  // argument is NaN or the normal is not finite.
   static Element seen(float distance_voxels, float weight, Vec3f normal);
 
   friend bool operator==(const Element&, const Element&) = default;
 };
 static_assert(sizeof(Element) == 8);
 
+// Largest extent of a volume along any axis, in voxels.
+inline constexpr int kMaxDimension = 1 << 16;
+
+// Bit of `state` in a state mask (EncodedLine::state_mask()).
+constexpr std::uint8_t state_bit(State state) {
+  return static_cast<std::uint8_t>(1u << static_cast<unsigned>(state));
+}
+
+// One run-length-encoded scanline (the in-memory encoding of
+// docs/hfv-format.md): a sequence of runs, each a one-byte header (kind and
+// length, longer lengths in a following LEB128 varint) and its payload:
+// constant EMPTY and UNSEEN runs have none, a constant SEEN run one 7-byte
+// element body, a varying run (SEEN voxels only) one body per voxel. So a
+// constant run costs 1 to 6 bytes whatever its length and a SEEN voxel at
+// most 8. Encodings are canonical: equal lines have equal bytes. Lines of
+// up to 8 bytes are held inline (no heap allocation). A value type; an
+// EncodedLine is only ever built by encode() or by Volume, so it is valid.
+class EncodedLine {
+ public:
+  EncodedLine() = default;  // zero voxels
+  EncodedLine(const EncodedLine& other);
+  EncodedLine(EncodedLine&& other) noexcept;
+  EncodedLine& operator=(const EncodedLine& other);
+  EncodedLine& operator=(EncodedLine&& other) noexcept;
+  ~EncodedLine();
+
+  // The encoding of `voxels` (at least one). EMPTY and UNSEEN elements are
+  // stored as Element::empty() / Element::unseen() (their other fields are
+  // dropped); InputError naming the index for a state that is not one of
+  // the three, or more than kMaxDimension voxels.
+  static EncodedLine encode(std::span<const Element> voxels);
+  // Decodes into out[0 .. voxel_count()); out must be at least that long.
+  void decode(std::span<Element> out) const;
+  // Decodes only the states into out[0 .. voxel_count()): reads run headers,
+  // skips the element bodies.
+  void decode_states(std::span<State> out) const;
+
+  // Decodes the states into states[0 .. voxel_count()) and only the SEEN
+  // elements into `seen` (entries of other voxels are left as they were),
+  // and replaces `seen_spans` with the [begin, end) x-ranges of the SEEN
+  // runs, in order. For sweeps that read SEEN elements only: cost is
+  // O(runs + SEEN voxels) plus a byte fill of the states.
+  void decode_seen(std::span<State> states, std::span<Element> seen,
+                   std::vector<std::array<int, 2>>& seen_spans) const;
+
+  // Sum of the run lengths. O(runs).
+  int voxel_count() const;
+  // Number of runs. O(runs).
+  int run_count() const;
+  // OR of state_bit() over the states that occur. O(runs), headers only.
+  std::uint8_t state_mask() const;
+  // True if the line is one constant run; then *value (if not null) is its
+  // element. O(1): reads the first run header.
+  bool is_constant(Element* value) const;
+
+  // The encoded bytes.
+  std::span<const std::uint8_t> bytes() const { return {data(), size_}; }
+  // Bytes held: this object plus its heap buffer.
+  std::size_t memory_bytes() const { return sizeof(EncodedLine) + capacity_; }
+
+  friend bool operator==(const EncodedLine& a, const EncodedLine& b);
+
+ private:
+  static constexpr std::uint32_t kInlineBytes = 8;
+  const std::uint8_t* data() const { return capacity_ ? heap_ : inline_; }
+  void assign(std::span<const std::uint8_t> bytes);
+  friend class Volume;
+
+  std::uint32_t size_ = 0;      // encoded bytes
+  std::uint32_t capacity_ = 0;  // heap bytes; 0 = inline_
+  union {
+    std::uint8_t inline_[kInlineBytes] = {};
+    std::uint8_t* heap_;
+  };
+};
+
 class Volume {
  public:
-  // A volume of `dims` voxels, every voxel set to `fill`.
+  // A volume of `dims` voxels, every voxel set to `fill`. InputError if a
+  // dimension is not in [1, kMaxDimension], voxel_size_m is not positive and
+  // finite, or the origin is not finite.
   Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m,
          Element fill = Element::unseen());
 
@@ -67,21 +148,30 @@ class Volume {
   // Decodes line (y, z) into out[0 .. dims().x).
   void read_line(int y, int z, std::span<Element> out) const;
   // Replaces line (y, z) with the run-length encoding of in[0 .. dims().x).
+  // EMPTY and UNSEEN elements are stored canonically (see EncodedLine).
   void write_line(int y, int z, std::span<const Element> in);
   // True if line (y, z) is a single constant run; then *value is its element.
   bool line_is_constant(int y, int z, Element* value) const;
+  // (All line accessors throw InputError for (y, z) outside the volume or a
+  // span shorter than dims().x. Different lines may be read and written from
+  // different threads at once; one line is not synchronised.)
+
+  // The encoded line (y, z), valid until that line is next written.
+  const EncodedLine& encoded_line(int y, int z) const;
+  // Swaps line (y, z) with `line`, which must hold dims().x voxels
+  // (InputError otherwise): afterwards `line` holds the old line. O(runs);
+  // this is how sweeps commit their results and undo them.
+  void exchange_line(int y, int z, EncodedLine& line);
 
   // Bytes held in memory by the encoded lines and their index.
   std::size_t memory_bytes() const;
 
  private:
-  // The volume module's implementation decides the representation; see
-  // volume.cpp.
-  struct Line;
+  std::size_t line_index(int y, int z) const;
   Dims dims_;
   double voxel_size_m_;
   std::array<double, 3> origin_m_;
-  std::vector<std::vector<std::uint8_t>> lines_;  // one encoded line per (y, z)
+  std::vector<EncodedLine> lines_;  // one encoded line per (y, z), index y + dims_.y * z
 };
 
 // Counts of a volume, for `holefill info` and tests.
@@ -95,7 +185,41 @@ VolumeStats volume_stats(const Volume& volume);
 // The native .hfv file (documented in docs/hfv-format.md): read_volume
 // throws InputError naming the file and the place for damaged, truncated or
 // foreign files, IoError if it cannot be read; write_volume is atomic.
+// Memory while reading is bounded by a small multiple of the file size.
 Volume read_volume(const std::filesystem::path& path);
 void write_volume(const Volume& volume, const std::filesystem::path& path);
+
+// Dense arrays of a volume's voxels, x fastest, then y, then z (voxel index
+// x + dims.x * (y + dims.y * z)). Non-SEEN voxels have zero distance, weight
+// and normal.
+struct DenseArrays {
+  std::vector<std::uint8_t> states;     // 0 EMPTY, 1 UNSEEN, 2 SEEN
+  std::vector<float> distance_voxels;   // voxel units, positive outside
+  std::vector<float> weight;            // >= 0
+  std::vector<float> normals;           // three per voxel; zero = no normal
+};
+// The dequantised contents of `volume` (exactly the stored values).
+DenseArrays to_dense(const Volume& volume);
+
+// Raw interchange files (docs/hfv-format.md): dense little-endian arrays,
+// x fastest, then y, then z. states: uint8 per voxel (0 EMPTY, 1 UNSEEN,
+// 2 SEEN); distance, weight: float32 per voxel; normals: three float32 per
+// voxel. Only the states file is required.
+struct RawFiles {
+  std::filesystem::path states;
+  std::optional<std::filesystem::path> distance = {}, weight = {}, normals = {};
+};
+// Builds a volume from raw files. SEEN voxels take the given distance
+// (voxel units, rounded to 1/1024, clamped to +-32), weight (rounded to
+// 1/256, clamped to [0, 255.996]) and normal (each component clamped to
+// [-1, 1] and rounded to 1/127, not re-normalised, so that export then
+// import is exact); missing files give zeros. Values of other voxels are
+// ignored. InputError naming the file for a size that does not match dims
+// (expected vs actual bytes), a state other than 0, 1, 2 or a NaN value of
+// a SEEN voxel (naming the voxel index); IoError if a file cannot be read.
+Volume import_raw(const RawFiles& files, Dims dims, double voxel_size_m,
+                  std::array<double, 3> origin_m);
+// Writes the files named in `files` (each atomically) from to_dense(volume).
+void export_raw(const Volume& volume, const RawFiles& files);
 
 }  // namespace holefill::volume

@@ -1,0 +1,1 @@
+holefill_bench(volume_bench SOURCES volume_bench.cpp DEPS holefill::volume)

@@ -1,0 +1,383 @@
+// Element quantisation, the scanline encoding and the Volume container.
+#include "volume/volume.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <string>
+
+#include "volume/detail/rle.h"
+
+namespace holefill::volume {
+
+using detail::RunHeader;
+using detail::RunKind;
+
+Element Element::seen(float distance_voxels, float weight, Vec3f normal) {
+  if (std::isnan(distance_voxels)) throw NumericError("Element::seen: distance is NaN");
+  if (std::isnan(weight)) throw NumericError("Element::seen: weight is NaN");
+  if (!std::isfinite(normal.x) || !std::isfinite(normal.y) || !std::isfinite(normal.z))
+    throw NumericError("Element::seen: normal is not finite");
+  Element e;
+  e.state = State::kSeen;
+  // Clamp in float before converting: converting an out-of-range float to an
+  // integer is undefined behaviour.
+  const float d = std::clamp(std::round(distance_voxels * kDistanceUnitsPerVoxel), -32768.0f, 32767.0f);
+  e.distance_q = static_cast<std::int16_t>(d);
+  const float w = std::clamp(std::round(weight * kWeightUnitsPerOne), 0.0f, 65535.0f);
+  e.weight_q = static_cast<std::uint16_t>(w);
+  const Vec3f n = normalized(normal);
+  for (int i = 0; i < 3; ++i)
+    e.normal_q[i] = static_cast<std::int8_t>(std::clamp(std::round(n[i] * kNormalUnits), -127.0f, 127.0f));
+  return e;
+}
+
+// ---------------------------------------------------------------- encoding
+
+namespace detail {
+
+void encode_runs(std::span<const Element> voxels, std::vector<std::uint8_t>& out) {
+  out.clear();
+  const std::size_t n = voxels.size();
+  std::size_t i = 0;
+  auto check_state = [&](std::size_t k) {
+    if (static_cast<std::uint8_t>(voxels[k].state) > 2)
+      throw InputError("voxel x=" + std::to_string(k) + ": state " +
+                       std::to_string(static_cast<int>(voxels[k].state)) +
+                       " is not EMPTY (0), UNSEEN (1) or SEEN (2)");
+  };
+  while (i < n) {
+    check_state(i);
+    const Element& e = voxels[i];
+    std::size_t j = i + 1;
+    if (e.state != State::kSeen) {
+      while (j < n && voxels[j].state == e.state) ++j;
+      put_header(out, e.state == State::kEmpty ? RunKind::kEmpty : RunKind::kUnseen,
+                 static_cast<std::uint32_t>(j - i));
+    } else {
+      while (j < n && voxels[j] == e) ++j;
+      if (j - i >= 2) {
+        put_header(out, RunKind::kSeenConstant, static_cast<std::uint32_t>(j - i));
+        const std::size_t at = out.size();
+        out.resize(at + kBodyBytes);
+        put_body(out.data() + at, e);
+      } else {
+        // A varying run extends over SEEN voxels until one starts a pair of
+        // equal elements (cheaper as a constant run) or a non-SEEN voxel.
+        j = i + 1;
+        while (j < n) {
+          check_state(j);
+          if (voxels[j].state != State::kSeen) break;
+          if (j + 1 < n && voxels[j + 1] == voxels[j]) break;
+          ++j;
+        }
+        put_header(out, RunKind::kSeenVarying, static_cast<std::uint32_t>(j - i));
+        std::size_t at = out.size();
+        out.resize(at + kBodyBytes * (j - i));
+        for (std::size_t k = i; k < j; ++k, at += kBodyBytes) put_body(out.data() + at, voxels[k]);
+      }
+    }
+    i = j;
+  }
+}
+
+}  // namespace detail
+
+// ------------------------------------------------------------- EncodedLine
+
+EncodedLine::EncodedLine(const EncodedLine& other) { assign(other.bytes()); }
+
+EncodedLine::EncodedLine(EncodedLine&& other) noexcept
+    : size_(other.size_), capacity_(other.capacity_) {
+  if (capacity_) {
+    heap_ = other.heap_;
+  } else {
+    std::memcpy(inline_, other.inline_, kInlineBytes);
+  }
+  other.size_ = 0;
+  other.capacity_ = 0;
+}
+
+EncodedLine& EncodedLine::operator=(const EncodedLine& other) {
+  if (this != &other) assign(other.bytes());
+  return *this;
+}
+
+EncodedLine& EncodedLine::operator=(EncodedLine&& other) noexcept {
+  if (this != &other) {
+    if (capacity_) delete[] heap_;
+    size_ = other.size_;
+    capacity_ = other.capacity_;
+    if (capacity_) {
+      heap_ = other.heap_;
+    } else {
+      std::memcpy(inline_, other.inline_, kInlineBytes);
+    }
+    other.size_ = 0;
+    other.capacity_ = 0;
+  }
+  return *this;
+}
+
+EncodedLine::~EncodedLine() {
+  if (capacity_) delete[] heap_;
+}
+
+void EncodedLine::assign(std::span<const std::uint8_t> bytes) {
+  // Exact-size buffers: lines are written once per sweep at most, and
+  // memory_bytes() should be what a line needs.
+  const auto n = static_cast<std::uint32_t>(bytes.size());
+  if (n <= kInlineBytes) {
+    if (capacity_) delete[] heap_;
+    capacity_ = 0;
+    std::memcpy(inline_, bytes.data(), n);
+  } else if (n != capacity_) {
+    auto* fresh = new std::uint8_t[n];
+    std::memcpy(fresh, bytes.data(), n);
+    if (capacity_) delete[] heap_;
+    heap_ = fresh;
+    capacity_ = n;
+  } else {
+    std::memcpy(heap_, bytes.data(), n);
+  }
+  size_ = n;
+}
+
+EncodedLine EncodedLine::encode(std::span<const Element> voxels) {
+  if (voxels.empty()) throw InputError("EncodedLine::encode: a line needs at least one voxel");
+  if (voxels.size() > static_cast<std::size_t>(kMaxDimension))
+    throw InputError("EncodedLine::encode: " + std::to_string(voxels.size()) + " voxels > " +
+                     std::to_string(kMaxDimension));
+  thread_local std::vector<std::uint8_t> scratch;
+  detail::encode_runs(voxels, scratch);
+  EncodedLine line;
+  line.assign(scratch);
+  return line;
+}
+
+void EncodedLine::decode(std::span<Element> out) const {
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  std::size_t x = 0;
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    assert(x + h.length <= out.size());
+    Element* dst = out.data() + x;
+    switch (h.kind) {
+      case RunKind::kEmpty: std::fill_n(dst, h.length, Element::empty()); break;
+      case RunKind::kUnseen: std::fill_n(dst, h.length, Element::unseen()); break;
+      case RunKind::kSeenConstant:
+        std::fill_n(dst, h.length, detail::get_body(p));
+        p += detail::kBodyBytes;
+        break;
+      case RunKind::kSeenVarying:
+        for (std::uint32_t k = 0; k < h.length; ++k, p += detail::kBodyBytes) dst[k] = detail::get_body(p);
+        break;
+    }
+    x += h.length;
+  }
+}
+
+void EncodedLine::decode_states(std::span<State> out) const {
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  std::size_t x = 0;
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    assert(x + h.length <= out.size());
+    std::fill_n(out.data() + x, h.length, detail::state_of(h.kind));
+    p += detail::payload_bytes(h, detail::kBodyBytes);
+    x += h.length;
+  }
+}
+
+void EncodedLine::decode_seen(std::span<State> states, std::span<Element> seen,
+                              std::vector<std::array<int, 2>>& seen_spans) const {
+  seen_spans.clear();
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  int x = 0;
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    const int n = static_cast<int>(h.length);
+    assert(static_cast<std::size_t>(x + n) <= states.size() && static_cast<std::size_t>(x + n) <= seen.size());
+    const State state = detail::state_of(h.kind);
+    std::fill_n(states.data() + x, n, state);
+    if (h.kind == RunKind::kSeenConstant) {
+      std::fill_n(seen.data() + x, n, detail::get_body(p));
+      p += detail::kBodyBytes;
+    } else if (h.kind == RunKind::kSeenVarying) {
+      for (int k = 0; k < n; ++k, p += detail::kBodyBytes) seen[x + k] = detail::get_body(p);
+    }
+    if (state == State::kSeen) {
+      if (!seen_spans.empty() && seen_spans.back()[1] == x) {
+        seen_spans.back()[1] = x + n;  // a constant SEEN run next to a varying one
+      } else {
+        seen_spans.push_back({x, x + n});
+      }
+    }
+    x += n;
+  }
+}
+
+int EncodedLine::voxel_count() const {
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  std::int64_t n = 0;
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    p += detail::payload_bytes(h, detail::kBodyBytes);
+    n += h.length;
+  }
+  return static_cast<int>(n);
+}
+
+int EncodedLine::run_count() const {
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  int n = 0;
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    p += detail::payload_bytes(h, detail::kBodyBytes);
+    ++n;
+  }
+  return n;
+}
+
+std::uint8_t EncodedLine::state_mask() const {
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  std::uint8_t mask = 0;
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    p += detail::payload_bytes(h, detail::kBodyBytes);
+    mask |= state_bit(detail::state_of(h.kind));
+  }
+  return mask;
+}
+
+bool EncodedLine::is_constant(Element* value) const {
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  RunHeader h;
+  const std::size_t used = detail::get_header(p, end, &h);
+  if (used == 0) return false;
+  const std::size_t payload = h.kind == RunKind::kSeenConstant ? detail::kBodyBytes : 0;
+  if (h.kind == RunKind::kSeenVarying && h.length == 1) {
+    if (used + detail::kBodyBytes != size_) return false;
+    if (value) *value = detail::get_body(p + used);
+    return true;
+  }
+  if (h.kind == RunKind::kSeenVarying || used + payload != size_) return false;
+  if (value) {
+    switch (h.kind) {
+      case RunKind::kEmpty: *value = Element::empty(); break;
+      case RunKind::kUnseen: *value = Element::unseen(); break;
+      default: *value = detail::get_body(p + used); break;
+    }
+  }
+  return true;
+}
+
+bool operator==(const EncodedLine& a, const EncodedLine& b) {
+  return a.size_ == b.size_ && std::memcmp(a.data(), b.data(), a.size_) == 0;
+}
+
+// ------------------------------------------------------------------ Volume
+
+Volume::Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m, Element fill)
+    : dims_(dims), voxel_size_m_(voxel_size_m), origin_m_(origin_m) {
+  auto bad_dim = [](int d) { return d < 1 || d > kMaxDimension; };
+  if (bad_dim(dims.x) || bad_dim(dims.y) || bad_dim(dims.z))
+    throw InputError("volume dims " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                     std::to_string(dims.z) + ": each must be in [1, " + std::to_string(kMaxDimension) +
+                     "]");
+  if (!(voxel_size_m > 0) || !std::isfinite(voxel_size_m))
+    throw InputError("volume voxel size " + std::to_string(voxel_size_m) + " m: must be positive and finite");
+  for (double o : origin_m)
+    if (!std::isfinite(o)) throw InputError("volume origin: coordinates must be finite");
+  const std::vector<Element> line(static_cast<std::size_t>(dims.x), fill);
+  const EncodedLine encoded = EncodedLine::encode(line);
+  lines_.assign(static_cast<std::size_t>(dims.y) * static_cast<std::size_t>(dims.z), encoded);
+}
+
+std::size_t Volume::line_index(int y, int z) const {
+  if (y < 0 || y >= dims_.y || z < 0 || z >= dims_.z)
+    throw InputError("volume line y=" + std::to_string(y) + " z=" + std::to_string(z) +
+                     " is outside dims " + std::to_string(dims_.x) + "x" + std::to_string(dims_.y) + "x" +
+                     std::to_string(dims_.z));
+  return static_cast<std::size_t>(y) + static_cast<std::size_t>(dims_.y) * static_cast<std::size_t>(z);
+}
+
+void Volume::read_line(int y, int z, std::span<Element> out) const {
+  const std::size_t i = line_index(y, z);
+  if (out.size() < static_cast<std::size_t>(dims_.x))
+    throw InputError("read_line: span of " + std::to_string(out.size()) + " elements < dims.x " +
+                     std::to_string(dims_.x));
+  lines_[i].decode(out);
+}
+
+void Volume::write_line(int y, int z, std::span<const Element> in) {
+  const std::size_t i = line_index(y, z);
+  if (in.size() < static_cast<std::size_t>(dims_.x))
+    throw InputError("write_line: span of " + std::to_string(in.size()) + " elements < dims.x " +
+                     std::to_string(dims_.x));
+  try {
+    lines_[i] = EncodedLine::encode(in.first(static_cast<std::size_t>(dims_.x)));
+  } catch (const InputError& e) {
+    throw InputError("write_line y=" + std::to_string(y) + " z=" + std::to_string(z) + ": " + e.what());
+  }
+}
+
+bool Volume::line_is_constant(int y, int z, Element* value) const {
+  return lines_[line_index(y, z)].is_constant(value);
+}
+
+const EncodedLine& Volume::encoded_line(int y, int z) const { return lines_[line_index(y, z)]; }
+
+void Volume::exchange_line(int y, int z, EncodedLine& line) {
+  const std::size_t i = line_index(y, z);
+  const int n = line.voxel_count();
+  if (n != dims_.x)
+    throw InputError("exchange_line y=" + std::to_string(y) + " z=" + std::to_string(z) + ": line of " +
+                     std::to_string(n) + " voxels, expected " + std::to_string(dims_.x));
+  std::swap(lines_[i], line);
+}
+
+std::size_t Volume::memory_bytes() const {
+  std::size_t bytes = sizeof(Volume) + (lines_.capacity() - lines_.size()) * sizeof(EncodedLine);
+  for (const EncodedLine& line : lines_) bytes += line.memory_bytes();
+  return bytes;
+}
+
+VolumeStats volume_stats(const Volume& volume) {
+  VolumeStats stats;
+  const Dims d = volume.dims();
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      const auto bytes = volume.encoded_line(y, z).bytes();
+      const std::uint8_t* p = bytes.data();
+      const std::uint8_t* end = p + bytes.size();
+      RunHeader h;
+      while (p < end) {
+        p += detail::get_header(p, end, &h);
+        p += detail::payload_bytes(h, detail::kBodyBytes);
+        ++stats.runs;
+        switch (detail::state_of(h.kind)) {
+          case State::kEmpty: stats.empty += h.length; break;
+          case State::kUnseen: stats.unseen += h.length; break;
+          case State::kSeen: stats.seen += h.length; break;
+        }
+      }
+    }
+  stats.memory_bytes = volume.memory_bytes();
+  return stats;
+}
+
+}  // namespace holefill::volume

@@ -1,0 +1,1 @@
+holefill_test(ops_test SOURCES ops_test.cpp DEPS holefill::ops)

@@ -1,0 +1,195 @@
+// The .hfv file: round trips and every kind of damage.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "volume/random_volume.h"
+#include "volume/temp_dir.h"
+#include "volume/volume.h"
+
+namespace holefill::volume {
+namespace {
+
+std::vector<std::uint8_t> slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+void spit(const std::filesystem::path& p, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream out(p, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+// CRC-32 as docs/hfv-format.md specifies it, written bit by bit.
+std::uint32_t crc32(const std::uint8_t* p, std::size_t n) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= p[i];
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? (c >> 1) ^ 0xEDB88320u : c >> 1;
+  }
+  return ~c;
+}
+// Recomputes the trailing checksum after an edit, so that the reader's
+// structural checks are what fails.
+void fix_checksum(std::vector<std::uint8_t>& bytes) {
+  const std::uint32_t c = crc32(bytes.data(), bytes.size() - 4);
+  for (int i = 0; i < 4; ++i) bytes[bytes.size() - 4 + i] = static_cast<std::uint8_t>(c >> (8 * i));
+}
+
+// Expects read_volume to throw InputError whose message holds the file name
+// and each of `parts`.
+void expect_input_error(const std::filesystem::path& path, std::initializer_list<std::string> parts) {
+  try {
+    (void)read_volume(path);
+    ADD_FAILURE() << "no error for " << path;
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path.string()), std::string::npos) << what;
+    for (const std::string& part : parts) EXPECT_NE(what.find(part), std::string::npos) << what;
+  }
+}
+
+void expect_same(const Volume& a, const Volume& b) {
+  ASSERT_EQ(a.dims(), b.dims());
+  EXPECT_EQ(a.voxel_size_m(), b.voxel_size_m());
+  EXPECT_EQ(a.origin_m(), b.origin_m());
+  for (int z = 0; z < a.dims().z; ++z)
+    for (int y = 0; y < a.dims().y; ++y) ASSERT_EQ(a.encoded_line(y, z), b.encoded_line(y, z));
+  EXPECT_EQ(test::dense_elements(a), test::dense_elements(b));
+}
+
+TEST(VolumeHfv, RandomVolumeRoundTripsExactly) {
+  test::TempDir dir;
+  Volume vol = test::random_volume({50, 33, 21}, 23);
+  vol = Volume(vol);  // copies are exact too
+  write_volume(vol, dir / "a.hfv");
+  expect_same(read_volume(dir / "a.hfv"), vol);
+}
+
+TEST(VolumeHfv, VolumeWithoutNormalsRoundTripsInFourBytesPerSeenVoxel) {
+  test::TempDir dir;
+  Volume vol({200, 3, 3}, 0.0005, {-0.1, 0.2, 0.3}, Element::empty());
+  std::vector<Element> line(200, Element::unseen());
+  for (int x = 50; x < 150; ++x) line[x] = Element::seen(x * 0.01f - 1.0f, 2.0f, {});
+  vol.write_line(1, 1, line);
+  write_volume(vol, dir / "a.hfv");
+  expect_same(read_volume(dir / "a.hfv"), vol);
+  // 72 bytes of header and checksum, 9 lines of a length byte and one or a
+  // few runs; 100 SEEN voxels of 4 bytes.
+  EXPECT_LE(std::filesystem::file_size(dir / "a.hfv"), 72u + 9 * 4 + 4 * 100 + 8);
+}
+
+TEST(VolumeHfv, ForeignFileIsAnInputErrorSayingBadMagic) {
+  test::TempDir dir;
+  spit(dir / "a.hfv", {'p', 'l', 'y', '\n', 'f', 'o', 'r', 'm', 'a', 't'});
+  expect_input_error(dir / "a.hfv", {"bad magic"});
+  spit(dir / "b.hfv", {});
+  expect_input_error(dir / "b.hfv", {"bad magic"});
+}
+
+TEST(VolumeHfv, MissingFileIsAnIoError) {
+  test::TempDir dir;
+  EXPECT_THROW((void)read_volume(dir / "none.hfv"), IoError);
+}
+
+TEST(VolumeHfv, TruncatedFileIsAnInputErrorAtEveryLength) {
+  test::TempDir dir;
+  write_volume(test::random_volume({20, 10, 6}, 3), dir / "a.hfv");
+  const std::vector<std::uint8_t> bytes = slurp(dir / "a.hfv");
+  for (std::size_t n = 8; n < bytes.size(); n += 1 + n / 8) {
+    spit(dir / "t.hfv", {bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(n)});
+    expect_input_error(dir / "t.hfv", {"truncated"});
+  }
+}
+
+TEST(VolumeHfv, FlippedByteIsAChecksumMismatch) {
+  test::TempDir dir;
+  write_volume(test::random_volume({20, 10, 6}, 4), dir / "a.hfv");
+  std::vector<std::uint8_t> bytes = slurp(dir / "a.hfv");
+  bytes[bytes.size() / 2] ^= 0x10;
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"checksum mismatch"});
+}
+
+// A 4x2x1 volume of constant lines: header, then per line a length byte (1)
+// and one run header.
+std::vector<std::uint8_t> tiny_file(const test::TempDir& dir) {
+  write_volume(Volume({4, 2, 1}, 0.001, {0, 0, 0}, Element::empty()), dir / "tiny.hfv");
+  std::vector<std::uint8_t> bytes = slurp(dir / "tiny.hfv");
+  EXPECT_EQ(bytes.size(), 68u + 2 * 2 + 4);
+  return bytes;
+}
+
+TEST(VolumeHfv, RunLengthsNotAddingUpNameTheLine) {
+  test::TempDir dir;
+  std::vector<std::uint8_t> bytes = tiny_file(dir);
+  bytes[68 + 2 + 1] = 0x02;  // line y=1 z=0: EMPTY run of 3, not 4
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"line y=1 z=0", "run lengths add to 3, expected 4"});
+  bytes[68 + 2 + 1] = 0x09;  // a run of 10
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"line y=1 z=0", "run lengths add to 10"});
+}
+
+TEST(VolumeHfv, LineLengthPastTheEndNamesTheLine) {
+  test::TempDir dir;
+  std::vector<std::uint8_t> bytes = tiny_file(dir);
+  bytes[68 + 2] = 0x7F;
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"line y=1 z=0", "past the end"});
+}
+
+TEST(VolumeHfv, ElementDataPastTheLineNamesTheLine) {
+  test::TempDir dir;
+  std::vector<std::uint8_t> bytes = tiny_file(dir);
+  bytes[68 + 1] = 0xC3;  // line y=0 z=0: varying SEEN run of 4, no data
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"line y=0 z=0", "element data"});
+}
+
+TEST(VolumeHfv, HugeDimsAreRejectedBeforeAllocating) {
+  test::TempDir dir;
+  std::vector<std::uint8_t> bytes = tiny_file(dir);
+  bytes[20] = 0xFF;  // dims.y = 0xFFFF... (negative)
+  bytes[21] = 0xFF;
+  bytes[22] = 0xFF;
+  bytes[23] = 0x7F;
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"dims[1]"});
+  bytes[20] = 0x00;  // dims.y = 65536: allowed, but 65536 lines cannot fit
+  bytes[21] = 0x00;
+  bytes[22] = 0x01;
+  bytes[23] = 0x00;
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"truncated", "scanlines"});
+}
+
+TEST(VolumeHfv, UnknownVersionAndLayoutAreInputErrors) {
+  test::TempDir dir;
+  std::vector<std::uint8_t> bytes = tiny_file(dir);
+  bytes[8] = 9;
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"version 9"});
+  bytes[8] = 1;
+  bytes[12] = 0x40;
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"element layout"});
+}
+
+TEST(VolumeHfv, FailedWriteLeavesTheOldFile) {
+  test::TempDir dir;
+  write_volume(Volume({4, 2, 1}, 0.001, {0, 0, 0}), dir / "a.hfv");
+  const auto before = slurp(dir / "a.hfv");
+  EXPECT_THROW(write_volume(Volume({4, 2, 1}, 0.001, {0, 0, 0}), dir / "missing" / "a.hfv"), IoError);
+  EXPECT_EQ(slurp(dir / "a.hfv"), before);
+}
+
+}  // namespace
+}  // namespace holefill::volume
