@@ -137,6 +137,15 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   result.merged = merged_stats;
   result.scans = scans.size();
   result.scan_points = points;
+  if (opts.evaluate) {
+    std::vector<Vec3f> world;
+    world.reserve(points);
+    for (const auto& s : scans)
+      for (const Vec3f& p : s.scan.points) world.push_back(s.to_world.to_world(p));
+    result.scan_to_mesh = eval::point_to_mesh(world, result.mesh);
+    result.invented = eval::invented_surface(result.mesh, world, opts.invented_threshold_m);
+    result.timings.eval_s = clock.lap();
+  }
   return result;
 }
 

@@ -1,0 +1,173 @@
+// holefill reconstruct: the whole pipeline, scans to a closed mesh.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+#include "io/io.h"
+#include "pipeline/pipeline.h"
+#include "render/render.h"
+#include "report.h"
+#include "volume/volume.h"
+
+namespace holefill {
+namespace {
+
+struct Args {
+  std::string conf;
+  std::string output;
+  std::string voxel = "0.5mm";
+  std::string recipe{pipeline::kDefaultRecipe};
+  std::string fill = "cut";
+  std::string picture;
+  std::string keep_volume;
+  float ramp_voxels = 3.0f;
+  bool no_carve = false;
+  std::size_t min_component_faces = 0;
+  bool evaluate = false;
+  bool json = false;
+  int threads = 0;
+};
+
+// The bundled bunny: data/bunny/scans/bun.conf below the working folder or
+// next to the build folder that holds this binary.
+std::filesystem::path bundled_bunny() {
+  const std::filesystem::path relative = "data/bunny/scans/bun.conf";
+  if (std::filesystem::exists(relative)) return relative;
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (auto dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path())
+      if (std::filesystem::exists(dir / relative)) return dir / relative;
+  }
+  throw InputError("reconstruct: no SCANS.conf given and the bundled " + relative.string() + " was not found");
+}
+
+void ensure_parent(const std::filesystem::path& path) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+}
+
+nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& args, double voxel_m) {
+  nlohmann::json j;
+  j["conf"] = args.conf;
+  j["output"] = args.output;
+  j["picture"] = args.picture;
+  j["voxel_m"] = voxel_m;
+  j["recipe"] = args.recipe;
+  j["fill"] = args.fill;
+  j["scans"] = r.scans;
+  j["scan_points"] = r.scan_points;
+  j["merged"] = {{"empty", r.merged.empty}, {"unseen", r.merged.unseen}, {"seen", r.merged.seen},
+                 {"memory_bytes", r.merged.memory_bytes}};
+  j["ops_changed_voxels"] = r.ops_changed_voxels;
+  j["cut_outside_voxels"] = r.cut_outside_voxels;
+  const auto& t = r.timings;
+  j["seconds"] = {{"load", t.load_s},       {"merge", t.merge_s}, {"ops", t.ops_s},
+                  {"fill", t.fill_s},       {"extract", t.extract_s}, {"fan", t.fan_s},
+                  {"total", t.total_s},     {"eval", t.eval_s}};
+  j["peak_rss_mb"] = t.peak_rss_mb;
+  j["topology"] = cli::report_json(r.report);
+  if (r.scan_to_mesh)
+    j["scan_to_mesh_m"] = {{"mean", r.scan_to_mesh->mean_m}, {"p90", r.scan_to_mesh->p90_m},
+                           {"p99", r.scan_to_mesh->p99_m}, {"max", r.scan_to_mesh->max_m}};
+  if (r.invented)
+    j["invented"] = {{"area_m2", r.invented->area_m2}, {"invented_m2", r.invented->invented_m2},
+                     {"fraction", r.invented->fraction}};
+  return j;
+}
+
+const bool kRegistered = cli::register_command(
+    {"reconstruct",
+     "Range scans to a closed mesh: merge, operators, hole filling, extraction, topology report",
+     [](CLI::App& app) -> cli::RunFn {
+       auto args = std::make_shared<Args>();
+       app.add_option("SCANS", args->conf, "the .conf of aligned range scans (default: the bundled bunny)");
+       app.add_option("-o,--output", args->output, "output mesh, .ply or .obj (default with the bunny: out/bunny.ply)");
+       app.add_option("--voxel", args->voxel, "voxel size: metres, or with mm/cm (default 0.5mm)");
+       app.add_option("--ops", args->recipe, "operator recipe, e.g. dilate:1,erode:1 ('none' for no operators)")
+           ->capture_default_str();
+       app.add_option("--fill", args->fill, "hole filler: cut (default), vrip, fan, none")->capture_default_str();
+       app.add_option("--ramp-voxels", args->ramp_voxels, "SEEN band half-width in voxels [1, 16]")
+           ->capture_default_str();
+       app.add_flag("--no-carve", args->no_carve, "no space carving");
+       app.add_option("--min-component-faces", args->min_component_faces,
+                      "drop connected components with fewer faces (0 keeps all)")
+           ->capture_default_str();
+       app.add_option("--picture", args->picture, "also render the mesh to this PNG");
+       app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
+       app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area");
+       app.add_flag("--json", args->json, "print one JSON object instead of the table");
+       app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
+       return [args] {
+         if (args->conf.empty()) {
+           args->conf = bundled_bunny().string();
+           if (args->output.empty()) args->output = "out/bunny.ply";
+           if (args->picture.empty()) args->picture = "out/bunny.png";
+         }
+         if (args->output.empty()) throw InputError("reconstruct: -o/--output is required with SCANS");
+         const double voxel_m = cli::parse_length_m(args->voxel, "--voxel");
+         pipeline::ReconstructOptions opts;
+         opts.voxel_size_m = voxel_m;
+         opts.ramp_voxels = args->ramp_voxels;
+         opts.carve = !args->no_carve;
+         opts.recipe = args->recipe;
+         opts.filler = pipeline::parse_filler(args->fill);
+         opts.min_component_faces = args->min_component_faces;
+         opts.keep_volume = !args->keep_volume.empty();
+         opts.evaluate = args->evaluate;
+         opts.threads = args->threads;
+         opts.progress = cli::terminal_progress();
+         if (opts.ramp_voxels < 1 || opts.ramp_voxels > 16)
+           throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", opts.ramp_voxels));
+
+         const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
+         ensure_parent(args->output);
+         io::write_mesh(result.mesh, args->output);
+         if (result.volume) {
+           ensure_parent(args->keep_volume);
+           volume::write_volume(*result.volume, args->keep_volume);
+         }
+         if (!args->picture.empty()) {
+           ensure_parent(args->picture);
+           render::RenderOptions ro;
+           ro.caption = fmt::format("{} fill={} ops={} genus={}", std::filesystem::path(args->conf).filename().string(),
+                                    args->fill, args->recipe,
+                                    result.report.genus ? std::to_string(*result.report.genus) : "n/a");
+           render::write_png(render::render_mesh(result.mesh, ro), args->picture);
+         }
+         if (args->json) {
+           std::cout << result_json(result, *args, voxel_m).dump(2) << "\n";
+           return 0;
+         }
+         const auto& t = result.timings;
+         std::cout << fmt::format("{} scans, {} points; voxel {:.3g} mm; ops {}; fill {}\n", result.scans,
+                                  result.scan_points, voxel_m * 1000, args->recipe, args->fill);
+         std::cout << fmt::format("merged: {} EMPTY, {} UNSEEN, {} SEEN voxels\n", result.merged.empty,
+                                  result.merged.unseen, result.merged.seen);
+         std::cout << fmt::format(
+             "time: load {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, extract {:.2f} s, fan {:.2f} s; "
+             "total {:.2f} s; peak memory {:.0f} MB\n",
+             t.load_s, t.merge_s, t.ops_s, t.fill_s, t.extract_s, t.fan_s, t.total_s, t.peak_rss_mb);
+         if (result.scan_to_mesh)
+           std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",
+                                    result.scan_to_mesh->mean_m * 1e3, result.scan_to_mesh->p90_m * 1e3,
+                                    result.scan_to_mesh->p99_m * 1e3);
+         if (result.invented)
+           std::cout << fmt::format("invented surface (> 2 mm from any scan point): {:.1f} % of {:.4f} m2\n",
+                                    result.invented->fraction * 100, result.invented->area_m2);
+         std::cout << cli::report_table(result.report);
+         std::cout << "wrote " << args->output;
+         if (!args->picture.empty()) std::cout << " and " << args->picture;
+         std::cout << "\n";
+         return 0;
+       };
+     }});
+
+}  // namespace
+}  // namespace holefill
