@@ -1,0 +1,1116 @@
+// End-to-end tests of the `holefill` command line. Each test runs the real
+// binary in a fresh temporary folder with posix_spawn, captures stdout,
+// stderr and the exit status, and reads the files it wrote back with the
+// library. The contract under test (apps/holefill/cli.h, main.cpp):
+// usage errors exit 1, InputError 2, IoError 3, each with one line on
+// stderr starting "holefill: "; outputs are written atomically, so a failed
+// command leaves neither its output nor a temporary file behind.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cerrno>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "core/core.h"
+#include "io/io.h"
+#include "mesh/mesh.h"
+#include "volume/volume.h"
+
+extern char** environ;
+
+namespace holefill::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const fs::path kBinary = fs::path(HOLEFILL_BINARY_DIR) / "holefill";
+const fs::path kBunnyMesh = fs::path(HOLEFILL_DATA_DIR) / "bunny/reconstruction/bun_zipper.ply";
+const fs::path kBunnyConf = fs::path(HOLEFILL_DATA_DIR) / "bunny/scans/bun.conf";
+
+struct RunResult {
+  int status = -1;  // exit status; 128 + signal if killed
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_text(const fs::path& path, std::string_view text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(text.data(), static_cast<std::streamsize>(text.size()));
+  ASSERT_TRUE(out.good()) << path;
+}
+
+// Runs `holefill args...` in `cwd`, stdout and stderr going to files in
+// `capture` (outside `cwd`, so they never look like outputs). A child that
+// runs past `timeout` is killed and the test fails.
+RunResult run_holefill(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture,
+                       std::chrono::seconds timeout) {
+  static int counter = 0;
+  const int n = counter++;
+  const std::string out_path = (capture / ("stdout_" + std::to_string(n))).string();
+  const std::string err_path = (capture / ("stderr_" + std::to_string(n))).string();
+  const std::string cwd_text = cwd.string();
+  const std::string binary = kBinary.string();
+
+  std::vector<std::string> words = {binary};
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addchdir_np(&actions, cwd_text.c_str());
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  RunResult result;
+  if (rc != 0) {
+    ADD_FAILURE() << "cannot start " << binary << ": " << std::strerror(rc);
+    return result;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int wstatus = 0;
+  for (;;) {
+    const pid_t done = ::waitpid(pid, &wstatus, WNOHANG);
+    if (done == pid) break;
+    if (done < 0) {
+      ADD_FAILURE() << "waitpid failed: " << std::strerror(errno);
+      return result;
+    }
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &wstatus, 0);
+      ADD_FAILURE() << "holefill ran past " << timeout.count() << " s and was killed";
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  result.status = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 128 + WTERMSIG(wstatus);
+  result.out = read_text(out_path);
+  result.err = read_text(err_path);
+  return result;
+}
+
+std::string describe(const RunResult& r) {
+  return "exit " + std::to_string(r.status) + "\n--- stdout:\n" + r.out + "\n--- stderr:\n" + r.err;
+}
+
+// A fresh folder per test: work/ is the command's working folder and holds
+// its inputs and outputs; capture/ holds the captured streams.
+class TempFolder {
+ public:
+  explicit TempFolder(const std::string& tag) {
+    root_ = fs::temp_directory_path() / ("holefill_cli_" + tag + "_" + std::to_string(::getpid()) + "_" +
+                                         std::to_string(std::random_device{}()));
+    fs::create_directories(root_ / "work");
+    fs::create_directories(root_ / "capture");
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    fs::remove_all(root_, ec);
+  }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+
+  fs::path work() const { return root_ / "work"; }
+  fs::path capture() const { return root_ / "capture"; }
+
+ private:
+  fs::path root_;
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  Cli()
+      : folder_(std::string(::testing::UnitTest::GetInstance()->current_test_info()->test_suite_name()) + "_" +
+                ::testing::UnitTest::GetInstance()->current_test_info()->name()) {}
+
+  // A path in the test's working folder.
+  fs::path at(const std::string& name) const { return folder_.work() / name; }
+  std::string arg(const std::string& name) const { return at(name).string(); }
+
+  RunResult run(const std::vector<std::string>& args, std::chrono::seconds timeout = std::chrono::seconds(120)) const {
+    return run_holefill(args, folder_.work(), folder_.capture(), timeout);
+  }
+
+  // Runs a command that must succeed.
+  RunResult run_ok(const std::vector<std::string>& args) const {
+    RunResult r = run(args);
+    EXPECT_EQ(r.status, 0) << describe(r);
+    return r;
+  }
+
+  TempFolder folder_;
+};
+
+// The error contract: `status`, and one line on stderr that starts with
+// "holefill: " and contains each of `parts`.
+void expect_error(const RunResult& r, int status, const std::vector<std::string>& parts) {
+  EXPECT_EQ(r.status, status) << describe(r);
+  EXPECT_TRUE(r.err.starts_with("holefill: ")) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "not one line:\n" << r.err;
+  EXPECT_TRUE(r.err.ends_with("\n")) << r.err;
+  for (const std::string& part : parts) EXPECT_NE(r.err.find(part), std::string::npos) << "'" << part << "' not in: " << r.err;
+}
+
+// No partial output: `path` does not exist and its folder (if it exists)
+// holds no temporary file of write_file_atomically (".tmp<pid>_<n>").
+void expect_no_output(const fs::path& path) {
+  EXPECT_FALSE(fs::exists(path)) << path;
+  const fs::path dir = path.parent_path();
+  if (!fs::is_directory(dir)) return;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << "left over: " << entry.path();
+}
+
+// Width and height from a PNG's IHDR chunk, or nothing if the file does not
+// start with the PNG signature and an IHDR chunk.
+std::optional<std::pair<std::uint32_t, std::uint32_t>> png_size(const fs::path& path) {
+  const std::string bytes = read_text(path);
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() < 33 || std::memcmp(bytes.data(), kSignature, 8) != 0 || bytes.compare(12, 4, "IHDR") != 0)
+    return std::nullopt;
+  auto be32 = [&](std::size_t at) {
+    std::uint32_t v = 0;
+    for (int i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return v;
+  };
+  return std::pair{be32(16), be32(20)};
+}
+
+json parse_json(const RunResult& r) {
+  try {
+    return json::parse(r.out);
+  } catch (const json::exception& e) {
+    ADD_FAILURE() << "stdout is not JSON: " << e.what() << "\n" << r.out;
+    return json::object();
+  }
+}
+
+// Every field of the CLI's topology JSON equals the library's report.
+void expect_report_json(const json& j, const mesh::TopologyReport& r) {
+  EXPECT_EQ(j.at("vertices").get<std::size_t>(), r.vertices);
+  EXPECT_EQ(j.at("isolated_vertices").get<std::size_t>(), r.isolated_vertices);
+  EXPECT_EQ(j.at("edges").get<std::size_t>(), r.edges);
+  EXPECT_EQ(j.at("faces").get<std::size_t>(), r.faces);
+  EXPECT_EQ(j.at("components").get<std::size_t>(), r.components);
+  EXPECT_EQ(j.at("boundary_loops").get<std::size_t>(), r.boundary_loops);
+  EXPECT_EQ(j.at("boundary_edges").get<std::size_t>(), r.boundary_edges);
+  EXPECT_EQ(j.at("nonmanifold_edges").get<std::size_t>(), r.nonmanifold_edges);
+  EXPECT_EQ(j.at("nonmanifold_vertices").get<std::size_t>(), r.nonmanifold_vertices);
+  EXPECT_EQ(j.at("degenerate_faces").get<std::size_t>(), r.degenerate_faces);
+  EXPECT_EQ(j.at("duplicate_faces").get<std::size_t>(), r.duplicate_faces);
+  EXPECT_EQ(j.at("euler").get<std::int64_t>(), r.euler);
+  EXPECT_EQ(j.at("manifold").get<bool>(), r.is_manifold);
+  EXPECT_EQ(j.at("closed").get<bool>(), r.is_closed);
+  if (r.genus)
+    EXPECT_EQ(j.at("genus").get<std::int64_t>(), *r.genus);
+  else
+    EXPECT_TRUE(j.at("genus").is_null());
+  EXPECT_EQ(j.at("largest_component_faces").get<std::size_t>(), r.largest_component_faces);
+}
+
+// A closed tetrahedron, outward normals.
+Mesh tetrahedron() {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  return m;
+}
+
+constexpr const char* kAsciiTetraHeader =
+    "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+    "element face 4\nproperty list uchar int vertex_indices\nend_header\n";
+constexpr const char* kAsciiTetraVertices = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+
+// ---------------------------------------------------------------------------
+// Usage: help and parse errors (exit 0 and 1)
+
+using CliUsage = Cli;
+
+TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
+  const RunResult r = run({"--help"});
+  EXPECT_EQ(r.status, 0) << describe(r);
+  for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
+                              "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table"})
+    EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
+}
+
+TEST_F(CliUsage, UnknownCommandExitsOne) {
+  const RunResult r = run({"frobnicate"});
+  EXPECT_EQ(r.status, 1) << describe(r);
+}
+
+TEST_F(CliUsage, NoCommandExitsOne) {
+  const RunResult r = run({});
+  EXPECT_EQ(r.status, 1) << describe(r);
+}
+
+TEST_F(CliUsage, MissingRequiredPositionalExitsOne) {
+  const RunResult r = run({"stats"});
+  EXPECT_EQ(r.status, 1) << describe(r);
+  EXPECT_NE(r.err.find("MESH"), std::string::npos) << r.err;
+}
+
+TEST_F(CliUsage, MissingRequiredOutputExitsOneAndWritesNothing) {
+  const RunResult r = run({"fill-fan", kBunnyMesh.string()});
+  EXPECT_EQ(r.status, 1) << describe(r);
+  EXPECT_NE(r.err.find("--output"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_empty(at(".")));
+}
+
+TEST_F(CliUsage, UnknownOptionExitsOne) {
+  const RunResult r = run({"stats", kBunnyMesh.string(), "--frobnicate"});
+  EXPECT_EQ(r.status, 1) << describe(r);
+}
+
+struct HelpCase {
+  const char* command;
+  std::vector<const char*> options;
+};
+
+class CliCommandHelp : public ::testing::TestWithParam<HelpCase> {};
+
+TEST_P(CliCommandHelp, ExitsZeroAndListsTheOptions) {
+  const TempFolder folder("help");
+  const RunResult r = run_holefill({GetParam().command, "--help"}, folder.work(), folder.capture(),
+                                   std::chrono::seconds(30));
+  EXPECT_EQ(r.status, 0) << describe(r);
+  for (const char* option : GetParam().options)
+    EXPECT_NE(r.out.find(option), std::string::npos) << option << " not in:\n" << r.out;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryCommand, CliCommandHelp,
+    ::testing::Values(HelpCase{"stats", {"MESH", "--json"}},
+                      HelpCase{"fill-fan", {"IN", "--output", "--min-component-faces", "--json"}},
+                      HelpCase{"render", {"MESH", "--output", "--view", "--size", "--caption", "--no-boundary"}},
+                      HelpCase{"info", {"VOL", "--json"}},
+                      HelpCase{"import-raw", {"--dims", "--states", "--distance", "--weight", "--normals",
+                                              "--voxel", "--origin", "--output"}},
+                      HelpCase{"export-raw", {"VOL", "--states", "--distance", "--weight", "--normals"}},
+                      HelpCase{"ops", {"IN", "--output", "--ops", "--box", "--tolerance", "--threads"}},
+                      HelpCase{"extract", {"VOL", "--output", "--fill", "--threads", "--json"}},
+                      HelpCase{"slice", {"VOL", "--axis", "--index", "--view", "--output", "--all", "--scale",
+                                         "--no-legend"}},
+                      HelpCase{"synth", {"SHAPE", "--output", "--voxel", "--views", "--noise", "--seed",
+                                         "--margin", "--ramp-voxels", "--scale"}},
+                      HelpCase{"merge", {"SCANS", "--output", "--voxel", "--ramp-voxels", "--no-carve",
+                                         "--margin-voxels", "--threads"}},
+                      HelpCase{"scan-sim", {"MESH", "--output", "--views", "--layout", "--spacing", "--noise",
+                                            "--misalign", "--seed", "--ascii"}},
+                      HelpCase{"reconstruct", {"SCANS", "--output", "--voxel", "--ops", "--fill", "--picture",
+                                               "--keep-volume", "--evaluate", "--json"}},
+                      HelpCase{"results-table", {"JSON", "--output", "--title", "--preamble"}}),
+    [](const ::testing::TestParamInfo<HelpCase>& info) {
+      std::string name = info.param.command;
+      std::replace(name.begin(), name.end(), '-', '_');
+      return name;
+    });
+
+// ---------------------------------------------------------------------------
+// Bad input files: exit 2 (malformed) or 3 (cannot be read), one line on
+// stderr naming the file and the place.
+
+using CliInputErrors = Cli;
+
+TEST_F(CliInputErrors, EmptyPlyExitsTwoNamingTheFile) {
+  write_text(at("empty.ply"), "");
+  expect_error(run({"fill-fan", arg("empty.ply"), "-o", arg("out.ply")}), 2, {"empty.ply", "empty file"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliInputErrors, GarbageBytesExitTwoNamingTheFirstLine) {
+  std::string garbage(4096, '\0');
+  std::mt19937 rng(7);
+  for (char& c : garbage) c = static_cast<char>(rng());
+  garbage[0] = 'G';  // never "ply"
+  write_text(at("garbage.ply"), garbage);
+  expect_error(run({"fill-fan", arg("garbage.ply"), "-o", arg("out.ply")}), 2, {"garbage.ply", "first line"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliInputErrors, TruncatedBinaryPlyExitsTwoNamingTheElement) {
+  io::write_mesh_ply(tetrahedron(), at("whole.ply"));
+  const std::string bytes = read_text(at("whole.ply"));
+  write_text(at("cut.ply"), bytes.substr(0, bytes.size() - 7));  // into the last face
+  const RunResult r = run({"fill-fan", arg("cut.ply"), "-o", arg("out.ply")});
+  expect_error(r, 2, {"cut.ply", "element face"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliInputErrors, TruncatedAsciiPlyExitsTwoNamingTheElement) {
+  write_text(at("cut.ply"), std::string(kAsciiTetraHeader) + kAsciiTetraVertices + "3 0 2 1\n3 0 1 3\n");
+  expect_error(run({"stats", arg("cut.ply")}), 2, {"cut.ply", "element face 2"});
+}
+
+TEST_F(CliInputErrors, FaceIndexOutOfRangeExitsTwoNamingTheFace) {
+  write_text(at("bad_index.ply"),
+             std::string(kAsciiTetraHeader) + kAsciiTetraVertices + "3 0 2 1\n3 0 1 9\n3 0 3 2\n3 1 2 3\n");
+  expect_error(run({"fill-fan", arg("bad_index.ply"), "-o", arg("out.ply")}), 2,
+               {"bad_index.ply", "element face 1", "9"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliInputErrors, MisspeltHeaderTypeExitsTwoNamingTheHeaderLine) {
+  std::string text = std::string(kAsciiTetraHeader) + kAsciiTetraVertices + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  text.replace(text.find("float y"), 5, "flot");
+  write_text(at("typo.ply"), text);
+  expect_error(run({"render", arg("typo.ply"), "-o", arg("out.png")}), 2, {"typo.ply", "header line 5", "flot"});
+  expect_no_output(at("out.png"));
+}
+
+TEST_F(CliInputErrors, NonFiniteCoordinateExitsTwoNamingTheVertex) {
+  write_text(at("nan.ply"), std::string(kAsciiTetraHeader) + "0 0 0\n1 0 0\n0 nan 0\n0 0 1\n" +
+                                "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  expect_error(run({"stats", arg("nan.ply")}), 2, {"nan.ply", "vertex 2"});
+}
+
+TEST_F(CliInputErrors, MissingMeshExitsThreeNamingTheFile) {
+  expect_error(run({"stats", arg("no_such.ply")}), 3, {"no_such.ply"});
+}
+
+TEST_F(CliInputErrors, MissingVolumeExitsThreeNamingTheFile) {
+  expect_error(run({"info", arg("no_such.hfv")}), 3, {"no_such.hfv"});
+}
+
+class CliVolumeErrors : public Cli {
+ protected:
+  void SetUp() override {
+    run_ok({"synth", "sphere", "-o", arg("good.hfv"), "--voxel", "0.2", "--views", "6"});
+    bytes_ = read_text(at("good.hfv"));
+    ASSERT_GT(bytes_.size(), 80u);
+  }
+  std::string bytes_;
+};
+
+TEST_F(CliVolumeErrors, FlippedByteExitsTwoWithChecksumMismatch) {
+  std::string damaged = bytes_;
+  damaged[68 + (damaged.size() - 72) / 2] ^= 0x10;  // inside the scanlines
+  write_text(at("damaged.hfv"), damaged);
+  expect_error(run({"ops", arg("damaged.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1"}), 2,
+               {"damaged.hfv", "checksum mismatch"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliVolumeErrors, ForeignFileExitsTwoWithBadMagic) {
+  write_text(at("foreign.hfv"), read_text(kBunnyMesh).substr(0, 4096));
+  expect_error(run({"info", arg("foreign.hfv")}), 2, {"foreign.hfv", "bad magic"});
+}
+
+TEST_F(CliVolumeErrors, TruncatedFileExitsTwoNamingTheFile) {
+  write_text(at("part.hfv"), bytes_.substr(0, bytes_.size() / 2));
+  expect_error(run({"extract", arg("part.hfv"), "-o", arg("out.ply")}), 2, {"part.hfv", "truncated"});
+  expect_no_output(at("out.ply"));
+}
+
+// CRC-32 (IEEE, reflected 0xEDB88320), as the .hfv trailer.
+std::uint32_t crc32(std::string_view bytes) {
+  std::uint32_t crc = 0xFFFFFFFFu;
+  for (const char c : bytes) {
+    crc ^= static_cast<unsigned char>(c);
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
+TEST_F(CliVolumeErrors, OutOfRangeHeaderFieldExitsTwoNamingTheField) {
+  // dims y = 0 with a correct checksum, so the header check itself must catch it.
+  std::string damaged = bytes_;
+  const std::int32_t zero = 0;
+  std::memcpy(damaged.data() + 20, &zero, 4);
+  const std::uint32_t crc = crc32(std::string_view(damaged).substr(0, damaged.size() - 4));
+  for (int i = 0; i < 4; ++i) damaged[damaged.size() - 4 + i] = static_cast<char>((crc >> (8 * i)) & 0xFF);
+  write_text(at("header.hfv"), damaged);
+  expect_error(run({"slice", arg("header.hfv"), "--index", "0", "-o", arg("out.png")}), 2,
+               {"header.hfv", "header", "dims[1]"});
+  expect_no_output(at("out.png"));
+}
+
+using CliConfErrors = Cli;
+
+TEST_F(CliConfErrors, MalformedBmeshLineExitsTwoNamingTheLine) {
+  fs::copy_file(kBunnyConf.parent_path() / "bun000.ply", at("bun000.ply"));
+  write_text(at("bad.conf"), "bmesh bun000.ply 0 0 0 0 0 0 1\nbmesh bun000.ply 1 2 3 4\n");
+  expect_error(run({"merge", arg("bad.conf"), "-o", arg("out.hfv"), "--voxel", "3mm"}), 2,
+               {"bad.conf:2", "bmesh needs a file and 7 numbers, found 4"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliConfErrors, NonNumericFieldExitsTwoNamingTheField) {
+  write_text(at("bad.conf"), "\nbmesh bun000.ply 0 0 0 abc 0 0 1\n");
+  expect_error(run({"reconstruct", arg("bad.conf"), "-o", arg("out.ply"), "--voxel", "3mm"}), 2,
+               {"bad.conf:2", "qx", "abc"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliConfErrors, MissingScanExitsTwoNamingTheConfLine) {
+  write_text(at("missing.conf"), "camera 0 0 0 0 0 0 1\nbmesh gone.ply 0 0 0 0 0 0 1\n");
+  expect_error(run({"merge", arg("missing.conf"), "-o", arg("out.hfv"), "--voxel", "3mm"}), 2,
+               {"missing.conf:2", "gone.ply"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliConfErrors, MissingConfExitsThree) {
+  expect_error(run({"merge", arg("no_such.conf"), "-o", arg("out.hfv"), "--voxel", "3mm"}), 3, {"no_such.conf"});
+  expect_no_output(at("out.hfv"));
+}
+
+using CliRawErrors = Cli;
+
+TEST_F(CliRawErrors, WrongSizeExitsTwoNamingTheFileAndSizes) {
+  write_text(at("states.raw"), std::string(23, '\1'));
+  expect_error(run({"import-raw", "--dims", "2", "3", "4", "--states", arg("states.raw"), "-o", arg("out.hfv")}), 2,
+               {"states.raw", "23 bytes", "expected 24"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliRawErrors, UnknownStateExitsTwoNamingTheVoxel) {
+  std::string states(24, '\1');
+  states[17] = 7;
+  write_text(at("states.raw"), states);
+  expect_error(run({"import-raw", "--dims", "2", "3", "4", "--states", arg("states.raw"), "-o", arg("out.hfv")}), 2,
+               {"states.raw", "voxel 17", "state 7"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliRawErrors, MissingStatesFileExitsThree) {
+  expect_error(run({"import-raw", "--dims", "2", "3", "4", "--states", arg("none.raw"), "-o", arg("out.hfv")}), 3,
+               {"none.raw"});
+  expect_no_output(at("out.hfv"));
+}
+
+using CliResultsTableErrors = Cli;
+
+TEST_F(CliResultsTableErrors, NotJsonExitsTwoNamingTheFile) {
+  write_text(at("bad.json"), "{ \"conf\": ");
+  expect_error(run({"results-table", arg("bad.json"), "-o", arg("table.md")}), 2, {"bad.json", "not JSON"});
+  expect_no_output(at("table.md"));
+}
+
+TEST_F(CliResultsTableErrors, MissingKeyExitsTwoNamingTheKey) {
+  write_text(at("partial.json"), R"({"conf": "x.conf", "seconds": {"total": 1}})");
+  expect_error(run({"results-table", arg("partial.json"), "-o", arg("table.md")}), 2, {"partial.json", "topology"});
+  expect_no_output(at("table.md"));
+}
+
+// ---------------------------------------------------------------------------
+// Unwritable outputs: exit 3, nothing written.
+
+using CliOutputErrors = Cli;
+
+TEST_F(CliOutputErrors, MissingOutputFolderExitsThree) {
+  expect_error(run({"fill-fan", kBunnyMesh.string(), "-o", arg("no_dir/out.ply")}), 3, {"no_dir/out.ply"});
+  EXPECT_FALSE(fs::exists(at("no_dir")));
+}
+
+TEST_F(CliOutputErrors, OutputFolderThatIsAFileExitsThree) {
+  write_text(at("file"), "x");
+  expect_error(run({"render", kBunnyMesh.string(), "--size", "64x64", "-o", arg("file/out.png")}), 3,
+               {"file/out.png"});
+  EXPECT_EQ(read_text(at("file")), "x");
+  expect_no_output(at("out.png"));
+}
+
+TEST_F(CliOutputErrors, UnwritableVolumeOutputExitsThree) {
+  expect_error(run({"synth", "sphere", "--voxel", "0.25", "--views", "6", "-o", arg("no_dir/v.hfv")}), 3,
+               {"no_dir/v.hfv"});
+}
+
+TEST_F(CliOutputErrors, UnwritableRawOutputExitsThree) {
+  run_ok({"synth", "sphere", "--voxel", "0.25", "--views", "6", "-o", arg("v.hfv")});
+  expect_error(run({"export-raw", arg("v.hfv"), "--states", arg("no_dir/states.raw")}), 3, {"no_dir/states.raw"});
+}
+
+TEST_F(CliOutputErrors, UnwritableSliceFolderExitsThree) {
+  run_ok({"synth", "sphere", "--voxel", "0.25", "--views", "6", "-o", arg("v.hfv")});
+  write_text(at("file"), "x");
+  expect_error(run({"slice", arg("v.hfv"), "--all", arg("file/slices")}), 3, {"file/slices"});
+  EXPECT_EQ(read_text(at("file")), "x");
+}
+
+TEST_F(CliOutputErrors, UnwritableScanFolderExitsThree) {
+  io::write_mesh_ply(tetrahedron(), at("tetra.ply"));
+  write_text(at("file"), "x");
+  expect_error(run({"scan-sim", arg("tetra.ply"), "--views", "2", "-o", arg("file/scans")}), 3, {"file/scans"});
+}
+
+// ---------------------------------------------------------------------------
+// Bad option values: exit 2 naming the option, nothing written.
+
+using CliBadOptions = Cli;
+
+TEST_F(CliBadOptions, NegativeVoxelExitsTwoNamingTheOption) {
+  expect_error(run({"synth", "torus", "-o", arg("v.hfv"), "--voxel", "-1"}), 2, {"--voxel", "-1"});
+  expect_no_output(at("v.hfv"));
+}
+
+TEST_F(CliBadOptions, VoxelWithUnknownUnitExitsTwoNamingTheOption) {
+  expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3furlongs"}), 2,
+               {"--voxel", "3furlongs"});
+  expect_no_output(at("v.hfv"));
+}
+
+TEST_F(CliBadOptions, RampOutOfRangeExitsTwoNamingTheOption) {
+  expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--ramp-voxels", "40"}), 2,
+               {"--ramp-voxels", "40"});
+  expect_no_output(at("v.hfv"));
+}
+
+class CliOpsOptions : public Cli {
+ protected:
+  void SetUp() override { run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.25", "--views", "6"}); }
+};
+
+TEST_F(CliOpsOptions, InvertedBoxExitsTwoNamingTheOption) {
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1", "--box", "5:1,0:1,0:1"}), 2,
+               {"--box", "5:1,0:1,0:1"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliOpsOptions, BoxOutsideTheVolumeExitsTwoNamingTheOption) {
+  expect_error(
+      run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1", "--box", "500:600,0:1,0:1"}), 2,
+      {"--box", "500:600"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliOpsOptions, UnknownOperatorExitsTwoNamingTheOption) {
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "frobnicate:2"}), 2,
+               {"--ops", "frobnicate"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliOpsOptions, ToleranceOutOfRangeExitsTwoNamingTheOption) {
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "expand:1", "--tolerance", "120"}), 2,
+               {"--tolerance", "120"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliOpsOptions, UnknownFillExitsTwoNamingTheOption) {
+  expect_error(run({"extract", arg("v.hfv"), "-o", arg("out.ply"), "--fill", "magic"}), 2, {"--fill", "magic"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliOpsOptions, UnknownAxisExitsTwoNamingTheOption) {
+  expect_error(run({"slice", arg("v.hfv"), "--axis", "w", "--index", "0", "-o", arg("out.png")}), 2,
+               {"--axis", "'w'"});
+  expect_no_output(at("out.png"));
+}
+
+TEST_F(CliOpsOptions, SliceIndexOutOfRangeExitsTwoNamingTheIndex) {
+  expect_error(run({"slice", arg("v.hfv"), "--index", "999", "-o", arg("out.png")}), 2, {"index 999"});
+  expect_no_output(at("out.png"));
+}
+
+TEST_F(CliBadOptions, RenderSizeOutOfRangeExitsTwoNamingTheOption) {
+  expect_error(run({"render", kBunnyMesh.string(), "-o", arg("out.png"), "--size", "8x8"}), 2, {"--size", "8x8"});
+  expect_no_output(at("out.png"));
+}
+
+TEST_F(CliBadOptions, RenderElevationOutOfRangeExitsTwoNamingTheOption) {
+  expect_error(run({"render", kBunnyMesh.string(), "-o", arg("out.png"), "--view", "0,95"}), 2, {"--view", "0,95"});
+  expect_no_output(at("out.png"));
+}
+
+TEST_F(CliBadOptions, UnknownMeshExtensionExitsTwoNamingTheOutput) {
+  expect_error(run({"fill-fan", kBunnyMesh.string(), "-o", arg("out.stl")}), 2, {"out.stl", ".stl"});
+  expect_no_output(at("out.stl"));
+}
+
+TEST_F(CliBadOptions, UnknownShapeExitsTwoNamingTheShape) {
+  expect_error(run({"synth", "cube", "-o", arg("v.hfv")}), 2, {"cube"});
+  expect_no_output(at("v.hfv"));
+}
+
+TEST_F(CliBadOptions, ScanViewsOutOfRangeExitsTwoNamingTheOption) {
+  expect_error(run({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "0"}), 2, {"--views", "0"});
+  EXPECT_FALSE(fs::exists(at("scans")));
+}
+
+TEST_F(CliBadOptions, ReconstructUnknownFillExitsTwoNamingTheOption) {
+  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("out.ply"), "--voxel", "3mm", "--fill", "glue"}),
+               2, {"--fill", "glue"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliBadOptions, ReconstructUnknownOperatorExitsTwoNamingTheOption) {
+  expect_error(
+      run({"reconstruct", kBunnyConf.string(), "-o", arg("out.ply"), "--voxel", "3mm", "--ops", "frobnicate:2"}), 2,
+      {"--ops", "frobnicate"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliBadOptions, ReconstructNegativeVoxelExitsTwoNamingTheOption) {
+  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("out.ply"), "--voxel", "-1"}), 2,
+               {"--voxel", "-1"});
+  expect_no_output(at("out.ply"));
+}
+
+TEST_F(CliBadOptions, ImportRawDimsOutOfRangeExitsTwoNamingTheOption) {
+  write_text(at("states.raw"), std::string(4, '\1'));
+  expect_error(run({"import-raw", "--dims", "2", "2", "0", "--states", arg("states.raw"), "-o", arg("v.hfv")}), 2,
+               {"--dims", "0"});
+  expect_no_output(at("v.hfv"));
+}
+
+// ---------------------------------------------------------------------------
+// A failed command leaves an existing output exactly as it was.
+
+using CliNoPartialOutput = Cli;
+
+TEST_F(CliNoPartialOutput, FailedFillFanLeavesExistingMeshUntouched) {
+  write_text(at("out.ply"), "previous result");
+  write_text(at("cut.ply"), std::string(kAsciiTetraHeader) + kAsciiTetraVertices + "3 0 2 1\n");
+  expect_error(run({"fill-fan", arg("cut.ply"), "-o", arg("out.ply")}), 2, {"cut.ply"});
+  EXPECT_EQ(read_text(at("out.ply")), "previous result");
+  expect_no_output(at("no_other_output"));
+}
+
+TEST_F(CliNoPartialOutput, FailedOpsLeavesExistingVolumeUntouched) {
+  run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.25", "--views", "6"});
+  write_text(at("out.hfv"), "previous result");
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1", "--box", "0:1,0:1"}), 2,
+               {"--box"});
+  EXPECT_EQ(read_text(at("out.hfv")), "previous result");
+  expect_no_output(at("no_other_output"));
+}
+
+TEST_F(CliNoPartialOutput, FailedResultsTableLeavesExistingTableUntouched) {
+  // The first input is complete, the second lacks its timings: the table
+  // must not be written with one row.
+  const json good = {{"conf", "a/bun.conf"},
+                     {"voxel_m", 0.003},
+                     {"recipe", "none"},
+                     {"fill", "vrip"},
+                     {"topology",
+                      {{"vertices", 10}, {"faces", 16}, {"components", 1}, {"boundary_loops", 0}, {"genus", 0},
+                       {"largest_component_genus", 0}}},
+                     {"seconds", {{"total", 1.5}}},
+                     {"peak_rss_mb", 12.0}};
+  json bad = good;
+  bad.erase("seconds");
+  write_text(at("good.json"), good.dump());
+  write_text(at("bad.json"), bad.dump());
+  write_text(at("table.md"), "previous table");
+  expect_error(run({"results-table", arg("good.json"), arg("bad.json"), "-o", arg("table.md")}), 2,
+               {"bad.json", "seconds"});
+  EXPECT_EQ(read_text(at("table.md")), "previous table");
+  expect_no_output(at("no_other_output"));
+}
+
+TEST_F(CliNoPartialOutput, FailedRawExportLeavesExistingFilesUntouched) {
+  write_text(at("states.raw"), "previous states");
+  expect_error(run({"export-raw", arg("no_such.hfv"), "--states", arg("states.raw")}), 3, {"no_such.hfv"});
+  EXPECT_EQ(read_text(at("states.raw")), "previous states");
+}
+
+// ---------------------------------------------------------------------------
+// Happy paths on the bundled bunny mesh.
+
+using CliMesh = Cli;
+
+TEST_F(CliMesh, StatsJsonOnBunnyHasTheDocumentedKeysAndValues) {
+  const RunResult r = run_ok({"stats", kBunnyMesh.string(), "--json"});
+  const json j = parse_json(r);
+  for (const char* key : {"vertices", "isolated_vertices", "edges", "faces", "components", "boundary_loops",
+                          "boundary_edges", "nonmanifold_edges", "nonmanifold_vertices", "degenerate_faces",
+                          "duplicate_faces", "euler", "manifold", "closed", "genus", "largest_component_genus",
+                          "largest_component_faces"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  // The zippered Stanford bunny: 35947 vertices, 69451 faces, one piece
+  // with five holes in its base, genus 0.
+  EXPECT_EQ(j.value("vertices", 0) + j.value("isolated_vertices", 0), 35947);
+  EXPECT_EQ(j.value("faces", 0), 69451);
+  EXPECT_EQ(j.value("boundary_loops", 0), 5);
+  EXPECT_EQ(j.value("components", 0), 1);
+  EXPECT_EQ(j.value("genus", -1), 0);
+  EXPECT_EQ(j.value("manifold", false), true);
+  EXPECT_EQ(j.value("closed", true), false);
+  expect_report_json(j, mesh::topology_report(io::read_mesh(kBunnyMesh)));
+}
+
+TEST_F(CliMesh, StatsTableOnBunnyShowsFacesAndGenus) {
+  const RunResult r = run_ok({"stats", kBunnyMesh.string()});
+  EXPECT_NE(r.out.find("Faces"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("69451"), std::string::npos) << r.out;
+  std::istringstream lines(r.out);
+  std::string line;
+  bool found = false;
+  while (std::getline(lines, line))
+    if (line.starts_with("Genus ")) {
+      found = true;
+      EXPECT_TRUE(line.ends_with(" 0")) << line;
+    }
+  EXPECT_TRUE(found) << r.out;
+}
+
+TEST_F(CliMesh, FillFanClosesTheBunny) {
+  const RunResult r = run_ok({"fill-fan", kBunnyMesh.string(), "-o", arg("closed.ply"), "--json"});
+  const json j = parse_json(r);
+  EXPECT_EQ(j["before"].value("boundary_loops", 0), 5);
+  EXPECT_EQ(j["after"].value("closed", false), true);
+  EXPECT_EQ(j["after"].value("boundary_loops", -1), 0);
+  EXPECT_EQ(j["fill"].value("filled_holes", 0), 5);
+
+  const mesh::TopologyReport report = mesh::topology_report(io::read_mesh(at("closed.ply")));
+  EXPECT_TRUE(report.is_closed);
+  EXPECT_TRUE(report.is_manifold);
+  EXPECT_EQ(report.boundary_loops, 0u);
+  ASSERT_TRUE(report.genus.has_value());
+  EXPECT_EQ(*report.genus, 0);
+  expect_report_json(j["after"], report);
+
+  // And `stats` agrees on the written file.
+  const json stats = parse_json(run_ok({"stats", arg("closed.ply"), "--json"}));
+  EXPECT_EQ(stats.value("closed", false), true);
+  EXPECT_EQ(stats.value("boundary_loops", -1), 0);
+}
+
+TEST_F(CliMesh, FillFanWritesObjByExtension) {
+  run_ok({"fill-fan", kBunnyMesh.string(), "-o", arg("closed.obj")});
+  // As many "f" lines as the closed mesh has faces, and 1-based indices.
+  const std::string text = read_text(at("closed.obj"));
+  std::istringstream lines(text);
+  std::string line;
+  std::size_t vertices = 0, faces = 0;
+  while (std::getline(lines, line)) {
+    if (line.starts_with("v ")) ++vertices;
+    if (line.starts_with("f ")) ++faces;
+  }
+  run_ok({"fill-fan", kBunnyMesh.string(), "-o", arg("closed.ply")});
+  const Mesh ply = io::read_mesh(at("closed.ply"));
+  EXPECT_EQ(vertices, ply.vertex_count());
+  EXPECT_EQ(faces, ply.face_count());
+}
+
+TEST_F(CliMesh, RenderWritesPngOfTheRequestedSize) {
+  run_ok({"render", kBunnyMesh.string(), "-o", arg("bunny.png"), "--size", "320x200", "--view", "45,10"});
+  const auto size = png_size(at("bunny.png"));
+  ASSERT_TRUE(size.has_value());
+  EXPECT_EQ(size->first, 320u);
+  EXPECT_EQ(size->second, 200u);
+  expect_no_output(at("no_other_output"));
+}
+
+TEST_F(CliMesh, RenderDefaultsTo800By800) {
+  run_ok({"render", kBunnyMesh.string(), "-o", arg("bunny.png"), "--no-boundary", "--caption", ""});
+  const auto size = png_size(at("bunny.png"));
+  ASSERT_TRUE(size.has_value());
+  EXPECT_EQ(*size, (std::pair<std::uint32_t, std::uint32_t>{800, 800}));
+}
+
+// ---------------------------------------------------------------------------
+// Volumes: synth, info, ops, extract, slice, raw import/export.
+
+using CliVolume = Cli;
+
+TEST_F(CliVolume, SynthInfoOpsExtractTorusIsClosedGenusOne) {
+  run_ok({"synth", "torus", "-o", arg("torus.hfv"), "--voxel", "0.05", "--views", "26"});
+  const volume::Volume vol = volume::read_volume(at("torus.hfv"));
+  const volume::VolumeStats stats = volume::volume_stats(vol);
+
+  const json info = parse_json(run_ok({"info", arg("torus.hfv"), "--json"}));
+  EXPECT_EQ(info["dims"], json({vol.dims().x, vol.dims().y, vol.dims().z}));
+  EXPECT_DOUBLE_EQ(info.value("voxel_size_m", 0.0), vol.voxel_size_m());
+  EXPECT_EQ(info["voxels"].value("empty", -1), stats.empty);
+  EXPECT_EQ(info["voxels"].value("unseen", -1), stats.unseen);
+  EXPECT_EQ(info["voxels"].value("seen", -1), stats.seen);
+  EXPECT_EQ(stats.empty + stats.unseen + stats.seen, vol.dims().count());
+  EXPECT_GT(stats.seen, 0);
+  EXPECT_EQ(info.value("file_bytes", 0u), fs::file_size(at("torus.hfv")));
+
+  const RunResult ops = run_ok({"ops", arg("torus.hfv"), "-o", arg("ops.hfv"), "--ops", "erode:1,dilate:1"});
+  EXPECT_NE(ops.out.find("total"), std::string::npos) << ops.out;
+  EXPECT_EQ(volume::read_volume(at("ops.hfv")).dims(), vol.dims());
+
+  const json report = parse_json(run_ok({"extract", arg("ops.hfv"), "-o", arg("torus.ply"), "--fill", "vrip", "--json"}));
+  EXPECT_EQ(report.value("closed", false), true);
+  EXPECT_EQ(report.value("genus", -1), 1);
+  EXPECT_EQ(report.value("components", 0), 1);
+  const mesh::TopologyReport written = mesh::topology_report(io::read_mesh(at("torus.ply")));
+  EXPECT_TRUE(written.is_closed);
+  ASSERT_TRUE(written.genus.has_value());
+  EXPECT_EQ(*written.genus, 1);
+  expect_report_json(report, written);
+}
+
+TEST_F(CliVolume, InfoTextNamesTheStates) {
+  run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.25", "--views", "6"});
+  const RunResult r = run_ok({"info", arg("v.hfv")});
+  for (const char* word : {"dims", "EMPTY", "UNSEEN", "SEEN", "runs"})
+    EXPECT_NE(r.out.find(word), std::string::npos) << word << " not in:\n" << r.out;
+}
+
+TEST_F(CliVolume, OpsInABoxChangesNoVoxelOutsideIt) {
+  run_ok({"synth", "torus", "-o", arg("torus.hfv"), "--voxel", "0.1", "--views", "6", "--noise", "0.3"});
+  const Box box{0, 12, 0, 30, 3, 9};
+  run_ok({"ops", arg("torus.hfv"), "-o", arg("ops.hfv"), "--ops", "erode:2,dilate:1,expand:1", "--box", "0:12,0:30,3:9"});
+  const volume::Volume before = volume::read_volume(at("torus.hfv"));
+  const volume::Volume after = volume::read_volume(at("ops.hfv"));
+  ASSERT_EQ(before.dims(), after.dims());
+  const volume::DenseArrays a = volume::to_dense(before), b = volume::to_dense(after);
+  const Dims d = before.dims();
+  std::int64_t changed_inside = 0, changed_outside = 0;
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y)
+      for (int x = 0; x < d.x; ++x) {
+        const std::size_t i = static_cast<std::size_t>(x + d.x * (y + std::int64_t{d.y} * z));
+        const bool differs = a.states[i] != b.states[i] || a.distance_voxels[i] != b.distance_voxels[i] ||
+                             a.weight[i] != b.weight[i];
+        (box.contains(x, y, z) ? changed_inside : changed_outside) += differs ? 1 : 0;
+      }
+  EXPECT_EQ(changed_outside, 0);
+  EXPECT_GT(changed_inside, 0);
+}
+
+TEST_F(CliVolume, SliceWritesPngOfTheSliceLayout) {
+  run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.2", "--views", "6"});
+  const Dims d = volume::read_volume(at("v.hfv")).dims();
+  run_ok({"slice", arg("v.hfv"), "--axis", "z", "--index", std::to_string(d.z / 2), "--scale", "4", "--no-legend",
+          "-o", arg("mid.png")});
+  const auto size = png_size(at("mid.png"));
+  ASSERT_TRUE(size.has_value());
+  EXPECT_EQ(size->first, static_cast<std::uint32_t>(d.x * 4));
+  EXPECT_EQ(size->second, static_cast<std::uint32_t>(d.y * 4));
+}
+
+TEST_F(CliVolume, SliceAllWritesOnePngPerIndex) {
+  run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.25", "--views", "6"});
+  const Dims d = volume::read_volume(at("v.hfv")).dims();
+  run_ok({"slice", arg("v.hfv"), "--axis", "x", "--view", "weights", "--scale", "2", "--all", arg("slices")});
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(at("slices"))) {
+    names.insert(entry.path().filename().string());
+    const auto size = png_size(entry.path());
+    ASSERT_TRUE(size.has_value()) << entry.path();
+    EXPECT_EQ(size->first, static_cast<std::uint32_t>(d.y * 2)) << entry.path();
+  }
+  std::set<std::string> expected;
+  for (int i = 0; i < d.x; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "slice_x_%04d.png", i);
+    expected.insert(name);
+  }
+  EXPECT_EQ(names, expected);
+}
+
+TEST_F(CliVolume, ImportExportRawRoundTripIsByteIdentical) {
+  // Values already on the quantisation grid, so import is exact.
+  const Dims d{7, 5, 4};
+  const auto n = static_cast<std::size_t>(d.count());
+  std::vector<std::uint8_t> states(n);
+  std::vector<float> distance(n, 0.0f), weight(n, 0.0f), normals(3 * n, 0.0f);
+  std::mt19937 rng(42);
+  for (std::size_t i = 0; i < n; ++i) {
+    states[i] = static_cast<std::uint8_t>(rng() % 3);
+    if (states[i] != 2) continue;
+    distance[i] = static_cast<float>(static_cast<int>(rng() % 8192) - 4096) / 1024.0f;
+    weight[i] = static_cast<float>(rng() % 4096) / 256.0f;
+    for (int c = 0; c < 3; ++c) normals[3 * i + c] = static_cast<float>(static_cast<int>(rng() % 255) - 127) / 127.0f;
+  }
+  auto write_raw = [&](const fs::path& path, const void* data, std::size_t bytes) {
+    write_text(path, std::string_view(static_cast<const char*>(data), bytes));
+  };
+  write_raw(at("s.raw"), states.data(), states.size());
+  write_raw(at("d.raw"), distance.data(), distance.size() * 4);
+  write_raw(at("w.raw"), weight.data(), weight.size() * 4);
+  write_raw(at("n.raw"), normals.data(), normals.size() * 4);
+
+  run_ok({"import-raw", "--dims", "7", "5", "4", "--states", arg("s.raw"), "--distance", arg("d.raw"), "--weight",
+          arg("w.raw"), "--normals", arg("n.raw"), "--voxel", "2mm", "--origin", "0.5,-1,2", "-o", arg("v.hfv")});
+  const volume::Volume vol = volume::read_volume(at("v.hfv"));
+  EXPECT_EQ(vol.dims(), d);
+  EXPECT_DOUBLE_EQ(vol.voxel_size_m(), 0.002);
+  EXPECT_EQ(vol.origin_m(), (std::array<double, 3>{0.5, -1, 2}));
+
+  run_ok({"export-raw", arg("v.hfv"), "--states", arg("s2.raw"), "--distance", arg("d2.raw"), "--weight",
+          arg("w2.raw"), "--normals", arg("n2.raw")});
+  for (const char* name : {"s", "d", "w", "n"}) {
+    const std::string a = read_text(at(std::string(name) + ".raw"));
+    const std::string b = read_text(at(std::string(name) + "2.raw"));
+    EXPECT_EQ(a.size(), b.size()) << name;
+    EXPECT_TRUE(a == b) << name << ".raw differs after import-raw then export-raw";
+  }
+}
+
+TEST_F(CliVolume, ExportImportOfASynthVolumeReproducesIt) {
+  run_ok({"synth", "double-torus", "-o", arg("v.hfv"), "--voxel", "0.1", "--views", "6"});
+  run_ok({"export-raw", arg("v.hfv"), "--states", arg("s.raw"), "--distance", arg("d.raw"), "--weight", arg("w.raw"),
+          "--normals", arg("n.raw")});
+  const volume::Volume vol = volume::read_volume(at("v.hfv"));
+  const Dims d = vol.dims();
+  const auto& o = vol.origin_m();
+  char origin[128];
+  std::snprintf(origin, sizeof origin, "%.17g,%.17g,%.17g", o[0], o[1], o[2]);
+  char voxel[64];
+  std::snprintf(voxel, sizeof voxel, "%.17g", vol.voxel_size_m());
+  run_ok({"import-raw", "--dims", std::to_string(d.x), std::to_string(d.y), std::to_string(d.z), "--states",
+          arg("s.raw"), "--distance", arg("d.raw"), "--weight", arg("w.raw"), "--normals", arg("n.raw"), "--voxel",
+          voxel, "--origin", origin, "-o", arg("back.hfv")});
+  const volume::Volume back = volume::read_volume(at("back.hfv"));
+  EXPECT_EQ(back.dims(), d);
+  EXPECT_EQ(back.voxel_size_m(), vol.voxel_size_m());
+  EXPECT_EQ(back.origin_m(), vol.origin_m());
+  const volume::DenseArrays a = volume::to_dense(vol), b = volume::to_dense(back);
+  EXPECT_TRUE(a.states == b.states);
+  EXPECT_TRUE(a.distance_voxels == b.distance_voxels);
+  EXPECT_TRUE(a.weight == b.weight);
+  EXPECT_TRUE(a.normals == b.normals);
+  EXPECT_TRUE(read_text(at("v.hfv")) == read_text(at("back.hfv"))) << "the .hfv files differ";
+}
+
+// ---------------------------------------------------------------------------
+// Scans: the virtual scanner, merge, extract; reconstruct and its table.
+
+using CliScans = Cli;
+
+TEST_F(CliScans, ScanSimMergeExtractOfASphereIsClosedGenusZero) {
+  run_ok({"synth", "sphere", "-o", arg("sphere.hfv"), "--voxel", "0.1", "--views", "26"});
+  run_ok({"extract", arg("sphere.hfv"), "-o", arg("sphere.ply")});
+  const RunResult sim = run_ok({"scan-sim", arg("sphere.ply"), "-o", arg("scans"), "--views", "6", "--spacing", "0.02"});
+  EXPECT_TRUE(fs::exists(at("scans/scans.conf")));
+  std::size_t scan_files = 0;
+  for (const auto& entry : fs::directory_iterator(at("scans")))
+    if (entry.path().extension() == ".ply") ++scan_files;
+  EXPECT_EQ(scan_files, 6u);
+
+  const RunResult merge = run_ok({"merge", arg("scans/scans.conf"), "-o", arg("merged.hfv"), "--voxel", "0.05"});
+  EXPECT_NE(merge.out.find("6 scans"), std::string::npos) << merge.out;
+  const volume::VolumeStats stats = volume::volume_stats(volume::read_volume(at("merged.hfv")));
+  EXPECT_GT(stats.seen, 0);
+  EXPECT_GT(stats.empty, 0);
+
+  const json report = parse_json(run_ok({"extract", arg("merged.hfv"), "-o", arg("merged.ply"), "--json"}));
+  EXPECT_EQ(report.value("closed", false), true);
+  EXPECT_EQ(report.value("genus", -1), 0);
+  const mesh::TopologyReport written = mesh::topology_report(io::read_mesh(at("merged.ply")));
+  EXPECT_TRUE(written.is_closed);
+  ASSERT_TRUE(written.genus.has_value());
+  EXPECT_EQ(*written.genus, 0);
+  EXPECT_EQ(written.largest_component_genus.value_or(-1), 0);
+}
+
+// reconstruct on the bundled bunny at a coarse voxel, run once for the
+// suite: the tests read what it wrote.
+class CliReconstruct : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    folder_ = new TempFolder("reconstruct");
+    result_ = new RunResult(run_holefill({"reconstruct", kBunnyConf.string(), "--voxel", "3mm", "-o",
+                                          (folder_->work() / "out/bunny.ply").string(), "--picture",
+                                          (folder_->work() / "out/bunny.png").string(), "--evaluate", "--json"},
+                                         folder_->work(), folder_->capture(), std::chrono::seconds(300)));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete folder_;
+    result_ = nullptr;
+    folder_ = nullptr;
+  }
+  void SetUp() override { ASSERT_EQ(result_->status, 0) << describe(*result_); }
+  static fs::path at(const std::string& name) { return folder_->work() / name; }
+
+  static TempFolder* folder_;
+  static RunResult* result_;
+};
+TempFolder* CliReconstruct::folder_ = nullptr;
+RunResult* CliReconstruct::result_ = nullptr;
+
+TEST_F(CliReconstruct, BunnyAtThreeMillimetresWritesAClosedMesh) {
+  const mesh::TopologyReport report = mesh::topology_report(io::read_mesh(at("out/bunny.ply")));
+  EXPECT_TRUE(report.is_closed);
+  EXPECT_TRUE(report.is_manifold);
+  EXPECT_EQ(report.boundary_loops, 0u);
+  EXPECT_GT(report.faces, 1000u);
+}
+
+TEST_F(CliReconstruct, JsonReportsClosedTopologyOfTheWrittenMesh) {
+  const json j = parse_json(*result_);
+  EXPECT_EQ(j["topology"].value("closed", false), true);
+  EXPECT_EQ(j.value("scans", 0), 10);
+  EXPECT_DOUBLE_EQ(j.value("voxel_m", 0.0), 0.003);
+  // The bunny is a sphere topologically; the cut filler must not add handles.
+  EXPECT_EQ(j["topology"].value("largest_component_genus", -1), 0);
+  // --evaluate: scan points lie on the mesh to well within a voxel on average.
+  ASSERT_TRUE(j.contains("scan_to_mesh_m"));
+  EXPECT_LT(j["scan_to_mesh_m"].value("mean", 1.0), 0.003);
+  ASSERT_TRUE(j.contains("invented"));
+  EXPECT_GE(j["invented"].value("fraction", -1.0), 0.0);
+  EXPECT_LE(j["invented"].value("fraction", 2.0), 1.0);
+  expect_report_json(j["topology"], mesh::topology_report(io::read_mesh(at("out/bunny.ply"))));
+}
+
+TEST_F(CliReconstruct, PictureIsAPng) {
+  const auto size = png_size(at("out/bunny.png"));
+  ASSERT_TRUE(size.has_value());
+  EXPECT_GT(size->first, 0u);
+}
+
+TEST_F(CliReconstruct, ResultsTableWritesAMarkdownRow) {
+  const json j = parse_json(*result_);
+  write_text(at("bunny.json"), result_->out);
+  const RunResult r = run_holefill({"results-table", at("bunny.json").string(), "-o", at("table.md").string(),
+                                    "--title", "Bunny"},
+                                   folder_->work(), folder_->capture(), std::chrono::seconds(30));
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const std::string md = read_text(at("table.md"));
+  EXPECT_TRUE(md.starts_with("# Bunny\n")) << md;
+  EXPECT_NE(md.find("| model | voxel |"), std::string::npos) << md;
+  EXPECT_NE(md.find("|---|"), std::string::npos) << md;
+  const std::string row_start = "| bun | 3.00 mm | ";
+  const auto row = md.find(row_start);
+  ASSERT_NE(row, std::string::npos) << md;
+  std::string faces = " ";  // (not "a" + std::string: a GCC 12 -Wrestrict false positive)
+  faces += j["topology"]["faces"].dump();
+  faces += " |";
+  EXPECT_NE(md.find(faces, row), std::string::npos) << md;
+  EXPECT_NE(md.find("<img src=\"out/bunny.png\""), std::string::npos) << md;
+  char fidelity[96];
+  std::snprintf(fidelity, sizeof fidelity, " %.3f / %.3f / %.3f |", j["scan_to_mesh_m"]["mean"].get<double>() * 1e3,
+                j["scan_to_mesh_m"]["p90"].get<double>() * 1e3, j["scan_to_mesh_m"]["p99"].get<double>() * 1e3);
+  EXPECT_NE(md.find(fidelity, row), std::string::npos) << fidelity << " not in:\n" << md;
+  EXPECT_EQ(std::count(md.begin(), md.end(), '\n'), 5) << md;  // heading, blank, header, rule, one row
+}
+
+TEST_F(CliReconstruct, UnwritableOutputAfterThePipelineExitsThree) {
+  write_text(at("file"), "x");
+  const RunResult r = run_holefill({"reconstruct", kBunnyConf.string(), "--voxel", "3mm", "-o",
+                                    at("file/bunny.ply").string()},
+                                   folder_->work(), folder_->capture(), std::chrono::seconds(300));
+  expect_error(r, 3, {"file/bunny.ply"});
+  EXPECT_EQ(read_text(at("file")), "x");
+}
+
+}  // namespace
+}  // namespace holefill::test
