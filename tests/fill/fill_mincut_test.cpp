@@ -144,6 +144,59 @@ void expect_matches_reference(Dims dims, std::uint32_t seed, std::optional<Box> 
   EXPECT_EQ(stats.outside, outside) << "seed " << seed;
 }
 
+// The number of voxel faces between the two sides of the labelling that
+// `vol` (after fill_mincut) holds, counting only faces at an UNSEEN voxel of
+// the original volume: the value of the cut that was made.
+std::int64_t cut_of_labelling(const std::vector<Element>& before, const Volume& after, Dims dims) {
+  std::vector<Element> now(dims.count());
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y)
+      after.read_line(y, z, std::span(now).subspan((std::int64_t{z} * dims.y + y) * dims.x, dims.x));
+  auto index = [&](int x, int y, int z) { return (std::int64_t{z} * dims.y + y) * dims.x + x; };
+  auto outside = [&](int x, int y, int z) {
+    if (x < 0 || y < 0 || z < 0 || x >= dims.x || y >= dims.y || z >= dims.z) return true;
+    const Element& e = now[index(x, y, z)];
+    return e.state == State::kEmpty || (e.state == State::kSeen && e.distance_q > 0);
+  };
+  const int dx[6] = {1, -1, 0, 0, 0, 0}, dy[6] = {0, 0, 1, -1, 0, 0}, dz[6] = {0, 0, 0, 0, 1, -1};
+  std::int64_t faces = 0;
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y)
+      for (int x = 0; x < dims.x; ++x) {
+        if (before[index(x, y, z)].state != State::kUnseen) continue;
+        for (int d = 0; d < 6; ++d) {
+          const int nx = x + dx[d], ny = y + dy[d], nz = z + dz[d];
+          const bool inside_grid = nx >= 0 && ny >= 0 && nz >= 0 && nx < dims.x && ny < dims.y && nz < dims.z;
+          // A face between two UNSEEN voxels is seen from both: count it once.
+          if (inside_grid && before[index(nx, ny, nz)].state == State::kUnseen && d % 2 == 1) continue;
+          if (outside(x, y, z) != outside(nx, ny, nz)) ++faces;
+        }
+      }
+  return faces;
+}
+
+// Coarse to fine is not exact, but its cut is a real cut of the labelling
+// it makes, never below the optimum and close to it.
+TEST(FillMinCut, CoarseToFineCutIsNearTheOptimum) {
+  for (const int factor : {2, 3, 4}) {
+    std::int64_t optimum = 0, found = 0;
+    for (std::uint32_t seed = 200; seed < 230; ++seed) {
+      std::mt19937 rng(seed);
+      const Dims dims{14, 13, 15};
+      const auto voxels = random_voxels(dims, rng);
+      Volume vol = make_volume(voxels, dims);
+      const std::int64_t best = reference_cut(voxels, dims, Box::of(dims)).cut;
+      const MinCutStats stats = fill_mincut(vol, {.coarse_factor = factor});
+      EXPECT_EQ(stats.coarse_factor, factor);
+      EXPECT_EQ(stats.cut_faces, cut_of_labelling(voxels, vol, dims)) << "seed " << seed;
+      EXPECT_GE(stats.cut_faces, best) << "seed " << seed;
+      optimum += best;
+      found += stats.cut_faces;
+    }
+    EXPECT_LE(found, optimum * 1.05) << "factor " << factor;
+  }
+}
+
 TEST(FillMinCut, MatchesReferenceOnRandomVolumes) {
   for (std::uint32_t seed = 1; seed <= 40; ++seed) {
     const int n = 5 + static_cast<int>(seed % 8);
@@ -183,9 +236,39 @@ TEST(FillMinCut, CapsAHoleInsteadOfLeaking) {
   EXPECT_EQ(line[1].state, State::kEmpty);  // below, never carved: outside now
 }
 
-TEST(FillMinCut, EmptyBoxThrows) {
+TEST(FillMinCut, CoarseToFineCapsTheHoleLikeTheExactCut) {
+  const Dims dims{40, 40, 40};
+  std::vector<Element> voxels(dims.count(), Element::unseen());
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y)
+      for (int x = 0; x < dims.x; ++x) {
+        const float d = std::sqrt(float((x - 20) * (x - 20) + (y - 20) * (y - 20) + (z - 20) * (z - 20))) - 12.0f;
+        const bool hole = z < 14 && std::abs(x - 20) < 6 && std::abs(y - 20) < 6;
+        Element& e = voxels[(std::int64_t{z} * dims.y + y) * dims.x + x];
+        if (std::abs(d) <= 1.5f && !hole) e = Element::seen(d, 1, {0, 0, 1});
+        else if (d > 1.5f && z > 18) e = Element::empty();
+      }
+  Volume exact = make_volume(voxels, dims);
+  Volume coarse = make_volume(voxels, dims);
+  const MinCutStats a = fill_mincut(exact, {.coarse_factor = 1});
+  const MinCutStats b = fill_mincut(coarse, {.coarse_factor = 4});
+  EXPECT_EQ(a.cut_faces, b.cut_faces);
+  EXPECT_EQ(a.outside, b.outside);
+  EXPECT_LT(b.nodes, a.nodes);  // the exact graph of coarse to fine is smaller
+  std::vector<Element> la(dims.x), lb(dims.x);
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y) {
+      exact.read_line(y, z, la);
+      coarse.read_line(y, z, lb);
+      ASSERT_EQ(la, lb) << "line y=" << y << " z=" << z;
+    }
+}
+
+TEST(FillMinCut, BadOptionsThrow) {
   Volume vol({4, 4, 4}, 0.001, {0, 0, 0});
   EXPECT_THROW(fill_mincut(vol, {.box = Box{3, 1, 0, 3, 0, 3}}), InputError);
+  EXPECT_THROW(fill_mincut(vol, {.coarse_factor = 9}), InputError);
+  EXPECT_THROW(fill_mincut(vol, {.coarse_factor = -1}), InputError);
 }
 
 }  // namespace
