@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "cli.h"
 #include "ops/ops.h"
@@ -34,7 +35,13 @@ const bool kRegistered = cli::register_command(
                       "expand: max deviation from 90 degrees, in (0, 90] (default 22.5)");
        app.add_option("--threads", args->threads, "threads, 0 = all cores (default 0)");
        return [args] {
-         const std::vector<ops::Step> steps = ops::parse_recipe(args->recipe);
+         std::vector<ops::Step> steps;
+         try {
+           steps = ops::parse_recipe(args->recipe);
+         } catch (const InputError& e) {
+           // The library names the recipe and the step; the user needs the option too.
+           throw InputError(std::string("--ops: ") + e.what());
+         }
          if (!(args->tolerance_deg > 0 && args->tolerance_deg <= 90))
            throw InputError(fmt::format("--tolerance: {} not in (0, 90] degrees", args->tolerance_deg));
          if (args->threads < 0) throw InputError("--threads: " + std::to_string(args->threads) + " < 0");

@@ -1,16 +1,26 @@
 // holefill reconstruct: the whole pipeline, scans to a closed mesh.
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <initializer_list>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
 #include "io/io.h"
+#include "ops/ops.h"
 #include "pipeline/pipeline.h"
 #include "render/render.h"
 #include "report.h"
@@ -49,8 +59,53 @@ std::filesystem::path bundled_bunny() {
   throw InputError("reconstruct: no SCANS.conf given and the bundled " + relative.string() + " was not found");
 }
 
-void ensure_parent(const std::filesystem::path& path) {
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+// Checks, before the long work, that `path` (the value of `option`) can be
+// written: its extension is one of `extensions` (lower case, with the dot;
+// case-insensitive match) and its folder exists or can be created, i.e. the
+// nearest existing ancestor is a writable folder. Creates nothing, so a run
+// that fails later leaves no empty folders behind. InputError for the
+// extension, IoError for the folder, both naming the option and the path.
+// (The same check is in cmd_extract.cpp.)
+void check_output(const std::filesystem::path& path, std::string_view option,
+                  std::initializer_list<std::string_view> extensions) {
+  namespace fs = std::filesystem;
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
+    throw InputError(fmt::format("{}: '{}': the extension must be {}", option, path.string(),
+                                 fmt::join(extensions, " or ")));
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    throw IoError(fmt::format("{}: '{}' is a folder", option, path.string()));
+  fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  fs::file_status st = fs::status(dir, ec);
+  // ENOENT and ENOTDIR both read as not_found; walk up to what exists.
+  while (st.type() == fs::file_type::not_found) {
+    const fs::path up = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+    if (up == dir) break;
+    dir = up;
+    st = fs::status(dir, ec);
+  }
+  if (ec && st.type() != fs::file_type::not_found)
+    throw IoError(fmt::format("{}: '{}': cannot inspect '{}': {}", option, path.string(), dir.string(),
+                              ec.message()));
+  if (!fs::is_directory(st))
+    throw IoError(fmt::format("{}: '{}': cannot create its folder: '{}' is not a folder", option,
+                              path.string(), dir.string()));
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw IoError(fmt::format("{}: '{}': folder '{}' is not writable: {}", option, path.string(),
+                              dir.string(), std::strerror(errno)));
+}
+
+// Creates the folder of `path`; filesystem errors become IoError naming the
+// option and the path (exit status 3, not an internal error).
+void create_parent(const std::filesystem::path& path, std::string_view option) {
+  if (!path.has_parent_path()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(path.parent_path(), ec);
+  if (ec)
+    throw IoError(fmt::format("{}: '{}': cannot create folder '{}': {}", option, path.string(),
+                              path.parent_path().string(), ec.message()));
 }
 
 nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& args, double voxel_m) {
@@ -125,22 +180,34 @@ const bool kRegistered = cli::register_command(
          opts.progress = cli::terminal_progress();
          if (opts.ramp_voxels < 1 || opts.ramp_voxels > 16)
            throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", opts.ramp_voxels));
+         // Everything that can be checked is checked before the long work.
+         try {
+           ops::parse_recipe(args->recipe);
+         } catch (const InputError& e) {
+           throw InputError(std::string("--ops: ") + e.what());
+         }
+         check_output(args->output, "-o", {".ply", ".obj"});
+         if (!args->picture.empty()) check_output(args->picture, "--picture", {".png"});
+         if (!args->keep_volume.empty()) check_output(args->keep_volume, "--keep-volume", {".hfv"});
 
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
-         ensure_parent(args->output);
-         io::write_mesh(result.mesh, args->output);
-         if (result.volume) {
-           ensure_parent(args->keep_volume);
-           volume::write_volume(*result.volume, args->keep_volume);
-         }
+         // The picture is rendered and the folders made before any file is
+         // written, so that a late failure leaves as few outputs as possible
+         // (each file itself is written atomically).
+         std::optional<render::Image> picture;
          if (!args->picture.empty()) {
-           ensure_parent(args->picture);
            render::RenderOptions ro;
            ro.caption = fmt::format("{} fill={} ops={} genus={}", std::filesystem::path(args->conf).filename().string(),
                                     args->fill, args->recipe,
                                     result.report.genus ? std::to_string(*result.report.genus) : "n/a");
-           render::write_png(render::render_mesh(result.mesh, ro), args->picture);
+           picture = render::render_mesh(result.mesh, ro);
          }
+         create_parent(args->output, "-o");
+         if (result.volume) create_parent(args->keep_volume, "--keep-volume");
+         if (picture) create_parent(args->picture, "--picture");
+         io::write_mesh(result.mesh, args->output);
+         if (result.volume) volume::write_volume(*result.volume, args->keep_volume);
+         if (picture) render::write_png(*picture, args->picture);
          if (args->json) {
            std::cout << result_json(result, *args, voxel_m).dump(2) << "\n";
            return 0;

@@ -51,10 +51,10 @@ struct SweepOptions {
 // constant run, up to 8 per SEEN voxel), nothing for lines left unchanged.
 struct UndoRecord {
   struct Line {
-    int y = 0, z = 0;               // the scanline
-    volume::EncodedLine old_line;   // its content before the sweep
+    int y = 0, z = 0;                 // the scanline
+    volume::EncodedLine old_line{};   // its content before the sweep
   };
-  std::vector<Line> lines;
+  std::vector<Line> lines{};
   std::size_t memory_bytes() const;
 };
 
@@ -70,7 +70,7 @@ struct SweepResult {
   std::int64_t lines_skipped = 0;
   std::int64_t lines_decoded = 0;
   std::int64_t lines_encoded = 0;
-  UndoRecord undo;  // filled only with SweepOptions::keep_undo
+  UndoRecord undo{};  // filled only with SweepOptions::keep_undo
 };
 
 // One double-buffered sweep of `op` over `volume`: every voxel of the box

@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include "io/io.h"
 #include "mesh/mesh.h"
 #include "mesh/test_meshes.h"
 
@@ -246,7 +247,7 @@ TEST(FillFan, OutOfRangeIndexThrows) {
 TEST(FillFan, BunnyBecomesClosedManifold) {
   const std::filesystem::path path =
       std::filesystem::path(HOLEFILL_DATA_DIR) / "bunny/reconstruction/bun_zipper.ply";
-  const Mesh bunny = read_ascii_ply(path);
+  const Mesh bunny = io::read_mesh(path);
   // Baseline of the zippered bunny: manifold, genus 0, five holes in its base.
   const TopologyReport before = topology_report(bunny);
   EXPECT_EQ(before.faces, 69451u);

@@ -1,13 +1,10 @@
 #include "mesh/test_meshes.h"
 
-#include <algorithm>
-#include <fstream>
+#include <cmath>
 #include <map>
 #include <numbers>
-#include <sstream>
-#include <stdexcept>
-#include <string>
 #include <utility>
+#include <vector>
 
 namespace holefill::mesh::testing {
 namespace {
@@ -145,48 +142,6 @@ bool is_consistently_oriented(const Mesh& mesh) {
     if (rev != directed.end() && rev->second != 1) return false;
   }
   return true;
-}
-
-Mesh read_ascii_ply(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + path.string());
-  std::string line;
-  std::size_t vertices = 0, faces = 0, vertex_props = 0;
-  bool in_vertex = false;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream words(line);
-    std::string word;
-    words >> word;
-    if (word == "element") {
-      std::string name;
-      std::size_t count = 0;
-      words >> name >> count;
-      in_vertex = name == "vertex";
-      (in_vertex ? vertices : faces) = count;
-    } else if (word == "property" && in_vertex) {
-      ++vertex_props;
-    } else if (word == "end_header") {
-      break;
-    }
-  }
-  Mesh m;
-  m.positions.resize(vertices);
-  for (std::size_t v = 0; v < vertices; ++v) {
-    double x = 0, y = 0, z = 0, skip = 0;
-    in >> x >> y >> z;
-    for (std::size_t p = 3; p < vertex_props; ++p) in >> skip;
-    m.positions[v] = {float(x), float(y), float(z)};
-  }
-  m.triangles.resize(faces);
-  for (std::size_t f = 0; f < faces; ++f) {
-    int n = 0;
-    in >> n >> m.triangles[f][0] >> m.triangles[f][1] >> m.triangles[f][2];
-    if (n != 3)
-      throw std::runtime_error(path.string() + ": face " + std::to_string(f) + " not a triangle");
-  }
-  if (!in) throw std::runtime_error(path.string() + ": truncated");
-  return m;
 }
 
 }  // namespace holefill::mesh::testing

@@ -2,8 +2,9 @@
 // Hand-made meshes with known topology for the topology and fan-fill tests.
 // All closed meshes are oriented consistently (outward by the right-hand
 // rule unless said).
+#include <array>
+#include <cstddef>
 #include <cstdint>
-#include <filesystem>
 #include <span>
 
 #include "core/core.h"
@@ -38,9 +39,5 @@ std::array<std::size_t, 2> torus_quad_faces(int nu, int i, int j);
 // True when every edge in two faces is traversed in opposite directions by
 // them (a consistently oriented surface).
 bool is_consistently_oriented(const Mesh& mesh);
-
-// Minimal reader for ascii PLY meshes (vertex x y z first, face lists of 3),
-// enough for the bundled bun_zipper.ply.
-Mesh read_ascii_ply(const std::filesystem::path& path);
 
 }  // namespace holefill::mesh::testing
