@@ -37,7 +37,8 @@ struct Args {
   std::string fill = "cut";
   std::string picture;
   std::string keep_volume;
-  float ramp_voxels = 3.0f;
+  std::string ramp = "2mm";
+  float ramp_voxels = 0.0f;
   bool no_carve = false;
   std::size_t min_component_faces = 0;
   bool evaluate = false;
@@ -118,6 +119,7 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
   j["fill"] = args.fill;
   j["scans"] = r.scans;
   j["scan_points"] = r.scan_points;
+  j["ramp_voxels"] = r.ramp_voxels;
   j["merged"] = {{"empty", r.merged.empty}, {"unseen", r.merged.unseen}, {"seen", r.merged.seen},
                  {"memory_bytes", r.merged.memory_bytes}};
   j["ops_changed_voxels"] = r.ops_changed_voxels;
@@ -148,8 +150,10 @@ const bool kRegistered = cli::register_command(
        app.add_option("--ops", args->recipe, "operator recipe, e.g. dilate:1,erode:1 ('none' for no operators)")
            ->capture_default_str();
        app.add_option("--fill", args->fill, "hole filler: cut (default), vrip, fan, none")->capture_default_str();
-       app.add_option("--ramp-voxels", args->ramp_voxels, "SEEN band half-width in voxels [1, 16]")
+       app.add_option("--ramp", args->ramp, "SEEN band half-width along the lines of sight, a length "
+                      "(converted to voxels, clamped to [3, 16])")
            ->capture_default_str();
+       app.add_option("--ramp-voxels", args->ramp_voxels, "SEEN band half-width in voxels [1, 16], overriding --ramp");
        app.add_flag("--no-carve", args->no_carve, "no space carving");
        app.add_option("--min-component-faces", args->min_component_faces,
                       "drop connected components with fewer faces (0 keeps all)")
@@ -169,6 +173,7 @@ const bool kRegistered = cli::register_command(
          const double voxel_m = cli::parse_length_m(args->voxel, "--voxel");
          pipeline::ReconstructOptions opts;
          opts.voxel_size_m = voxel_m;
+         opts.ramp_m = cli::parse_length_m(args->ramp, "--ramp");
          opts.ramp_voxels = args->ramp_voxels;
          opts.carve = !args->no_carve;
          opts.recipe = args->recipe;
@@ -178,8 +183,6 @@ const bool kRegistered = cli::register_command(
          opts.evaluate = args->evaluate;
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
-         if (opts.ramp_voxels < 1 || opts.ramp_voxels > 16)
-           throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", opts.ramp_voxels));
          // Everything that can be checked is checked before the long work.
          try {
            ops::parse_recipe(args->recipe);
@@ -213,8 +216,9 @@ const bool kRegistered = cli::register_command(
            return 0;
          }
          const auto& t = result.timings;
-         std::cout << fmt::format("{} scans, {} points; voxel {:.3g} mm; ops {}; fill {}\n", result.scans,
-                                  result.scan_points, voxel_m * 1000, args->recipe, args->fill);
+         std::cout << fmt::format("{} scans, {} points; voxel {:.3g} mm, ramp {:.3g} voxels; ops {}; fill {}\n",
+                                  result.scans, result.scan_points, voxel_m * 1000, result.ramp_voxels,
+                                  args->recipe, args->fill);
          std::cout << fmt::format("merged: {} EMPTY, {} UNSEEN, {} SEEN voxels\n", result.merged.empty,
                                   result.merged.unseen, result.merged.seen);
          std::cout << fmt::format(

@@ -2,7 +2,9 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <string>
 
 #include "extract/extract.h"
 #include "fill/fill.h"
@@ -52,6 +54,9 @@ Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
 void validate(const ReconstructOptions& opts) {
   if (!(opts.voxel_size_m > 0)) throw InputError("--voxel: must be a positive length");
   if (opts.threads < 0) throw InputError("--threads: must be >= 0");
+  if (opts.ramp_voxels != 0 && !(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
+    throw InputError("--ramp-voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
+  if (!(opts.ramp_m > 0)) throw InputError("--ramp: must be a positive length");
 }
 
 }  // namespace
@@ -72,6 +77,11 @@ std::string_view name(Filler filler) {
     case Filler::kNone: return "none";
   }
   return "?";
+}
+
+float ramp_voxels_for(const ReconstructOptions& opts) {
+  if (opts.ramp_voxels > 0) return opts.ramp_voxels;
+  return std::clamp(static_cast<float>(opts.ramp_m / opts.voxel_size_m), kMinRampVoxels, 16.0f);
 }
 
 double peak_rss_mb() {
@@ -120,7 +130,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   const auto scans = scan::load_scans(conf, {}, opts.progress);
   const double load_s = clock.lap();
   volume::Volume merged = merge::merge_scans(scans, {.voxel_size_m = opts.voxel_size_m,
-                                                     .ramp_voxels = opts.ramp_voxels,
+                                                     .ramp_voxels = ramp_voxels_for(opts),
                                                      .carve = opts.carve,
                                                      .threads = opts.threads,
                                                      .progress = opts.progress});
@@ -137,6 +147,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   result.merged = merged_stats;
   result.scans = scans.size();
   result.scan_points = points;
+  result.ramp_voxels = ramp_voxels_for(opts);
   if (opts.evaluate) {
     std::vector<Vec3f> world;
     world.reserve(points);

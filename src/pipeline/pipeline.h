@@ -29,9 +29,15 @@ std::string_view name(Filler filler);
 // evidence): applied to the merged volume before filling.
 inline constexpr std::string_view kDefaultRecipe = "dilate:1,erode:1";
 
+// The narrowest default ramp, in voxels.
+inline constexpr float kMinRampVoxels = 3.0f;
+
 struct ReconstructOptions {
   double voxel_size_m = 0.0005;            // voxel edge, metres (> 0)
-  float ramp_voxels = 3.0f;                // SEEN band half-width, voxels [1, 16]
+  // SEEN band half-width along the lines of sight, in metres; converted to
+  // voxels and clamped to [kMinRampVoxels, 16] (see ramp_voxels_for).
+  double ramp_m = 0.002;
+  float ramp_voxels = 0.0f;                // if > 0: the half-width in voxels [1, 16], overriding ramp_m
   bool carve = true;                       // space carving
   std::string recipe{kDefaultRecipe};      // operators, as ops::parse_recipe; "none" = no operators
   Filler filler = Filler::kCut;
@@ -63,6 +69,7 @@ struct ReconstructResult {
   std::int64_t cut_outside_voxels = 0;     // kCut: UNSEEN voxels labelled outside
   std::size_t scans = 0;
   std::size_t scan_points = 0;
+  float ramp_voxels = 0;                   // the ramp the merge used
   std::optional<volume::Volume> volume;    // if keep_volume
   std::optional<eval::PointToMesh> scan_to_mesh;  // if evaluate
   std::optional<eval::InventedSurface> invented;  // if evaluate
@@ -74,6 +81,15 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
 
 // The same from a volume that was already merged (e.g. a .hfv file).
 ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts = {});
+
+// The ramp half-width in voxels that `opts` asks for: ramp_voxels if set,
+// else ramp_m / voxel_size_m clamped to [kMinRampVoxels, 16]. Why a length:
+// the band must cover the scanner's noise and misregistration, which do
+// not shrink with the voxel; a band of a fixed number of voxels gets too
+// thin at fine voxels, grazing lines of sight then carve EMPTY tunnels into
+// the object and the genus goes up (bunny at 0.25 mm: ramp 4 voxels genus
+// 74, 8 voxels genus 7; see docs/pipeline.md).
+float ramp_voxels_for(const ReconstructOptions& opts);
 
 // Peak resident set size of this process so far, in MiB.
 double peak_rss_mb();

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Writes docs/results.md, the results table (the thesis's Table 4.1 on our
+# data): bunny (0.5 mm) and dragon (0.35 mm) x operators (none / the default
+# recipe) x filler (vrip / fan / cut), each run as its own process so that
+# its time and peak memory are its own. Every figure comes from
+# `holefill reconstruct --json --evaluate`; pictures go to docs/results/.
+# The dragon scans are read from ../shared/data (not bundled); its rows are
+# skipped if they are missing. Usage: scripts/results.sh [--quick]
+# (--quick: bunny only, at 1 mm, for a fast check of the script).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ -x build/holefill ] || scripts/setup.sh
+quick=0; [ "${1:-}" = "--quick" ] && quick=1
+
+out=out/results; pics=docs/results
+mkdir -p "$out" "$pics"
+models=("bunny data/bunny/scans/bun.conf 0.5mm")
+dragon=../shared/data/stanford/dragon_stand/dragonStandRight.conf
+if [ $quick = 1 ]; then
+  models=("bunny data/bunny/scans/bun.conf 1mm")
+elif [ -f "$dragon" ]; then
+  models+=("dragon $dragon 0.35mm")
+fi
+
+jsons=()
+for model in "${models[@]}"; do
+  read -r name conf voxel <<<"$model"
+  for ops in none default; do
+    recipe=()
+    [ "$ops" = none ] && recipe=(--ops none)
+    for fill in vrip fan cut; do
+      row="${name}_ops-${ops}_fill-${fill}"
+      echo "== $row" >&2
+      build/holefill reconstruct "$conf" -o "$out/$row.ply" --voxel "$voxel" --fill "$fill" "${recipe[@]}" \
+        --picture "$pics/$row.png" --evaluate --json >"$out/$row.json"
+      jsons+=("$out/$row.json")
+    done
+  done
+done
+build/holefill results-table "${jsons[@]}" -o docs/results.md --title "Results on real scans" \
+  --preamble docs/results-preamble.md
