@@ -6,7 +6,12 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace holefill::cli {
 
@@ -91,6 +96,33 @@ double parse_length_m(const std::string& text, const std::string& option) {
   if (ec != std::errc{} || ptr != number.data() + number.size() || !std::isfinite(value) || value <= 0)
     throw InputError(option + ": '" + text + "' is not a positive length (e.g. 0.0005 or 0.5mm)");
   return value * scale;
+}
+
+void check_output_path(const std::filesystem::path& path, std::string_view option,
+                       std::initializer_list<std::string_view> extensions, bool may_create_folders) {
+  namespace fs = std::filesystem;
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
+    throw InputError(fmt::format("{}: '{}': the extension must be {}", option, path.string(),
+                                 fmt::join(extensions, " or ")));
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw IoError(fmt::format("{}: '{}' is a folder", option, path.string()));
+  fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  fs::file_status st = fs::status(dir, ec);
+  // ENOENT and ENOTDIR both read as not_found; walk up to what exists.
+  while (may_create_folders && st.type() == fs::file_type::not_found) {
+    const fs::path up = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+    if (up == dir) break;
+    dir = up;
+    st = fs::status(dir, ec);
+  }
+  if (!fs::is_directory(st))
+    throw IoError(fmt::format("{}: '{}': folder '{}' does not exist or is not a folder", option, path.string(),
+                              dir.string()));
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw IoError(fmt::format("{}: '{}': folder '{}' is not writable: {}", option, path.string(), dir.string(),
+                              std::strerror(errno)));
 }
 
 }  // namespace holefill::cli

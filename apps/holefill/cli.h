@@ -14,7 +14,10 @@
 // InputError 2, IoError 3, NumericError 4, anything else 5; usage errors 1.
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <functional>
+#include <initializer_list>
+#include <string_view>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,5 +49,15 @@ Box parse_box(const std::string& text, const std::string& option);
 // Parses a length in metres: "0.0005", "0.5mm", "2cm", "1m"; InputError
 // naming `option` if not a positive finite length.
 double parse_length_m(const std::string& text, const std::string& option);
+
+// Checks, before the long work, that `path` (the value of `option`) can be
+// written: its extension is one of `extensions` (lower case, with the dot;
+// matched case-insensitively) and it is not a folder. Its folder must exist
+// and be writable, or with `may_create_folders` its nearest existing
+// ancestor must be a writable folder (nothing is created here, so a run that
+// fails later leaves no empty folders). InputError for the extension,
+// IoError for the folder, both naming the option and the path.
+void check_output_path(const std::filesystem::path& path, std::string_view option,
+                       std::initializer_list<std::string_view> extensions, bool may_create_folders);
 
 }  // namespace holefill::cli

@@ -34,32 +34,6 @@ struct ExtractArgs {
   bool json = false;
 };
 
-// Checks, before the long work, that `path` (the value of `option`) can be
-// written: its extension is one of `extensions` (lower case, with the dot;
-// case-insensitive match) and its folder is an existing, writable folder.
-// Like the other single-output commands (fill-fan, synth), extract creates
-// no folders; only reconstruct, whose default output is out/, does.
-// InputError for the extension, IoError for the folder, both naming the
-// option and the path.
-void check_output(const std::filesystem::path& path, std::string_view option,
-                  std::initializer_list<std::string_view> extensions) {
-  namespace fs = std::filesystem;
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
-    throw InputError(fmt::format("{}: '{}': the extension must be {}", option, path.string(),
-                                 fmt::join(extensions, " or ")));
-  std::error_code ec;
-  if (fs::is_directory(path, ec))
-    throw IoError(fmt::format("{}: '{}' is a folder", option, path.string()));
-  const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-  if (!fs::is_directory(dir, ec))
-    throw IoError(fmt::format("{}: '{}': folder '{}' does not exist or is not a folder", option,
-                              path.string(), dir.string()));
-  if (::access(dir.c_str(), W_OK | X_OK) != 0)
-    throw IoError(fmt::format("{}: '{}': folder '{}' is not writable: {}", option, path.string(),
-                              dir.string(), std::strerror(errno)));
-}
 
 const bool kRegistered = cli::register_command(
     {"extract", "Mesh of a volume by marching cubes, hole-filled (vrip) or not (none)",
@@ -79,15 +53,11 @@ const bool kRegistered = cli::register_command(
            throw InputError("--threads: " + std::to_string(args->threads) + " is negative");
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
-         check_output(args->output, "-o", {".ply", ".obj"});
+         cli::check_output_path(args->output, "-o", {".ply", ".obj"}, false);
          const volume::Volume vol = volume::read_volume(args->volume);
          const Mesh mesh = extract::extract_mesh(vol, opts);
          io::write_mesh(mesh, args->output);
-         const mesh::TopologyReport report = mesh::topology_report(mesh);
-         if (args->json)
-           std::cout << cli::report_json(report).dump(2) << "\n";
-         else
-           std::cout << cli::report_table(report);
+         cli::print_report(mesh::topology_report(mesh), args->json);
          return 0;
        };
      }});

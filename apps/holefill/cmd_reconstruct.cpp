@@ -60,43 +60,6 @@ std::filesystem::path bundled_bunny() {
   throw InputError("reconstruct: no SCANS.conf given and the bundled " + relative.string() + " was not found");
 }
 
-// Checks, before the long work, that `path` (the value of `option`) can be
-// written: its extension is one of `extensions` (lower case, with the dot;
-// case-insensitive match) and its folder exists or can be created, i.e. the
-// nearest existing ancestor is a writable folder. Creates nothing, so a run
-// that fails later leaves no empty folders behind. InputError for the
-// extension, IoError for the folder, both naming the option and the path.
-// (The same check is in cmd_extract.cpp.)
-void check_output(const std::filesystem::path& path, std::string_view option,
-                  std::initializer_list<std::string_view> extensions) {
-  namespace fs = std::filesystem;
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
-    throw InputError(fmt::format("{}: '{}': the extension must be {}", option, path.string(),
-                                 fmt::join(extensions, " or ")));
-  std::error_code ec;
-  if (fs::is_directory(path, ec))
-    throw IoError(fmt::format("{}: '{}' is a folder", option, path.string()));
-  fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-  fs::file_status st = fs::status(dir, ec);
-  // ENOENT and ENOTDIR both read as not_found; walk up to what exists.
-  while (st.type() == fs::file_type::not_found) {
-    const fs::path up = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
-    if (up == dir) break;
-    dir = up;
-    st = fs::status(dir, ec);
-  }
-  if (ec && st.type() != fs::file_type::not_found)
-    throw IoError(fmt::format("{}: '{}': cannot inspect '{}': {}", option, path.string(), dir.string(),
-                              ec.message()));
-  if (!fs::is_directory(st))
-    throw IoError(fmt::format("{}: '{}': cannot create its folder: '{}' is not a folder", option,
-                              path.string(), dir.string()));
-  if (::access(dir.c_str(), W_OK | X_OK) != 0)
-    throw IoError(fmt::format("{}: '{}': folder '{}' is not writable: {}", option, path.string(),
-                              dir.string(), std::strerror(errno)));
-}
 
 // Creates the folder of `path`; filesystem errors become IoError naming the
 // option and the path (exit status 3, not an internal error).
@@ -189,9 +152,9 @@ const bool kRegistered = cli::register_command(
          } catch (const InputError& e) {
            throw InputError(std::string("--ops: ") + e.what());
          }
-         check_output(args->output, "-o", {".ply", ".obj"});
-         if (!args->picture.empty()) check_output(args->picture, "--picture", {".png"});
-         if (!args->keep_volume.empty()) check_output(args->keep_volume, "--keep-volume", {".hfv"});
+         cli::check_output_path(args->output, "-o", {".ply", ".obj"}, true);
+         if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, true);
+         if (!args->keep_volume.empty()) cli::check_output_path(args->keep_volume, "--keep-volume", {".hfv"}, true);
 
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
          // The picture is rendered and the folders made before any file is

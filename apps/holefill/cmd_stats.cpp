@@ -23,11 +23,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("MESH", args->mesh, "input mesh (PLY)")->required();
        app.add_flag("--json", args->json, "print one JSON object instead of a table");
        return [args] {
-         const mesh::TopologyReport report = mesh::topology_report(io::read_mesh(args->mesh));
-         if (args->json)
-           std::cout << cli::report_json(report).dump(2) << "\n";
-         else
-           std::cout << cli::report_table(report);
+         cli::print_report(mesh::topology_report(io::read_mesh(args->mesh)), args->json);
          return 0;
        };
      }});

@@ -1,5 +1,7 @@
 #include "report.h"
 
+#include <iostream>
+
 #include <fmt/format.h>
 
 #include <utility>
@@ -57,6 +59,13 @@ std::string report_table(const mesh::TopologyReport& r) {
   std::string out;
   for (const auto& [label, value] : rows) out += fmt::format("{:<25}{}\n", label, value);
   return out;
+}
+
+void print_report(const mesh::TopologyReport& report, bool json) {
+  if (json)
+    std::cout << report_json(report).dump(2) << "\n";
+  else
+    std::cout << report_table(report);
 }
 
 }  // namespace holefill::cli

@@ -20,4 +20,7 @@ nlohmann::json report_json(const mesh::TopologyReport& report);
 // in a newline. Genus reads "n/a (not manifold)" when there is none.
 std::string report_table(const mesh::TopologyReport& report);
 
+// Prints the report to stdout: report_json (indented) if `json`, else the table.
+void print_report(const mesh::TopologyReport& report, bool json);
+
 }  // namespace holefill::cli
