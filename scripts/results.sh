@@ -32,7 +32,7 @@ for model in "${models[@]}"; do
       row="${name}_ops-${ops}_fill-${fill}"
       echo "== $row" >&2
       build/holefill reconstruct "$conf" -o "$out/$row.ply" --voxel "$voxel" --fill "$fill" "${recipe[@]}" \
-        --picture "$pics/$row.png" --evaluate --json >"$out/$row.json"
+        --picture "$pics/$row.png" --picture-size 480x480 --evaluate --json >"$out/$row.json"
       jsons+=("$out/$row.json")
     done
   done

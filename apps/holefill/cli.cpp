@@ -98,6 +98,13 @@ double parse_length_m(const std::string& text, const std::string& option) {
   return value * scale;
 }
 
+std::pair<int, int> parse_image_size(const std::string& text, const std::string& option) {
+  int w = 0, h = 0;
+  if (!parse_pair(text, 'x', w, h) || w < 16 || w > 8192 || h < 16 || h > 8192)
+    throw InputError(option + ": '" + text + "' is not WxH with each side in [16, 8192] pixels");
+  return {w, h};
+}
+
 void check_output_path(const std::filesystem::path& path, std::string_view option,
                        std::initializer_list<std::string_view> extensions, bool may_create_folders) {
   namespace fs = std::filesystem;

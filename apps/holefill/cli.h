@@ -15,7 +15,9 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <charconv>
 #include <functional>
+#include <utility>
 #include <initializer_list>
 #include <string_view>
 #include <optional>
@@ -49,6 +51,22 @@ Box parse_box(const std::string& text, const std::string& option);
 // Parses a length in metres: "0.0005", "0.5mm", "2cm", "1m"; InputError
 // naming `option` if not a positive finite length.
 double parse_length_m(const std::string& text, const std::string& option);
+
+// Splits "A<sep>B" into two numbers; false if that is not what `text` is.
+template <typename T>
+bool parse_pair(std::string_view text, char sep, T& a, T& b) {
+  const std::size_t at = text.find(sep);
+  if (at == std::string_view::npos) return false;
+  auto parse = [](std::string_view s, T& v) {
+    const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    return !s.empty() && ec == std::errc{} && ptr == s.data() + s.size();
+  };
+  return parse(text.substr(0, at), a) && parse(text.substr(at + 1), b);
+}
+
+// Parses an image size "WxH", each side in [16, 8192] pixels; InputError
+// naming `option` otherwise.
+std::pair<int, int> parse_image_size(const std::string& text, const std::string& option);
 
 // Checks, before the long work, that `path` (the value of `option`) can be
 // written: its extension is one of `extensions` (lower case, with the dot;

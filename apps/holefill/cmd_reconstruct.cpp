@@ -10,6 +10,7 @@
 #include <initializer_list>
 #include <iostream>
 #include <memory>
+#include <tuple>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -36,6 +37,7 @@ struct Args {
   std::string recipe{pipeline::kDefaultRecipe};
   std::string fill = "cut";
   std::string picture;
+  std::string picture_size = "800x800";
   std::string keep_volume;
   std::string ramp = "2mm";
   float ramp_voxels = 0.0f;
@@ -122,6 +124,7 @@ const bool kRegistered = cli::register_command(
                       "drop connected components with fewer faces (0 keeps all)")
            ->capture_default_str();
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
+       app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
        app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
@@ -154,6 +157,7 @@ const bool kRegistered = cli::register_command(
          }
          cli::check_output_path(args->output, "-o", {".ply", ".obj"}, true);
          if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, true);
+         const std::pair<int, int> picture_size = cli::parse_image_size(args->picture_size, "--picture-size");
          if (!args->keep_volume.empty()) cli::check_output_path(args->keep_volume, "--keep-volume", {".hfv"}, true);
 
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
@@ -163,6 +167,7 @@ const bool kRegistered = cli::register_command(
          std::optional<render::Image> picture;
          if (!args->picture.empty()) {
            render::RenderOptions ro;
+           std::tie(ro.width, ro.height) = picture_size;
            ro.caption = fmt::format("{} fill={} ops={} genus={}", std::filesystem::path(args->conf).filename().string(),
                                     args->fill, args->recipe,
                                     result.report.genus ? std::to_string(*result.report.genus) : "n/a");

@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <tuple>
 
 #include "cli.h"
 #include "io/io.h"
@@ -20,19 +21,6 @@ struct RenderArgs {
   std::optional<std::string> caption;
   bool no_boundary = false;
 };
-
-// Splits "A<sep>B" into two numbers; false if that is not what `text` is.
-template <typename T>
-bool parse_pair(const std::string& text, char sep, T& a, T& b) {
-  const std::size_t at = text.find(sep);
-  if (at == std::string::npos) return false;
-  auto parse = [](std::string_view s, T& v) {
-    const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    return !s.empty() && ec == std::errc{} && ptr == s.data() + s.size();
-  };
-  return parse(std::string_view(text).substr(0, at), a) &&
-         parse(std::string_view(text).substr(at + 1), b);
-}
 
 const bool kRegistered = cli::register_command(
     {"render", "PNG picture of a mesh (boundary edges in red)", [](CLI::App& app) -> cli::RunFn {
@@ -51,21 +39,14 @@ const bool kRegistered = cli::register_command(
          render::RenderOptions opts;
          if (!args->view.empty()) {
            float az = 0, el = 0;
-           if (!parse_pair(args->view, ',', az, el) || !std::isfinite(az) || !std::isfinite(el) ||
+           if (!cli::parse_pair(args->view, ',', az, el) || !std::isfinite(az) || !std::isfinite(el) ||
                el < -90.0f || el > 90.0f)
              throw InputError("--view: '" + args->view +
                               "' is not azimuth,elevation in degrees with elevation in [-90, 90]");
            opts.azimuth_deg = az;
            opts.elevation_deg = el;
          }
-         if (!args->size.empty()) {
-           int w = 0, h = 0;
-           if (!parse_pair(args->size, 'x', w, h) || w < 16 || w > 8192 || h < 16 || h > 8192)
-             throw InputError("--size: '" + args->size +
-                              "' is not WxH with each side in [16, 8192] pixels");
-           opts.width = w;
-           opts.height = h;
-         }
+         if (!args->size.empty()) std::tie(opts.width, opts.height) = cli::parse_image_size(args->size, "--size");
          opts.draw_boundary = !args->no_boundary;
          const Mesh mesh = io::read_mesh(args->mesh);
          opts.caption = args->caption

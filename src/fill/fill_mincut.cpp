@@ -5,7 +5,7 @@
 //
 // Why not Boost.Graph's boykov_kolmogorov_max_flow: with an explicit
 // adjacency list it costs about 200 bytes per node; the bunny at 0.5 mm has
-// ~10 M UNSEEN voxels, the dragon at 0.35 mm ~47 M. Here a node costs 18
+// ~10 M UNSEEN voxels, the dragon at 0.35 mm ~47 M. Here a node costs 21
 // bytes: nodes live in 4x4x4 tiles (only tiles holding a node are
 // allocated), so a neighbour's index is computed from the tile table
 // instead of stored, and face capacities fit in a byte. Large problems go
