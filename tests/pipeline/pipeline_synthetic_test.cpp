@@ -1,0 +1,199 @@
+// The whole pipeline on known answers: implicit shapes of known genus
+// (sphere 0, torus 1, double torus 2), meshed, scanned by the virtual
+// scanner, written as Stanford scans and read back by reconstruct(). The
+// reconstruction must be closed, manifold, of the shape's genus, one large
+// component, and lie within half a voxel of the true surface wherever a scan
+// saw it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "pipeline/pipeline.h"
+#include "synthetic_scans.h"
+
+namespace holefill::pipeline {
+namespace {
+
+using testing::Scene;
+using testing::ScanSetup;
+
+// Every shape is scaled to this largest extent and reconstructed at 1/60 of
+// it; the scanner samples at half the voxel, the shape's mesh at a third.
+constexpr float kSizeM = 0.1f;
+constexpr float kVoxelM = kSizeM / 60;
+constexpr int kViews = 24;
+// Specks: components of isolated SEEN voxels or of unseen corners of the
+// grid are far below this; the shapes' meshes are thousands of faces.
+constexpr std::size_t kSpeckFaces = 100;
+
+// Vertices where the scanner saw the surface (a scan point within a voxel)
+// must all lie within half a voxel of it. The others were inferred by the
+// filler: VRIP's rule also closes the UNSEEN space in the corners of the
+// grid that no line of sight crossed (separate sheets, up to some 15 voxels
+// off: its documented flaw), which is a few per cent of the vertices on the
+// flat tori; the minimum cut labels that space outside, so with it almost
+// every vertex is observed.
+constexpr double kMaxObservedErrorVoxels = 0.5;
+double tolerated_unobserved(Filler filler) { return filler == Filler::kVrip ? 0.08 : 0.01; }
+
+ScanSetup setup_for(float voxel_m, int views = kViews) {
+  return {.mesh_voxel_m = voxel_m / 3, .views = views, .spacing_m = voxel_m / 2};
+}
+
+ReconstructOptions options(Filler filler, std::string recipe, double voxel_m = kVoxelM) {
+  ReconstructOptions opts;
+  opts.voxel_size_m = voxel_m;
+  opts.ramp_voxels = 3.0f;
+  opts.carve = true;
+  opts.recipe = std::move(recipe);
+  opts.filler = filler;
+  opts.min_component_faces = kSpeckFaces;
+  return opts;
+}
+
+struct Run {
+  ReconstructResult result;
+  testing::SurfaceError error;
+};
+
+Run scan_and_reconstruct(const Scene& scene, const ScanSetup& setup, const ReconstructOptions& opts) {
+  const testing::TempDir dir;
+  const testing::WrittenScans scans = testing::write_scene_scans(scene, setup, dir.path());
+  Run run{.result = reconstruct(scans.conf, opts), .error = {}};
+  run.error = testing::surface_error(run.result.mesh, scene, scans.points_m, opts.voxel_size_m);
+  return run;
+}
+
+Scene scene_of(shapes::Kind kind, float size_m = kSizeM) {
+  return {.shape = {.kind = kind, .center = {0.01f, -0.02f, 0.03f}, .scale = testing::scale_for_size(kind, size_m)}};
+}
+
+// Closed, manifold, of the given genus, and one large component: any other
+// component has under a tenth of the faces (VRIP's corner sheets).
+void expect_closed_one_large_component_of_genus(const ReconstructResult& r, int genus) {
+  EXPECT_TRUE(r.report.is_manifold) << r.report.nonmanifold_edges << " non-manifold edges, "
+                                    << r.report.nonmanifold_vertices << " non-manifold vertices";
+  EXPECT_TRUE(r.report.is_closed) << r.report.boundary_loops << " boundary loops";
+  ASSERT_TRUE(r.report.genus.has_value());
+  EXPECT_EQ(*r.report.genus, genus);
+  EXPECT_EQ(r.report.largest_component_genus.value_or(-1), genus);
+  const std::vector<std::size_t> faces = testing::component_face_counts(r.mesh);
+  ASSERT_FALSE(faces.empty());
+  EXPECT_EQ(std::count_if(faces.begin(), faces.end(), [&](std::size_t n) { return n * 10 >= r.report.faces; }), 1)
+      << faces.size() << " components, the largest " << faces[0] << " of " << r.report.faces << " faces";
+}
+
+void expect_on_the_surface(const testing::SurfaceError& e, Filler filler) {
+  EXPECT_LE(e.max_voxels, kMaxObservedErrorVoxels) << "rms " << e.rms_voxels;
+  EXPECT_LE(e.unobserved_fraction, tolerated_unobserved(filler))
+      << "unobserved vertices up to " << e.unobserved_max_voxels << " voxels off";
+}
+
+// ---------------------------------------------------------------------------
+// Shapes x fillers x recipes
+
+using ShapeCase = std::tuple<shapes::Kind, Filler, std::string>;
+
+class PipelineShapes : public ::testing::TestWithParam<ShapeCase> {};
+
+TEST_P(PipelineShapes, ClosedManifoldOfTheShapesGenusOnTheSurface) {
+  const auto& [kind, filler, recipe] = GetParam();
+  const Scene scene = scene_of(kind);
+  const auto [r, e] = scan_and_reconstruct(scene, setup_for(kVoxelM), options(filler, recipe));
+  expect_closed_one_large_component_of_genus(r, scene.shape.genus());
+  expect_on_the_surface(e, filler);
+  RecordProperty("genus", std::to_string(r.report.genus.value_or(-1)));
+  RecordProperty("rms_voxels", std::to_string(e.rms_voxels));
+  RecordProperty("max_voxels", std::to_string(e.max_voxels));
+  RecordProperty("unobserved", std::to_string(e.unobserved_fraction));
+  std::printf("  %s %s %s: genus %lld, %zu faces, %zu comps, observed error rms %.3f max %.3f voxels; "
+              "unobserved %.2f %% (max %.2f voxels); %.2f s\n",
+              std::string(shapes::name(kind)).c_str(), std::string(name(filler)).c_str(), recipe.c_str(),
+              static_cast<long long>(r.report.genus.value_or(-1)), r.report.faces, r.report.components,
+              e.rms_voxels, e.max_voxels, 100 * e.unobserved_fraction, e.unobserved_max_voxels, r.timings.total_s);
+}
+
+std::string case_name(const ::testing::TestParamInfo<ShapeCase>& info) {
+  const auto& [kind, filler, recipe] = info.param;
+  std::string s = std::string(shapes::name(kind)) + "_" + std::string(name(filler)) + "_" +
+                  (recipe == "none" ? "no_ops" : "default_ops");
+  for (char& c : s)
+    if (c == '-') c = '_';
+  return s;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    KnownGenus, PipelineShapes,
+    ::testing::Combine(::testing::Values(shapes::Kind::kSphere, shapes::Kind::kTorus, shapes::Kind::kDoubleTorus),
+                       ::testing::Values(Filler::kVrip, Filler::kCut),
+                       ::testing::Values(std::string("none"), std::string(kDefaultRecipe))),
+    case_name);
+
+// ---------------------------------------------------------------------------
+// Invariance
+
+TEST(PipelineInvariance, RigidMotionKeepsGenusAndAccuracy) {
+  Scene scene = scene_of(shapes::Kind::kDoubleTorus);
+  scene.motion.q = testing::axis_angle({1, 2, 3}, 0.7f);
+  scene.motion.t = {0.3f, -0.2f, 0.5f};
+  const auto [r, e] =
+      scan_and_reconstruct(scene, setup_for(kVoxelM), options(Filler::kCut, std::string(kDefaultRecipe)));
+  expect_closed_one_large_component_of_genus(r, 2);
+  expect_on_the_surface(e, Filler::kCut);
+  std::printf("  moved double torus: genus %lld, error rms %.3f max %.3f voxels\n",
+              static_cast<long long>(r.report.genus.value_or(-1)), e.rms_voxels, e.max_voxels);
+}
+
+TEST(PipelineInvariance, ScalingShapeAndVoxelKeepsGenusAndRelativeError) {
+  const Scene small = scene_of(shapes::Kind::kTorus, kSizeM);
+  const Scene large = scene_of(shapes::Kind::kTorus, 2 * kSizeM);
+  const auto opts_small = options(Filler::kCut, std::string(kDefaultRecipe), kVoxelM);
+  const auto opts_large = options(Filler::kCut, std::string(kDefaultRecipe), 2 * kVoxelM);
+  const auto [a, ea] = scan_and_reconstruct(small, setup_for(kVoxelM), opts_small);
+  const auto [b, eb] = scan_and_reconstruct(large, setup_for(2 * kVoxelM), opts_large);
+  expect_closed_one_large_component_of_genus(a, 1);
+  expect_closed_one_large_component_of_genus(b, 1);
+  // The same problem in other units: the errors in voxels agree to round-off
+  // of the grid placement, far below the half-voxel bound.
+  EXPECT_NEAR(ea.rms_voxels, eb.rms_voxels, 0.02);
+  EXPECT_NEAR(ea.max_voxels, eb.max_voxels, 0.1);
+  EXPECT_NEAR(static_cast<double>(a.report.faces), static_cast<double>(b.report.faces), 0.01 * a.report.faces);
+  std::printf("  torus x1 / x2: rms %.4f / %.4f, max %.3f / %.3f voxels, faces %zu / %zu\n", ea.rms_voxels,
+              eb.rms_voxels, ea.max_voxels, eb.max_voxels, a.report.faces, b.report.faces);
+}
+
+// ---------------------------------------------------------------------------
+// A pocket the scanner cannot see into, from few views: both volume fillers
+// still give a closed manifold.
+
+class PipelinePocket : public ::testing::TestWithParam<Filler> {};
+
+TEST_P(PipelinePocket, PocketSphereFromFewViewsIsClosed) {
+  const Scene scene = scene_of(shapes::Kind::kPocketSphere);
+  const ReconstructResult r =
+      scan_and_reconstruct(scene, setup_for(kVoxelM, 4), options(GetParam(), std::string(kDefaultRecipe))).result;
+  EXPECT_TRUE(r.report.is_manifold);
+  EXPECT_TRUE(r.report.is_closed) << r.report.boundary_loops << " boundary loops";
+  EXPECT_GT(r.report.faces, 1000u);
+  std::printf("  pocket sphere %s: genus %lld, %zu components; %.2f s\n", std::string(name(GetParam())).c_str(),
+              static_cast<long long>(r.report.genus.value_or(-1)), r.report.components, r.timings.total_s);
+}
+
+// The cut caps the pocket's mouth instead of leaving VRIP's sheets across
+// the unseen chamber walls: the sphere's genus 0 is recovered.
+TEST(PipelinePocketCut, PocketSphereFromFewViewsHasGenusZero) {
+  const Scene scene = scene_of(shapes::Kind::kPocketSphere);
+  const ReconstructResult r =
+      scan_and_reconstruct(scene, setup_for(kVoxelM, 4), options(Filler::kCut, "none")).result;
+  expect_closed_one_large_component_of_genus(r, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Fillers, PipelinePocket, ::testing::Values(Filler::kVrip, Filler::kCut),
+                         [](const ::testing::TestParamInfo<Filler>& info) { return std::string(name(info.param)); });
+
+}  // namespace
+}  // namespace holefill::pipeline
