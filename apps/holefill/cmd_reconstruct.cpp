@@ -42,6 +42,7 @@ struct Args {
   std::string ramp = "2mm";
   float ramp_voxels = 0.0f;
   bool no_carve = false;
+  float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;
   std::size_t min_component_faces = 0;
   bool evaluate = false;
   bool json = false;
@@ -120,6 +121,9 @@ const bool kRegistered = cli::register_command(
            ->capture_default_str();
        app.add_option("--ramp-voxels", args->ramp_voxels, "SEEN band half-width in voxels [1, 16], overriding --ramp");
        app.add_flag("--no-carve", args->no_carve, "no space carving");
+       app.add_option("--carve-margin", args->carve_margin_voxels,
+                      "carve only where a scan's surface extends this many voxels all round [0, 8]")
+           ->capture_default_str();
        app.add_option("--min-component-faces", args->min_component_faces,
                       "drop connected components with fewer faces (0 keeps all)")
            ->capture_default_str();
@@ -142,6 +146,7 @@ const bool kRegistered = cli::register_command(
          opts.ramp_m = cli::parse_length_m(args->ramp, "--ramp");
          opts.ramp_voxels = args->ramp_voxels;
          opts.carve = !args->no_carve;
+         opts.carve_margin_voxels = args->carve_margin_voxels;
          opts.recipe = args->recipe;
          opts.filler = pipeline::parse_filler(args->fill);
          opts.min_component_faces = args->min_component_faces;

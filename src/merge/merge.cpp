@@ -46,7 +46,9 @@ struct DepthImage {
     float confidence = 0;
   };
   std::vector<Sample> samples;
-  std::vector<std::array<std::int8_t, 4>> normal_q;  // world frame, x 127; [3] unused
+  // World-frame normal x 127 in [0..2]; [3] = 1 where carving is allowed
+  // (the surface covers the pixel's carve_margin neighbourhood).
+  std::vector<std::array<std::int8_t, 4>> normal_q;
 
   // Voxel index (i, j, k) to image coordinates: (fu, fv, z) =
   // to_image[row] . (i, j, k, 1), fu and fv in pixels, z in voxels.
@@ -91,6 +93,8 @@ void validate_options(const MergeOptions& opts) {
                      " is not a finite length > 0");
   if (!(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
     throw InputError("merge: ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
+  if (!(opts.carve_margin_voxels >= 0 && opts.carve_margin_voxels <= 8))
+    throw InputError("merge: carve_margin_voxels: " + std::to_string(opts.carve_margin_voxels) + " not in [0, 8]");
   if (!(opts.margin_voxels >= 0) || !std::isfinite(opts.margin_voxels))
     throw InputError("merge: margin_voxels: " + std::to_string(opts.margin_voxels) + " is not finite >= 0");
   if (opts.threads < 0) throw InputError("merge: threads: " + std::to_string(opts.threads) + " < 0");
@@ -150,10 +154,39 @@ std::array<std::int8_t, 4> quantize_normal(Vec3f n) {
   return {q(n.x), q(n.y), q(n.z), 0};
 }
 
+// Sets normal_q[..][3] = 1 on the pixels whose (2r+1)^2 neighbourhood is
+// all surface: a separable erosion of the surface mask by r pixels.
+void mark_carvable(DepthImage& img, int r) {
+  const int w = img.width, h = img.height;
+  std::vector<std::uint8_t> rows(std::size_t(w) * h, 0);
+  for (int y = 0; y < h; ++y) {
+    int run = 0;  // surface pixels ending at x
+    std::vector<int> runs(w);
+    for (int x = 0; x < w; ++x) runs[x] = run = img.samples[std::size_t(y) * w + x].depth_vox != kNoSurface ? run + 1 : 0;
+    // A pixel is kept if the run through it reaches r either way.
+    int ahead = 0;
+    for (int x = w - 1; x >= 0; --x) {
+      ahead = runs[x] ? ahead + 1 : 0;
+      rows[std::size_t(y) * w + x] = runs[x] > r && ahead > r;
+    }
+  }
+  for (int x = 0; x < w; ++x) {
+    int run = 0;
+    std::vector<int> runs(h);
+    for (int y = 0; y < h; ++y) runs[y] = run = rows[std::size_t(y) * w + x] ? run + 1 : 0;
+    int ahead = 0;
+    for (int y = h - 1; y >= 0; --y) {
+      ahead = runs[y] ? ahead + 1 : 0;
+      img.normal_q[std::size_t(y) * w + x][3] = runs[y] > r && ahead > r;
+    }
+  }
+}
+
 // Renders the scan's triangles at pixel centres, keeping the front-most
 // (largest z) surface. Triangles are visited in order and a tie keeps the
 // first, so the image is deterministic.
-DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m) {
+DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m,
+                              float carve_margin_voxels) {
   DepthImage img;
   const auto& positions = s.mesh.mesh.positions;
   if (s.mesh.mesh.triangles.empty()) return img;
@@ -225,6 +258,7 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
       img.max_depth_vox = std::max(img.max_depth_vox, d);
     }
   if (!(img.min_depth_vox <= img.max_depth_vox)) return {};  // no pixel centre covered
+  mark_carvable(img, static_cast<int>(std::ceil(carve_margin_voxels * voxel_m / pixel)));
 
   // Voxel index -> world -> scan frame -> image, composed once into one
   // affine map; lines then step it in x.
@@ -347,7 +381,7 @@ class Merger {
       if (d_nearest == kNoSurface) continue;  // then bilinear is out too
       const float z = faz + fbz * fi;
       if (z - d_nearest > far) {
-        if (carve_) {
+        if (carve_ && img.normal_q[nearest][3]) {
           acc.carved[i] = 1;
           first = std::min(first, i);
           last = i;
@@ -373,7 +407,7 @@ class Merger {
       }
       const float d = z - surface;
       if (d > ramp) {
-        if (carve_) {
+        if (carve_ && img.normal_q[nearest][3]) {
           acc.carved[i] = 1;
           first = std::min(first, i);
           last = i;
@@ -416,7 +450,7 @@ volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const Merge
   std::vector<DepthImage> images(scans.size());
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, scans.size(), [&](std::size_t s) {
-      images[s] = render_depth_image(scans[s], grid, opts.voxel_size_m);
+      images[s] = render_depth_image(scans[s], grid, opts.voxel_size_m, opts.carve_margin_voxels);
     });
   });
 

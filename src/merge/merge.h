@@ -19,6 +19,11 @@ struct MergeOptions {
   // their zero crossings; false = constant weight over the whole ramp.
   bool taper_back = true;
   bool carve = true;                  // mark voxels in front of observed surfaces EMPTY
+  // Carving only where a scan's surface extends at least this far (voxels,
+  // in the scan's image plane) all round: conservative carving, so that the
+  // ragged silhouettes of each scan do not carve ragged EMPTY fringes (each
+  // fringe a possible handle of the UNSEEN-EMPTY boundary). [0, 8]
+  float carve_margin_voxels = 0.0f;
   float margin_voxels = 4.0f;         // added around the scans' bounding box, voxels
   // World bounding box (min, max corners, metres); none = from the scans.
   std::optional<std::array<Vec3f, 2>> bounds_m{};

@@ -15,8 +15,29 @@ ScanlineCache::ScanlineCache(const volume::Volume& volume) : volume_(volume) {
     for (Slot& s : row) {
       s.states.resize(n);
       s.elements.resize(n);
+      s.scratch.resize(n);
     }
   write_.resize(n);
+}
+
+namespace {
+
+// Rows of lines prefetched ahead of the row that advance() brings in. A
+// line's bytes live in their own heap block, so the hardware cannot guess
+// them; decoding was bound by those misses.
+constexpr int kPrefetchRows = 3;
+// At most this many bytes of a line are prefetched (band lines are short).
+constexpr std::size_t kPrefetchBytes = 256;
+
+}  // namespace
+
+void ScanlineCache::prefetch_row(int y) const {
+  const Dims d = volume_.dims();
+  if (y < 0 || y >= d.y) return;
+  for (int z = std::max(z_ - 1, 0); z <= std::min(z_ + 1, d.z - 1); ++z) {
+    const auto bytes = volume_.encoded_line(y, z).bytes();
+    for (std::size_t at = 0; at < std::min(bytes.size(), kPrefetchBytes); at += 64) __builtin_prefetch(bytes.data() + at);
+  }
 }
 
 void ScanlineCache::centre_on(int y, int z) {
@@ -25,11 +46,13 @@ void ScanlineCache::centre_on(int y, int z) {
   z_ = z;
   for (auto& row : slots_)
     for (Slot& s : row) s.drop();
+  for (int k = -1; k <= 1 + kPrefetchRows; ++k) prefetch_row(y + k);
 }
 
 void ScanlineCache::advance() {
   assert(!dirty_);
   ++y_;
+  prefetch_row(y_ + 1 + kPrefetchRows);
   for (auto& row : slots_) {
     std::swap(row[0], row[1]);
     std::swap(row[1], row[2]);
@@ -73,6 +96,7 @@ std::span<const Element> ScanlineCache::elements(int dy, int dz) {
 
 ScanlineCache::SeenView ScanlineCache::seen(int dy, int dz) {
   Slot& s = slot(dy, dz);
+  const bool fresh = !s.has_seen;
   if (!s.has_seen && !s.has_elements) {
     line(dy, dz).decode_seen(s.states, s.elements, s.seen_spans);
     s.has_seen = s.has_states = true;
@@ -93,6 +117,9 @@ ScanlineCache::SeenView ScanlineCache::seen(int dy, int dz) {
     }
     s.has_seen = true;
   }
+  if (fresh)
+    for (const auto& span : s.seen_spans)
+      std::fill(s.scratch.begin() + span[0], s.scratch.begin() + span[1], kScratchUnset);
   return {s.states, s.elements, s.seen_spans};
 }
 

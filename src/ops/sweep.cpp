@@ -11,6 +11,11 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -74,8 +79,14 @@ class LineWorker {
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx)
-          direction_[dz + 1][dy + 1][dx + 1] =
+          direction_[(dz + 1) * 9 + (dy + 1) * 3 + (dx + 1)] =
               normalized(Vec3f{static_cast<float>(dx), static_cast<float>(dy), static_cast<float>(dz)});
+    for (int k = 0; k < kHalf; ++k) {
+      const Vec3f dir = k < 13 ? direction_[14 + k] : Vec3f{};
+      half_x_[k] = dir.x;
+      half_y_[k] = dir.y;
+      half_z_[k] = dir.z;
+    }
   }
 
   LineOutcome process(detail::ScanlineCache& cache) {
@@ -120,6 +131,56 @@ class LineWorker {
     return {false, changed};
   }
 
+  // Bit r of the result (r = (dz + 1) * 9 + (dy + 1) * 3 + (dx + 1)) is set
+  // when a SEEN voxel S with element `s` may expand to T = S - (dx, dy, dz).
+  // The arithmetic is exactly the rule's (normalise the dequantised normal,
+  // one float dot per direction), but done once per SEEN voxel and slot
+  // decode instead of once per voxel, target line and direction.
+  std::uint32_t direction_mask(const Element& s) {
+    if (!s.has_normal()) return 0;
+    // The mask depends on the quantised normal only, and nearby voxels share
+    // normals: a small direct-mapped memo saves most evaluations.
+    const std::uint32_t key = static_cast<std::uint32_t>(static_cast<std::uint8_t>(s.normal_q[0])) |
+                              static_cast<std::uint32_t>(static_cast<std::uint8_t>(s.normal_q[1])) << 8 |
+                              static_cast<std::uint32_t>(static_cast<std::uint8_t>(s.normal_q[2])) << 16;
+    std::uint64_t& slot = memo_[(key * 0x9E3779B1u) >> (32 - kMemoBits)];
+    const std::uint64_t tag = std::uint64_t{key | (1u << 24)} << 32;
+    if ((slot & ~std::uint64_t{0xFFFFFFFFu}) == tag) return static_cast<std::uint32_t>(slot);
+    const std::uint32_t m = evaluate_mask(s);
+    slot = tag | m;
+    return m;
+  }
+
+  std::uint32_t evaluate_mask(const Element& s) const {
+    const Vec3f n = normalized(s.normal());
+    // Ranks 14..26 are the directions of ranks 12..0 negated; the dot of a
+    // negated direction is the exact negation (rounding is symmetric), so
+    // 13 dots decide all 26. Each lane is dot(n, direction) in dot()'s own
+    // evaluation order ((x + y) + z, separate multiplies and adds), so the
+    // vector lanes give exactly the scalar results.
+    std::uint32_t upper = 0;  // bit k: rank 14 + k qualifies
+#if defined(__SSE2__)
+    const __m128 nx = _mm_set1_ps(n.x), ny = _mm_set1_ps(n.y), nz = _mm_set1_ps(n.z);
+    const __m128 limit = _mm_set1_ps(sin_tolerance_);
+    const __m128 magnitude = _mm_castsi128_ps(_mm_set1_epi32(0x7FFFFFFF));
+    for (int k = 0; k < kHalf; k += 4) {
+      const __m128 cosine = _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, _mm_load_ps(half_x_ + k)),
+                                                  _mm_mul_ps(ny, _mm_load_ps(half_y_ + k))),
+                                       _mm_mul_ps(nz, _mm_load_ps(half_z_ + k)));
+      upper |= static_cast<std::uint32_t>(_mm_movemask_ps(_mm_cmplt_ps(_mm_and_ps(cosine, magnitude), limit))) << k;
+    }
+    upper &= 0x1FFFu;
+#else
+    for (int k = 0; k < 13; ++k) {
+      const float cosine = n.x * half_x_[k] + n.y * half_y_[k] + n.z * half_z_[k];
+      upper |= static_cast<std::uint32_t>(std::abs(cosine) < sin_tolerance_) << k;
+    }
+#endif
+    std::uint32_t lower = 0;  // bit 12 - k: rank 12 - k, the opposite of 14 + k
+    for (int k = 0; k < 13; ++k) lower |= ((upper >> k) & 1u) << (12 - k);
+    return (upper << 14) | lower;
+  }
+
   LineOutcome expand(detail::ScanlineCache& cache) {
     const std::uint8_t centre_mask = cache.mask(0, 0);
     if (!(centre_mask & (kEmptyBit | kUnseenBit))) return {true, 0};
@@ -128,53 +189,73 @@ class LineWorker {
       for (int dy = -1; dy <= 1; ++dy) around |= cache.mask(dy, dz);
     if (!(around & kSeenBit)) return {true, 0};
 
-    const std::span<const State> c = cache.states(0, 0);
+    // Targets are the non-SEEN voxels of the centre line inside the box; a
+    // source can only reach x - 1 .. x + 1, so only SEEN voxels inside the
+    // target runs widened by one ("windows") are looked at: in a band of
+    // SEEN voxels those are its edges, not its inside.
+    std::span<const State> c;
+    windows_.clear();
+    auto add_targets = [&](int b, int e) {  // non-SEEN centre voxels [b, e)
+      b = std::max(b, x0_);
+      e = std::min(e, x1_ + 1);
+      if (b >= e) return;
+      if (!windows_.empty() && windows_.back()[1] >= b - 1) {
+        windows_.back()[1] = e + 1;
+      } else {
+        windows_.push_back({b - 1, e + 1});
+      }
+    };
+    if (centre_mask & kSeenBit) {
+      const detail::ScanlineCache::SeenView centre = cache.seen(0, 0);
+      c = centre.states;
+      int prev = 0;
+      for (const auto& span : centre.spans) {
+        add_targets(prev, span[0]);
+        prev = span[1];
+      }
+      add_targets(prev, x1_ + 1);
+    } else {
+      c = cache.states(0, 0);
+      add_targets(x0_, x1_ + 1);
+    }
+    if (windows_.empty()) return {false, 0};
     std::fill(best_rank_.begin() + x0_, best_rank_.begin() + x1_ + 1, -1);
-    bool any = false;
-    const int nx = static_cast<int>(c.size());
-    const int sx0 = x0_ - 1, sx1 = std::min(x1_ + 1, nx - 1);
+    targets_.clear();
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy) {
         if (!(cache.mask(dy, dz) & kSeenBit)) continue;
         const detail::ScanlineCache::SeenView source = cache.seen(dy, dz);
+        const std::span<std::uint32_t> masks = cache.seen_scratch(dy, dz);
+        // S = T + (dx, dy, dz); the thesis's sequential loop over S in scan
+        // order lets the last S win, so rank S by (dz, dy, dx).
+        const int base = (dz + 1) * 9 + (dy + 1) * 3;
+        std::size_t first = 0;  // the first window that may meet this span or a later one
         for (const auto& span : source.spans) {
-          for (int sx = std::max(span[0], sx0); sx < std::min(span[1], sx1 + 1); ++sx) {
-            // Most SEEN voxels lie inside the band, with only SEEN voxels of
-            // the centre line around them: reject those before the normal.
-            const bool has_target = (sx + 1 <= x1_ && c[sx + 1] != State::kSeen) ||
-                                    (sx >= x0_ && sx <= x1_ && c[sx] != State::kSeen) ||
-                                    (sx - 1 >= x0_ && c[sx - 1] != State::kSeen);
-            if (!has_target) continue;
-            const Element& s = source.elements[sx];
-            if (!s.has_normal()) continue;
-            const Vec3f n = normalized(s.normal());
-            // S = T + (dx, dy, dz); the thesis's sequential loop over S in scan
-            // order lets the last S win, so rank S by (dz, dy, dx).
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int tx = sx - dx;
-              if (tx < x0_ || tx > x1_ || c[tx] == State::kSeen) continue;
-              if (dx == 0 && dy == 0 && dz == 0) continue;
-              const float cosine = dot(n, direction_[dz + 1][dy + 1][dx + 1]);
-              if (!(std::abs(cosine) < sin_tolerance_)) continue;
-              const int rank = (dz + 1) * 9 + (dy + 1) * 3 + (dx + 1);
-              if (rank > best_rank_[tx]) {
-                best_rank_[tx] = static_cast<std::int8_t>(rank);
-                best_src_[tx] = &s;
-                any = true;
+          while (first < windows_.size() && windows_[first][1] <= span[0]) ++first;
+          for (std::size_t v = first; v < windows_.size() && windows_[v][0] < span[1]; ++v)
+            for (int sx = std::max(span[0], windows_[v][0]); sx < std::min(span[1], windows_[v][1]); ++sx) {
+              std::uint32_t& m = masks[static_cast<std::size_t>(sx)];
+              if (m == detail::ScanlineCache::kScratchUnset) m = direction_mask(source.elements[sx]);
+              const std::uint32_t bits = (m >> base) & 7u;  // bit dx + 1
+              if (!bits) continue;
+              for (int dx = -1; dx <= 1; ++dx) {
+                if (!((bits >> (dx + 1)) & 1u)) continue;
+                const int tx = sx - dx;
+                if (tx < x0_ || tx > x1_ || c[tx] == State::kSeen) continue;
+                const int rank = base + dx + 1;
+                if (rank > best_rank_[tx]) {
+                  if (best_rank_[tx] < 0) targets_.push_back(tx);
+                  best_rank_[tx] = static_cast<std::int8_t>(rank);
+                  best_src_[tx] = &source.elements[sx];
+                }
               }
             }
-          }
         }
       }
-    if (!any) return {false, 0};
+    if (targets_.empty()) return {false, 0};
     std::span<Element> w = cache.write_copy();
-    std::int64_t changed = 0;
-    for (int x = x0_; x <= x1_; ++x)
-      if (best_rank_[x] >= 0) {
-        w[x] = *best_src_[x];
-        ++changed;
-      }
-    return {false, changed};
+    for (const int x : targets_) w[x] = *best_src_[x];
+    return {false, static_cast<std::int64_t>(targets_.size())};
   }
 
   Operator op_;
@@ -184,7 +265,13 @@ class LineWorker {
   std::vector<std::uint8_t> hit_;
   std::vector<std::int8_t> best_rank_;
   std::vector<const Element*> best_src_;
-  Vec3f direction_[3][3][3];
+  std::vector<std::array<int, 2>> windows_;  // expand: [begin, end) x-ranges of possible sources
+  std::vector<int> targets_;                  // expand: the x of each voxel that changes, once
+  static constexpr int kMemoBits = 14;
+  std::vector<std::uint64_t> memo_ = std::vector<std::uint64_t>(std::size_t{1} << kMemoBits, 0);  // tag << 32 | mask
+  static constexpr int kHalf = 16;  // 13 directions of ranks 14..26, padded for vector lanes
+  alignas(64) float half_x_[kHalf], half_y_[kHalf], half_z_[kHalf];
+  Vec3f direction_[27];  // unit (dx, dy, dz), index (dz + 1) * 9 + (dy + 1) * 3 + (dx + 1)
 };
 
 // What one z row of the box produced.

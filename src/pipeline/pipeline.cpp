@@ -132,6 +132,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   volume::Volume merged = merge::merge_scans(scans, {.voxel_size_m = opts.voxel_size_m,
                                                      .ramp_voxels = ramp_voxels_for(opts),
                                                      .carve = opts.carve,
+                                                     .carve_margin_voxels = opts.carve_margin_voxels,
                                                      .threads = opts.threads,
                                                      .progress = opts.progress});
   const double merge_s = clock.lap();

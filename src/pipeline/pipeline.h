@@ -39,6 +39,11 @@ struct ReconstructOptions {
   double ramp_m = 0.002;
   float ramp_voxels = 0.0f;                // if > 0: the half-width in voxels [1, 16], overriding ramp_m
   bool carve = true;                       // space carving
+  // Conservative carving (merge.h): carve only where a scan's surface
+  // extends this many voxels all round, voxels [0, 8]. 1 reproduces VRIP's
+  // -carve_conservative: the bunny at 0.5 mm with VRIP's rule has genus 198
+  // (VRIP: 188), against 2201 with full carving (0); see docs/pipeline.md.
+  float carve_margin_voxels = 1.0f;
   std::string recipe{kDefaultRecipe};      // operators, as ops::parse_recipe; "none" = no operators
   Filler filler = Filler::kCut;
   // Connected components with fewer faces are dropped from the final mesh

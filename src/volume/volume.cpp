@@ -4,7 +4,12 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <string>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "volume/detail/rle.h"
 
@@ -36,26 +41,64 @@ Element Element::seen(float distance_voxels, float weight, Vec3f normal) {
 
 namespace detail {
 
+namespace {
+
+// An element as one 64-bit word: Element is 8 bytes without padding, so
+// equal words are equal elements (this is how runs are compared and filled
+// one word at a time instead of field by field).
+inline std::uint64_t word_of(const Element& e) {
+  std::uint64_t w;
+  std::memcpy(&w, &e, sizeof w);
+  return w;
+}
+
+// The first k in [i, n) whose state differs from `state`, or n. Long EMPTY
+// and UNSEEN runs dominate most lines: with SSE2, eight voxels (four unaligned
+// 16-byte loads, a state byte every 8 bytes) per branch; else four.
+inline std::size_t end_of_state_run(const Element* v, std::size_t i, std::size_t n, State state) {
+#if defined(__SSE2__)
+  const __m128i pattern = _mm_set1_epi8(static_cast<char>(state));
+  auto same = [&](const char* at) {
+    return _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(at)), pattern));
+  };
+  while (i + 8 <= n) {
+    const auto* at = reinterpret_cast<const char*>(v + i);
+    const int equal = same(at) & same(at + 16) & same(at + 32) & same(at + 48);
+    if ((equal & 0x0101) != 0x0101) break;  // bytes 0 and 8: the two states of each load
+    i += 8;
+  }
+#endif
+  while (i + 4 <= n && !((v[i].state != state) | (v[i + 1].state != state) | (v[i + 2].state != state) |
+                         (v[i + 3].state != state)))
+    i += 4;
+  while (i < n && v[i].state == state) ++i;
+  return i;
+}
+
+}  // namespace
+
 void encode_runs(std::span<const Element> voxels, std::vector<std::uint8_t>& out) {
   out.clear();
   const std::size_t n = voxels.size();
+  const Element* v = voxels.data();
   std::size_t i = 0;
   auto check_state = [&](std::size_t k) {
-    if (static_cast<std::uint8_t>(voxels[k].state) > 2)
+    if (static_cast<std::uint8_t>(v[k].state) > 2)
       throw InputError("voxel x=" + std::to_string(k) + ": state " +
-                       std::to_string(static_cast<int>(voxels[k].state)) +
+                       std::to_string(static_cast<int>(v[k].state)) +
                        " is not EMPTY (0), UNSEEN (1) or SEEN (2)");
   };
   while (i < n) {
     check_state(i);
-    const Element& e = voxels[i];
+    const Element& e = v[i];
     std::size_t j = i + 1;
     if (e.state != State::kSeen) {
-      while (j < n && voxels[j].state == e.state) ++j;
+      j = end_of_state_run(v, j, n, e.state);
       put_header(out, e.state == State::kEmpty ? RunKind::kEmpty : RunKind::kUnseen,
                  static_cast<std::uint32_t>(j - i));
     } else {
-      while (j < n && voxels[j] == e) ++j;
+      const std::uint64_t w = word_of(e);
+      while (j < n && word_of(v[j]) == w) ++j;
       if (j - i >= 2) {
         put_header(out, RunKind::kSeenConstant, static_cast<std::uint32_t>(j - i));
         const std::size_t at = out.size();
@@ -67,14 +110,14 @@ void encode_runs(std::span<const Element> voxels, std::vector<std::uint8_t>& out
         j = i + 1;
         while (j < n) {
           check_state(j);
-          if (voxels[j].state != State::kSeen) break;
-          if (j + 1 < n && voxels[j + 1] == voxels[j]) break;
+          if (v[j].state != State::kSeen) break;
+          if (j + 1 < n && word_of(v[j + 1]) == word_of(v[j])) break;
           ++j;
         }
         put_header(out, RunKind::kSeenVarying, static_cast<std::uint32_t>(j - i));
         std::size_t at = out.size();
         out.resize(at + kBodyBytes * (j - i));
-        for (std::size_t k = i; k < j; ++k, at += kBodyBytes) put_body(out.data() + at, voxels[k]);
+        for (std::size_t k = i; k < j; ++k, at += kBodyBytes) put_body(out.data() + at, v[k]);
       }
     }
     i = j;
@@ -84,6 +127,18 @@ void encode_runs(std::span<const Element> voxels, std::vector<std::uint8_t>& out
 }  // namespace detail
 
 // ------------------------------------------------------------- EncodedLine
+
+namespace {
+
+// Fills n elements with `e` one 64-bit word at a time (a plain fill_n of
+// the struct stores it field by field).
+void fill_elements(Element* dst, std::uint32_t n, const Element& e) {
+  std::uint64_t w;
+  std::memcpy(&w, &e, sizeof w);
+  for (std::uint32_t k = 0; k < n; ++k) std::memcpy(static_cast<void*>(dst + k), &w, sizeof w);
+}
+
+}  // namespace
 
 EncodedLine::EncodedLine(const EncodedLine& other) { assign(other.bytes()); }
 
@@ -165,10 +220,10 @@ void EncodedLine::decode(std::span<Element> out) const {
     assert(x + h.length <= out.size());
     Element* dst = out.data() + x;
     switch (h.kind) {
-      case RunKind::kEmpty: std::fill_n(dst, h.length, Element::empty()); break;
-      case RunKind::kUnseen: std::fill_n(dst, h.length, Element::unseen()); break;
+      case RunKind::kEmpty: fill_elements(dst, h.length, Element::empty()); break;
+      case RunKind::kUnseen: fill_elements(dst, h.length, Element::unseen()); break;
       case RunKind::kSeenConstant:
-        std::fill_n(dst, h.length, detail::get_body(p));
+        fill_elements(dst, h.length, detail::get_body(p));
         p += detail::kBodyBytes;
         break;
       case RunKind::kSeenVarying:
@@ -207,7 +262,7 @@ void EncodedLine::decode_seen(std::span<State> states, std::span<Element> seen,
     const State state = detail::state_of(h.kind);
     std::fill_n(states.data() + x, n, state);
     if (h.kind == RunKind::kSeenConstant) {
-      std::fill_n(seen.data() + x, n, detail::get_body(p));
+      fill_elements(seen.data() + x, static_cast<std::uint32_t>(n), detail::get_body(p));
       p += detail::kBodyBytes;
     } else if (h.kind == RunKind::kSeenVarying) {
       for (int k = 0; k < n; ++k, p += detail::kBodyBytes) seen[x + k] = detail::get_body(p);

@@ -49,6 +49,11 @@ ReconstructOptions options(Filler filler, std::string recipe, double voxel_m = k
   opts.voxel_size_m = voxel_m;
   opts.ramp_voxels = 3.0f;
   opts.carve = true;
+  // Full carving: every line of sight that sees a surface carves in front of
+  // it. The pipeline's default is VRIP's conservative carving (a margin of a
+  // voxel round each scan's silhouette), which leaves UNSEEN fringes that
+  // VRIP's rule would turn into surface (the torus then has genus 3).
+  opts.carve_margin_voxels = 0.0f;
   opts.recipe = std::move(recipe);
   opts.filler = filler;
   opts.min_component_faces = kSpeckFaces;

@@ -45,6 +45,13 @@ class ScanlineCache {
     std::span<const std::array<int, 2>> spans;  // [begin, end) of SEEN runs
   };
   SeenView seen(int dy, int dz);
+  // Per-voxel scratch words of line (y + dy, z + dz) for a sweep's own use
+  // (expand keeps each SEEN voxel's qualifying directions there). Call after
+  // seen(dy, dz): every time the line is decoded afresh into its slot, the
+  // words of its SEEN voxels are reset to kScratchUnset; other words are
+  // unspecified. The words move with the line when the centre advances.
+  static constexpr std::uint32_t kScratchUnset = 0xFFFFFFFFu;
+  std::span<std::uint32_t> seen_scratch(int dy, int dz) { return slot(dy, dz).scratch; }
 
   // The write copy of the centre line: on the first call for a centre, a
   // copy of its old elements; marks the line dirty.
@@ -62,10 +69,13 @@ class ScanlineCache {
     std::vector<volume::State> states;
     std::vector<volume::Element> elements;
     std::vector<std::array<int, 2>> seen_spans;
+    std::vector<std::uint32_t> scratch;  // seen_scratch(): reset at SEEN voxels on each seen decode
     void drop() { has_mask = has_states = has_elements = has_seen = false; }
   };
   Slot& slot(int dy, int dz) { return slots_[dz + 1][dy + 1]; }
   const volume::EncodedLine& line(int dy, int dz) const { return volume_.encoded_line(y_ + dy, z_ + dz); }
+  // Prefetches the encoded bytes of lines (y, z - 1 .. z + 1) that exist.
+  void prefetch_row(int y) const;
 
   const volume::Volume& volume_;
   int y_ = 0, z_ = 0;

@@ -1,6 +1,7 @@
 #pragma once
 // The run encoding shared by the in-memory scanlines (EncodedLine) and the
 // .hfv file; see docs/hfv-format.md. Internal to holefill::volume.
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -95,7 +96,23 @@ inline void put_body(std::uint8_t* out, const Element& e) {
   std::memcpy(out + 4, e.normal_q.data(), 3);
 }
 
+// The element of a body. On little-endian hosts it is assembled as one
+// 64-bit word in a register: filling the fields one by one and then copying
+// the element stalls on store forwarding, which made decoding SEEN runs
+// several times slower.
 inline Element get_body(const std::uint8_t* p) {
+  if constexpr (std::endian::native == std::endian::little) {
+    static_assert(offsetof(Element, state) == 0 && offsetof(Element, normal_q) == 1 &&
+                  offsetof(Element, distance_q) == 4 && offsetof(Element, weight_q) == 6);
+    std::uint32_t distance_weight;  // bytes 0-3 of the body are bytes 4-7 of the element
+    std::memcpy(&distance_weight, p, 4);
+    const std::uint64_t word = std::uint64_t{static_cast<std::uint8_t>(State::kSeen)} |
+                               std::uint64_t{p[4]} << 8 | std::uint64_t{p[5]} << 16 | std::uint64_t{p[6]} << 24 |
+                               std::uint64_t{distance_weight} << 32;
+    Element e;
+    std::memcpy(static_cast<void*>(&e), &word, sizeof word);
+    return e;
+  }
   Element e;
   e.state = State::kSeen;
   e.distance_q = static_cast<std::int16_t>(static_cast<std::uint16_t>(p[0] | (p[1] << 8)));
