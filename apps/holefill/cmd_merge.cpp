@@ -11,6 +11,7 @@
 
 #include "cli.h"
 #include "merge/merge.h"
+#include "pipeline/pipeline.h"
 #include "scan/scan.h"
 #include "volume/volume.h"
 
@@ -21,9 +22,12 @@ struct MergeArgs {
   std::string conf;
   std::string output;
   std::string voxel;
-  float ramp_voxels = merge::MergeOptions{}.ramp_voxels;
+  // The same defaults as reconstruct: a 2 mm ramp, VRIP's conservative carving.
+  std::string ramp = "2mm";
+  float ramp_voxels = 0;
   float margin_voxels = merge::MergeOptions{}.margin_voxels;
   bool no_carve = false;
+  float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;
   int threads = 0;
 };
 
@@ -34,24 +38,34 @@ const bool kRegistered = cli::register_command(
        app.add_option("SCANS", args->conf, "scans and their poses (.conf with bmesh lines)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        app.add_option("--voxel", args->voxel, "voxel edge: metres, or with a unit (0.5mm, 1cm)")->required();
-       app.add_option("--ramp-voxels", args->ramp_voxels,
-                      "half-width of the SEEN band along each line of sight, voxels, in [1, 16] (default 3)");
+       app.add_option("--ramp", args->ramp, "half-width of the SEEN band along each line of sight, a length "
+                      "(converted to voxels, clamped to [3, 16])")
+           ->capture_default_str();
+       app.add_option("--ramp-voxels", args->ramp_voxels, "the half-width in voxels [1, 16], overriding --ramp");
        app.add_flag("--no-carve", args->no_carve, "no space carving: nothing becomes EMPTY");
+       app.add_option("--carve-margin", args->carve_margin_voxels,
+                      "carve only where a scan's surface extends this many voxels all round [0, 8]")
+           ->capture_default_str();
        app.add_option("--margin-voxels", args->margin_voxels,
                       "voxels added around the scans' bounding box, >= 0 (default 4)");
        app.add_option("--threads", args->threads, "worker threads, >= 0 (default 0: all cores)");
        return [args] {
          merge::MergeOptions opts;
          opts.voxel_size_m = cli::parse_length_m(args->voxel, "--voxel");
-         if (!(args->ramp_voxels >= 1 && args->ramp_voxels <= 16))
+         if (args->ramp_voxels != 0 && !(args->ramp_voxels >= 1 && args->ramp_voxels <= 16))
            throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", args->ramp_voxels));
          if (!(args->margin_voxels >= 0) || !std::isfinite(args->margin_voxels))
            throw InputError(
                fmt::format("--margin-voxels: {} is not a finite number >= 0", args->margin_voxels));
          if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
-         opts.ramp_voxels = args->ramp_voxels;
+         pipeline::ReconstructOptions ramp;
+         ramp.voxel_size_m = opts.voxel_size_m;
+         ramp.ramp_m = cli::parse_length_m(args->ramp, "--ramp");
+         ramp.ramp_voxels = args->ramp_voxels;
+         opts.ramp_voxels = pipeline::ramp_voxels_for(ramp);
          opts.margin_voxels = args->margin_voxels;
          opts.carve = !args->no_carve;
+         opts.carve_margin_voxels = args->carve_margin_voxels;
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
 
