@@ -21,13 +21,7 @@ void BM_MarchingCubes(benchmark::State& state) {
     triangles = mesh.triangles.size();
     benchmark::DoNotOptimize(mesh.positions.data());
   }
-  const double iterations = static_cast<double>(state.iterations());
-  state.counters["triangles"] = static_cast<double>(triangles);
-  state.counters["triangles_per_s"] =
-      benchmark::Counter(static_cast<double>(triangles) * iterations, benchmark::Counter::kIsRate);
-  state.counters["voxels_per_s"] =
-      benchmark::Counter(static_cast<double>(n) * n * n * iterations, benchmark::Counter::kIsRate);
-  state.counters["peak_rss_MiB"] = holefill::bench::peak_rss_bytes() / (1024.0 * 1024.0);
+  holefill::bench::report_contouring(state, static_cast<double>(triangles), static_cast<double>(n) * n * n);
 }
 
 // threads 0 = all cores.

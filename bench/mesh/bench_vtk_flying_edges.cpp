@@ -41,13 +41,7 @@ void BM_VtkFlyingEdges(benchmark::State& state) {
     fe->Update();
     triangles = fe->GetOutput()->GetNumberOfPolys();
   }
-  const double iterations = static_cast<double>(state.iterations());
-  state.counters["triangles"] = static_cast<double>(triangles);
-  state.counters["triangles_per_s"] =
-      benchmark::Counter(static_cast<double>(triangles) * iterations, benchmark::Counter::kIsRate);
-  state.counters["voxels_per_s"] =
-      benchmark::Counter(static_cast<double>(n) * n * n * iterations, benchmark::Counter::kIsRate);
-  state.counters["peak_rss_MiB"] = holefill::bench::peak_rss_bytes() / (1024.0 * 1024.0);
+  holefill::bench::report_contouring(state, static_cast<double>(triangles), static_cast<double>(n) * n * n);
 }
 
 BENCHMARK(BM_VtkFlyingEdges)
