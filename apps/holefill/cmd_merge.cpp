@@ -2,6 +2,8 @@
 // VRIP-style, with space carving.
 #include <fmt/format.h>
 
+#include <array>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -28,8 +30,26 @@ struct MergeArgs {
   float margin_voxels = merge::MergeOptions{}.margin_voxels;
   bool no_carve = false;
   float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;
+  std::string bounds;
   int threads = 0;
 };
+
+// Parses "x0,y0,z0,x1,y1,z1" (world metres, min corner then max corner).
+std::array<Vec3f, 2> parse_bounds(const std::string& text) {
+  std::array<float, 6> v{};
+  std::size_t pos = 0;
+  for (int i = 0; i < 6; ++i) {
+    const std::size_t comma = i < 5 ? text.find(',', pos) : text.size();
+    const std::string part = comma == std::string::npos ? std::string() : text.substr(pos, comma - pos);
+    const auto [ptr, ec] = std::from_chars(part.data(), part.data() + part.size(), v[i]);
+    if (part.empty() || ec != std::errc{} || ptr != part.data() + part.size() || !std::isfinite(v[i]))
+      throw InputError("--bounds: '" + text + "' is not six numbers x0,y0,z0,x1,y1,z1 (metres)");
+    pos = comma + 1;
+  }
+  if (!(v[0] < v[3] && v[1] < v[4] && v[2] < v[5]))
+    throw InputError("--bounds: '" + text + "': the min corner must be below the max corner on every axis");
+  return {Vec3f{v[0], v[1], v[2]}, Vec3f{v[3], v[4], v[5]}};
+}
 
 const bool kRegistered = cli::register_command(
     {"merge", "Merge aligned range scans into a volume (VRIP-style, with space carving)",
@@ -48,6 +68,8 @@ const bool kRegistered = cli::register_command(
            ->capture_default_str();
        app.add_option("--margin-voxels", args->margin_voxels,
                       "voxels added around the scans' bounding box, >= 0 (default 4)");
+       app.add_option("--bounds", args->bounds,
+                      "world box to merge, x0,y0,z0,x1,y1,z1 in metres (default: the scans' box plus the margin)");
        app.add_option("--threads", args->threads, "worker threads, >= 0 (default 0: all cores)");
        return [args] {
          merge::MergeOptions opts;
@@ -64,6 +86,7 @@ const bool kRegistered = cli::register_command(
          ramp.ramp_voxels = args->ramp_voxels;
          opts.ramp_voxels = pipeline::ramp_voxels_for(ramp);
          opts.margin_voxels = args->margin_voxels;
+         if (!args->bounds.empty()) opts.bounds_m = parse_bounds(args->bounds);
          opts.carve = !args->no_carve;
          opts.carve_margin_voxels = args->carve_margin_voxels;
          opts.threads = args->threads;

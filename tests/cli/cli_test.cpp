@@ -587,6 +587,28 @@ TEST_F(CliBadOptions, RampOutOfRangeExitsTwoNamingTheOption) {
   expect_no_output(at("v.hfv"));
 }
 
+TEST_F(CliBadOptions, BoundsNotSixNumbersExitsTwoNamingTheOption) {
+  expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--bounds", "0,0,0,1,1"}), 2,
+               {"--bounds", "0,0,0,1,1"});
+  expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--bounds", "0,0,0,1,-1,1"}),
+               2, {"--bounds", "min corner"});
+  expect_no_output(at("v.hfv"));
+}
+
+// --bounds fixes the grid: a 6 x 4 x 2 cm box at 2 mm holds (30 or 31) x
+// (20 or 21) x (10 or 11) voxels whatever the scans cover.
+TEST_F(Cli, MergeWithBoundsUsesTheGivenBox) {
+  run_ok({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "2mm", "--bounds",
+          "-0.03,0.08,-0.01,0.03,0.12,0.01"});
+  const Dims d = volume::read_volume(at("v.hfv")).dims();
+  EXPECT_GE(d.x, 30);
+  EXPECT_LE(d.x, 31);
+  EXPECT_GE(d.y, 20);
+  EXPECT_LE(d.y, 21);
+  EXPECT_GE(d.z, 10);
+  EXPECT_LE(d.z, 11);
+}
+
 class CliOpsOptions : public Cli {
  protected:
   void SetUp() override { run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.25", "--views", "6"}); }
