@@ -6,13 +6,15 @@
 # `holefill reconstruct --json --evaluate`; pictures go to docs/results/.
 # The dragon scans are read from ../shared/data (not bundled); its rows are
 # skipped if they are missing. Usage: scripts/results.sh [--quick]
-# (--quick: bunny only, at 1 mm, for a fast check of the script).
+# (--quick: bunny only, at 1 mm, written to out/results/ instead of docs/,
+# for a fast check of the script).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/holefill ] || scripts/setup.sh
 quick=0; [ "${1:-}" = "--quick" ] && quick=1
 
-out=out/results; pics=docs/results
+out=out/results; pics=docs/results; table=docs/results.md
+[ $quick = 1 ] && { pics=out/results/pictures; table=out/results/results.md; }
 mkdir -p "$out" "$pics"
 models=("bunny data/bunny/scans/bun.conf 0.5mm")
 dragon=../shared/data/stanford/dragon_stand/dragonStandRight.conf
@@ -37,5 +39,5 @@ for model in "${models[@]}"; do
     done
   done
 done
-build/holefill results-table "${jsons[@]}" -o docs/results.md --title "Results on real scans" \
+build/holefill results-table "${jsons[@]}" -o "$table" --title "Results on real scans" \
   --preamble docs/results-preamble.md
