@@ -13,6 +13,7 @@
 
 #include "cli.h"
 #include "merge/merge.h"
+#include "merge_flags.h"
 #include "pipeline/pipeline.h"
 #include "scan/scan.h"
 #include "volume/volume.h"
@@ -24,12 +25,8 @@ struct MergeArgs {
   std::string conf;
   std::string output;
   std::string voxel;
-  // The same defaults as reconstruct: a 2 mm ramp, VRIP's conservative carving.
-  std::string ramp = "2mm";
-  float ramp_voxels = 0;
+  cli::MergeFlags merge;  // the same flags and defaults as reconstruct
   float margin_voxels = merge::MergeOptions{}.margin_voxels;
-  bool no_carve = false;
-  float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;
   std::string bounds;
   int threads = 0;
 };
@@ -58,14 +55,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("SCANS", args->conf, "scans and their poses (.conf with bmesh lines)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        app.add_option("--voxel", args->voxel, "voxel edge: metres, or with a unit (0.5mm, 1cm)")->required();
-       app.add_option("--ramp", args->ramp, "half-width of the SEEN band along each line of sight, a length "
-                      "(converted to voxels, clamped to [3, 16])")
-           ->capture_default_str();
-       app.add_option("--ramp-voxels", args->ramp_voxels, "the half-width in voxels [1, 16], overriding --ramp");
-       app.add_flag("--no-carve", args->no_carve, "no space carving: nothing becomes EMPTY");
-       app.add_option("--carve-margin", args->carve_margin_voxels,
-                      "carve only where a scan's surface extends this many voxels all round [0, 8]")
-           ->capture_default_str();
+       args->merge.add_to(app);
        app.add_option("--margin-voxels", args->margin_voxels,
                       "voxels added around the scans' bounding box, >= 0 (default 4)");
        app.add_option("--bounds", args->bounds,
@@ -74,21 +64,18 @@ const bool kRegistered = cli::register_command(
        return [args] {
          merge::MergeOptions opts;
          opts.voxel_size_m = cli::parse_length_m(args->voxel, "--voxel");
-         if (args->ramp_voxels != 0 && !(args->ramp_voxels >= 1 && args->ramp_voxels <= 16))
-           throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", args->ramp_voxels));
          if (!(args->margin_voxels >= 0) || !std::isfinite(args->margin_voxels))
            throw InputError(
                fmt::format("--margin-voxels: {} is not a finite number >= 0", args->margin_voxels));
          if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
-         pipeline::ReconstructOptions ramp;
-         ramp.voxel_size_m = opts.voxel_size_m;
-         ramp.ramp_m = cli::parse_length_m(args->ramp, "--ramp");
-         ramp.ramp_voxels = args->ramp_voxels;
-         opts.ramp_voxels = pipeline::ramp_voxels_for(ramp);
+         pipeline::ReconstructOptions flags;
+         flags.voxel_size_m = opts.voxel_size_m;
+         args->merge.apply(flags);
+         opts.ramp_voxels = pipeline::ramp_voxels_for(flags);
+         opts.carve = flags.carve;
+         opts.carve_margin_voxels = flags.carve_margin_voxels;
          opts.margin_voxels = args->margin_voxels;
          if (!args->bounds.empty()) opts.bounds_m = parse_bounds(args->bounds);
-         opts.carve = !args->no_carve;
-         opts.carve_margin_voxels = args->carve_margin_voxels;
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
 

@@ -21,6 +21,7 @@
 
 #include "cli.h"
 #include "io/io.h"
+#include "merge_flags.h"
 #include "ops/ops.h"
 #include "pipeline/pipeline.h"
 #include "render/render.h"
@@ -39,10 +40,7 @@ struct Args {
   std::string picture;
   std::string picture_size = "800x800";
   std::string keep_volume;
-  std::string ramp = "2mm";
-  float ramp_voxels = 0.0f;
-  bool no_carve = false;
-  float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;
+  cli::MergeFlags merge;
   std::size_t min_component_faces = 0;
   bool evaluate = false;
   bool json = false;
@@ -116,14 +114,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("--ops", args->recipe, "operator recipe, e.g. dilate:1,erode:1 ('none' for no operators)")
            ->capture_default_str();
        app.add_option("--fill", args->fill, "hole filler: cut (default), vrip, fan, none")->capture_default_str();
-       app.add_option("--ramp", args->ramp, "SEEN band half-width along the lines of sight, a length "
-                      "(converted to voxels, clamped to [3, 16])")
-           ->capture_default_str();
-       app.add_option("--ramp-voxels", args->ramp_voxels, "SEEN band half-width in voxels [1, 16], overriding --ramp");
-       app.add_flag("--no-carve", args->no_carve, "no space carving");
-       app.add_option("--carve-margin", args->carve_margin_voxels,
-                      "carve only where a scan's surface extends this many voxels all round [0, 8]")
-           ->capture_default_str();
+       args->merge.add_to(app);
        app.add_option("--min-component-faces", args->min_component_faces,
                       "drop connected components with fewer faces (0 keeps all)")
            ->capture_default_str();
@@ -143,10 +134,7 @@ const bool kRegistered = cli::register_command(
          const double voxel_m = cli::parse_length_m(args->voxel, "--voxel");
          pipeline::ReconstructOptions opts;
          opts.voxel_size_m = voxel_m;
-         opts.ramp_m = cli::parse_length_m(args->ramp, "--ramp");
-         opts.ramp_voxels = args->ramp_voxels;
-         opts.carve = !args->no_carve;
-         opts.carve_margin_voxels = args->carve_margin_voxels;
+         args->merge.apply(opts);
          opts.recipe = args->recipe;
          opts.filler = pipeline::parse_filler(args->fill);
          opts.min_component_faces = args->min_component_faces;

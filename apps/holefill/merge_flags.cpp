@@ -1,0 +1,32 @@
+#include "merge_flags.h"
+
+#include <fmt/format.h>
+
+#include "cli.h"
+
+namespace holefill::cli {
+
+void MergeFlags::add_to(CLI::App& app) {
+  app.add_option("--ramp", ramp,
+                 "half-width of the SEEN band along each line of sight, a length "
+                 "(converted to voxels, clamped to [3, 16])")
+      ->capture_default_str();
+  app.add_option("--ramp-voxels", ramp_voxels, "the half-width in voxels [1, 16], overriding --ramp");
+  app.add_flag("--no-carve", no_carve, "no space carving: nothing becomes EMPTY");
+  app.add_option("--carve-margin", carve_margin_voxels,
+                 "carve only where a scan's surface extends this many voxels all round [0, 8]")
+      ->capture_default_str();
+}
+
+void MergeFlags::apply(pipeline::ReconstructOptions& opts) const {
+  if (ramp_voxels != 0 && !(ramp_voxels >= 1 && ramp_voxels <= 16))
+    throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", ramp_voxels));
+  if (!(carve_margin_voxels >= 0 && carve_margin_voxels <= 8))
+    throw InputError(fmt::format("--carve-margin: {} not in [0, 8]", carve_margin_voxels));
+  opts.ramp_m = parse_length_m(ramp, "--ramp");
+  opts.ramp_voxels = ramp_voxels;
+  opts.carve = !no_carve;
+  opts.carve_margin_voxels = carve_margin_voxels;
+}
+
+}  // namespace holefill::cli

@@ -1,0 +1,26 @@
+#pragma once
+// The merging flags that `merge` and `reconstruct` share, so that both
+// commands take the same options with the same defaults (reconstruct's:
+// a 2 mm ramp and VRIP's conservative carving).
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "pipeline/pipeline.h"
+
+namespace holefill::cli {
+
+struct MergeFlags {
+  std::string ramp = "2mm";  // --ramp, a length
+  float ramp_voxels = 0;     // --ramp-voxels, 0 = from --ramp
+  bool no_carve = false;     // --no-carve
+  float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;  // --carve-margin
+
+  // Adds --ramp, --ramp-voxels, --no-carve and --carve-margin to `app`.
+  void add_to(CLI::App& app);
+  // Sets opts.ramp_m, ramp_voxels, carve and carve_margin_voxels; InputError
+  // naming the flag for a bad value.
+  void apply(pipeline::ReconstructOptions& opts) const;
+};
+
+}  // namespace holefill::cli
