@@ -138,6 +138,19 @@ void fill_elements(Element* dst, std::uint32_t n, const Element& e) {
   for (std::uint32_t k = 0; k < n; ++k) std::memcpy(static_cast<void*>(dst + k), &w, sizeof w);
 }
 
+// Calls visit(header, payload) for each run of the encoded bytes
+// [p, end), in order; payload points at the run's element bodies (none for
+// EMPTY and UNSEEN runs). Every walk over a line's runs goes through here.
+template <class Visit>
+void for_each_run(const std::uint8_t* p, const std::uint8_t* end, Visit&& visit) {
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    visit(h, p);
+    p += detail::payload_bytes(h, detail::kBodyBytes);
+  }
+}
+
 }  // namespace
 
 EncodedLine::EncodedLine(const EncodedLine& other) { assign(other.bytes()); }
@@ -211,59 +224,42 @@ EncodedLine EncodedLine::encode(std::span<const Element> voxels) {
 }
 
 void EncodedLine::decode(std::span<Element> out) const {
-  const std::uint8_t* p = data();
-  const std::uint8_t* end = p + size_;
   std::size_t x = 0;
-  RunHeader h;
-  while (p < end) {
-    p += detail::get_header(p, end, &h);
+  for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t* p) {
     assert(x + h.length <= out.size());
     Element* dst = out.data() + x;
     switch (h.kind) {
       case RunKind::kEmpty: fill_elements(dst, h.length, Element::empty()); break;
       case RunKind::kUnseen: fill_elements(dst, h.length, Element::unseen()); break;
-      case RunKind::kSeenConstant:
-        fill_elements(dst, h.length, detail::get_body(p));
-        p += detail::kBodyBytes;
-        break;
+      case RunKind::kSeenConstant: fill_elements(dst, h.length, detail::get_body(p)); break;
       case RunKind::kSeenVarying:
         for (std::uint32_t k = 0; k < h.length; ++k, p += detail::kBodyBytes) dst[k] = detail::get_body(p);
         break;
     }
     x += h.length;
-  }
+  });
 }
 
 void EncodedLine::decode_states(std::span<State> out) const {
-  const std::uint8_t* p = data();
-  const std::uint8_t* end = p + size_;
   std::size_t x = 0;
-  RunHeader h;
-  while (p < end) {
-    p += detail::get_header(p, end, &h);
+  for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t*) {
     assert(x + h.length <= out.size());
     std::fill_n(out.data() + x, h.length, detail::state_of(h.kind));
-    p += detail::payload_bytes(h, detail::kBodyBytes);
     x += h.length;
-  }
+  });
 }
 
 void EncodedLine::decode_seen(std::span<State> states, std::span<Element> seen,
                               std::vector<std::array<int, 2>>& seen_spans) const {
   seen_spans.clear();
-  const std::uint8_t* p = data();
-  const std::uint8_t* end = p + size_;
   int x = 0;
-  RunHeader h;
-  while (p < end) {
-    p += detail::get_header(p, end, &h);
+  for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t* p) {
     const int n = static_cast<int>(h.length);
     assert(static_cast<std::size_t>(x + n) <= states.size() && static_cast<std::size_t>(x + n) <= seen.size());
     const State state = detail::state_of(h.kind);
     std::fill_n(states.data() + x, n, state);
     if (h.kind == RunKind::kSeenConstant) {
       fill_elements(seen.data() + x, static_cast<std::uint32_t>(n), detail::get_body(p));
-      p += detail::kBodyBytes;
     } else if (h.kind == RunKind::kSeenVarying) {
       for (int k = 0; k < n; ++k, p += detail::kBodyBytes) seen[x + k] = detail::get_body(p);
     }
@@ -275,45 +271,25 @@ void EncodedLine::decode_seen(std::span<State> states, std::span<Element> seen,
       }
     }
     x += n;
-  }
+  });
 }
 
 int EncodedLine::voxel_count() const {
-  const std::uint8_t* p = data();
-  const std::uint8_t* end = p + size_;
   std::int64_t n = 0;
-  RunHeader h;
-  while (p < end) {
-    p += detail::get_header(p, end, &h);
-    p += detail::payload_bytes(h, detail::kBodyBytes);
-    n += h.length;
-  }
+  for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t*) { n += h.length; });
   return static_cast<int>(n);
 }
 
 int EncodedLine::run_count() const {
-  const std::uint8_t* p = data();
-  const std::uint8_t* end = p + size_;
   int n = 0;
-  RunHeader h;
-  while (p < end) {
-    p += detail::get_header(p, end, &h);
-    p += detail::payload_bytes(h, detail::kBodyBytes);
-    ++n;
-  }
+  for_each_run(data(), data() + size_, [&](const RunHeader&, const std::uint8_t*) { ++n; });
   return n;
 }
 
 std::uint8_t EncodedLine::state_mask() const {
-  const std::uint8_t* p = data();
-  const std::uint8_t* end = p + size_;
   std::uint8_t mask = 0;
-  RunHeader h;
-  while (p < end) {
-    p += detail::get_header(p, end, &h);
-    p += detail::payload_bytes(h, detail::kBodyBytes);
-    mask |= state_bit(detail::state_of(h.kind));
-  }
+  for_each_run(data(), data() + size_,
+               [&](const RunHeader& h, const std::uint8_t*) { mask |= state_bit(detail::state_of(h.kind)); });
   return mask;
 }
 
@@ -417,19 +393,14 @@ VolumeStats volume_stats(const Volume& volume) {
   for (int z = 0; z < d.z; ++z)
     for (int y = 0; y < d.y; ++y) {
       const auto bytes = volume.encoded_line(y, z).bytes();
-      const std::uint8_t* p = bytes.data();
-      const std::uint8_t* end = p + bytes.size();
-      RunHeader h;
-      while (p < end) {
-        p += detail::get_header(p, end, &h);
-        p += detail::payload_bytes(h, detail::kBodyBytes);
+      for_each_run(bytes.data(), bytes.data() + bytes.size(), [&](const RunHeader& h, const std::uint8_t*) {
         ++stats.runs;
         switch (detail::state_of(h.kind)) {
           case State::kEmpty: stats.empty += h.length; break;
           case State::kUnseen: stats.unseen += h.length; break;
           case State::kSeen: stats.seen += h.length; break;
         }
-      }
+      });
     }
   stats.memory_bytes = volume.memory_bytes();
   return stats;
