@@ -25,6 +25,7 @@
 #include "ops/ops.h"
 #include "pipeline/pipeline.h"
 #include "render/render.h"
+#include "handles_report.h"
 #include "report.h"
 #include "volume/volume.h"
 
@@ -42,6 +43,10 @@ struct Args {
   std::string keep_volume;
   cli::MergeFlags merge;
   std::size_t min_component_faces = 0;
+  std::string handle_loop = "10mm";
+  bool no_handle_removal = false;
+  std::int64_t genus_target = -1;
+  bool keep_components = false;
   bool evaluate = false;
   bool json = false;
   int threads = 0;
@@ -90,9 +95,10 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
   j["cut_outside_voxels"] = r.cut_outside_voxels;
   const auto& t = r.timings;
   j["seconds"] = {{"load", t.load_s},       {"merge", t.merge_s}, {"ops", t.ops_s},
-                  {"fill", t.fill_s},       {"extract", t.extract_s}, {"fan", t.fan_s},
+                  {"fill", t.fill_s},       {"handles", t.handles_s}, {"extract", t.extract_s}, {"fan", t.fan_s},
                   {"total", t.total_s},     {"eval", t.eval_s}};
   j["peak_rss_mb"] = t.peak_rss_mb;
+  if (r.handles) j["handles"] = cli::removal_json(*r.handles, voxel_m);
   j["topology"] = cli::report_json(r.report);
   if (r.scan_to_mesh)
     j["scan_to_mesh_m"] = {{"mean", r.scan_to_mesh->mean_m}, {"p90", r.scan_to_mesh->p90_m},
@@ -118,6 +124,14 @@ const bool kRegistered = cli::register_command(
        app.add_option("--min-component-faces", args->min_component_faces,
                       "drop connected components with fewer faces (0 keeps all)")
            ->capture_default_str();
+       app.add_option("--handle-loop", args->handle_loop,
+                      "remove handles whose shorter loop is below this length (cut fill only)")
+           ->capture_default_str();
+       app.add_flag("--no-handle-removal", args->no_handle_removal, "keep every handle, speck and cavity");
+       app.add_option("--genus-target", args->genus_target,
+                      "remove handles smallest first until the genus is N (whatever their size)")
+           ->check(CLI::NonNegativeNumber);
+       app.add_flag("--keep-components", args->keep_components, "keep every piece (no speck removal)");
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
@@ -138,6 +152,10 @@ const bool kRegistered = cli::register_command(
          opts.recipe = args->recipe;
          opts.filler = pipeline::parse_filler(args->fill);
          opts.min_component_faces = args->min_component_faces;
+         opts.handle_max_loop_m = cli::parse_length_m(args->handle_loop, "--handle-loop");
+         opts.remove_handles = !args->no_handle_removal;
+         if (args->genus_target >= 0) opts.genus_target = args->genus_target;
+         opts.keep_components = args->keep_components;
          opts.keep_volume = !args->keep_volume.empty();
          opts.evaluate = args->evaluate;
          opts.threads = args->threads;
@@ -183,9 +201,10 @@ const bool kRegistered = cli::register_command(
          std::cout << fmt::format("merged: {} EMPTY, {} UNSEEN, {} SEEN voxels\n", result.merged.empty,
                                   result.merged.unseen, result.merged.seen);
          std::cout << fmt::format(
-             "time: load {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, extract {:.2f} s, fan {:.2f} s; "
-             "total {:.2f} s; peak memory {:.0f} MB\n",
-             t.load_s, t.merge_s, t.ops_s, t.fill_s, t.extract_s, t.fan_s, t.total_s, t.peak_rss_mb);
+             "time: load {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, extract {:.2f} s, "
+             "fan {:.2f} s; total {:.2f} s; peak memory {:.0f} MB\n",
+             t.load_s, t.merge_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.fan_s, t.total_s, t.peak_rss_mb);
+         if (result.handles) std::cout << cli::removal_summary(*result.handles) << "\n";
          if (result.scan_to_mesh)
            std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",
                                     result.scan_to_mesh->mean_m * 1e3, result.scan_to_mesh->p90_m * 1e3,

@@ -3,6 +3,7 @@
 // sampled scalar field, the topology report, and the triangle-fan hole
 // filler of Firestone's thesis (section 2.2.1), extended to meshes of
 // several components.
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -61,6 +62,13 @@ struct MarchingCubesOptions {
 // is the same for any number of threads. Throws InputError if the options
 // are invalid.
 Mesh marching_cubes(const ScalarSampler& field, const MarchingCubesOptions& opts = {});
+
+// The Euler characteristic of marching cubes' output, cube by cube: entry m
+// is four times the share of V - E + F that a cube with inside corners m
+// (bit x + 2y + 4z for corner (x, y, z)) contributes. Summed over every cube
+// of a grid padded with outside samples, it is 4 (V - E + F) of the mesh;
+// so topology can be counted, and changed locally, without a mesh.
+const std::array<std::int8_t, 256>& cube_euler_x4();
 
 // ---------------------------------------------------------------------------
 // Topology report

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <string>
 
 #include "extract/extract.h"
@@ -57,6 +58,9 @@ void validate(const ReconstructOptions& opts) {
   if (opts.ramp_voxels != 0 && !(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
     throw InputError("--ramp-voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
   if (!(opts.ramp_m > 0)) throw InputError("--ramp: must be a positive length");
+  if (!(opts.handle_max_loop_m > 0) || !std::isfinite(opts.handle_max_loop_m))
+    throw InputError("--handle-loop: must be a positive length");
+  if (opts.genus_target && *opts.genus_target < 0) throw InputError("--genus-target: must be >= 0");
 }
 
 }  // namespace
@@ -99,10 +103,23 @@ ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOpt
       ops::apply_recipe(volume, steps, {.threads = opts.threads, .progress = opts.progress});
   result.timings.ops_s = clock.lap();
 
+  std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
+    if (opts.remove_handles) before_cut.emplace(volume);  // the evidence: which voxels were UNSEEN
     result.cut_outside_voxels = fill::fill_mincut(volume, {.progress = opts.progress}).outside;
   }
   result.timings.fill_s = clock.lap();
+  if (before_cut) {
+    result.handles = handles::remove_handles(
+        volume, &*before_cut,
+        {.max_loop_m = opts.handle_max_loop_m,
+         .genus_target = opts.genus_target,
+         .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
+         .threads = opts.threads,
+         .progress = opts.progress});
+    before_cut.reset();
+  }
+  result.timings.handles_s = clock.lap();
 
   const bool volume_filled = opts.filler == Filler::kCut || opts.filler == Filler::kVrip;
   result.mesh = extract::extract_mesh(
@@ -117,7 +134,7 @@ ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOpt
 
   result.report = mesh::topology_report(result.mesh);
   const Timings& t = result.timings;
-  result.timings.total_s = t.ops_s + t.fill_s + t.extract_s + t.fan_s;
+  result.timings.total_s = t.ops_s + t.fill_s + t.handles_s + t.extract_s + t.fan_s;
   result.timings.peak_rss_mb = peak_rss_mb();
   if (opts.keep_volume) result.volume.emplace(std::move(volume));
   return result;

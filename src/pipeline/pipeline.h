@@ -9,6 +9,7 @@
 
 #include "core/core.h"
 #include "eval/eval.h"
+#include "handles/handles.h"
 #include "mesh/mesh.h"
 #include "volume/volume.h"
 
@@ -49,6 +50,13 @@ struct ReconstructOptions {
   // Connected components with fewer faces are dropped from the final mesh
   // (specks of isolated SEEN voxels); 0 keeps everything.
   std::size_t min_component_faces = 0;
+  // After the cut (kCut only): remove specks, cavities and the handles whose
+  // cheaper repair's loop is shorter than handle_max_loop_m, flipping only
+  // voxels the evidence allows (handles.h; docs/pipeline.md for the default).
+  bool remove_handles = true;
+  double handle_max_loop_m = 0.010;          // metres, > 0
+  std::optional<std::int64_t> genus_target{};  // remove handles smallest first until the genus is this
+  bool keep_components = false;              // keep every piece (no speck removal)
   bool keep_volume = false;                // return the volume after operators and filling
   // Measure fidelity against the scan points (eval.h): scan point to mesh
   // distances, and the area farther than invented_threshold_m from any point.
@@ -60,7 +68,7 @@ struct ReconstructOptions {
 
 // Seconds per stage, and the peak resident memory of the process.
 struct Timings {
-  double load_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, extract_s = 0, fan_s = 0, total_s = 0;
+  double load_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, handles_s = 0, extract_s = 0, fan_s = 0, total_s = 0;
   double eval_s = 0;  // not part of total_s
   double peak_rss_mb = 0;
 };
@@ -72,6 +80,7 @@ struct ReconstructResult {
   volume::VolumeStats merged;              // state counts after merging
   std::int64_t ops_changed_voxels = 0;
   std::int64_t cut_outside_voxels = 0;     // kCut: UNSEEN voxels labelled outside
+  std::optional<handles::HandleRemovalStats> handles;  // kCut with remove_handles
   std::size_t scans = 0;
   std::size_t scan_points = 0;
   float ramp_voxels = 0;                   // the ramp the merge used

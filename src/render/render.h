@@ -54,6 +54,14 @@ void write_png(const Image& image, const std::filesystem::path& path);
 void draw_text(Image& image, int x, int y, const std::string& text,
                std::uint8_t r, std::uint8_t g, std::uint8_t b, int scale = 1);
 
+// A point to mark on a render: a ring in kMarkerRgb around its projection,
+// drawn over the surface (visible even when behind it), and a label.
+struct Marker {
+  Vec3f position{};   // same frame as the mesh
+  std::string label;  // drawn beside the ring; may be empty
+};
+inline constexpr std::array<std::uint8_t, 3> kMarkerRgb{200, 0, 200};
+
 struct RenderOptions {
   int width = 800;               // pixels, [16, 8192]
   int height = 800;              // pixels, [16, 8192]
@@ -61,6 +69,7 @@ struct RenderOptions {
   float elevation_deg = 20.0f;   // camera height above the horizontal plane
   bool draw_boundary = true;     // boundary edges in red, a few pixels wide
   std::string caption;           // drawn in the top-left corner if not empty
+  std::vector<Marker> markers{};  // rings drawn over the picture, e.g. handles
 };
 
 // Renders the mesh with flat shading (two-sided, a head light plus a key

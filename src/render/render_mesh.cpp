@@ -324,6 +324,21 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& opts) {
         raster.draw_segment(screen[a], screen[b], radius, bias, kBoundaryRgb);
     }
     raster.resolve(image, factor);
+    for (const Marker& marker : opts.markers) {
+      const Vec3f at = cam.project(marker.position) / static_cast<float>(factor);
+      const float ring = 6.0f * static_cast<float>(text_scale) + 4.0f;
+      // A ring two pixels wide, then the label to its upper right.
+      for (int dy = -static_cast<int>(ring) - 2; dy <= static_cast<int>(ring) + 2; ++dy)
+        for (int dx = -static_cast<int>(ring) - 2; dx <= static_cast<int>(ring) + 2; ++dx) {
+          const float r = std::sqrt(static_cast<float>(dx * dx + dy * dy));
+          if (std::abs(r - ring) <= 1.0f)
+            image.set(static_cast<int>(std::lround(at.x)) + dx, static_cast<int>(std::lround(at.y)) + dy,
+                      kMarkerRgb[0], kMarkerRgb[1], kMarkerRgb[2]);
+        }
+      if (!marker.label.empty())
+        draw_text(image, static_cast<int>(at.x + ring), static_cast<int>(at.y - ring - kGlyphHeight * text_scale),
+                  marker.label, kMarkerRgb[0], kMarkerRgb[1], kMarkerRgb[2], text_scale);
+    }
   }
 
   if (!opts.caption.empty())

@@ -1,0 +1,89 @@
+// holefill handles: where the handles of a volume (or a closed mesh) are,
+// how big, which repair is cheaper and what evidence it would overrule.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "cli.h"
+#include "extract/extract.h"
+#include "fill/fill.h"
+#include "handles/handles.h"
+#include "handles_report.h"
+#include "io/io.h"
+#include "render/render.h"
+#include "volume/volume.h"
+
+namespace holefill {
+namespace {
+
+struct HandlesArgs {
+  std::string input;
+  bool filled = false;
+  std::string voxel = "0.5mm";
+  int radius = 8;
+  std::string picture;
+  bool json = false;
+};
+
+bool is_mesh_path(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".ply" || ext == ".obj";
+}
+
+const bool kRegistered = cli::register_command(
+    {"handles",
+     "Every handle of a volume or closed mesh: position, tunnel and handle loops, cheaper repair, evidence",
+     [](CLI::App& app) -> cli::RunFn {
+       auto args = std::make_shared<HandlesArgs>();
+       app.add_option("INPUT", args->input,
+                      "a merged volume (.hfv; the default cut fill runs first), or a closed mesh (.ply, .obj)")
+           ->required();
+       app.add_flag("--filled", args->filled,
+                    "the volume is already filled (e.g. reconstruct --keep-volume): no cut, EMPTY counts as carved");
+       app.add_option("--voxel", args->voxel, "voxel size for a mesh input")->capture_default_str();
+       app.add_option("--radius", args->radius, "search radius, voxels: tunnels and tubes up to ~2x as wide are located")
+           ->check(CLI::Range(1, 64))
+           ->capture_default_str();
+       app.add_option("--picture", args->picture, "render the mesh with each handle marked to this PNG");
+       app.add_flag("--json", args->json, "print one JSON object instead of the table");
+       return [args] {
+         if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, false);
+         const ProgressFn progress = cli::terminal_progress();
+         std::optional<volume::Volume> filled, before;
+         if (is_mesh_path(args->input)) {
+           const Mesh mesh = io::read_mesh(args->input);
+           filled.emplace(handles::solid_of_mesh(mesh, cli::parse_length_m(args->voxel, "--voxel")));
+           before.emplace(handles::evidence_free_like(*filled));
+         } else {
+           filled.emplace(volume::read_volume(args->input));
+           if (!args->filled) {
+             before.emplace(*filled);
+             fill::fill_mincut(*filled, {.progress = progress});
+           }
+         }
+         const handles::HandleReport report = handles::find_handles(
+             *filled, before ? &*before : nullptr, {.radius_voxels = args->radius, .progress = progress});
+         if (!args->picture.empty()) {
+           const Mesh mesh = extract::extract_mesh(*filled, {.fill = extract::Fill::kVrip});
+           render::RenderOptions ro;
+           ro.caption = fmt::format("{}: genus {}, {} handle(s) located",
+                                    std::filesystem::path(args->input).filename().string(), report.before.genus,
+                                    report.handles.size());
+           for (std::size_t k = 0; k < report.handles.size(); ++k)
+             ro.markers.push_back({report.handles[k].position_m, std::to_string(k + 1)});
+           render::write_png(render::render_mesh(mesh, ro), args->picture);
+         }
+         if (args->json)
+           std::cout << cli::handle_report_json(report).dump(2) << "\n";
+         else
+           std::cout << cli::handle_report_table(report);
+         return 0;
+       };
+     }});
+
+}  // namespace
+}  // namespace holefill

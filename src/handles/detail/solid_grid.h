@@ -1,0 +1,85 @@
+#pragma once
+// The dense working grid of the handle stage: one byte of flags per voxel
+// over the box of the inside, grown by a border of outside voxels, so that
+// neighbourhoods need no bounds checks. Internal to holefill::handles.
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "handles/handles.h"
+
+namespace holefill::handles::detail {
+
+// Flag bits.
+inline constexpr std::uint8_t kInside = 1;      // inside now
+inline constexpr std::uint8_t kOrigInside = 2;  // inside as given
+inline constexpr std::uint8_t kFlippable = 4;   // the evidence rule lets it flip
+inline constexpr std::uint8_t kCandidate = 8;   // part of the current search
+inline constexpr std::uint8_t kQueued = 16;
+inline constexpr std::uint8_t kMark = 32;       // scratch (searches, components)
+// Bits 6-7: the voxel's state before the cut (volume::State), or kBeyond.
+inline constexpr int kEvidenceShift = 6;
+inline constexpr std::uint8_t kBeyond = 3;      // outside the volume
+
+class SolidGrid {
+ public:
+  // The inside of `filled` (UNSEEN, SEEN with negative distance) over its
+  // bounding box grown by `border` voxels, which may reach past the volume.
+  // Evidence comes from `before_cut` (or `filled`); kFlippable is set on the
+  // voxels that `rule` lets flip.
+  SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
+            int border);
+
+  int nx() const { return nx_; }
+  int ny() const { return ny_; }
+  int nz() const { return nz_; }
+  std::size_t size() const { return flags_.size(); }
+  std::uint8_t& operator[](std::size_t i) { return flags_[i]; }
+  std::uint8_t operator[](std::size_t i) const { return flags_[i]; }
+  const std::uint8_t* data() const { return flags_.data(); }
+  std::size_t index(int x, int y, int z) const {
+    return static_cast<std::size_t>(x) + static_cast<std::size_t>(nx_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * z);
+  }
+  std::array<int, 3> coords(std::size_t i) const {
+    return {static_cast<int>(i % nx_), static_cast<int>(i / nx_ % ny_), static_cast<int>(i / (std::size_t(nx_) * ny_))};
+  }
+  // Volume voxel index of grid voxel (0, 0, 0).
+  std::array<int, 3> offset() const { return offset_; }
+  bool is_inside(std::size_t i) const { return flags_[i] & kInside; }
+  bool on_border(std::size_t i) const {
+    const auto [x, y, z] = coords(i);
+    return x == 0 || y == 0 || z == 0 || x == nx_ - 1 || y == ny_ - 1 || z == nz_ - 1;
+  }
+  volume::State evidence(std::size_t i) const { return static_cast<volume::State>(flags_[i] >> kEvidenceShift); }
+  // Index offsets of the 26 neighbours, by cube bit (entry 13 is 0).
+  const std::array<std::ptrdiff_t, 27>& neighbour_offsets() const { return offsets_; }
+  // The inside mask around voxel i, which must not be on the border.
+  Cube cube(std::size_t i) const {
+    Cube c = 0;
+    for (int b = 0; b < 27; ++b) c |= Cube(flags_[i + offsets_[b]] & kInside) << b;
+    return c;
+  }
+ private:
+  int nx_ = 0, ny_ = 0, nz_ = 0;
+  std::array<int, 3> offset_{};
+  std::vector<std::uint8_t> flags_;
+  std::array<std::ptrdiff_t, 27> offsets_{};
+};
+
+// Connected components of the inside (6-connected) or the outside
+// (26-connected) of a grid, by runs along x.
+struct Components {
+  struct Run {
+    int x0, x1, y, z;  // inclusive x range of row (y, z)
+    std::uint32_t component;
+  };
+  std::vector<Run> runs;
+  std::vector<std::int64_t> voxels;    // per component
+  std::vector<std::uint8_t> on_border;  // per component: touches the grid's border
+};
+Components label_components(const SolidGrid& grid, bool inside);
+
+// The topology of the grid's inside now.
+SolidTopology topology_of(const SolidGrid& grid);
+
+}  // namespace holefill::handles::detail

@@ -1,0 +1,244 @@
+// The dense working grid, its components by runs, and its genus from the
+// Euler characteristic of the outside.
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+#include <string>
+
+#include "handles/detail/solid_grid.h"
+#include "mesh/mesh.h"
+
+namespace holefill::handles::detail {
+namespace {
+
+constexpr std::uint64_t kInsideBits = 0x0101010101010101ull * kInside;
+
+bool element_inside(const volume::Element& e) {
+  return e.state == volume::State::kUnseen || (e.state == volume::State::kSeen && e.distance_q < 0);
+}
+
+struct DisjointSets {
+  std::vector<std::uint32_t> parent;
+  std::uint32_t add() {
+    parent.push_back(static_cast<std::uint32_t>(parent.size()));
+    return parent.back();
+  }
+  std::uint32_t find(std::uint32_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+}  // namespace
+
+SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
+                     int border) {
+  const Dims d = filled.dims();
+  if (before_cut && before_cut->dims() != d)
+    throw InputError("handles: the volume before the cut has other dimensions than the filled one");
+  std::vector<volume::Element> line(static_cast<std::size_t>(d.x)), before(static_cast<std::size_t>(d.x));
+  std::vector<volume::State> states(static_cast<std::size_t>(d.x));
+  Box inside_box{d.x, -1, d.y, -1, d.z, -1};
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      volume::Element constant;
+      if (filled.line_is_constant(y, z, &constant) && !element_inside(constant)) continue;
+      // States alone say UNSEEN; a SEEN voxel needs its distance.
+      filled.encoded_line(y, z).decode_states(states);
+      bool has_seen = false;
+      for (volume::State st : states) has_seen |= st == volume::State::kSeen;
+      if (has_seen) filled.read_line(y, z, line);
+      int first = -1, last = -1;
+      for (int x = 0; x < d.x; ++x)
+        if (states[x] == volume::State::kUnseen || (has_seen && element_inside(line[x]))) {
+          if (first < 0) first = x;
+          last = x;
+        }
+      if (first < 0) continue;
+      inside_box = {std::min(inside_box.x0, first), std::max(inside_box.x1, last), std::min(inside_box.y0, y),
+                    std::max(inside_box.y1, y), std::min(inside_box.z0, z), std::max(inside_box.z1, z)};
+    }
+  if (inside_box.is_empty()) inside_box = {0, 0, 0, 0, 0, 0};
+  offset_ = {inside_box.x0 - border, inside_box.y0 - border, inside_box.z0 - border};
+  nx_ = inside_box.x1 - inside_box.x0 + 1 + 2 * border;
+  ny_ = inside_box.y1 - inside_box.y0 + 1 + 2 * border;
+  nz_ = inside_box.z1 - inside_box.z0 + 1 + 2 * border;
+  flags_.assign(static_cast<std::size_t>(nx_) * ny_ * nz_, std::uint8_t(kBeyond << kEvidenceShift));
+  for (int b = 0; b < 27; ++b)
+    offsets_[b] = (b % 3 - 1) + std::ptrdiff_t{nx_} * ((b / 3 % 3 - 1) + std::ptrdiff_t{ny_} * (b / 9 - 1));
+
+  auto flippable = [&](const volume::Element& now, volume::State was) {
+    switch (was) {
+      case volume::State::kUnseen: return rule.flip_unseen;
+      case volume::State::kEmpty: return rule.flip_empty;
+      case volume::State::kSeen: return now.weight() < rule.weak_seen_weight;
+    }
+    return false;
+  };
+  const int x_lo = std::max(0, offset_[0]), x_hi = std::min(d.x - 1, offset_[0] + nx_ - 1);
+  for (int gz = 0; gz < nz_; ++gz) {
+    const int z = gz + offset_[2];
+    if (z < 0 || z >= d.z) continue;
+    for (int gy = 0; gy < ny_; ++gy) {
+      const int y = gy + offset_[1];
+      if (y < 0 || y >= d.y) continue;
+      std::uint8_t* row = &flags_[index(0, gy, gz)];
+      // Constant lines (most of them, away from the surface) in one fill.
+      volume::Element now, was;
+      if (filled.line_is_constant(y, z, &now) && (before_cut ? before_cut->line_is_constant(y, z, &was) : (was = now, true))) {
+        std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was.state) << kEvidenceShift);
+        if (element_inside(now)) f |= kInside | kOrigInside;
+        if (flippable(now, was.state)) f |= kFlippable;
+        std::memset(row + (x_lo - offset_[0]), f, static_cast<std::size_t>(x_hi - x_lo + 1));
+        continue;
+      }
+      filled.read_line(y, z, line);
+      if (before_cut) before_cut->read_line(y, z, before);
+      const std::vector<volume::Element>& evidence = before_cut ? before : line;
+      for (int x = x_lo; x <= x_hi; ++x) {
+        const volume::Element& e = line[x];
+        const volume::State was = evidence[x].state;
+        std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was) << kEvidenceShift);
+        if (element_inside(e)) f |= kInside | kOrigInside;
+        if (flippable(e, was)) f |= kFlippable;
+        row[x - offset_[0]] = f;
+      }
+    }
+  }
+}
+
+Components label_components(const SolidGrid& grid, bool inside) {
+  Components out;
+  std::vector<std::size_t> row_first(static_cast<std::size_t>(grid.ny()) * grid.nz() + 1, 0);
+  for (int z = 0; z < grid.nz(); ++z)
+    for (int y = 0; y < grid.ny(); ++y) {
+      row_first[std::size_t(y) + std::size_t(grid.ny()) * z] = out.runs.size();
+      const std::uint8_t* row = grid.data() + grid.index(0, y, z);
+      // Runs are long: step 8 voxels at a time while a word's inside bits
+      // all agree.
+      const int n = grid.nx();
+      int x = 0;
+      auto skip_while = [&](bool value) {
+        const std::uint64_t all = value ? kInsideBits : 0;
+        while (x + 8 <= n) {
+          std::uint64_t word;
+          std::memcpy(&word, row + x, 8);
+          if ((word & kInsideBits) != all) break;
+          x += 8;
+        }
+        while (x < n && bool(row[x] & kInside) == value) ++x;
+      };
+      while (x < n) {
+        skip_while(!inside);
+        if (x >= n) break;
+        const int start = x;
+        skip_while(inside);
+        out.runs.push_back({start, x - 1, y, z, 0});
+      }
+    }
+  row_first.back() = out.runs.size();
+  DisjointSets sets;
+  for (std::size_t r = 0; r < out.runs.size(); ++r) sets.add();
+  // Rows earlier in scan order that can touch row (y, z), with how far in x
+  // a touching run may end: 6-connectivity needs the two face neighbour
+  // rows and overlap; 18-connectivity also the diagonal rows (overlap) and
+  // a step of one in x toward the face neighbour rows.
+  struct Earlier {
+    int dy, dz, reach;
+  };
+  const std::vector<Earlier> earlier = inside ? std::vector<Earlier>{{-1, 0, 0}, {0, -1, 0}}
+                                              : std::vector<Earlier>{{-1, 0, 1}, {0, -1, 1}, {-1, -1, 0}, {1, -1, 0}};
+  for (std::size_t r = 0; r < out.runs.size(); ++r) {
+    const Components::Run& run = out.runs[r];
+    for (const auto& [dy, dz, reach] : earlier) {
+      const int y = run.y + dy, z = run.z + dz;
+      if (y < 0 || y >= grid.ny() || z < 0) continue;
+      const std::size_t row = std::size_t(y) + std::size_t(grid.ny()) * z;
+      for (std::size_t o = row_first[row]; o < row_first[row + 1]; ++o) {
+        const Components::Run& other = out.runs[o];
+        if (other.x0 > run.x1 + reach) break;
+        if (other.x1 + reach >= run.x0) sets.unite(static_cast<std::uint32_t>(r), static_cast<std::uint32_t>(o));
+      }
+    }
+  }
+  std::vector<std::uint32_t> label(out.runs.size(), UINT32_MAX);
+  for (std::size_t r = 0; r < out.runs.size(); ++r) {
+    const std::uint32_t root = sets.find(static_cast<std::uint32_t>(r));
+    if (label[root] == UINT32_MAX) {
+      label[root] = static_cast<std::uint32_t>(out.voxels.size());
+      out.voxels.push_back(0);
+      out.on_border.push_back(0);
+    }
+    Components::Run& run = out.runs[r];
+    run.component = label[root];
+    out.voxels[run.component] += run.x1 - run.x0 + 1;
+    if (run.x0 == 0 || run.x1 == grid.nx() - 1 || run.y == 0 || run.y == grid.ny() - 1 || run.z == 0 ||
+        run.z == grid.nz() - 1)
+      out.on_border[run.component] = 1;
+  }
+  return out;
+}
+
+SolidTopology topology_of(const SolidGrid& grid) {
+  // chi of the mesh, cube by cube from the marching-cubes table; only cubes
+  // with an inside corner contribute, so only rows near inside runs are
+  // visited.
+  const auto& table = mesh::cube_euler_x4();
+  const Components solid = label_components(grid, true);
+  const std::size_t rows = static_cast<std::size_t>(grid.ny()) * grid.nz();
+  std::vector<int> row_lo(rows, INT32_MAX), row_hi(rows, -1);
+  for (const Components::Run& run : solid.runs) {
+    const std::size_t r = std::size_t(run.y) + std::size_t(grid.ny()) * run.z;
+    row_lo[r] = std::min(row_lo[r], run.x0);
+    row_hi[r] = std::max(row_hi[r], run.x1);
+  }
+  std::int64_t chi_x4 = 0;
+  for (int z = 0; z + 1 < grid.nz(); ++z)
+    for (int y = 0; y + 1 < grid.ny(); ++y) {
+      int lo = INT32_MAX, hi = -1;
+      for (int k = 0; k < 4; ++k) {
+        const std::size_t r = std::size_t(y + (k & 1)) + std::size_t(grid.ny()) * (z + (k >> 1));
+        lo = std::min(lo, row_lo[r]);
+        hi = std::max(hi, row_hi[r]);
+      }
+      if (hi < 0) continue;
+      std::array<std::size_t, 4> base{};
+      for (int k = 0; k < 4; ++k) base[k] = grid.index(0, y + (k & 1), z + (k >> 1));
+      for (int x = std::max(0, lo - 1); x <= hi && x + 1 < grid.nx(); ++x) {
+        // Eight cubes at once that are all inside contribute nothing.
+        if (x + 9 < grid.nx()) {
+          bool uniform = true;
+          for (int k = 0; k < 4 && uniform; ++k) {
+            std::uint64_t a, b;
+            std::memcpy(&a, grid.data() + base[k] + x, 8);
+            std::memcpy(&b, grid.data() + base[k] + x + 1, 8);
+            uniform = (a & kInsideBits) == kInsideBits && (b & kInsideBits) == kInsideBits;
+          }
+          if (uniform) {
+            x += 7;
+            continue;
+          }
+        }
+        int mask = 0;
+        for (int k = 0; k < 4; ++k) {
+          mask |= (grid[base[k] + x] & kInside) << (2 * k);
+          mask |= (grid[base[k] + x + 1] & kInside) << (2 * k + 1);
+        }
+        chi_x4 += table[mask];
+      }
+    }
+  const Components outside = label_components(grid, false);
+  SolidTopology t;
+  t.components = static_cast<std::int64_t>(solid.voxels.size());
+  for (std::uint8_t b : outside.on_border) t.cavities += b ? 0 : 1;
+  for (std::int64_t v : solid.voxels) t.largest_voxels = std::max(t.largest_voxels, v);
+  t.genus = t.components + t.cavities - chi_x4 / 8;
+  return t;
+}
+
+}  // namespace holefill::handles::detail

@@ -1,0 +1,174 @@
+#include "handles/handles.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "extract/extract.h"
+#include "mesh/mesh.h"
+#include "synth/synth.h"
+
+namespace holefill::handles {
+namespace {
+
+using volume::Element;
+using volume::Volume;
+
+// A volume whose inside is given voxel by voxel (UNSEEN inside, EMPTY out).
+Volume binary_volume(Dims d, const std::vector<std::uint8_t>& inside, double voxel = 1.0) {
+  Volume v(d, voxel, {0, 0, 0}, Element::empty());
+  std::vector<Element> line(static_cast<std::size_t>(d.x));
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      for (int x = 0; x < d.x; ++x)
+        line[x] = inside[x + std::size_t(d.x) * (y + std::size_t(d.y) * z)] ? Element::unseen() : Element::empty();
+      v.write_line(y, z, line);
+    }
+  return v;
+}
+
+mesh::TopologyReport mesh_report(const Volume& v) {
+  return mesh::topology_report(extract::extract_mesh(v, {.fill = extract::Fill::kVrip, .threads = 1}));
+}
+
+Cube cube_at(const std::vector<std::uint8_t>& inside, Dims d, int x, int y, int z) {
+  Cube c = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int a = x + dx, b = y + dy, e = z + dz;
+        if (a < 0 || b < 0 || e < 0 || a >= d.x || b >= d.y || e >= d.z) continue;
+        if (inside[a + std::size_t(d.x) * (b + std::size_t(d.y) * e)]) c |= Cube{1} << cube_bit(dx, dy, dz);
+      }
+  return c;
+}
+
+TEST(DigitalTopology, IsolatedAndInteriorVoxelsAreNotSimple) {
+  EXPECT_FALSE(is_simple(0));                          // a new piece
+  EXPECT_FALSE(is_simple(~Cube{0} & ((Cube{1} << 27) - 1)));  // a new cavity
+  EXPECT_TRUE(is_simple(Cube{1} << cube_bit(1, 0, 0)));      // a bump on a face
+  EXPECT_FALSE(is_simple(Cube{1} << cube_bit(1, 1, 0)));     // only an edge neighbour: a new 6-piece
+  EXPECT_EQ(euler_change(0), 1);
+  EXPECT_EQ(euler_change(Cube{1} << cube_bit(1, 0, 0)), 0);
+  // Joining two face neighbours on opposite sides closes nothing but joins
+  // two pieces: the outside's Euler characteristic drops.
+  EXPECT_EQ(euler_change((Cube{1} << cube_bit(1, 0, 0)) | (Cube{1} << cube_bit(-1, 0, 0))), -1);
+}
+
+// The (6, 26) pair is the one the marching-cubes table implements: on random
+// volumes, a simple flip leaves the mesh's genus and pieces alone, and
+// every flip changes the mesh's Euler characteristic by twice the outside's.
+TEST(DigitalTopology, MatchesTheMarchingCubesMeshOnRandomFlips) {
+  std::mt19937 rng(7);
+  const Dims d{6, 6, 6};
+  int simple = 0, not_simple = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    std::bernoulli_distribution coin(trial % 3 == 0 ? 0.3 : (trial % 3 == 1 ? 0.5 : 0.7));
+    std::vector<std::uint8_t> inside(static_cast<std::size_t>(d.count()));
+    for (auto& v : inside) v = coin(rng);
+    std::uniform_int_distribution<int> at(0, 5);
+    const int x = at(rng), y = at(rng), z = at(rng);
+    const mesh::TopologyReport before = mesh_report(binary_volume(d, inside));
+    const Cube c = cube_at(inside, d, x, y, z);
+    const std::size_t i = x + std::size_t(d.x) * (y + std::size_t(d.y) * z);
+    const int chi_change = inside[i] ? -euler_change(c) : euler_change(c);
+    inside[i] ^= 1;
+    const mesh::TopologyReport after = mesh_report(binary_volume(d, inside));
+    ASSERT_TRUE(before.is_closed && after.is_closed);
+    EXPECT_EQ(after.euler - before.euler, 2 * chi_change) << "trial " << trial;
+    if (is_simple(c)) {
+      ++simple;
+      EXPECT_EQ(*after.genus, *before.genus) << "trial " << trial;
+      EXPECT_EQ(after.components, before.components) << "trial " << trial;
+    } else {
+      ++not_simple;
+    }
+  }
+  EXPECT_GT(simple, 50);
+  EXPECT_GT(not_simple, 50);
+}
+
+TEST(SolidTopology, EqualsTheMeshReportOnRandomVolumes) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Dims d{3 + trial % 5, 4 + trial % 3, 5};
+    std::bernoulli_distribution coin(0.3 + 0.4 * (trial % 4) / 3.0);
+    std::vector<std::uint8_t> inside(static_cast<std::size_t>(d.count()));
+    for (auto& v : inside) v = coin(rng);
+    const Volume v = binary_volume(d, inside);
+    const SolidTopology t = solid_topology(v);
+    const mesh::TopologyReport r = mesh_report(v);
+    EXPECT_EQ(t.genus, *r.genus) << "trial " << trial;
+    EXPECT_EQ(static_cast<std::size_t>(t.components + t.cavities), r.components) << "trial " << trial;
+  }
+}
+
+Volume scanned(shapes::Kind kind, float voxel) {
+  synth::SynthOptions o;
+  o.shape = kind;
+  o.voxel = voxel;
+  o.views = 40;
+  return synth::synthesize(o);
+}
+
+TEST(SolidTopology, KnownShapes) {
+  EXPECT_EQ(solid_topology(scanned(shapes::Kind::kSphere, 0.1f)).genus, 0);
+  EXPECT_EQ(solid_topology(scanned(shapes::Kind::kTorus, 0.1f)).genus, 1);
+  EXPECT_EQ(solid_topology(scanned(shapes::Kind::kDoubleTorus, 0.1f)).genus, 2);
+  EXPECT_EQ(solid_topology(scanned(shapes::Kind::kTripleTorus, 0.1f)).genus, 3);
+}
+
+TEST(FindHandles, TorusHasOneHandleWithBothLoopsAtTheRightPlaces) {
+  const float voxel = 0.05f;
+  const Volume v = scanned(shapes::Kind::kTorus, voxel);
+  const HandleReport r = find_handles(v, nullptr, {.radius_voxels = 16});
+  EXPECT_EQ(r.before.genus, 1);
+  ASSERT_EQ(r.handles.size(), 1u);
+  EXPECT_EQ(r.unlocated, 0);
+  const Handle& h = r.handles[0];
+  ASSERT_TRUE(h.fill && h.cut);
+  // The plug spans the hole (centre at the origin, radius 0.65); the
+  // membrane crosses the tube (radius 0.35) on the ring of radius 1.
+  EXPECT_LT(std::hypot(h.fill->position_m.x, h.fill->position_m.y), voxel);
+  EXPECT_LT(std::abs(h.fill->position_m.z), 0.35f);
+  const Vec3f c = h.cut->position_m;
+  EXPECT_NEAR(std::hypot(c.x, c.y), 1.0f, 2 * voxel);
+  EXPECT_NEAR(c.z, 0.0f, 2 * voxel);
+  EXPECT_NEAR(h.fill->loop_m, 2 * M_PI * 0.65, 0.25 * 2 * M_PI * 0.65);
+  EXPECT_NEAR(h.cut->loop_m, 2 * M_PI * 0.35, 0.25 * 2 * M_PI * 0.35);
+  EXPECT_EQ(&h.cheaper(), &*h.cut);  // the tube is thinner than the hole
+  EXPECT_EQ(h.fill->genus_change, -1);
+  EXPECT_EQ(h.cut->genus_change, -1);
+}
+
+TEST(FindHandles, KnownGenusGivesThatManyHandles) {
+  for (auto [kind, genus] : {std::pair{shapes::Kind::kSphere, 0}, {shapes::Kind::kDoubleTorus, 2},
+                             {shapes::Kind::kTripleTorus, 3}}) {
+    const HandleReport r = find_handles(scanned(kind, 0.05f), nullptr, {.radius_voxels = 16});
+    EXPECT_EQ(r.before.genus, genus);
+    EXPECT_EQ(static_cast<int>(r.handles.size()), genus);
+    EXPECT_EQ(r.unlocated, 0);
+  }
+}
+
+// Applying one repair alone lowers the genus by exactly one, as the mesh
+// counts it.
+TEST(RemoveHandles, GenusTargetRemovesHandlesOneByOne) {
+  const Volume original = scanned(shapes::Kind::kTripleTorus, 0.05f);
+  for (int target = 2; target >= 0; --target) {
+    Volume v = original;
+    const HandleRemovalStats s = remove_handles(v, nullptr, {.genus_target = target, .evidence = kAnyEvidence});
+    EXPECT_EQ(s.before.genus, 3);
+    EXPECT_EQ(s.after.genus, target);
+    EXPECT_EQ(static_cast<int>(s.applied.size()), 3 - target);
+    const mesh::TopologyReport r = mesh_report(v);
+    EXPECT_TRUE(r.is_closed);
+    EXPECT_EQ(r.components, 1u);
+    EXPECT_EQ(*r.genus, target);
+  }
+}
+
+}  // namespace
+}  // namespace holefill::handles
