@@ -30,12 +30,14 @@ nlohmann::json report_json(const mesh::TopologyReport& r) {
                                      ? nlohmann::json(*r.largest_component_genus)
                                      : nlohmann::json(nullptr);
   j["largest_component_faces"] = r.largest_component_faces;
+  j["split_vertices"] = r.split_vertices;
   return j;
 }
 
 std::string report_table(const mesh::TopologyReport& r) {
   auto genus = [&](const std::optional<std::int64_t>& g) {
-    return g ? std::to_string(*g) : std::string("n/a (not manifold)");
+    if (!g) return std::string("n/a (non-manifold edges)");
+    return r.split_vertices ? fmt::format("{} (pinched vertices split: {})", *g, r.split_vertices) : std::to_string(*g);
   };
   const std::vector<std::pair<const char*, std::string>> rows = {
       {"Vertices", std::to_string(r.vertices)},

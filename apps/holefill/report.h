@@ -12,12 +12,13 @@ namespace holefill::cli {
 // isolated_vertices, edges, faces, components, boundary_loops,
 // boundary_edges, nonmanifold_edges, nonmanifold_vertices, degenerate_faces,
 // duplicate_faces, euler, manifold, closed, genus, largest_component_genus,
-// largest_component_faces); genus and largest_component_genus are null when
-// the mesh is not manifold.
+// largest_component_faces, split_vertices); genus and largest_component_genus
+// are null when the mesh has non-manifold edges (see mesh::TopologyReport).
 nlohmann::json report_json(const mesh::TopologyReport& report);
 
 // A short table, one "Label   value" line per field, values aligned, ending
-// in a newline. Genus reads "n/a (not manifold)" when there is none.
+// in a newline. Genus reads "n/a (non-manifold edges)" when there is none,
+// and names the pinched vertices split to count it.
 std::string report_table(const mesh::TopologyReport& report);
 
 // Prints the report to stdout: report_json (indented) if `json`, else the table.

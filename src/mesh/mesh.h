@@ -88,11 +88,17 @@ struct TopologyReport {
   std::int64_t euler = 0;               // V - E + F
   bool is_manifold = false;             // no non-manifold edge or vertex
   bool is_closed = false;               // manifold and no boundary edge
-  // Sum over components of (2 - chi - b) / 2; only for a manifold mesh.
+  // Sum over components of (2 - chi - b) / 2. For a mesh without
+  // non-manifold edges or repeated-index faces; where faces meet at a
+  // vertex only (a pinched vertex, as an open scan mesh has where two holes
+  // touch), that vertex is first split into one copy per edge-connected
+  // fan, as a topology counter must do, and the genus is that of the split
+  // mesh (its components are then those through edges). None otherwise.
   std::optional<std::int64_t> genus;
-  // Genus of the component with most faces; only for a manifold mesh.
+  // Genus of the component with most faces, counted the same way.
   std::optional<std::int64_t> largest_component_genus;
   std::size_t largest_component_faces = 0;
+  std::size_t split_vertices = 0;  // extra copies made at pinched vertices to count the genus
 };
 
 // Computes the report in O(F log F). Indices must be < positions.size()

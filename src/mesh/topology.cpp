@@ -200,12 +200,14 @@ TopologyReport topology_report(const Mesh& mesh) {
 
   TopologyReport report;
   report.faces = tris.size();
+  std::size_t repeated_index_faces = 0;
   std::vector<std::uint8_t> referenced(nv, 0), nonmanifold(nv, 0);
   for (const Triangle& t : tris) {
     for (std::uint32_t v : t) referenced[v] = 1;
     if (detail::has_repeated_index(t)) {
       // A face that visits a vertex twice cannot be part of a surface.
       ++report.degenerate_faces;
+      ++repeated_index_faces;
       for (std::uint32_t v : t) nonmanifold[v] = 1;
       continue;
     }
@@ -281,6 +283,28 @@ TopologyReport topology_report(const Mesh& mesh) {
   for (std::size_t c = 0; c < comps.size(); ++c)
     if (comps[c].f > comps[largest].f) largest = c;
   if (!comps.empty()) report.largest_component_faces = static_cast<std::size_t>(comps[largest].f);
+  if (!report.is_manifold && report.nonmanifold_edges == 0 && repeated_index_faces == 0) {
+    // Pinched only at vertices: count on the mesh with every corner fan its
+    // own vertex, which is manifold.
+    Mesh split;
+    std::vector<std::uint32_t> copy(fan.size(), detail::kNone);
+    for (std::uint32_t c = 0; c < fan.size(); ++c) {
+      const std::uint32_t root = fan[c];
+      if (copy[root] == detail::kNone) {
+        copy[root] = static_cast<std::uint32_t>(split.positions.size());
+        split.positions.push_back(mesh.positions[tris[c / 3][c % 3]]);
+      }
+    }
+    split.triangles.resize(tris.size());
+    for (std::uint32_t c = 0; c < fan.size(); ++c) split.triangles[c / 3][c % 3] = copy[fan[c]];
+    const TopologyReport s = topology_report(split);
+    if (s.is_manifold) {
+      report.genus = s.genus;
+      report.largest_component_genus = s.largest_component_genus;
+      report.split_vertices = s.vertices - report.vertices;
+    }
+    return report;
+  }
   if (report.is_manifold) {
     auto genus_of = [](const Counts& c) { return (2 - (c.v - c.e + c.f) - c.b) / 2; };
     std::int64_t genus = 0;

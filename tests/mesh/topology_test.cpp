@@ -92,8 +92,10 @@ TEST(TopologyReport, TrianglesTouchingAtVertexMakeNonManifoldVertex) {
   EXPECT_EQ(r.components, 1u);
   EXPECT_EQ(r.boundary_loops, 2u);
   EXPECT_FALSE(r.is_manifold);
-  EXPECT_FALSE(r.genus.has_value());
-  EXPECT_FALSE(r.largest_component_genus.has_value());
+  // Split at the shared vertex: two disks.
+  EXPECT_EQ(r.split_vertices, 1u);
+  EXPECT_EQ(r.genus, 0);
+  EXPECT_EQ(r.largest_component_genus, 0);
 }
 
 TEST(TopologyReport, ClosedPiecesTouchingAtVertexMakeBowtie) {
@@ -128,6 +130,22 @@ TEST(TopologyReport, HolesTouchingAtVertexAreTwoLoops) {
   EXPECT_EQ(r.boundary_edges, 8u);
   EXPECT_EQ(r.nonmanifold_vertices, 1u);
   EXPECT_EQ(r.nonmanifold_edges, 0u);
+  // Split at the pinched vertex, it is a torus with two holes.
+  EXPECT_EQ(r.split_vertices, 1u);
+  EXPECT_EQ(r.genus, 1);
+}
+
+TEST(TopologyReport, PinchedTorusCountsTheGenusOfTheSplitMesh) {
+  // Two tori glued at one vertex: genus 2 once split, through one vertex.
+  Mesh m = merged(torus(10, 8), torus(10, 8));
+  const std::uint32_t glue = static_cast<std::uint32_t>(torus(10, 8).positions.size());
+  for (auto& t : m.triangles)
+    for (auto& v : t)
+      if (v == glue) v = 0;
+  const TopologyReport r = topology_report(m);
+  EXPECT_FALSE(r.is_manifold);
+  EXPECT_EQ(r.split_vertices, 1u);
+  EXPECT_EQ(r.genus, 2);
 }
 
 TEST(TopologyReport, HoleInTorusLowersEulerNotGenus) {
