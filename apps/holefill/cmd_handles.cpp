@@ -46,11 +46,12 @@ const bool kRegistered = cli::register_command(
                     "the volume is already filled (e.g. reconstruct --keep-volume): no cut, EMPTY counts as carved");
        app.add_option("--voxel", args->voxel, "voxel size for a mesh input")->capture_default_str();
        app.add_option("--radius", args->radius, "search radius, voxels: tunnels and tubes up to ~2x as wide are located")
-           ->check(CLI::Range(1, 64))
            ->capture_default_str();
        app.add_option("--picture", args->picture, "render the mesh with each handle marked to this PNG");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
        return [args] {
+         if (args->radius < 1 || args->radius > 64)
+           throw InputError(fmt::format("--radius: {} not in [1, 64]", args->radius));
          if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, false);
          const ProgressFn progress = cli::terminal_progress();
          std::optional<volume::Volume> filled, before;

@@ -129,8 +129,7 @@ const bool kRegistered = cli::register_command(
            ->capture_default_str();
        app.add_flag("--no-handle-removal", args->no_handle_removal, "keep every handle, speck and cavity");
        app.add_option("--genus-target", args->genus_target,
-                      "remove handles smallest first until the genus is N (whatever their size)")
-           ->check(CLI::NonNegativeNumber);
+                      "remove handles smallest first until the genus is N (whatever their size; N >= 0)");
        app.add_flag("--keep-components", args->keep_components, "keep every piece (no speck removal)");
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
@@ -154,6 +153,7 @@ const bool kRegistered = cli::register_command(
          opts.min_component_faces = args->min_component_faces;
          opts.handle_max_loop_m = cli::parse_length_m(args->handle_loop, "--handle-loop");
          opts.remove_handles = !args->no_handle_removal;
+         if (args->genus_target < -1) throw InputError("--genus-target: must be >= 0");
          if (args->genus_target >= 0) opts.genus_target = args->genus_target;
          opts.keep_components = args->keep_components;
          opts.keep_volume = !args->keep_volume.empty();

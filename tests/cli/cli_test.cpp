@@ -262,7 +262,7 @@ TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
   const RunResult r = run({"--help"});
   EXPECT_EQ(r.status, 0) << describe(r);
   for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
-                              "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table"})
+                              "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles"})
     EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
 }
 
@@ -330,8 +330,10 @@ INSTANTIATE_TEST_SUITE_P(
                       HelpCase{"scan-sim", {"MESH", "--output", "--views", "--layout", "--spacing", "--noise",
                                             "--misalign", "--seed", "--ascii"}},
                       HelpCase{"reconstruct", {"SCANS", "--output", "--voxel", "--ops", "--fill", "--picture",
-                                               "--keep-volume", "--evaluate", "--json"}},
-                      HelpCase{"results-table", {"JSON", "--output", "--title", "--preamble"}}),
+                                               "--keep-volume", "--evaluate", "--json", "--handle-loop",
+                                               "--no-handle-removal", "--genus-target", "--keep-components"}},
+                      HelpCase{"results-table", {"JSON", "--output", "--title", "--preamble"}},
+                      HelpCase{"handles", {"INPUT", "--filled", "--voxel", "--radius", "--picture", "--json"}}),
     [](const ::testing::TestParamInfo<HelpCase>& info) {
       std::string name = info.param.command;
       std::replace(name.begin(), name.end(), '-', '_');
@@ -1132,6 +1134,69 @@ TEST_F(CliReconstruct, UnwritableOutputAfterThePipelineExitsThree) {
                                    folder_->work(), folder_->capture(), std::chrono::seconds(300));
   expect_error(r, 3, {"file/bunny.ply"});
   EXPECT_EQ(read_text(at("file")), "x");
+}
+
+}  // namespace
+}  // namespace holefill::test
+
+namespace holefill::test {
+namespace {
+
+// ---------------------------------------------------------------------------
+// handles: the report of a volume or a mesh, JSON and picture.
+
+using CliHandles = Cli;
+
+TEST_F(CliHandles, DoubleTorusVolumeReportsTwoHandlesWithPictureAndJson) {
+  run_ok({"synth", "double-torus", "-o", arg("v.hfv"), "--voxel", "0.05", "--views", "30"});
+  const RunResult r = run_ok({"handles", arg("v.hfv"), "--radius", "16", "--json", "--picture", arg("h.png")});
+  const json j = parse_json(r);
+  EXPECT_EQ(j.at("before").at("genus"), 2);
+  ASSERT_EQ(j.at("handles").size(), 2u);
+  EXPECT_EQ(j.at("unlocated"), 0);
+  for (const json& h : j.at("handles")) {
+    EXPECT_FALSE(h.at("fill").is_null());
+    EXPECT_FALSE(h.at("cut").is_null());
+    EXPECT_EQ(h.at("cheaper"), "cut");
+    EXPECT_EQ(h.at("cut").at("genus_change"), -1);
+    EXPECT_GT(h.at("cut").at("evidence").at("seen").get<int>(), 0);
+  }
+  EXPECT_TRUE(png_size(at("h.png")).has_value());
+  const RunResult table = run_ok({"handles", arg("v.hfv"), "--radius", "4"});
+  EXPECT_NE(table.out.find("genus 2"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("2 larger than the search"), std::string::npos) << table.out;
+}
+
+TEST_F(CliHandles, ClosedMeshIsVoxelised) {
+  run_ok({"synth", "torus", "-o", arg("t.hfv"), "--voxel", "0.05", "--views", "30"});
+  run_ok({"extract", arg("t.hfv"), "-o", arg("t.ply")});
+  const json j = parse_json(run_ok({"handles", arg("t.ply"), "--voxel", "0.05", "--radius", "16", "--json"}));
+  EXPECT_EQ(j.at("before").at("genus"), 1);
+  EXPECT_EQ(j.at("handles").size(), 1u);
+}
+
+TEST_F(CliHandles, BadInputsExitWithTheirClass) {
+  expect_error(run({"handles", arg("none.hfv")}), 3, {"none.hfv"});
+  write_text(at("bad.ply"), "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n1 2\n");
+  expect_error(run({"handles", arg("bad.ply")}), 2, {"bad.ply"});
+  run_ok({"synth", "sphere", "-o", arg("s.hfv"), "--voxel", "0.25", "--views", "6"});
+  expect_error(run({"handles", arg("s.hfv"), "--radius", "0"}), 2, {"--radius", "[1, 64]"});
+  expect_error(run({"handles", arg("s.hfv"), "--picture", arg("p.jpg")}), 2, {"--picture", ".png"});
+}
+
+TEST_F(CliHandles, ReconstructPrintsTheHandleSummaryAndJson) {
+  const RunResult r = run_ok({"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--voxel", "2mm"});
+  EXPECT_NE(r.out.find("handles: genus"), std::string::npos) << r.out;
+  const json j = parse_json(
+      run_ok({"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--voxel", "2mm", "--json"}));
+  EXPECT_EQ(j.at("handles").at("after").at("components"), 1);
+  EXPECT_EQ(j.at("topology").at("components"), 1);
+  const json none = parse_json(run_ok(
+      {"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--voxel", "2mm", "--json", "--no-handle-removal"}));
+  EXPECT_FALSE(none.contains("handles"));
+  EXPECT_GT(none.at("topology").at("components").get<int>(), 1);
+  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--handle-loop", "-1mm"}), 2,
+               {"--handle-loop"});
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "extract/extract.h"
 #include "mesh/mesh.h"
+#include "shapes/shapes.h"
 #include "synth/synth.h"
 
 namespace holefill::handles {
@@ -168,6 +169,100 @@ TEST(RemoveHandles, GenusTargetRemovesHandlesOneByOne) {
     EXPECT_EQ(r.components, 1u);
     EXPECT_EQ(*r.genus, target);
   }
+}
+
+// The evidence decides: a torus seen all round keeps its handle even when
+// genus 0 is asked for; the same torus whose tube was never seen across a
+// thin slab loses it there, by a cut through the unseen voxels only.
+TEST(RemoveHandles, OnlyVoxelsTheEvidenceAllowsAreFlipped) {
+  const float voxel = 0.05f;
+  const Volume seen_all_round = scanned(shapes::Kind::kTorus, voxel);
+  {
+    Volume v = seen_all_round;
+    const HandleRemovalStats s = remove_handles(v, nullptr, {.genus_target = 0});
+    EXPECT_EQ(s.after.genus, 1);
+    EXPECT_TRUE(s.applied.empty());
+  }
+  // Before the cut, a slab |y| <= 1 voxel on the +x side was UNSEEN.
+  Volume before = seen_all_round;
+  const Dims d = before.dims();
+  std::vector<Element> line(static_cast<std::size_t>(d.x));
+  const int y_mid = d.y / 2;
+  for (int z = 0; z < d.z; ++z)
+    for (int y = y_mid - 1; y <= y_mid + 1; ++y) {
+      before.read_line(y, z, line);
+      for (int x = d.x / 2; x < d.x; ++x) line[x] = Element::unseen();
+      before.write_line(y, z, line);
+    }
+  Volume v = seen_all_round;
+  const HandleRemovalStats s = remove_handles(v, &before, {.genus_target = 0});
+  EXPECT_EQ(s.after.genus, 0);
+  ASSERT_EQ(s.applied.size(), 1u);
+  EXPECT_EQ(s.applied[0].repair, Repair::kCut);
+  EXPECT_EQ(s.applied[0].evidence.seen, 0);  // it crossed only what was unseen
+  EXPECT_GT(s.applied[0].position_m.x, 0.5f);
+  const mesh::TopologyReport r = mesh_report(v);
+  EXPECT_TRUE(r.is_closed);
+  EXPECT_EQ(r.components, 1u);
+  EXPECT_EQ(*r.genus, 0);
+  // Voxels outside the slab are untouched.
+  std::vector<Element> a(static_cast<std::size_t>(d.x)), b(static_cast<std::size_t>(d.x));
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      if (std::abs(y - y_mid) <= 1) continue;
+      v.read_line(y, z, a);
+      seen_all_round.read_line(y, z, b);
+      ASSERT_EQ(a, b) << "line " << y << ", " << z;
+    }
+}
+
+TEST(RemoveHandles, SpecksAndCavitiesGoWhateverTheEvidence) {
+  const Dims d{24, 24, 24};
+  std::vector<std::uint8_t> inside(static_cast<std::size_t>(d.count()), 0);
+  auto at = [&](int x, int y, int z) -> std::uint8_t& { return inside[x + std::size_t(d.x) * (y + std::size_t(d.y) * z)]; };
+  for (int z = 2; z < 16; ++z)
+    for (int y = 2; y < 16; ++y)
+      for (int x = 2; x < 16; ++x) at(x, y, z) = 1;  // the object
+  at(8, 8, 8) = 0;                                   // a one-voxel cavity in it
+  at(20, 20, 20) = at(21, 20, 20) = 1;               // a speck
+  Volume v = binary_volume(d, inside);
+  const HandleRemovalStats s = remove_handles(v, nullptr, {});
+  EXPECT_EQ(s.before.components, 2);
+  EXPECT_EQ(s.before.cavities, 1);
+  EXPECT_EQ(s.specks_removed, 1);
+  EXPECT_EQ(s.speck_voxels, 2);
+  EXPECT_EQ(s.cavities_filled, 1);
+  EXPECT_EQ(s.cavity_voxels, 1);
+  EXPECT_EQ(s.after.components, 1);
+  EXPECT_EQ(s.after.cavities, 0);
+  EXPECT_EQ(mesh_report(v).components, 1u);
+  // With min_piece_fraction 0 both stay.
+  Volume kept = binary_volume(d, inside);
+  const HandleRemovalStats k = remove_handles(kept, nullptr, {.min_piece_fraction = 0});
+  EXPECT_EQ(k.after.components, 2);
+  EXPECT_EQ(mesh_report(kept).components, 3u);
+}
+
+TEST(SolidOfMesh, TorusMeshGivesItsGenusAndHandle) {
+  const shapes::Shape torus{.kind = shapes::Kind::kTorus};
+  const Volume v = solid_of_mesh(shapes::shape_mesh(torus, 0.05f), 0.05);
+  const Volume evidence = evidence_free_like(v);
+  const HandleReport r = find_handles(v, &evidence, {.radius_voxels = 16});
+  EXPECT_EQ(r.before.genus, 1);
+  EXPECT_EQ(r.before.components, 1);
+  ASSERT_EQ(r.handles.size(), 1u);
+  EXPECT_TRUE(r.handles[0].cheaper().allowed);
+}
+
+TEST(HandleOptions, OutOfRangeThrowsInputError) {
+  Volume v = scanned(shapes::Kind::kSphere, 0.2f);
+  EXPECT_THROW(find_handles(v, nullptr, {.radius_voxels = 0}), InputError);
+  EXPECT_THROW(find_handles(v, nullptr, {.radius_voxels = 65}), InputError);
+  EXPECT_THROW(remove_handles(v, nullptr, {.max_loop_m = 0}), InputError);
+  EXPECT_THROW(remove_handles(v, nullptr, {.genus_target = -1}), InputError);
+  EXPECT_THROW(remove_handles(v, nullptr, {.min_piece_fraction = 2}), InputError);
+  const Volume other({3, 3, 3}, 1.0, {0, 0, 0});
+  EXPECT_THROW(find_handles(v, &other, {}), InputError);
 }
 
 }  // namespace

@@ -202,3 +202,32 @@ INSTANTIATE_TEST_SUITE_P(Fillers, PipelinePocket, ::testing::Values(Filler::kVri
 
 }  // namespace
 }  // namespace holefill::pipeline
+
+namespace holefill::pipeline {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Handle removal respects the evidence: a real thin handle that the scanner
+// saw all round survives, even when the user asks for genus 0.
+
+TEST(PipelineHandles, ThinTorusSeenAllRoundKeepsItsHandle) {
+  // A tube 4 mm across on a ring of 11.4 mm, at the dragon's 0.35 mm voxel,
+  // with every default of reconstruct (ramp, carving, recipe, cut, handles).
+  const float scale = 0.002f / 0.35f;
+  const Scene scene{.shape = {.kind = shapes::Kind::kTorus, .center = {0.001f, -0.002f, 0.0f}, .scale = scale}};
+  ReconstructOptions opts;
+  opts.voxel_size_m = 0.00035;
+  for (const std::optional<std::int64_t> target : {std::optional<std::int64_t>{}, std::optional<std::int64_t>{0}}) {
+    opts.genus_target = target;
+    const auto run = scan_and_reconstruct(scene, setup_for(0.00035f), opts);
+    const ReconstructResult& r = run.result;
+    EXPECT_TRUE(r.report.is_closed);
+    EXPECT_EQ(r.report.components, 1u);
+    EXPECT_EQ(r.report.genus.value_or(-1), 1) << (target ? "with --genus-target 0" : "default");
+    ASSERT_TRUE(r.handles.has_value());
+    EXPECT_EQ(r.handles->removed_by_fill + r.handles->removed_by_cut, 0);
+  }
+}
+
+}  // namespace
+}  // namespace holefill::pipeline
