@@ -30,14 +30,27 @@ for model in "${models[@]}"; do
   for ops in none default; do
     recipe=()
     [ "$ops" = none ] && recipe=(--ops none)
-    for fill in vrip fan cut; do
+    # cut-keep: the minimum cut without the handle stage (the default before it).
+    for fill in vrip fan cut-keep cut; do
       row="${name}_ops-${ops}_fill-${fill}"
+      extra=()
+      [ "$fill" = cut-keep ] && extra=(--no-handle-removal)
+      [ "$fill" = cut ] && [ "$ops" = default ] && extra=(--keep-volume "$out/$row.hfv")
       echo "== $row" >&2
-      build/holefill reconstruct "$conf" -o "$out/$row.ply" --voxel "$voxel" --fill "$fill" "${recipe[@]}" \
-        --picture "$pics/$row.png" --picture-size 480x480 --evaluate --json >"$out/$row.json"
+      build/holefill reconstruct "$conf" -o "$out/$row.ply" --voxel "$voxel" --fill "${fill%-keep}" "${recipe[@]}" \
+        "${extra[@]}" --picture "$pics/$row.png" --picture-size 480x480 --evaluate --json >"$out/$row.json"
       jsons+=("$out/$row.json")
     done
   done
+done
+# Where the handles the default leaves are (every one, however large).
+for model in "${models[@]}"; do
+  read -r name conf voxel <<<"$model"
+  row="${name}_ops-default_fill-cut"
+  echo "== $name handles" >&2
+  build/holefill handles "$out/$row.hfv" --filled --radius 32 --picture "$pics/${name}_handles.png" \
+    >"$out/${name}_handles.txt"
+  rm -f "$out/$row.hfv"
 done
 build/holefill results-table "${jsons[@]}" -o "$table" --title "Results on real scans" \
   --preamble docs/results-preamble.md

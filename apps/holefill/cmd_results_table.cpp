@@ -53,9 +53,9 @@ const bool kRegistered = cli::register_command(
            md << std::string(text.begin(), text.end()) << "\n";
          }
          md << "| model | voxel | ops | fill | vertices | faces | components | boundary loops | genus | "
-               "largest comp. genus | time (s) | peak memory (MB) | scan→mesh mean / p90 / p99 (mm) | "
-               "invented area | picture |\n";
-         md << "|---|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|---|--:|---|\n";
+               "largest comp. genus | handles located / removed by cut / by fill / kept | time (s) | "
+               "peak memory (MB) | scan→mesh mean / p90 / p99 (mm) | invented area | picture |\n";
+         md << "|---|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|--:|---|\n";
          const auto base = std::filesystem::absolute(args->output).parent_path();
          for (const std::string& path : args->inputs) {
            const nlohmann::json j = read_json(path);
@@ -69,6 +69,15 @@ const bool kRegistered = cli::register_command(
            }
            if (j.contains("invented"))
              invented = fmt::format("{:.1f} %", j["invented"]["fraction"].get<double>() * 100);
+           // The handle stage runs after the cut only; elsewhere every handle is kept.
+           std::string handles = "- / - / - / " + number_or_na(topo["genus"]);
+           if (j.contains("handles")) {
+             const auto& h = j["handles"];
+             handles = fmt::format("{} / {} / {} / {}", h["located"].dump(), h["removed_by_cut"].dump(),
+                                   h["removed_by_fill"].dump(), number_or_na(topo["genus"]));
+           }
+           std::string fill = j.value("fill", "?");
+           if (fill == "cut" && !j.contains("handles")) fill = "cut, handles kept";
            std::string picture = "-";
            const std::string pic = j.value("picture", "");
            if (!pic.empty()) {
@@ -76,11 +85,11 @@ const bool kRegistered = cli::register_command(
              picture = fmt::format("<img src=\"{}\" width=\"160\">", rel);
            }
            const std::string model = std::filesystem::path(field(j, path, "conf").get<std::string>()).stem().string();
-           md << fmt::format("| {} | {:.2f} mm | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.0f} | {} | {} | {} |\n",
+           md << fmt::format("| {} | {:.2f} mm | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.0f} | {} | {} | {} |\n",
                              model, field(j, path, "voxel_m").get<double>() * 1e3, j.value("recipe", "?"),
-                             j.value("fill", "?"), field(topo, path, "vertices").dump(), topo["faces"].dump(),
+                             fill, field(topo, path, "vertices").dump(), topo["faces"].dump(),
                              topo["components"].dump(), topo["boundary_loops"].dump(), number_or_na(topo["genus"]),
-                             number_or_na(topo["largest_component_genus"]), field(sec, path, "total").get<double>(),
+                             number_or_na(topo["largest_component_genus"]), handles, field(sec, path, "total").get<double>(),
                              field(j, path, "peak_rss_mb").get<double>(), fidelity, invented, picture);
          }
          const std::string text = md.str();

@@ -473,7 +473,8 @@ bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume&
     }
     if (static_cast<int>(was) == detail::kBeyond) return false;
     filled.read_line(y, z, line);
-    if (!(line[x].weight() < rule.weak_seen_weight)) return false;
+    if (!(line[x].weight() < rule.weak_seen_weight || std::abs(line[x].distance_voxels()) < rule.ambiguous_seen_voxels))
+      return false;
   }
   (void)before_cut;
   return true;

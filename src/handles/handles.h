@@ -91,6 +91,11 @@ struct EvidenceRule {
   // weight (summed scan confidence, volume.h) is below this: grazing views,
   // the tapered back of a ramp. 0 = never.
   float weak_seen_weight = 0.5f;
+  // ... or when the surface passes closer to their centre than this (voxels):
+  // their side is within the noise, and a flip moves the surface by less
+  // than twice this. Tiny handles of the observed surface are made of such
+  // voxels (docs/pipeline.md). 0 = never.
+  float ambiguous_seen_voxels = 0.25f;
   // EMPTY voxels (carved by a line of sight) may be filled. Off by default:
   // a carving is direct evidence of free space.
   bool flip_empty = false;
@@ -98,7 +103,8 @@ struct EvidenceRule {
 
 // An evidence rule that lets every voxel flip, for reporting every handle
 // whatever it crosses.
-inline constexpr EvidenceRule kAnyEvidence{true, 1e9f, true};
+inline constexpr EvidenceRule kAnyEvidence{.flip_unseen = true, .weak_seen_weight = 1e9f, .ambiguous_seen_voxels = 1e9f,
+                                           .flip_empty = true};
 
 // Voxels by state before the cut, of a plug or membrane: the evidence its
 // repair would overrule.

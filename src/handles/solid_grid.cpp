@@ -1,6 +1,7 @@
 // The dense working grid, its components by runs, and its genus from the
 // Euler characteristic of the outside.
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <numeric>
 #include <string>
@@ -76,7 +77,8 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
     switch (was) {
       case volume::State::kUnseen: return rule.flip_unseen;
       case volume::State::kEmpty: return rule.flip_empty;
-      case volume::State::kSeen: return now.weight() < rule.weak_seen_weight;
+      case volume::State::kSeen:
+        return now.weight() < rule.weak_seen_weight || std::abs(now.distance_voxels()) < rule.ambiguous_seen_voxels;
     }
     return false;
   };

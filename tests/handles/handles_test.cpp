@@ -194,8 +194,11 @@ TEST(RemoveHandles, OnlyVoxelsTheEvidenceAllowsAreFlipped) {
       for (int x = d.x / 2; x < d.x; ++x) line[x] = Element::unseen();
       before.write_line(y, z, line);
     }
+  // Only UNSEEN voxels may flip here (SEEN voxels near the surface would
+  // otherwise let the membrane spill a voxel past the slab).
   Volume v = seen_all_round;
-  const HandleRemovalStats s = remove_handles(v, &before, {.genus_target = 0});
+  const EvidenceRule unseen_only{.weak_seen_weight = 0, .ambiguous_seen_voxels = 0};
+  const HandleRemovalStats s = remove_handles(v, &before, {.genus_target = 0, .evidence = unseen_only});
   EXPECT_EQ(s.after.genus, 0);
   ASSERT_EQ(s.applied.size(), 1u);
   EXPECT_EQ(s.applied[0].repair, Repair::kCut);
