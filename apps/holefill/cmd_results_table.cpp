@@ -53,7 +53,7 @@ const bool kRegistered = cli::register_command(
            md << std::string(text.begin(), text.end()) << "\n";
          }
          md << "| model | voxel | ops | fill | vertices | faces | components | boundary loops | genus | "
-               "largest comp. genus | handles located / removed by cut / by fill / kept | time (s) | "
+               "largest comp. genus | handle repairs tried / removed by cut / by fill / genus kept | time (s) | "
                "peak memory (MB) | scan→mesh mean / p90 / p99 (mm) | invented area | picture |\n";
          md << "|---|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|--:|---|\n";
          const auto base = std::filesystem::absolute(args->output).parent_path();
@@ -73,7 +73,7 @@ const bool kRegistered = cli::register_command(
            std::string handles = "- / - / - / " + number_or_na(topo["genus"]);
            if (j.contains("handles")) {
              const auto& h = j["handles"];
-             handles = fmt::format("{} / {} / {} / {}", h["located"].dump(), h["removed_by_cut"].dump(),
+             handles = fmt::format("{} / {} / {} / {}", h["candidate_sites"].dump(), h["removed_by_cut"].dump(),
                                    h["removed_by_fill"].dump(), number_or_na(topo["genus"]));
            }
            std::string fill = j.value("fill", "?");

@@ -70,7 +70,7 @@ nlohmann::json removal_json(const handles::HandleRemovalStats& s, double voxel_m
   nlohmann::json j;
   j["before"] = topology_json(s.before);
   j["after"] = topology_json(s.after);
-  j["located"] = s.located;
+  j["candidate_sites"] = s.candidate_sites;
   j["removed_by_fill"] = s.removed_by_fill;
   j["removed_by_cut"] = s.removed_by_cut;
   j["flipped_voxels"] = s.flipped_voxels;

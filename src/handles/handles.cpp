@@ -652,7 +652,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   }
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const Candidate& a, const Candidate& b) { return a.description.voxels < b.description.voxels; });
-  stats.located = static_cast<std::int64_t>(candidates.size());
+  stats.candidate_sites = static_cast<std::int64_t>(candidates.size());
   // The genus is tracked only to stop at a target.
   std::int64_t genus = opts.genus_target ? detail::topology_of(grid).genus : 0;
   for (Candidate& c : candidates) {

@@ -180,7 +180,7 @@ struct HandleRemovalOptions {
 
 struct HandleRemovalStats {
   SolidTopology before, after;
-  std::int64_t located = 0;            // handles located (fill or cut site found)
+  std::int64_t candidate_sites = 0;    // plugs and membranes under the threshold, tried cheapest first
   std::int64_t removed_by_fill = 0;
   std::int64_t removed_by_cut = 0;
   std::int64_t flipped_voxels = 0;     // by the repairs
