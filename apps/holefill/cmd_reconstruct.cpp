@@ -47,6 +47,7 @@ struct Args {
   bool no_handle_removal = false;
   std::int64_t genus_target = -1;
   bool keep_components = false;
+  std::string handle_repair = "both";
   bool evaluate = false;
   bool json = false;
   int threads = 0;
@@ -131,6 +132,9 @@ const bool kRegistered = cli::register_command(
        app.add_option("--genus-target", args->genus_target,
                       "remove handles smallest first until the genus is N (whatever their size; N >= 0)");
        app.add_flag("--keep-components", args->keep_components, "keep every piece (no speck removal)");
+       app.add_option("--handle-repair", args->handle_repair,
+                      "how handles may be removed: both (each by the cheaper), fill, cut")
+           ->capture_default_str();
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
@@ -156,6 +160,10 @@ const bool kRegistered = cli::register_command(
          if (args->genus_target < -1) throw InputError("--genus-target: must be >= 0");
          if (args->genus_target >= 0) opts.genus_target = args->genus_target;
          opts.keep_components = args->keep_components;
+         if (args->handle_repair != "both" && args->handle_repair != "fill" && args->handle_repair != "cut")
+           throw InputError("--handle-repair: '" + args->handle_repair + "' is not one of both, fill, cut");
+         opts.handle_fill = args->handle_repair != "cut";
+         opts.handle_cut = args->handle_repair != "fill";
          opts.keep_volume = !args->keep_volume.empty();
          opts.evaluate = args->evaluate;
          opts.threads = args->threads;
@@ -204,7 +212,7 @@ const bool kRegistered = cli::register_command(
              "time: load {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, extract {:.2f} s, "
              "fan {:.2f} s; total {:.2f} s; peak memory {:.0f} MB\n",
              t.load_s, t.merge_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.fan_s, t.total_s, t.peak_rss_mb);
-         if (result.handles) std::cout << cli::removal_summary(*result.handles) << "\n";
+         if (result.handles) std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
          if (result.scan_to_mesh)
            std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",
                                     result.scan_to_mesh->mean_m * 1e3, result.scan_to_mesh->p90_m * 1e3,

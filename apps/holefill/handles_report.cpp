@@ -92,4 +92,17 @@ std::string removal_summary(const handles::HandleRemovalStats& s) {
       s.speck_voxels, s.cavities_filled, s.after.components);
 }
 
+std::string applied_repairs(const handles::HandleRemovalStats& s) {
+  std::string out;
+  constexpr std::size_t kMaxLines = 20;
+  for (std::size_t k = 0; k < s.applied.size() && k < kMaxLines; ++k) {
+    const handles::RepairSite& r = s.applied[k];
+    out += fmt::format("  removed by {} at ({:.2f}, {:.2f}, {:.2f}) mm: loop {:.2f} mm, {} voxels ({})\n",
+                       repair_name(r.repair), r.position_m.x * 1e3, r.position_m.y * 1e3, r.position_m.z * 1e3,
+                       r.loop_m * 1e3, r.voxels, evidence_text(r.evidence));
+  }
+  if (s.applied.size() > kMaxLines) out += fmt::format("  ... and {} more\n", s.applied.size() - kMaxLines);
+  return out;
+}
+
 }  // namespace holefill::cli

@@ -20,5 +20,7 @@ std::string handle_report_table(const handles::HandleReport& report);
 nlohmann::json removal_json(const handles::HandleRemovalStats& stats, double voxel_m);
 // One line: "handles: genus 6 -> 1 (removed 4 by fill, 1 by cut, 3 located), 12 specks (830 voxels) removed, ...".
 std::string removal_summary(const handles::HandleRemovalStats& stats);
+// One indented line per repair applied (at most 20, then a count).
+std::string applied_repairs(const handles::HandleRemovalStats& stats);
 
 }  // namespace holefill::cli

@@ -153,8 +153,8 @@ struct Site {
   std::vector<std::size_t> voxels;
 };
 
-// Flips a voxel from its original side. Returns the change of the outside's
-// Euler characteristic.
+// Flips voxel i to the other side; returns the change of half the mesh's
+// Euler characteristic (euler_change, signed for the direction).
 int flip(SolidGrid& grid, std::size_t i) {
   const int change = euler_change(grid.cube(i));
   const bool to_inside = !grid.is_inside(i);
@@ -446,7 +446,9 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
     }
   }
   const double n = static_cast<double>(site.voxels.size());
-  out.loop_m = loop_length_voxels(rim) * h;
+  // A rim of a few voxels has no useful polygon: a loop is at least the
+  // perimeter of a disk of the site's area (4 voxel edges for one voxel).
+  out.loop_m = std::max(loop_length_voxels(rim), 2 * std::sqrt(std::numbers::pi * n)) * h;
   out.position_m = {static_cast<float>(origin[0] + h * sum[0] / n), static_cast<float>(origin[1] + h * sum[1] / n),
                     static_cast<float>(origin[2] + h * sum[2] / n)};
   out.box = box;
@@ -455,8 +457,7 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
 }
 
 // The evidence rule's verdict on each voxel of a site, read from the volumes.
-bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume& filled,
-                  const volume::Volume* before_cut, const EvidenceRule& rule) {
+bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume& filled, const EvidenceRule& rule) {
   const auto offset = grid.offset();
   std::vector<volume::Element> line(static_cast<std::size_t>(filled.dims().x));
   for (std::size_t i : site.voxels) {
@@ -476,7 +477,6 @@ bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume&
     if (!(line[x].weight() < rule.weak_seen_weight || std::abs(line[x].distance_voxels()) < rule.ambiguous_seen_voxels))
       return false;
   }
-  (void)before_cut;
   return true;
 }
 
@@ -485,9 +485,9 @@ void validate(int radius) {
     throw InputError("handles: radius_voxels: " + std::to_string(radius) + " not in [1, 64]");
 }
 
-std::vector<Site> all_sites(SolidGrid& grid, int radius) {
-  std::vector<Site> sites = find_sites(grid, Repair::kFill, radius);
-  std::vector<Site> cuts = find_sites(grid, Repair::kCut, radius);
+std::vector<Site> all_sites(SolidGrid& grid, int radius, bool fills = true, bool cuts_too = true) {
+  std::vector<Site> sites = fills ? find_sites(grid, Repair::kFill, radius) : std::vector<Site>{};
+  std::vector<Site> cuts = cuts_too ? find_sites(grid, Repair::kCut, radius) : std::vector<Site>{};
   sites.insert(sites.end(), std::make_move_iterator(cuts.begin()), std::make_move_iterator(cuts.end()));
   return sites;
 }
@@ -550,7 +550,7 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
     revert(grid, site);
     RepairSite r = describe(grid, site, filled);
     r.genus_change = change;
-    r.allowed = site_allowed(grid, site, filled, before_cut, EvidenceRule{});
+    r.allowed = site_allowed(grid, site, filled, opts.removal_rule);
     (site.repair == Repair::kFill ? fills : cuts).push_back(r);
   }
   // Pair each tunnel loop with the nearest handle loop whose site touches
@@ -638,7 +638,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   }
   if (opts.progress) opts.progress("handles", 0.2);
 
-  std::vector<Site> sites = all_sites(grid, radius);
+  std::vector<Site> sites = all_sites(grid, radius, opts.allow_fill, opts.allow_cut);
   if (opts.progress) opts.progress("handles", 0.7);
   struct Candidate {
     std::size_t site;

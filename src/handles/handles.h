@@ -125,7 +125,7 @@ struct RepairSite {
   int loop_voxels = 0;           // the same in voxels (rim voxels)
   double area_m2 = 0;            // area of the plug or membrane (voxels x voxel face)
   EvidenceCounts evidence;       // what its voxels were before the cut
-  bool allowed = false;          // every voxel may flip under the rule
+  bool allowed = false;          // every voxel may flip under the removal rule
   int genus_change = 0;          // applied alone: change of genus (-1 for one handle)
 };
 
@@ -142,7 +142,8 @@ struct Handle {
 struct HandleSearchOptions {
   // Tunnels and tubes up to about twice this wide are found, voxels [1, 64].
   int radius_voxels = 8;
-  EvidenceRule evidence = kAnyEvidence;
+  EvidenceRule evidence = kAnyEvidence;  // voxels the search may use
+  EvidenceRule removal_rule{};           // the rule RepairSite::allowed is judged by
   int threads = 0;  // 0 = all cores
   ProgressFn progress{};  // stage "handles"
 };
@@ -170,6 +171,9 @@ struct HandleRemovalOptions {
   // genus is this; max_loop_m is then ignored.
   std::optional<std::int64_t> genus_target{};
   EvidenceRule evidence{};
+  // Which repairs may be used; both by default (each handle by the cheaper).
+  bool allow_fill = true;
+  bool allow_cut = true;
   // Pieces of the inside smaller than this fraction of the largest are made
   // outside (specks); enclosed outside cavities are filled. 0 = keep every
   // piece and cavity.

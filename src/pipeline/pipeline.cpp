@@ -114,6 +114,8 @@ ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOpt
         volume, &*before_cut,
         {.max_loop_m = opts.handle_max_loop_m,
          .genus_target = opts.genus_target,
+         .allow_fill = opts.handle_fill,
+         .allow_cut = opts.handle_cut,
          .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
          .threads = opts.threads,
          .progress = opts.progress});

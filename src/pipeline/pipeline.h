@@ -57,6 +57,7 @@ struct ReconstructOptions {
   double handle_max_loop_m = 0.010;          // metres, > 0
   std::optional<std::int64_t> genus_target{};  // remove handles smallest first until the genus is this
   bool keep_components = false;              // keep every piece (no speck removal)
+  bool handle_fill = true, handle_cut = true;  // repairs the handle stage may use
   bool keep_volume = false;                // return the volume after operators and filling
   // Measure fidelity against the scan points (eval.h): scan point to mesh
   // distances, and the area farther than invented_threshold_m from any point.
