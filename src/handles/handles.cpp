@@ -448,7 +448,8 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
   const double n = static_cast<double>(site.voxels.size());
   // A rim of a few voxels has no useful polygon: a loop is at least the
   // perimeter of a disk of the site's area (4 voxel edges for one voxel).
-  out.loop_m = std::max(loop_length_voxels(rim), 2 * std::sqrt(std::numbers::pi * n)) * h;
+  const double polygon = loop_length_voxels(rim);
+  out.loop_m = (rim.size() < 8 ? std::max(polygon, 2 * std::sqrt(std::numbers::pi * n)) : polygon) * h;
   out.position_m = {static_cast<float>(origin[0] + h * sum[0] / n), static_cast<float>(origin[1] + h * sum[1] / n),
                     static_cast<float>(origin[2] + h * sum[2] / n)};
   out.box = box;
