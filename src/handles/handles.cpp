@@ -458,9 +458,11 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
 }
 
 // The evidence rule's verdict on each voxel of a site, read from the volumes.
-bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume& filled, const EvidenceRule& rule) {
+bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume& filled, const EvidenceRule& rule,
+                  const volume::Volume* weak_carving) {
   const auto offset = grid.offset();
   std::vector<volume::Element> line(static_cast<std::size_t>(filled.dims().x));
+  std::vector<volume::State> weak(static_cast<std::size_t>(filled.dims().x));
   for (std::size_t i : site.voxels) {
     const auto c = grid.coords(i);
     const int x = c[0] + offset[0], y = c[1] + offset[1], z = c[2] + offset[2];
@@ -470,7 +472,10 @@ bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume&
       continue;
     }
     if (was == volume::State::kEmpty) {
-      if (!rule.flip_empty) return false;
+      if (rule.flip_empty) continue;
+      if (!rule.flip_weak_empty || !weak_carving) return false;
+      weak_carving->encoded_line(y, z).decode_states(weak);
+      if (weak[x] != volume::State::kUnseen) return false;
       continue;
     }
     if (static_cast<int>(was) == detail::kBeyond) return false;
@@ -537,7 +542,7 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
                           const HandleSearchOptions& opts) {
   validate(opts.radius_voxels);
   if (opts.progress) opts.progress("handles", 0.0);
-  SolidGrid grid(filled, before_cut, opts.evidence, opts.radius_voxels + 2);
+  SolidGrid grid(filled, before_cut, opts.evidence, opts.radius_voxels + 2, opts.weak_carving);
   HandleReport report;
   report.voxel_size_m = filled.voxel_size_m();
   report.before = detail::topology_of(grid);
@@ -551,7 +556,7 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
     revert(grid, site);
     RepairSite r = describe(grid, site, filled);
     r.genus_change = change;
-    r.allowed = site_allowed(grid, site, filled, opts.removal_rule);
+    r.allowed = site_allowed(grid, site, filled, opts.removal_rule, opts.weak_carving);
     (site.repair == Repair::kFill ? fills : cuts).push_back(r);
   }
   // Pair each tunnel loop with the nearest handle loop whose site touches
@@ -600,7 +605,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   const int radius = opts.genus_target ? 16
                                        : std::clamp(static_cast<int>(std::ceil(opts.max_loop_m / std::numbers::pi / 2 / h)) + 1, 2, 32);
   if (opts.progress) opts.progress("handles", 0.0);
-  SolidGrid grid(filled, before_cut, opts.evidence, radius + 2);
+  SolidGrid grid(filled, before_cut, opts.evidence, radius + 2, opts.weak_carving);
   HandleRemovalStats stats;
   stats.before = detail::topology_of(grid);
   std::vector<std::size_t> changed;  // grid voxels flipped

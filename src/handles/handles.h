@@ -99,12 +99,15 @@ struct EvidenceRule {
   // EMPTY voxels (carved by a line of sight) may be filled. Off by default:
   // a carving is direct evidence of free space.
   bool flip_empty = false;
+  // ... except weak carving (merge::MergeResult::weak_carving: one scan,
+  // grazing its surface), where the weak-carving volume is given.
+  bool flip_weak_empty = true;
 };
 
 // An evidence rule that lets every voxel flip, for reporting every handle
 // whatever it crosses.
 inline constexpr EvidenceRule kAnyEvidence{.flip_unseen = true, .weak_seen_weight = 1e9f, .ambiguous_seen_voxels = 1e9f,
-                                           .flip_empty = true};
+                                           .flip_empty = true, .flip_weak_empty = true};
 
 // Voxels by state before the cut, of a plug or membrane: the evidence its
 // repair would overrule.
@@ -144,6 +147,7 @@ struct HandleSearchOptions {
   int radius_voxels = 8;
   EvidenceRule evidence = kAnyEvidence;  // voxels the search may use
   EvidenceRule removal_rule{};           // the rule RepairSite::allowed is judged by
+  const volume::Volume* weak_carving = nullptr;  // merge::MergeResult::weak_carving, if known
   int threads = 0;  // 0 = all cores
   ProgressFn progress{};  // stage "handles"
 };
@@ -171,6 +175,7 @@ struct HandleRemovalOptions {
   // genus is this; max_loop_m is then ignored.
   std::optional<std::int64_t> genus_target{};
   EvidenceRule evidence{};
+  const volume::Volume* weak_carving = nullptr;  // merge::MergeResult::weak_carving, if known
   // Which repairs may be used; both by default (each handle by the cheaper).
   bool allow_fill = true;
   bool allow_cut = true;

@@ -38,12 +38,15 @@ struct DisjointSets {
 }  // namespace
 
 SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
-                     int border) {
+                     int border, const volume::Volume* weak_carving) {
   const Dims d = filled.dims();
   if (before_cut && before_cut->dims() != d)
     throw InputError("handles: the volume before the cut has other dimensions than the filled one");
+  if (weak_carving && weak_carving->dims() != d)
+    throw InputError("handles: the weak-carving volume has other dimensions than the filled one");
+  if (!rule.flip_weak_empty) weak_carving = nullptr;
   std::vector<volume::Element> line(static_cast<std::size_t>(d.x)), before(static_cast<std::size_t>(d.x));
-  std::vector<volume::State> states(static_cast<std::size_t>(d.x));
+  std::vector<volume::State> states(static_cast<std::size_t>(d.x)), weak(static_cast<std::size_t>(d.x));
   Box inside_box{d.x, -1, d.y, -1, d.z, -1};
   for (int z = 0; z < d.z; ++z)
     for (int y = 0; y < d.y; ++y) {
@@ -91,8 +94,10 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
       if (y < 0 || y >= d.y) continue;
       std::uint8_t* row = &flags_[index(0, gy, gz)];
       // Constant lines (most of them, away from the surface) in one fill.
-      volume::Element now, was;
-      if (filled.line_is_constant(y, z, &now) && (before_cut ? before_cut->line_is_constant(y, z, &was) : (was = now, true))) {
+      volume::Element now, was, weak_line = volume::Element::empty();
+      const bool weak_constant = !weak_carving || weak_carving->line_is_constant(y, z, &weak_line);
+      if (weak_constant && weak_line.state == volume::State::kEmpty && filled.line_is_constant(y, z, &now) &&
+          (before_cut ? before_cut->line_is_constant(y, z, &was) : (was = now, true))) {
         std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was.state) << kEvidenceShift);
         if (element_inside(now)) f |= kInside | kOrigInside;
         if (flippable(now, was.state)) f |= kFlippable;
@@ -102,12 +107,14 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
       filled.read_line(y, z, line);
       if (before_cut) before_cut->read_line(y, z, before);
       const std::vector<volume::Element>& evidence = before_cut ? before : line;
+      if (weak_carving) weak_carving->encoded_line(y, z).decode_states(weak);
       for (int x = x_lo; x <= x_hi; ++x) {
         const volume::Element& e = line[x];
         const volume::State was = evidence[x].state;
         std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was) << kEvidenceShift);
         if (element_inside(e)) f |= kInside | kOrigInside;
-        if (flippable(e, was)) f |= kFlippable;
+        if (flippable(e, was) || (weak_carving && was == volume::State::kEmpty && weak[x] == volume::State::kUnseen))
+          f |= kFlippable;
         row[x - offset_[0]] = f;
       }
     }

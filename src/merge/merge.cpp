@@ -95,6 +95,8 @@ void validate_options(const MergeOptions& opts) {
     throw InputError("merge: ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
   if (!(opts.carve_margin_voxels >= 0 && opts.carve_margin_voxels <= 8))
     throw InputError("merge: carve_margin_voxels: " + std::to_string(opts.carve_margin_voxels) + " not in [0, 8]");
+  if (!(opts.weak_carve_voxels >= 0) || !std::isfinite(opts.weak_carve_voxels))
+    throw InputError("merge: weak_carve_voxels: " + std::to_string(opts.weak_carve_voxels) + " is not finite >= 0");
   if (!(opts.margin_voxels >= 0) || !std::isfinite(opts.margin_voxels))
     throw InputError("merge: margin_voxels: " + std::to_string(opts.margin_voxels) + " is not finite >= 0");
   if (opts.threads < 0) throw InputError("merge: threads: " + std::to_string(opts.threads) + " < 0");
@@ -294,15 +296,20 @@ void clip_affine(double a, double b, double min, double max, int& lo, int& hi) {
 // Dense accumulators for one line; reused from line to line by one worker.
 struct LineAccumulator {
   std::vector<float> weight, weighted_distance, nx, ny, nz;
-  std::vector<std::uint8_t> carved;
+  std::vector<std::uint8_t> carved;  // scans that carved the voxel, saturating at 255
+  std::vector<std::uint8_t> near;    // some carving scan's surface was within the weak distance
   int touched_lo = 0, touched_hi = -1;
 
-  explicit LineAccumulator(int n) : weight(n), weighted_distance(n), nx(n), ny(n), nz(n), carved(n) {}
+  explicit LineAccumulator(int n) : weight(n), weighted_distance(n), nx(n), ny(n), nz(n), carved(n), near(n) {}
+  void carve(int i, bool is_near) {
+    carved[i] = static_cast<std::uint8_t>(carved[i] + (carved[i] < 255));
+    near[i] |= is_near;
+  }
 
   void clear() {
     for (int i = touched_lo; i <= touched_hi; ++i) {
       weight[i] = weighted_distance[i] = nx[i] = ny[i] = nz[i] = 0;
-      carved[i] = 0;
+      carved[i] = near[i] = 0;
     }
     touched_lo = 0;
     touched_hi = -1;
@@ -321,7 +328,12 @@ struct LineAccumulator {
 class Merger {
  public:
   Merger(const std::vector<DepthImage>& images, Dims dims, const MergeOptions& opts)
-      : images_(images), dims_(dims), ramp_(opts.ramp_voxels), carve_(opts.carve), taper_(opts.taper_back) {}
+      : images_(images),
+        dims_(dims),
+        ramp_(opts.ramp_voxels),
+        weak_(opts.weak_carve_voxels),
+        carve_(opts.carve),
+        taper_(opts.taper_back) {}
 
   // Accumulates every scan along line (j, k); returns false when no scan
   // reached it (the line stays UNSEEN).
@@ -342,6 +354,18 @@ class Merger {
       else if (acc.carved[i])
         out[i] = volume::Element::empty();
     }
+  }
+
+  // The weak-carving line of MergeResult; false if it has no weak voxel.
+  bool encode_weak(const LineAccumulator& acc, std::span<volume::Element> out) const {
+    std::fill(out.begin(), out.end(), volume::Element::empty());
+    bool any = false;
+    for (int i = acc.touched_lo; i <= acc.touched_hi; ++i)
+      if (!(acc.weight[i] > 0) && acc.carved[i] == 1 && acc.near[i]) {
+        out[i] = volume::Element::unseen();
+        any = true;
+      }
+    return any;
   }
 
  private:
@@ -382,7 +406,7 @@ class Merger {
       const float z = faz + fbz * fi;
       if (z - d_nearest > far) {
         if (carve_ && img.normal_q[nearest][3]) {
-          acc.carved[i] = 1;
+          acc.carve(i, false);  // farther than the weak distance can reach
           first = std::min(first, i);
           last = i;
         }
@@ -408,7 +432,7 @@ class Merger {
       const float d = z - surface;
       if (d > ramp) {
         if (carve_ && img.normal_q[nearest][3]) {
-          acc.carved[i] = 1;
+          acc.carve(i, d <= ramp + weak_);
           first = std::min(first, i);
           last = i;
         }
@@ -434,13 +458,28 @@ class Merger {
   const std::vector<DepthImage>& images_;
   Dims dims_;
   float ramp_;
+  float weak_;
   bool carve_;
   bool taper_;
 };
 
 }  // namespace
 
+namespace {
+MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, bool with_evidence);
+}  // namespace
+
 volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  return merge(scans, opts, false).volume;
+}
+
+MergeResult merge_scans_with_evidence(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  return merge(scans, opts, true);
+}
+
+namespace {
+
+MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, bool with_evidence) {
   validate_options(opts);
   for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
   const Grid grid = make_grid(scans, opts);
@@ -454,7 +493,10 @@ volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const Merge
     });
   });
 
-  volume::Volume vol(grid.dims, opts.voxel_size_m, grid.origin_m, volume::Element::unseen());
+  MergeResult result{volume::Volume(grid.dims, opts.voxel_size_m, grid.origin_m, volume::Element::unseen()),
+                     volume::Volume(with_evidence ? grid.dims : Dims{1, 1, 1}, opts.voxel_size_m, grid.origin_m,
+                                    volume::Element::empty())};
+  volume::Volume& vol = result.volume;
   const Merger merger(images, grid.dims, opts);
   const Dims d = grid.dims;
   // Slabs of z go to the workers one batch at a time, so that progress is
@@ -474,12 +516,15 @@ volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const Merge
                             if (!merger.accumulate(j, k, acc)) continue;
                             merger.encode(acc, out);
                             vol.write_line(j, k, out);
+                            if (with_evidence && merger.encode_weak(acc, out)) result.weak_carving.write_line(j, k, out);
                           }
                         });
     });
     if (opts.progress) opts.progress("merge", double(b + 1) / batches);
   }
-  return vol;
+  return result;
 }
+
+}  // namespace
 
 }  // namespace holefill::merge

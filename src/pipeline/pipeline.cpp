@@ -94,7 +94,12 @@ double peak_rss_mb() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // KiB on Linux
 }
 
-ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {
+namespace {
+
+// The stages after the merge; weak_carving is the merge's evidence of weak
+// carving, if known (handles.h).
+ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume* weak_carving,
+                                     const ReconstructOptions& opts) {
   validate(opts);
   const auto steps = ops::parse_recipe(opts.recipe);
   ReconstructResult result;
@@ -114,6 +119,7 @@ ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOpt
         volume, &*before_cut,
         {.max_loop_m = opts.handle_max_loop_m,
          .genus_target = opts.genus_target,
+         .weak_carving = weak_carving,
          .allow_fill = opts.handle_fill,
          .allow_cut = opts.handle_cut,
          .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
@@ -142,24 +148,30 @@ ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOpt
   return result;
 }
 
+}  // namespace
+
+ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {
+  return reconstruct_merged(std::move(volume), nullptr, opts);
+}
+
 ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts) {
   validate(opts);
   ops::parse_recipe(opts.recipe);  // fail on a bad recipe before the long work
   Stopwatch clock, total;
   const auto scans = scan::load_scans(conf, {}, opts.progress);
   const double load_s = clock.lap();
-  volume::Volume merged = merge::merge_scans(scans, {.voxel_size_m = opts.voxel_size_m,
+  merge::MergeResult merge_result = merge::merge_scans_with_evidence(scans, {.voxel_size_m = opts.voxel_size_m,
                                                      .ramp_voxels = ramp_voxels_for(opts),
                                                      .carve = opts.carve,
                                                      .carve_margin_voxels = opts.carve_margin_voxels,
                                                      .threads = opts.threads,
                                                      .progress = opts.progress});
   const double merge_s = clock.lap();
-  const volume::VolumeStats merged_stats = volume::volume_stats(merged);
+  const volume::VolumeStats merged_stats = volume::volume_stats(merge_result.volume);
   std::size_t points = 0;
   for (const auto& s : scans) points += s.scan.points.size();
 
-  ReconstructResult result = reconstruct_volume(std::move(merged), opts);
+  ReconstructResult result = reconstruct_merged(std::move(merge_result.volume), &merge_result.weak_carving, opts);
   result.timings.load_s = load_s;
   result.timings.merge_s = merge_s;
   result.timings.total_s = total.lap();

@@ -219,6 +219,43 @@ TEST(RemoveHandles, OnlyVoxelsTheEvidenceAllowsAreFlipped) {
     }
 }
 
+// Carved voxels are never flipped, unless the merge marked their carving
+// weak: a torus whose hole was carved can have it filled only there.
+TEST(RemoveHandles, WeakCarvingIsTheOnlyEmptyThatMayBeFilled) {
+  const Volume torus = scanned(shapes::Kind::kTorus, 0.05f);
+  const Dims d = torus.dims();
+  // Weak: the carved voxels of the slab |z| <= 1 voxel (the hole's middle).
+  Volume weak(d, torus.voxel_size_m(), torus.origin_m(), Element::empty());
+  std::vector<Element> line(static_cast<std::size_t>(d.x)), mask(static_cast<std::size_t>(d.x));
+  for (int z = d.z / 2 - 1; z <= d.z / 2 + 1; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      torus.read_line(y, z, line);
+      for (int x = 0; x < d.x; ++x)
+        mask[x] = line[x].state == volume::State::kEmpty ? Element::unseen() : Element::empty();
+      weak.write_line(y, z, mask);
+    }
+  // SEEN voxels may flip here (a plug must cross the SEEN band in front of
+  // the wall too); fills only, so that the tube is not cut instead.
+  const EvidenceRule seen_too{.weak_seen_weight = 1e9f};
+  Volume kept = torus;
+  EXPECT_EQ(remove_handles(kept, nullptr, {.genus_target = 0, .evidence = seen_too, .allow_cut = false}).after.genus, 1);
+  Volume filled = torus;
+  const HandleRemovalStats s = remove_handles(
+      filled, nullptr, {.genus_target = 0, .evidence = seen_too, .weak_carving = &weak, .allow_cut = false});
+  EXPECT_EQ(s.after.genus, 0);
+  ASSERT_EQ(s.applied.size(), 1u);
+  EXPECT_EQ(s.applied[0].repair, Repair::kFill);
+  EXPECT_GT(s.applied[0].evidence.empty, 0);
+  EXPECT_EQ(*mesh_report(filled).genus, 0);
+  // The rule can refuse weak carving too.
+  Volume refused = torus;
+  const EvidenceRule strict{.weak_seen_weight = 1e9f, .flip_weak_empty = false};
+  EXPECT_EQ(remove_handles(refused, nullptr,
+                           {.genus_target = 0, .evidence = strict, .weak_carving = &weak, .allow_cut = false})
+                .after.genus,
+            1);
+}
+
 TEST(RemoveHandles, SpecksAndCavitiesGoWhateverTheEvidence) {
   const Dims d{24, 24, 24};
   std::vector<std::uint8_t> inside(static_cast<std::size_t>(d.count()), 0);

@@ -314,3 +314,41 @@ TEST(MergeScanCheck, NoScansAndNoBoundsThrows) {
 
 }  // namespace
 }  // namespace holefill::merge
+
+namespace holefill::merge {
+namespace {
+
+// Weak carving: carved by exactly one scan, within weak_carve_voxels beyond
+// its ramp. One plane scan: the EMPTY layer right in front of the ramp is
+// weak, the EMPTY farther out is not; the same scan twice carves every voxel
+// twice, so nothing is weak; and the volume is the same as merge_scans's.
+TEST(MergeWeakCarving, OneScanNearItsSurfaceIsWeakTwoScansAreNot) {
+  MergeOptions opts{.voxel_size_m = kVoxel, .ramp_voxels = 3.0f, .weak_carve_voxels = 2.0f};
+  opts.bounds_m = std::array<Vec3f, 2>{Vec3f{-0.012f, -0.012f, -0.002f}, Vec3f{0.012f, 0.012f, 0.022f}};
+  const std::vector<scan::AlignedScan> one = {plane_scan(kPlaneZ, kPlaneHalf, 0.0005f)};
+  const MergeResult r = merge_scans_with_evidence(one, opts);
+  const Volume plain = merge_scans(one, opts);
+  int weak = 0, strong = 0;
+  for_each_voxel(r.volume, [&](int i, int j, int k, const Element& e, Vec3f p) {
+    ASSERT_EQ(e, line(plain, j, k)[i]);
+    const bool is_weak = line(r.weak_carving, j, k)[i].state == State::kUnseen;
+    if (is_weak) ASSERT_EQ(e.state, State::kEmpty);
+    if (std::fabs(p.x) > 0.009f || std::fabs(p.y) > 0.009f || e.state != State::kEmpty) return;
+    const float d = (p.z - kPlaneZ) / kVoxel;
+    if (d > 3.01f && d < 4.99f) {
+      EXPECT_TRUE(is_weak) << "at d " << d;
+      ++weak;
+    } else if (d > 5.01f) {
+      EXPECT_FALSE(is_weak) << "at d " << d;
+      ++strong;
+    }
+  });
+  EXPECT_GT(weak, 17 * 17);
+  EXPECT_GT(strong, 17 * 17);
+  const MergeResult twice = merge_scans_with_evidence(std::vector<scan::AlignedScan>{one[0], one[0]}, opts);
+  EXPECT_EQ(volume::volume_stats(twice.weak_carving).unseen, 0);
+  EXPECT_THROW(merge_scans_with_evidence(one, {.weak_carve_voxels = -1}), InputError);
+}
+
+}  // namespace
+}  // namespace holefill::merge

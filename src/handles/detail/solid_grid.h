@@ -25,10 +25,10 @@ class SolidGrid {
  public:
   // The inside of `filled` (UNSEEN, SEEN with negative distance) over its
   // bounding box grown by `border` voxels, which may reach past the volume.
-  // Evidence comes from `before_cut` (or `filled`); kFlippable is set on the
-  // voxels that `rule` lets flip.
+  // Evidence comes from `before_cut` (or `filled`) and `weak_carving`;
+  // kFlippable is set on the voxels that `rule` lets flip.
   SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
-            int border);
+            int border, const volume::Volume* weak_carving = nullptr);
 
   int nx() const { return nx_; }
   int ny() const { return ny_; }
