@@ -62,7 +62,7 @@ const bool kRegistered = cli::register_command(
          } else {
            filled.emplace(volume::read_volume(args->input));
            if (!args->filled) {
-             before.emplace(*filled);
+             before.emplace(handles::unseen_mask(*filled));
              fill::fill_mincut(*filled, {.progress = progress});
            }
          }

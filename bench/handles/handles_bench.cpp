@@ -24,7 +24,7 @@ struct Case {
 
 Case make_case(volume::Volume merged) {
   ops::apply_recipe(merged, ops::parse_recipe("dilate:1,erode:1"), {});
-  Case c{merged, merged};
+  Case c{handles::unseen_mask(merged), merged};
   fill::fill_mincut(c.filled, {});
   return c;
 }

@@ -459,7 +459,7 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
 
 // The evidence rule's verdict on each voxel of a site, read from the volumes.
 bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume& filled, const EvidenceRule& rule,
-                  const volume::Volume* weak_carving) {
+                  const volume::Volume* weak_evidence) {
   const auto offset = grid.offset();
   std::vector<volume::Element> line(static_cast<std::size_t>(filled.dims().x));
   std::vector<volume::State> weak(static_cast<std::size_t>(filled.dims().x));
@@ -473,15 +473,18 @@ bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume&
     }
     if (was == volume::State::kEmpty) {
       if (rule.flip_empty) continue;
-      if (!rule.flip_weak_empty || !weak_carving) return false;
-      weak_carving->encoded_line(y, z).decode_states(weak);
+      if (!rule.flip_weak_empty || !weak_evidence) return false;
+      weak_evidence->encoded_line(y, z).decode_states(weak);
       if (weak[x] != volume::State::kUnseen) return false;
       continue;
     }
     if (static_cast<int>(was) == detail::kBeyond) return false;
     filled.read_line(y, z, line);
-    if (!(line[x].weight() < rule.weak_seen_weight || std::abs(line[x].distance_voxels()) < rule.ambiguous_seen_voxels))
-      return false;
+    if (line[x].weight() < rule.weak_seen_weight || std::abs(line[x].distance_voxels()) < rule.ambiguous_seen_voxels)
+      continue;
+    if (!rule.flip_disputed_seen || !weak_evidence) return false;
+    weak_evidence->encoded_line(y, z).decode_states(weak);
+    if (weak[x] != volume::State::kUnseen) return false;
   }
   return true;
 }
@@ -533,6 +536,23 @@ void write_back(const SolidGrid& grid, std::vector<std::size_t> changed, volume:
 
 }  // namespace
 
+volume::Volume unseen_mask(const volume::Volume& v) {
+  const Dims d = v.dims();
+  volume::Volume mask(d, v.voxel_size_m(), v.origin_m(), volume::Element::empty());
+  std::vector<volume::State> states(static_cast<std::size_t>(d.x));
+  std::vector<volume::Element> line(static_cast<std::size_t>(d.x));
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      volume::Element constant;
+      if (v.line_is_constant(y, z, &constant) && constant.state != volume::State::kUnseen) continue;
+      v.encoded_line(y, z).decode_states(states);
+      for (int x = 0; x < d.x; ++x)
+        line[x] = states[x] == volume::State::kUnseen ? volume::Element::unseen() : volume::Element::empty();
+      mask.write_line(y, z, line);
+    }
+  return mask;
+}
+
 SolidTopology solid_topology(const volume::Volume& volume) {
   const SolidGrid grid(volume, nullptr, EvidenceRule{}, 1);
   return detail::topology_of(grid);
@@ -542,7 +562,7 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
                           const HandleSearchOptions& opts) {
   validate(opts.radius_voxels);
   if (opts.progress) opts.progress("handles", 0.0);
-  SolidGrid grid(filled, before_cut, opts.evidence, opts.radius_voxels + 2, opts.weak_carving);
+  SolidGrid grid(filled, before_cut, opts.evidence, opts.radius_voxels + 2, opts.weak_evidence);
   HandleReport report;
   report.voxel_size_m = filled.voxel_size_m();
   report.before = detail::topology_of(grid);
@@ -556,7 +576,7 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
     revert(grid, site);
     RepairSite r = describe(grid, site, filled);
     r.genus_change = change;
-    r.allowed = site_allowed(grid, site, filled, opts.removal_rule, opts.weak_carving);
+    r.allowed = site_allowed(grid, site, filled, opts.removal_rule, opts.weak_evidence);
     (site.repair == Repair::kFill ? fills : cuts).push_back(r);
   }
   // Pair each tunnel loop with the nearest handle loop whose site touches
@@ -605,7 +625,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   const int radius = opts.genus_target ? 16
                                        : std::clamp(static_cast<int>(std::ceil(opts.max_loop_m / std::numbers::pi / 2 / h)) + 1, 2, 32);
   if (opts.progress) opts.progress("handles", 0.0);
-  SolidGrid grid(filled, before_cut, opts.evidence, radius + 2, opts.weak_carving);
+  SolidGrid grid(filled, before_cut, opts.evidence, radius + 2, opts.weak_evidence);
   HandleRemovalStats stats;
   stats.before = detail::topology_of(grid);
   std::vector<std::size_t> changed;  // grid voxels flipped

@@ -99,15 +99,18 @@ struct EvidenceRule {
   // EMPTY voxels (carved by a line of sight) may be filled. Off by default:
   // a carving is direct evidence of free space.
   bool flip_empty = false;
-  // ... except weak carving (merge::MergeResult::weak_carving: one scan,
-  // grazing its surface), where the weak-carving volume is given.
+  // ... except weak carving (merge::MergeResult::weak_evidence: one scan,
+  // grazing its surface), where the weak-evidence volume is given.
   bool flip_weak_empty = true;
+  // SEEN voxels whose scans disagree about their side (the weak-evidence
+  // volume) may flip too.
+  bool flip_disputed_seen = true;
 };
 
 // An evidence rule that lets every voxel flip, for reporting every handle
 // whatever it crosses.
 inline constexpr EvidenceRule kAnyEvidence{.flip_unseen = true, .weak_seen_weight = 1e9f, .ambiguous_seen_voxels = 1e9f,
-                                           .flip_empty = true, .flip_weak_empty = true};
+                                           .flip_empty = true, .flip_weak_empty = true, .flip_disputed_seen = true};
 
 // Voxels by state before the cut, of a plug or membrane: the evidence its
 // repair would overrule.
@@ -147,7 +150,7 @@ struct HandleSearchOptions {
   int radius_voxels = 8;
   EvidenceRule evidence = kAnyEvidence;  // voxels the search may use
   EvidenceRule removal_rule{};           // the rule RepairSite::allowed is judged by
-  const volume::Volume* weak_carving = nullptr;  // merge::MergeResult::weak_carving, if known
+  const volume::Volume* weak_evidence = nullptr;  // merge::MergeResult::weak_evidence, if known
   int threads = 0;  // 0 = all cores
   ProgressFn progress{};  // stage "handles"
 };
@@ -160,12 +163,19 @@ struct HandleReport {
 };
 
 // Locates the handles of the inside of `filled` (a volume after the cut, or
-// any volume whose UNSEEN voxels are inside). `before_cut` is the same
-// volume before filling, for the evidence (nullptr: `filled` is its own
-// evidence, and EMPTY voxels then count as carved). InputError for options
-// out of range or volumes of different shapes.
+// any volume whose UNSEEN voxels are inside). `before_cut` tells which
+// voxels were UNSEEN before filling, for the evidence: the volume before the
+// cut, or its unseen_mask (only its UNSEEN voxels are read; SEEN voxels
+// speak for themselves). nullptr: `filled` is its own evidence, and EMPTY
+// voxels then count as carved. InputError for options out of range or
+// volumes of different shapes.
 HandleReport find_handles(const volume::Volume& filled, const volume::Volume* before_cut,
                           const HandleSearchOptions& opts = {});
+
+// The evidence that find_handles and remove_handles need from a volume
+// before its cut, at a few bytes a line: UNSEEN where `volume` is UNSEEN,
+// EMPTY elsewhere (no SEEN payload).
+volume::Volume unseen_mask(const volume::Volume& volume);
 
 struct HandleRemovalOptions {
   // Handles whose cheaper repair's loop is shorter than this are removed
@@ -175,7 +185,7 @@ struct HandleRemovalOptions {
   // genus is this; max_loop_m is then ignored.
   std::optional<std::int64_t> genus_target{};
   EvidenceRule evidence{};
-  const volume::Volume* weak_carving = nullptr;  // merge::MergeResult::weak_carving, if known
+  const volume::Volume* weak_evidence = nullptr;  // merge::MergeResult::weak_evidence, if known
   // Which repairs may be used; both by default (each handle by the cheaper).
   bool allow_fill = true;
   bool allow_cut = true;

@@ -38,15 +38,16 @@ struct DisjointSets {
 }  // namespace
 
 SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
-                     int border, const volume::Volume* weak_carving) {
+                     int border, const volume::Volume* weak_evidence) {
   const Dims d = filled.dims();
   if (before_cut && before_cut->dims() != d)
     throw InputError("handles: the volume before the cut has other dimensions than the filled one");
-  if (weak_carving && weak_carving->dims() != d)
+  if (weak_evidence && weak_evidence->dims() != d)
     throw InputError("handles: the weak-carving volume has other dimensions than the filled one");
-  if (!rule.flip_weak_empty) weak_carving = nullptr;
-  std::vector<volume::Element> line(static_cast<std::size_t>(d.x)), before(static_cast<std::size_t>(d.x));
-  std::vector<volume::State> states(static_cast<std::size_t>(d.x)), weak(static_cast<std::size_t>(d.x));
+  if (!rule.flip_weak_empty && !rule.flip_disputed_seen) weak_evidence = nullptr;
+  std::vector<volume::Element> line(static_cast<std::size_t>(d.x));
+  std::vector<volume::State> states(static_cast<std::size_t>(d.x)), weak(static_cast<std::size_t>(d.x)),
+      before(static_cast<std::size_t>(d.x));
   Box inside_box{d.x, -1, d.y, -1, d.z, -1};
   for (int z = 0; z < d.z; ++z)
     for (int y = 0; y < d.y; ++y) {
@@ -95,26 +96,29 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
       std::uint8_t* row = &flags_[index(0, gy, gz)];
       // Constant lines (most of them, away from the surface) in one fill.
       volume::Element now, was, weak_line = volume::Element::empty();
-      const bool weak_constant = !weak_carving || weak_carving->line_is_constant(y, z, &weak_line);
+      const bool weak_constant = !weak_evidence || weak_evidence->line_is_constant(y, z, &weak_line);
       if (weak_constant && weak_line.state == volume::State::kEmpty && filled.line_is_constant(y, z, &now) &&
           (before_cut ? before_cut->line_is_constant(y, z, &was) : (was = now, true))) {
-        std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was.state) << kEvidenceShift);
+        // The cut never changes SEEN voxels: their evidence is their own.
+        const volume::State was_state = now.state == volume::State::kSeen ? now.state : was.state;
+        std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was_state) << kEvidenceShift);
         if (element_inside(now)) f |= kInside | kOrigInside;
-        if (flippable(now, was.state)) f |= kFlippable;
+        if (flippable(now, was_state)) f |= kFlippable;
         std::memset(row + (x_lo - offset_[0]), f, static_cast<std::size_t>(x_hi - x_lo + 1));
         continue;
       }
       filled.read_line(y, z, line);
-      if (before_cut) before_cut->read_line(y, z, before);
-      const std::vector<volume::Element>& evidence = before_cut ? before : line;
-      if (weak_carving) weak_carving->encoded_line(y, z).decode_states(weak);
+      if (before_cut) before_cut->encoded_line(y, z).decode_states(before);
+      if (weak_evidence) weak_evidence->encoded_line(y, z).decode_states(weak);
       for (int x = x_lo; x <= x_hi; ++x) {
         const volume::Element& e = line[x];
-        const volume::State was = evidence[x].state;
+        const volume::State was = before_cut && e.state != volume::State::kSeen ? before[x] : e.state;
         std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was) << kEvidenceShift);
         if (element_inside(e)) f |= kInside | kOrigInside;
-        if (flippable(e, was) || (weak_carving && was == volume::State::kEmpty && weak[x] == volume::State::kUnseen))
-          f |= kFlippable;
+        const bool weak_here = weak_evidence && weak[x] == volume::State::kUnseen &&
+                               ((was == volume::State::kEmpty && rule.flip_weak_empty) ||
+                                (was == volume::State::kSeen && rule.flip_disputed_seen));
+        if (flippable(e, was) || weak_here) f |= kFlippable;
         row[x - offset_[0]] = f;
       }
     }

@@ -97,6 +97,8 @@ void validate_options(const MergeOptions& opts) {
     throw InputError("merge: carve_margin_voxels: " + std::to_string(opts.carve_margin_voxels) + " not in [0, 8]");
   if (!(opts.weak_carve_voxels >= 0) || !std::isfinite(opts.weak_carve_voxels))
     throw InputError("merge: weak_carve_voxels: " + std::to_string(opts.weak_carve_voxels) + " is not finite >= 0");
+  if (!(opts.disagreement_ratio >= 0 && opts.disagreement_ratio <= 1))
+    throw InputError("merge: disagreement_ratio: " + std::to_string(opts.disagreement_ratio) + " not in [0, 1]");
   if (!(opts.margin_voxels >= 0) || !std::isfinite(opts.margin_voxels))
     throw InputError("merge: margin_voxels: " + std::to_string(opts.margin_voxels) + " is not finite >= 0");
   if (opts.threads < 0) throw InputError("merge: threads: " + std::to_string(opts.threads) + " < 0");
@@ -295,12 +297,13 @@ void clip_affine(double a, double b, double min, double max, int& lo, int& hi) {
 
 // Dense accumulators for one line; reused from line to line by one worker.
 struct LineAccumulator {
-  std::vector<float> weight, weighted_distance, nx, ny, nz;
+  std::vector<float> weight, weighted_distance, weighted_abs_distance, nx, ny, nz;
   std::vector<std::uint8_t> carved;  // scans that carved the voxel, saturating at 255
   std::vector<std::uint8_t> near;    // some carving scan's surface was within the weak distance
   int touched_lo = 0, touched_hi = -1;
 
-  explicit LineAccumulator(int n) : weight(n), weighted_distance(n), nx(n), ny(n), nz(n), carved(n), near(n) {}
+  explicit LineAccumulator(int n)
+      : weight(n), weighted_distance(n), weighted_abs_distance(n), nx(n), ny(n), nz(n), carved(n), near(n) {}
   void carve(int i, bool is_near) {
     carved[i] = static_cast<std::uint8_t>(carved[i] + (carved[i] < 255));
     near[i] |= is_near;
@@ -308,7 +311,7 @@ struct LineAccumulator {
 
   void clear() {
     for (int i = touched_lo; i <= touched_hi; ++i) {
-      weight[i] = weighted_distance[i] = nx[i] = ny[i] = nz[i] = 0;
+      weight[i] = weighted_distance[i] = weighted_abs_distance[i] = nx[i] = ny[i] = nz[i] = 0;
       carved[i] = near[i] = 0;
     }
     touched_lo = 0;
@@ -332,6 +335,7 @@ class Merger {
         dims_(dims),
         ramp_(opts.ramp_voxels),
         weak_(opts.weak_carve_voxels),
+        disagreement_(opts.disagreement_ratio),
         carve_(opts.carve),
         taper_(opts.taper_back) {}
 
@@ -356,12 +360,13 @@ class Merger {
     }
   }
 
-  // The weak-carving line of MergeResult; false if it has no weak voxel.
+  // The weak-evidence line of MergeResult; false if it has no weak voxel.
   bool encode_weak(const LineAccumulator& acc, std::span<volume::Element> out) const {
     std::fill(out.begin(), out.end(), volume::Element::empty());
     bool any = false;
     for (int i = acc.touched_lo; i <= acc.touched_hi; ++i)
-      if (!(acc.weight[i] > 0) && acc.carved[i] == 1 && acc.near[i]) {
+      if (acc.weight[i] > 0 ? std::fabs(acc.weighted_distance[i]) < disagreement_ * acc.weighted_abs_distance[i]
+                            : acc.carved[i] == 1 && acc.near[i]) {
         out[i] = volume::Element::unseen();
         any = true;
       }
@@ -445,6 +450,7 @@ class Merger {
       const auto& n = img.normal_q[nearest];
       acc.weight[i] += weight;
       acc.weighted_distance[i] += weight * d;
+      acc.weighted_abs_distance[i] += weight * std::fabs(d);
       const float wn = weight / volume::kNormalUnits;
       acc.nx[i] += wn * n[0];
       acc.ny[i] += wn * n[1];
@@ -459,6 +465,7 @@ class Merger {
   Dims dims_;
   float ramp_;
   float weak_;
+  float disagreement_;
   bool carve_;
   bool taper_;
 };
@@ -516,7 +523,7 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
                             if (!merger.accumulate(j, k, acc)) continue;
                             merger.encode(acc, out);
                             vol.write_line(j, k, out);
-                            if (with_evidence && merger.encode_weak(acc, out)) result.weak_carving.write_line(j, k, out);
+                            if (with_evidence && merger.encode_weak(acc, out)) result.weak_evidence.write_line(j, k, out);
                           }
                         });
     });

@@ -27,11 +27,15 @@ struct MergeOptions {
   float margin_voxels = 4.0f;         // added around the scans' bounding box, voxels
   // World bounding box (min, max corners, metres); none = from the scans.
   std::optional<std::array<Vec3f, 2>> bounds_m{};
-  // Weak carving (merge_scans_with_evidence): an EMPTY voxel carved by
+  // Weak evidence (merge_scans_with_evidence): an EMPTY voxel carved by
   // exactly one scan, and no farther than this beyond that scan's ramp
   // (voxels, >= 0), is only weak evidence of free space: one line of sight
   // grazing a surface, where misregistration carves tunnels into thin parts.
   float weak_carve_voxels = 2.0f;
+  // ... and a SEEN voxel whose scans disagree about its side: |sum w d| <
+  // this * sum w |d| (two scans of one surface, misregistered, each putting
+  // the voxel on another side). [0, 1]; 0 = never.
+  float disagreement_ratio = 0.5f;
   int threads = 0;                    // 0 = all cores
   ProgressFn progress{};              // stage "merge"
 };
@@ -76,13 +80,15 @@ volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const Merge
 // The merged volume and, beside it, where its carving is weak.
 struct MergeResult {
   volume::Volume volume;
-  // Same grid: UNSEEN where `volume` is EMPTY by weak carving (see
-  // MergeOptions::weak_carve_voxels), EMPTY everywhere else. Run-length
-  // encoded, so it costs little. For the handle stage (handles.h).
-  volume::Volume weak_carving;
+  // Same grid: UNSEEN where the evidence of `volume` is weak (an EMPTY voxel
+  // weakly carved, a SEEN voxel whose scans disagree; see MergeOptions),
+  // EMPTY everywhere else. Run-length encoded, so it costs little. For the
+  // handle stage (handles.h).
+  volume::Volume weak_evidence;
 };
 // merge_scans, also counting how many scans carved each voxel and how close
-// to their surface. The volume is the same as merge_scans gives.
+// to their surface, and how much the scans that saw it agree. The volume is
+// the same as merge_scans gives.
 MergeResult merge_scans_with_evidence(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {});
 
 }  // namespace holefill::merge

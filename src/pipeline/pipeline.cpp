@@ -96,9 +96,9 @@ double peak_rss_mb() {
 
 namespace {
 
-// The stages after the merge; weak_carving is the merge's evidence of weak
+// The stages after the merge; weak_evidence is the merge's evidence of weak
 // carving, if known (handles.h).
-ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume* weak_carving,
+ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume* weak_evidence,
                                      const ReconstructOptions& opts) {
   validate(opts);
   const auto steps = ops::parse_recipe(opts.recipe);
@@ -110,7 +110,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
 
   std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
-    if (opts.remove_handles) before_cut.emplace(volume);  // the evidence: which voxels were UNSEEN
+    if (opts.remove_handles) before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
     result.cut_outside_voxels = fill::fill_mincut(volume, {.progress = opts.progress}).outside;
   }
   result.timings.fill_s = clock.lap();
@@ -119,7 +119,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
         volume, &*before_cut,
         {.max_loop_m = opts.handle_max_loop_m,
          .genus_target = opts.genus_target,
-         .weak_carving = weak_carving,
+         .weak_evidence = weak_evidence,
          .allow_fill = opts.handle_fill,
          .allow_cut = opts.handle_cut,
          .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
@@ -171,7 +171,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   std::size_t points = 0;
   for (const auto& s : scans) points += s.scan.points.size();
 
-  ReconstructResult result = reconstruct_merged(std::move(merge_result.volume), &merge_result.weak_carving, opts);
+  ReconstructResult result = reconstruct_merged(std::move(merge_result.volume), &merge_result.weak_evidence, opts);
   result.timings.load_s = load_s;
   result.timings.merge_s = merge_s;
   result.timings.total_s = total.lap();

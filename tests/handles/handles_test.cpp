@@ -183,20 +183,28 @@ TEST(RemoveHandles, OnlyVoxelsTheEvidenceAllowsAreFlipped) {
     EXPECT_EQ(s.after.genus, 1);
     EXPECT_TRUE(s.applied.empty());
   }
-  // Before the cut, a slab |y| <= 1 voxel on the +x side was UNSEEN.
-  Volume before = seen_all_round;
+  // A slab |y| <= 1 voxel on the +x side was never seen: before the cut it
+  // is UNSEEN; after it, its inside stays UNSEEN and its outside is EMPTY.
+  Volume before = seen_all_round, filled = seen_all_round;
   const Dims d = before.dims();
-  std::vector<Element> line(static_cast<std::size_t>(d.x));
+  std::vector<Element> was(static_cast<std::size_t>(d.x)), now(static_cast<std::size_t>(d.x));
   const int y_mid = d.y / 2;
   for (int z = 0; z < d.z; ++z)
     for (int y = y_mid - 1; y <= y_mid + 1; ++y) {
-      before.read_line(y, z, line);
-      for (int x = d.x / 2; x < d.x; ++x) line[x] = Element::unseen();
-      before.write_line(y, z, line);
+      before.read_line(y, z, was);
+      now = was;
+      for (int x = d.x / 2; x < d.x; ++x) {
+        const bool inside = was[x].state == volume::State::kUnseen ||
+                            (was[x].state == volume::State::kSeen && was[x].distance_q < 0);
+        was[x] = Element::unseen();
+        now[x] = inside ? Element::unseen() : Element::empty();
+      }
+      before.write_line(y, z, was);
+      filled.write_line(y, z, now);
     }
   // Only UNSEEN voxels may flip here (SEEN voxels near the surface would
   // otherwise let the membrane spill a voxel past the slab).
-  Volume v = seen_all_round;
+  Volume v = filled;
   const EvidenceRule unseen_only{.weak_seen_weight = 0, .ambiguous_seen_voxels = 0};
   const HandleRemovalStats s = remove_handles(v, &before, {.genus_target = 0, .evidence = unseen_only});
   EXPECT_EQ(s.after.genus, 0);
@@ -208,13 +216,23 @@ TEST(RemoveHandles, OnlyVoxelsTheEvidenceAllowsAreFlipped) {
   EXPECT_TRUE(r.is_closed);
   EXPECT_EQ(r.components, 1u);
   EXPECT_EQ(*r.genus, 0);
+  // The cheap evidence (unseen_mask) gives the same repair as the volume.
+  Volume with_mask = filled;
+  const Volume mask = unseen_mask(before);
+  remove_handles(with_mask, &mask, {.genus_target = 0, .evidence = unseen_only});
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      v.read_line(y, z, was);
+      with_mask.read_line(y, z, now);
+      ASSERT_EQ(was, now) << "line " << y << ", " << z;
+    }
   // Voxels outside the slab are untouched.
   std::vector<Element> a(static_cast<std::size_t>(d.x)), b(static_cast<std::size_t>(d.x));
   for (int z = 0; z < d.z; ++z)
     for (int y = 0; y < d.y; ++y) {
       if (std::abs(y - y_mid) <= 1) continue;
       v.read_line(y, z, a);
-      seen_all_round.read_line(y, z, b);
+      filled.read_line(y, z, b);
       ASSERT_EQ(a, b) << "line " << y << ", " << z;
     }
 }
@@ -241,7 +259,7 @@ TEST(RemoveHandles, WeakCarvingIsTheOnlyEmptyThatMayBeFilled) {
   EXPECT_EQ(remove_handles(kept, nullptr, {.genus_target = 0, .evidence = seen_too, .allow_cut = false}).after.genus, 1);
   Volume filled = torus;
   const HandleRemovalStats s = remove_handles(
-      filled, nullptr, {.genus_target = 0, .evidence = seen_too, .weak_carving = &weak, .allow_cut = false});
+      filled, nullptr, {.genus_target = 0, .evidence = seen_too, .weak_evidence = &weak, .allow_cut = false});
   EXPECT_EQ(s.after.genus, 0);
   ASSERT_EQ(s.applied.size(), 1u);
   EXPECT_EQ(s.applied[0].repair, Repair::kFill);
@@ -251,7 +269,7 @@ TEST(RemoveHandles, WeakCarvingIsTheOnlyEmptyThatMayBeFilled) {
   Volume refused = torus;
   const EvidenceRule strict{.weak_seen_weight = 1e9f, .flip_weak_empty = false};
   EXPECT_EQ(remove_handles(refused, nullptr,
-                           {.genus_target = 0, .evidence = strict, .weak_carving = &weak, .allow_cut = false})
+                           {.genus_target = 0, .evidence = strict, .weak_evidence = &weak, .allow_cut = false})
                 .after.genus,
             1);
 }

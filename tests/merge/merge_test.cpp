@@ -331,8 +331,10 @@ TEST(MergeWeakCarving, OneScanNearItsSurfaceIsWeakTwoScansAreNot) {
   int weak = 0, strong = 0;
   for_each_voxel(r.volume, [&](int i, int j, int k, const Element& e, Vec3f p) {
     ASSERT_EQ(e, line(plain, j, k)[i]);
-    const bool is_weak = line(r.weak_carving, j, k)[i].state == State::kUnseen;
-    if (is_weak) ASSERT_EQ(e.state, State::kEmpty);
+    const bool is_weak = line(r.weak_evidence, j, k)[i].state == State::kUnseen;
+    if (is_weak) {
+      ASSERT_EQ(e.state, State::kEmpty);
+    }
     if (std::fabs(p.x) > 0.009f || std::fabs(p.y) > 0.009f || e.state != State::kEmpty) return;
     const float d = (p.z - kPlaneZ) / kVoxel;
     if (d > 3.01f && d < 4.99f) {
@@ -346,8 +348,29 @@ TEST(MergeWeakCarving, OneScanNearItsSurfaceIsWeakTwoScansAreNot) {
   EXPECT_GT(weak, 17 * 17);
   EXPECT_GT(strong, 17 * 17);
   const MergeResult twice = merge_scans_with_evidence(std::vector<scan::AlignedScan>{one[0], one[0]}, opts);
-  EXPECT_EQ(volume::volume_stats(twice.weak_carving).unseen, 0);
+  EXPECT_EQ(volume::volume_stats(twice.weak_evidence).unseen, 0);
   EXPECT_THROW(merge_scans_with_evidence(one, {.weak_carve_voxels = -1}), InputError);
+  EXPECT_THROW(merge_scans_with_evidence(one, {.disagreement_ratio = 2}), InputError);
+}
+
+// Two scans of one plane, misregistered by two voxels: the voxel between
+// the two surfaces is behind one and in front of the other, so its evidence
+// is disputed; voxels on the same side of both are not.
+TEST(MergeWeakEvidence, ScansThatDisagreeAboutTheSideAreWeak) {
+  MergeOptions opts{.voxel_size_m = kVoxel, .ramp_voxels = 3.0f};
+  opts.bounds_m = std::array<Vec3f, 2>{Vec3f{-0.012f, -0.012f, -0.002f}, Vec3f{0.012f, 0.012f, 0.022f}};
+  const std::vector<scan::AlignedScan> scans = {plane_scan(kPlaneZ, kPlaneHalf, 0.0005f),
+                                                plane_scan(kPlaneZ + 2 * kVoxel, kPlaneHalf, 0.0005f)};
+  const MergeResult r = merge_scans_with_evidence(scans, opts);
+  auto weak_at = [&](float z) {
+    Vec3f centre;
+    const Element e = element_near(r.volume, {0.001f, 0.001f, z}, &centre);
+    EXPECT_EQ(e.state, State::kSeen) << "at z " << z;
+    return element_near(r.weak_evidence, {0.001f, 0.001f, z}).state == State::kUnseen;
+  };
+  EXPECT_TRUE(weak_at(kPlaneZ + kVoxel));        // d = +1 and -1
+  EXPECT_FALSE(weak_at(kPlaneZ + 4.5f * kVoxel));  // in front of both
+  EXPECT_FALSE(weak_at(kPlaneZ - 0.5f * kVoxel));  // behind both
 }
 
 }  // namespace

@@ -25,10 +25,10 @@ class SolidGrid {
  public:
   // The inside of `filled` (UNSEEN, SEEN with negative distance) over its
   // bounding box grown by `border` voxels, which may reach past the volume.
-  // Evidence comes from `before_cut` (or `filled`) and `weak_carving`;
+  // Evidence comes from `before_cut` (or `filled`) and `weak_evidence`;
   // kFlippable is set on the voxels that `rule` lets flip.
   SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
-            int border, const volume::Volume* weak_carving = nullptr);
+            int border, const volume::Volume* weak_evidence = nullptr);
 
   int nx() const { return nx_; }
   int ny() const { return ny_; }
