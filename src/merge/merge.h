@@ -77,7 +77,7 @@ struct MergeOptions {
 // triangles index past them, or with non-finite values.
 volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {});
 
-// The merged volume and, beside it, where its carving is weak.
+// The merged volume and, beside it, where its evidence is weak.
 struct MergeResult {
   volume::Volume volume;
   // Same grid: UNSEEN where the evidence of `volume` is weak (an EMPTY voxel

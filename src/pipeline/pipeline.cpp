@@ -96,8 +96,8 @@ double peak_rss_mb() {
 
 namespace {
 
-// The stages after the merge; weak_evidence is the merge's evidence of weak
-// carving, if known (handles.h).
+// The stages after the merge; weak_evidence is the merge's mask of weak
+// evidence, if known (merge.h, handles.h).
 ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume* weak_evidence,
                                      const ReconstructOptions& opts) {
   validate(opts);
