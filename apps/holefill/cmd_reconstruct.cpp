@@ -45,7 +45,7 @@ struct Args {
   std::size_t min_component_faces = 0;
   std::string handle_loop = "10mm";
   bool no_handle_removal = false;
-  std::int64_t genus_target = -1;
+  std::optional<std::int64_t> genus_target;
   bool keep_components = false;
   std::string handle_repair = "both";
   bool evaluate = false;
@@ -157,8 +157,7 @@ const bool kRegistered = cli::register_command(
          opts.min_component_faces = args->min_component_faces;
          opts.handle_max_loop_m = cli::parse_length_m(args->handle_loop, "--handle-loop");
          opts.remove_handles = !args->no_handle_removal;
-         if (args->genus_target < -1) throw InputError("--genus-target: must be >= 0");
-         if (args->genus_target >= 0) opts.genus_target = args->genus_target;
+         opts.genus_target = args->genus_target;  // the pipeline checks it is >= 0
          opts.keep_components = args->keep_components;
          if (args->handle_repair != "both" && args->handle_repair != "fill" && args->handle_repair != "cut")
            throw InputError("--handle-repair: '" + args->handle_repair + "' is not one of both, fill, cut");

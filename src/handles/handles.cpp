@@ -31,7 +31,11 @@ using detail::kQueued;
 // Cube bits of the six face neighbours, and masks of the 6- and
 // 18-neighbourhoods.
 constexpr std::array<int, 6> kFaceBits{4, 10, 12, 14, 16, 22};
-constexpr Cube kFace6 = (1u << 4) | (1u << 10) | (1u << 12) | (1u << 14) | (1u << 16) | (1u << 22);
+constexpr Cube kFace6 = [] {
+  Cube m = 0;
+  for (int b : kFaceBits) m |= Cube{1} << b;
+  return m;
+}();
 constexpr Cube kEdge18 = ((1u << 27) - 1) & ~((1u << 0) | (1u << 2) | (1u << 6) | (1u << 8) | (1u << 18) |
                                                 (1u << 20) | (1u << 24) | (1u << 26) | (1u << 13));
 
@@ -165,7 +169,7 @@ int flip(SolidGrid& grid, std::size_t i) {
 // False if none of the 8 voxels from i may be a seed: none is flippable, or
 // they and their 6 neighbours all have the same inside bit.
 bool maybe_boundary(const SolidGrid& grid, std::size_t i, std::uint64_t flippable_bits) {
-  constexpr std::uint64_t kInsideBits = 0x0101010101010101ull * kInside;
+  using detail::kInsideBits;
   auto load = [&](std::size_t at) {
     std::uint64_t w;
     std::memcpy(&w, grid.data() + at, 8);
@@ -457,34 +461,26 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
   return out;
 }
 
-// The evidence rule's verdict on each voxel of a site, read from the volumes.
+// The evidence rule's verdict on each voxel of a site, read from the volumes
+// (each line once: grid order keeps a line's voxels together).
 bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume& filled, const EvidenceRule& rule,
                   const volume::Volume* weak_evidence) {
   const auto offset = grid.offset();
   std::vector<volume::Element> line(static_cast<std::size_t>(filled.dims().x));
-  std::vector<volume::State> weak(static_cast<std::size_t>(filled.dims().x));
-  for (std::size_t i : site.voxels) {
+  std::vector<volume::State> weak(static_cast<std::size_t>(filled.dims().x), volume::State::kEmpty);
+  std::vector<std::size_t> voxels = site.voxels;
+  std::sort(voxels.begin(), voxels.end());
+  std::array<int, 2> loaded{-1, -1};
+  for (std::size_t i : voxels) {
     const auto c = grid.coords(i);
     const int x = c[0] + offset[0], y = c[1] + offset[1], z = c[2] + offset[2];
-    const volume::State was = grid.evidence(i);
-    if (was == volume::State::kUnseen) {
-      if (!rule.flip_unseen) return false;
-      continue;
+    if (static_cast<int>(grid.evidence(i)) == detail::kBeyond) return false;
+    if (loaded != std::array<int, 2>{y, z}) {
+      filled.read_line(y, z, line);
+      if (weak_evidence) weak_evidence->encoded_line(y, z).decode_states(weak);
+      loaded = {y, z};
     }
-    if (was == volume::State::kEmpty) {
-      if (rule.flip_empty) continue;
-      if (!rule.flip_weak_empty || !weak_evidence) return false;
-      weak_evidence->encoded_line(y, z).decode_states(weak);
-      if (weak[x] != volume::State::kUnseen) return false;
-      continue;
-    }
-    if (static_cast<int>(was) == detail::kBeyond) return false;
-    filled.read_line(y, z, line);
-    if (line[x].weight() < rule.weak_seen_weight || std::abs(line[x].distance_voxels()) < rule.ambiguous_seen_voxels)
-      continue;
-    if (!rule.flip_disputed_seen || !weak_evidence) return false;
-    weak_evidence->encoded_line(y, z).decode_states(weak);
-    if (weak[x] != volume::State::kUnseen) return false;
+    if (!detail::evidence_allows(rule, line[x], grid.evidence(i), weak[x] == volume::State::kUnseen)) return false;
   }
   return true;
 }
@@ -521,8 +517,7 @@ void write_back(const SolidGrid& grid, std::vector<std::size_t> changed, volume:
       const auto c = grid.coords(changed[k]);
       if (c[1] != row[1] || c[2] != row[2]) break;
       volume::Element& e = line[static_cast<std::size_t>(c[0] + offset[0])];
-      const bool was_inside =
-          e.state == volume::State::kUnseen || (e.state == volume::State::kSeen && e.distance_q < 0);
+      const bool was_inside = detail::element_is_inside(e);
       if (was_inside == grid.is_inside(changed[k])) continue;
       if (e.state == volume::State::kSeen)
         e.distance_q = e.distance_q == 0 ? std::int16_t{-1}
@@ -627,12 +622,12 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   if (opts.progress) opts.progress("handles", 0.0);
   SolidGrid grid(filled, before_cut, opts.evidence, radius + 2, opts.weak_evidence);
   HandleRemovalStats stats;
-  stats.before = detail::topology_of(grid);
+  const Components solid = detail::label_components(grid, true);
+  stats.before = detail::topology_of(grid, solid);
   std::vector<std::size_t> changed;  // grid voxels flipped
 
   // Specks and cavities first, so that the repairs see one solid.
   if (opts.min_piece_fraction > 0) {
-    const Components solid = detail::label_components(grid, true);
     std::int64_t largest = 0;
     for (std::int64_t v : solid.voxels) largest = std::max(largest, v);
     const double keep = opts.min_piece_fraction * static_cast<double>(largest);

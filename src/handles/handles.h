@@ -151,7 +151,6 @@ struct HandleSearchOptions {
   EvidenceRule evidence = kAnyEvidence;  // voxels the search may use
   EvidenceRule removal_rule{};           // the rule RepairSite::allowed is judged by
   const volume::Volume* weak_evidence = nullptr;  // merge::MergeResult::weak_evidence, if known
-  int threads = 0;  // reserved: the search runs on the calling thread today
   ProgressFn progress{};  // stage "handles"
 };
 
@@ -193,7 +192,6 @@ struct HandleRemovalOptions {
   // outside (specks); enclosed outside cavities are filled. 0 = keep every
   // piece and cavity.
   double min_piece_fraction = 0.01;
-  int threads = 0;  // reserved: the stage runs on the calling thread today (under 10 % of the pipeline)
   ProgressFn progress{};
 };
 

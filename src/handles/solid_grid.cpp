@@ -12,12 +12,6 @@
 namespace holefill::handles::detail {
 namespace {
 
-constexpr std::uint64_t kInsideBits = 0x0101010101010101ull * kInside;
-
-bool element_inside(const volume::Element& e) {
-  return e.state == volume::State::kUnseen || (e.state == volume::State::kSeen && e.distance_q < 0);
-}
-
 struct DisjointSets {
   std::vector<std::uint32_t> parent;
   std::uint32_t add() {
@@ -37,13 +31,26 @@ struct DisjointSets {
 
 }  // namespace
 
+bool evidence_allows(const EvidenceRule& rule, const volume::Element& now, volume::State was, bool weak) {
+  switch (was) {
+    case volume::State::kUnseen:
+      return rule.flip_unseen;
+    case volume::State::kEmpty:
+      return rule.flip_empty || (weak && rule.flip_weak_empty);
+    case volume::State::kSeen:
+      return now.weight() < rule.weak_seen_weight || std::abs(now.distance_voxels()) < rule.ambiguous_seen_voxels ||
+             (weak && rule.flip_disputed_seen);
+  }
+  return false;  // beyond the volume
+}
+
 SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
                      int border, const volume::Volume* weak_evidence) {
   const Dims d = filled.dims();
   if (before_cut && before_cut->dims() != d)
     throw InputError("handles: the volume before the cut has other dimensions than the filled one");
   if (weak_evidence && weak_evidence->dims() != d)
-    throw InputError("handles: the weak-carving volume has other dimensions than the filled one");
+    throw InputError("handles: the weak-evidence volume has other dimensions than the filled one");
   if (!rule.flip_weak_empty && !rule.flip_disputed_seen) weak_evidence = nullptr;
   std::vector<volume::Element> line(static_cast<std::size_t>(d.x));
   std::vector<volume::State> states(static_cast<std::size_t>(d.x)), weak(static_cast<std::size_t>(d.x)),
@@ -52,7 +59,7 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   for (int z = 0; z < d.z; ++z)
     for (int y = 0; y < d.y; ++y) {
       volume::Element constant;
-      if (filled.line_is_constant(y, z, &constant) && !element_inside(constant)) continue;
+      if (filled.line_is_constant(y, z, &constant) && !element_is_inside(constant)) continue;
       // States alone say UNSEEN; a SEEN voxel needs its distance.
       filled.encoded_line(y, z).decode_states(states);
       bool has_seen = false;
@@ -60,7 +67,7 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
       if (has_seen) filled.read_line(y, z, line);
       int first = -1, last = -1;
       for (int x = 0; x < d.x; ++x)
-        if (states[x] == volume::State::kUnseen || (has_seen && element_inside(line[x]))) {
+        if (states[x] == volume::State::kUnseen || (has_seen && element_is_inside(line[x]))) {
           if (first < 0) first = x;
           last = x;
         }
@@ -77,15 +84,6 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   for (int b = 0; b < 27; ++b)
     offsets_[b] = (b % 3 - 1) + std::ptrdiff_t{nx_} * ((b / 3 % 3 - 1) + std::ptrdiff_t{ny_} * (b / 9 - 1));
 
-  auto flippable = [&](const volume::Element& now, volume::State was) {
-    switch (was) {
-      case volume::State::kUnseen: return rule.flip_unseen;
-      case volume::State::kEmpty: return rule.flip_empty;
-      case volume::State::kSeen:
-        return now.weight() < rule.weak_seen_weight || std::abs(now.distance_voxels()) < rule.ambiguous_seen_voxels;
-    }
-    return false;
-  };
   const int x_lo = std::max(0, offset_[0]), x_hi = std::min(d.x - 1, offset_[0] + nx_ - 1);
   for (int gz = 0; gz < nz_; ++gz) {
     const int z = gz + offset_[2];
@@ -102,8 +100,8 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
         // The cut never changes SEEN voxels: their evidence is their own.
         const volume::State was_state = now.state == volume::State::kSeen ? now.state : was.state;
         std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was_state) << kEvidenceShift);
-        if (element_inside(now)) f |= kInside | kOrigInside;
-        if (flippable(now, was_state)) f |= kFlippable;
+        if (element_is_inside(now)) f |= kInside | kOrigInside;
+        if (evidence_allows(rule, now, was_state, false)) f |= kFlippable;
         std::memset(row + (x_lo - offset_[0]), f, static_cast<std::size_t>(x_hi - x_lo + 1));
         continue;
       }
@@ -114,11 +112,8 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
         const volume::Element& e = line[x];
         const volume::State was = before_cut && e.state != volume::State::kSeen ? before[x] : e.state;
         std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was) << kEvidenceShift);
-        if (element_inside(e)) f |= kInside | kOrigInside;
-        const bool weak_here = weak_evidence && weak[x] == volume::State::kUnseen &&
-                               ((was == volume::State::kEmpty && rule.flip_weak_empty) ||
-                                (was == volume::State::kSeen && rule.flip_disputed_seen));
-        if (flippable(e, was) || weak_here) f |= kFlippable;
+        if (element_is_inside(e)) f |= kInside | kOrigInside;
+        if (evidence_allows(rule, e, was, weak_evidence && weak[x] == volume::State::kUnseen)) f |= kFlippable;
         row[x - offset_[0]] = f;
       }
     }
@@ -197,12 +192,13 @@ Components label_components(const SolidGrid& grid, bool inside) {
   return out;
 }
 
-SolidTopology topology_of(const SolidGrid& grid) {
+SolidTopology topology_of(const SolidGrid& grid) { return topology_of(grid, label_components(grid, true)); }
+
+SolidTopology topology_of(const SolidGrid& grid, const Components& solid) {
   // chi of the mesh, cube by cube from the marching-cubes table; only cubes
   // with an inside corner contribute, so only rows near inside runs are
   // visited.
   const auto& table = mesh::cube_euler_x4();
-  const Components solid = label_components(grid, true);
   const std::size_t rows = static_cast<std::size_t>(grid.ny()) * grid.nz();
   std::vector<int> row_lo(rows, INT32_MAX), row_hi(rows, -1);
   for (const Components::Run& run : solid.runs) {

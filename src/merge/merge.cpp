@@ -470,22 +470,6 @@ class Merger {
   bool taper_;
 };
 
-}  // namespace
-
-namespace {
-MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, bool with_evidence);
-}  // namespace
-
-volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
-  return merge(scans, opts, false).volume;
-}
-
-MergeResult merge_scans_with_evidence(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
-  return merge(scans, opts, true);
-}
-
-namespace {
-
 MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, bool with_evidence) {
   validate_options(opts);
   for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
@@ -533,5 +517,13 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
 }
 
 }  // namespace
+
+volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  return merge(scans, opts, false).volume;
+}
+
+MergeResult merge_scans_with_evidence(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  return merge(scans, opts, true);
+}
 
 }  // namespace holefill::merge

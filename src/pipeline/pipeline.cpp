@@ -123,7 +123,6 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
          .allow_fill = opts.handle_fill,
          .allow_cut = opts.handle_cut,
          .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
-         .threads = opts.threads,
          .progress = opts.progress});
     before_cut.reset();
   }

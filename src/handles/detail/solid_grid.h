@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "extract/extract.h"
 #include "handles/handles.h"
 
 namespace holefill::handles::detail {
@@ -16,10 +17,20 @@ inline constexpr std::uint8_t kOrigInside = 2;  // inside as given
 inline constexpr std::uint8_t kFlippable = 4;   // the evidence rule lets it flip
 inline constexpr std::uint8_t kCandidate = 8;   // part of the current search
 inline constexpr std::uint8_t kQueued = 16;
-inline constexpr std::uint8_t kMark = 32;       // scratch (searches, components)
+inline constexpr std::uint8_t kMark = 32;       // scratch of the thinning: tried once
 // Bits 6-7: the voxel's state before the cut (volume::State), or kBeyond.
 inline constexpr int kEvidenceShift = 6;
 inline constexpr std::uint8_t kBeyond = 3;      // outside the volume
+// kInside in each byte of a 64-bit word: 8 voxels tested at once.
+inline constexpr std::uint64_t kInsideBits = 0x0101010101010101ull * kInside;
+
+// Inside is what extraction puts inside (a negative sample under VRIP's
+// rule), so the grid's topology is the mesh's.
+inline bool element_is_inside(const volume::Element& e) { return extract::sample_value(e, extract::Fill::kVrip) < 0; }
+
+// The evidence rule's verdict on one voxel: `now` as filled, `was` its state
+// before the cut, `weak` whether the merge marked its evidence weak.
+bool evidence_allows(const EvidenceRule& rule, const volume::Element& now, volume::State was, bool weak);
 
 class SolidGrid {
  public:
@@ -33,7 +44,6 @@ class SolidGrid {
   int nx() const { return nx_; }
   int ny() const { return ny_; }
   int nz() const { return nz_; }
-  std::size_t size() const { return flags_.size(); }
   std::uint8_t& operator[](std::size_t i) { return flags_[i]; }
   std::uint8_t operator[](std::size_t i) const { return flags_[i]; }
   const std::uint8_t* data() const { return flags_.data(); }
@@ -67,7 +77,7 @@ class SolidGrid {
 };
 
 // Connected components of the inside (6-connected) or the outside
-// (26-connected) of a grid, by runs along x.
+// (18-connected) of a grid, by runs along x.
 struct Components {
   struct Run {
     int x0, x1, y, z;  // inclusive x range of row (y, z)
@@ -79,7 +89,9 @@ struct Components {
 };
 Components label_components(const SolidGrid& grid, bool inside);
 
-// The topology of the grid's inside now.
+// The topology of the grid's inside now; `solid` is label_components(grid,
+// true) if the caller has it already.
 SolidTopology topology_of(const SolidGrid& grid);
+SolidTopology topology_of(const SolidGrid& grid, const Components& solid);
 
 }  // namespace holefill::handles::detail
