@@ -1,9 +1,9 @@
 # The CLI: main.cpp plus one cmd_<name>.cpp per subcommand, each registering
 # itself (see cli.h), so adding a command touches only its own file.
 file(GLOB HOLEFILL_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp merge_flags.cpp ${HOLEFILL_COMMANDS})
+add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp ${HOLEFILL_COMMANDS})
 set(HOLEFILL_APP_MODULES)
-foreach(module core io mesh shapes render volume ops fill extract handles slice synth scan merge eval pipeline)
+foreach(module core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval pipeline)
   if(TARGET holefill_${module})
     list(APPEND HOLEFILL_APP_MODULES holefill::${module})
   endif()

@@ -25,6 +25,7 @@
 #include "ops/ops.h"
 #include "pipeline/pipeline.h"
 #include "render/render.h"
+#include "align_report.h"
 #include "handles_report.h"
 #include "report.h"
 #include "volume/volume.h"
@@ -49,6 +50,7 @@ struct Args {
   bool keep_components = false;
   std::string handle_repair = "both";
   bool evaluate = false;
+  bool align = false;
   bool json = false;
   int threads = 0;
 };
@@ -95,11 +97,12 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
   j["ops_changed_voxels"] = r.ops_changed_voxels;
   j["cut_outside_voxels"] = r.cut_outside_voxels;
   const auto& t = r.timings;
-  j["seconds"] = {{"load", t.load_s},       {"merge", t.merge_s}, {"ops", t.ops_s},
+  j["seconds"] = {{"load", t.load_s},       {"align", t.align_s}, {"merge", t.merge_s}, {"ops", t.ops_s},
                   {"fill", t.fill_s},       {"handles", t.handles_s}, {"extract", t.extract_s}, {"fan", t.fan_s},
                   {"total", t.total_s},     {"eval", t.eval_s}};
   j["peak_rss_mb"] = t.peak_rss_mb;
   if (r.handles) j["handles"] = cli::removal_json(*r.handles, voxel_m);
+  if (r.alignment) j["align"] = cli::align_json(*r.alignment, {}, true);
   j["topology"] = cli::report_json(r.report);
   if (r.scan_to_mesh)
     j["scan_to_mesh_m"] = {{"mean", r.scan_to_mesh->mean_m}, {"p90", r.scan_to_mesh->p90_m},
@@ -135,6 +138,8 @@ const bool kRegistered = cli::register_command(
        app.add_option("--handle-repair", args->handle_repair,
                       "how handles may be removed: both (each by the cheaper), fill, cut")
            ->capture_default_str();
+       app.add_flag("--align", args->align,
+                    "refine the scans' poses against each other first (as `holefill align` does)");
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
@@ -163,6 +168,7 @@ const bool kRegistered = cli::register_command(
            throw InputError("--handle-repair: '" + args->handle_repair + "' is not one of both, fill, cut");
          opts.handle_fill = args->handle_repair != "cut";
          opts.handle_cut = args->handle_repair != "fill";
+         opts.align = args->align;
          opts.keep_volume = !args->keep_volume.empty();
          opts.evaluate = args->evaluate;
          opts.threads = args->threads;
@@ -207,10 +213,11 @@ const bool kRegistered = cli::register_command(
                                   args->recipe, args->fill);
          std::cout << fmt::format("merged: {} EMPTY, {} UNSEEN, {} SEEN voxels\n", result.merged.empty,
                                   result.merged.unseen, result.merged.seen);
+         if (result.alignment) std::cout << cli::align_summary(*result.alignment) << "\n";
          std::cout << fmt::format(
-             "time: load {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, extract {:.2f} s, "
+             "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, extract {:.2f} s, "
              "fan {:.2f} s; total {:.2f} s; peak memory {:.0f} MB\n",
-             t.load_s, t.merge_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.fan_s, t.total_s, t.peak_rss_mb);
+             t.load_s, t.align_s, t.merge_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.fan_s, t.total_s, t.peak_rss_mb);
          if (result.handles) std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
          if (result.scan_to_mesh)
            std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",

@@ -157,8 +157,17 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   validate(opts);
   ops::parse_recipe(opts.recipe);  // fail on a bad recipe before the long work
   Stopwatch clock, total;
-  const auto scans = scan::load_scans(conf, {}, opts.progress);
+  std::vector<scan::AlignedScan> scans = scan::load_scans(conf, {}, opts.progress);
   const double load_s = clock.lap();
+  std::optional<align::AlignResult> alignment;
+  if (opts.align) {
+    align::AlignOptions align_opts = opts.alignment;
+    align_opts.threads = opts.threads;
+    align_opts.progress = opts.progress;
+    alignment = align::align_scans(scans, align_opts);
+    for (std::size_t i = 0; i < scans.size(); ++i) scans[i].to_world = alignment->poses[i];
+  }
+  const double align_s = clock.lap();
   merge::MergeResult merge_result = merge::merge_scans_with_evidence(scans, {.voxel_size_m = opts.voxel_size_m,
                                                      .ramp_voxels = ramp_voxels_for(opts),
                                                      .carve = opts.carve,
@@ -172,6 +181,8 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
 
   ReconstructResult result = reconstruct_merged(std::move(merge_result.volume), &merge_result.weak_evidence, opts);
   result.timings.load_s = load_s;
+  result.timings.align_s = align_s;
+  result.alignment = std::move(alignment);
   result.timings.merge_s = merge_s;
   result.timings.total_s = total.lap();
   result.timings.peak_rss_mb = peak_rss_mb();

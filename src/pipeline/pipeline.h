@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "align/align.h"
 #include "core/core.h"
 #include "eval/eval.h"
 #include "handles/handles.h"
@@ -58,6 +59,11 @@ struct ReconstructOptions {
   std::optional<std::int64_t> genus_target{};  // remove handles smallest first until the genus is this
   bool keep_components = false;              // keep every piece (no speck removal)
   bool handle_fill = true, handle_cut = true;  // repairs the handle stage may use
+  // Refine the scans' poses against each other before merging (align.h);
+  // `alignment` holds its options (its threads and progress are this
+  // struct's). Off by default: docs/pipeline.md, "Alignment", for why.
+  bool align = false;
+  align::AlignOptions alignment{};
   bool keep_volume = false;                // return the volume after operators and filling
   // Measure fidelity against the scan points (eval.h): scan point to mesh
   // distances, and the area farther than invented_threshold_m from any point.
@@ -69,7 +75,7 @@ struct ReconstructOptions {
 
 // Seconds per stage, and the peak resident memory of the process.
 struct Timings {
-  double load_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, handles_s = 0, extract_s = 0, fan_s = 0, total_s = 0;
+  double load_s = 0, align_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, handles_s = 0, extract_s = 0, fan_s = 0, total_s = 0;
   double eval_s = 0;  // not part of total_s
   double peak_rss_mb = 0;
 };
@@ -82,6 +88,7 @@ struct ReconstructResult {
   std::int64_t ops_changed_voxels = 0;
   std::int64_t cut_outside_voxels = 0;     // kCut: UNSEEN voxels labelled outside
   std::optional<handles::HandleRemovalStats> handles;  // kCut with remove_handles
+  std::optional<align::AlignResult> alignment;         // with align
   std::size_t scans = 0;
   std::size_t scan_points = 0;
   float ramp_voxels = 0;                   // the ramp the merge used

@@ -117,4 +117,17 @@ void write_conf(std::span<const ConfEntry> entries, const std::filesystem::path&
   });
 }
 
+std::vector<ConfEntry> files_relative_to(std::span<const ConfEntry> entries,
+                                         const std::filesystem::path& conf_path) {
+  namespace fs = std::filesystem;
+  const fs::path folder = fs::weakly_canonical(fs::absolute(conf_path).parent_path());
+  std::vector<ConfEntry> out(entries.begin(), entries.end());
+  for (ConfEntry& e : out) {
+    const fs::path file = fs::weakly_canonical(fs::absolute(e.file));
+    const fs::path relative = file.lexically_relative(folder);
+    e.file = relative.empty() ? file : relative;
+  }
+  return out;
+}
+
 }  // namespace holefill::scan

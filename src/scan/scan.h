@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <random>
 #include <span>
 #include <string>
 #include <string_view>
@@ -43,6 +44,14 @@ RigidTransform transform_from_axes(Vec3f x_axis, Vec3f y_axis, Vec3f z_axis, Vec
 
 // a.then(b): first a, then b, as one transform (b.to_world(a.to_world(p))).
 RigidTransform compose(const RigidTransform& a, const RigidTransform& b);
+
+// A random rigid motion about `center` (a point, world): rotation by
+// rotation_rad times a standard normal variate about a uniformly random
+// axis, then a translation of translation_m times a standard normal variate
+// per axis. compose(pose, random_motion(...)) misaligns a pose: the virtual
+// scanner's misalignment, and the jitter that measures how sensitive a
+// reconstruction is to its poses.
+RigidTransform random_motion(Vec3f center, float translation_m, float rotation_rad, std::mt19937_64& rng);
 
 struct RangeScan {
   std::string name;                 // file name, for messages
@@ -130,6 +139,12 @@ void write_range_scan(const RangeScan& scan, const std::filesystem::path& path,
 // Writes a .conf of `bmesh FILE tx ty tz qx qy qz qw` lines (FILE as given,
 // normally relative to the .conf's folder), atomically.
 void write_conf(std::span<const ConfEntry> entries, const std::filesystem::path& path);
+
+// `entries` with each file named relative to the folder of `conf_path` (a
+// .conf about to be written elsewhere than the one read), or absolute where
+// no relative path exists (another drive); the files must exist.
+std::vector<ConfEntry> files_relative_to(std::span<const ConfEntry> entries,
+                                         const std::filesystem::path& conf_path);
 
 // ---------------------------------------------------------------------------
 // The virtual scanner: orthographic range grids of a triangle mesh.

@@ -156,23 +156,21 @@ RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGri
   return scan;
 }
 
-// A small random rigid motion about `center`: rotation angle ~ N(0, rot),
-// about a uniformly random axis, then a translation ~ N(0, trans) per axis.
-RigidTransform misalignment(Vec3f center, const SimOptions& opts, std::mt19937_64& rng) {
+}  // namespace
+
+RigidTransform random_motion(Vec3f center, float translation_m, float rotation_rad, std::mt19937_64& rng) {
   std::normal_distribution<float> unit(0.0f, 1.0f);
   Vec3f axis{};
   while (norm(axis) < 1e-3f) axis = {unit(rng), unit(rng), unit(rng)};
   axis = normalized(axis);
-  const float angle = opts.misalign_rotation_rad * unit(rng);
-  const Vec3f dt = Vec3f{unit(rng), unit(rng), unit(rng)} * opts.misalign_translation_m;
+  const float angle = rotation_rad * unit(rng);
+  const Vec3f dt = Vec3f{unit(rng), unit(rng), unit(rng)} * translation_m;
   RigidTransform m;
   const float s = std::sin(angle / 2);
   m.q = {axis.x * s, axis.y * s, axis.z * s, std::cos(angle / 2)};
   m.t = center - m.direction_to_world(center) + dt;
   return m;
 }
-
-}  // namespace
 
 std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
   validate(mesh, opts);
@@ -224,7 +222,8 @@ std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
     out[v].scan.name = fmt::format("scan_{}.ply", v);
     out[v].to_world = out[v].true_to_world;
     if (opts.misalign_translation_m > 0 || opts.misalign_rotation_rad > 0)
-      out[v].to_world = compose(out[v].true_to_world, misalignment(center, opts, rng));
+      out[v].to_world = compose(out[v].true_to_world, random_motion(center, opts.misalign_translation_m,
+                                                                      opts.misalign_rotation_rad, rng));
   });
   return out;
 }

@@ -1,0 +1,1 @@
+holefill_test(align_test SOURCES align_test.cpp DEPS holefill::align holefill::shapes)
