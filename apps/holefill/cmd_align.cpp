@@ -24,7 +24,7 @@ struct AlignArgs {
   std::string fixed;
   std::string initial_distance = "4mm";
   std::string final_distance = "0.5mm";
-  std::string sample_spacing = "2mm";
+  std::string sample_spacing = "auto";
   bool measure = false;
   bool json = false;
   int threads = 0;
@@ -95,7 +95,8 @@ const bool kRegistered = cli::register_command(
        app.add_option("--final-distance", args->final_distance,
                       "last stage's correspondence distance (the distances halve down to it)")
            ->capture_default_str();
-       app.add_option("--sample-spacing", args->sample_spacing, "distance between the ICP samples of a scan")
+       app.add_option("--sample-spacing", args->sample_spacing,
+                      "distance between the ICP samples of a scan (auto: about 4000 samples per scan)")
            ->capture_default_str();
        app.add_flag("--measure", args->measure, "only report the residuals of the poses as they are (no -o)");
        app.add_flag("--json", args->json, "print one JSON object instead of the tables");
@@ -107,7 +108,8 @@ const bool kRegistered = cli::register_command(
          align::AlignOptions opts;
          opts.initial_distance_m = cli::parse_length_m(args->initial_distance, "--initial-distance");
          opts.final_distance_m = cli::parse_length_m(args->final_distance, "--final-distance");
-         opts.sample_spacing_m = cli::parse_length_m(args->sample_spacing, "--sample-spacing");
+         if (args->sample_spacing != "auto")
+           opts.sample_spacing_m = cli::parse_length_m(args->sample_spacing, "--sample-spacing");
          if (opts.final_distance_m > opts.initial_distance_m)
            throw InputError(fmt::format("--final-distance: {} is more than --initial-distance {}",
                                         args->final_distance, args->initial_distance));

@@ -85,13 +85,20 @@ struct ScanData {
 // plane (the first confident grid point in it, in grid order): a spacing in
 // metres whatever the grid's resolution or interlacing.
 std::vector<std::uint32_t> pick_samples(const scan::AlignedScan& s, const AlignOptions& opts) {
+  // Points cover about count * grid_spacing^2 of the image plane.
+  const double spacing =
+      opts.sample_spacing_m > 0
+          ? opts.sample_spacing_m
+          : std::max(1e-9, s.mesh.grid_spacing_m *
+                               std::sqrt(static_cast<double>(s.scan.points.size()) /
+                                         static_cast<double>(opts.target_samples)));
   std::vector<std::pair<std::uint64_t, std::uint32_t>> binned;
   binned.reserve(s.scan.points.size());
   for (const std::int32_t i : s.scan.grid) {
     if (i < 0 || s.mesh.confidence[static_cast<std::size_t>(i)] < opts.min_confidence) continue;
     const Vec3f p = s.scan.points[static_cast<std::size_t>(i)];
     const auto bin = [&](float v) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / opts.sample_spacing_m)) + (1 << 30));
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / spacing)) + (1 << 30));
     };
     binned.emplace_back((bin(p.y) << 32) | (bin(p.x) & 0xffffffffu), static_cast<std::uint32_t>(i));
   }
@@ -233,7 +240,10 @@ void validate(std::span<const scan::AlignedScan> scans, const AlignOptions& o) {
   if (!positive(o.final_distance_m) || o.final_distance_m > o.initial_distance_m)
     throw InputError(fmt::format("align: final_distance_m {} not in (0, initial_distance_m = {}]",
                                  o.final_distance_m, o.initial_distance_m));
-  if (!positive(o.sample_spacing_m)) throw InputError("align: sample_spacing_m must be a positive length");
+  if (!(o.sample_spacing_m >= 0 && std::isfinite(o.sample_spacing_m)))
+    throw InputError("align: sample_spacing_m must be a length >= 0");
+  if (o.target_samples < 100 || o.target_samples > 10'000'000)
+    throw InputError(fmt::format("align: target_samples {} not in [100, 10^7]", o.target_samples));
   if (!positive(o.residual_distance_m)) throw InputError("align: residual_distance_m must be a positive length");
   if (!positive(o.tolerance_m)) throw InputError("align: tolerance_m must be a positive length");
   if (!(o.min_confidence >= 0 && o.min_confidence < 1))
@@ -357,13 +367,21 @@ class Aligner {
     unknowns_ = 6 * next;
   }
 
-  // One linearised solve at `distance`; returns the largest motion of any
-  // scan's samples (metres).
-  double iterate(double distance) {
-    if (unknowns_ == 0) return 0;
+  struct Step {
+    double moved = 0;  // the largest motion of any scan's samples, metres
+    double cost = 0;   // mean weighted squared residual before the step, m^2
+  };
+
+  // One linearised solve at `distance`.
+  Step iterate(double distance) {
+    if (unknowns_ == 0) return {};
     struct Block {
       Mat12 h = Mat12::Zero();
       Vec12 g = Vec12::Zero();
+      // Per side: the matches' weight, and their weight times the squared
+      // distance from the rotation centre (for the damping).
+      std::array<double, 2> weight{}, lever{};
+      double cost = 0, cost_weight = 0;  // sum of w r^2, and of w
     };
     std::vector<Block> blocks(edges_.size());
     tbb::parallel_for(std::size_t{0}, edges_.size(), [&](std::size_t e) {
@@ -379,6 +397,12 @@ class Aligner {
         j.segment<3>(to_offset + 3) = -m.n;
         block.h.noalias() += m.weight * j * j.transpose();
         block.g.noalias() -= m.weight * m.residual * j;
+        block.cost += m.weight * m.residual * m.residual;
+        block.cost_weight += m.weight;
+        block.weight[from_offset / 6] += m.weight;
+        block.weight[to_offset / 6] += m.weight;
+        block.lever[from_offset / 6] += m.weight * (m.p - center_).squaredNorm();
+        block.lever[to_offset / 6] += m.weight * (m.q - center_).squaredNorm();
       };
       for_each_match(data_[a], data_[b], poses_[a], poses_[b], distance, cos_normal_, opts_.min_confidence,
                      [&](const Match& m) { add(m, 0, 6); });
@@ -388,7 +412,7 @@ class Aligner {
     // Assembled in edge order: the same sums for any thread count.
     std::vector<Eigen::Triplet<double>> triplets;
     Eigen::VectorXd g = Eigen::VectorXd::Zero(unknowns_);
-    Eigen::VectorXd diagonal = Eigen::VectorXd::Zero(unknowns_);
+    Eigen::VectorXd weight = Eigen::VectorXd::Zero(unknowns_ / 6), lever = Eigen::VectorXd::Zero(unknowns_ / 6);
     for (std::size_t e = 0; e < edges_.size(); ++e) {
       const auto [a, b] = candidates_[edges_[e]];
       const int offset[2] = {unknown_[a], unknown_[b]};
@@ -403,15 +427,28 @@ class Aligner {
               if (v != 0) triplets.emplace_back(offset[s] + r, offset[t] + c, v);
             }
         }
-        for (int r = 0; r < 6; ++r) diagonal[offset[s] + r] += blocks[e].h(6 * s + r, 6 * s + r);
+        weight[offset[s] / 6] += blocks[e].weight[s];
+        lever[offset[s] / 6] += blocks[e].lever[s];
       }
     }
-    // A little damping (Levenberg): directions no match constrains (a scan
-    // sliding along a plane it shares with its neighbours) stay still
-    // instead of making the system singular.
-    const double mean_diagonal = diagonal.sum() / unknowns_;
-    for (int r = 0; r < unknowns_; ++r)
-      triplets.emplace_back(r, r, 1e-6 * diagonal[r] + 1e-9 * mean_diagonal + 1e-30);
+    // Damping of the step (Levenberg): moving a scan by d costs as much as
+    // kDamping of its matches pulled by d, so that directions no match
+    // constrains (a scan sliding along a symmetric surface: a plane, a
+    // cylinder, the ring of a torus) stay nearly still instead of making
+    // the system singular. It damps the step, not the pose (the fixed point
+    // is the same), and it is kept small: damping in proportion to each
+    // scan's own stiffness (Marquardt's) would anchor every scan to its
+    // current pose and slow the soft collective modes of a ring of scans,
+    // which are exactly the errors that accumulate around a turntable.
+    constexpr double kDamping = 1e-3;
+    for (int k = 0; k < unknowns_ / 6; ++k) {
+      const double translation = kDamping * weight[k] + 1e-30;
+      const double rotation = kDamping * lever[k] + 1e-30;
+      for (int r = 0; r < 3; ++r) {
+        triplets.emplace_back(6 * k + r, 6 * k + r, rotation);
+        triplets.emplace_back(6 * k + 3 + r, 6 * k + 3 + r, translation);
+      }
+    }
     Eigen::SparseMatrix<double> h(unknowns_, unknowns_);
     h.setFromTriplets(triplets.begin(), triplets.end());
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(h);
@@ -420,7 +457,14 @@ class Aligner {
     if (solver.info() != Eigen::Success || !x.allFinite())
       throw NumericError("align: the pose graph's system has no finite solution");
 
-    double largest = 0;
+    Step step;
+    double cost_weight = 0;
+    for (const Block& b : blocks) {
+      step.cost += b.cost;
+      cost_weight += b.cost_weight;
+    }
+    if (cost_weight > 0) step.cost /= cost_weight;
+    double& largest = step.moved;
     for (std::size_t i = 0; i < data_.size(); ++i) {
       if (unknown_[i] < 0) continue;
       const Vec3 omega = x.segment<3>(unknown_[i]);
@@ -433,7 +477,7 @@ class Aligner {
       p.translation = dr * (p.translation - center_) + center_ + dt;
       largest = std::max(largest, (p.apply(data_[i].centroid) - centroid_before).norm() + angle * data_[i].radius);
     }
-    return largest;
+    return step;
   }
 
   void report_pairs(const std::vector<PairStats>& before, const std::vector<PairStats>* after,
@@ -520,9 +564,18 @@ AlignResult align_scans(std::span<const scan::AlignedScan> scans, const AlignOpt
       // the next stage's distance; the last one converges to tolerance_m.
       const bool last = stage + 1 == stages;
       const double tolerance = last ? opts.tolerance_m : std::max(opts.tolerance_m, 0.02 * distance);
+      // A stage also ends when the last step lowered the cost by less than
+      // kStall of it: on a surface with an exact symmetry (a torus, a
+      // sphere) scans keep sliding along it at no cost, and would otherwise
+      // run to the iteration cap.
+      constexpr double kStall = 1e-4;
+      double previous_cost = -1;
       for (int it = 0; it < opts.max_iterations_per_stage; ++it) {
         ++result.iterations;
-        if (aligner.iterate(distance) < tolerance) break;
+        const Aligner::Step step = aligner.iterate(distance);
+        if (step.moved < tolerance) break;
+        if (previous_cost >= 0 && previous_cost - step.cost < kStall * previous_cost) break;
+        previous_cost = step.cost;
       }
       if (opts.progress) opts.progress("align", static_cast<double>(stage + 1) / stages);
       distance = std::max(opts.final_distance_m, distance / 2);

@@ -5,8 +5,8 @@
 // where misregistration made two (a source of handles in thin parts).
 //
 // Method (docs/pipeline.md, "Alignment"):
-// - Samples: every scan's grid points at a stride of about sample_spacing_m,
-//   skipping points near the grid's border and holes and at grazing angles
+// - Samples: every scan's grid points at a spacing of about sample_spacing_m
+//   (by default chosen per scan for about target_samples samples), skipping points near the grid's border and holes and at grazing angles
 //   (triangulation confidence below min_confidence): silhouettes are where
 //   range scanners put their stray points.
 // - Correspondences, for each ordered pair of scans (a, b): a sample of a,
@@ -44,7 +44,12 @@ namespace holefill::align {
 struct AlignOptions {
   double initial_distance_m = 0.004;  // first stage's correspondence distance, metres (> 0)
   double final_distance_m = 0.0005;   // last stage's, metres, in (0, initial_distance_m]
-  double sample_spacing_m = 0.002;    // distance between ICP samples of a scan, metres (> 0)
+  // Distance between the ICP samples of a scan, metres (>= 0); 0 = for each
+  // scan the spacing that gives it about target_samples samples (from its
+  // point count and grid spacing), so that small objects and fine details
+  // get as many matches as large statues.
+  double sample_spacing_m = 0;
+  std::size_t target_samples = 4000;  // [100, 10^7]
   float min_confidence = 0.4f;        // samples and matched points need this confidence, [0, 1)
   float max_normal_angle_deg = 45;    // normals of a match agree within this, (0, 90]
   // A pair of scans is an edge of the pose graph when this fraction of their

@@ -197,7 +197,8 @@ TEST(Align, OptionsOutOfRangeAreRefused) {
   const Scene scene = scan_object(4, scan::ViewLayout::kFibonacci);
   EXPECT_THROW(align_scans(scene.scans, {.fixed_scan = 4}), InputError);
   EXPECT_THROW(align_scans(scene.scans, {.initial_distance_m = 0.001, .final_distance_m = 0.002}), InputError);
-  EXPECT_THROW(align_scans(scene.scans, {.sample_spacing_m = 0}), InputError);
+  EXPECT_THROW(align_scans(scene.scans, {.sample_spacing_m = -1}), InputError);
+  EXPECT_THROW(align_scans(scene.scans, {.target_samples = 10}), InputError);
   EXPECT_THROW(align_scans({}, {}), InputError);
   std::vector<scan::RigidTransform> too_few(2);
   EXPECT_THROW(measure_alignment(scene.scans, too_few), InputError);

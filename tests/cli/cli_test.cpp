@@ -262,7 +262,8 @@ TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
   const RunResult r = run({"--help"});
   EXPECT_EQ(r.status, 0) << describe(r);
   for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
-                              "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles"})
+                              "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles",
+                              "align", "jitter"})
     EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
 }
 
@@ -333,7 +334,10 @@ INSTANTIATE_TEST_SUITE_P(
                                                "--keep-volume", "--evaluate", "--json", "--handle-loop",
                                                "--no-handle-removal", "--genus-target", "--keep-components"}},
                       HelpCase{"results-table", {"JSON", "--output", "--title", "--preamble"}},
-                      HelpCase{"handles", {"INPUT", "--filled", "--voxel", "--radius", "--picture", "--json"}}),
+                      HelpCase{"handles", {"INPUT", "--filled", "--voxel", "--radius", "--picture", "--json"}},
+                      HelpCase{"align", {"SCANS", "--output", "--fixed", "--initial-distance", "--final-distance",
+                                         "--sample-spacing", "--measure", "--json", "--threads"}},
+                      HelpCase{"jitter", {"SCANS", "--output", "--translation", "--rotation-deg", "--seed"}}),
     [](const ::testing::TestParamInfo<HelpCase>& info) {
       std::string name = info.param.command;
       std::replace(name.begin(), name.end(), '-', '_');
@@ -1197,6 +1201,110 @@ TEST_F(CliHandles, ReconstructPrintsTheHandleSummaryAndJson) {
   EXPECT_GT(none.at("topology").at("components").get<int>(), 1);
   expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--handle-loop", "-1mm"}), 2,
                {"--handle-loop"});
+}
+
+}  // namespace
+}  // namespace holefill::test
+
+namespace holefill::test {
+namespace {
+
+// ---------------------------------------------------------------------------
+// align and jitter: refined poses written as a .conf every command reads.
+
+using CliAlign = Cli;
+
+TEST_F(CliAlign, RefinesMisalignedScansAndWritesAConfTheOtherCommandsRead) {
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "6", "--spacing", "1mm", "--misalign",
+          "0.5mm", "--seed", "3"});
+  // Written in another folder: the scan files are named relative to it.
+  fs::create_directories(at("refined"));
+  const json j = parse_json(run_ok({"align", arg("scans/scans.conf"), "-o", arg("refined/aligned.conf"), "--json"}));
+  ASSERT_EQ(j.at("scans").size(), 6u);
+  EXPECT_TRUE(j.at("scans")[0].at("fixed").get<bool>());
+  EXPECT_EQ(j.at("scans")[0].at("moved_mm").get<double>(), 0.0);
+  EXPECT_EQ(j.at("scans")[0].at("file").get<std::string>(), "scan_0.ply");
+  EXPECT_GT(j.at("scans")[1].at("moved_mm").get<double>(), 0.1);
+  EXPECT_EQ(j.at("parts").get<int>(), 1);
+  const double before = j.at("before").at("median_mm").get<double>();
+  const double after = j.at("after").at("median_mm").get<double>();
+  EXPECT_LT(after, 0.3 * before);
+  ASSERT_FALSE(j.at("pairs").empty());
+  for (const json& pair : j.at("pairs")) EXPECT_LT(pair.at("a").get<int>(), pair.at("b").get<int>());
+
+  const std::string conf = read_text(at("refined/aligned.conf"));
+  EXPECT_NE(conf.find("bmesh ../scans/scan_0.ply "), std::string::npos) << conf;
+  // Measuring the written poses gives the residual align reported after.
+  const json measured = parse_json(run_ok({"align", arg("refined/aligned.conf"), "--measure", "--json"}));
+  EXPECT_NEAR(measured.at("before").at("median_mm").get<double>(), after, 0.05 * after);
+  EXPECT_FALSE(measured.contains("after"));
+  run_ok({"merge", arg("refined/aligned.conf"), "-o", arg("merged.hfv"), "--voxel", "2mm"});
+
+  // The same scans fixed at another one, named by file.
+  const json other = parse_json(run_ok({"align", arg("scans/scans.conf"), "-o", arg("other.conf"), "--fixed",
+                                        "scan_2.ply", "--json"}));
+  EXPECT_TRUE(other.at("scans")[2].at("fixed").get<bool>());
+  EXPECT_FALSE(other.at("scans")[0].at("fixed").get<bool>());
+  // The table names every scan and the pose graph.
+  const RunResult table = run_ok({"align", arg("scans/scans.conf"), "-o", arg("table.conf")});
+  EXPECT_NE(table.out.find("pose graph"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("scan_5.ply"), std::string::npos) << table.out;
+}
+
+TEST_F(CliAlign, ReconstructAlignsFirstAndReportsIt) {
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "6", "--spacing", "1mm", "--misalign",
+          "0.5mm", "--seed", "3"});
+  const json j = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("bunny.ply"), "--voxel",
+                                    "2mm", "--align", "--json"}));
+  ASSERT_TRUE(j.contains("align")) << j.dump();
+  EXPECT_LT(j.at("align").at("after").at("median_mm").get<double>(),
+            j.at("align").at("before").at("median_mm").get<double>());
+  EXPECT_GT(j.at("seconds").at("align").get<double>(), 0.0);
+  EXPECT_TRUE(j.at("topology").at("closed").get<bool>());
+  const RunResult table = run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b2.ply"), "--voxel", "2mm",
+                                  "--align"});
+  EXPECT_NE(table.out.find("align: 6 scans"), std::string::npos) << table.out;
+  const json plain = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b3.ply"), "--voxel",
+                                        "2mm", "--json"}));
+  EXPECT_FALSE(plain.contains("align"));
+}
+
+TEST_F(CliAlign, JitterMovesEveryPoseAndKeepsTheFiles) {
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "4", "--spacing", "2mm"});
+  run_ok({"jitter", arg("scans/scans.conf"), "-o", arg("j1.conf"), "--translation", "0.1mm", "--seed", "1"});
+  run_ok({"jitter", arg("scans/scans.conf"), "-o", arg("j1b.conf"), "--translation", "0.1mm", "--seed", "1"});
+  run_ok({"jitter", arg("scans/scans.conf"), "-o", arg("j2.conf"), "--translation", "0.1mm", "--seed", "2"});
+  EXPECT_EQ(read_text(at("j1.conf")), read_text(at("j1b.conf")));
+  EXPECT_NE(read_text(at("j1.conf")), read_text(at("j2.conf")));
+  const std::string original = read_text(at("scans/scans.conf"));
+  const std::string jittered = read_text(at("j1.conf"));
+  EXPECT_NE(jittered.find("bmesh scans/scan_3.ply "), std::string::npos) << jittered;
+  std::istringstream a(original), b(jittered);
+  std::string la, lb;
+  int lines = 0;
+  while (std::getline(a, la) && std::getline(b, lb)) {
+    EXPECT_NE(la.substr(la.find(' ', 6)), lb.substr(lb.find(' ', 6)));
+    ++lines;
+  }
+  EXPECT_EQ(lines, 4);
+  const json measured = parse_json(run_ok({"align", arg("j1.conf"), "--measure", "--json"}));
+  EXPECT_EQ(measured.at("scans").size(), 4u);
+}
+
+TEST_F(CliAlign, BadOptionsExitTwoAndWriteNothing) {
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "3", "--spacing", "3mm"});
+  const std::string conf = arg("scans/scans.conf");
+  expect_error(run({"align", conf}), 2, {"-o"});
+  expect_error(run({"align", conf, "--measure", "-o", arg("x.conf")}), 2, {"--measure"});
+  expect_error(run({"align", conf, "-o", arg("x.conf"), "--fixed", "7"}), 2, {"--fixed", "'7'"});
+  expect_error(run({"align", conf, "-o", arg("x.conf"), "--fixed", "nosuch.ply"}), 2, {"--fixed", "nosuch.ply"});
+  expect_error(run({"align", conf, "-o", arg("x.conf"), "--final-distance", "5mm"}), 2, {"--final-distance"});
+  expect_error(run({"align", conf, "-o", arg("x.conf"), "--sample-spacing", "-1"}), 2, {"--sample-spacing"});
+  expect_error(run({"align", conf, "-o", arg("x.txt")}), 2, {"x.txt"});
+  expect_no_output(at("x.conf"));
+  expect_error(run({"jitter", conf, "-o", arg("x.conf"), "--rotation-deg", "-1"}), 2, {"--rotation-deg"});
+  expect_no_output(at("x.conf"));
+  expect_error(run({"align", arg("missing.conf"), "-o", arg("x.conf")}), 3, {"missing.conf"});
 }
 
 }  // namespace

@@ -231,3 +231,44 @@ TEST(PipelineHandles, ThinTorusSeenAllRoundKeepsItsHandle) {
 
 }  // namespace
 }  // namespace holefill::pipeline
+
+namespace holefill::pipeline {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Alignment: scans whose written poses are off by about a voxel merge into
+// two surfaces a voxel apart, and the cut alone (no handle stage, which
+// would hide it) leaves a mesh in many pieces; reconstruct --align brings
+// back the shape's genus in one piece and the half-voxel accuracy.
+
+TEST(PipelineAlign, MisalignedScansGetTheirTopologyAndAccuracyBack) {
+  // 60 mm across at a 1 mm voxel; poses off by about 1 mm and 1 degree.
+  const float voxel = 0.001f;
+  const Scene scene = scene_of(shapes::Kind::kDoubleTorus, 60 * voxel);
+  ScanSetup setup = setup_for(voxel);
+  setup.misalign_translation_m = 1.0f * voxel;
+  setup.misalign_rotation_rad = 1.0f * 3.14159265f / 180;
+  ReconstructOptions opts;
+  opts.voxel_size_m = voxel;
+  opts.remove_handles = false;
+  const auto given = scan_and_reconstruct(scene, setup, opts);
+  opts.align = true;
+  const auto aligned = scan_and_reconstruct(scene, setup, opts);
+  std::printf("  misaligned double torus: genus %lld in %zu pieces, error max %.2f voxels; aligned: genus %lld in "
+              "%zu pieces, error max %.2f voxels\n",
+              static_cast<long long>(given.result.report.genus.value_or(-1)), given.result.report.components,
+              given.error.max_voxels, static_cast<long long>(aligned.result.report.genus.value_or(-1)),
+              aligned.result.report.components, aligned.error.max_voxels);
+  EXPECT_GT(given.result.report.components, 1u);
+  EXPECT_GT(given.error.max_voxels, 1.0);
+  EXPECT_TRUE(aligned.result.report.is_closed);
+  EXPECT_TRUE(aligned.result.report.is_manifold);
+  EXPECT_EQ(aligned.result.report.components, 1u);
+  EXPECT_EQ(aligned.result.report.genus.value_or(-1), 2);
+  EXPECT_LE(aligned.error.max_voxels, kMaxObservedErrorVoxels);
+  ASSERT_TRUE(aligned.result.alignment.has_value());
+  EXPECT_LT(aligned.result.alignment->after.median_m, 0.2 * aligned.result.alignment->before.median_m);
+}
+
+}  // namespace
+}  // namespace holefill::pipeline

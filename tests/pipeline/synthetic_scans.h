@@ -63,6 +63,10 @@ struct ScanSetup {
   float mesh_voxel_m = 0;  // marching-cubes voxel of the shape's mesh (fine)
   int views = 24;          // Fibonacci views
   float spacing_m = 0;     // scanner grid spacing
+  // Misalignment of the written poses (scan::SimOptions): sigmas of the
+  // translation per axis and of the rotation angle.
+  float misalign_translation_m = 0;
+  float misalign_rotation_rad = 0;  // the first scan's pose is always exact (alignment keeps it)
 };
 
 struct WrittenScans {
@@ -78,10 +82,14 @@ inline WrittenScans write_scene_scans(const Scene& scene, const ScanSetup& setup
   for (Vec3f& p : mesh.positions) p = scene.motion.to_world(p);
   const auto scans = scan::simulate(mesh, {.views = setup.views,
                                            .layout = scan::ViewLayout::kFibonacci,
-                                           .spacing_m = setup.spacing_m});
-  scan::write_scans(dir, scans);
+                                           .spacing_m = setup.spacing_m,
+                                           .misalign_translation_m = setup.misalign_translation_m,
+                                           .misalign_rotation_rad = setup.misalign_rotation_rad});
+  auto scans_written = scans;
+  scans_written[0].to_world = scans_written[0].true_to_world;
+  scan::write_scans(dir, scans_written);
   WrittenScans out{.conf = dir / "scans.conf", .points_m = {}};
-  for (const auto& s : scans)
+  for (const auto& s : scans_written)
     for (const Vec3f& p : s.scan.points) out.points_m.push_back(s.to_world.to_world(p));
   return out;
 }
