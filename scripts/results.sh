@@ -52,5 +52,10 @@ for model in "${models[@]}"; do
     >"$out/${name}_handles.txt"
   rm -f "$out/$row.hfv"
 done
+# The alignment section (scripts/align_results.sh, about 20 minutes) is kept
+# as it was; that script rewrites it.
+align_section=""
+if [ -f "$table" ]; then align_section="$(sed -n '/<!-- align -->/,/<!-- \/align -->/p' "$table")"; fi
 build/holefill results-table "${jsons[@]}" -o "$table" --title "Results on real scans" \
   --preamble docs/results-preamble.md
+if [ -n "$align_section" ]; then printf '\n%s\n' "$align_section" >>"$table"; fi

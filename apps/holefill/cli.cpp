@@ -80,6 +80,29 @@ Box parse_box(const std::string& text, const std::string& option) {
   return {v[0], v[1], v[2], v[3], v[4], v[5]};
 }
 
+std::vector<float> parse_numbers(const std::string& text, std::size_t count, const std::string& option,
+                                 std::string_view format) {
+  std::vector<float> v(count);
+  std::size_t pos = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t comma = i + 1 < count ? text.find(',', pos) : text.size();
+    const std::string part = comma == std::string::npos || pos > text.size() ? std::string()
+                                                                             : text.substr(pos, comma - pos);
+    const auto [ptr, ec] = std::from_chars(part.data(), part.data() + part.size(), v[i]);
+    if (part.empty() || ec != std::errc{} || ptr != part.data() + part.size() || !std::isfinite(v[i]))
+      throw InputError(option + ": '" + text + "' is not " + std::string(format));
+    pos = comma + 1;
+  }
+  return v;
+}
+
+std::array<Vec3f, 2> parse_bounds(const std::string& text, const std::string& option) {
+  const std::vector<float> v = parse_numbers(text, 6, option, "six numbers x0,y0,z0,x1,y1,z1 (metres)");
+  if (!(v[0] < v[3] && v[1] < v[4] && v[2] < v[5]))
+    throw InputError(option + ": '" + text + "': the min corner must be below the max corner on every axis");
+  return {Vec3f{v[0], v[1], v[2]}, Vec3f{v[3], v[4], v[5]}};
+}
+
 double parse_length_m(const std::string& text, const std::string& option) {
   double scale = 1.0;
   std::string number = text;

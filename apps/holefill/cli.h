@@ -14,6 +14,7 @@
 // InputError 2, IoError 3, NumericError 4, anything else 5; usage errors 1.
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <filesystem>
 #include <charconv>
 #include <functional>
@@ -47,6 +48,16 @@ ProgressFn terminal_progress();
 // Parses "x0:x1,y0:y1,z0:z1" (inclusive voxel bounds); InputError naming
 // `option` otherwise.
 Box parse_box(const std::string& text, const std::string& option);
+
+// Parses `count` comma-separated finite numbers; InputError "OPTION: 'TEXT'
+// is not FORMAT" otherwise (`format` says what was expected, e.g.
+// "x,y,z,degrees").
+std::vector<float> parse_numbers(const std::string& text, std::size_t count, const std::string& option,
+                                 std::string_view format);
+
+// Parses "x0,y0,z0,x1,y1,z1" (a world box in metres, min corner then max
+// corner, min below max on every axis); InputError naming `option`.
+std::array<Vec3f, 2> parse_bounds(const std::string& text, const std::string& option);
 
 // Parses a length in metres: "0.0005", "0.5mm", "2cm", "1m"; InputError
 // naming `option` if not a positive finite length.

@@ -31,23 +31,6 @@ struct MergeArgs {
   int threads = 0;
 };
 
-// Parses "x0,y0,z0,x1,y1,z1" (world metres, min corner then max corner).
-std::array<Vec3f, 2> parse_bounds(const std::string& text) {
-  std::array<float, 6> v{};
-  std::size_t pos = 0;
-  for (int i = 0; i < 6; ++i) {
-    const std::size_t comma = i < 5 ? text.find(',', pos) : text.size();
-    const std::string part = comma == std::string::npos ? std::string() : text.substr(pos, comma - pos);
-    const auto [ptr, ec] = std::from_chars(part.data(), part.data() + part.size(), v[i]);
-    if (part.empty() || ec != std::errc{} || ptr != part.data() + part.size() || !std::isfinite(v[i]))
-      throw InputError("--bounds: '" + text + "' is not six numbers x0,y0,z0,x1,y1,z1 (metres)");
-    pos = comma + 1;
-  }
-  if (!(v[0] < v[3] && v[1] < v[4] && v[2] < v[5]))
-    throw InputError("--bounds: '" + text + "': the min corner must be below the max corner on every axis");
-  return {Vec3f{v[0], v[1], v[2]}, Vec3f{v[3], v[4], v[5]}};
-}
-
 const bool kRegistered = cli::register_command(
     {"merge", "Merge aligned range scans into a volume (VRIP-style, with space carving)",
      [](CLI::App& app) -> cli::RunFn {
@@ -75,7 +58,7 @@ const bool kRegistered = cli::register_command(
          opts.carve = flags.carve;
          opts.carve_margin_voxels = flags.carve_margin_voxels;
          opts.margin_voxels = args->margin_voxels;
-         if (!args->bounds.empty()) opts.bounds_m = parse_bounds(args->bounds);
+         if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
 

@@ -51,6 +51,7 @@ struct Args {
   std::string handle_repair = "both";
   bool evaluate = false;
   bool align = false;
+  std::string bounds;
   bool json = false;
   int threads = 0;
 };
@@ -138,6 +139,8 @@ const bool kRegistered = cli::register_command(
        app.add_option("--handle-repair", args->handle_repair,
                       "how handles may be removed: both (each by the cheaper), fill, cut")
            ->capture_default_str();
+       app.add_option("--bounds", args->bounds,
+                      "world box to merge, x0,y0,z0,x1,y1,z1 in metres (default: the scans' box plus a margin)");
        app.add_flag("--align", args->align,
                     "refine the scans' poses against each other first (as `holefill align` does)");
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
@@ -169,6 +172,7 @@ const bool kRegistered = cli::register_command(
          opts.handle_fill = args->handle_repair != "cut";
          opts.handle_cut = args->handle_repair != "fill";
          opts.align = args->align;
+         if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
          opts.keep_volume = !args->keep_volume.empty();
          opts.evaluate = args->evaluate;
          opts.threads = args->threads;

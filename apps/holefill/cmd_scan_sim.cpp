@@ -2,9 +2,11 @@
 // views and writes Stanford-format range scans plus a .conf.
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -25,7 +27,19 @@ struct ScanSimArgs {
   std::string misalign;
   std::uint64_t seed = 1;
   bool ascii = false;
+  std::vector<std::string> no_data_caps;
 };
+
+// Parses "x,y,z,deg": a no-data cap (direction from the object's centre,
+// half angle in degrees).
+scan::SimOptions::NoDataCap parse_cap(const std::string& text) {
+  const std::vector<float> v = cli::parse_numbers(text, 4, "--no-data-cap", "x,y,z,degrees");
+  const scan::SimOptions::NoDataCap cap{.direction = {v[0], v[1], v[2]}, .half_angle_deg = v[3]};
+  if (!(norm(cap.direction) > 0)) throw InputError("--no-data-cap: '" + text + "': the direction is zero");
+  if (!(cap.half_angle_deg > 0 && cap.half_angle_deg <= 180))
+    throw InputError("--no-data-cap: '" + text + "': the half angle is not in (0, 180] degrees");
+  return cap;
+}
 
 // A length that may also be zero ("0" turns noise or misalignment off).
 double parse_length_or_zero(const std::string& text, const std::string& option) {
@@ -54,6 +68,9 @@ const bool kRegistered = cli::register_command(
                       "rotation sigma that moves the object's extent by as much (default 0)");
        app.add_option("--seed", args->seed, "random seed for noise and misalignment (default 1)");
        app.add_flag("--ascii", args->ascii, "write ascii PLY (default binary little endian)");
+       app.add_option("--no-data-cap", args->no_data_caps,
+                      "x,y,z,deg: no view returns data where the direction from the object's centre is within "
+                      "deg of (x,y,z) (a hole whose true surface is known); repeatable");
        return [args] {
          scan::SimOptions opts;
          if (args->views < 1 || args->views > 1000)
@@ -71,6 +88,7 @@ const bool kRegistered = cli::register_command(
          if (!args->noise.empty())
            opts.noise_sigma_m = static_cast<float>(parse_length_or_zero(args->noise, "--noise"));
          opts.seed = args->seed;
+         for (const std::string& cap : args->no_data_caps) opts.no_data_caps.push_back(parse_cap(cap));
          const Mesh mesh = io::read_mesh(args->mesh);
          if (!args->misalign.empty()) {
            const double m = parse_length_or_zero(args->misalign, "--misalign");

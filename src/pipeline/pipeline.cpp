@@ -172,6 +172,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
                                                      .ramp_voxels = ramp_voxels_for(opts),
                                                      .carve = opts.carve,
                                                      .carve_margin_voxels = opts.carve_margin_voxels,
+                                                     .bounds_m = opts.bounds_m,
                                                      .threads = opts.threads,
                                                      .progress = opts.progress});
   const double merge_s = clock.lap();

@@ -2,6 +2,7 @@
 // holefill::pipeline: range scans in, a mesh out: merge (VRIP-style, with
 // space carving), the volume operators of a recipe, hole filling, marching
 // cubes, optional mesh-domain fan filling, and the topology report.
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -46,6 +47,9 @@ struct ReconstructOptions {
   // -carve_conservative: the bunny at 0.5 mm with VRIP's rule has genus 198
   // (VRIP: 188), against 2201 with full carving (0); see docs/pipeline.md.
   float carve_margin_voxels = 1.0f;
+  // World box to merge (min, max corners, metres); none = the scans' box
+  // plus a margin (merge.h).
+  std::optional<std::array<Vec3f, 2>> bounds_m{};
   std::string recipe{kDefaultRecipe};      // operators, as ops::parse_recipe; "none" = no operators
   Filler filler = Filler::kCut;
   // Connected components with fewer faces are dropped from the final mesh

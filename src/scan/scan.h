@@ -174,6 +174,16 @@ struct SimOptions {
   float max_incidence_deg = 85;
   int margin_cells = 2;   // empty cells around the object's silhouette, [0, 1000]
   std::uint64_t seed = 1;  // random seed for noise and misalignment
+  // Parts of the surface that return no data in any view (a dark or shiny
+  // patch, a base on a turntable): every hit whose direction from the
+  // centre of the mesh's bounding box lies within half_angle_deg of
+  // `direction` is dropped. Holes with a known true surface, for measuring
+  // how a filler closes them.
+  struct NoDataCap {
+    Vec3f direction{0, 1, 0};    // world, need not be unit (not zero)
+    float half_angle_deg = 30;   // (0, 180]
+  };
+  std::vector<NoDataCap> no_data_caps{};
 };
 
 struct SimulatedScan {

@@ -46,6 +46,12 @@ void validate(const Mesh& mesh, const SimOptions& opts) {
     throw InputError(fmt::format("simulate: max_incidence_deg {} not in (0, 90]", opts.max_incidence_deg));
   if (opts.margin_cells < 0 || opts.margin_cells > 1000)
     throw InputError(fmt::format("simulate: margin_cells {} not in [0, 1000]", opts.margin_cells));
+  for (const SimOptions::NoDataCap& cap : opts.no_data_caps) {
+    if (!(norm(cap.direction) > 0) || !std::isfinite(norm(cap.direction)))
+      throw InputError("simulate: a no-data cap's direction is zero or not finite");
+    if (!(cap.half_angle_deg > 0 && cap.half_angle_deg <= 180))
+      throw InputError(fmt::format("simulate: a no-data cap's half angle {} is not in (0, 180]", cap.half_angle_deg));
+  }
 }
 
 // Unit directions from the object's centre towards each scanner.
@@ -95,7 +101,15 @@ struct ViewGrid {
   int cols = 0, rows = 0;
 };
 
-RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGrid& g,
+// Whether a hit at `world` falls in one of the no-data caps about `center`.
+bool in_no_data_cap(Vec3f world, Vec3f center, const SimOptions& opts) {
+  const Vec3f d = normalized(world - center);
+  for (const SimOptions::NoDataCap& cap : opts.no_data_caps)
+    if (dot(d, normalized(cap.direction)) >= std::cos(cap.half_angle_deg * std::numbers::pi / 180)) return true;
+  return false;
+}
+
+RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGrid& g, Vec3f center,
                     const SimOptions& opts, std::mt19937_64& rng) {
   std::vector<Vec3f> p(mesh.positions.size());
   for (std::size_t i = 0; i < p.size(); ++i) p[i] = frame.to_scan(mesh.positions[i]);
@@ -146,9 +160,12 @@ RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGri
     const auto& t = mesh.triangles[face[cell]];
     const Vec3f n = normalized(cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]));
     if (std::abs(n.z) < min_cos) continue;
+    const int r = static_cast<int>(cell / g.cols), col = static_cast<int>(cell % g.cols);
+    const Vec3f hit{static_cast<float>(g.x0 + col * g.spacing), static_cast<float>(g.y0 + r * g.spacing),
+                    depth[cell]};
+    if (!opts.no_data_caps.empty() && in_no_data_cap(frame.to_world(hit), center, opts)) continue;
     float z = depth[cell];
     if (opts.noise_sigma_m > 0) z += noise(rng);
-    const int r = static_cast<int>(cell / g.cols), col = static_cast<int>(cell % g.cols);
     scan.grid[cell] = static_cast<std::int32_t>(scan.points.size());
     scan.points.push_back({static_cast<float>(g.x0 + col * g.spacing),
                            static_cast<float>(g.y0 + r * g.spacing), z});
@@ -218,7 +235,7 @@ std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
 
   tbb::parallel_for(std::size_t{0}, dirs.size(), [&](std::size_t v) {
     std::mt19937_64 rng(mix(opts.seed * 1000003ULL + v));
-    out[v].scan = scan_view(mesh, out[v].true_to_world, grids[v], opts, rng);
+    out[v].scan = scan_view(mesh, out[v].true_to_world, grids[v], center, opts, rng);
     out[v].scan.name = fmt::format("scan_{}.ply", v);
     out[v].to_world = out[v].true_to_world;
     if (opts.misalign_translation_m > 0 || opts.misalign_rotation_rad > 0)

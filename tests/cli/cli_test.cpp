@@ -1309,3 +1309,72 @@ TEST_F(CliAlign, BadOptionsExitTwoAndWriteNothing) {
 
 }  // namespace
 }  // namespace holefill::test
+
+namespace holefill::test {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Holes with a known answer: scan-sim --no-data-cap, and reconstruct limited
+// to a box with --bounds.
+
+using CliHoles = Cli;
+
+TEST_F(CliHoles, NoDataCapMakesAHoleThatTheDefaultCloses) {
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("full"), "--views", "6", "--spacing", "1.5mm"});
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("capped"), "--views", "6", "--spacing", "1.5mm",
+          "--no-data-cap", "0,1,0,30", "--no-data-cap", "1,0,0,20"});
+  const json full = parse_json(run_ok({"reconstruct", arg("full/scans.conf"), "-o", arg("full.ply"), "--voxel",
+                                       "3mm", "--fill", "none", "--json"}));
+  const json capped = parse_json(run_ok({"reconstruct", arg("capped/scans.conf"), "-o", arg("capped.ply"),
+                                         "--voxel", "3mm", "--fill", "none", "--json"}));
+  EXPECT_LT(capped.at("scan_points").get<std::size_t>(), full.at("scan_points").get<std::size_t>());
+  // The open surface has no vertex well inside the caps (10 degrees in from
+  // the rim); the full one has many there.
+  const Mesh bunny = io::read_mesh(kBunnyMesh);
+  Vec3f lo = bunny.positions[0], hi = lo;
+  for (const Vec3f& p : bunny.positions)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], p[a]);
+      hi[a] = std::max(hi[a], p[a]);
+    }
+  const Vec3f center = (lo + hi) * 0.5f;
+  const auto inside_caps = [&](const Mesh& m) {
+    std::size_t n = 0;
+    for (const Vec3f& p : m.positions) {
+      const Vec3f d = normalized(p - center);
+      n += d.y > std::cos(20 * 3.14159265f / 180) || d.x > std::cos(10 * 3.14159265f / 180);
+    }
+    return n;
+  };
+  EXPECT_EQ(inside_caps(io::read_mesh(at("capped.ply"))), 0u);
+  EXPECT_GT(inside_caps(io::read_mesh(at("full.ply"))), 50u);
+  const json closed = parse_json(run_ok({"reconstruct", arg("capped/scans.conf"), "-o", arg("closed.ply"),
+                                         "--voxel", "3mm", "--json"}));
+  EXPECT_TRUE(closed.at("topology").at("closed").get<bool>());
+  EXPECT_EQ(closed.at("topology").at("components").get<std::size_t>(), 1u);
+  for (const char* bad : {"0,1,0", "0,0,0,30", "0,1,0,0", "0,1,0,200", "a,b,c,d"})
+    expect_error(run({"scan-sim", kBunnyMesh.string(), "-o", arg("bad"), "--no-data-cap", bad}), 2,
+                 {"--no-data-cap"});
+  EXPECT_FALSE(fs::exists(at("bad")));
+}
+
+TEST_F(CliHoles, ReconstructWithinBoundsStaysInTheBox) {
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "6", "--spacing", "2mm"});
+  // The bunny mesh spans about x -0.095..0.061, y 0.033..0.187, z -0.062..0.059: keep its upper half.
+  const json j = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("top.ply"), "--voxel", "3mm",
+                                    "--bounds", "-0.12,0.11,-0.09,0.09,0.21,0.09", "--json"}));
+  EXPECT_TRUE(j.at("topology").at("closed").get<bool>());
+  const Mesh top = io::read_mesh(at("top.ply"));
+  ASSERT_FALSE(top.positions.empty());
+  float lowest = 1;
+  for (const Vec3f& p : top.positions) lowest = std::min(lowest, p.y);
+  EXPECT_GT(lowest, 0.11f - 0.0031f);
+  expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--bounds", "0,0,0,1,1"}), 2,
+               {"--bounds"});
+  expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--bounds", "0,0,0,1,-1,1"}), 2,
+               {"--bounds", "min corner"});
+  expect_no_output(at("bad.ply"));
+}
+
+}  // namespace
+}  // namespace holefill::test

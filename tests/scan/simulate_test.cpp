@@ -197,5 +197,31 @@ TEST(ScanSimulate, BadInputIsAnInputError) {
   EXPECT_THROW(simulate(broken, {}), InputError);
 }
 
+TEST(ScanSimulate, NoDataCapLeavesAHoleWhereAskedAndOnlyThere) {
+  const Vec3f up = normalized(Vec3f{0.3f, 1.0f, -0.2f});
+  const float half_angle = 40;
+  const auto capped = simulate(sphere(), {.views = 12, .spacing_m = kSpacing,
+                                          .no_data_caps = {{.direction = up * 5.0f, .half_angle_deg = half_angle}}});
+  const auto full = simulate(sphere(), {.views = 12, .spacing_m = kSpacing});
+  const float cos_cap = std::cos(half_angle * 3.14159265f / 180);
+  std::size_t near_rim = 0, capped_points = 0, full_points = 0;
+  for (std::size_t v = 0; v < capped.size(); ++v) {
+    for (const Vec3f& p : capped[v].scan.points) {
+      const float c = dot(normalized(capped[v].to_world.to_world(p) - kCenter), up);
+      ASSERT_LT(c, cos_cap + 1e-4f);
+      near_rim += c > std::cos((half_angle + 5) * 3.14159265f / 180);
+    }
+    capped_points += capped[v].scan.points.size();
+    full_points += full[v].scan.points.size();
+  }
+  EXPECT_GT(near_rim, 0u);  // the surface right outside the cap is still seen
+  // A 40 degree cap is (1 - cos 40) / 2 = 11.7 % of the sphere.
+  const double lost = 1.0 - static_cast<double>(capped_points) / static_cast<double>(full_points);
+  EXPECT_GT(lost, 0.07);
+  EXPECT_LT(lost, 0.17);
+  EXPECT_THROW(simulate(sphere(), {.no_data_caps = {{.direction = {}, .half_angle_deg = 10}}}), InputError);
+  EXPECT_THROW(simulate(sphere(), {.no_data_caps = {{.direction = up, .half_angle_deg = 0}}}), InputError);
+}
+
 }  // namespace
 }  // namespace holefill::scan
