@@ -46,16 +46,11 @@ const bool kRegistered = cli::register_command(
          cli::check_output_path(args->output, "-o", {".conf"}, false);
          const std::vector<scan::AlignedScan> scans = scan::load_scans(args->conf, {}, cli::terminal_progress());
          // Rotations turn about the centre of the scans' points (world).
-         Vec3f lo{1e30f, 1e30f, 1e30f}, hi = -lo;
+         std::vector<Vec3f> world;
          for (const scan::AlignedScan& s : scans)
-           for (const Vec3f& p : s.scan.points) {
-             const Vec3f w = s.to_world.to_world(p);
-             for (int a = 0; a < 3; ++a) {
-               lo[a] = std::min(lo[a], w[a]);
-               hi[a] = std::max(hi[a], w[a]);
-             }
-           }
-         const Vec3f center = scans.empty() ? Vec3f{} : (lo + hi) * 0.5f;
+           for (const Vec3f& p : s.scan.points) world.push_back(s.to_world.to_world(p));
+         const auto [lo, hi] = bounding_box(world);
+         const Vec3f center = world.empty() ? Vec3f{} : (lo + hi) * 0.5f;
          std::vector<scan::ConfEntry> entries = scan::files_relative_to(scan::read_conf(args->conf), args->output);
          std::mt19937_64 rng(args->seed);
          for (scan::ConfEntry& e : entries)

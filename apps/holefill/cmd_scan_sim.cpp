@@ -94,13 +94,8 @@ const bool kRegistered = cli::register_command(
            const double m = parse_length_or_zero(args->misalign, "--misalign");
            opts.misalign_translation_m = static_cast<float>(m);
            // A rotation that moves points at the object's half-diagonal by m.
-           Vec3f lo = mesh.positions.empty() ? Vec3f{} : mesh.positions[0], hi = lo;
-           for (const Vec3f& p : mesh.positions)
-             for (int a = 0; a < 3; ++a) {
-               lo[a] = std::min(lo[a], p[a]);
-               hi[a] = std::max(hi[a], p[a]);
-             }
-           const double radius = norm(hi - lo) / 2;
+           const auto [lo, hi] = bounding_box(mesh.positions);
+           const double radius = mesh.positions.empty() ? 0.0 : norm(hi - lo) / 2;
            opts.misalign_rotation_rad = radius > 0 ? static_cast<float>(m / radius) : 0.0f;
          }
          const auto scans = scan::simulate(mesh, opts);

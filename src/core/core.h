@@ -2,12 +2,15 @@
 // holefill::core: the small value types every module shares (vectors, the
 // indexed triangle mesh, voxel boxes), progress reporting, and atomic file
 // output. No module below this one; everything else depends on it.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
+#include <limits>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -42,6 +45,19 @@ inline float norm(Vec3f a) { return std::sqrt(dot(a, a)); }
 inline Vec3f normalized(Vec3f a) {
   const float n = norm(a);
   return n > 0 ? a / n : Vec3f{};
+}
+
+// The axis-aligned bounds {min corner, max corner} of `points`; with no
+// points an empty box (min above max).
+inline std::array<Vec3f, 2> bounding_box(std::span<const Vec3f> points) {
+  constexpr float kBig = std::numeric_limits<float>::max();
+  std::array<Vec3f, 2> box{Vec3f{kBig, kBig, kBig}, Vec3f{-kBig, -kBig, -kBig}};
+  for (const Vec3f& p : points)
+    for (int a = 0; a < 3; ++a) {
+      box[0][a] = std::min(box[0][a], p[a]);
+      box[1][a] = std::max(box[1][a], p[a]);
+    }
+  return box;
 }
 
 // An indexed triangle mesh with shared vertices, structure of arrays: one

@@ -84,16 +84,6 @@ float distance2_to_triangle(Vec3f p, Vec3f a, Vec3f b, Vec3f c) {
   return d2_to(a + ab * (vb * denom) + ac * (vc * denom));
 }
 
-void bounds(std::span<const Vec3f> points, Vec3f& lo, Vec3f& hi) {
-  lo = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
-  hi = -lo;
-  for (const Vec3f& p : points)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], p[a]);
-      hi[a] = std::max(hi[a], p[a]);
-    }
-}
-
 double triangle_area(Vec3f a, Vec3f b, Vec3f c) { return 0.5 * norm(cross(b - a, c - a)); }
 
 }  // namespace
@@ -104,8 +94,7 @@ PointToMesh point_to_mesh(std::span<const Vec3f> points, const Mesh& mesh, doubl
   if (points.empty()) return result;
   std::vector<float> dist(points.size(), static_cast<float>(max_search_m));
   if (!mesh.triangles.empty()) {
-    Vec3f lo, hi;
-    bounds(mesh.positions, lo, hi);
+    const auto [lo, hi] = bounding_box(mesh.positions);
     double edge_sum = 0;
     for (const auto& t : mesh.triangles) edge_sum += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
     const float cell = std::max(1e-6f, static_cast<float>(2.0 * edge_sum / mesh.triangles.size()));
@@ -175,8 +164,7 @@ InventedSurface invented_surface(const Mesh& mesh, std::span<const Vec3f> points
   InventedSurface result;
   if (mesh.triangles.empty()) return result;
   const float threshold = static_cast<float>(threshold_m);
-  Vec3f lo, hi;
-  bounds(points, lo, hi);
+  const auto [lo, hi] = bounding_box(points);
   // Cells as large as the threshold: a point within threshold of a sample is
   // in the sample's cell or one of its 26 neighbours.
   CellGrid grid(lo, hi, threshold);

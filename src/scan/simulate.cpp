@@ -191,12 +191,7 @@ RigidTransform random_motion(Vec3f center, float translation_m, float rotation_r
 
 std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
   validate(mesh, opts);
-  Vec3f lo = mesh.positions[0], hi = lo;
-  for (const Vec3f& p : mesh.positions)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], p[a]);
-      hi[a] = std::max(hi[a], p[a]);
-    }
+  const auto [lo, hi] = bounding_box(mesh.positions);
   const Vec3f center = (lo + hi) * 0.5f;
   const float diagonal = norm(hi - lo);
   const double spacing = opts.spacing_m > 0 ? opts.spacing_m : diagonal / 200.0;

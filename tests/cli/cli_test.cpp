@@ -1330,13 +1330,7 @@ TEST_F(CliHoles, NoDataCapMakesAHoleThatTheDefaultCloses) {
   EXPECT_LT(capped.at("scan_points").get<std::size_t>(), full.at("scan_points").get<std::size_t>());
   // The open surface has no vertex well inside the caps (10 degrees in from
   // the rim); the full one has many there.
-  const Mesh bunny = io::read_mesh(kBunnyMesh);
-  Vec3f lo = bunny.positions[0], hi = lo;
-  for (const Vec3f& p : bunny.positions)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], p[a]);
-      hi[a] = std::max(hi[a], p[a]);
-    }
+  const auto [lo, hi] = bounding_box(io::read_mesh(kBunnyMesh).positions);
   const Vec3f center = (lo + hi) * 0.5f;
   const auto inside_caps = [&](const Mesh& m) {
     std::size_t n = 0;
