@@ -142,7 +142,7 @@ void write_conf(std::span<const ConfEntry> entries, const std::filesystem::path&
 
 // `entries` with each file named relative to the folder of `conf_path` (a
 // .conf about to be written elsewhere than the one read), or absolute where
-// no relative path exists (another drive); the files must exist.
+// no relative path exists (another drive).
 std::vector<ConfEntry> files_relative_to(std::span<const ConfEntry> entries,
                                          const std::filesystem::path& conf_path);
 
