@@ -1,4 +1,4 @@
-// The handle stage alone (handles.h), voxels of the volume per second and
+// The handle stage alone (handles.h), and the hole listing (fill.h), voxels of the volume per second and
 // peak memory: on the bundled bunny merged at 0.5 mm and cut as reconstruct
 // does (the default removal), and on a synthetic triple torus (locating
 // every handle; removing all three). Inputs are built once, outside the
@@ -91,6 +91,17 @@ void BM_RemoveAllHandlesTripleTorus(benchmark::State& state) {
   report(state, original);
 }
 BENCHMARK(BM_RemoveAllHandlesTripleTorus)->Unit(benchmark::kMillisecond);
+
+// The holes the cut closed (fill::find_holes), on the same cut bunny.
+void BM_FindHolesBunny(benchmark::State& state) {
+  const Case& c = bunny();
+  for (auto _ : state) {
+    const std::vector<fill::Hole> holes = fill::find_holes(c.filled);
+    benchmark::DoNotOptimize(holes.size());
+  }
+  report(state, c.filled);
+}
+BENCHMARK(BM_FindHolesBunny)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace holefill

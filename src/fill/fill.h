@@ -28,6 +28,7 @@
 // sealed by SEEN voxels all around stay inside.
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "core/core.h"
 #include "volume/volume.h"
@@ -70,5 +71,31 @@ struct MinCutStats {
 // maximum flow (the unique smallest minimum-cut source side). InputError for
 // an empty box or a coarse_factor outside [0, 8].
 MinCutStats fill_mincut(volume::Volume& volume, const MinCutOptions& opts = {});
+
+// ---------------------------------------------------------------------------
+// The holes a fill closed: in a filled volume (UNSEEN = inside, EMPTY =
+// outside, as fill_mincut leaves it), the surface the fill made runs between
+// UNSEEN voxels and EMPTY ones (or the grid's border). A hole is a connected
+// part of it: the UNSEEN voxels with an EMPTY face neighbour, joined by
+// 26-adjacency. Its rim is where it meets the observed surface: its voxels
+// with a SEEN voxel among their 26 neighbours.
+struct Hole {
+  int id = 0;                  // 0 = the largest (by area), then by area down
+  Box box{};                   // voxel bounds of its surface voxels, inclusive
+  std::array<Vec3f, 2> box_m{};  // the same in world metres (voxel centres)
+  Vec3f center_m{};            // mean of its surface voxels' centres, metres
+  std::int64_t voxels = 0;     // its surface voxels (UNSEEN with an EMPTY face neighbour)
+  std::int64_t faces = 0;      // UNSEEN-EMPTY voxel faces: its area in voxel faces
+  double area_m2 = 0;          // faces * voxel^2 (the staircase's area: up to sqrt 3 times the smooth one)
+  // Its voxels next to SEEN (the band where the fill meets the observed
+  // surface, a few voxels wide: a count, not a length); 0 = a surface
+  // detached from the scans.
+  std::int64_t rim_voxels = 0;
+};
+
+// The holes of `filled`, largest first. Cost: one pass over the volume with
+// three dense slices of states in memory, plus a few words per surface
+// voxel.
+std::vector<Hole> find_holes(const volume::Volume& filled);
 
 }  // namespace holefill::fill

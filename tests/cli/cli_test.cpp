@@ -263,7 +263,7 @@ TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
   EXPECT_EQ(r.status, 0) << describe(r);
   for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
                               "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles",
-                              "align", "jitter"})
+                              "align", "jitter", "holes"})
     EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
 }
 
@@ -337,7 +337,8 @@ INSTANTIATE_TEST_SUITE_P(
                       HelpCase{"handles", {"INPUT", "--filled", "--voxel", "--radius", "--picture", "--json"}},
                       HelpCase{"align", {"SCANS", "--output", "--fixed", "--initial-distance", "--final-distance",
                                          "--sample-spacing", "--measure", "--json", "--threads"}},
-                      HelpCase{"jitter", {"SCANS", "--output", "--translation", "--rotation-deg", "--seed"}}),
+                      HelpCase{"jitter", {"SCANS", "--output", "--translation", "--rotation-deg", "--seed"}},
+                      HelpCase{"holes", {"VOL", "--filled", "--min-area", "--json"}}),
     [](const ::testing::TestParamInfo<HelpCase>& info) {
       std::string name = info.param.command;
       std::replace(name.begin(), name.end(), '-', '_');
@@ -1350,6 +1351,33 @@ TEST_F(CliHoles, NoDataCapMakesAHoleThatTheDefaultCloses) {
     expect_error(run({"scan-sim", kBunnyMesh.string(), "-o", arg("bad"), "--no-data-cap", bad}), 2,
                  {"--no-data-cap"});
   EXPECT_FALSE(fs::exists(at("bad")));
+}
+
+TEST_F(CliHoles, HolesListsTheCapsOfAScanWithNoDataThere) {
+  run_ok({"synth", "sphere", "-o", arg("s.hfv"), "--voxel", "0.0007", "--scale", "0.035"});
+  run_ok({"extract", arg("s.hfv"), "-o", arg("s.ply")});
+  run_ok({"scan-sim", arg("s.ply"), "-o", arg("scans"), "--views", "16", "--spacing", "0.5mm", "--no-data-cap",
+          "0,1,0,40"});
+  run_ok({"merge", arg("scans/scans.conf"), "-o", arg("m.hfv"), "--voxel", "1mm"});
+  const json j = parse_json(run_ok({"holes", arg("m.hfv"), "--min-area", "10", "--json"}));
+  ASSERT_EQ(j.at("holes").size(), 1u) << j.dump();
+  const json& h = j.at("holes")[0];
+  EXPECT_EQ(h.at("id").get<int>(), 0);
+  // The lid across a 40 degree cap of a 35 mm sphere: 26.8 mm up, 1590 mm^2.
+  EXPECT_NEAR(h.at("center_mm")[1].get<double>(), 26.8, 2.0);
+  EXPECT_NEAR(h.at("area_mm2").get<double>(), 1590, 400);
+  EXPECT_GT(h.at("rim_voxels").get<int>(), 0);
+  EXPECT_EQ(h.at("box_voxels").size(), 6u);
+  EXPECT_GE(j.at("all").get<std::size_t>(), 1u);
+  const RunResult table = run_ok({"holes", arg("m.hfv"), "--min-area", "10"});
+  EXPECT_NE(table.out.find("of at least 10 mm^2"), std::string::npos) << table.out;
+  // Already filled: the same holes.
+  run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("r.ply"), "--voxel", "1mm", "--ops", "none",
+          "--no-handle-removal", "--keep-volume", arg("filled.hfv")});
+  const json f = parse_json(run_ok({"holes", arg("filled.hfv"), "--filled", "--min-area", "10", "--json"}));
+  EXPECT_EQ(f.at("holes").size(), 1u) << f.dump();
+  expect_error(run({"holes", arg("m.hfv"), "--min-area", "-1"}), 2, {"--min-area"});
+  expect_error(run({"holes", arg("missing.hfv")}), 3, {"missing.hfv"});
 }
 
 TEST_F(CliHoles, ReconstructWithinBoundsStaysInTheBox) {

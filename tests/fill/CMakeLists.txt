@@ -1,1 +1,2 @@
 holefill_test(fill_mincut_test SOURCES fill_mincut_test.cpp DEPS holefill::fill)
+holefill_test(fill_holes_test SOURCES holes_test.cpp DEPS holefill::fill holefill::merge holefill::scan holefill::shapes)

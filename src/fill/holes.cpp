@@ -1,0 +1,128 @@
+// find_holes: the connected parts of the surface a fill made (fill.h).
+#include <algorithm>
+#include <array>
+#include <span>
+#include <vector>
+
+#include "fill/fill.h"
+
+namespace holefill::fill {
+namespace {
+
+using volume::State;
+
+// The states of slice z (x fastest, then y), or all EMPTY beyond the grid:
+// the space past the border counts as outside, as it does for the cut.
+void read_slice(const volume::Volume& v, int z, std::vector<State>& out) {
+  const Dims d = v.dims();
+  out.assign(static_cast<std::size_t>(d.x) * d.y, State::kEmpty);
+  if (z < 0 || z >= d.z) return;
+  for (int y = 0; y < d.y; ++y)
+    v.encoded_line(y, z).decode_states(std::span<State>(out).subspan(static_cast<std::size_t>(y) * d.x, d.x));
+}
+
+struct Node {
+  std::array<int, 3> lo, hi;
+  std::array<double, 3> sum{};
+  std::int64_t voxels = 0, faces = 0, rim = 0;
+};
+
+}  // namespace
+
+std::vector<Hole> find_holes(const volume::Volume& filled) {
+  const Dims d = filled.dims();
+  const std::size_t plane = static_cast<std::size_t>(d.x) * d.y;
+  // Rolling window of states (z - 1, z, z + 1) and of node labels (z - 1, z).
+  std::array<std::vector<State>, 3> states;
+  read_slice(filled, -1, states[0]);
+  read_slice(filled, 0, states[1]);
+  std::vector<std::int64_t> labels_below(plane, -1), labels(plane, -1);
+  std::vector<std::int64_t> parent;
+  std::vector<Node> nodes;
+  const auto find = [&](std::int64_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  const auto unite = [&](std::int64_t a, std::int64_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  for (int z = 0; z < d.z; ++z) {
+    read_slice(filled, z + 1, states[2]);
+    std::fill(labels.begin(), labels.end(), -1);
+    const auto state = [&](int dz, int x, int y) {
+      if (x < 0 || y < 0 || x >= d.x || y >= d.y) return State::kEmpty;
+      return states[1 + dz][static_cast<std::size_t>(y) * d.x + x];
+    };
+    for (int y = 0; y < d.y; ++y)
+      for (int x = 0; x < d.x; ++x) {
+        if (state(0, x, y) != State::kUnseen) continue;
+        const int faces = (state(0, x - 1, y) == State::kEmpty) + (state(0, x + 1, y) == State::kEmpty) +
+                          (state(0, x, y - 1) == State::kEmpty) + (state(0, x, y + 1) == State::kEmpty) +
+                          (state(-1, x, y) == State::kEmpty) + (state(1, x, y) == State::kEmpty);
+        if (faces == 0) continue;
+        bool rim = false;
+        for (int dz = -1; dz <= 1 && !rim; ++dz)
+          for (int dy = -1; dy <= 1 && !rim; ++dy)
+            for (int dx = -1; dx <= 1 && !rim; ++dx) rim = state(dz, x + dx, y + dy) == State::kSeen;
+        const auto id = static_cast<std::int64_t>(nodes.size());
+        nodes.push_back({{x, y, z}, {x, y, z}, {double(x), double(y), double(z)}, 1, faces, rim ? 1 : 0});
+        parent.push_back(id);
+        const std::size_t at = static_cast<std::size_t>(y) * d.x + x;
+        labels[at] = id;
+        // The 26-neighbours already labelled: four in this slice, nine below.
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int nx = x + dx, ny = y + dy;
+            if (nx < 0 || ny < 0 || nx >= d.x || ny >= d.y) continue;
+            const std::size_t n = static_cast<std::size_t>(ny) * d.x + nx;
+            if (labels_below[n] >= 0) unite(id, labels_below[n]);
+            if ((dy < 0 || (dy == 0 && dx < 0)) && labels[n] >= 0) unite(id, labels[n]);
+          }
+      }
+    std::swap(labels_below, labels);
+    std::rotate(states.begin(), states.begin() + 1, states.end());
+  }
+
+  // Gather each component into its root, in index order (deterministic).
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const auto r = static_cast<std::size_t>(find(static_cast<std::int64_t>(i)));
+    if (r == i) continue;
+    Node& root = nodes[r];
+    const Node& n = nodes[i];
+    for (int a = 0; a < 3; ++a) {
+      root.lo[a] = std::min(root.lo[a], n.lo[a]);
+      root.hi[a] = std::max(root.hi[a], n.hi[a]);
+      root.sum[a] += n.sum[a];
+    }
+    root.voxels += n.voxels;
+    root.faces += n.faces;
+    root.rim += n.rim;
+  }
+  const double h = filled.voxel_size_m();
+  const std::array<double, 3> origin = filled.origin_m();
+  const auto world = [&](double i, int a) { return static_cast<float>(origin[a] + h * i); };
+  std::vector<Hole> holes;
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (find(static_cast<std::int64_t>(i)) != static_cast<std::int64_t>(i)) continue;
+    const Node& n = nodes[i];
+    Hole hole;
+    hole.box = {n.lo[0], n.hi[0], n.lo[1], n.hi[1], n.lo[2], n.hi[2]};
+    for (int a = 0; a < 3; ++a) {
+      hole.box_m[0][a] = world(n.lo[a], a);
+      hole.box_m[1][a] = world(n.hi[a], a);
+      hole.center_m[a] = world(n.sum[a] / static_cast<double>(n.voxels), a);
+    }
+    hole.voxels = n.voxels;
+    hole.faces = n.faces;
+    hole.area_m2 = static_cast<double>(n.faces) * h * h;
+    hole.rim_voxels = n.rim;
+    holes.push_back(hole);
+  }
+  std::stable_sort(holes.begin(), holes.end(), [](const Hole& a, const Hole& b) { return a.faces > b.faces; });
+  for (std::size_t k = 0; k < holes.size(); ++k) holes[k].id = static_cast<int>(k);
+  return holes;
+}
+
+}  // namespace holefill::fill
