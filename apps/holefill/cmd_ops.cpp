@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "fill/fill.h"
 #include "ops/ops.h"
 #include "volume/volume.h"
 
@@ -21,7 +22,33 @@ struct OpsArgs {
   std::optional<std::string> box;
   float tolerance_deg = 22.5f;
   int threads = 0;
+  bool per_hole = false;
+  std::optional<int> hole;
+  double min_area_mm2 = 1.0;
+  std::optional<int> margin;
 };
+
+// The boxes of the holes the default cut would close (fill::find_holes on a
+// filled copy), each grown by `margin` voxels and clipped to the volume:
+// every hole of at least min_area_mm2, or only hole `only`.
+std::vector<std::pair<int, Box>> hole_boxes(const volume::Volume& vol, double min_area_mm2, std::optional<int> only,
+                                            int margin) {
+  volume::Volume filled = vol;
+  fill::fill_mincut(filled, {.progress = cli::terminal_progress()});
+  const std::vector<fill::Hole> holes = fill::find_holes(filled);
+  if (only && (*only < 0 || static_cast<std::size_t>(*only) >= holes.size()))
+    throw InputError(fmt::format("--hole: {} is not a hole id; the volume has {} hole(s), ids 0 to {} "
+                                 "(holefill holes lists them)",
+                                 *only, holes.size(), static_cast<int>(holes.size()) - 1));
+  std::vector<std::pair<int, Box>> boxes;
+  for (const fill::Hole& h : holes) {
+    if (only ? h.id != *only : h.area_m2 * 1e6 < min_area_mm2) continue;
+    const Box grown{h.box.x0 - margin, h.box.x1 + margin, h.box.y0 - margin,
+                    h.box.y1 + margin, h.box.z0 - margin, h.box.z1 + margin};
+    boxes.emplace_back(h.id, intersect(grown, Box::of(vol.dims())));
+  }
+  return boxes;
+}
 
 const bool kRegistered = cli::register_command(
     {"ops", "Erode, dilate, expand, erode-all, dilate-all a volume (.hfv), optionally in a box",
@@ -34,6 +61,14 @@ const bool kRegistered = cli::register_command(
        app.add_option("--tolerance", args->tolerance_deg,
                       "expand: max deviation from 90 degrees, in (0, 90] (default 22.5)");
        app.add_option("--threads", args->threads, "threads, 0 = all cores (default 0)");
+       app.add_flag("--per-hole", args->per_hole,
+                    "apply the recipe to each hole's box separately (the holes of `holefill holes`), so that one "
+                    "hole's fill cannot pull on another's");
+       app.add_option("--hole", args->hole, "with --per-hole: only the hole with this id");
+       app.add_option("--min-area", args->min_area_mm2, "with --per-hole: holes of at least this area, mm^2")
+           ->capture_default_str();
+       app.add_option("--margin", args->margin,
+                      "with --per-hole: voxels added round each hole's box (default: the recipe's sweeps)");
        return [args] {
          std::vector<ops::Step> steps;
          try {
@@ -54,6 +89,25 @@ const bool kRegistered = cli::register_command(
              throw InputError("--box: '" + *args->box + "' does not meet the volume (dims " + std::to_string(d.x) +
                               "x" + std::to_string(d.y) + "x" + std::to_string(d.z) + ")");
            opts.box = box;
+         }
+         if (args->per_hole || args->hole) {
+           if (args->box) throw InputError("--per-hole: give either --box or --per-hole, not both");
+           if (!(args->min_area_mm2 >= 0)) throw InputError(fmt::format("--min-area: {} < 0", args->min_area_mm2));
+           if (args->margin && *args->margin < 0) throw InputError(fmt::format("--margin: {} < 0", *args->margin));
+           int sweeps = 0;
+           for (const ops::Step& step : steps) sweeps += step.sweeps;
+           const auto boxes = hole_boxes(vol, args->min_area_mm2, args->hole, args->margin.value_or(sweeps));
+           std::int64_t total = 0;
+           for (const auto& [id, box] : boxes) {
+             opts.box = box;
+             const std::int64_t changed = ops::apply_recipe(vol, steps, opts);
+             fmt::print("hole {:<4} box {}:{},{}:{},{}:{}  {:>10} voxels changed\n", id, box.x0, box.x1, box.y0,
+                        box.y1, box.z0, box.z1, changed);
+             total += changed;
+           }
+           fmt::print("{} hole(s), {} voxels changed\n", boxes.size(), total);
+           volume::write_volume(vol, args->output);
+           return 0;
          }
          std::int64_t total = 0;
          const auto start = std::chrono::steady_clock::now();

@@ -320,7 +320,8 @@ INSTANTIATE_TEST_SUITE_P(
                       HelpCase{"import-raw", {"--dims", "--states", "--distance", "--weight", "--normals",
                                               "--voxel", "--origin", "--output"}},
                       HelpCase{"export-raw", {"VOL", "--states", "--distance", "--weight", "--normals"}},
-                      HelpCase{"ops", {"IN", "--output", "--ops", "--box", "--tolerance", "--threads"}},
+                      HelpCase{"ops", {"IN", "--output", "--ops", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
+                                       "--min-area", "--margin"}},
                       HelpCase{"extract", {"VOL", "--output", "--fill", "--threads", "--json"}},
                       HelpCase{"slice", {"VOL", "--axis", "--index", "--view", "--output", "--all", "--scale",
                                          "--no-legend"}},
@@ -1378,6 +1379,59 @@ TEST_F(CliHoles, HolesListsTheCapsOfAScanWithNoDataThere) {
   EXPECT_EQ(f.at("holes").size(), 1u) << f.dump();
   expect_error(run({"holes", arg("m.hfv"), "--min-area", "-1"}), 2, {"--min-area"});
   expect_error(run({"holes", arg("missing.hfv")}), 3, {"missing.hfv"});
+}
+
+// The voxels whose state differs between two volumes of the same grid.
+std::vector<std::array<int, 3>> changed_voxels(const volume::Volume& a, const volume::Volume& b) {
+  std::vector<std::array<int, 3>> out;
+  const Dims d = a.dims();
+  std::vector<volume::State> la(static_cast<std::size_t>(d.x)), lb(static_cast<std::size_t>(d.x));
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      a.encoded_line(y, z).decode_states(la);
+      b.encoded_line(y, z).decode_states(lb);
+      for (int x = 0; x < d.x; ++x)
+        if (la[x] != lb[x]) out.push_back({x, y, z});
+    }
+  return out;
+}
+
+TEST_F(CliHoles, OpsPerHoleChangesOnlyInsideTheHolesBoxes) {
+  run_ok({"synth", "sphere", "-o", arg("s.hfv"), "--voxel", "0.0007", "--scale", "0.035"});
+  run_ok({"extract", arg("s.hfv"), "-o", arg("s.ply")});
+  run_ok({"scan-sim", arg("s.ply"), "-o", arg("scans"), "--views", "16", "--spacing", "0.5mm", "--no-data-cap",
+          "0,1,0,40", "--no-data-cap", "1,0,0,20"});
+  run_ok({"merge", arg("scans/scans.conf"), "-o", arg("m.hfv"), "--voxel", "1mm"});
+  const json listed = parse_json(run_ok({"holes", arg("m.hfv"), "--min-area", "10", "--json"}));
+  ASSERT_EQ(listed.at("holes").size(), 2u) << listed.dump();
+  const auto box_of = [&](int k, int margin) {
+    const json& b = listed.at("holes")[k].at("box_voxels");
+    return Box{b[0].get<int>() - margin, b[1].get<int>() + margin, b[2].get<int>() - margin,
+               b[3].get<int>() + margin, b[4].get<int>() - margin, b[5].get<int>() + margin};
+  };
+  const volume::Volume before = volume::read_volume(at("m.hfv"));
+
+  const RunResult both = run_ok({"ops", arg("m.hfv"), "-o", arg("both.hfv"), "--ops", "dilate:2", "--per-hole",
+                                 "--min-area", "10"});
+  EXPECT_NE(both.out.find("2 hole(s)"), std::string::npos) << both.out;
+  const auto changed = changed_voxels(before, volume::read_volume(at("both.hfv")));
+  EXPECT_FALSE(changed.empty());
+  for (const auto& [x, y, z] : changed)
+    ASSERT_TRUE(box_of(0, 2).contains(x, y, z) || box_of(1, 2).contains(x, y, z)) << x << " " << y << " " << z;
+
+  // The side cap's lid lies a few voxels inside the carved boundary the
+  // operators act on: a margin of 4 reaches it.
+  run_ok({"ops", arg("m.hfv"), "-o", arg("one.hfv"), "--ops", "dilate:2", "--hole", "1", "--margin", "4"});
+  const auto one = changed_voxels(before, volume::read_volume(at("one.hfv")));
+  EXPECT_FALSE(one.empty());
+  for (const auto& [x, y, z] : one) ASSERT_TRUE(box_of(1, 4).contains(x, y, z)) << x << " " << y << " " << z;
+
+  expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--hole", "99"}), 2,
+               {"--hole", "99"});
+  expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--per-hole", "--box",
+                    "0:5,0:5,0:5"}),
+               2, {"--per-hole", "--box"});
+  expect_no_output(at("bad.hfv"));
 }
 
 TEST_F(CliHoles, ReconstructWithinBoundsStaysInTheBox) {
