@@ -93,7 +93,8 @@ const bool kRegistered = cli::register_command(
          if (args->per_hole || args->hole) {
            if (args->box) throw InputError("--per-hole: give either --box or --per-hole, not both");
            if (!(args->min_area_mm2 >= 0)) throw InputError(fmt::format("--min-area: {} < 0", args->min_area_mm2));
-           if (args->margin && *args->margin < 0) throw InputError(fmt::format("--margin: {} < 0", *args->margin));
+           if (args->margin && (*args->margin < 0 || *args->margin > volume::kMaxDimension))
+             throw InputError(fmt::format("--margin: {} not in [0, {}]", *args->margin, volume::kMaxDimension));
            int sweeps = 0;
            for (const ops::Step& step : steps) sweeps += step.sweeps;
            const auto boxes = hole_boxes(vol, args->min_area_mm2, args->hole, args->margin.value_or(sweeps));

@@ -1431,6 +1431,8 @@ TEST_F(CliHoles, OpsPerHoleChangesOnlyInsideTheHolesBoxes) {
   expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--per-hole", "--box",
                     "0:5,0:5,0:5"}),
                2, {"--per-hole", "--box"});
+  expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--per-hole", "--margin", "-1"}),
+               2, {"--margin"});
   expect_no_output(at("bad.hfv"));
 }
 
