@@ -20,9 +20,9 @@ constexpr double kPi = 3.14159265358979323846;
 // the accuracy asked of the alignment is a fraction of a 1 mm voxel.
 constexpr float kSize = 0.08f;
 constexpr float kSpacing = 0.0004f;
-// Where alignment leaves every point of every scan: 5 % of a 1 mm voxel.
-// The exact poses of noisy scans (sigma 0.02 mm) move by up to 0.03 mm, the
-// noise's bias; of noise-free ones by 0.005 mm.
+// Where alignment leaves every point of every scan: 5 % of a 1 mm voxel,
+// above the small bias that the scans' noise (sigma 0.02 mm) leaves in the
+// optimum (a few hundredths of a millimetre on these scans).
 constexpr double kAccuracy = 5e-5;
 
 struct Scene {
