@@ -13,7 +13,6 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <numeric>
 
 namespace holefill::align {
 namespace {
@@ -327,19 +326,15 @@ class Aligner {
   // Picks the edges of the pose graph and the fixed scan of every part.
   void build_graph(const std::vector<PairStats>& at_initial, AlignResult& result) {
     const std::size_t n = data_.size();
-    std::vector<int> parent(n);
-    std::iota(parent.begin(), parent.end(), 0);
-    const auto find = [&](int v) {
-      while (parent[v] != v) v = parent[v] = parent[parent[v]];
-      return v;
-    };
+    DisjointSets parts(n);
+    const auto find = [&](int v) { return static_cast<int>(parts.find(static_cast<std::uint32_t>(v))); };
     std::vector<bool> connected(n, false);
     for (std::size_t k = 0; k < candidates_.size(); ++k) {
       if (at_initial[k].matches < opts_.min_matches || overlap(k, at_initial[k].matches) < opts_.min_overlap) continue;
       edges_.push_back(k);
       const auto [a, b] = candidates_[k];
       connected[a] = connected[b] = true;
-      parent[find(a)] = find(b);
+      parts.unite(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
     }
     // One fixed scan per part: the requested one in its part, else the
     // lowest-numbered scan.

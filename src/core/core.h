@@ -60,6 +60,35 @@ inline std::array<Vec3f, 2> bounding_box(std::span<const Vec3f> points) {
   return box;
 }
 
+// A union-find over dense ids with path halving; unite keeps the smaller id
+// as root, so results do not depend on the order of unions.
+class DisjointSets {
+ public:
+  DisjointSets() = default;
+  explicit DisjointSets(std::size_t n) : parent_(n) {
+    for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<std::uint32_t>(i);
+  }
+  // A new singleton set; returns its id (the number of ids before).
+  std::uint32_t add() {
+    parent_.push_back(static_cast<std::uint32_t>(parent_.size()));
+    return parent_.back();
+  }
+  std::size_t size() const { return parent_.size(); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a < b) parent_[b] = a;
+    if (b < a) parent_[a] = b;
+  }
+
+ private:
+  std::vector<std::uint32_t> parent_;
+};
+
 // An indexed triangle mesh with shared vertices, structure of arrays: one
 // array per attribute. Triangles are counter-clockwise seen from outside
 // (outward normals by the right-hand rule).

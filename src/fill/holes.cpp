@@ -21,7 +21,16 @@ void read_slice(const volume::Volume& v, int z, std::vector<State>& out) {
     v.encoded_line(y, z).decode_states(std::span<State>(out).subspan(static_cast<std::size_t>(y) * d.x, d.x));
 }
 
-struct Node {
+// A surface voxel: where it is, its UNSEEN-EMPTY faces, and whether it
+// touches SEEN.
+struct SurfaceVoxel {
+  std::array<int, 3> at;
+  std::uint8_t faces;
+  bool rim;
+};
+
+// What a hole sums over its voxels.
+struct Totals {
   std::array<int, 3> lo, hi;
   std::array<double, 3> sum{};
   std::int64_t voxels = 0, faces = 0, rim = 0;
@@ -36,21 +45,13 @@ std::vector<Hole> find_holes(const volume::Volume& filled) {
   std::array<std::vector<State>, 3> states;
   read_slice(filled, -1, states[0]);
   read_slice(filled, 0, states[1]);
-  std::vector<std::int64_t> labels_below(plane, -1), labels(plane, -1);
-  std::vector<std::int64_t> parent;
-  std::vector<Node> nodes;
-  const auto find = [&](std::int64_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  };
-  const auto unite = [&](std::int64_t a, std::int64_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  };
+  constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  std::vector<std::uint32_t> labels_below(plane, kNone), labels(plane, kNone);
+  DisjointSets sets;
+  std::vector<SurfaceVoxel> voxels;
   for (int z = 0; z < d.z; ++z) {
     read_slice(filled, z + 1, states[2]);
-    std::fill(labels.begin(), labels.end(), -1);
+    std::fill(labels.begin(), labels.end(), kNone);
     const auto state = [&](int dz, int x, int y) {
       if (x < 0 || y < 0 || x >= d.x || y >= d.y) return State::kEmpty;
       return states[1 + dz][static_cast<std::size_t>(y) * d.x + x];
@@ -66,9 +67,8 @@ std::vector<Hole> find_holes(const volume::Volume& filled) {
         for (int dz = -1; dz <= 1 && !rim; ++dz)
           for (int dy = -1; dy <= 1 && !rim; ++dy)
             for (int dx = -1; dx <= 1 && !rim; ++dx) rim = state(dz, x + dx, y + dy) == State::kSeen;
-        const auto id = static_cast<std::int64_t>(nodes.size());
-        nodes.push_back({{x, y, z}, {x, y, z}, {double(x), double(y), double(z)}, 1, faces, rim ? 1 : 0});
-        parent.push_back(id);
+        const std::uint32_t id = sets.add();
+        voxels.push_back({{x, y, z}, static_cast<std::uint8_t>(faces), rim});
         const std::size_t at = static_cast<std::size_t>(y) * d.x + x;
         labels[at] = id;
         // The 26-neighbours already labelled: four in this slice, nine below.
@@ -77,36 +77,41 @@ std::vector<Hole> find_holes(const volume::Volume& filled) {
             const int nx = x + dx, ny = y + dy;
             if (nx < 0 || ny < 0 || nx >= d.x || ny >= d.y) continue;
             const std::size_t n = static_cast<std::size_t>(ny) * d.x + nx;
-            if (labels_below[n] >= 0) unite(id, labels_below[n]);
-            if ((dy < 0 || (dy == 0 && dx < 0)) && labels[n] >= 0) unite(id, labels[n]);
+            if (labels_below[n] != kNone) sets.unite(id, labels_below[n]);
+            if ((dy < 0 || (dy == 0 && dx < 0)) && labels[n] != kNone) sets.unite(id, labels[n]);
           }
       }
     std::swap(labels_below, labels);
     std::rotate(states.begin(), states.begin() + 1, states.end());
   }
 
-  // Gather each component into its root, in index order (deterministic).
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    const auto r = static_cast<std::size_t>(find(static_cast<std::int64_t>(i)));
-    if (r == i) continue;
-    Node& root = nodes[r];
-    const Node& n = nodes[i];
-    for (int a = 0; a < 3; ++a) {
-      root.lo[a] = std::min(root.lo[a], n.lo[a]);
-      root.hi[a] = std::max(root.hi[a], n.hi[a]);
-      root.sum[a] += n.sum[a];
+  // Totals per component, in the order of their roots (the smallest id),
+  // each summed in id order: deterministic.
+  constexpr std::uint32_t kNoSlot = ~std::uint32_t{0};
+  std::vector<std::uint32_t> slot(voxels.size(), kNoSlot);
+  std::vector<Totals> totals;
+  for (std::uint32_t i = 0; i < voxels.size(); ++i) {
+    const std::uint32_t r = sets.find(i);
+    const SurfaceVoxel& v = voxels[i];
+    if (slot[r] == kNoSlot) {
+      slot[r] = static_cast<std::uint32_t>(totals.size());
+      totals.push_back({v.at, v.at});
     }
-    root.voxels += n.voxels;
-    root.faces += n.faces;
-    root.rim += n.rim;
+    Totals& t = totals[slot[r]];
+    for (int a = 0; a < 3; ++a) {
+      t.lo[a] = std::min(t.lo[a], v.at[a]);
+      t.hi[a] = std::max(t.hi[a], v.at[a]);
+      t.sum[a] += v.at[a];
+    }
+    ++t.voxels;
+    t.faces += v.faces;
+    t.rim += v.rim;
   }
   const double h = filled.voxel_size_m();
   const std::array<double, 3> origin = filled.origin_m();
   const auto world = [&](double i, int a) { return static_cast<float>(origin[a] + h * i); };
   std::vector<Hole> holes;
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (find(static_cast<std::int64_t>(i)) != static_cast<std::int64_t>(i)) continue;
-    const Node& n = nodes[i];
+  for (const Totals& n : totals) {
     Hole hole;
     hole.box = {n.lo[0], n.hi[0], n.lo[1], n.hi[1], n.lo[2], n.hi[2]};
     for (int a = 0; a < 3; ++a) {

@@ -3,33 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <numeric>
 #include <string>
 
 #include "handles/detail/solid_grid.h"
 #include "mesh/mesh.h"
 
 namespace holefill::handles::detail {
-namespace {
-
-struct DisjointSets {
-  std::vector<std::uint32_t> parent;
-  std::uint32_t add() {
-    parent.push_back(static_cast<std::uint32_t>(parent.size()));
-    return parent.back();
-  }
-  std::uint32_t find(std::uint32_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
-
-}  // namespace
 
 bool evidence_allows(const EvidenceRule& rule, const volume::Element& now, volume::State was, bool weak) {
   switch (was) {

@@ -60,7 +60,7 @@ std::vector<Triangle> without_bad_faces(std::span<const Triangle> tris) {
 // occurrences; returns the size of each face's group.
 std::vector<std::uint32_t> component_sizes(std::span<const Triangle> tris, const EdgeTable& edges,
                                            std::uint32_t min_shared, std::uint32_t max_shared) {
-  detail::DisjointSets sets(tris.size());
+  DisjointSets sets(tris.size());
   for (std::size_t e = 0; e < edges.edge_count(); ++e) {
     const std::uint32_t n = edges.occurrences(e);
     if (n < min_shared || n > max_shared) continue;

@@ -250,7 +250,7 @@ TopologyReport topology_report(const Mesh& mesh) {
   report.boundary_loops = loops.count();
 
   // Components through shared vertices, numbered in order of first face.
-  detail::DisjointSets sets(nv);
+  DisjointSets sets(nv);
   for (const Triangle& t : tris) {
     sets.unite(t[0], t[1]);
     sets.unite(t[0], t[2]);

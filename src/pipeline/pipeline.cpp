@@ -31,24 +31,17 @@ class Stopwatch {
 
 // Drops the vertex-connected components with fewer than min_faces faces.
 Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
-  const std::size_t n = mesh.positions.size();
-  std::vector<std::uint32_t> parent(n);
-  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
-  auto find = [&](std::uint32_t v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
+  DisjointSets sets(mesh.positions.size());
   for (const auto& t : mesh.triangles) {
-    const std::uint32_t a = find(t[0]);
-    parent[find(t[1])] = a;
-    parent[find(t[2])] = a;
+    sets.unite(t[0], t[1]);
+    sets.unite(t[0], t[2]);
   }
-  std::vector<std::size_t> faces(n, 0);
-  for (const auto& t : mesh.triangles) ++faces[find(t[0])];
+  std::vector<std::size_t> faces(mesh.positions.size(), 0);
+  for (const auto& t : mesh.triangles) ++faces[sets.find(t[0])];
   Mesh kept;
   kept.positions = mesh.positions;
   for (const auto& t : mesh.triangles)
-    if (faces[find(t[0])] >= min_faces) kept.triangles.push_back(t);
+    if (faces[sets.find(t[0])] >= min_faces) kept.triangles.push_back(t);
   return mesh::compact(kept);
 }
 

@@ -1309,12 +1309,6 @@ TEST_F(CliAlign, BadOptionsExitTwoAndWriteNothing) {
   expect_error(run({"align", arg("missing.conf"), "-o", arg("x.conf")}), 3, {"missing.conf"});
 }
 
-}  // namespace
-}  // namespace holefill::test
-
-namespace holefill::test {
-namespace {
-
 // ---------------------------------------------------------------------------
 // Holes with a known answer: scan-sim --no-data-cap, and reconstruct limited
 // to a box with --bounds.

@@ -73,32 +73,4 @@ BoundaryLoops trace_boundary_loops(std::span<const Triangle> tris, const EdgeTab
                                    std::span<const std::uint32_t> fan_root,
                                    std::size_t vertex_count);
 
-// A union-find over dense ids with path halving; unite keeps the smaller id
-// as root so results do not depend on the order of unions.
-class DisjointSets {
- public:
-  explicit DisjointSets(std::size_t n) : parent_(n) {
-    for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<std::uint32_t>(i);
-  }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a < b)
-      parent_[b] = a;
-    else
-      parent_[a] = b;
-  }
-
- private:
-  std::vector<std::uint32_t> parent_;
-};
-
 }  // namespace holefill::mesh::detail
