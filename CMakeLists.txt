@@ -20,6 +20,7 @@ find_package(fmt REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 # Warnings for every holefill target, applied through this interface target.
 add_library(holefill_warnings INTERFACE)

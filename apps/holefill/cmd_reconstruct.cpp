@@ -49,6 +49,8 @@ struct Args {
   std::optional<std::int64_t> genus_target;
   bool keep_components = false;
   std::string handle_repair = "both";
+  std::string caps = "smooth";
+  int cap_continuity = 2;
   bool evaluate = false;
   bool align = false;
   std::string bounds;
@@ -99,11 +101,16 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
   j["cut_outside_voxels"] = r.cut_outside_voxels;
   const auto& t = r.timings;
   j["seconds"] = {{"load", t.load_s},       {"align", t.align_s}, {"merge", t.merge_s}, {"ops", t.ops_s},
-                  {"fill", t.fill_s},       {"handles", t.handles_s}, {"extract", t.extract_s}, {"fan", t.fan_s},
+                  {"fill", t.fill_s},       {"handles", t.handles_s}, {"extract", t.extract_s}, {"caps", t.caps_s},
+                  {"fan", t.fan_s},
                   {"total", t.total_s},     {"eval", t.eval_s}};
   j["peak_rss_mb"] = t.peak_rss_mb;
   if (r.handles) j["handles"] = cli::removal_json(*r.handles, voxel_m);
   if (r.alignment) j["align"] = cli::align_json(*r.alignment, {}, true);
+  if (r.caps)
+    j["caps"] = {{"caps", r.caps->caps}, {"cap_vertices", r.caps->cap_vertices},
+                 {"pinned_vertices", r.caps->pinned_vertices}, {"kept_caps", r.caps->kept_caps},
+                 {"max_move_m", r.caps->max_move_m}};
   j["topology"] = cli::report_json(r.report);
   if (r.scan_to_mesh)
     j["scan_to_mesh_m"] = {{"mean", r.scan_to_mesh->mean_m}, {"p90", r.scan_to_mesh->p90_m},
@@ -139,6 +146,12 @@ const bool kRegistered = cli::register_command(
        app.add_option("--handle-repair", args->handle_repair,
                       "how handles may be removed: both (each by the cheaper), fill, cut")
            ->capture_default_str();
+       app.add_option("--caps", args->caps,
+                      "shape of the caps the cut makes: smooth (faired against the surface around them) or flat")
+           ->capture_default_str();
+       app.add_option("--cap-continuity", args->cap_continuity,
+                      "smooth caps continue the surface's tangent plane (1) or its curvature too (2)")
+           ->capture_default_str();
        app.add_option("--bounds", args->bounds,
                       "world box to merge, x0,y0,z0,x1,y1,z1 in metres (default: the scans' box plus a margin)");
        app.add_flag("--align", args->align,
@@ -171,6 +184,10 @@ const bool kRegistered = cli::register_command(
            throw InputError("--handle-repair: '" + args->handle_repair + "' is not one of both, fill, cut");
          opts.handle_fill = args->handle_repair != "cut";
          opts.handle_cut = args->handle_repair != "fill";
+         if (args->caps != "smooth" && args->caps != "flat")
+           throw InputError("--caps: '" + args->caps + "' is not one of smooth, flat");
+         opts.smooth_caps = args->caps == "smooth";
+         opts.cap_continuity = args->cap_continuity;  // the pipeline checks it
          opts.align = args->align;
          if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
          opts.keep_volume = !args->keep_volume.empty();
@@ -220,8 +237,9 @@ const bool kRegistered = cli::register_command(
          if (result.alignment) std::cout << cli::align_summary(*result.alignment) << "\n";
          std::cout << fmt::format(
              "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, extract {:.2f} s, "
-             "fan {:.2f} s; total {:.2f} s; peak memory {:.0f} MB\n",
-             t.load_s, t.align_s, t.merge_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.fan_s, t.total_s, t.peak_rss_mb);
+             "caps {:.2f} s, fan {:.2f} s; total {:.2f} s; peak memory {:.0f} MB\n",
+             t.load_s, t.align_s, t.merge_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.caps_s, t.fan_s, t.total_s,
+             t.peak_rss_mb);
          if (result.handles) std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
          if (result.scan_to_mesh)
            std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",

@@ -1,1 +1,1 @@
-holefill_module(fill SOURCES fill_mincut.cpp holes.cpp DEPS holefill::volume)
+holefill_module(fill SOURCES fill_mincut.cpp holes.cpp smooth_caps.cpp DEPS holefill::volume holefill::mesh TBB::tbb)

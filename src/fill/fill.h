@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "core/core.h"
+#include "mesh/mesh.h"
 #include "volume/volume.h"
 
 namespace holefill::fill {
@@ -97,5 +98,51 @@ struct Hole {
 // three dense slices of states in memory, plus a few words per surface
 // voxel.
 std::vector<Hole> find_holes(const volume::Volume& filled);
+
+// ---------------------------------------------------------------------------
+// Shaping the caps: the cut decides which voxels are inside, so it fixes
+// each cap's topology, but its surface is the least-area one in voxel
+// faces: a flat lid with a staircase rim where the surface should go on
+// curving. smooth_caps keeps the mesh's connectivity (so its topology) and
+// moves only the vertices of the caps: every vertex that does not lie on a
+// grid edge between two SEEN voxels, i.e. every vertex placed by the fill
+// rather than by an observed distance. Each cap is faired against the
+// observed surface around it (mesh::fair_vertices), so it leaves the rim
+// with the rim's tangent plane and curvature.
+//
+// The carving is respected: a cap vertex must not end up more than half a
+// voxel inside carved space (its nearest voxel and that voxel's six
+// neighbours all carved EMPTY by lines of sight). Vertices that do are held
+// where the cut put them and the cap's displacement is blended down to them
+// over a few rings (a few rounds); a cap that still enters carved space is
+// left as the cut made it.
+struct SmoothCapsOptions {
+  int continuity = 2;  // as mesh::FairOptions
+  // Whether caps must stay within the grid (within half a voxel of its
+  // outer voxel centres), as within carved space: true where the grid is a
+  // box the user chose; false where it is only the scans' box plus a
+  // margin, which a hole's true surface may leave (a sphere's cap whose
+  // top returned no data rises above the highest scan point).
+  bool grid_is_bound = true;
+  int threads = 0;     // 0 = all cores; the mesh does not depend on it
+  ProgressFn progress{};  // stage "caps"
+};
+
+struct SmoothCapsStats {
+  std::size_t caps = 0;           // regions of cap vertices
+  std::size_t cap_vertices = 0;   // vertices free to move
+  std::size_t pinned_vertices = 0;  // held where the cut put them, out of carved space
+  // (kept_caps: unanchored, or still in carved space after the rounds)
+  std::size_t kept_caps = 0;      // caps left as the cut made them
+  double max_move_m = 0;          // largest distance a vertex moved
+};
+
+// Shapes the caps of `mesh`, extracted from `filled` (fill_mincut's result,
+// after any handle removal) with extract::Fill::kVrip. `before_cut` tells
+// which voxels were UNSEEN before filling (the volume before the cut, or its
+// handles::unseen_mask): an EMPTY voxel of `filled` that was not UNSEEN then
+// was carved. InputError for volumes of different shapes or frames.
+SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volume::Volume& before_cut,
+                            const SmoothCapsOptions& opts = {});
 
 }  // namespace holefill::fill

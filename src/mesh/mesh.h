@@ -137,6 +137,50 @@ struct FanFillResult {
 FanFillResult fill_fan(const Mesh& mesh, const FanFillOptions& opts = {});
 
 // ---------------------------------------------------------------------------
+// Fairing
+
+struct FairOptions {
+  // 1: minimise the thin-plate energy (the Laplacian's square): the faired
+  // part meets the fixed surface with the same tangent plane. 2: minimise
+  // the variation of the Laplacian: with the same curvature too, which
+  // continues a curved surface across a hole instead of flattening it (a
+  // sphere's cap: docs/pipeline.md, "Shaping the caps").
+  int continuity = 2;
+  int threads = 0;  // regions are solved in parallel; 0 = all cores; the result does not depend on it
+};
+
+// What fair_vertices() did.
+struct FairResult {
+  std::vector<Vec3f> positions;  // every vertex: the faired ones moved, the others as given
+  // Per vertex: the region (free vertices connected by edges) it belongs
+  // to, in [0, regions), or -1 for a fixed vertex.
+  std::vector<std::int32_t> region;
+  std::size_t regions = 0;
+  // Regions that are no height field over their plane, faired on the mesh
+  // instead (tangent continuity only).
+  std::size_t mesh_regions = 0;
+  // Regions left where they were: no fixed vertex around them anchors the
+  // solve (e.g. a piece of mesh that is all free).
+  std::size_t unanchored_regions = 0;
+};
+
+// Moves the vertices with free[v] != 0 so that each region of them (free
+// vertices joined by edges) is as smooth as the fixed vertices around it
+// allow; fixed vertices stay put. A region is a height field over the plane
+// of its area-weighted normal: it is sampled on a square grid of its mean
+// edge length, the fixed triangles within a few rings of it give the
+// heights around it, and the energy is that of a regular grid, so that it
+// measures the surface and not the mesh's irregular connectivity (the
+// combinatorial Laplacian of marching cubes' slivers drifts a faired cap
+// sideways and misjudges its curvature: docs/pipeline.md). Each region is
+// one sparse Cholesky solve (Eigen), its free vertices moving along its
+// normal only. A region that folds over its plane is faired on the mesh
+// instead (combinatorial bi-Laplacian, all three coordinates). InputError if
+// free.size() differs from the vertex count, an index is out of range or
+// continuity is not 1 or 2.
+FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, const FairOptions& opts = {});
+
+// ---------------------------------------------------------------------------
 // Small utilities
 
 // Drops vertices no face references, renumbering the faces.

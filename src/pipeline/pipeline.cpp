@@ -54,6 +54,8 @@ void validate(const ReconstructOptions& opts) {
   if (!(opts.handle_max_loop_m > 0) || !std::isfinite(opts.handle_max_loop_m))
     throw InputError("--handle-loop: must be a positive length");
   if (opts.genus_target && *opts.genus_target < 0) throw InputError("--genus-target: must be >= 0");
+  if (opts.cap_continuity != 1 && opts.cap_continuity != 2)
+    throw InputError("--cap-continuity: " + std::to_string(opts.cap_continuity) + " is not 1 or 2");
 }
 
 }  // namespace
@@ -103,11 +105,11 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
 
   std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
-    if (opts.remove_handles) before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
+    if (opts.remove_handles || opts.smooth_caps) before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
     result.cut_outside_voxels = fill::fill_mincut(volume, {.progress = opts.progress}).outside;
   }
   result.timings.fill_s = clock.lap();
-  if (before_cut) {
+  if (before_cut && opts.remove_handles) {
     result.handles = handles::remove_handles(
         volume, &*before_cut,
         {.max_loop_m = opts.handle_max_loop_m,
@@ -117,7 +119,6 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
          .allow_cut = opts.handle_cut,
          .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
          .progress = opts.progress});
-    before_cut.reset();
   }
   result.timings.handles_s = clock.lap();
 
@@ -127,6 +128,14 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
                .threads = opts.threads,
                .progress = opts.progress});
   result.timings.extract_s = clock.lap();
+  if (before_cut && opts.smooth_caps)
+    result.caps = fill::smooth_caps(result.mesh, volume, *before_cut,
+                                    {.continuity = opts.cap_continuity,
+                                     .grid_is_bound = opts.bounds_m.has_value(),
+                                     .threads = opts.threads,
+                                     .progress = opts.progress});
+  before_cut.reset();
+  result.timings.caps_s = clock.lap();
 
   if (opts.filler == Filler::kFan) result.mesh = mesh::fill_fan(result.mesh).mesh;
   if (opts.min_component_faces > 0) result.mesh = drop_small_components(result.mesh, opts.min_component_faces);
@@ -134,7 +143,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
 
   result.report = mesh::topology_report(result.mesh);
   const Timings& t = result.timings;
-  result.timings.total_s = t.ops_s + t.fill_s + t.handles_s + t.extract_s + t.fan_s;
+  result.timings.total_s = t.ops_s + t.fill_s + t.handles_s + t.extract_s + t.caps_s + t.fan_s;
   result.timings.peak_rss_mb = peak_rss_mb();
   if (opts.keep_volume) result.volume.emplace(std::move(volume));
   return result;

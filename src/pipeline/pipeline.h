@@ -11,6 +11,7 @@
 #include "align/align.h"
 #include "core/core.h"
 #include "eval/eval.h"
+#include "fill/fill.h"
 #include "handles/handles.h"
 #include "mesh/mesh.h"
 #include "volume/volume.h"
@@ -63,6 +64,13 @@ struct ReconstructOptions {
   std::optional<std::int64_t> genus_target{};  // remove handles smallest first until the genus is this
   bool keep_components = false;              // keep every piece (no speck removal)
   bool handle_fill = true, handle_cut = true;  // repairs the handle stage may use
+  // After extraction (kCut only): fair each cap the cut made against the
+  // observed surface around it, so that it continues the surface's tangent
+  // plane (cap_continuity 1) and curvature (2) instead of lying flat, never
+  // entering carved space (fill::smooth_caps; docs/pipeline.md, "Shaping
+  // the caps", for the measurements behind the default).
+  bool smooth_caps = true;
+  int cap_continuity = 2;
   // Refine the scans' poses against each other before merging (align.h);
   // `alignment` holds its options (its threads and progress are this
   // struct's). Off by default: docs/pipeline.md, "Alignment", for why.
@@ -79,7 +87,8 @@ struct ReconstructOptions {
 
 // Seconds per stage, and the peak resident memory of the process.
 struct Timings {
-  double load_s = 0, align_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, handles_s = 0, extract_s = 0, fan_s = 0, total_s = 0;
+  double load_s = 0, align_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, handles_s = 0, extract_s = 0, caps_s = 0,
+         fan_s = 0, total_s = 0;
   double eval_s = 0;  // not part of total_s
   double peak_rss_mb = 0;
 };
@@ -93,6 +102,7 @@ struct ReconstructResult {
   std::int64_t cut_outside_voxels = 0;     // kCut: UNSEEN voxels labelled outside
   std::optional<handles::HandleRemovalStats> handles;  // kCut with remove_handles
   std::optional<align::AlignResult> alignment;         // with align
+  std::optional<fill::SmoothCapsStats> caps;           // kCut with smooth_caps
   std::size_t scans = 0;
   std::size_t scan_points = 0;
   float ramp_voxels = 0;                   // the ramp the merge used

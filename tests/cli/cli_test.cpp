@@ -333,7 +333,8 @@ INSTANTIATE_TEST_SUITE_P(
                                             "--misalign", "--seed", "--ascii"}},
                       HelpCase{"reconstruct", {"SCANS", "--output", "--voxel", "--ops", "--fill", "--picture",
                                                "--keep-volume", "--evaluate", "--json", "--handle-loop",
-                                               "--no-handle-removal", "--genus-target", "--keep-components"}},
+                                               "--no-handle-removal", "--genus-target", "--keep-components",
+                                               "--caps", "--cap-continuity"}},
                       HelpCase{"results-table", {"JSON", "--output", "--title", "--preamble"}},
                       HelpCase{"handles", {"INPUT", "--filled", "--voxel", "--radius", "--picture", "--json"}},
                       HelpCase{"align", {"SCANS", "--output", "--fixed", "--initial-distance", "--final-distance",
@@ -1373,6 +1374,39 @@ TEST_F(CliHoles, HolesListsTheCapsOfAScanWithNoDataThere) {
   EXPECT_EQ(f.at("holes").size(), 1u) << f.dump();
   expect_error(run({"holes", arg("m.hfv"), "--min-area", "-1"}), 2, {"--min-area"});
   expect_error(run({"holes", arg("missing.hfv")}), 3, {"missing.hfv"});
+}
+
+// The default caps are round: the capped sphere's top comes back near the
+// sphere's, against the cut's flat lid 8 mm below; --caps flat keeps the
+// lid; bad values are refused before any work.
+TEST_F(CliHoles, ReconstructShapesTheCapsUnlessAskedForFlatOnes) {
+  run_ok({"synth", "sphere", "-o", arg("s.hfv"), "--voxel", "0.0007", "--scale", "0.035"});
+  run_ok({"extract", arg("s.hfv"), "-o", arg("s.ply")});
+  const Mesh truth = io::read_mesh(at("s.ply"));
+  run_ok({"scan-sim", arg("s.ply"), "-o", arg("scans"), "--views", "16", "--spacing", "0.5mm", "--no-data-cap",
+          "0,1,0,40"});
+  const json smooth = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("smooth.ply"),
+                                         "--voxel", "1mm", "--json"}));
+  const json flat = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("flat.ply"),
+                                       "--voxel", "1mm", "--caps", "flat", "--json"}));
+  ASSERT_TRUE(smooth.contains("caps")) << smooth.dump();
+  EXPECT_FALSE(flat.contains("caps"));
+  EXPECT_GE(smooth.at("caps").at("caps").get<int>(), 1);
+  EXPECT_GT(smooth.at("seconds").at("caps").get<double>(), 0.0);
+  EXPECT_EQ(smooth.at("topology").at("genus"), 0);
+  EXPECT_EQ(flat.at("topology").at("genus"), 0);
+  const auto top = [](const Mesh& m) {
+    float y = -1e9f;
+    for (const Vec3f& p : m.positions) y = std::max(y, p.y);
+    return y;
+  };
+  const float true_top = top(truth);
+  EXPECT_NEAR(top(io::read_mesh(at("smooth.ply"))), true_top, 0.0015f);
+  EXPECT_LT(top(io::read_mesh(at("flat.ply"))), true_top - 0.006f);
+  expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--caps", "round"}), 2, {"--caps"});
+  expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--cap-continuity", "3"}), 2,
+               {"--cap-continuity"});
+  EXPECT_FALSE(fs::exists(at("bad.ply")));
 }
 
 // The voxels whose state differs between two volumes of the same grid.

@@ -1,2 +1,4 @@
 holefill_test(fill_mincut_test SOURCES fill_mincut_test.cpp DEPS holefill::fill)
 holefill_test(fill_holes_test SOURCES holes_test.cpp DEPS holefill::fill holefill::merge holefill::scan holefill::shapes)
+holefill_test(fill_smooth_caps_test SOURCES smooth_caps_test.cpp
+  DEPS holefill::fill holefill::merge holefill::scan holefill::shapes holefill::extract)

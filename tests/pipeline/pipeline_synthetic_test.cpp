@@ -272,3 +272,129 @@ TEST(PipelineAlign, MisalignedScansGetTheirTopologyAndAccuracyBack) {
 
 }  // namespace
 }  // namespace holefill::pipeline
+
+namespace holefill::pipeline {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Caps that continue the surface: a sphere of radius 35 mm whose top (a cone
+// about +y) returns no data, and a torus seen only from above, reconstructed
+// at 1 mm with every default. The cut's lids are flat; the default caps are
+// faired against the surface around each hole and must lie on the true one,
+// while every vertex the scans saw stays exactly where it was.
+
+struct CapError {
+  double mean_m = 0, max_m = 0;
+  std::size_t vertices = 0;
+};
+
+// Distances to the true surface of the mesh's vertices in a cone about
+// `direction` from the shape's centre.
+CapError cap_error(const Mesh& mesh, const shapes::Shape& shape, Vec3f direction, float half_angle_deg) {
+  CapError e;
+  const float cos_angle = std::cos(half_angle_deg * 3.14159265f / 180);
+  double sum = 0;
+  for (const Vec3f& p : mesh.positions) {
+    if (dot(normalized(p - shape.center), normalized(direction)) < cos_angle) continue;
+    const double d = std::abs(static_cast<double>(shape.value(p)));
+    sum += d;
+    e.max_m = std::max(e.max_m, d);
+    ++e.vertices;
+  }
+  if (e.vertices > 0) e.mean_m = sum / static_cast<double>(e.vertices);
+  return e;
+}
+
+struct CapRun {
+  ReconstructResult flat, smooth;
+  CapError flat_error, smooth_error;
+};
+
+CapRun reconstruct_both_ways(const Scene& scene, Vec3f no_data_direction, float half_angle_deg) {
+  ScanSetup setup{.mesh_voxel_m = 0.0007f, .views = 16, .spacing_m = 0.0005f};
+  setup.no_data_caps = {{.direction = no_data_direction, .half_angle_deg = half_angle_deg}};
+  const testing::TempDir dir;
+  const testing::WrittenScans scans = testing::write_scene_scans(scene, setup, dir.path());
+  ReconstructOptions opts;
+  opts.voxel_size_m = 0.001;
+  CapRun run;
+  run.smooth = reconstruct(scans.conf, opts);
+  opts.smooth_caps = false;
+  run.flat = reconstruct(scans.conf, opts);
+  run.flat_error = cap_error(run.flat.mesh, scene.shape, no_data_direction, half_angle_deg);
+  run.smooth_error = cap_error(run.smooth.mesh, scene.shape, no_data_direction, half_angle_deg);
+  return run;
+}
+
+// Both are closed, of the shape's genus, in one piece; the smooth one has
+// the flat one's faces, and its vertices away from the cap are the flat
+// one's to the bit.
+void expect_same_mesh_off_the_cap(const CapRun& run, const shapes::Shape& shape, Vec3f direction,
+                                  float half_angle_deg) {
+  for (const ReconstructResult* r : {&run.flat, &run.smooth}) {
+    EXPECT_TRUE(r->report.is_closed);
+    EXPECT_EQ(r->report.genus.value_or(-1), shape.genus());
+    EXPECT_EQ(r->report.components, 1u);
+  }
+  ASSERT_EQ(run.smooth.mesh.triangles, run.flat.mesh.triangles);
+  const float cos_off = std::cos((half_angle_deg + 10) * 3.14159265f / 180);
+  std::size_t off_cap = 0;
+  for (std::size_t v = 0; v < run.flat.mesh.positions.size(); ++v) {
+    const Vec3f p = run.flat.mesh.positions[v];
+    if (dot(normalized(p - shape.center), normalized(direction)) > cos_off) continue;
+    ++off_cap;
+    EXPECT_EQ(run.smooth.mesh.positions[v], p) << "vertex " << v;
+  }
+  EXPECT_GT(off_cap, run.flat.mesh.positions.size() / 2);
+}
+
+class PipelineCappedSphere : public ::testing::TestWithParam<float> {};
+
+TEST_P(PipelineCappedSphere, GetsARoundCapNotAFlatLid) {
+  const float half_angle = GetParam();
+  const Scene scene{.shape = {.kind = shapes::Kind::kSphere, .center = {0.001f, -0.002f, 0.0f}, .scale = 0.035f}};
+  const CapRun run = reconstruct_both_ways(scene, {0, 1, 0}, half_angle);
+  std::printf("  sphere of 35 mm, no data within %.0f deg of +y, at 1 mm: cap error mean / max: flat %.2f / %.2f mm, "
+              "smooth %.2f / %.2f mm (%zu vertices); caps %.3f s of %.3f s\n",
+              half_angle, run.flat_error.mean_m * 1e3, run.flat_error.max_m * 1e3, run.smooth_error.mean_m * 1e3,
+              run.smooth_error.max_m * 1e3, run.smooth_error.vertices, run.smooth.timings.caps_s,
+              run.smooth.timings.total_s);
+  expect_same_mesh_off_the_cap(run, scene.shape, {0, 1, 0}, half_angle);
+  ASSERT_TRUE(run.smooth.caps.has_value());
+  EXPECT_EQ(run.smooth.caps->kept_caps, 0u);
+  if (half_angle == 40.0f) {
+    // The flat lid is some 8 mm below the top (7 to 8, by where the grid
+    // falls); the goal of docs/pipeline.md: mean below half a voxel,
+    // maximum below 1.5 voxels.
+    EXPECT_GT(run.flat_error.max_m, 0.007);
+    EXPECT_LT(run.smooth_error.mean_m, 0.0005);
+    EXPECT_LT(run.smooth_error.max_m, 0.0015);
+  } else {
+    EXPECT_LT(run.smooth_error.mean_m, 0.25 * run.flat_error.mean_m);
+    EXPECT_LT(run.smooth_error.max_m, 0.25 * run.flat_error.max_m);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(HalfAngles, PipelineCappedSphere, ::testing::Values(20.0f, 40.0f, 60.0f),
+                         [](const ::testing::TestParamInfo<float>& info) {
+                           return "cap_" + std::to_string(static_cast<int>(info.param)) + "_deg";
+                         });
+
+TEST(PipelineCaps, TorusSeenFromAboveGetsARoundUnderside) {
+  // A ring of 30 mm, tube 10.5 mm, axis z; no data within 80 degrees of -z:
+  // the underside of the tube, from below its outer equator to its inner one.
+  const Scene scene{.shape = {.kind = shapes::Kind::kTorus, .center = {0.001f, -0.002f, 0.0f}, .scale = 0.03f}};
+  const CapRun run = reconstruct_both_ways(scene, {0, 0, -1}, 80);
+  std::printf("  torus seen from above at 1 mm: underside error mean / max: flat %.2f / %.2f mm, smooth %.2f / %.2f mm\n",
+              run.flat_error.mean_m * 1e3, run.flat_error.max_m * 1e3, run.smooth_error.mean_m * 1e3,
+              run.smooth_error.max_m * 1e3);
+  expect_same_mesh_off_the_cap(run, scene.shape, {0, 0, -1}, 80);
+  // The tube's underside is no height field (vertical at both equators),
+  // so it is faired on the mesh: round, not a plate, though its worst
+  // vertex (at the steep inner rim) gains little.
+  EXPECT_LT(run.smooth_error.mean_m, 0.5 * run.flat_error.mean_m);
+  EXPECT_LT(run.smooth_error.max_m, run.flat_error.max_m);
+}
+
+}  // namespace
+}  // namespace holefill::pipeline

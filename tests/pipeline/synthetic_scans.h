@@ -67,6 +67,7 @@ struct ScanSetup {
   // translation per axis and of the rotation angle.
   float misalign_translation_m = 0;
   float misalign_rotation_rad = 0;  // the first scan's pose is always exact (alignment keeps it)
+  std::vector<scan::SimOptions::NoDataCap> no_data_caps{};  // parts of the surface that return no data
 };
 
 struct WrittenScans {
@@ -84,7 +85,8 @@ inline WrittenScans write_scene_scans(const Scene& scene, const ScanSetup& setup
                                            .layout = scan::ViewLayout::kFibonacci,
                                            .spacing_m = setup.spacing_m,
                                            .misalign_translation_m = setup.misalign_translation_m,
-                                           .misalign_rotation_rad = setup.misalign_rotation_rad});
+                                           .misalign_rotation_rad = setup.misalign_rotation_rad,
+                                           .no_data_caps = setup.no_data_caps});
   auto scans_written = scans;
   scans_written[0].to_world = scans_written[0].true_to_world;
   scan::write_scans(dir, scans_written);
