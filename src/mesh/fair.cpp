@@ -2,6 +2,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
 #include <Eigen/Eigenvalues>
@@ -584,7 +585,7 @@ FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, c
       if (solve_on_grid(local, opts.continuity, my_slots, result.positions)) how[r] = kOnGrid;
       else if (solve_on_mesh(adj, local, my_slots, result.positions)) how[r] = kOnMesh;
      }
-    });
+    }, tbb::simple_partitioner{});
   });
   result.mesh_regions = static_cast<std::size_t>(std::count(how.begin(), how.end(), kOnMesh));
   result.unanchored_regions = static_cast<std::size_t>(std::count(how.begin(), how.end(), kUnanchored));
