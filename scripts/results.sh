@@ -52,10 +52,15 @@ for model in "${models[@]}"; do
     >"$out/${name}_handles.txt"
   rm -f "$out/$row.hfv"
 done
-# The alignment section (scripts/align_results.sh, about 20 minutes) is kept
-# as it was; that script rewrites it.
-align_section=""
-if [ -f "$table" ]; then align_section="$(sed -n '/<!-- align -->/,/<!-- \/align -->/p' "$table")"; fi
+# The alignment and caps sections (scripts/align_results.sh, about 20
+# minutes; scripts/caps_results.sh, about 5) are kept as they were; those
+# scripts rewrite them.
+kept_sections=()
+for marker in align caps; do
+  if [ -f "$table" ] && grep -q "<!-- $marker -->" "$table"; then
+    kept_sections+=("$(sed -n "/<!-- $marker -->/,/<!-- \/$marker -->/p" "$table")")
+  fi
+done
 build/holefill results-table "${jsons[@]}" -o "$table" --title "Results on real scans" \
   --preamble docs/results-preamble.md
-if [ -n "$align_section" ]; then printf '\n%s\n' "$align_section" >>"$table"; fi
+for section in "${kept_sections[@]}"; do printf '\n%s\n' "$section" >>"$table"; done

@@ -96,6 +96,15 @@ std::vector<float> parse_numbers(const std::string& text, std::size_t count, con
   return v;
 }
 
+Cone parse_cone(const std::string& text, const std::string& option) {
+  const std::vector<float> v = parse_numbers(text, 4, option, "x,y,z,degrees");
+  const Cone cone{.direction = {v[0], v[1], v[2]}, .half_angle_deg = v[3]};
+  if (!(norm(cone.direction) > 0)) throw InputError(option + ": '" + text + "': the direction is zero");
+  if (!(cone.half_angle_deg > 0 && cone.half_angle_deg <= 180))
+    throw InputError(option + ": '" + text + "': the half angle is not in (0, 180] degrees");
+  return cone;
+}
+
 std::array<Vec3f, 2> parse_bounds(const std::string& text, const std::string& option) {
   const std::vector<float> v = parse_numbers(text, 6, option, "six numbers x0,y0,z0,x1,y1,z1 (metres)");
   if (!(v[0] < v[3] && v[1] < v[4] && v[2] < v[5]))

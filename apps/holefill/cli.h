@@ -55,6 +55,14 @@ Box parse_box(const std::string& text, const std::string& option);
 std::vector<float> parse_numbers(const std::string& text, std::size_t count, const std::string& option,
                                  std::string_view format);
 
+// A cone of directions: "x,y,z,deg" (an axis, not zero, and a half angle
+// in (0, 180] degrees); InputError naming `option` otherwise.
+struct Cone {
+  Vec3f direction;
+  float half_angle_deg = 0;
+};
+Cone parse_cone(const std::string& text, const std::string& option);
+
 // Parses "x0,y0,z0,x1,y1,z1" (a world box in metres, min corner then max
 // corner, min below max on every axis); InputError naming `option`.
 std::array<Vec3f, 2> parse_bounds(const std::string& text, const std::string& option);

@@ -33,12 +33,8 @@ struct ScanSimArgs {
 // Parses "x,y,z,deg": a no-data cap (direction from the object's centre,
 // half angle in degrees).
 scan::SimOptions::NoDataCap parse_cap(const std::string& text) {
-  const std::vector<float> v = cli::parse_numbers(text, 4, "--no-data-cap", "x,y,z,degrees");
-  const scan::SimOptions::NoDataCap cap{.direction = {v[0], v[1], v[2]}, .half_angle_deg = v[3]};
-  if (!(norm(cap.direction) > 0)) throw InputError("--no-data-cap: '" + text + "': the direction is zero");
-  if (!(cap.half_angle_deg > 0 && cap.half_angle_deg <= 180))
-    throw InputError("--no-data-cap: '" + text + "': the half angle is not in (0, 180] degrees");
-  return cap;
+  const cli::Cone cone = cli::parse_cone(text, "--no-data-cap");
+  return {.direction = cone.direction, .half_angle_deg = cone.half_angle_deg};
 }
 
 // A length that may also be zero ("0" turns noise or misalignment off).

@@ -8,3 +8,4 @@ if(VTK_FOUND)
   # VTK 9.1's vtkSMPTools.h does not compile as C++20 (template-id constructors).
   set_target_properties(bench_vtk_flying_edges PROPERTIES CXX_STANDARD 17)
 endif()
+holefill_bench(bench_fair SOURCES bench_fair.cpp DEPS holefill::mesh holefill::shapes)

@@ -114,8 +114,8 @@ std::vector<Hole> find_holes(const volume::Volume& filled);
 // voxel inside carved space (its nearest voxel and that voxel's six
 // neighbours all carved EMPTY by lines of sight). Vertices that do are held
 // where the cut put them and the cap's displacement is blended down to them
-// over a few rings (a few rounds); a cap that still enters carved space is
-// left as the cut made it.
+// over a few rings, in rounds until none is left (at most 16); a cap that
+// still enters carved space is left as the cut made it.
 struct SmoothCapsOptions {
   int continuity = 2;  // as mesh::FairOptions
   // Whether caps must stay within the grid (within half a voxel of its

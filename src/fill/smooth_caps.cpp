@@ -135,9 +135,10 @@ std::vector<std::uint8_t> in_carved_space(const Mesh& mesh, std::span<const std:
 
 // A vertex that entered carved space goes back to where the cut put it,
 // and the cap's displacement is blended down to it over this many rings,
-// so that no dent is left; a few rounds catch what the blend moves in.
+// so that no dent is left; further rounds catch what the blend moves in
+// (each holds more vertices, so it ends; the dragon needs 5).
 constexpr int kBlendRings = 4;
-constexpr int kBlendRounds = 4;
+constexpr int kBlendRounds = 16;
 
 }  // namespace
 

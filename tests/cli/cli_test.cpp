@@ -314,6 +314,7 @@ TEST_P(CliCommandHelp, ExitsZeroAndListsTheOptions) {
 INSTANTIATE_TEST_SUITE_P(
     EveryCommand, CliCommandHelp,
     ::testing::Values(HelpCase{"stats", {"MESH", "--json"}},
+                      HelpCase{"compare", {"MESH", "REFERENCE", "--cone", "--json"}},
                       HelpCase{"fill-fan", {"IN", "--output", "--min-component-faces", "--json"}},
                       HelpCase{"render", {"MESH", "--output", "--view", "--size", "--caption", "--no-boundary"}},
                       HelpCase{"info", {"VOL", "--json"}},
@@ -1403,6 +1404,21 @@ TEST_F(CliHoles, ReconstructShapesTheCapsUnlessAskedForFlatOnes) {
   const float true_top = top(truth);
   EXPECT_NEAR(top(io::read_mesh(at("smooth.ply"))), true_top, 0.0015f);
   EXPECT_LT(top(io::read_mesh(at("flat.ply"))), true_top - 0.006f);
+  // `compare` measures the caps against the true sphere: within the goal of
+  // docs/pipeline.md (mean below half a voxel, max below 1.5), the flat lid
+  // far off; a mesh against itself is at distance zero.
+  const json round_cap = parse_json(run_ok({"compare", arg("smooth.ply"), arg("s.ply"), "--cone", "0,1,0,40", "--json"}));
+  const json flat_cap = parse_json(run_ok({"compare", arg("flat.ply"), arg("s.ply"), "--cone", "0,1,0,40", "--json"}));
+  EXPECT_GT(round_cap.at("vertices").get<int>(), 1000);
+  EXPECT_LT(round_cap.at("mean_m").get<double>(), 0.0005);
+  EXPECT_LT(round_cap.at("max_m").get<double>(), 0.0015);
+  EXPECT_GT(flat_cap.at("mean_m").get<double>(), 0.002);
+  EXPECT_GT(flat_cap.at("max_m").get<double>(), 0.006);
+  const json itself = parse_json(run_ok({"compare", arg("s.ply"), arg("s.ply"), "--json"}));
+  EXPECT_EQ(itself.at("vertices").get<std::size_t>(), truth.positions.size());
+  EXPECT_LT(itself.at("max_m").get<double>(), 1e-9);
+  expect_error(run({"compare", arg("smooth.ply"), arg("s.ply"), "--cone", "0,0,0,40"}), 2, {"--cone", "zero"});
+  expect_error(run({"compare", arg("smooth.ply"), arg("missing.ply")}), 3, {"missing.ply"});
   expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--caps", "round"}), 2, {"--caps"});
   expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--cap-continuity", "3"}), 2,
                {"--cap-continuity"});

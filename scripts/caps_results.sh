@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# Writes the caps section of docs/results.md (between the markers
+# <!-- caps --> and <!-- /caps -->): the error of the caps against a known
+# true surface (a sphere of radius 35 mm whose top returned no data, for
+# three cap sizes, and a torus seen only from above), and the bunny (0.5 mm)
+# and the dragon (0.35 mm) reconstructed with VRIP's rule, the cut's flat
+# caps and the default smooth caps, with pictures. The dragon is read from
+# ../shared/data and skipped if missing. Usage: scripts/caps_results.sh
+# (about 5 minutes on 2 cores).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ -x build/holefill ] || scripts/setup.sh
+h=build/holefill
+out=out/caps; pics=docs/results; mkdir -p "$out" "$pics"
+
+# "mean / max" in mm of a `compare --json`.
+mean_max() { jq -r '"\(.mean_m * 100000 | round / 100) / \(.max_m * 100000 | round / 100)"' "$1"; }
+# The ways a hole may be closed, as reconstruct flags.
+declare -A way=([vrip]="--fill vrip --ops none" [flat]="--caps flat" [smooth1]="--cap-continuity 1" [smooth]="")
+ways=(vrip flat smooth1 smooth)
+declare -A way_name=([vrip]="VRIP's rule" [flat]="cut, flat caps" [smooth1]="cut, smooth caps, continuity 1"
+  [smooth]="cut, smooth caps (default)")
+
+echo "== shapes" >&2
+$h synth sphere -o "$out/sphere.hfv" --voxel 0.0007 --scale 0.035 >/dev/null
+$h extract "$out/sphere.hfv" -o "$out/sphere.ply" >/dev/null
+$h synth torus -o "$out/torus.hfv" --voxel 0.0007 --scale 0.03 >/dev/null
+$h extract "$out/torus.hfv" -o "$out/torus.ply" >/dev/null
+shape_rows=""
+for case in "sphere 0,1,0,20" "sphere 0,1,0,40" "sphere 0,1,0,60" "torus 0,0,-1,80"; do
+  read -r shape cone <<<"$case"
+  key="${shape}_${cone//[,-]/_}"
+  $h scan-sim "$out/$shape.ply" -o "$out/$key" --views 16 --spacing 0.5mm --no-data-cap "$cone" >/dev/null
+  row="| $shape, no data within ${cone##*,}° of (${cone%,*}) |"
+  for w in "${ways[@]}"; do
+    # shellcheck disable=SC2086
+    $h reconstruct "$out/$key/scans.conf" -o "$out/${key}_$w.ply" --voxel 1mm ${way[$w]} --json >"$out/${key}_$w.json"
+    $h compare "$out/${key}_$w.ply" "$out/$shape.ply" --cone "$cone" --json >"$out/${key}_$w.cmp.json"
+    row+=" $(mean_max "$out/${key}_$w.cmp.json") |"
+  done
+  row+=" $(jq -r '.topology.genus' "$out/${key}_smooth.json")/$(jq -r '.topology.components' "$out/${key}_smooth.json") |"
+  shape_rows+="$row"$'\n'
+done
+for w in flat smooth; do
+  $h render "$out/sphere_0_1_0_40_$w.ply" -o "$pics/caps_sphere_$w.png" --view 0,10 --size 360x360 \
+    --caption "sphere, 40 deg cap: ${way_name[$w]}" >/dev/null
+done
+
+models=("bunny data/bunny/scans/bun.conf 0.5mm 30,-60")
+dragon=../shared/data/stanford/dragon_stand/dragonStandRight.conf
+[ -f "$dragon" ] && models+=("dragon $dragon 0.35mm 60,-50")
+model_rows=""
+for model in "${models[@]}"; do
+  read -r name conf voxel view <<<"$model"
+  for w in vrip flat smooth; do
+    echo "== $name $w" >&2
+    j="$out/${name}_$w.json"
+    # shellcheck disable=SC2086
+    $h reconstruct "$conf" -o "$out/${name}_$w.ply" --voxel "$voxel" ${way[$w]} --evaluate --json >"$j"
+    model_rows+="| $name $voxel | ${way_name[$w]} |"
+    model_rows+=" $(jq -r '"\(.topology.genus // "n/a") | \(.topology.components) | \(.topology.closed)"' "$j") |"
+    model_rows+=" $(jq -r '"\(.scan_to_mesh_m.p90 * 1000000 | round / 1000) | \(.invented.invented_m2 * 1000000 | round) mm² (\(.invented.fraction * 1000 | round / 10) %) | \(.seconds.total * 10 | round / 10) | \(.seconds.caps * 100 | round / 100) | \(.peak_rss_mb | round)"' "$j") |"$'\n'
+    [ "$w" = vrip ] && continue
+    $h render "$out/${name}_$w.ply" -o "$pics/caps_${name}_$w.png" --view "$view" --size 360x360 \
+      --caption "$name from below: ${way_name[$w]}" >/dev/null
+  done
+done
+
+section="<!-- caps -->
+## Shaping the caps (\`reconstruct --caps\`)
+
+Written by \`scripts/caps_results.sh\`. The shapes: a sphere of radius 35 mm (marching cubes at 0.7 mm,
+\`synth\` + \`extract\`) and a torus (ring 30 mm, tube 10.5 mm, axis z), scanned from 16 views at 0.5 mm
+(\`scan-sim\`) with no data in a cone from the centre (\`--no-data-cap\`), reconstructed at 1 mm. The cap
+error is the distance of the mesh's vertices in that cone to the true surface (\`holefill compare
+--cone\`), mean / max in mm; genus/pieces are those of the default.
+
+| shape | VRIP's rule | cut, flat caps | smooth, continuity 1 | smooth, continuity 2 (default) | genus/pieces |
+|---|--:|--:|--:|--:|--:|
+${shape_rows}
+The scans: scan-to-mesh p90 (mm), the area farther than 2 mm from every scan point (and its share of the mesh), the whole
+reconstruction's seconds (2 cores), of which the caps, and the peak memory (MB).
+
+| model | fill | genus | pieces | closed | scan to mesh p90 mm | invented | seconds | caps s | MB |
+|---|---|--:|--:|---|--:|--:|--:|--:|--:|
+${model_rows}
+| the sphere's 40° cap | the bunny from below | the dragon from below |
+|---|---|---|
+| <img src=\"results/caps_sphere_flat.png\" width=\"240\"> | <img src=\"results/caps_bunny_flat.png\" width=\"240\"> | <img src=\"results/caps_dragon_flat.png\" width=\"240\"> |
+| <img src=\"results/caps_sphere_smooth.png\" width=\"240\"> | <img src=\"results/caps_bunny_smooth.png\" width=\"240\"> | <img src=\"results/caps_dragon_smooth.png\" width=\"240\"> |
+<!-- /caps -->"
+
+table=docs/results.md
+python3 - "$table" "$section" <<'EOF'
+import re, sys
+path, section = sys.argv[1], sys.argv[2]
+text = open(path).read()
+if '<!-- caps -->' in text:
+    text = re.sub(r'<!-- caps -->.*?<!-- /caps -->', lambda m: section, text, flags=re.S)
+else:
+    text = text.rstrip('\n') + '\n\n' + section + '\n'
+open(path, 'w').write(text)
+EOF
+echo "wrote the caps section of $table" >&2
