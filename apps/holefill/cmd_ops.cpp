@@ -56,7 +56,7 @@ const bool kRegistered = cli::register_command(
        auto args = std::make_shared<OpsArgs>();
        app.add_option("IN", args->input, "input volume (.hfv)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
-       app.add_option("--ops", args->recipe, "recipe, e.g. erode:2,dilate:2,expand:1")->required();
+       app.add_option("--ops", args->recipe, "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space")->required();
        app.add_option("--box", args->box, "x0:x1,y0:y1,z0:z1: only these voxels may change (inclusive)");
        app.add_option("--tolerance", args->tolerance_deg,
                       "expand: max deviation from 90 degrees, in (0, 90] (default 22.5)");
@@ -115,10 +115,18 @@ const bool kRegistered = cli::register_command(
          for (const ops::Step& step : steps) {
            const auto t0 = std::chrono::steady_clock::now();
            std::int64_t changed = 0;
-           for (int i = 0; i < step.sweeps; ++i) changed += ops::sweep(vol, step.op, opts).voxels_changed;
+           std::string detail;
+           if (step.op == ops::Operator::kDiffuse) {
+             const ops::DiffuseResult r = ops::diffuse(vol, {.reach = step.sweeps, .box = opts.box});
+             changed = r.voxels_changed;
+             detail = fmt::format("  ({} iterations, residual {:.1e}{})", r.iterations, r.residual,
+                                  r.converged ? "" : ", not converged");
+           } else {
+             for (int i = 0; i < step.sweeps; ++i) changed += ops::sweep(vol, step.op, opts).voxels_changed;
+           }
            const std::chrono::duration<double> dt = std::chrono::steady_clock::now() - t0;
-           fmt::print("{:<14} {:>12} voxels changed  {:8.3f} s\n", ops::format_recipe({&step, 1}), changed,
-                      dt.count());
+           fmt::print("{:<14} {:>12} voxels changed  {:8.3f} s{}\n", ops::format_recipe({&step, 1}), changed,
+                      dt.count(), detail);
            total += changed;
          }
          const std::chrono::duration<double> dt = std::chrono::steady_clock::now() - start;

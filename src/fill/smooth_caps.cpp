@@ -13,12 +13,16 @@ namespace {
 using volume::State;
 
 constexpr std::uint8_t kOutsideGrid = 255;
+constexpr std::uint8_t kDerived = 254;  // SEEN of weight 0: a derived distance, not observed
 
 // The states of a batch of voxels, each line they touch decoded once;
 // voxels outside the grid give kOutsideGrid.
 class StateBatch {
  public:
-  explicit StateBatch(const volume::Volume& volume) : volume_(volume) {}
+  // derived_apart: SEEN voxels of weight 0 (derived distances, volume.h)
+  // are answered as kDerived instead of SEEN.
+  explicit StateBatch(const volume::Volume& volume, bool derived_apart = false)
+      : volume_(volume), derived_apart_(derived_apart) {}
 
   // Adds a query; returns its index into the answer.
   std::size_t ask(int x, int y, int z) {
@@ -35,14 +39,25 @@ class StateBatch {
                        [](const Query& a, const Query& b) { return a.line < b.line; });
     const Dims d = volume_.dims();
     std::vector<State> decoded(static_cast<std::size_t>(d.x));
+    std::vector<volume::Element> elements(derived_apart_ ? static_cast<std::size_t>(d.x) : 0);
     std::int64_t current = -1;
     for (const Query& q : queries_) {
       if (q.line < 0) continue;
       if (q.line != current) {
         current = q.line;
-        volume_.encoded_line(static_cast<int>(q.line % d.y), static_cast<int>(q.line / d.y)).decode_states(decoded);
+        const volume::EncodedLine& line =
+            volume_.encoded_line(static_cast<int>(q.line % d.y), static_cast<int>(q.line / d.y));
+        if (derived_apart_) {
+          line.decode(elements);
+          for (std::size_t x = 0; x < elements.size(); ++x) decoded[x] = elements[x].state;
+        } else {
+          line.decode_states(decoded);
+        }
       }
-      states[q.index] = static_cast<std::uint8_t>(decoded[static_cast<std::size_t>(q.x)]);
+      const auto x = static_cast<std::size_t>(q.x);
+      states[q.index] = derived_apart_ && decoded[x] == State::kSeen && elements[x].weight_q == 0
+                            ? kDerived
+                            : static_cast<std::uint8_t>(decoded[x]);
     }
     queries_.clear();
     return states;
@@ -55,6 +70,7 @@ class StateBatch {
     std::uint32_t index;
   };
   const volume::Volume& volume_;
+  bool derived_apart_;
   std::vector<Query> queries_;
 };
 
@@ -66,13 +82,14 @@ std::array<double, 3> grid_coordinates(const Vec3f& p, const volume::Volume& vol
 }
 
 // Vertices that stay where marching cubes put them: those on a grid edge
-// between two SEEN voxels (the observed surface), and those on an edge to
+// between two SEEN voxels of weight > 0 (the observed surface; a derived
+// distance, ops::diffuse's, is a fill like any other), and those on an edge to
 // outside the grid (where the grid's border closed the surface: the edge of
 // a box the user chose, not a hole). A vertex lies on one grid edge: along
 // one axis between two voxel centres, on integer coordinates along the
 // others (or on a voxel centre itself, where the sample was exactly 0).
 std::vector<std::uint8_t> observed_vertices(const Mesh& mesh, const volume::Volume& filled) {
-  StateBatch batch(filled);
+  StateBatch batch(filled, true);
   for (const Vec3f& p : mesh.positions) {
     const auto g = grid_coordinates(p, filled);
     int axis = -1;

@@ -19,9 +19,11 @@ enum class Operator {
   kExpand,     // normal-guided isosurface expansion (26-neighbourhood)
   kErodeAll,   // SEEN or UNSEEN with an EMPTY 6-neighbour becomes EMPTY
   kDilateAll,  // EMPTY with a SEEN or UNSEEN 6-neighbour becomes UNSEEN
+  kDiffuse,    // volumetric diffusion of the distance (diffuse(); not a sweep)
 };
 
-// One step of a recipe: an operator and how many sweeps of it.
+// One step of a recipe: an operator and how many sweeps of it (for
+// diffuse: its reach in voxels, DiffuseOptions::reach).
 struct Step {
   Operator op = Operator::kErode;
   int sweeps = 1;  // >= 1
@@ -29,13 +31,14 @@ struct Step {
 };
 
 // Parses "erode:2,dilate:2,expand:1" (names erode, dilate, expand,
-// erode-all, dilate-all; ":N" optional, default 1); "" or "none" is the
-// empty recipe. InputError naming the token otherwise.
+// erode-all, dilate-all, diffuse; ":N" optional, default 1, for diffuse at
+// most kMaxDiffuseReach); "" or "none" is the empty recipe. InputError
+// naming the token otherwise.
 std::vector<Step> parse_recipe(std::string_view text);
 std::string format_recipe(std::span<const Step> steps);
 
 // The recipe name of an operator ("erode", "dilate", "expand", "erode-all",
-// "dilate-all").
+// "dilate-all", "diffuse").
 std::string_view operator_name(Operator op);
 
 struct SweepOptions {
@@ -89,16 +92,57 @@ struct SweepResult {
 //               then y, then x) wins, as in the thesis's sequential loop.
 // Runs over z slabs on opts.threads threads; the result does not depend on
 // the thread count. Cost: O(runs) per line of the box for lines skipped,
-// O(dims.x) for the others. InputError for a tolerance outside (0, 90] or
-// negative threads.
+// O(dims.x) for the others. InputError for a tolerance outside (0, 90],
+// negative threads, or kDiffuse (a solve, not a sweep: diffuse()).
 SweepResult sweep(volume::Volume& volume, Operator op, const SweepOptions& opts = {});
+
+// ---------------------------------------------------------------------------
+// Volumetric diffusion (Davis, Marschner, Garr, Levoy 2002; the thesis's
+// volfill), constrained by the lines of sight and solved to convergence.
+//
+// The UNSEEN voxels of the box within `reach` face steps of a SEEN voxel
+// (through UNSEEN voxels) take the solution of the discrete Laplace
+// equation: every sweep of volfill's blur, run until nothing changes. SEEN
+// voxels keep their distances; EMPTY voxels (carved, or labelled outside by
+// a cut) and the space beyond the grid are held at +1 voxel, outside, so the
+// carving constrains the result and no carved voxel ends up inside; UNSEEN
+// voxels beyond the reach or the box pass no flux. Each such voxel becomes
+// SEEN with weight 0, a distance derived rather than observed (volume.h),
+// and no normal, so that extraction interpolates it like any distance and
+// a later cut takes its side. A harmonic fill is nearly flat across a hole
+// (docs/pipeline.md, "Shaping the caps"): the reach bounds how far it
+// spreads, not an iteration count to guess.
+
+inline constexpr int kMaxDiffuseReach = 64;
+
+struct DiffuseOptions {
+  int reach = 8;                   // voxels, [1, kMaxDiffuseReach]
+  std::optional<Box> box = {};     // only voxels in the box may change (less the volume's border); none = all
+  double tolerance = 1e-6;         // conjugate gradients stop at this relative residual, (0, 1)
+  bool keep_undo = false;          // return the replaced lines in DiffuseResult::undo
+  ProgressFn progress = {};        // stage "diffuse"
+};
+
+struct DiffuseResult {
+  std::int64_t voxels_changed = 0;  // UNSEEN voxels given a distance
+  std::int64_t unknowns = 0;        // the same: the solve's size
+  int iterations = 0;               // conjugate-gradient iterations
+  double residual = 0;              // relative residual reached
+  bool converged = true;            // false: the iteration cap ended it (the result is still applied)
+  UndoRecord undo{};
+};
+
+// Cost: the grown box held dense (5 bytes per voxel) and a sparse solve
+// over the unknowns. InputError for options out of range.
+DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts = {});
 
 // Restores the lines of `record` (of the last sweep(s) applied to `volume`,
 // undone newest first) so that the volume is as before those sweeps.
 void undo(volume::Volume& volume, UndoRecord record);
 
 // Applies the steps in order to `volume`, each sweep reading the volume as
-// it was before the sweep. Voxels on the volume's outer one-voxel border
+// it was before the sweep; a diffuse:N step is one diffuse() of reach N in
+// the same box. Voxels on the volume's outer one-voxel border
 // never change. Returns the number of voxels changed in all. InputError for
 // a step with sweeps < 1 and as sweep().
 std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps,

@@ -58,7 +58,8 @@ MorphRule morph_rule(Operator op) {
     case Operator::kDilate: return {e, e, u, u, Element::unseen()};
     case Operator::kErodeAll: return {u, s, e, e, Element::empty()};
     case Operator::kDilateAll: return {e, e, u, s, Element::unseen()};
-    case Operator::kExpand: break;
+    case Operator::kExpand:
+    case Operator::kDiffuse: break;
   }
   return {};
 }
@@ -289,6 +290,7 @@ std::string_view operator_name(Operator op) {
     case Operator::kExpand: return "expand";
     case Operator::kErodeAll: return "erode-all";
     case Operator::kDilateAll: return "dilate-all";
+    case Operator::kDiffuse: return "diffuse";
   }
   return "?";
 }
@@ -304,6 +306,7 @@ SweepResult sweep(Volume& volume, Operator op, const SweepOptions& opts) {
     throw InputError("expand tolerance " + std::to_string(opts.expand_tolerance_deg) +
                      " degrees: not in (0, 90]");
   if (opts.threads < 0) throw InputError("threads " + std::to_string(opts.threads) + ": must be >= 0");
+  if (op == Operator::kDiffuse) throw InputError("diffuse is a solve, not a sweep: use ops::diffuse or a recipe");
   const Dims d = volume.dims();
   const Box interior{1, d.x - 2, 1, d.y - 2, 1, d.z - 2};
   const Box box = intersect(opts.box.value_or(Box::of(d)), interior);
@@ -367,18 +370,25 @@ std::int64_t apply_recipe(Volume& volume, std::span<const Step> steps, const Swe
       throw InputError("recipe step " + std::string(operator_name(step.op)) + ":" + std::to_string(step.sweeps) +
                        ": sweeps must be >= 1");
   int total = 0;
-  for (const Step& step : steps) total += step.sweeps;
+  for (const Step& step : steps) total += step.op == Operator::kDiffuse ? 1 : step.sweeps;
   SweepOptions one = opts;
   one.keep_undo = false;
   one.progress = {};
   std::int64_t changed = 0;
   int done = 0;
-  for (const Step& step : steps)
+  for (const Step& step : steps) {
+    if (step.op == Operator::kDiffuse) {
+      changed += diffuse(volume, {.reach = step.sweeps, .box = opts.box}).voxels_changed;
+      ++done;
+      if (opts.progress) opts.progress(operator_name(step.op), static_cast<double>(done) / total);
+      continue;
+    }
     for (int i = 0; i < step.sweeps; ++i) {
       changed += sweep(volume, step.op, one).voxels_changed;
       ++done;
       if (opts.progress) opts.progress(operator_name(step.op), static_cast<double>(done) / total);
     }
+  }
   return changed;
 }
 

@@ -31,7 +31,9 @@ inline constexpr float kNormalUnits = 127.0f;              // int8 per component
 
 // One voxel as stored. Only SEEN voxels carry meaningful distance, weight
 // and normal; EMPTY and UNSEEN elements have them zero. A zero normal means
-// "no normal".
+// "no normal". A SEEN voxel of weight 0 holds a distance derived by the fill
+// (ops::diffuse), not observed: it counts as SEEN for extraction and the
+// cut, and as the weakest evidence everywhere else.
 struct Element {
   State state = State::kUnseen;
   std::array<std::int8_t, 3> normal_q{0, 0, 0};

@@ -1,1 +1,2 @@
 holefill_test(ops_test SOURCES ops_test.cpp DEPS holefill::ops)
+holefill_test(ops_diffuse_test SOURCES diffuse_test.cpp DEPS holefill::ops holefill::extract holefill::mesh)
