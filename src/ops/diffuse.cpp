@@ -122,46 +122,56 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   // their distances, EMPTY ones (carved, or labelled outside) and the space
   // beyond the grid +1 voxel (outside, as extraction counts them), UNSEEN
   // ones outside the band or the box are left out (no flux through them).
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(band.size() * 7);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(band.size()));
-  for (std::size_t i = 0; i < band.size(); ++i) {
-    const auto [x, y, z] = coordinates(band[i]);
+  // Rows are built in order straight into the compressed matrix, in single
+  // precision: a band of millions of voxels costs some 60 bytes each.
+  using Matrix = Eigen::SparseMatrix<float, Eigen::RowMajor>;
+  const auto n = static_cast<Eigen::Index>(band.size());
+  Matrix laplacian(n, n);
+  laplacian.reserve(Eigen::VectorXi::Constant(n, 7));
+  Eigen::VectorXf rhs = Eigen::VectorXf::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto [x, y, z] = coordinates(band[static_cast<std::size_t>(i)]);
     int degree = 0;
+    std::array<int, 6> columns{};
+    int count = 0;
     for (const auto& o : kOffsets) {
       const int nx = x + o[0], ny = y + o[1], nz = z + o[2];
       if (nx < 0 || ny < 0 || nz < 0 || nx >= d.x || ny >= d.y || nz >= d.z) {
-        rhs[static_cast<Eigen::Index>(i)] += 1.0;
+        rhs[i] += 1.0f;
         ++degree;
         continue;
       }
-      const auto n = static_cast<std::size_t>(region.index(nx, ny, nz));
-      switch (region.states[n]) {
-        case State::kSeen: rhs[static_cast<Eigen::Index>(i)] += region.distance[n]; ++degree; break;
-        case State::kEmpty: rhs[static_cast<Eigen::Index>(i)] += 1.0; ++degree; break;
+      const auto k = static_cast<std::size_t>(region.index(nx, ny, nz));
+      switch (region.states[k]) {
+        case State::kSeen: rhs[i] += region.distance[k]; ++degree; break;
+        case State::kEmpty: rhs[i] += 1.0f; ++degree; break;
         case State::kUnseen:
-          if (unknown[n] >= 0) {
-            triplets.emplace_back(static_cast<int>(i), unknown[n], -1.0);
+          if (unknown[k] >= 0) {
+            columns[static_cast<std::size_t>(count++)] = unknown[k];
             ++degree;
           }
           break;
       }
     }
-    triplets.emplace_back(static_cast<int>(i), static_cast<int>(i), static_cast<double>(degree));
+    columns[static_cast<std::size_t>(count)] = static_cast<int>(i);
+    std::sort(columns.begin(), columns.begin() + count + 1);
+    for (int c = 0; c <= count; ++c) {
+      const int column = columns[static_cast<std::size_t>(c)];
+      laplacian.insert(i, column) = column == i ? static_cast<float>(degree) : -1.0f;
+    }
   }
-  Eigen::SparseMatrix<double> laplacian(static_cast<Eigen::Index>(band.size()), static_cast<Eigen::Index>(band.size()));
-  laplacian.setFromTriplets(triplets.begin(), triplets.end());
-  triplets = {};
+  laplacian.makeCompressed();
+  std::vector<std::int32_t>().swap(unknown);
   report(0.3);
 
   // Conjugate gradients to a relative residual of opts.tolerance. Every
   // unknown is within `reach` steps of a fixed value, so the system is
   // definite and converges in some tens of iterations per voxel of reach.
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> solver;
-  solver.setTolerance(opts.tolerance);
+  Eigen::ConjugateGradient<Matrix, Eigen::Lower | Eigen::Upper> solver;
+  solver.setTolerance(static_cast<float>(opts.tolerance));
   solver.setMaxIterations(std::max<Eigen::Index>(1000, 100 * opts.reach));
   solver.compute(laplacian);
-  const Eigen::VectorXd solved = solver.solve(rhs);
+  const Eigen::VectorXf solved = solver.solve(rhs);
   result.iterations = static_cast<int>(solver.iterations());
   result.residual = solver.error();
   result.converged = solver.info() == Eigen::Success;
@@ -178,7 +188,7 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
       const auto [x, ny, nz] = coordinates(band[next]);
       if (ny != y || nz != z) break;
       line[static_cast<std::size_t>(x)] =
-          Element::seen(static_cast<float>(solved[static_cast<Eigen::Index>(next)]), 0.0f, {});
+          Element::seen(solved[static_cast<Eigen::Index>(next)], 0.0f, {});
       ++result.voxels_changed;
     }
     volume::EncodedLine encoded = volume::EncodedLine::encode(line);

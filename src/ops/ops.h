@@ -118,7 +118,7 @@ inline constexpr int kMaxDiffuseReach = 64;
 struct DiffuseOptions {
   int reach = 8;                   // voxels, [1, kMaxDiffuseReach]
   std::optional<Box> box = {};     // only voxels in the box may change (less the volume's border); none = all
-  double tolerance = 1e-6;         // conjugate gradients stop at this relative residual, (0, 1)
+  double tolerance = 1e-6;         // conjugate gradients (single precision) stop at this relative residual, (0, 1)
   bool keep_undo = false;          // return the replaced lines in DiffuseResult::undo
   ProgressFn progress = {};        // stage "diffuse"
 };
@@ -132,8 +132,11 @@ struct DiffuseResult {
   UndoRecord undo{};
 };
 
-// Cost: the grown box held dense (5 bytes per voxel) and a sparse solve
-// over the unknowns. InputError for options out of range.
+// Cost: the grown box held dense (about 10 bytes per voxel) and a sparse
+// single-precision solve over the unknowns (about 60 bytes each; the whole
+// bunny at 0.5 mm with reach 8: 2.8 s, 570 MB peak), so it is meant for a
+// box or a hole (`ops --per-hole`) more than a whole statue. InputError
+// for options out of range.
 DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts = {});
 
 // Restores the lines of `record` (of the last sweep(s) applied to `volume`,
