@@ -16,10 +16,11 @@ out=out/caps; pics=docs/results; mkdir -p "$out" "$pics"
 # "mean / max" in mm of a `compare --json`.
 mean_max() { jq -r '"\(.mean_m * 100000 | round / 100) / \(.max_m * 100000 | round / 100)"' "$1"; }
 # The ways a hole may be closed, as reconstruct flags.
-declare -A way=([vrip]="--fill vrip --ops none" [flat]="--caps flat" [smooth1]="--cap-continuity 1" [smooth]="")
-ways=(vrip flat smooth1 smooth)
-declare -A way_name=([vrip]="VRIP's rule" [flat]="cut, flat caps" [smooth1]="cut, smooth caps, continuity 1"
-  [smooth]="cut, smooth caps (default)")
+declare -A way=([vrip]="--fill vrip --ops none" [flat]="--caps flat" [diffuse]="--ops dilate:1,erode:1,diffuse:8 --caps flat"
+  [smooth1]="--cap-continuity 1" [smooth]="")
+ways=(vrip flat diffuse smooth1 smooth)
+declare -A way_name=([vrip]="VRIP's rule" [flat]="cut, flat caps" [diffuse]="diffuse:8, then the cut (flat caps)"
+  [smooth1]="cut, smooth caps, continuity 1" [smooth]="cut, smooth caps (default)")
 
 echo "== shapes" >&2
 $h synth sphere -o "$out/sphere.hfv" --voxel 0.0007 --scale 0.035 >/dev/null
@@ -52,7 +53,10 @@ dragon=../shared/data/stanford/dragon_stand/dragonStandRight.conf
 model_rows=""
 for model in "${models[@]}"; do
   read -r name conf voxel view <<<"$model"
-  for w in vrip flat smooth; do
+  model_ways=(vrip flat smooth)
+  # Diffusing a whole statue holds its volume dense (ops.h): the bunny only.
+  [ "$name" = bunny ] && model_ways=(vrip flat diffuse smooth)
+  for w in "${model_ways[@]}"; do
     echo "== $name $w" >&2
     j="$out/${name}_$w.json"
     # shellcheck disable=SC2086
@@ -60,7 +64,7 @@ for model in "${models[@]}"; do
     model_rows+="| $name $voxel | ${way_name[$w]} |"
     model_rows+=" $(jq -r '"\(.topology.genus // "n/a") | \(.topology.components) | \(.topology.closed)"' "$j") |"
     model_rows+=" $(jq -r '"\(.scan_to_mesh_m.p90 * 1000000 | round / 1000) | \(.invented.invented_m2 * 1000000 | round) mm² (\(.invented.fraction * 1000 | round / 10) %) | \(.seconds.total * 10 | round / 10) | \(.seconds.caps * 100 | round / 100) | \(.peak_rss_mb | round)"' "$j") |"$'\n'
-    [ "$w" = vrip ] && continue
+    [ "$w" = flat ] || [ "$w" = smooth ] || continue
     $h render "$out/${name}_$w.ply" -o "$pics/caps_${name}_$w.png" --view "$view" --size 360x360 \
       --caption "$name from below: ${way_name[$w]}" >/dev/null
   done
@@ -73,10 +77,12 @@ Written by \`scripts/caps_results.sh\`. The shapes: a sphere of radius 35 mm (ma
 \`synth\` + \`extract\`) and a torus (ring 30 mm, tube 10.5 mm, axis z), scanned from 16 views at 0.5 mm
 (\`scan-sim\`) with no data in a cone from the centre (\`--no-data-cap\`), reconstructed at 1 mm. The cap
 error is the distance of the mesh's vertices in that cone to the true surface (\`holefill compare
---cone\`), mean / max in mm; genus/pieces are those of the default.
+--cone\`), mean / max in mm; genus/pieces are those of the default. \`diffuse:8\` is volfill's diffusion
+(\`ops::diffuse\`, run to convergence, carving held outside) 8 voxels into the unseen space, before the
+cut, with flat caps: the diffusion alone.
 
-| shape | VRIP's rule | cut, flat caps | smooth, continuity 1 | smooth, continuity 2 (default) | genus/pieces |
-|---|--:|--:|--:|--:|--:|
+| shape | VRIP's rule | cut, flat caps | diffuse:8, then the cut | smooth, continuity 1 | smooth, continuity 2 (default) | genus/pieces |
+|---|--:|--:|--:|--:|--:|--:|
 ${shape_rows}
 The scans: scan-to-mesh p90 (mm), the area farther than 2 mm from every scan point (and its share of the mesh), the whole
 reconstruction's seconds (2 cores), of which the caps, and the peak memory (MB).

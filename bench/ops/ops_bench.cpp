@@ -1,7 +1,7 @@
 // Sweep throughput of each operator on the 512^3 sphere band, on 1 and 2
 // threads, against a plain dense implementation of the same operator (a
 // dense 8-byte element array, copied to a buffer each sweep, every voxel
-// tested), as the thesis's pseudo-code does it.
+// tested), as the thesis's pseudo-code does it; and diffusion in a box.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -132,7 +132,31 @@ void operators(benchmark::internal::Benchmark* b, bool with_threads) {
   }
 }
 
+// Diffusion (a solve, not a sweep) in a box of the sphere's band, edge
+// `range(0)` voxels, reach `range(1)`: unknowns solved per second.
+void BM_Diffuse(benchmark::State& state) {
+  const Dims d = sphere().dims();
+  const int edge = static_cast<int>(state.range(0)), reach = static_cast<int>(state.range(1));
+  // A box on the shell, where the band crosses it (the sphere's centre at the volume's).
+  const int x0 = d.x / 2 - edge / 2, y0 = d.y / 2 - edge / 2, z0 = d.z - 1 - edge - 8;
+  const Box box{x0, x0 + edge - 1, y0, y0 + edge - 1, z0, z0 + edge - 1};
+  ops::DiffuseResult last;
+  for (auto _ : state) {
+    state.PauseTiming();
+    volume::Volume vol = sphere();
+    state.ResumeTiming();
+    last = ops::diffuse(vol, {.reach = reach, .box = box});
+    benchmark::DoNotOptimize(last.voxels_changed);
+  }
+  state.counters["unknowns"] = static_cast<double>(last.unknowns);
+  state.counters["unknowns_per_s"] =
+      benchmark::Counter(static_cast<double>(last.unknowns), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["iterations"] = last.iterations;
+  state.counters["peak_rss_bytes"] = peak_rss_bytes();
+}
+
 BENCHMARK(BM_Sweep)->Apply([](auto* b) { operators(b, true); })->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Diffuse)->ArgNames({"box", "reach"})->ArgsProduct({{64, 128}, {4, 16}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DenseSweep)->Apply([](auto* b) { operators(b, false); })->Unit(benchmark::kMillisecond)->Iterations(2);
 
 }  // namespace
