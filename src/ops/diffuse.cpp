@@ -132,7 +132,7 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto [x, y, z] = coordinates(band[static_cast<std::size_t>(i)]);
     int degree = 0;
-    std::array<int, 6> columns{};
+    std::array<int, 7> columns{};  // up to six unknown neighbours and the diagonal
     int count = 0;
     for (const auto& o : kOffsets) {
       const int nx = x + o[0], ny = y + o[1], nz = z + o[2];
@@ -154,7 +154,10 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
       }
     }
     columns[static_cast<std::size_t>(count)] = static_cast<int>(i);
-    std::sort(columns.begin(), columns.begin() + count + 1);
+    // Columns in order for the row-major inserts (seven at most: insertion).
+    for (int a = 1; a <= count; ++a)
+      for (int b = a; b > 0 && columns[static_cast<std::size_t>(b - 1)] > columns[static_cast<std::size_t>(b)]; --b)
+        std::swap(columns[static_cast<std::size_t>(b - 1)], columns[static_cast<std::size_t>(b)]);
     for (int c = 0; c <= count; ++c) {
       const int column = columns[static_cast<std::size_t>(c)];
       laplacian.insert(i, column) = column == i ? static_cast<float>(degree) : -1.0f;

@@ -71,8 +71,11 @@ TEST(FairVertices, SphericalCapComesBackRound) {
   EXPECT_LT(e2, 0.1);
   EXPECT_LT(e2, e1);
   // Fixed vertices never move.
-  for (std::size_t v = 0; v < c.free.size(); ++v)
-    if (!c.free[v]) EXPECT_EQ(c2.positions[v], c.mesh.positions[v]);
+  for (std::size_t v = 0; v < c.free.size(); ++v) {
+    if (!c.free[v]) {
+      EXPECT_EQ(c2.positions[v], c.mesh.positions[v]);
+    }
+  }
 }
 
 // The same on a marching-cubes sphere (irregular slivers, as the pipeline's

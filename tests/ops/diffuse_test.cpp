@@ -164,8 +164,11 @@ TEST(Diffuse, ClosesAHoleInASeenPlane) {
   EXPECT_TRUE(r.converged);
   EXPECT_EQ(hole_loops(v), 1u);
   const Mesh m = extract::extract_mesh(v, {.fill = extract::Fill::kNone});
-  for (const Vec3f& p : m.positions)
-    if (std::hypot(p.x * 1000 - 16, p.y * 1000 - 16) < 4) EXPECT_NEAR(p.z * 1000, 10.3, 0.2);
+  for (const Vec3f& p : m.positions) {
+    if (std::hypot(p.x * 1000 - 16, p.y * 1000 - 16) < 4) {
+      EXPECT_NEAR(p.z * 1000, 10.3, 0.2);
+    }
+  }
 }
 
 }  // namespace
