@@ -78,14 +78,5 @@ Scan-to-mesh distances (mean / p90, mm) are of the unjittered default.
 ${genus_rows}<!-- /align -->"
 
 table=docs/results.md
-python3 - "$table" "$section" <<'EOF'
-import re, sys
-path, section = sys.argv[1], sys.argv[2]
-text = open(path).read()
-if '<!-- align -->' in text:
-    text = re.sub(r'<!-- align -->.*?<!-- /align -->', lambda m: section, text, flags=re.S)
-else:
-    text = text.rstrip('\n') + '\n\n' + section + '\n'
-open(path, 'w').write(text)
-EOF
+scripts/replace_section.py "$table" align "$section"
 echo "wrote the alignment section of $table" >&2

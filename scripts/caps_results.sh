@@ -97,14 +97,5 @@ ${model_rows}
 <!-- /caps -->"
 
 table=docs/results.md
-python3 - "$table" "$section" <<'EOF'
-import re, sys
-path, section = sys.argv[1], sys.argv[2]
-text = open(path).read()
-if '<!-- caps -->' in text:
-    text = re.sub(r'<!-- caps -->.*?<!-- /caps -->', lambda m: section, text, flags=re.S)
-else:
-    text = text.rstrip('\n') + '\n\n' + section + '\n'
-open(path, 'w').write(text)
-EOF
+scripts/replace_section.py "$table" caps "$section"
 echo "wrote the caps section of $table" >&2
