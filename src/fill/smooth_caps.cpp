@@ -143,8 +143,7 @@ std::vector<std::uint8_t> in_carved_space(const Mesh& mesh, std::span<const std:
       continue;
     }
     for (std::size_t c = kProbes * i; c < kProbes * (i + 1); ++c)
-      if (states[c] == kOutsideGrid || states[c] != static_cast<std::uint8_t>(State::kEmpty) ||
-          earlier[c] == static_cast<std::uint8_t>(State::kUnseen))
+      if (states[c] != static_cast<std::uint8_t>(State::kEmpty) || earlier[c] == static_cast<std::uint8_t>(State::kUnseen))
         carved[i] = 0;
   }
   return carved;
