@@ -1,7 +1,17 @@
 # The CLI: main.cpp plus one cmd_<name>.cpp per subcommand, each registering
 # itself (see cli.h), so adding a command touches only its own file.
 file(GLOB HOLEFILL_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp ${HOLEFILL_COMMANDS})
+# version.cpp is written at every build (cmake/version.cmake), so the commit
+# in `holefill --version` is never stale.
+add_custom_target(holefill_version
+  COMMAND ${CMAKE_COMMAND} -DVERSION=${PROJECT_VERSION} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+  COMMENT "holefill version")
+add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp ${HOLEFILL_COMMANDS}
+  ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+add_dependencies(holefill holefill_version)
+target_include_directories(holefill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(HOLEFILL_APP_MODULES)
 foreach(module core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval pipeline)
   if(TARGET holefill_${module})
@@ -12,3 +22,15 @@ target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt holefill_warnings)
 # The binary lands at build/holefill, where the README and tests expect it.
 set_target_properties(holefill PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# The man page, from --help and --version, where Debian's help2man is
+# installed (scripts/setup.sh installs it): build/holefill.1.
+find_program(HELP2MAN help2man)
+if(HELP2MAN)
+  add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/holefill.1
+    COMMAND ${HELP2MAN} --no-info --no-discard-stderr --name "turn laser range scans into clean, watertight meshes"
+            --output ${PROJECT_BINARY_DIR}/holefill.1 $<TARGET_FILE:holefill>
+    DEPENDS holefill
+    COMMENT "holefill.1 (help2man)")
+  add_custom_target(holefill_man ALL DEPENDS ${PROJECT_BINARY_DIR}/holefill.1)
+endif()

@@ -2,12 +2,15 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <string>
 
 #include "cli.h"
+#include "version.h"
 
 int main(int argc, char** argv) {
   using namespace holefill;
   CLI::App app{"holefill: turn laser range scans into clean, watertight meshes"};
+  app.set_version_flag("--version", std::string(cli::version_text()), "print the version (and the git commit) and exit");
   app.require_subcommand(1);
   std::map<CLI::App*, cli::RunFn> runs;
   for (const cli::Command& command : cli::commands()) {

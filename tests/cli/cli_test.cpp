@@ -263,8 +263,19 @@ TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
   EXPECT_EQ(r.status, 0) << describe(r);
   for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
                               "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles",
-                              "align", "jitter", "holes"})
+                              "align", "jitter", "holes", "compare"})
     EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
+}
+
+// --version: the project's version, and the commit where built from a git
+// checkout, on one line, exit 0.
+TEST_F(CliUsage, VersionNamesTheVersionAndTheCommit) {
+  const RunResult r = run({"--version"});
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(r.out.rfind("holefill 0.", 0), 0u) << r.out;
+  if (fs::exists(fs::path(HOLEFILL_DATA_DIR).parent_path() / ".git"))
+    EXPECT_NE(r.out.find("(git "), std::string::npos) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
 }
 
 TEST_F(CliUsage, UnknownCommandExitsOne) {
