@@ -273,8 +273,9 @@ TEST_F(CliUsage, VersionNamesTheVersionAndTheCommit) {
   const RunResult r = run({"--version"});
   EXPECT_EQ(r.status, 0) << describe(r);
   EXPECT_EQ(r.out.rfind("holefill 0.", 0), 0u) << r.out;
-  if (fs::exists(fs::path(HOLEFILL_DATA_DIR).parent_path() / ".git"))
+  if (fs::exists(fs::path(HOLEFILL_DATA_DIR).parent_path() / ".git")) {
     EXPECT_NE(r.out.find("(git "), std::string::npos) << r.out;
+  }
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
 }
 
