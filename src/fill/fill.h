@@ -104,9 +104,10 @@ std::vector<Hole> find_holes(const volume::Volume& filled);
 // each cap's topology, but its surface is the least-area one in voxel
 // faces: a flat lid with a staircase rim where the surface should go on
 // curving. smooth_caps keeps the mesh's connectivity (so its topology) and
-// moves only the vertices of the caps: every vertex that does not lie on a
-// grid edge between two SEEN voxels, i.e. every vertex placed by the fill
-// rather than by an observed distance. Each cap is faired against the
+// moves only the vertices of the caps: every vertex that lies neither on a
+// grid edge between two SEEN voxels of weight > 0 nor on an edge to outside
+// the grid, i.e. every vertex placed by the fill (or by a derived distance,
+// ops::diffuse) rather than by an observed one. Each cap is faired against the
 // observed surface around it (mesh::fair_vertices), so it leaves the rim
 // with the rim's tangent plane and curvature.
 //
@@ -132,8 +133,7 @@ struct SmoothCapsStats {
   std::size_t caps = 0;           // regions of cap vertices
   std::size_t cap_vertices = 0;   // vertices free to move
   std::size_t pinned_vertices = 0;  // held where the cut put them, out of carved space
-  // (kept_caps: unanchored, or still in carved space after the rounds)
-  std::size_t kept_caps = 0;      // caps left as the cut made them
+  std::size_t kept_caps = 0;      // caps left as the cut made them (unanchored, or in carved space after the rounds)
   double max_move_m = 0;          // largest distance a vertex moved
 };
 

@@ -174,8 +174,11 @@ struct FairResult {
 // combinatorial Laplacian of marching cubes' slivers drifts a faired cap
 // sideways and misjudges its curvature: docs/pipeline.md). Each region is
 // one sparse Cholesky solve (Eigen), its free vertices moving along its
-// normal only. A region that folds over its plane is faired on the mesh
-// instead (combinatorial bi-Laplacian, all three coordinates). InputError if
+// normal only; the fixed heights next to it are held, those farther out
+// fitted (their noise smoothed). A region that folds over its plane, whose
+// normals largely cancel, or whose solution runs away (rises beyond its own
+// radius) is faired on the mesh instead (combinatorial bi-Laplacian, all
+// three coordinates). InputError if
 // free.size() differs from the vertex count, an index is out of range or
 // continuity is not 1 or 2.
 FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, const FairOptions& opts = {});
