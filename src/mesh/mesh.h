@@ -156,8 +156,8 @@ struct FairResult {
   // to, in [0, regions), or -1 for a fixed vertex.
   std::vector<std::int32_t> region;
   std::size_t regions = 0;
-  // Regions that are no height field over their plane, faired on the mesh
-  // instead (tangent continuity only).
+  // Regions faired on the mesh instead (tangent continuity only): no
+  // height field over their plane, or one that ran away.
   std::size_t mesh_regions = 0;
   // Regions left where they were: no fixed vertex around them anchors the
   // solve (e.g. a piece of mesh that is all free).
