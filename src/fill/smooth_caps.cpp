@@ -188,6 +188,9 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
   // vertex. Only vertices the blend moved need checking again.
   constexpr std::uint8_t kFar = 255;
   std::vector<std::uint8_t> rings(n, kFar);  // edges to the nearest held vertex, kFar beyond kBlendRings
+  std::vector<std::array<std::uint32_t, 3>> cap_triangles;  // those with a free vertex: all the blend walks
+  for (const auto& t : mesh.triangles)
+    if (free[t[0]] || free[t[1]] || free[t[2]]) cap_triangles.push_back(t);
   std::vector<std::uint32_t> to_check;
   for (std::uint32_t v = 0; v < n; ++v)
     if (free[v]) to_check.push_back(v), ++stats.cap_vertices;
@@ -210,7 +213,7 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
     stats.pinned_vertices += held.size();
     for (const std::uint32_t v : held) rings[v] = 0;
     for (int ring = 1; ring <= kBlendRings; ++ring)
-      for (const auto& t : mesh.triangles)
+      for (const auto& t : cap_triangles)
         for (int k = 0; k < 3; ++k)
           if (rings[t[k]] == ring - 1)
             for (int m = 1; m < 3; ++m) {
