@@ -141,7 +141,10 @@ void write_file_atomically(const std::filesystem::path& path,
                            const std::function<void(std::ostream&)>& write);
 
 // Reads a whole file into memory; throws IoError naming the path when it
-// cannot be opened or read.
+// cannot be opened or read, and InputError when the path names something
+// that is not a regular file (a directory, FIFO, device or socket), which
+// is refused before it is opened: a FIFO would block, and a directory's or
+// device's size is not its content's.
 std::vector<char> read_file_bytes(const std::filesystem::path& path);
 
 }  // namespace holefill

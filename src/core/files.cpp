@@ -34,6 +34,17 @@ void write_file_atomically(const std::filesystem::path& path,
 }
 
 std::vector<char> read_file_bytes(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);  // follows symlinks
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    const char* what = std::filesystem::is_directory(status) ? "a directory"
+                       : std::filesystem::is_fifo(status)    ? "a FIFO"
+                       : std::filesystem::is_socket(status)  ? "a socket"
+                       : std::filesystem::is_block_file(status) || std::filesystem::is_character_file(status)
+                           ? "a device"
+                           : "something other than a regular file";
+    throw InputError(path.string() + ": is " + std::string(what) + ", not a file to read");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path.string() + ": cannot open for reading");
   std::vector<char> bytes;

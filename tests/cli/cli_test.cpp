@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -424,6 +425,20 @@ TEST_F(CliInputErrors, MissingMeshExitsThreeNamingTheFile) {
 
 TEST_F(CliInputErrors, MissingVolumeExitsThreeNamingTheFile) {
   expect_error(run({"info", arg("no_such.hfv")}), 3, {"no_such.hfv"});
+}
+
+// A directory or a FIFO where a file is expected: bad input, named, refused
+// before it is opened (a FIFO with no writer would block the reader).
+TEST_F(CliInputErrors, DirectoryOrFifoAsInputExitsTwoNamingIt) {
+  fs::create_directories(at("folder.ply"));
+  expect_error(run({"stats", arg("folder.ply")}), 2, {"folder.ply", "is a directory"});
+  fs::create_directories(at("folder.hfv"));
+  expect_error(run({"info", arg("folder.hfv")}), 2, {"folder.hfv", "is a directory"});
+  fs::create_directories(at("folder.conf"));
+  expect_error(run({"reconstruct", arg("folder.conf"), "-o", arg("out.ply")}), 2, {"folder.conf", "is a directory"});
+  expect_no_output(at("out.ply"));
+  ASSERT_EQ(::mkfifo(at("pipe.ply").c_str(), 0600), 0);
+  expect_error(run({"stats", arg("pipe.ply")}), 2, {"pipe.ply", "is a FIFO"});
 }
 
 class CliVolumeErrors : public Cli {
