@@ -19,12 +19,13 @@ void MergeFlags::add_to(CLI::App& app) {
 }
 
 void MergeFlags::apply(pipeline::ReconstructOptions& opts) const {
-  if (ramp_voxels != 0 && !(ramp_voxels >= 1 && ramp_voxels <= 16))
-    throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", ramp_voxels));
+  // Every value given is checked, 0 included (it is not a way to say "unset").
+  if (ramp_voxels && !(*ramp_voxels >= 1 && *ramp_voxels <= 16))
+    throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", *ramp_voxels));
   if (!(carve_margin_voxels >= 0 && carve_margin_voxels <= 8))
     throw InputError(fmt::format("--carve-margin: {} not in [0, 8]", carve_margin_voxels));
   opts.ramp_m = parse_length_m(ramp, "--ramp");
-  opts.ramp_voxels = ramp_voxels;
+  opts.ramp_voxels = ramp_voxels.value_or(0.0f);
   opts.carve = !no_carve;
   opts.carve_margin_voxels = carve_margin_voxels;
 }

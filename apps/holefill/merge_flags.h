@@ -4,6 +4,7 @@
 // a 2 mm ramp and VRIP's conservative carving).
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <string>
 
 #include "pipeline/pipeline.h"
@@ -12,7 +13,7 @@ namespace holefill::cli {
 
 struct MergeFlags {
   std::string ramp = "2mm";  // --ramp, a length
-  float ramp_voxels = 0;     // --ramp-voxels, 0 = from --ramp
+  std::optional<float> ramp_voxels;  // --ramp-voxels; none = from --ramp
   bool no_carve = false;     // --no-carve
   float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;  // --carve-margin
 

@@ -621,7 +621,13 @@ TEST_F(CliBadOptions, VoxelWithUnknownUnitExitsTwoNamingTheOption) {
 TEST_F(CliBadOptions, RampOutOfRangeExitsTwoNamingTheOption) {
   expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--ramp-voxels", "40"}), 2,
                {"--ramp-voxels", "40"});
+  // 0 is out of [1, 16] too, not a silent "unset".
+  expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--ramp-voxels", "0"}), 2,
+               {"--ramp-voxels", "0"});
+  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("r.ply"), "--ramp-voxels", "0"}), 2,
+               {"--ramp-voxels", "0"});
   expect_no_output(at("v.hfv"));
+  expect_no_output(at("r.ply"));
 }
 
 TEST_F(CliBadOptions, BoundsNotSixNumbersExitsTwoNamingTheOption) {
