@@ -147,6 +147,13 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
                                  fmt::join(extensions, " or ")));
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw IoError(fmt::format("{}: '{}' is a folder", option, path.string()));
+  // A FIFO, device or socket is never replaced, and a link is followed to
+  // the file it names: refused here, before the work, not after it.
+  try {
+    output_target(path);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: {}", option, e.what()));
+  }
   fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
   fs::file_status st = fs::status(dir, ec);
   // ENOENT and ENOTDIR both read as not_found; walk up to what exists.

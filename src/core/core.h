@@ -132,11 +132,19 @@ struct Box {
 // call it often; an empty function means no reporting.
 using ProgressFn = std::function<void(std::string_view stage, double fraction)>;
 
+// Where a write to `path` goes: `path` itself, or, if it is a symbolic link
+// (a chain of them), the file it points to, so that writing keeps the link
+// and replaces its target. InputError naming the path if that is something
+// other than a regular file (a directory, FIFO, device or socket: never
+// replaced by a file), or a chain of links too long or circular.
+std::filesystem::path output_target(const std::filesystem::path& path);
+
 // Writes a file atomically: `write` fills a stream that goes to a temporary
-// file next to `path`, which is renamed over `path` only once `write`
-// returned and the stream was flushed without error. On any failure the
-// temporary file is removed and `path` is untouched; errors of the stream or
-// the rename throw IoError naming the path; exceptions of `write` propagate.
+// file next to output_target(path), which is renamed over it only once
+// `write` returned and the stream was flushed without error. On any failure
+// the temporary file is removed and the target is untouched; errors of the
+// stream or the rename throw IoError naming the path; exceptions of `write`
+// propagate; output_target's InputError comes before anything is written.
 void write_file_atomically(const std::filesystem::path& path,
                            const std::function<void(std::ostream&)>& write);
 

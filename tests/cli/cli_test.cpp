@@ -427,6 +427,19 @@ TEST_F(CliInputErrors, MissingVolumeExitsThreeNamingTheFile) {
   expect_error(run({"info", arg("no_such.hfv")}), 3, {"no_such.hfv"});
 }
 
+// -o naming a FIFO is refused before the work (exit 2, the FIFO left as
+// it is); -o naming a link writes the file it points to, the link kept.
+TEST_F(CliInputErrors, OutputIsNeverAFifoAndLinksAreFollowed) {
+  ASSERT_EQ(::mkfifo(at("pipe.ply").c_str(), 0600), 0);
+  expect_error(run({"fill-fan", kBunnyMesh.string(), "-o", arg("pipe.ply")}), 2, {"pipe.ply", "is a FIFO"});
+  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("pipe.ply")}), 2, {"-o", "pipe.ply", "is a FIFO"});
+  EXPECT_TRUE(fs::is_fifo(fs::status(at("pipe.ply"))));
+  fs::create_symlink("target.ply", at("link.ply"));
+  run_ok({"fill-fan", kBunnyMesh.string(), "-o", arg("link.ply")});
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(at("link.ply"))));
+  EXPECT_GT(io::read_mesh(at("target.ply")).triangles.size(), 60000u);
+}
+
 // A directory or a FIFO where a file is expected: bad input, named, refused
 // before it is opened (a FIFO with no writer would block the reader).
 TEST_F(CliInputErrors, DirectoryOrFifoAsInputExitsTwoNamingIt) {

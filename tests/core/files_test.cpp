@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <stdexcept>
@@ -42,6 +44,47 @@ TEST(WriteFileAtomically, FailureKeepsTheOldFileAndRemovesTheTemporary) {
   for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++files;
   EXPECT_EQ(files, 1u);
   std::filesystem::remove_all(dir);
+}
+
+// A symbolic link is followed: its target is replaced, the link stays (a
+// chain too; a dangling link creates its target). A FIFO or a directory is
+// never replaced, and a loop of links is refused.
+TEST(WriteFileAtomically, FollowsLinksAndNeverReplacesWhatIsNotAFile) {
+  namespace fs = std::filesystem;
+  const auto dir = temp_dir() / "links";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "sub");
+  fs::create_symlink("sub/real.txt", dir / "link.txt");  // dangling, relative
+  fs::create_symlink(dir / "link.txt", dir / "chain.txt");
+  write_file_atomically(dir / "chain.txt", [](std::ostream& out) { out << "one"; });
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir / "link.txt")));
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir / "chain.txt")));
+  auto bytes = read_file_bytes(dir / "sub/real.txt");
+  EXPECT_EQ(std::string(bytes.begin(), bytes.end()), "one");
+  write_file_atomically(dir / "link.txt", [](std::ostream& out) { out << "two"; });
+  bytes = read_file_bytes(dir / "link.txt");
+  EXPECT_EQ(std::string(bytes.begin(), bytes.end()), "two");
+  EXPECT_EQ(output_target(dir / "chain.txt"), dir / "sub/real.txt");
+
+  ASSERT_EQ(::mkfifo((dir / "pipe").c_str(), 0600), 0);
+  EXPECT_THROW(write_file_atomically(dir / "pipe", [](std::ostream& out) { out << "x"; }), InputError);
+  EXPECT_TRUE(fs::is_fifo(fs::status(dir / "pipe")));
+  EXPECT_THROW(write_file_atomically(dir / "sub", [](std::ostream& out) { out << "x"; }), InputError);
+  EXPECT_TRUE(fs::is_directory(dir / "sub"));
+  fs::create_symlink("loop_b", dir / "loop_a");
+  fs::create_symlink("loop_a", dir / "loop_b");
+  EXPECT_THROW(output_target(dir / "loop_a"), InputError);
+  try {
+    read_file_bytes(dir / "pipe");
+    ADD_FAILURE() << "a FIFO was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a FIFO"), std::string::npos) << e.what();
+  }
+  std::size_t temporaries = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    temporaries += entry.path().filename().string().find(".tmp") != std::string::npos;
+  EXPECT_EQ(temporaries, 0u);
+  fs::remove_all(dir);
 }
 
 TEST(WriteFileAtomically, UnwritableFolderThrowsIoErrorNamingThePath) {
