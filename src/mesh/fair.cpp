@@ -18,8 +18,8 @@
 namespace holefill::mesh {
 namespace {
 
-// Neighbour lists (compressed rows) of the vertices marked `needed`; the
-// rows of other vertices are empty.
+// Compressed rows of vertex numbers or triangle numbers, one row per mesh
+// vertex (rows of vertices not asked for are empty).
 struct Adjacency {
   std::vector<std::uint32_t> offsets;  // size V + 1
   std::vector<std::uint32_t> neighbours;
@@ -28,34 +28,40 @@ struct Adjacency {
   }
 };
 
-Adjacency adjacency_of(const Mesh& mesh, const std::vector<std::uint8_t>& needed) {
+// The triangles round each vertex marked `needed` (other rows empty).
+Adjacency triangles_around(const Mesh& mesh, const std::vector<std::uint8_t>& needed) {
+  const std::size_t n = mesh.positions.size();
+  Adjacency around;
+  around.offsets.assign(n + 1, 0);
+  for (const auto& t : mesh.triangles)
+    for (const std::uint32_t v : t)
+      if (needed[v]) ++around.offsets[v + 1];
+  for (std::size_t v = 0; v < n; ++v) around.offsets[v + 1] += around.offsets[v];
+  around.neighbours.resize(around.offsets[n]);
+  std::vector<std::uint32_t> fill(around.offsets.begin(), around.offsets.end() - 1);
+  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t)
+    for (const std::uint32_t v : mesh.triangles[t])
+      if (needed[v]) around.neighbours[fill[v]++] = t;
+  return around;
+}
+
+// The neighbours of the same vertices: the other corners of the triangles
+// round them, each once, in order.
+Adjacency neighbours_from(const Mesh& mesh, const Adjacency& around) {
   const std::size_t n = mesh.positions.size();
   Adjacency adj;
   adj.offsets.assign(n + 1, 0);
-  for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k)
-      if (needed[t[k]]) adj.offsets[t[k] + 1] += 2;
-  for (std::size_t v = 0; v < n; ++v) adj.offsets[v + 1] += adj.offsets[v];
-  adj.neighbours.resize(adj.offsets[n]);
-  std::vector<std::uint32_t> fill(adj.offsets.begin(), adj.offsets.end() - 1);
-  for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k)
-      if (needed[t[k]]) {
-        adj.neighbours[fill[t[k]]++] = t[(k + 1) % 3];
-        adj.neighbours[fill[t[k]]++] = t[(k + 2) % 3];
-      }
-  // Each edge of a manifold mesh appears twice around a vertex: sort, unique
-  // and compact the rows.
-  std::uint32_t out = 0;
-  for (std::size_t v = 0; v < n; ++v) {
-    const std::uint32_t begin = adj.offsets[v], end = adj.offsets[v + 1];
-    std::sort(adj.neighbours.begin() + begin, adj.neighbours.begin() + end);
-    adj.offsets[v] = out;
-    for (std::uint32_t i = begin; i < end; ++i)
-      if (i == begin || adj.neighbours[i] != adj.neighbours[i - 1]) adj.neighbours[out++] = adj.neighbours[i];
+  std::vector<std::uint32_t> row;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    row.clear();
+    for (const std::uint32_t t : around.of(v))
+      for (const std::uint32_t w : mesh.triangles[t])
+        if (w != v) row.push_back(w);
+    std::sort(row.begin(), row.end());
+    row.erase(std::unique(row.begin(), row.end()), row.end());
+    adj.neighbours.insert(adj.neighbours.end(), row.begin(), row.end());
+    adj.offsets[v + 1] = static_cast<std::uint32_t>(adj.neighbours.size());
   }
-  adj.offsets[n] = out;
-  adj.neighbours.resize(out);
   return adj;
 }
 
@@ -196,14 +202,16 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
   std::size_t edges = 0;
   std::vector<std::array<std::uint32_t, 3>> tri_local;
   std::vector<std::uint8_t> tri_free;
+  std::vector<Eigen::Vector3d> tri_cross;  // twice each triangle's area vector
   for (const auto& t : region.triangles) {
     const std::array<std::uint32_t, 3> l{local(t[0]), local(t[1]), local(t[2])};
     const bool has_free = is_free[l[0]] || is_free[l[1]] || is_free[l[2]];
-    tri_local.push_back(l);
-    tri_free.push_back(has_free);
-    if (!has_free) continue;
     const Eigen::Vector3d a = to_eigen(positions[t[0]]), b = to_eigen(positions[t[1]]), c = to_eigen(positions[t[2]]);
     const Eigen::Vector3d cross = (b - a).cross(c - a);
+    tri_local.push_back(l);
+    tri_free.push_back(has_free);
+    tri_cross.push_back(cross);
+    if (!has_free) continue;
     normal += cross;
     area_sum += cross.norm();
     edge_sum += (b - a).norm() + (c - b).norm() + (a - c).norm();
@@ -248,9 +256,7 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
       for (const std::uint32_t l : tri_local[t]) on_region[l] = 1;
   std::vector<double> rim_cosines;
   for (std::size_t t = 0; t < tri_local.size(); ++t) {
-    const auto& g = region.triangles[t];
-    const Eigen::Vector3d cross = (to_eigen(positions[g[1]]) - to_eigen(positions[g[0]]))
-                                      .cross(to_eigen(positions[g[2]]) - to_eigen(positions[g[0]]));
+    const Eigen::Vector3d& cross = tri_cross[t];
     cosines[t] = cross.norm() > 0 ? cross.dot(normal) / cross.norm() : 0.0;
     const auto& l = tri_local[t];
     if (!tri_free[t] && (on_region[l[0]] || on_region[l[1]] || on_region[l[2]])) rim_cosines.push_back(cosines[t]);
@@ -495,20 +501,8 @@ FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, c
       if (needed[t[0]] || needed[t[1]] || needed[t[2]]) grown[t[0]] = grown[t[1]] = grown[t[2]] = 1;
     needed.swap(grown);
   }
-  const Adjacency adj = adjacency_of(mesh, needed);
-  Adjacency incident;  // triangles round each needed vertex
-  incident.offsets.assign(n + 1, 0);
-  for (const auto& t : mesh.triangles)
-    for (const std::uint32_t v : t)
-      if (needed[v]) ++incident.offsets[v + 1];
-  for (std::size_t v = 0; v < n; ++v) incident.offsets[v + 1] += incident.offsets[v];
-  incident.neighbours.resize(incident.offsets[n]);
-  {
-    std::vector<std::uint32_t> fill(incident.offsets.begin(), incident.offsets.end() - 1);
-    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t)
-      for (const std::uint32_t v : mesh.triangles[t])
-        if (needed[v]) incident.neighbours[fill[v]++] = t;
-  }
+  const Adjacency incident = triangles_around(mesh, needed);
+  const Adjacency adj = neighbours_from(mesh, incident);
 
   // Regions: free vertices joined by edges, numbered by their smallest vertex.
   DisjointSets sets(n);

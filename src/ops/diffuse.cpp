@@ -79,7 +79,7 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   // The unknowns: UNSEEN voxels of the box within `reach` face steps of a
   // SEEN voxel, through UNSEEN voxels (breadth first from every SEEN voxel
   // of the grown box).
-  std::vector<std::uint8_t> steps(region.states.size(), 0xff);
+  std::vector<std::uint8_t> reached(region.states.size(), 0);
   std::vector<std::int64_t> frontier;
   for (int z = region.box.z0; z <= region.box.z1; ++z)
     for (int y = region.box.y0; y <= region.box.y1; ++y)
@@ -102,9 +102,9 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
         const int nx = x + o[0], ny = y + o[1], nz = z + o[2];
         if (!in_box(nx, ny, nz)) continue;
         const std::int64_t n = region.index(nx, ny, nz);
-        if (region.states[static_cast<std::size_t>(n)] != State::kUnseen || steps[static_cast<std::size_t>(n)] != 0xff)
+        if (region.states[static_cast<std::size_t>(n)] != State::kUnseen || reached[static_cast<std::size_t>(n)])
           continue;
-        steps[static_cast<std::size_t>(n)] = static_cast<std::uint8_t>(step);
+        reached[static_cast<std::size_t>(n)] = 1;
         next.push_back(n);
         band.push_back(n);
       }
