@@ -1,11 +1,15 @@
 #include "cli.h"
 
+#include "pipeline/pipeline.h"
+#include "volume/volume.h"
+
 #include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -128,6 +132,70 @@ double parse_length_m(const std::string& text, const std::string& option) {
   if (ec != std::errc{} || ptr != number.data() + number.size() || !std::isfinite(value) || value <= 0)
     throw InputError(option + ": '" + text + "' is not a positive length (e.g. 0.0005 or 0.5mm)");
   return value * scale;
+}
+
+std::uint64_t parse_size_bytes(const std::string& text, const std::string& option) {
+  std::string lower;
+  for (unsigned char c : text)
+    if (!std::isspace(c)) lower.push_back(static_cast<char>(std::tolower(c)));
+  static const std::pair<const char*, double> kUnits[] = {
+      {"kib", 1024.0}, {"mib", 1024.0 * 1024}, {"gib", 1024.0 * 1024 * 1024}, {"tib", 1024.0 * 1024 * 1024 * 1024},
+      {"kb", 1e3},     {"mb", 1e6},            {"gb", 1e9},                   {"tb", 1e12},
+      {"k", 1e3},      {"m", 1e6},             {"g", 1e9},                    {"t", 1e12},
+      {"b", 1.0}};
+  double scale = 1.0;
+  for (const auto& [suffix, factor] : kUnits) {
+    const std::size_t n = std::strlen(suffix);
+    if (lower.size() > n && lower.compare(lower.size() - n, n, suffix) == 0) {
+      lower.resize(lower.size() - n);
+      scale = factor;
+      break;
+    }
+  }
+  double value = -1;
+  const auto [ptr, ec] = std::from_chars(lower.data(), lower.data() + lower.size(), value);
+  const double bytes = value * scale;
+  if (lower.empty() || ec != std::errc{} || ptr != lower.data() + lower.size() || !(bytes >= 0) ||
+      !(bytes < 1.8e19))
+    throw InputError(option + ": '" + text + "' is not a size (e.g. 8GB, 512MB, or 0 for no limit)");
+  return static_cast<std::uint64_t>(bytes);
+}
+
+void MemoryLimit::add_to(CLI::App& app) {
+  app.add_option("--max-memory", text,
+                 "refuse work whose memory estimate exceeds this size (8GB, 512MB; 0 = no limit; "
+                 "default: half of this machine's memory)");
+}
+
+std::uint64_t MemoryLimit::bytes() const {
+  if (text.empty()) return available_memory_bytes() / 2;  // 0 (no limit) where the machine's is unknown
+  return parse_size_bytes(text, "--max-memory");
+}
+
+void check_fill_memory(const volume::Volume& volume, const MemoryLimit& limit, std::string_view command) {
+  const Dims d = volume.dims();
+  check_memory(pipeline::estimate_memory_bytes(volume), limit.bytes(), command,
+               fmt::format("a {} x {} x {} grid to fill", d.x, d.y, d.z));
+}
+
+std::string with_flag_names(std::string message) {
+  // Option fields of the library's structs and the flags that set them;
+  // only whole identifiers are replaced.
+  static const std::pair<std::string_view, std::string_view> kFields[] = {
+      {"max_memory_bytes", "--max-memory"},  {"voxel_size_m", "--voxel"},
+      {"ramp_voxels", "--ramp-voxels"},      {"ramp_m", "--ramp"},
+      {"handle_max_loop_m", "--handle-loop"}, {"genus_target", "--genus-target"},
+      {"cap_continuity", "--cap-continuity"}, {"carve_margin_voxels", "--carve-margin"},
+      {"margin_voxels", "--margin-voxels"},  {"bounds_m", "--bounds"},
+  };
+  auto is_word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  for (const auto& [field, flag] : kFields)
+    for (std::size_t at = message.find(field); at != std::string::npos; at = message.find(field, at + 1)) {
+      const std::size_t end = at + field.size();
+      if ((at > 0 && is_word(message[at - 1])) || (end < message.size() && is_word(message[end]))) continue;
+      message.replace(at, field.size(), flag);
+    }
+  return message;
 }
 
 std::pair<int, int> parse_image_size(const std::string& text, const std::string& option) {

@@ -27,6 +27,10 @@
 
 #include "core/core.h"
 
+namespace holefill::volume {
+class Volume;
+}
+
 namespace holefill::cli {
 
 using RunFn = std::function<int()>;
@@ -96,5 +100,28 @@ std::pair<int, int> parse_image_size(const std::string& text, const std::string&
 // IoError for the folder, both naming the option and the path.
 void check_output_path(const std::filesystem::path& path, std::string_view option,
                        std::initializer_list<std::string_view> extensions, bool may_create_folders);
+
+// The memory limit every command that can allocate a lot takes:
+// --max-memory SIZE ("8GB", "512MB", "2.5GiB", a plain number of bytes, or
+// 0 for no limit); by default half of available_memory_bytes(). Work whose
+// estimate exceeds it is refused before it starts (exit 6).
+struct MemoryLimit {
+  std::string text;  // as given; empty = the default
+  void add_to(CLI::App& app);
+  // The limit in bytes (0 = none); InputError naming --max-memory for a
+  // value that is not a size.
+  std::uint64_t bytes() const;
+};
+// ResourceError (naming `command` and the grid) unless the fill of
+// `volume` and the stages after it (pipeline::estimate_memory_bytes) fit
+// within `limit`.
+void check_fill_memory(const volume::Volume& volume, const MemoryLimit& limit, std::string_view command);
+// Parses a size in bytes with an optional unit (B, kB, MB, GB, TB and the
+// binary KiB, MiB, GiB, TiB; case-insensitive); InputError naming `option`.
+std::uint64_t parse_size_bytes(const std::string& text, const std::string& option);
+
+// `message` (a library error) with the names of option fields replaced by
+// the flags that set them ("max_memory_bytes" -> "--max-memory").
+std::string with_flag_names(std::string message);
 
 }  // namespace holefill::cli

@@ -26,6 +26,7 @@ struct HandlesArgs {
   int radius = 8;
   std::string picture;
   bool json = false;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 bool is_mesh_path(const std::filesystem::path& p) {
@@ -45,10 +46,11 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--filled", args->filled,
                     "the volume is already filled (e.g. reconstruct --keep-volume): no cut, EMPTY counts as carved");
        app.add_option("--voxel", args->voxel, "voxel size for a mesh input")->capture_default_str();
-       app.add_option("--radius", args->radius, "search radius, voxels: tunnels and tubes up to ~2x as wide are located")
+       app.add_option("--radius", args->radius, "search radius, voxels [1, 64]: tunnels and tubes up to ~2x as wide are located")
            ->capture_default_str();
        app.add_option("--picture", args->picture, "render the mesh with each handle marked to this PNG");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
+       args->memory.add_to(app);
        return [args] {
          if (args->radius < 1 || args->radius > 64)
            throw InputError(fmt::format("--radius: {} not in [1, 64]", args->radius));
@@ -62,10 +64,12 @@ const bool kRegistered = cli::register_command(
          } else {
            filled.emplace(volume::read_volume(args->input));
            if (!args->filled) {
+             cli::check_fill_memory(*filled, args->memory, "handles");
              before.emplace(handles::unseen_mask(*filled));
              fill::fill_mincut(*filled, {.progress = progress});
            }
          }
+         cli::check_fill_memory(*filled, args->memory, "handles");
          const handles::HandleReport report = handles::find_handles(
              *filled, before ? &*before : nullptr, {.radius_voxels = args->radius, .progress = progress});
          if (!args->picture.empty()) {

@@ -19,6 +19,7 @@ struct HolesArgs {
   bool filled = false;
   bool json = false;
   double min_area_mm2 = 0;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 const bool kRegistered = cli::register_command(
@@ -30,9 +31,11 @@ const bool kRegistered = cli::register_command(
        app.add_option("--min-area", args->min_area_mm2, "list only holes of at least this area, mm^2")
            ->capture_default_str();
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
+       args->memory.add_to(app);
        return [args] {
          if (!(args->min_area_mm2 >= 0)) throw InputError(fmt::format("--min-area: {} < 0", args->min_area_mm2));
          volume::Volume vol = volume::read_volume(args->input);
+         if (!args->filled) cli::check_fill_memory(vol, args->memory, "holes");
          if (!args->filled) fill::fill_mincut(vol, {.progress = cli::terminal_progress()});
          const std::vector<fill::Hole> all = fill::find_holes(vol);
          std::vector<fill::Hole> holes;

@@ -29,6 +29,7 @@ struct MergeArgs {
   float margin_voxels = merge::MergeOptions{}.margin_voxels;
   std::string bounds;
   int threads = 0;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 const bool kRegistered = cli::register_command(
@@ -44,6 +45,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("--bounds", args->bounds,
                       "world box to merge, x0,y0,z0,x1,y1,z1 in metres (default: the scans' box plus the margin)");
        app.add_option("--threads", args->threads, "worker threads, >= 0 (default 0: all cores)");
+       args->memory.add_to(app);
        return [args] {
          merge::MergeOptions opts;
          opts.voxel_size_m = cli::parse_length_m(args->voxel, "--voxel");
@@ -60,6 +62,7 @@ const bool kRegistered = cli::register_command(
          opts.margin_voxels = args->margin_voxels;
          if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
          opts.threads = args->threads;
+         opts.max_memory_bytes = args->memory.bytes();
          opts.progress = cli::terminal_progress();
 
          const auto start = std::chrono::steady_clock::now();

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <string>
@@ -26,6 +27,7 @@ struct OpsArgs {
   std::optional<int> hole;
   double min_area_mm2 = 1.0;
   std::optional<int> margin;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 // The boxes of the holes the default cut would close (fill::find_holes on a
@@ -69,6 +71,7 @@ const bool kRegistered = cli::register_command(
            ->capture_default_str();
        app.add_option("--margin", args->margin,
                       "with --per-hole: voxels added round each hole's box (default: the recipe's sweeps)");
+       args->memory.add_to(app);
        return [args] {
          std::vector<ops::Step> steps;
          try {
@@ -97,6 +100,7 @@ const bool kRegistered = cli::register_command(
              throw InputError(fmt::format("--margin: {} not in [0, {}]", *args->margin, volume::kMaxDimension));
            int sweeps = 0;
            for (const ops::Step& step : steps) sweeps += step.sweeps;
+           cli::check_fill_memory(vol, args->memory, "ops --per-hole");
            const auto boxes = hole_boxes(vol, args->min_area_mm2, args->hole, args->margin.value_or(sweeps));
            std::int64_t total = 0;
            for (const auto& [id, box] : boxes) {
@@ -109,6 +113,14 @@ const bool kRegistered = cli::register_command(
            fmt::print("{} hole(s), {} voxels changed\n", boxes.size(), total);
            volume::write_volume(vol, args->output);
            return 0;
+         }
+         // Diffusion holds its box dense, about 10 bytes a voxel (ops.h).
+         if (std::any_of(steps.begin(), steps.end(), [](const ops::Step& s) { return s.op == ops::Operator::kDiffuse; })) {
+           const Box b = opts.box ? intersect(*opts.box, Box::of(vol.dims())) : Box::of(vol.dims());
+           const auto voxels = static_cast<std::uint64_t>(b.x1 - b.x0 + 1) * static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
+                               static_cast<std::uint64_t>(b.z1 - b.z0 + 1);
+           check_memory(10 * voxels, args->memory.bytes(), "ops diffuse",
+                        fmt::format("a box of {} voxels held dense", voxels));
          }
          std::int64_t total = 0;
          const auto start = std::chrono::steady_clock::now();

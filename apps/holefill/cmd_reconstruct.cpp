@@ -56,6 +56,7 @@ struct Args {
   std::string bounds;
   bool json = false;
   int threads = 0;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 // The bundled bunny: data/bunny/scans/bun.conf below the working folder or
@@ -162,6 +163,7 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
+       args->memory.add_to(app);
        return [args] {
          if (args->conf.empty()) {
            args->conf = bundled_bunny().string();
@@ -193,6 +195,7 @@ const bool kRegistered = cli::register_command(
          opts.keep_volume = !args->keep_volume.empty();
          opts.evaluate = args->evaluate;
          opts.threads = args->threads;
+         opts.max_memory_bytes = args->memory.bytes();
          opts.progress = cli::terminal_progress();
          // Everything that can be checked is checked before the long work.
          try {
@@ -207,8 +210,7 @@ const bool kRegistered = cli::register_command(
 
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
          // The picture is rendered and the folders made before any file is
-         // written, so that a late failure leaves as few outputs as possible
-         // (each file itself is written atomically).
+         // written.
          std::optional<render::Image> picture;
          if (!args->picture.empty()) {
            render::RenderOptions ro;
@@ -221,9 +223,11 @@ const bool kRegistered = cli::register_command(
          create_parent(args->output, "-o");
          if (result.volume) create_parent(args->keep_volume, "--keep-volume");
          if (picture) create_parent(args->picture, "--picture");
+         OutputBatch outputs;  // the mesh, the volume and the picture appear together or not at all
          io::write_mesh(result.mesh, args->output);
          if (result.volume) volume::write_volume(*result.volume, args->keep_volume);
          if (picture) render::write_png(*picture, args->picture);
+         outputs.commit();
          if (args->json) {
            std::cout << result_json(result, *args, voxel_m).dump(2) << "\n";
            return 0;

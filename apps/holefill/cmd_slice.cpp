@@ -22,7 +22,7 @@ struct SliceArgs {
   std::string view = "types";
   std::string output;
   std::string all_dir;
-  int scale = 0;
+  std::optional<int> scale;  // none = the default
   bool no_legend = false;
 };
 
@@ -47,10 +47,11 @@ const bool kRegistered = cli::register_command(
            throw InputError("slice: give --index I -o PNG, or --all DIR");
          const slice::Axis axis = slice::parse_axis(args->axis, "--axis");
          const slice::SliceView view = slice::parse_view(args->view, "--view");
-         if (args->scale < 0 || args->scale > 64)
-           throw InputError("--scale: " + std::to_string(args->scale) + " not in [1, 64]");
+         // A value given is checked, 0 included (it is not a way to say "default").
+         if (args->scale && (*args->scale < 1 || *args->scale > 64))
+           throw InputError("--scale: " + std::to_string(*args->scale) + " not in [1, 64]");
          slice::SliceOptions opts;
-         opts.scale = args->scale;
+         opts.scale = args->scale.value_or(0);
          opts.legend = !args->no_legend;
          const volume::Volume vol = volume::read_volume(args->volume);
          if (args->index) {

@@ -3,6 +3,8 @@
 #include <memory>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "cli.h"
 #include "shapes/shapes.h"
 #include "synth/synth.h"
@@ -41,6 +43,14 @@ const bool kRegistered = cli::register_command(
        app.add_option("--ramp-voxels", args->ramp_voxels, "half-width of the SEEN band, [1, 16] (default 3)");
        app.add_option("--scale", args->scale, "shape scale in metres (default 1)");
        return [args] {
+         // The library checks these too, naming its fields; here they are named by their flags.
+         if (args->views < 1 || args->views > 1000)
+           throw InputError(fmt::format("--views: {} not in [1, 1000]", args->views));
+         if (!(args->noise >= 0 && args->noise <= 1)) throw InputError(fmt::format("--noise: {} not in [0, 1]", args->noise));
+         if (args->margin < 1 || args->margin > 64)
+           throw InputError(fmt::format("--margin: {} not in [1, 64]", args->margin));
+         if (!(args->ramp_voxels >= 1 && args->ramp_voxels <= 16))
+           throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", args->ramp_voxels));
          synth::SynthOptions opts;
          opts.shape = shapes::parse_kind(args->shape);
          opts.voxel = static_cast<float>(cli::parse_length_m(args->voxel, "--voxel"));

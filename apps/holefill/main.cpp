@@ -1,4 +1,5 @@
 // holefill: range scans to clean, watertight meshes. See README.md.
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -7,8 +8,21 @@
 #include "cli.h"
 #include "version.h"
 
+namespace {
+
+// An interrupt removes the temporary files of outputs being written, then
+// ends the process as the signal would have (status 128 + signal).
+extern "C" void remove_temporaries_and_die(int signal_number) {
+  holefill::remove_temporary_files();
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace holefill;
+  for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) std::signal(signal_number, remove_temporaries_and_die);
   CLI::App app{"holefill: turn laser range scans into clean, watertight meshes"};
   app.set_version_flag("--version", std::string(cli::version_text()), "print the version (and the git commit) and exit");
   app.require_subcommand(1);
@@ -28,13 +42,16 @@ int main(int argc, char** argv) {
       if (sub->parsed()) return run();
     return 1;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "holefill: %s\n", e.what());
+    std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());
     return 2;
   } catch (const IoError& e) {
-    std::fprintf(stderr, "holefill: %s\n", e.what());
+    std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());
     return 3;
+  } catch (const ResourceError& e) {
+    std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());
+    return 6;
   } catch (const NumericError& e) {
-    std::fprintf(stderr, "holefill: %s\n", e.what());
+    std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());
     return 4;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "holefill: internal error: %s\n", e.what());

@@ -11,6 +11,7 @@
 #include <iosfwd>
 #include <limits>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -141,12 +142,61 @@ std::filesystem::path output_target(const std::filesystem::path& path);
 
 // Writes a file atomically: `write` fills a stream that goes to a temporary
 // file next to output_target(path), which is renamed over it only once
-// `write` returned and the stream was flushed without error. On any failure
-// the temporary file is removed and the target is untouched; errors of the
-// stream or the rename throw IoError naming the path; exceptions of `write`
-// propagate; output_target's InputError comes before anything is written.
+// `write` returned and the stream was flushed without error (or, while an
+// OutputBatch is open on this thread, when the batch commits). On any
+// failure the temporary file is removed and the target is untouched; errors
+// of the stream or the rename throw IoError naming the path; exceptions of
+// `write` propagate; output_target's InputError comes before anything is
+// written. Temporary files are listed for remove_temporary_files() while
+// they exist.
 void write_file_atomically(const std::filesystem::path& path,
                            const std::function<void(std::ostream&)>& write);
+
+// Makes the outputs of one piece of work appear together or not at all.
+// While a batch is open, write_file_atomically on this thread writes each
+// file to its temporary and keeps it there; commit() renames them all, in
+// the order written. A batch destroyed without commit() (an exception on
+// the way) removes every temporary it holds, so none of its outputs
+// appears. A batch opened while another is open on the thread joins it:
+// its commit() does nothing, the outer one decides. (The renames are the
+// only window: if the file system refuses the k-th rename, the first k-1
+// outputs have been replaced and commit() throws IoError naming the k-th.)
+class OutputBatch {
+ public:
+  OutputBatch();
+  ~OutputBatch();
+  OutputBatch(const OutputBatch&) = delete;
+  OutputBatch& operator=(const OutputBatch&) = delete;
+  void commit();
+
+ private:
+  friend void write_file_atomically(const std::filesystem::path&, const std::function<void(std::ostream&)>&);
+  struct Staged {
+    std::filesystem::path temporary, target;
+    int slot;  // in the list of temporary files
+  };
+  OutputBatch* outer_;  // the batch this one joined, or null
+  std::vector<Staged> staged_;
+};
+
+// Removes every temporary file write_file_atomically has open or staged in
+// this process. Async-signal-safe (unlink on a fixed table), so a SIGINT
+// or SIGTERM handler may call it before the process ends.
+void remove_temporary_files() noexcept;
+
+// The memory this process may use: the machine's physical memory, or the
+// control group's limit (cgroup v2 memory.max) when that is lower. 0 if
+// neither can be read.
+std::uint64_t available_memory_bytes();
+
+// "1.5 GB", "320 MB", "12 kB", "900 bytes" (decimal units), for messages.
+std::string format_bytes(std::uint64_t bytes);
+
+// ResourceError unless `estimate_bytes` <= `limit_bytes` (0 = no limit).
+// The message: "WHAT needs about 6.1 GB (DETAIL), more than the limit of
+// 4.0 GB (FIELD)", FIELD being the option that sets the limit.
+void check_memory(std::uint64_t estimate_bytes, std::uint64_t limit_bytes, std::string_view what,
+                  std::string_view detail, std::string_view field = "max_memory_bytes");
 
 // Reads a whole file into memory; throws IoError naming the path when it
 // cannot be opened or read, and InputError when the path names something

@@ -27,4 +27,12 @@ class NumericError : public std::range_error {
   using std::range_error::range_error;
 };
 
+// The work would need more memory than the caller allows (an options
+// struct's max_memory_bytes): refused before anything large is allocated,
+// with the estimate in the message. The CLI exits with status 6.
+class ResourceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 }  // namespace holefill

@@ -189,11 +189,18 @@ void mark_carvable(DepthImage& img, int r) {
 // Renders the scan's triangles at pixel centres, keeping the front-most
 // (largest z) surface. Triangles are visited in order and a tie keeps the
 // first, so the image is deterministic.
-DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m,
-                              float carve_margin_voxels) {
-  DepthImage img;
+// The frame of a scan's depth image: the box of its triangles' vertices in
+// the scan's (x, y), one empty pixel beyond on every side; width 0 for a
+// scan with no triangles.
+struct ImageFrame {
+  int width = 0, height = 0;
+  double u0_m = 0, v0_m = 0, pixel_m = 1;
+};
+
+ImageFrame image_frame(const scan::AlignedScan& s, double voxel_m) {
+  ImageFrame f;
   const auto& positions = s.mesh.mesh.positions;
-  if (s.mesh.mesh.triangles.empty()) return img;
+  if (s.mesh.mesh.triangles.empty()) return f;
   float lo_x = std::numeric_limits<float>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
   for (const auto& tri : s.mesh.mesh.triangles)
     for (std::uint32_t v : tri) {
@@ -205,11 +212,26 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
   double pixel = 0.5 * std::max(voxel_m, double{s.mesh.grid_spacing_m});
   const double area_pixels = (double{hi_x} - lo_x) * (double{hi_y} - lo_y) / (pixel * pixel);
   if (area_pixels > kMaxImagePixels) pixel *= std::sqrt(area_pixels / kMaxImagePixels);
+  f.pixel_m = pixel;
+  f.u0_m = lo_x - pixel;
+  f.v0_m = lo_y - pixel;
+  f.width = static_cast<int>(std::ceil((hi_x - lo_x) / pixel)) + 3;
+  f.height = static_cast<int>(std::ceil((hi_y - lo_y) / pixel)) + 3;
+  return f;
+}
+
+DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m,
+                              float carve_margin_voxels) {
+  DepthImage img;
+  const auto& positions = s.mesh.mesh.positions;
+  const ImageFrame frame = image_frame(s, voxel_m);
+  if (frame.width == 0) return img;
+  const double pixel = frame.pixel_m;
   img.pixel_m = pixel;
-  img.u0_m = lo_x - pixel;
-  img.v0_m = lo_y - pixel;
-  img.width = static_cast<int>(std::ceil((hi_x - lo_x) / pixel)) + 3;
-  img.height = static_cast<int>(std::ceil((hi_y - lo_y) / pixel)) + 3;
+  img.u0_m = frame.u0_m;
+  img.v0_m = frame.v0_m;
+  img.width = frame.width;
+  img.height = frame.height;
   const std::size_t count = std::size_t(img.width) * img.height;
   img.samples.assign(count, {});
   img.normal_q.assign(count, {0, 0, 0, 0});
@@ -470,10 +492,60 @@ class Merger {
   bool taper_;
 };
 
+// Bytes a SEEN voxel takes in a line's encoding (7-byte body, and headers).
+constexpr std::uint64_t kSeenVoxelBytes = 8;
+
+MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, const Grid& grid,
+                       bool with_evidence) {
+  MergeEstimate e;
+  e.dims = grid.dims;
+  const std::uint64_t lines = static_cast<std::uint64_t>(grid.dims.y) * static_cast<std::uint64_t>(grid.dims.z);
+  e.index_bytes = lines * sizeof(volume::EncodedLine) * (with_evidence ? 2 : 1);
+  double spacing = 0;
+  for (const scan::AlignedScan& s : scans) {
+    const ImageFrame f = image_frame(s, opts.voxel_size_m);
+    e.image_bytes += std::uint64_t(f.width) * std::uint64_t(f.height) *
+                     (sizeof(DepthImage::Sample) + sizeof(std::array<std::int8_t, 4>));
+    spacing = std::max(spacing, double{s.mesh.grid_spacing_m});
+  }
+  // The scanned area, from the cells the points fall in: a surface of area
+  // A crosses about 1.5 A / h^2 cells of side h (the mean of |nx|+|ny|+|nz|
+  // over directions), as long as h exceeds the point spacing.
+  const double h = std::max(4.0 * opts.voxel_size_m, 2.0 * spacing);
+  std::vector<std::uint64_t> cells;
+  for (const scan::AlignedScan& s : scans)
+    for (const Vec3f& p : s.mesh.mesh.positions) {
+      const Vec3f w = s.to_world.to_world(p);
+      std::uint64_t key = 0;
+      for (int a = 0; a < 3; ++a)
+        key = key * 2097152u + static_cast<std::uint64_t>(std::floor((w[a] - grid.origin_m[a]) / h) + 1048576.0) %
+                                   2097152u;
+      cells.push_back(key);
+    }
+  std::sort(cells.begin(), cells.end());
+  const auto occupied = static_cast<double>(std::unique(cells.begin(), cells.end()) - cells.begin());
+  const double area_m2 = occupied * h * h / 1.5;
+  // The SEEN band is the ramp on both sides of the surface, measured along
+  // the lines of sight, which meet the surface obliquely: about 2 ramps
+  // thick on average.
+  const double seen = area_m2 / (opts.voxel_size_m * opts.voxel_size_m) * 2.0 * opts.ramp_voxels;
+  e.seen_voxels = static_cast<std::uint64_t>(std::min(seen, static_cast<double>(grid.dims.count())));
+  e.bytes = e.image_bytes + e.index_bytes + e.seen_voxels * kSeenVoxelBytes;
+  return e;
+}
+
 MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, bool with_evidence) {
   validate_options(opts);
   for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
   const Grid grid = make_grid(scans, opts);
+  if (opts.max_memory_bytes != 0) {
+    const MergeEstimate e = estimate(scans, opts, grid, with_evidence);
+    check_memory(e.bytes, opts.max_memory_bytes, "merge",
+                 "a " + std::to_string(e.dims.x) + " x " + std::to_string(e.dims.y) + " x " +
+                     std::to_string(e.dims.z) + " grid; depth images " + format_bytes(e.image_bytes) +
+                     ", line index " + format_bytes(e.index_bytes) + ", about " +
+                     std::to_string(e.seen_voxels) + " SEEN voxels");
+  }
   if (opts.progress) opts.progress("merge", 0.0);
 
   tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
@@ -517,6 +589,13 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
 }
 
 }  // namespace
+
+MergeEstimate estimate_merge_memory(std::span<const scan::AlignedScan> scans, const MergeOptions& opts,
+                                    bool with_evidence) {
+  validate_options(opts);
+  for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
+  return estimate(scans, opts, make_grid(scans, opts), with_evidence);
+}
 
 volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
   return merge(scans, opts, false).volume;

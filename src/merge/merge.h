@@ -37,8 +37,27 @@ struct MergeOptions {
   // the voxel on another side). [0, 1]; 0 = never.
   float disagreement_ratio = 0.5f;
   int threads = 0;                    // 0 = all cores
+  // Refused up front (ResourceError, before anything large is allocated)
+  // when estimate_merge_memory's bytes exceed this; 0 = no limit.
+  std::uint64_t max_memory_bytes = 0;
   ProgressFn progress{};              // stage "merge"
 };
+
+// What a merge will allocate, estimated from the scans and the options
+// without rendering or allocating anything large (O(scan vertices)).
+struct MergeEstimate {
+  Dims dims;                       // the grid merge_scans makes
+  std::uint64_t image_bytes = 0;   // the depth images, exact
+  std::uint64_t index_bytes = 0;   // one encoded line per (y, z), exact
+  std::uint64_t seen_voxels = 0;   // estimated: scan surface area x the band's thickness
+  std::uint64_t bytes = 0;         // the whole merge: images + index + SEEN voxels (+ evidence lines)
+};
+// InputError as merge_scans for bad options or scans. The SEEN count is
+// estimated from the number of cells (about 4 voxels or 2 point spacings
+// on a side) the scan points fall in; docs/pipeline.md, "Memory", gives
+// how it compares with measured merges.
+MergeEstimate estimate_merge_memory(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {},
+                                    bool with_evidence = false);
 
 // Merges the scans into a new volume. SEEN voxels hold the weighted mean
 // signed distance along each scan's line of sight (voxel units, positive

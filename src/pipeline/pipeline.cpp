@@ -46,16 +46,35 @@ Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
 }
 
 void validate(const ReconstructOptions& opts) {
-  if (!(opts.voxel_size_m > 0)) throw InputError("--voxel: must be a positive length");
-  if (opts.threads < 0) throw InputError("--threads: must be >= 0");
+  auto fail = [](const std::string& what) { throw InputError("reconstruct: " + what); };
+  if (!(opts.voxel_size_m > 0) || !std::isfinite(opts.voxel_size_m)) fail("voxel_size_m: must be a positive length");
+  if (opts.threads < 0) fail("threads: must be >= 0");
   if (opts.ramp_voxels != 0 && !(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
-    throw InputError("--ramp-voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
-  if (!(opts.ramp_m > 0)) throw InputError("--ramp: must be a positive length");
+    fail("ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
+  if (!(opts.ramp_m > 0) || !std::isfinite(opts.ramp_m)) fail("ramp_m: must be a positive length");
   if (!(opts.handle_max_loop_m > 0) || !std::isfinite(opts.handle_max_loop_m))
-    throw InputError("--handle-loop: must be a positive length");
-  if (opts.genus_target && *opts.genus_target < 0) throw InputError("--genus-target: must be >= 0");
+    fail("handle_max_loop_m: must be a positive length");
+  if (opts.genus_target && *opts.genus_target < 0) fail("genus_target: must be >= 0");
   if (opts.cap_continuity != 1 && opts.cap_continuity != 2)
-    throw InputError("--cap-continuity: " + std::to_string(opts.cap_continuity) + " is not 1 or 2");
+    fail("cap_continuity: " + std::to_string(opts.cap_continuity) + " is not 1 or 2");
+}
+
+// What the stages after the merge add to it, per voxel of the grid and per
+// SEEN voxel (docs/pipeline.md, "Memory": measured on the bunny and the
+// dragon). The cut's graph and the handle stage's solid grid are dense
+// over the doubtful part of the box, about a byte a voxel; the mesh, the
+// caps and the topology report grow with the surface, i.e. with SEEN.
+constexpr double kAfterMergeBytesPerVoxel = 1.0;
+constexpr double kAfterMergeBytesPerSeen = 12.0;
+constexpr std::uint64_t kBaseBytes = 40'000'000;  // the program, the scans' index, buffers
+
+std::uint64_t after_merge_bytes(Dims dims, std::uint64_t seen) {
+  return static_cast<std::uint64_t>(kAfterMergeBytesPerVoxel * static_cast<double>(dims.count()) +
+                                    kAfterMergeBytesPerSeen * static_cast<double>(seen));
+}
+
+std::string grid_words(Dims d) {
+  return "a " + std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z) + " grid";
 }
 
 }  // namespace
@@ -151,7 +170,14 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
 
 }  // namespace
 
+std::uint64_t estimate_memory_bytes(const volume::Volume& volume) {
+  const volume::VolumeStats stats = volume::volume_stats(volume);
+  return kBaseBytes + after_merge_bytes(volume.dims(), static_cast<std::uint64_t>(stats.seen));
+}
+
 ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {
+  if (opts.max_memory_bytes != 0)
+    check_memory(estimate_memory_bytes(volume), opts.max_memory_bytes, "reconstruct", grid_words(volume.dims()));
   return reconstruct_merged(std::move(volume), nullptr, opts);
 }
 
@@ -170,13 +196,21 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
     for (std::size_t i = 0; i < scans.size(); ++i) scans[i].to_world = alignment->poses[i];
   }
   const double align_s = clock.lap();
-  merge::MergeResult merge_result = merge::merge_scans_with_evidence(scans, {.voxel_size_m = opts.voxel_size_m,
-                                                     .ramp_voxels = ramp_voxels_for(opts),
-                                                     .carve = opts.carve,
-                                                     .carve_margin_voxels = opts.carve_margin_voxels,
-                                                     .bounds_m = opts.bounds_m,
-                                                     .threads = opts.threads,
-                                                     .progress = opts.progress});
+  const merge::MergeOptions merge_opts{.voxel_size_m = opts.voxel_size_m,
+                                       .ramp_voxels = ramp_voxels_for(opts),
+                                       .carve = opts.carve,
+                                       .carve_margin_voxels = opts.carve_margin_voxels,
+                                       .bounds_m = opts.bounds_m,
+                                       .threads = opts.threads,
+                                       .progress = opts.progress};
+  if (opts.max_memory_bytes != 0) {
+    const merge::MergeEstimate e = merge::estimate_merge_memory(scans, merge_opts, true);
+    check_memory(kBaseBytes + e.bytes + after_merge_bytes(e.dims, e.seen_voxels), opts.max_memory_bytes,
+                 "reconstruct",
+                 grid_words(e.dims) + ", about " + std::to_string(e.seen_voxels) + " SEEN voxels; the merge " +
+                     format_bytes(e.bytes));
+  }
+  merge::MergeResult merge_result = merge::merge_scans_with_evidence(scans, merge_opts);
   const double merge_s = clock.lap();
   const volume::VolumeStats merged_stats = volume::volume_stats(merge_result.volume);
   std::size_t points = 0;

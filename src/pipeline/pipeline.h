@@ -82,6 +82,9 @@ struct ReconstructOptions {
   bool evaluate = false;
   double invented_threshold_m = 0.002;
   int threads = 0;                         // 0 = all cores
+  // Refused up front (ResourceError, before the merge or the first stage
+  // allocates) when the estimated peak memory exceeds this; 0 = no limit.
+  std::uint64_t max_memory_bytes = 0;
   ProgressFn progress{};
 };
 
@@ -117,6 +120,10 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
 
 // The same from a volume that was already merged (e.g. a .hfv file).
 ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts = {});
+
+// The peak memory reconstruct_volume is estimated to need on `volume`
+// (docs/pipeline.md, "Memory"). O(runs).
+std::uint64_t estimate_memory_bytes(const volume::Volume& volume);
 
 // The ramp half-width in voxels that `opts` asks for: ramp_voxels if set,
 // else ramp_m / voxel_size_m clamped to [kMinRampVoxels, 16]. Why a length:

@@ -14,6 +14,9 @@ std::vector<AlignedScan> load_scans(const std::filesystem::path& conf, const Tri
                                     const ProgressFn& progress) {
   const std::vector<ConfEntry> entries = read_conf(conf);
   const std::string conf_name = conf.filename().string();
+  if (entries.empty())
+    throw InputError(fmt::format("{}: names no scans (a scan is a line 'bmesh FILE tx ty tz qx qy qz qw')",
+                                 conf.string()));
   // Checked up front, in .conf order, so the first missing file is the one
   // reported, with its line, before any parallel work starts.
   for (const ConfEntry& entry : entries) {
@@ -36,6 +39,16 @@ std::vector<AlignedScan> load_scans(const std::filesystem::path& conf, const Tri
       s.mesh = triangulate(s.scan, opts);
     });
     if (progress) progress("load scans", static_cast<double>(end) / entries.size());
+  }
+  std::size_t points = 0;
+  for (const AlignedScan& s : scans) points += s.scan.points.size();
+  if (points == 0) {
+    std::string files;
+    for (std::size_t i = 0; i < entries.size() && i < 3; ++i)
+      files += (i ? ", " : "") + entries[i].file.filename().string();
+    if (entries.size() > 3) files += ", ...";
+    throw InputError(fmt::format("{}: no scan it names holds any points ({} scan{}: {})", conf.string(),
+                                 entries.size(), entries.size() == 1 ? "" : "s", files));
   }
   return scans;
 }

@@ -118,7 +118,8 @@ struct AlignedScan {
 };
 
 // Reads a .conf and every scan it lists (in parallel), triangulated.
-// InputError naming the .conf line for a missing scan file.
+// InputError naming the .conf line for a missing scan file, and naming the
+// .conf when it lists no scans or none of its scans holds a point.
 std::vector<AlignedScan> load_scans(const std::filesystem::path& conf,
                                     const TriangulateOptions& opts = {},
                                     const ProgressFn& progress = {});

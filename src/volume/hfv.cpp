@@ -43,8 +43,10 @@ class Crc32 {
       table_[i] = c;
     }
   }
-  std::uint32_t operator()(const std::uint8_t* p, std::size_t n) const {
-    std::uint32_t c = 0xFFFFFFFFu;
+  std::uint32_t operator()(const std::uint8_t* p, std::size_t n) const { return update(0, p, n); }
+  // The CRC of the bytes before, with these appended (update(0, ..) starts).
+  std::uint32_t update(std::uint32_t crc, const std::uint8_t* p, std::size_t n) const {
+    std::uint32_t c = crc ^ 0xFFFFFFFFu;
     for (std::size_t i = 0; i < n; ++i) c = table_[(c ^ p[i]) & 0xFF] ^ (c >> 8);
     return c ^ 0xFFFFFFFFu;
   }
@@ -115,41 +117,78 @@ void write_volume(const Volume& volume, const std::filesystem::path& path) {
       }
     }
 
-  std::vector<std::uint8_t> body;  // scanlines
-  std::vector<std::uint8_t> runs;
+  // The file's form of line (y, z): its runs with the bodies cut to `fields`.
+  auto file_line = [&](int y, int z, std::vector<std::uint8_t>& runs) {
+    const auto bytes = volume.encoded_line(y, z).bytes();
+    runs.clear();
+    const std::uint8_t* p = bytes.data();
+    const std::uint8_t* end = p + bytes.size();
+    RunHeader h;
+    while (p < end) {
+      const std::size_t used = detail::get_header(p, end, &h);
+      runs.insert(runs.end(), p, p + used);
+      p += used;
+      const std::size_t bodies = detail::payload_bytes(h, 1);
+      for (std::size_t k = 0; k < bodies; ++k, p += detail::kBodyBytes) put_file_body(runs, p, fields);
+    }
+  };
+  // Two passes, so that the file is streamed (memory of one buffer, not of
+  // the whole file): the first sizes the scanlines for the header, the
+  // second writes them, the checksum following along.
+  const std::size_t body_bytes = body_bytes_of(fields);
+  std::uint64_t body_size = 0;
   for (int z = 0; z < d.z; ++z)
     for (int y = 0; y < d.y; ++y) {
+      std::uint64_t n = 0;
       const auto bytes = volume.encoded_line(y, z).bytes();
-      runs.clear();
       const std::uint8_t* p = bytes.data();
       const std::uint8_t* end = p + bytes.size();
       RunHeader h;
       while (p < end) {
         const std::size_t used = detail::get_header(p, end, &h);
-        runs.insert(runs.end(), p, p + used);
         p += used;
         const std::size_t bodies = detail::payload_bytes(h, 1);
-        for (std::size_t k = 0; k < bodies; ++k, p += detail::kBodyBytes) put_file_body(runs, p, fields);
+        n += used + bodies * body_bytes;
+        p += bodies * detail::kBodyBytes;
       }
-      detail::put_varint(body, static_cast<std::uint32_t>(runs.size()));
-      body.insert(body.end(), runs.begin(), runs.end());
+      std::uint64_t varint = 1;
+      for (std::uint64_t v = n; v >= 0x80; v >>= 7) ++varint;
+      body_size += varint + n;
     }
 
-  std::vector<std::uint8_t> file(kMagic.begin(), kMagic.end());
-  file.reserve(kHeaderBytes + body.size() + kTrailerBytes);
-  put_u32(file, kVersion);
-  put_u32(file, fields);
-  put_u32(file, static_cast<std::uint32_t>(d.x));
-  put_u32(file, static_cast<std::uint32_t>(d.y));
-  put_u32(file, static_cast<std::uint32_t>(d.z));
-  put_f64(file, volume.voxel_size_m());
-  for (double o : volume.origin_m()) put_f64(file, o);
-  put_u64(file, body.size());
-  file.insert(file.end(), body.begin(), body.end());
-  put_u32(file, crc32()(file.data(), file.size()));
+  std::vector<std::uint8_t> header(kMagic.begin(), kMagic.end());
+  put_u32(header, kVersion);
+  put_u32(header, fields);
+  put_u32(header, static_cast<std::uint32_t>(d.x));
+  put_u32(header, static_cast<std::uint32_t>(d.y));
+  put_u32(header, static_cast<std::uint32_t>(d.z));
+  put_f64(header, volume.voxel_size_m());
+  for (double o : volume.origin_m()) put_f64(header, o);
+  put_u64(header, body_size);
 
   write_file_atomically(path, [&](std::ostream& out) {
-    out.write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    std::uint32_t crc = 0;
+    auto emit = [&](const std::vector<std::uint8_t>& bytes) {
+      crc = crc32().update(crc, bytes.data(), bytes.size());
+      out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    };
+    emit(header);
+    constexpr std::size_t kFlushBytes = 1 << 20;
+    std::vector<std::uint8_t> buffer, runs;
+    for (int z = 0; z < d.z; ++z)
+      for (int y = 0; y < d.y; ++y) {
+        file_line(y, z, runs);
+        detail::put_varint(buffer, static_cast<std::uint32_t>(runs.size()));
+        buffer.insert(buffer.end(), runs.begin(), runs.end());
+        if (buffer.size() >= kFlushBytes) {
+          emit(buffer);
+          buffer.clear();
+        }
+      }
+    emit(buffer);
+    std::vector<std::uint8_t> trailer;
+    put_u32(trailer, crc);
+    out.write(reinterpret_cast<const char*>(trailer.data()), static_cast<std::streamsize>(trailer.size()));
   });
 }
 
@@ -195,12 +234,9 @@ Volume read_volume(const std::filesystem::path& path) {
   }
   const Dims dims{static_cast<int>(dims_raw[0]), static_cast<int>(dims_raw[1]), static_cast<int>(dims_raw[2])};
   const double voxel = get_f64(data + 28);
-  if (!(voxel > 0) || !std::isfinite(voxel)) fail("header: voxel size " + std::to_string(voxel) + " m not positive");
   std::array<double, 3> origin{};
-  for (int i = 0; i < 3; ++i) {
-    origin[i] = get_f64(data + 36 + 8 * i);
-    if (!std::isfinite(origin[i])) fail("header: origin[" + std::to_string(i) + "] not finite");
-  }
+  for (int i = 0; i < 3; ++i) origin[i] = get_f64(data + 36 + 8 * i);
+  if (const std::string problem = grid_problem(dims, voxel, origin); !problem.empty()) fail("header: " + problem);
   // Every line takes at least two bytes (its length and one run), so this
   // bounds the line index by the file size before anything is allocated.
   const std::uint64_t line_count = static_cast<std::uint64_t>(dims.y) * static_cast<std::uint64_t>(dims.z);
@@ -208,41 +244,44 @@ Volume read_volume(const std::filesystem::path& path) {
     fail("truncated: " + std::to_string(line_count) + " scanlines cannot fit in " + std::to_string(body_size) +
          " bytes");
 
+  // Lines are rebuilt from their runs (EncodedLine::encode of runs), never
+  // expanded voxel by voxel, so the cost grows with the file's runs, not
+  // with the voxels it declares.
   Volume volume(dims, voxel, origin, Element::unseen());
-  std::vector<Element> line(static_cast<std::size_t>(dims.x));
+  std::vector<EncodedLine::Run> runs;
   const std::uint8_t* p = data + kHeaderBytes;
   const std::uint8_t* const body_end = p + body_size;
   for (int z = 0; z < dims.z; ++z)
     for (int y = 0; y < dims.y; ++y) {
-      const std::string where = "line y=" + std::to_string(y) + " z=" + std::to_string(z) + ": ";
+      auto where = [&] { return "line y=" + std::to_string(y) + " z=" + std::to_string(z) + ": "; };
       std::uint64_t line_bytes = 0;
       const std::size_t used = detail::get_varint(p, body_end, &line_bytes);
-      if (used == 0) fail(where + "truncated or bad line length");
+      if (used == 0) fail(where() + "truncated or bad line length");
       p += used;
       if (line_bytes > static_cast<std::uint64_t>(body_end - p))
-        fail(where + "length " + std::to_string(line_bytes) + " bytes runs past the end of the file");
+        fail(where() + "length " + std::to_string(line_bytes) + " bytes runs past the end of the file");
       const std::uint8_t* q = p;
       const std::uint8_t* const end = p + line_bytes;
       std::int64_t x = 0;
       int run = 0;
       RunHeader h;
+      runs.clear();
       while (q < end) {
         const std::size_t hu = detail::get_header(q, end, &h);
-        if (hu == 0) fail(where + "run " + std::to_string(run) + ": truncated or bad run header");
+        if (hu == 0) fail(where() + "run " + std::to_string(run) + ": truncated or bad run header");
         q += hu;
         if (x + h.length > dims.x)
-          fail(where + "run lengths add to " + std::to_string(x + h.length) + " (or more), expected " +
+          fail(where() + "run lengths add to " + std::to_string(x + h.length) + " (or more), expected " +
                std::to_string(dims.x));
         const std::size_t payload = detail::payload_bytes(h, file_body_bytes);
         if (payload > static_cast<std::size_t>(end - q))
-          fail(where + "run " + std::to_string(run) + ": element data runs past the end of the line");
-        Element* dst = line.data() + x;
+          fail(where() + "run " + std::to_string(run) + ": element data runs past the end of the line");
         switch (h.kind) {
-          case RunKind::kEmpty: std::fill_n(dst, h.length, Element::empty()); break;
-          case RunKind::kUnseen: std::fill_n(dst, h.length, Element::unseen()); break;
-          case RunKind::kSeenConstant: std::fill_n(dst, h.length, get_file_body(q, fields)); break;
+          case RunKind::kEmpty: runs.push_back({Element::empty(), h.length}); break;
+          case RunKind::kUnseen: runs.push_back({Element::unseen(), h.length}); break;
+          case RunKind::kSeenConstant: runs.push_back({get_file_body(q, fields), h.length}); break;
           case RunKind::kSeenVarying:
-            for (std::uint32_t k = 0; k < h.length; ++k) dst[k] = get_file_body(q + k * file_body_bytes, fields);
+            for (std::uint32_t k = 0; k < h.length; ++k) runs.push_back({get_file_body(q + k * file_body_bytes, fields), 1});
             break;
         }
         q += payload;
@@ -250,9 +289,10 @@ Volume read_volume(const std::filesystem::path& path) {
         ++run;
       }
       if (x != dims.x)
-        fail(where + "run lengths add to " + std::to_string(x) + ", expected " + std::to_string(dims.x));
+        fail(where() + "run lengths add to " + std::to_string(x) + ", expected " + std::to_string(dims.x));
       // Re-encoding makes the lines canonical whatever the writer did.
-      volume.write_line(y, z, line);
+      EncodedLine line = EncodedLine::encode(runs);
+      volume.exchange_line(y, z, line);
       p = end;
     }
   if (p != body_end)

@@ -31,15 +31,29 @@ std::string voxel_name(std::int64_t i, Dims d) {
          " z=" + std::to_string(z) + ")";
 }
 
+std::string size_mismatch(const std::filesystem::path& path, std::uint64_t actual, std::uint64_t expected, Dims d,
+                          const char* what) {
+  return path.string() + ": " + std::to_string(actual) + " bytes, expected " + std::to_string(expected) + " (" +
+         std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z) + " voxels, " + what + ")";
+}
+
+// Checks, from the file system and before anything is read or allocated,
+// that a raw file holds `per_voxel` values of `value_bytes` each.
+void check_size(const std::filesystem::path& path, Dims d, int per_voxel, int value_bytes, const char* what) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::is_regular_file(status)) return;  // read_file_bytes names what it is
+  const std::uint64_t actual = std::filesystem::file_size(path, ec);
+  const std::uint64_t expected = static_cast<std::uint64_t>(d.count()) * per_voxel * value_bytes;
+  if (!ec && actual != expected) throw InputError(size_mismatch(path, actual, expected, d, what));
+}
+
 // Reads a raw file that must hold `per_voxel` values of `value_bytes` each.
 std::vector<char> read_sized(const std::filesystem::path& path, Dims d, int per_voxel, int value_bytes,
                              const char* what) {
   std::vector<char> bytes = read_file_bytes(path);
   const std::uint64_t expected = static_cast<std::uint64_t>(d.count()) * per_voxel * value_bytes;
-  if (bytes.size() != expected)
-    throw InputError(path.string() + ": " + std::to_string(bytes.size()) + " bytes, expected " +
-                     std::to_string(expected) + " (" + std::to_string(d.x) + "x" + std::to_string(d.y) + "x" +
-                     std::to_string(d.z) + " voxels, " + what + ")");
+  if (bytes.size() != expected) throw InputError(size_mismatch(path, bytes.size(), expected, d, what));
   return bytes;
 }
 
@@ -98,7 +112,15 @@ DenseArrays to_dense(const Volume& volume) {
 }
 
 Volume import_raw(const RawFiles& files, Dims dims, double voxel_size_m, std::array<double, 3> origin_m) {
-  Volume volume(dims, voxel_size_m, origin_m, Element::unseen());  // validates dims first
+  if (const std::string problem = grid_problem(dims, voxel_size_m, origin_m); !problem.empty())
+    throw InputError("import_raw: " + problem);
+  // Every file's size is checked before the volume's line index (16 bytes a
+  // line) or any file is allocated: a wrong --dims must not cost gigabytes.
+  check_size(files.states, dims, 1, 1, "1 byte each");
+  if (files.distance) check_size(*files.distance, dims, 1, 4, "float32 each");
+  if (files.weight) check_size(*files.weight, dims, 1, 4, "float32 each");
+  if (files.normals) check_size(*files.normals, dims, 3, 4, "three float32 each");
+  Volume volume(dims, voxel_size_m, origin_m, Element::unseen());
   const std::vector<char> states = read_sized(files.states, dims, 1, 1, "1 byte each");
   std::vector<char> distance, weight, normals;
   if (files.distance) distance = read_sized(*files.distance, dims, 1, 4, "float32 each");
@@ -148,6 +170,7 @@ Volume import_raw(const RawFiles& files, Dims dims, double voxel_size_m, std::ar
 }
 
 void export_raw(const Volume& volume, const RawFiles& files) {
+  OutputBatch batch;  // all the files or none
   write_file_atomically(files.states, [&](std::ostream& out) {
     write_dense(volume, out, [](const Element& e, std::vector<char>& b) { b.push_back(static_cast<char>(e.state)); });
   });
@@ -166,6 +189,7 @@ void export_raw(const Volume& volume, const RawFiles& files) {
         for (int c = 0; c < 3; ++c) append_float(b, n[c]);
       });
     });
+  batch.commit();
 }
 
 }  // namespace holefill::volume

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <string>
 
@@ -73,6 +74,11 @@ inline std::size_t end_of_state_run(const Element* v, std::size_t i, std::size_t
     i += 4;
   while (i < n && v[i].state == state) ++i;
   return i;
+}
+
+std::vector<Element>& thread_local_singles() {
+  thread_local std::vector<Element> singles;
+  return singles;
 }
 
 }  // namespace
@@ -223,6 +229,72 @@ EncodedLine EncodedLine::encode(std::span<const Element> voxels) {
   return line;
 }
 
+EncodedLine EncodedLine::encode(std::span<const Run> runs) {
+  using namespace detail;
+  thread_local std::vector<std::uint8_t> out;
+  out.clear();
+  std::uint64_t total = 0;
+  // The canonical form of encode_runs, built from runs: adjacent runs of one
+  // EMPTY or UNSEEN state, or of one SEEN element, are joined; a joined SEEN
+  // group of two or more voxels is a constant run, single SEEN voxels next
+  // to each other share a varying run.
+  std::vector<Element>& singles = thread_local_singles();
+  singles.clear();
+  auto flush_singles = [&] {
+    if (singles.empty()) return;
+    put_header(out, RunKind::kSeenVarying, static_cast<std::uint32_t>(singles.size()));
+    std::size_t at = out.size();
+    out.resize(at + kBodyBytes * singles.size());
+    for (const Element& e : singles) {
+      put_body(out.data() + at, e);
+      at += kBodyBytes;
+    }
+    singles.clear();
+  };
+  auto emit = [&](const Element& e, std::uint64_t count) {
+    if (e.state != State::kSeen) {
+      flush_singles();
+      put_header(out, e.state == State::kEmpty ? RunKind::kEmpty : RunKind::kUnseen, static_cast<std::uint32_t>(count));
+    } else if (count == 1) {
+      singles.push_back(e);
+    } else {
+      flush_singles();
+      put_header(out, RunKind::kSeenConstant, static_cast<std::uint32_t>(count));
+      const std::size_t at = out.size();
+      out.resize(at + kBodyBytes);
+      put_body(out.data() + at, e);
+    }
+  };
+  auto same = [](const Element& a, const Element& b) {
+    return a.state == b.state && (a.state != State::kSeen || word_of(a) == word_of(b));
+  };
+  Element pending{};
+  std::uint64_t pending_count = 0;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const Run& run = runs[r];
+    if (static_cast<std::uint8_t>(run.element.state) > 2)
+      throw InputError("run " + std::to_string(r) + ": state " + std::to_string(static_cast<int>(run.element.state)) +
+                       " is not EMPTY (0), UNSEEN (1) or SEEN (2)");
+    if (run.count == 0) throw InputError("run " + std::to_string(r) + ": no voxels");
+    total += run.count;
+    if (total > static_cast<std::uint64_t>(kMaxDimension))
+      throw InputError("EncodedLine::encode: more than " + std::to_string(kMaxDimension) + " voxels");
+    if (pending_count != 0 && same(pending, run.element)) {
+      pending_count += run.count;
+      continue;
+    }
+    if (pending_count != 0) emit(pending, pending_count);
+    pending = run.element;
+    pending_count = run.count;
+  }
+  if (pending_count == 0) throw InputError("EncodedLine::encode: a line needs at least one voxel");
+  emit(pending, pending_count);
+  flush_singles();
+  EncodedLine line;
+  line.assign(out);
+  return line;
+}
+
 void EncodedLine::decode(std::span<Element> out) const {
   std::size_t x = 0;
   for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t* p) {
@@ -322,17 +394,35 @@ bool operator==(const EncodedLine& a, const EncodedLine& b) {
 
 // ------------------------------------------------------------------ Volume
 
-Volume::Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m, Element fill)
-    : dims_(dims), voxel_size_m_(voxel_size_m), origin_m_(origin_m) {
+std::string grid_problem(Dims dims, double voxel_size_m, std::array<double, 3> origin_m) {
   auto bad_dim = [](int d) { return d < 1 || d > kMaxDimension; };
   if (bad_dim(dims.x) || bad_dim(dims.y) || bad_dim(dims.z))
-    throw InputError("volume dims " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
-                     std::to_string(dims.z) + ": each must be in [1, " + std::to_string(kMaxDimension) +
-                     "]");
-  if (!(voxel_size_m > 0) || !std::isfinite(voxel_size_m))
-    throw InputError("volume voxel size " + std::to_string(voxel_size_m) + " m: must be positive and finite");
-  for (double o : origin_m)
-    if (!std::isfinite(o)) throw InputError("volume origin: coordinates must be finite");
+    return "dims " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" + std::to_string(dims.z) +
+           ": each must be in [1, " + std::to_string(kMaxDimension) + "]";
+  char text[320];
+  if (!(voxel_size_m >= kMinVoxelSizeM && voxel_size_m <= kMaxVoxelSizeM)) {
+    std::snprintf(text, sizeof text, "voxel size %g m not in [%g, %g] m", voxel_size_m, kMinVoxelSizeM,
+                  kMaxVoxelSizeM);
+    return text;
+  }
+  const std::array<int, 3> extent = {dims.x, dims.y, dims.z};
+  for (int a = 0; a < 3; ++a) {
+    const double reach = std::max(std::fabs(origin_m[a]), std::fabs(origin_m[a] + extent[a] * voxel_size_m));
+    if (!std::isfinite(origin_m[a]) || !(reach <= kMaxReachVoxels * voxel_size_m)) {
+      std::snprintf(text, sizeof text,
+                    "origin[%d] = %g m: the grid reaches %g m from 0, farther than %g voxels of %g m "
+                    "(single-precision vertices could not resolve the voxel there)",
+                    a, origin_m[a], reach, kMaxReachVoxels, voxel_size_m);
+      return text;
+    }
+  }
+  return {};
+}
+
+Volume::Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m, Element fill)
+    : dims_(dims), voxel_size_m_(voxel_size_m), origin_m_(origin_m) {
+  if (const std::string problem = grid_problem(dims, voxel_size_m, origin_m); !problem.empty())
+    throw InputError("volume: " + problem);
   const std::vector<Element> line(static_cast<std::size_t>(dims.x), fill);
   const EncodedLine encoded = EncodedLine::encode(line);
   lines_.assign(static_cast<std::size_t>(dims.y) * static_cast<std::size_t>(dims.z), encoded);

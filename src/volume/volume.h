@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/core.h"
@@ -90,6 +91,15 @@ class EncodedLine {
   // dropped); InputError naming the index for a state that is not one of
   // the three, or more than kMaxDimension voxels.
   static EncodedLine encode(std::span<const Element> voxels);
+  // `count` voxels equal to `element` (building lines from run-length data).
+  struct Run {
+    Element element;
+    std::uint32_t count = 0;
+  };
+  // The encoding of the voxels the runs spell out in order, equal to
+  // encode() of those voxels expanded, at a cost of O(runs) whatever their
+  // lengths. InputError as encode(), and for a run of count 0.
+  static EncodedLine encode(std::span<const Run> runs);
   // Decodes into out[0 .. voxel_count()); out must be at least that long.
   void decode(std::span<Element> out) const;
   // Decodes only the states into out[0 .. voxel_count()): reads run headers,
@@ -135,11 +145,24 @@ class EncodedLine {
   };
 };
 
+// Voxel sizes a volume may have, metres: a micrometre to a kilometre.
+inline constexpr double kMinVoxelSizeM = 1e-6, kMaxVoxelSizeM = 1e3;
+// How far from the world's origin a volume may reach, in its own voxels:
+// mesh vertices are single-precision floats, which resolve a 64th of a
+// voxel up to 2^18 voxels from 0.
+inline constexpr double kMaxReachVoxels = 1 << 18;
+
+// What makes a grid unfit for a volume, in words ("voxel size 1e-300 m not
+// in [1e-06, 1000] m"), or empty if nothing does: a dimension outside
+// [1, kMaxDimension], a voxel size outside [kMinVoxelSizeM,
+// kMaxVoxelSizeM] (or not finite), or an origin not finite or farther than
+// kMaxReachVoxels from 0 (with the grid's extent). Readers prefix the file.
+std::string grid_problem(Dims dims, double voxel_size_m, std::array<double, 3> origin_m);
+
 class Volume {
  public:
-  // A volume of `dims` voxels, every voxel set to `fill`. InputError if a
-  // dimension is not in [1, kMaxDimension], voxel_size_m is not positive and
-  // finite, or the origin is not finite.
+  // A volume of `dims` voxels, every voxel set to `fill`. InputError with
+  // grid_problem()'s words for a grid unfit for a volume.
   Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m,
          Element fill = Element::unseen());
 
@@ -221,7 +244,8 @@ struct RawFiles {
 // a SEEN voxel (naming the voxel index); IoError if a file cannot be read.
 Volume import_raw(const RawFiles& files, Dims dims, double voxel_size_m,
                   std::array<double, 3> origin_m);
-// Writes the files named in `files` (each atomically) from to_dense(volume).
+// Writes the files named in `files` from to_dense(volume), all together or
+// none (an OutputBatch: a failure on any file leaves none of them).
 void export_raw(const Volume& volume, const RawFiles& files);
 
 }  // namespace holefill::volume

@@ -24,7 +24,9 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <map>
 #include <random>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -67,15 +69,20 @@ void write_text(const fs::path& path, std::string_view text) {
   ASSERT_TRUE(out.good()) << path;
 }
 
-// Runs `holefill args...` in `cwd`, stdout and stderr going to files in
-// `capture` (outside `cwd`, so they never look like outputs). A child that
-// runs past `timeout` is killed and the test fails.
-RunResult run_holefill(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture,
-                       std::chrono::seconds timeout) {
+// A running `holefill`: its process and the files its streams go to.
+struct Spawned {
+  pid_t pid = -1;
+  std::string out_path, err_path;
+};
+
+// Starts `holefill args...` in `cwd`, stdout and stderr going to files in
+// `capture` (outside `cwd`, so they never look like outputs).
+Spawned spawn_holefill(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture) {
   static int counter = 0;
   const int n = counter++;
-  const std::string out_path = (capture / ("stdout_" + std::to_string(n))).string();
-  const std::string err_path = (capture / ("stderr_" + std::to_string(n))).string();
+  Spawned child;
+  child.out_path = (capture / ("stdout_" + std::to_string(n))).string();
+  child.err_path = (capture / ("stderr_" + std::to_string(n))).string();
   const std::string cwd_text = cwd.string();
   const std::string binary = kBinary.string();
 
@@ -88,38 +95,52 @@ RunResult run_holefill(const std::vector<std::string>& args, const fs::path& cwd
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, child.out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, child.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
   posix_spawn_file_actions_addchdir_np(&actions, cwd_text.c_str());
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&child.pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  RunResult result;
   if (rc != 0) {
     ADD_FAILURE() << "cannot start " << binary << ": " << std::strerror(rc);
-    return result;
+    child.pid = -1;
   }
+  return child;
+}
+
+// Waits for a spawned `holefill`; one that runs past `timeout` is killed and
+// the test fails.
+RunResult wait_holefill(const Spawned& child, std::chrono::seconds timeout) {
+  RunResult result;
+  if (child.pid < 0) return result;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   int wstatus = 0;
   for (;;) {
-    const pid_t done = ::waitpid(pid, &wstatus, WNOHANG);
-    if (done == pid) break;
+    const pid_t done = ::waitpid(child.pid, &wstatus, WNOHANG);
+    if (done == child.pid) break;
     if (done < 0) {
       ADD_FAILURE() << "waitpid failed: " << std::strerror(errno);
       return result;
     }
     if (std::chrono::steady_clock::now() > deadline) {
-      ::kill(pid, SIGKILL);
-      ::waitpid(pid, &wstatus, 0);
+      ::kill(child.pid, SIGKILL);
+      ::waitpid(child.pid, &wstatus, 0);
       ADD_FAILURE() << "holefill ran past " << timeout.count() << " s and was killed";
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   result.status = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 128 + WTERMSIG(wstatus);
-  result.out = read_text(out_path);
-  result.err = read_text(err_path);
+  result.out = read_text(child.out_path);
+  result.err = read_text(child.err_path);
   return result;
+}
+
+// Runs `holefill args...` in `cwd` (spawn_holefill, then wait_holefill).
+RunResult run_holefill(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture,
+                       std::chrono::seconds timeout) {
+  return wait_holefill(spawn_holefill(args, cwd, capture), timeout);
 }
 
 std::string describe(const RunResult& r) {
@@ -159,6 +180,10 @@ class Cli : public ::testing::Test {
   // A path in the test's working folder.
   fs::path at(const std::string& name) const { return folder_.work() / name; }
   std::string arg(const std::string& name) const { return at(name).string(); }
+
+  Spawned spawn(const std::vector<std::string>& args) const {
+    return spawn_holefill(args, folder_.work(), folder_.capture());
+  }
 
   RunResult run(const std::vector<std::string>& args, std::chrono::seconds timeout = std::chrono::seconds(120)) const {
     return run_holefill(args, folder_.work(), folder_.capture(), timeout);
@@ -1542,6 +1567,212 @@ TEST_F(CliHoles, ReconstructWithinBoundsStaysInTheBox) {
   expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--bounds", "0,0,0,1,-1,1"}), 2,
                {"--bounds", "min corner"});
   expect_no_output(at("bad.ply"));
+}
+
+// ---------------------------------------------------------------------------
+// Bounded resources (exit 6), inputs that name nothing, debris, ranges.
+
+using CliResources = Cli;
+
+TEST_F(CliResources, MergeOverTheMemoryLimitExitsSixWithTheEstimateAndTheFlag) {
+  expect_error(run({"merge", kBunnyConf.string(), "--voxel", "0.5mm", "-o", arg("v.hfv"), "--max-memory", "1MB"}), 6,
+               {"merge needs about", "361 x 339 x 266 grid", "more than the limit of 1.0 MB (--max-memory)"});
+  expect_no_output(at("v.hfv"));
+  expect_error(run({"merge", kBunnyConf.string(), "--voxel", "0.5mm", "-o", arg("v.hfv"), "--max-memory", "lots"}), 2,
+               {"--max-memory", "'lots' is not a size"});
+}
+
+TEST_F(CliResources, ATinyVoxelIsRefusedAtOnceNotAfterMinutes) {
+  // 0.05 mm on the bunny is a 3522 x 3305 x 2578 grid (3e10 voxels): the
+  // estimate says so before anything large is allocated.
+  const RunResult r = run({"reconstruct", kBunnyConf.string(), "--voxel", "0.05mm", "-o", arg("b.ply"), "--max-memory",
+                           "4GB"},
+                          std::chrono::seconds(30));
+  expect_error(r, 6, {"reconstruct needs about", "3522 x 3305 x 2578 grid", "(--max-memory)"});
+  expect_no_output(at("b.ply"));
+  // Finer still, the grid passes the largest dimension a volume may have.
+  expect_error(run({"merge", kBunnyConf.string(), "--voxel", "0.001mm", "-o", arg("v.hfv")}), 2,
+               {"--voxel", "more than 65536 voxels"});
+}
+
+TEST_F(CliResources, ScansFarApartAreRefusedByTheEstimate) {
+  // Two bunny scans 100 m apart on every axis, at 5 mm: a 20000^3 grid,
+  // whose line index alone is 6.4 GB.
+  const fs::path scans = kBunnyConf.parent_path();
+  write_text(at("far.conf"), "bmesh " + (scans / "bun000.ply").string() + " 0 0 0 0 0 0 1\n" + "bmesh " +
+                                 (scans / "bun045.ply").string() + " 100 100 100 0 0 0 1\n");
+  expect_error(run({"merge", arg("far.conf"), "--voxel", "5mm", "-o", arg("v.hfv"), "--max-memory", "2GB"},
+                   std::chrono::seconds(30)),
+               6, {"merge needs about", "line index"});
+  expect_no_output(at("v.hfv"));
+}
+
+TEST_F(CliResources, ImportRawWithDimsTheFilesDoNotHoldIsRefusedBeforeAllocating) {
+  // 1 x 20000 x 20000 would be 400 M lines (6.4 GB of line index): the file
+  // sizes are checked first.
+  write_text(at("states.raw"), std::string(64, '\1'));
+  expect_error(run({"import-raw", "--dims", "1", "20000", "20000", "--states", arg("states.raw"), "-o", arg("v.hfv")},
+                   std::chrono::seconds(20)),
+               2, {"states.raw", "64 bytes, expected 400000000"});
+  expect_no_output(at("v.hfv"));
+}
+
+TEST_F(CliResources, AHugeDeclaredVolumeIsReadInTimeItsRunsTake) {
+  // 65536 x 1024 x 1024 EMPTY voxels (6.9e10) in a 5 MB file: reading costs
+  // its 1M runs, not its voxels.
+  volume::write_volume(volume::Volume({volume::kMaxDimension, 1024, 1024}, 0.001, {0, 0, 0}, volume::Element::empty()),
+                       at("huge.hfv"));
+  const RunResult r = run({"info", arg("huge.hfv")}, std::chrono::seconds(60));
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("68719476736"), std::string::npos) << r.out;
+}
+
+TEST_F(CliResources, AVolumeWhoseFillWouldNotFitIsRefusedBeforeTheCut) {
+  volume::write_volume(volume::Volume({2000, 1000, 1000}, 0.001, {0, 0, 0}, volume::Element::unseen()), at("big.hfv"));
+  expect_error(run({"holes", arg("big.hfv"), "--max-memory", "1GB"}), 6,
+               {"holes needs about", "2000 x 1000 x 1000 grid to fill", "(--max-memory)"});
+  expect_error(run({"handles", arg("big.hfv"), "--max-memory", "1GB"}), 6, {"handles needs about"});
+}
+
+using CliNamedErrors = Cli;
+
+TEST_F(CliNamedErrors, AConfWithNoScansOrNoPointsNamesTheConf) {
+  write_text(at("empty.conf"), "");
+  expect_error(run({"merge", arg("empty.conf"), "--voxel", "1mm", "-o", arg("v.hfv")}), 2,
+               {"empty.conf", "names no scans", "bmesh FILE"});
+  write_text(at("camera.conf"), "camera 0 0 0 0 0 0 1\n");
+  expect_error(run({"reconstruct", arg("camera.conf"), "--voxel", "1mm", "-o", arg("m.ply")}), 2,
+               {"camera.conf", "names no scans"});
+  // A scan with no points at all: a grid of 2 x 2 cells, all empty.
+  write_text(at("none.ply"),
+             "ply\nformat ascii 1.0\nobj_info num_cols 2\nobj_info num_rows 2\nelement vertex 0\n"
+             "property float x\nproperty float y\nproperty float z\nelement range_grid 4\n"
+             "property list uchar int vertex_indices\nend_header\n0\n0\n0\n0\n");
+  write_text(at("none.conf"), "bmesh none.ply 0 0 0 0 0 0 1\n");
+  expect_error(run({"merge", arg("none.conf"), "--voxel", "1mm", "-o", arg("v.hfv")}), 2,
+               {"none.conf", "no scan it names holds any points", "none.ply"});
+  expect_no_output(at("v.hfv"));
+  expect_no_output(at("m.ply"));
+}
+
+TEST_F(CliNamedErrors, AVolumeWithAnAbsurdVoxelSizeIsRefusedNamingTheFile) {
+  volume::write_volume(volume::Volume({4, 2, 1}, 0.001, {0, 0, 0}, volume::Element::empty()), at("v.hfv"));
+  std::string bytes = read_text(at("v.hfv"));
+  const double tiny = 1e-300;
+  std::memcpy(bytes.data() + 28, &tiny, 8);  // the voxel size (docs/hfv-format.md)
+  // The checksum is not fixed: the reader refuses the file either way, and
+  // must name it.
+  write_text(at("v.hfv"), bytes);
+  expect_error(run({"extract", arg("v.hfv"), "-o", arg("m.ply")}), 2, {"v.hfv"});
+  expect_no_output(at("m.ply"));
+}
+
+using CliDebris = Cli;
+
+TEST_F(CliDebris, ACommandFailingOnALaterOutputLeavesNoneOfThem) {
+  run_ok({"synth", "sphere", "--voxel", "0.25", "--views", "6", "-o", arg("v.hfv")});
+  expect_error(run({"export-raw", arg("v.hfv"), "--states", arg("a.raw"), "--distance", arg("nodir/b.raw")}), 3,
+               {"nodir/b.raw"});
+  expect_no_output(at("a.raw"));
+}
+
+TEST_F(CliDebris, AnInterruptDuringTheWritesRemovesTheTemporaries) {
+  // export-raw of a 176^3 volume writes about 110 MB to four files (a third
+  // of a second), all kept as temporaries until the last is written: SIGINT
+  // arrives while they exist, and the handler removes them.
+  run_ok({"synth", "sphere", "--voxel", "0.012", "--views", "2", "-o", arg("v.hfv")});
+  const Spawned child = spawn({"export-raw", arg("v.hfv"), "--states", arg("s.raw"), "--distance", arg("d.raw"),
+                               "--weight", arg("w.raw"), "--normals", arg("n.raw")});
+  auto temporaries = [&] {
+    int n = 0;
+    for (const auto& entry : fs::directory_iterator(folder_.work()))
+      n += entry.path().filename().string().find(".tmp") != std::string::npos;
+    return n;
+  };
+  bool seen = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!seen && std::chrono::steady_clock::now() < deadline && ::waitpid(child.pid, nullptr, WNOHANG) == 0) {
+    seen = temporaries() >= 2;  // one output done and staged, the next under way
+    if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_TRUE(seen) << "the temporaries never appeared (volume too small to catch the writes?)";
+  ::kill(child.pid, SIGINT);
+  const RunResult r = wait_holefill(child, std::chrono::seconds(60));
+  EXPECT_EQ(r.status, 128 + SIGINT) << describe(r);
+  EXPECT_EQ(temporaries(), 0);
+  for (const char* name : {"s.raw", "d.raw", "w.raw", "n.raw"}) EXPECT_FALSE(fs::exists(at(name))) << name;
+}
+
+using CliRanges = Cli;
+
+TEST_F(CliRanges, EveryRangeTheHelpGivesIsEnforced) {
+  // Every INT or FLOAT option whose help states a range ([a, b], (a, b] or
+  // >= a) is given a value just outside it, in an otherwise valid command
+  // line: the command must refuse it (exit 1 or 2) naming the option, and
+  // write nothing. A command whose help gives a range must be listed here.
+  run_ok({"synth", "sphere", "--voxel", "0.25", "--views", "6", "-o", arg("v.hfv")});
+  run_ok({"stats", kBunnyMesh.string()});
+  const std::map<std::string, std::vector<std::string>> valid = {
+      {"align", {"align", kBunnyConf.string(), "-o", arg("out.conf")}},
+      {"fill-fan", {"fill-fan", kBunnyMesh.string(), "-o", arg("out.ply")}},
+      {"handles", {"handles", arg("v.hfv"), "--picture", arg("out.png")}},
+      {"merge", {"merge", kBunnyConf.string(), "--voxel", "5mm", "-o", arg("out.hfv")}},
+      {"reconstruct", {"reconstruct", kBunnyConf.string(), "--voxel", "5mm", "-o", arg("out.ply")}},
+      {"ops", {"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "expand:1"}},
+      {"scan-sim", {"scan-sim", kBunnyMesh.string(), "-o", arg("out_dir")}},
+      {"slice", {"slice", arg("v.hfv"), "--axis", "z", "--index", "3", "-o", arg("out.png")}},
+      {"synth", {"synth", "sphere", "--voxel", "0.25", "-o", arg("out.hfv")}},
+  };
+  const std::regex option_line(R"(^\s+(?:-\w,)?(--[\w-]+)(?:\s+(INT|FLOAT|UINT)\S*)?(.*)$)");
+  const std::regex closed(R"(\[(-?[0-9.]+), (-?[0-9.]+)\])"), half_open(R"(\((-?[0-9.]+), (-?[0-9.]+)\])"),
+      at_least(R"(>= (-?[0-9.]+))");
+  const RunResult top = run_ok({"--help"});
+  std::istringstream commands(top.out.substr(top.out.find("Subcommands:")));
+  std::string line;
+  std::getline(commands, line);
+  int checked = 0;
+  while (std::getline(commands, line)) {
+    std::istringstream words(line);
+    std::string command;
+    if (!(words >> command)) continue;
+    const RunResult help = run_ok({command, "--help"});
+    std::istringstream lines(help.out);
+    std::string option, type;
+    while (std::getline(lines, line)) {
+      std::smatch m;
+      std::string text = line;
+      if (std::regex_match(line, m, option_line)) {
+        option = m[1];
+        type = m[2];
+        text = m[3];
+      }
+      if (option.empty() || type.empty() || text.find("clamped") != std::string::npos) continue;
+      const double step = type == "FLOAT" ? 0.5 : 1.0;
+      std::vector<double> outside;
+      if (std::regex_search(text, m, closed)) outside = {std::stod(m[1]) - step, std::stod(m[2]) + step};
+      else if (std::regex_search(text, m, half_open)) outside = {std::stod(m[1]), std::stod(m[2]) + step};
+      else if (std::regex_search(text, m, at_least)) outside = {std::stod(m[1]) - step};
+      if (outside.empty()) continue;
+      ASSERT_TRUE(valid.count(command)) << command << " " << option << " states a range: list a valid command line";
+      for (double value : outside) {
+        std::vector<std::string> args = valid.at(command);
+        char number[32];
+        std::snprintf(number, sizeof number, "%g", value);
+        args.insert(args.end(), {option, number});
+        const RunResult r = run(args, std::chrono::seconds(60));
+        EXPECT_TRUE(r.status == 1 || r.status == 2) << command << " " << option << " " << number << ": "
+                                                    << describe(r);
+        EXPECT_NE(r.err.find(option), std::string::npos) << command << " " << option << " " << number << ": "
+                                                         << r.err;
+        for (const char* out : {"out.conf", "out.ply", "out.hfv", "out_dir", "out.png"}) {
+          expect_no_output(at(out));
+          fs::remove_all(at(out));  // so that one failure does not repeat in every later case
+        }
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(checked, 20);  // as many as the help stated when this test was written
 }
 
 }  // namespace

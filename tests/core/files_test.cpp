@@ -112,3 +112,105 @@ TEST(BoxTest, IntersectAndContains) {
 
 }  // namespace
 }  // namespace holefill
+
+namespace holefill {
+namespace {
+
+std::size_t entries_in(const std::filesystem::path& dir) {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++n;
+  return n;
+}
+
+std::string content_of(const std::filesystem::path& path) {
+  const auto bytes = read_file_bytes(path);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+TEST(OutputBatch, OutputsAppearOnlyWhenTheBatchCommits) {
+  const auto dir = temp_dir() / "batch_commit";
+  std::filesystem::create_directories(dir);
+  {
+    OutputBatch batch;
+    write_file_atomically(dir / "a.txt", [](std::ostream& out) { out << "a"; });
+    write_file_atomically(dir / "b.txt", [](std::ostream& out) { out << "b"; });
+    EXPECT_FALSE(std::filesystem::exists(dir / "a.txt"));  // staged, not yet renamed
+    EXPECT_EQ(entries_in(dir), 2u);                        // the two temporaries
+    batch.commit();
+  }
+  EXPECT_EQ(content_of(dir / "a.txt"), "a");
+  EXPECT_EQ(content_of(dir / "b.txt"), "b");
+  EXPECT_EQ(entries_in(dir), 2u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(OutputBatch, AFailureOnALaterOutputLeavesNoneOfThem) {
+  const auto dir = temp_dir() / "batch_fail";
+  std::filesystem::create_directories(dir);
+  write_file_atomically(dir / "a.txt", [](std::ostream& out) { out << "old"; });
+  try {
+    OutputBatch batch;
+    write_file_atomically(dir / "a.txt", [](std::ostream& out) { out << "new"; });
+    write_file_atomically(dir / "missing" / "b.txt", [](std::ostream& out) { out << "b"; });
+    batch.commit();
+    ADD_FAILURE() << "the second output cannot be written";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("b.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(content_of(dir / "a.txt"), "old");  // the first output was not replaced
+  EXPECT_EQ(entries_in(dir), 1u);               // and its temporary is gone
+  std::filesystem::remove_all(dir);
+}
+
+TEST(OutputBatch, AnInnerBatchJoinsTheOuterOne) {
+  const auto dir = temp_dir() / "batch_nested";
+  std::filesystem::create_directories(dir);
+  {
+    OutputBatch outer;
+    {
+      OutputBatch inner;
+      write_file_atomically(dir / "a.txt", [](std::ostream& out) { out << "a"; });
+      inner.commit();  // joins: the outer batch decides
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir / "a.txt"));
+    // The outer batch is destroyed without commit: nothing appears.
+  }
+  EXPECT_EQ(entries_in(dir), 0u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RemoveTemporaryFiles, RemovesTheTemporaryOfAWriteInProgress) {
+  // What the CLI's SIGINT handler does, called while a write is under way.
+  const auto dir = temp_dir() / "interrupted";
+  std::filesystem::create_directories(dir);
+  EXPECT_THROW(write_file_atomically(dir / "out.txt",
+                                     [&](std::ostream& out) {
+                                       out << "partial";
+                                       out.flush();
+                                       EXPECT_EQ(entries_in(dir), 1u);  // the temporary
+                                       remove_temporary_files();
+                                       EXPECT_EQ(entries_in(dir), 0u);
+                                     }),
+               IoError);  // its temporary is gone, so the rename fails
+  EXPECT_EQ(entries_in(dir), 0u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CheckMemory, RefusesPastTheLimitWithTheEstimateAndTheField) {
+  EXPECT_NO_THROW(check_memory(1000, 0, "merge", "a grid"));     // 0 = no limit
+  EXPECT_NO_THROW(check_memory(1000, 1000, "merge", "a grid"));  // at the limit
+  try {
+    check_memory(6'100'000'000, 4'000'000'000, "merge", "a 10 x 10 x 10 grid");
+    ADD_FAILURE() << "over the limit";
+  } catch (const ResourceError& e) {
+    EXPECT_STREQ(e.what(),
+                 "merge needs about 6.1 GB (a 10 x 10 x 10 grid), more than the limit of 4.0 GB (max_memory_bytes)");
+  }
+  EXPECT_EQ(format_bytes(999), "999 bytes");
+  EXPECT_EQ(format_bytes(1500), "1.5 kB");
+  EXPECT_EQ(format_bytes(320'000'000), "320 MB");
+  EXPECT_GT(available_memory_bytes(), 0u);
+}
+
+}  // namespace
+}  // namespace holefill

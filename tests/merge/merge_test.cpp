@@ -375,3 +375,41 @@ TEST(MergeWeakEvidence, ScansThatDisagreeAboutTheSideAreWeak) {
 
 }  // namespace
 }  // namespace holefill::merge
+
+namespace holefill::merge {
+namespace {
+
+TEST(MergeEstimate, GridIsExactAndSeenIsWithinAFactorOfTheMerge) {
+  const std::vector<scan::AlignedScan> scans = sphere_scans(true);
+  for (double voxel : {0.0005, 0.001, 0.002}) {
+    const MergeOptions opts{.voxel_size_m = voxel, .ramp_voxels = 3.0f};
+    const MergeEstimate e = estimate_merge_memory(scans, opts);
+    const Volume vol = merge_scans(scans, opts);
+    EXPECT_EQ(e.dims, vol.dims());
+    EXPECT_EQ(e.index_bytes, static_cast<std::uint64_t>(vol.dims().y) * vol.dims().z * sizeof(volume::EncodedLine));
+    EXPECT_GT(e.image_bytes, 0u);
+    const auto seen = static_cast<double>(volume::volume_stats(vol).seen);
+    EXPECT_GT(static_cast<double>(e.seen_voxels), 0.7 * seen) << "voxel " << voxel;
+    EXPECT_LT(static_cast<double>(e.seen_voxels), 2.0 * seen) << "voxel " << voxel;
+    EXPECT_EQ(e.bytes, e.image_bytes + e.index_bytes + 8 * e.seen_voxels);
+  }
+}
+
+TEST(MergeEstimate, AMergeOverItsLimitIsRefusedBeforeItStarts) {
+  const std::vector<scan::AlignedScan> scans = sphere_scans(true);
+  MergeOptions opts{.voxel_size_m = 0.001};
+  const std::uint64_t bytes = estimate_merge_memory(scans, opts).bytes;
+  opts.max_memory_bytes = bytes - 1;
+  try {
+    (void)merge_scans(scans, opts);
+    ADD_FAILURE() << "over the limit";
+  } catch (const ResourceError& e) {
+    EXPECT_NE(std::string(e.what()).find("merge needs about"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("max_memory_bytes"), std::string::npos) << e.what();
+  }
+  opts.max_memory_bytes = bytes;
+  EXPECT_NO_THROW((void)merge_scans(scans, opts));
+}
+
+}  // namespace
+}  // namespace holefill::merge

@@ -1,6 +1,7 @@
 // The .hfv file: round trips and every kind of damage.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <fstream>
 
 #include "volume/random_volume.h"
@@ -189,6 +190,101 @@ TEST(VolumeHfv, FailedWriteLeavesTheOldFile) {
   const auto before = slurp(dir / "a.hfv");
   EXPECT_THROW(write_volume(Volume({4, 2, 1}, 0.001, {0, 0, 0}), dir / "missing" / "a.hfv"), IoError);
   EXPECT_EQ(slurp(dir / "a.hfv"), before);
+}
+
+}  // namespace
+}  // namespace holefill::volume
+
+namespace holefill::volume {
+namespace {
+
+void put_f64_at(std::vector<std::uint8_t>& bytes, std::size_t at, double v) {
+  std::uint64_t u;
+  std::memcpy(&u, &v, 8);
+  for (int i = 0; i < 8; ++i) bytes[at + i] = static_cast<std::uint8_t>(u >> (8 * i));
+}
+
+TEST(VolumeHfv, VoxelSizeAndOriginOutOfRangeAreRefusedByTheReaderNamingTheFile) {
+  // Values that read fine but break later (vertices at infinity, a voxel of
+  // 1e-300 m) are refused where they come in, naming the file and the field.
+  test::TempDir dir;
+  const std::vector<std::uint8_t> good = tiny_file(dir);
+  std::vector<std::uint8_t> bytes = good;
+  put_f64_at(bytes, 28, 1e-300);  // voxel size
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"header: voxel size 1e-300 m not in"});
+  bytes = good;
+  put_f64_at(bytes, 36, 1e308);  // origin x
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"header: origin[0] = 1e+308 m"});
+  bytes = good;
+  put_f64_at(bytes, 52, -300.0);  // origin z: 300 m away, 300000 voxels of 1 mm
+  fix_checksum(bytes);
+  spit(dir / "a.hfv", bytes);
+  expect_input_error(dir / "a.hfv", {"header: origin[2]", "single-precision"});
+}
+
+TEST(VolumeHfv, ReadingCostsTheRunsNotTheDeclaredVoxels) {
+  // 65536 x 512 x 256 = 8.6 G voxels of EMPTY, in 131072 one-run lines: a
+  // few hundred kB of file. Expanding every line to voxels would take
+  // minutes; reading runs takes well under a second.
+  test::TempDir dir;
+  const Dims dims{kMaxDimension, 512, 256};
+  write_volume(Volume(dims, 0.001, {0, 0, 0}, Element::empty()), dir / "huge.hfv");
+  EXPECT_LT(std::filesystem::file_size(dir / "huge.hfv"), 1'000'000u);
+  const Volume vol = read_volume(dir / "huge.hfv");
+  const VolumeStats stats = volume_stats(vol);
+  EXPECT_EQ(stats.empty, dims.count());
+  EXPECT_EQ(stats.runs, std::int64_t{512} * 256);
+}
+
+TEST(EncodedLineRuns, EncodingRunsEqualsEncodingTheirVoxels) {
+  // Runs that join (equal neighbours, EMPTY next to EMPTY), single SEEN
+  // voxels that share a varying run, and long runs, against encode() of the
+  // expanded voxels.
+  std::mt19937 rng(7);
+  const Element seen_a = Element::seen(0.5f, 2.0f, {0, 0, 1}), seen_b = Element::seen(-1.0f, 1.0f, {1, 0, 0});
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::vector<EncodedLine::Run> runs;
+    std::vector<Element> voxels;
+    const int n_runs = 1 + static_cast<int>(rng() % 12);
+    for (int r = 0; r < n_runs; ++r) {
+      Element e;
+      switch (rng() % 5) {
+        case 0: e = Element::empty(); break;
+        case 1: e = Element::unseen(); break;
+        case 2: e = seen_a; break;
+        case 3: e = seen_b; break;
+        default: e = Element::seen(static_cast<float>(rng() % 7) - 3.0f, 1.0f, {0, 1, 0}); break;
+      }
+      const std::uint32_t count = rng() % 4 == 0 ? 1 + rng() % 300 : 1 + rng() % 3;
+      if (voxels.size() + count > static_cast<std::size_t>(kMaxDimension)) break;
+      runs.push_back({e, count});
+      voxels.insert(voxels.end(), count, e);
+    }
+    ASSERT_EQ(EncodedLine::encode(runs), EncodedLine::encode(voxels)) << "trial " << trial;
+  }
+  const std::vector<EncodedLine::Run> long_run = {{Element::unseen(), static_cast<std::uint32_t>(kMaxDimension)}};
+  EXPECT_EQ(EncodedLine::encode(long_run).voxel_count(), kMaxDimension);
+  const std::vector<EncodedLine::Run> too_long = {{Element::unseen(), static_cast<std::uint32_t>(kMaxDimension)},
+                                                  {Element::empty(), 1}};
+  EXPECT_THROW(EncodedLine::encode(too_long), InputError);
+  const std::vector<EncodedLine::Run> zero = {{Element::empty(), 0}};
+  EXPECT_THROW(EncodedLine::encode(zero), InputError);
+}
+
+TEST(GridProblem, NamesEachWayAGridIsUnfit) {
+  EXPECT_EQ(grid_problem({4, 4, 4}, 0.001, {0, 0, 0}), "");
+  EXPECT_EQ(grid_problem({4, 4, 4}, 0.001, {-100, 50, 200}), "");  // 200 m of 1 mm voxels: within 2^18
+  EXPECT_NE(grid_problem({0, 4, 4}, 0.001, {0, 0, 0}).find("dims 0x4x4"), std::string::npos);
+  EXPECT_NE(grid_problem({4, 4, 4}, 1e-9, {0, 0, 0}).find("voxel size 1e-09 m not in"), std::string::npos);
+  EXPECT_NE(grid_problem({4, 4, 4}, 1e4, {0, 0, 0}).find("voxel size"), std::string::npos);
+  EXPECT_NE(grid_problem({4, 4, 4}, std::nan(""), {0, 0, 0}).find("voxel size"), std::string::npos);
+  EXPECT_NE(grid_problem({4, 4, 4}, 0.001, {0, std::nan(""), 0}).find("origin[1]"), std::string::npos);
+  EXPECT_NE(grid_problem({4, 4, 4}, 0.001, {0, 0, 263}).find("origin[2]"), std::string::npos);
+  EXPECT_THROW(Volume({4, 4, 4}, 1e-300, {0, 0, 0}), InputError);
 }
 
 }  // namespace
