@@ -32,6 +32,7 @@ struct ExtractArgs {
   std::string fill = "vrip";
   int threads = 0;
   bool json = false;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 
@@ -46,6 +47,7 @@ const bool kRegistered = cli::register_command(
                       "none: SEEN distances only");
        app.add_option("--threads", args->threads, "worker threads, 0 = all cores (default)");
        app.add_flag("--json", args->json, "print the topology report as one JSON object");
+       args->memory.add_to(app);
        return [args] {
          extract::ExtractOptions opts;
          opts.fill = extract::parse_fill(args->fill, "--fill");
@@ -55,6 +57,15 @@ const bool kRegistered = cli::register_command(
          opts.progress = cli::terminal_progress();
          cli::check_output_path(args->output, "-o", {".ply", ".obj"}, false);
          const volume::Volume vol = volume::read_volume(args->volume);
+         {
+           // Marching cubes holds two slabs of the grid (about 24 bytes a
+           // cell) and a mesh that grows with the SEEN voxels.
+           const Dims d = vol.dims();
+           const auto slab_cells = static_cast<std::uint64_t>(d.x) * static_cast<std::uint64_t>(d.y);
+           const auto seen = static_cast<std::uint64_t>(volume::volume_stats(vol).seen);
+           check_memory(24 * slab_cells + 12 * seen, args->memory.bytes(), "extract",
+                        fmt::format("slabs of {} x {} voxels, {} SEEN voxels", d.x, d.y, seen));
+         }
          const Mesh mesh = extract::extract_mesh(vol, opts);
          io::write_mesh(mesh, args->output);
          cli::print_report(mesh::topology_report(mesh), args->json);

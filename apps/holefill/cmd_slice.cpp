@@ -1,11 +1,14 @@
 // holefill slice: PNG pictures of volume slices (voxel states, normals or
 // weights), one slice or every slice of an axis.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
 #include <system_error>
+
+#include <fmt/format.h>
 
 #include "cli.h"
 #include "render/render.h"
@@ -24,6 +27,7 @@ struct SliceArgs {
   std::string all_dir;
   std::optional<int> scale;  // none = the default
   bool no_legend = false;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 const bool kRegistered = cli::register_command(
@@ -42,6 +46,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("--scale", args->scale,
                       "pixels per voxel, [1, 64]; default: the longer side at least 512 px");
        app.add_flag("--no-legend", args->no_legend, "no legend strip below the picture");
+       args->memory.add_to(app);
        return [args] {
          if (!args->index && args->all_dir.empty())
            throw InputError("slice: give --index I -o PNG, or --all DIR");
@@ -54,6 +59,13 @@ const bool kRegistered = cli::register_command(
          opts.scale = args->scale.value_or(0);
          opts.legend = !args->no_legend;
          const volume::Volume vol = volume::read_volume(args->volume);
+         {
+           // A picture of the largest slice, 4 bytes a pixel, and its PNG.
+           const Dims d = vol.dims();
+           const std::uint64_t side = std::max({d.x, d.y, d.z}), scale = opts.scale ? opts.scale : 1;
+           check_memory(2 * 4 * side * side * scale * scale, args->memory.bytes(), "slice",
+                        fmt::format("pictures of up to {} x {} voxels at {} pixels a voxel", side, side, scale));
+         }
          if (args->index) {
            render::write_png(slice::render_slice(vol, axis, *args->index, view, opts), args->output);
            return 0;

@@ -1632,6 +1632,12 @@ TEST_F(CliResources, AVolumeWhoseFillWouldNotFitIsRefusedBeforeTheCut) {
   expect_error(run({"holes", arg("big.hfv"), "--max-memory", "1GB"}), 6,
                {"holes needs about", "2000 x 1000 x 1000 grid to fill", "(--max-memory)"});
   expect_error(run({"handles", arg("big.hfv"), "--max-memory", "1GB"}), 6, {"handles needs about"});
+  expect_error(run({"extract", arg("big.hfv"), "-o", arg("m.ply"), "--max-memory", "10MB"}), 6,
+               {"extract needs about", "slabs of 2000 x 1000 voxels"});
+  expect_error(run({"slice", arg("big.hfv"), "--axis", "z", "--index", "0", "-o", arg("s.png"), "--max-memory", "10MB"}),
+               6, {"slice needs about"});
+  expect_no_output(at("m.ply"));
+  expect_no_output(at("s.png"));
 }
 
 using CliNamedErrors = Cli;
