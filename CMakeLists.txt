@@ -27,18 +27,26 @@ add_library(holefill_warnings INTERFACE)
 target_compile_options(holefill_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${HOLEFILL_WERROR}>:-Werror>)
 
+# The modules, in dependency order (each depends only on modules before it).
+set(HOLEFILL_MODULES core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval
+  pipeline)
+
 # holefill_module(NAME SOURCES... DEPS ...): one static library per module,
-# exported as holefill::NAME, its public header at src/NAME/NAME.h.
+# holefill::NAME here and once installed, its public header at
+# src/NAME/NAME.h (installed as include/holefill/NAME/NAME.h).
 function(holefill_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
   add_library(holefill_${name} STATIC ${M_SOURCES})
   add_library(holefill::${name} ALIAS holefill_${name})
-  target_include_directories(holefill_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(holefill_${name} PUBLIC ${M_DEPS} PRIVATE holefill_warnings)
+  set_target_properties(holefill_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(holefill_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+    $<INSTALL_INTERFACE:include>)
+  target_link_libraries(holefill_${name} PUBLIC ${M_DEPS} PRIVATE $<BUILD_INTERFACE:holefill_warnings>)
 endfunction()
 
 add_subdirectory(src)
 add_subdirectory(apps/holefill)
+include(cmake/install.cmake)
 
 if(HOLEFILL_BUILD_TESTS)
   enable_testing()

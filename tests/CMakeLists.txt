@@ -19,3 +19,9 @@ foreach(module core io mesh shapes render volume ops fill extract handles slice 
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# The installed package: cmake --install into a temporary prefix, then an
+# out-of-tree program built against it with find_package and pkg-config.
+add_test(NAME Install.OutOfTreeProgramBuildsWithFindPackageAndPkgConfig
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(Install.OutOfTreeProgramBuildsWithFindPackageAndPkgConfig PROPERTIES TIMEOUT 600)

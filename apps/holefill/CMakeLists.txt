@@ -13,7 +13,7 @@ add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_rep
 add_dependencies(holefill holefill_version)
 target_include_directories(holefill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(HOLEFILL_APP_MODULES)
-foreach(module core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval pipeline)
+foreach(module ${HOLEFILL_MODULES})
   if(TARGET holefill_${module})
     list(APPEND HOLEFILL_APP_MODULES holefill::${module})
   endif()

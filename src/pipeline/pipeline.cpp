@@ -84,7 +84,7 @@ Filler parse_filler(std::string_view text) {
   if (text == "vrip") return Filler::kVrip;
   if (text == "fan") return Filler::kFan;
   if (text == "none") return Filler::kNone;
-  throw InputError("--fill: '" + std::string(text) + "' is not one of cut, vrip, fan, none");
+  throw InputError("filler: '" + std::string(text) + "' is not one of cut, vrip, fan, none");
 }
 
 std::string_view name(Filler filler) {

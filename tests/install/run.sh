@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Installs the build into a temporary prefix, then builds the program in
+# consumer/ against it twice, as users would: with CMake (find_package) and
+# with pkg-config; each must build, run and print "genus 2 closed 1".
+# Usage: tests/install/run.sh BUILD_DIR
+set -euo pipefail
+build=$(cd "$1" && pwd)
+here=$(cd "$(dirname "$0")" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+for header in core/core.h volume/volume.h pipeline/pipeline.h; do
+  test -f "$work/prefix/include/holefill/$header" || { echo "not installed: include/holefill/$header"; exit 1; }
+done
+# The installed headers include each other as holefill/...: nothing else
+# needs to be on the include path.
+if grep -rn '#include "\(core\|volume\|mesh\|pipeline\)/' "$work/prefix/include/holefill"; then
+  echo "installed headers still include without the holefill/ prefix"; exit 1
+fi
+test -x "$work/prefix/bin/holefill"
+"$work/prefix/bin/holefill" --version
+
+cmake -S "$here/consumer" -B "$work/cmake-build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
+  > "$work/configure.log"
+cmake --build "$work/cmake-build" -j 2 > "$work/build.log"
+out=$("$work/cmake-build/consumer")
+echo "find_package: $out"
+[ "$out" = "genus 2 closed 1" ]
+
+export PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig"
+libdir=$(pkg-config --variable=libdir holefill)
+test -f "$libdir/libholefill_core.a"
+# shellcheck disable=SC2046
+g++ -std=c++20 -O1 -o "$work/consumer-pc" "$here/consumer/main.cpp" $(pkg-config --cflags --libs --static holefill)
+out=$("$work/consumer-pc")
+echo "pkg-config: $out"
+[ "$out" = "genus 2 closed 1" ]
