@@ -25,3 +25,11 @@ endforeach()
 add_test(NAME Install.OutOfTreeProgramBuildsWithFindPackageAndPkgConfig
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(Install.OutOfTreeProgramBuildsWithFindPackageAndPkgConfig PROPERTIES TIMEOUT 600)
+
+# The Python module, with Debian's pytest, against the module in build/python.
+if(TARGET holefill_python)
+  add_test(NAME Python.Pytest COMMAND ${HOLEFILL_PYTHON} -m pytest -q -p no:cacheprovider
+    ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HOLEFILL_DATA_DIR=${PROJECT_SOURCE_DIR}/data")
+endif()

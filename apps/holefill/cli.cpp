@@ -187,7 +187,7 @@ std::string with_flag_names(std::string message) {
       {"handle_max_loop_m", "--handle-loop"}, {"genus_target", "--genus-target"},
       {"cap_continuity", "--cap-continuity"}, {"carve_margin_voxels", "--carve-margin"},
       {"margin_voxels", "--margin-voxels"},  {"bounds_m", "--bounds"},
-      {"filler", "--fill"},
+      {"filler", "--fill"},                  {"threads", "--threads"},
   };
   auto is_word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
   for (const auto& [field, flag] : kFields)

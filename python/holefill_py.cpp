@@ -1,0 +1,312 @@
+// The holefill Python module (pybind11): meshes as numpy (V, 3) float32 /
+// (F, 3) uint32 arrays, volumes as a Volume object that converts to and
+// from numpy arrays, and the pipeline's steps. holefill's errors become
+// Python exceptions with the same messages: InputError (a ValueError),
+// IoError (an OSError), NumericError (an ArithmeticError), ResourceError
+// (a MemoryError). Long work releases the GIL.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "extract/extract.h"
+#include "fill/fill.h"
+#include "io/io.h"
+#include "merge/merge.h"
+#include "mesh/mesh.h"
+#include "ops/ops.h"
+#include "pipeline/pipeline.h"
+#include "scan/scan.h"
+#include "volume/volume.h"
+
+namespace py = pybind11;
+using namespace holefill;
+
+namespace {
+
+// Moves `values` to the heap and returns a numpy array over them, owned by
+// the array (no copy).
+template <typename T, typename Value>
+py::array_t<T> owning_array(std::vector<Value>&& values, std::vector<py::ssize_t> shape) {
+  auto* held = new std::vector<Value>(std::move(values));
+  py::capsule owner(held, [](void* p) { delete static_cast<std::vector<Value>*>(p); });
+  return py::array_t<T>(shape, reinterpret_cast<T*>(held->data()), owner);
+}
+
+// A mesh as (V, 3) float32 positions and (F, 3) uint32 triangles, without a copy.
+py::tuple mesh_to_numpy(Mesh&& mesh) {
+  static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(std::array<std::uint32_t, 3>) == 12);
+  const auto v = static_cast<py::ssize_t>(mesh.positions.size()), f = static_cast<py::ssize_t>(mesh.triangles.size());
+  return py::make_tuple(owning_array<float>(std::move(mesh.positions), {v, 3}),
+                        owning_array<std::uint32_t>(std::move(mesh.triangles), {f, 3}));
+}
+
+Mesh mesh_from_numpy(const py::array_t<float, py::array::c_style | py::array::forcecast>& vertices,
+                     const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& faces) {
+  if (vertices.ndim() != 2 || vertices.shape(1) != 3) throw InputError("vertices: expected an array of shape (V, 3)");
+  if (faces.ndim() != 2 || faces.shape(1) != 3) throw InputError("faces: expected an array of shape (F, 3)");
+  Mesh mesh;
+  const auto nv = static_cast<std::size_t>(vertices.shape(0));
+  mesh.positions.resize(nv);
+  const float* p = vertices.data();
+  for (std::size_t i = 0; i < nv; ++i) mesh.positions[i] = {p[3 * i], p[3 * i + 1], p[3 * i + 2]};
+  const std::int64_t* t = faces.data();
+  mesh.triangles.resize(static_cast<std::size_t>(faces.shape(0)));
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const std::int64_t index = t[3 * i + k];
+      if (index < 0 || static_cast<std::size_t>(index) >= nv)
+        throw InputError("faces[" + std::to_string(i) + "][" + std::to_string(k) + "]: vertex " +
+                         std::to_string(index) + " is not in [0, " + std::to_string(nv) + ")");
+      mesh.triangles[i][k] = static_cast<std::uint32_t>(index);
+    }
+  return mesh;
+}
+
+py::dict report_dict(const mesh::TopologyReport& r) {
+  py::dict d;
+  d["vertices"] = r.vertices;
+  d["edges"] = r.edges;
+  d["faces"] = r.faces;
+  d["components"] = r.components;
+  d["boundary_loops"] = r.boundary_loops;
+  d["boundary_edges"] = r.boundary_edges;
+  d["nonmanifold_edges"] = r.nonmanifold_edges;
+  d["nonmanifold_vertices"] = r.nonmanifold_vertices;
+  d["euler"] = r.euler;
+  d["manifold"] = r.is_manifold;
+  d["closed"] = r.is_closed;
+  d["genus"] = r.genus ? py::cast(*r.genus) : py::none();
+  return d;
+}
+
+std::optional<Box> box_of(const std::optional<std::array<int, 6>>& box) {
+  if (!box) return std::nullopt;
+  const auto& b = *box;
+  return Box{b[0], b[1], b[2], b[3], b[4], b[5]};
+}
+
+ops::Operator operator_of(const std::string& name) {
+  const std::vector<ops::Step> steps = ops::parse_recipe(name + ":1");
+  return steps.front().op;
+}
+
+py::dict volume_to_numpy(const volume::Volume& vol) {
+  volume::DenseArrays dense = volume::to_dense(vol);
+  const Dims d = vol.dims();
+  const std::vector<py::ssize_t> shape = {d.z, d.y, d.x};
+  py::dict out;
+  out["states"] = owning_array<std::uint8_t>(std::move(dense.states), shape);
+  out["distance"] = owning_array<float>(std::move(dense.distance_voxels), shape);
+  out["weight"] = owning_array<float>(std::move(dense.weight), shape);
+  out["normals"] = owning_array<float>(std::move(dense.normals), {d.z, d.y, d.x, 3});
+  return out;
+}
+
+using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+
+volume::Volume volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& states,
+                                 const std::optional<FloatArray>& distance, const std::optional<FloatArray>& weight,
+                                 const std::optional<FloatArray>& normals, double voxel_size,
+                                 std::array<double, 3> origin) {
+  if (states.ndim() != 3) throw InputError("states: expected an array of shape (Z, Y, X)");
+  const Dims d{static_cast<int>(states.shape(2)), static_cast<int>(states.shape(1)), static_cast<int>(states.shape(0))};
+  auto check = [&](const std::optional<FloatArray>& a, const char* name, int components) {
+    if (!a) return;
+    const bool ok = a->ndim() == (components == 1 ? 3 : 4) && a->shape(0) == d.z && a->shape(1) == d.y &&
+                    a->shape(2) == d.x && (components == 1 || a->shape(3) == components);
+    if (!ok) throw InputError(std::string(name) + ": expected the shape of states" + (components == 1 ? "" : " + (3,)"));
+  };
+  check(distance, "distance", 1);
+  check(weight, "weight", 1);
+  check(normals, "normals", 3);
+  volume::Volume vol(d, voxel_size, origin, volume::Element::unseen());
+  std::vector<volume::Element> line(static_cast<std::size_t>(d.x));
+  const std::uint8_t* s = states.data();
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      for (int x = 0; x < d.x; ++x) {
+        const std::size_t i = x + static_cast<std::size_t>(d.x) * (y + static_cast<std::size_t>(d.y) * z);
+        switch (s[i]) {
+          case 0: line[x] = volume::Element::empty(); break;
+          case 1: line[x] = volume::Element::unseen(); break;
+          case 2: {
+            const Vec3f n = normals ? Vec3f{normals->data()[3 * i], normals->data()[3 * i + 1], normals->data()[3 * i + 2]}
+                                    : Vec3f{};
+            line[x] = volume::Element::seen(distance ? distance->data()[i] : 0.0f, weight ? weight->data()[i] : 0.0f, n);
+            break;
+          }
+          default:
+            throw InputError("states[" + std::to_string(z) + ", " + std::to_string(y) + ", " + std::to_string(x) +
+                             "]: " + std::to_string(s[i]) + " is not 0 (EMPTY), 1 (UNSEEN) or 2 (SEEN)");
+        }
+      }
+      vol.write_line(y, z, line);
+    }
+  return vol;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(holefill, m) {
+  m.doc() = "holefill: range scans to clean, watertight meshes (VRIP-style volumes, hole filling, topology repair)";
+  static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
+  static py::exception<IoError> io_error(m, "IoError", PyExc_OSError);
+  static py::exception<NumericError> numeric_error(m, "NumericError", PyExc_ArithmeticError);
+  static py::exception<ResourceError> resource_error(m, "ResourceError", PyExc_MemoryError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      input_error(e.what());
+    } catch (const IoError& e) {
+      io_error(e.what());
+    } catch (const NumericError& e) {
+      numeric_error(e.what());
+    } catch (const ResourceError& e) {
+      resource_error(e.what());
+    }
+  });
+
+  // ---- meshes
+  m.def(
+      "read_mesh", [](const std::filesystem::path& path) { return mesh_to_numpy(io::read_mesh(path)); },
+      py::arg("path"), "Reads a mesh file: (vertices (V, 3) float32, faces (F, 3) uint32).");
+  m.def(
+      "write_mesh",
+      [](const std::filesystem::path& path, const FloatArray& vertices,
+         const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& faces) {
+        const Mesh mesh = mesh_from_numpy(vertices, faces);
+        py::gil_scoped_release release;
+        io::write_mesh(mesh, path);
+      },
+      py::arg("path"), py::arg("vertices"), py::arg("faces"), "Writes a mesh (by extension), atomically.");
+  m.def(
+      "stats",
+      [](const FloatArray& vertices, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& faces) {
+        const Mesh mesh = mesh_from_numpy(vertices, faces);
+        mesh::TopologyReport report;
+        {
+          py::gil_scoped_release release;
+          report = mesh::topology_report(mesh);
+        }
+        return report_dict(report);
+      },
+      py::arg("vertices"), py::arg("faces"), "The topology report: components, boundary loops, manifold, closed, genus.");
+
+  // ---- volumes
+  py::class_<volume::Volume>(m, "Volume", "A three-state volume (EMPTY 0, UNSEEN 1, SEEN 2), run-length encoded.")
+      .def_property_readonly("dims", [](const volume::Volume& v) {
+        const Dims d = v.dims();
+        return py::make_tuple(d.x, d.y, d.z);
+      })
+      .def_property_readonly("voxel_size", &volume::Volume::voxel_size_m, "metres")
+      .def_property_readonly("origin", &volume::Volume::origin_m, "world position of voxel (0, 0, 0), metres")
+      .def("counts",
+           [](const volume::Volume& v) {
+             const volume::VolumeStats s = volume::volume_stats(v);
+             py::dict d;
+             d["empty"] = s.empty;
+             d["unseen"] = s.unseen;
+             d["seen"] = s.seen;
+             d["runs"] = s.runs;
+             return d;
+           })
+      .def("to_numpy", &volume_to_numpy,
+           "Dense arrays indexed [z, y, x]: states uint8, distance float32 (voxel units, positive outside), "
+           "weight float32, normals float32 [..., 3]")
+      .def("copy", [](const volume::Volume& v) { return volume::Volume(v); })
+      .def("write", [](const volume::Volume& v, const std::filesystem::path& path) {
+        py::gil_scoped_release release;
+        volume::write_volume(v, path);
+      }, py::arg("path"), "Writes the volume (.hfv), atomically.");
+  m.def("read_volume", &volume::read_volume, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
+        "Reads a volume (.hfv).");
+  m.def("volume_from_numpy", &volume_from_numpy, py::arg("states"), py::arg("distance") = py::none(),
+        py::arg("weight") = py::none(), py::arg("normals") = py::none(), py::arg("voxel_size") = 0.001,
+        py::arg("origin") = std::array<double, 3>{0, 0, 0},
+        "A volume from dense arrays indexed [z, y, x] (the layout of Volume.to_numpy).");
+
+  // ---- the pipeline's steps
+  m.def(
+      "merge",
+      [](const std::filesystem::path& conf, double voxel_size, std::uint64_t max_memory) {
+        py::gil_scoped_release release;
+        pipeline::ReconstructOptions defaults;
+        defaults.voxel_size_m = voxel_size;
+        merge::MergeOptions opts{.voxel_size_m = voxel_size,
+                                 .ramp_voxels = pipeline::ramp_voxels_for(defaults),
+                                 .carve_margin_voxels = defaults.carve_margin_voxels,
+                                 .max_memory_bytes = max_memory};
+        return merge::merge_scans(scan::load_scans(conf), opts);
+      },
+      py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("max_memory") = 0,
+      "Merges the scans of a .conf into a volume, with reconstruct's defaults (2 mm ramp, conservative carving).");
+  m.def(
+      "apply",
+      [](volume::Volume& vol, const std::string& op, int sweeps, const std::optional<std::array<int, 6>>& box) {
+        const ops::Operator which = operator_of(op);
+        py::gil_scoped_release release;
+        if (which == ops::Operator::kDiffuse) return ops::diffuse(vol, {.reach = sweeps, .box = box_of(box)}).voxels_changed;
+        std::int64_t changed = 0;
+        for (int i = 0; i < sweeps; ++i) changed += ops::sweep(vol, which, {.box = box_of(box)}).voxels_changed;
+        return changed;
+      },
+      py::arg("volume"), py::arg("op"), py::arg("sweeps") = 1, py::arg("box") = py::none(),
+      "Applies an operator (erode, dilate, expand, erode-all, dilate-all, diffuse) in place, optionally in a box "
+      "(x0, x1, y0, y1, z0, z1, inclusive); returns the voxels changed.");
+  m.def(
+      "fill",
+      [](volume::Volume& vol) {
+        py::gil_scoped_release release;
+        return fill::fill_mincut(vol).outside;
+      },
+      py::arg("volume"), "Fills by the minimum cut, in place; returns the UNSEEN voxels labelled outside.");
+  m.def(
+      "extract",
+      [](const volume::Volume& vol, const std::string& fill) {
+        const extract::Fill how = extract::parse_fill(fill, "fill");
+        Mesh mesh;
+        {
+          py::gil_scoped_release release;
+          mesh = extract::extract_mesh(vol, {.fill = how});
+        }
+        return mesh_to_numpy(std::move(mesh));
+      },
+      py::arg("volume"), py::arg("fill") = "vrip", "Marching cubes: (vertices, faces) in world metres.");
+  m.def(
+      "reconstruct",
+      [](const std::filesystem::path& conf, double voxel_size, const std::string& fill, const std::string& recipe,
+         bool smooth_caps, bool remove_handles, int threads, std::uint64_t max_memory) {
+        pipeline::ReconstructOptions opts;
+        opts.voxel_size_m = voxel_size;
+        opts.filler = pipeline::parse_filler(fill);
+        opts.recipe = recipe;
+        opts.smooth_caps = smooth_caps;
+        opts.remove_handles = remove_handles;
+        opts.threads = threads;
+        opts.max_memory_bytes = max_memory;
+        pipeline::ReconstructResult r;
+        {
+          py::gil_scoped_release release;
+          r = pipeline::reconstruct(conf, opts);
+        }
+        py::dict out;
+        out["report"] = report_dict(r.report);
+        out["seconds"] = r.timings.total_s;
+        auto [vertices, faces] = mesh_to_numpy(std::move(r.mesh)).cast<std::pair<py::object, py::object>>();
+        out["vertices"] = vertices;
+        out["faces"] = faces;
+        return out;
+      },
+      py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut",
+      py::arg("recipe") = std::string(pipeline::kDefaultRecipe), py::arg("smooth_caps") = true,
+      py::arg("remove_handles") = true, py::arg("threads") = 0, py::arg("max_memory") = 0,
+      "The whole pipeline on a .conf of aligned scans: a dict with vertices, faces, report, seconds.");
+}
