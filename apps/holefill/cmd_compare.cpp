@@ -27,8 +27,8 @@ const bool kRegistered = cli::register_command(
     {"compare", "Distances from a mesh's vertices to a reference surface (mean, p90, p99, max), optionally in a cone",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<CompareArgs>();
-       app.add_option("MESH", args->mesh, "the mesh to measure (PLY or OBJ)")->required();
-       app.add_option("REFERENCE", args->reference, "the true surface (PLY or OBJ)")->required();
+       app.add_option("MESH", args->mesh, "the mesh to measure (.ply, .obj, .off, .stl)")->required();
+       app.add_option("REFERENCE", args->reference, "the true surface (.ply, .obj, .off, .stl)")->required();
        app.add_option("--cone", args->cone,
                       "x,y,z,deg: only vertices whose direction from the reference's box centre is within deg of "
                       "(x,y,z), as scan-sim --no-data-cap");

@@ -19,7 +19,7 @@ const bool kRegistered = cli::register_command(
     {"export-raw", "Dense raw arrays of a volume: uint8 states, float32 distance/weight/normals",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ExportArgs>();
-       app.add_option("VOL", args->volume, "input volume (.hfv)")->required();
+       app.add_option("VOL", args->volume, "input volume (.hfv, or VRIP's .vri)")->required();
        app.add_option("--states", args->states, "uint8 per voxel: 0 EMPTY, 1 UNSEEN, 2 SEEN")->required();
        app.add_option("--distance", args->distance, "float32 per voxel, voxel units (0 where not SEEN)");
        app.add_option("--weight", args->weight, "float32 per voxel (0 where not SEEN)");

@@ -39,8 +39,8 @@ const bool kRegistered = cli::register_command(
     {"extract", "Mesh of a volume by marching cubes, hole-filled (vrip) or not (none)",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ExtractArgs>();
-       app.add_option("VOL", args->volume, "input volume (.hfv)")->required();
-       app.add_option("-o,--output", args->output, "output mesh (.ply or .obj)")->required();
+       app.add_option("VOL", args->volume, "input volume (.hfv, or VRIP's .vri)")->required();
+       app.add_option("-o,--output", args->output, "output mesh (.ply, .obj, .off, .stl)")->required();
        app.add_option("--fill", args->fill,
                       "vrip: UNSEEN inside and EMPTY outside, always closed (default); "
                       "none: SEEN distances only");
@@ -53,7 +53,7 @@ const bool kRegistered = cli::register_command(
            throw InputError("--threads: " + std::to_string(args->threads) + " is negative");
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
-         cli::check_output_path(args->output, "-o", {".ply", ".obj"}, false);
+         cli::check_output_path(args->output, "-o", io::kMeshExtensions, false);
          const volume::Volume vol = volume::read_volume(args->volume);
          const Mesh mesh = extract::extract_mesh(vol, opts);
          io::write_mesh(mesh, args->output);

@@ -33,8 +33,8 @@ const bool kRegistered = cli::register_command(
     {"fill-fan", "Close every hole with a triangle fan; the output is closed and manifold",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<FillFanArgs>();
-       app.add_option("IN", args->input, "input mesh (PLY)")->required();
-       app.add_option("-o,--output", args->output, "output mesh (.ply or .obj)")->required();
+       app.add_option("IN", args->input, "input mesh (.ply, .obj, .off, .stl)")->required();
+       app.add_option("-o,--output", args->output, "output mesh (.ply, .obj, .off, .stl)")->required();
        app.add_option("--min-component-faces", args->min_component_faces,
                       "edge-connected pieces with fewer faces are dropped as debris (>= 1)")
            ->capture_default_str();
@@ -44,11 +44,10 @@ const bool kRegistered = cli::register_command(
            throw InputError("--min-component-faces: " + std::to_string(args->min_component_faces) +
                             " not >= 1");
          // Fail before the work, not after it.
-         std::string ext = std::filesystem::path(args->output).extension().string();
-         for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-         if (ext != ".ply" && ext != ".obj")
-           throw InputError(args->output + ": unknown mesh file extension '" + ext +
-                            "' (use .ply or .obj)");
+         if (!io::mesh_format_of(args->output))
+           throw InputError(args->output + ": unknown mesh file extension '" +
+                            std::filesystem::path(args->output).extension().string() +
+                            "' (use .ply, .obj, .off or .stl)");
          const Mesh input = io::read_mesh(args->input);
          const mesh::TopologyReport before = mesh::topology_report(input);
          const mesh::FanFillResult result =

@@ -29,9 +29,7 @@ struct HandlesArgs {
 };
 
 bool is_mesh_path(const std::filesystem::path& p) {
-  std::string ext = p.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".ply" || ext == ".obj";
+  return io::mesh_format_of(p).has_value();
 }
 
 const bool kRegistered = cli::register_command(
@@ -40,7 +38,7 @@ const bool kRegistered = cli::register_command(
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<HandlesArgs>();
        app.add_option("INPUT", args->input,
-                      "a merged volume (.hfv; the default cut fill runs first), or a closed mesh (.ply, .obj)")
+                      "a merged volume (.hfv; the default cut fill runs first), or a closed mesh (.ply, .obj, .off, .stl)")
            ->required();
        app.add_flag("--filled", args->filled,
                     "the volume is already filled (e.g. reconstruct --keep-volume): no cut, EMPTY counts as carved");

@@ -25,7 +25,7 @@ const bool kRegistered = cli::register_command(
     {"holes", "The holes the fill closes: box (voxels and mm), centre, area, rim and surface voxels",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<HolesArgs>();
-       app.add_option("VOL", args->input, "a merged volume (.hfv; the default cut fill runs first)")->required();
+       app.add_option("VOL", args->input, "a merged volume (.hfv or VRIP's .vri; the default cut fill runs first)")->required();
        app.add_flag("--filled", args->filled, "the volume is already filled (e.g. reconstruct --keep-volume)");
        app.add_option("--min-area", args->min_area_mm2, "list only holes of at least this area, mm^2")
            ->capture_default_str();

@@ -54,7 +54,7 @@ const bool kRegistered = cli::register_command(
     {"ops", "Erode, dilate, expand, erode-all, dilate-all a volume (.hfv), optionally in a box",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<OpsArgs>();
-       app.add_option("IN", args->input, "input volume (.hfv)")->required();
+       app.add_option("IN", args->input, "input volume (.hfv, or VRIP's .vri)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        app.add_option("--ops", args->recipe, "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space")->required();
        app.add_option("--box", args->box, "x0:x1,y0:y1,z0:z1: only these voxels may change (inclusive)");

@@ -127,7 +127,7 @@ const bool kRegistered = cli::register_command(
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<Args>();
        app.add_option("SCANS", args->conf, "the .conf of aligned range scans (default: the bundled bunny)");
-       app.add_option("-o,--output", args->output, "output mesh, .ply or .obj (default with the bunny: out/bunny.ply)");
+       app.add_option("-o,--output", args->output, "output mesh, .ply, .obj, .off or .stl (default with the bunny: out/bunny.ply)");
        app.add_option("--voxel", args->voxel, "voxel size: metres, or with mm/cm (default 0.5mm)");
        app.add_option("--ops", args->recipe, "operator recipe, e.g. dilate:1,erode:1 ('none' for no operators)")
            ->capture_default_str();
@@ -200,7 +200,7 @@ const bool kRegistered = cli::register_command(
          } catch (const InputError& e) {
            throw InputError(std::string("--ops: ") + e.what());
          }
-         cli::check_output_path(args->output, "-o", {".ply", ".obj"}, true);
+         cli::check_output_path(args->output, "-o", io::kMeshExtensions, true);
          if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, true);
          const std::pair<int, int> picture_size = cli::parse_image_size(args->picture_size, "--picture-size");
          if (!args->keep_volume.empty()) cli::check_output_path(args->keep_volume, "--keep-volume", {".hfv"}, true);

@@ -25,7 +25,7 @@ struct RenderArgs {
 const bool kRegistered = cli::register_command(
     {"render", "PNG picture of a mesh (boundary edges in red)", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<RenderArgs>();
-       app.add_option("MESH", args->mesh, "input mesh (PLY)")->required();
+       app.add_option("MESH", args->mesh, "input mesh (.ply, .obj, .off, .stl)")->required();
        app.add_option("-o,--output", args->output, "output PNG")->required();
        app.add_option(
            "--view", args->view,

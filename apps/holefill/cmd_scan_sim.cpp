@@ -49,7 +49,7 @@ const bool kRegistered = cli::register_command(
     {"scan-sim", "Virtual range scanner: Stanford-format scans + .conf of a mesh",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ScanSimArgs>();
-       app.add_option("MESH", args->mesh, "input mesh (PLY)")->required();
+       app.add_option("MESH", args->mesh, "input mesh (.ply, .obj, .off, .stl)")->required();
        app.add_option("-o,--output", args->output, "output folder (scans.conf, scan_<i>.ply)")
            ->required();
        app.add_option("--views", args->views, "number of scans, [1, 1000] (default 8)");

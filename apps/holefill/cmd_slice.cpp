@@ -29,7 +29,7 @@ struct SliceArgs {
 const bool kRegistered = cli::register_command(
     {"slice", "PNG of a volume slice: voxel types, normals or weights", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<SliceArgs>();
-       app.add_option("VOL", args->volume, "input volume (.hfv)")->required();
+       app.add_option("VOL", args->volume, "input volume (.hfv, or VRIP's .vri)")->required();
        app.add_option("--axis", args->axis, "axis the slice is perpendicular to: x, y or z (default z)");
        auto* index = app.add_option("--index", args->index, "slice index along the axis");
        app.add_option("--view", args->view, "types (default), normals or weights");

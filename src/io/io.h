@@ -1,9 +1,11 @@
 #pragma once
-// holefill::io: PLY (ascii, binary little and big endian) and OBJ files.
+// holefill::io: PLY (ascii, binary little and big endian), and meshes in
+// and out as PLY, OBJ, OFF and STL (ascii and binary).
 //
 // Two levels: a generic PLY reader/writer that keeps every element and
 // property (the range scans of holefill::scan use `range_grid` lists and
-// `obj_info` lines), and mesh-level helpers on top of it.
+// `obj_info` lines), and mesh-level readers and writers, chosen by the
+// file's extension: read_mesh / write_mesh.
 //
 // Every reader validates everything it reads and throws InputError whose
 // message names the file and the place at fault, e.g.
@@ -16,6 +18,7 @@
 // allocation). Writers go through write_file_atomically: no partial output.
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <optional>
 #include <span>
 #include <string>
@@ -107,18 +110,62 @@ PlyData read_ply(const std::filesystem::path& path);
 // left as it was.
 void write_ply(const PlyData& data, const std::filesystem::path& path, PlyFormat format);
 
-// Reads a triangle mesh from a PLY file: element "vertex" with float/double
-// x, y, z (other properties skipped), element "face" with a list property
-// "vertex_indices" or "vertex_index" (polygons are triangulated as fans;
-// faces with fewer than 3 vertices are an error). Non-finite coordinates and
-// out-of-range indices are errors. Other elements are skipped; a file with no
-// "face" element gives a mesh without triangles (a range scan's points).
-// Messages of read_mesh name the path as given.
+// The mesh file formats, chosen by extension (case-insensitive).
+enum class MeshFormat { kPly, kObj, kOff, kStl };
+// The extensions read_mesh and write_mesh know, for cli::check_output_path.
+inline const std::initializer_list<std::string_view> kMeshExtensions = {".ply", ".obj", ".off", ".stl"};
+// The format of `path` by its extension, or none.
+std::optional<MeshFormat> mesh_format_of(const std::filesystem::path& path);
+
+// Reads a triangle mesh, the format chosen by the extension: .ply, .obj,
+// .off or .stl (any case); InputError naming the path for another one,
+// IoError if the file cannot be read, InputError naming the file and the
+// place (line, element, triangle, byte offset) if it is malformed.
+// Polygons are triangulated as fans from their first corner (which keeps
+// their orientation). Messages name the path as given.
 Mesh read_mesh(const std::filesystem::path& path);
+// The same from bytes in memory; `name` is used in messages only.
+Mesh parse_mesh(std::span<const char> bytes, MeshFormat format, std::string_view name);
+
+// PLY: element "vertex" with float/double x, y, z (other properties
+// skipped), element "face" with a list property "vertex_indices" or
+// "vertex_index" (faces with fewer than 3 vertices are an error).
+// Non-finite coordinates and out-of-range indices are errors. Other
+// elements are skipped; a file with no "face" element gives a mesh without
+// triangles (a range scan's points).
 Mesh mesh_from_ply(const PlyData& data, std::string_view name);
+
+// Wavefront OBJ: "v x y z" (also x y z w, divided by w, and x y z r g b
+// [a], colours skipped) and "f" with corners v, v/vt, v//vn or v/vt/vn,
+// 1-based or negative (counting back from the latest); vt and vn indices
+// are checked against the texture coordinates and normals so far, vertex
+// indices against all vertices of the file. Comments (#), groups, objects,
+// smoothing groups, materials, lines and points are skipped; free-form
+// geometry (curv, surf, ...) and unknown keywords are errors.
+// "FILE:LINE: what", e.g. "m.obj:12: face vertex index 9 > vertex count 8".
+Mesh parse_obj(std::span<const char> bytes, std::string_view name);
+
+// OFF (also COFF, NOFF, CNOFF: the extra values after x y z are skipped):
+// the header word, the counts "V F [E]" on its line or the next, V vertex
+// lines, F face lines "n i0 .. i(n-1) [colour]" with 0-based indices;
+// comments (#) and blank lines anywhere. Counts are checked against the
+// bytes that follow before anything is reserved; data after the last face
+// is an error. Binary OFF is refused. "FILE:LINE: what".
+Mesh parse_off(std::span<const char> bytes, std::string_view name);
+
+// STL, binary or ascii: binary when the file is exactly 84 + 50 * n bytes
+// for the triangle count n in its header (whatever its first bytes say: a
+// binary header may begin with "solid"), ascii when it begins with "solid",
+// otherwise an error giving both sizes. Ascii errors name the line and the
+// facet, binary ones the triangle and byte offset. Corners with exactly
+// equal positions are welded into one vertex (numbered in order of first
+// appearance, -0 equal to +0), so that a closed surface reads as closed;
+// facet normals are ignored.
+Mesh parse_stl(std::span<const char> bytes, std::string_view name);
 
 struct MeshWriteOptions {
   PlyFormat format = PlyFormat::kBinaryLittleEndian;  // PLY only
+  bool stl_ascii = false;                             // STL only: ascii instead of binary
 };
 
 // Writes a mesh as PLY (vertex x y z float32, face vertex_indices
@@ -130,7 +177,15 @@ void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path,
 // Writes a mesh as Wavefront OBJ ("v x y z" and "f a b c", 1-based).
 void write_mesh_obj(const Mesh& mesh, const std::filesystem::path& path);
 
-// Writes by extension: ".ply" or ".obj" (case-insensitive); anything else
+// Writes a mesh as OFF ("OFF", "V F 0", vertices, "3 a b c").
+void write_mesh_off(const Mesh& mesh, const std::filesystem::path& path);
+
+// Writes a mesh as STL, binary (little endian, 80-byte header) or ascii;
+// each facet's normal is that of its corners (right-hand rule). Vertices
+// no triangle uses are not written (STL has no vertex list).
+void write_mesh_stl(const Mesh& mesh, const std::filesystem::path& path, bool ascii = false);
+
+// Writes by extension: .ply, .obj, .off or .stl (any case); anything else
 // throws InputError naming the path.
 void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
                 const MeshWriteOptions& options = {});

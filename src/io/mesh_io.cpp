@@ -128,10 +128,6 @@ Mesh mesh_from_ply(const PlyData& data, std::string_view name) {
   return mesh;
 }
 
-Mesh read_mesh(const std::filesystem::path& path) {
-  return mesh_from_ply(read_ply(path), path.string());
-}
-
 void write_mesh_obj(const Mesh& mesh, const std::filesystem::path& path) {
   detail::check_mesh_for_writing(mesh, path);
   write_file_atomically(path, [&](std::ostream& out) {
@@ -158,15 +154,16 @@ void write_mesh_obj(const Mesh& mesh, const std::filesystem::path& path) {
 }
 
 void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const MeshWriteOptions& options) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".ply") {
-    write_mesh_ply(mesh, path, options);
-  } else if (ext == ".obj") {
-    write_mesh_obj(mesh, path);
-  } else {
+  const std::optional<MeshFormat> format = mesh_format_of(path);
+  if (!format) {
     throw InputError(path.string() + ": unknown mesh file extension '" + path.extension().string() +
-                     "' (use .ply or .obj)");
+                     "' (use .ply, .obj, .off or .stl)");
+  }
+  switch (*format) {
+    case MeshFormat::kPly: return write_mesh_ply(mesh, path, options);
+    case MeshFormat::kObj: return write_mesh_obj(mesh, path);
+    case MeshFormat::kOff: return write_mesh_off(mesh, path);
+    case MeshFormat::kStl: return write_mesh_stl(mesh, path, options.stl_ascii);
   }
 }
 

@@ -1,1 +1,1 @@
-holefill_module(volume SOURCES volume.cpp hfv.cpp raw.cpp DEPS holefill::core)
+holefill_module(volume SOURCES volume.cpp hfv.cpp raw.cpp vri.cpp DEPS holefill::core)

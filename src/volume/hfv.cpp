@@ -154,6 +154,7 @@ void write_volume(const Volume& volume, const std::filesystem::path& path) {
 }
 
 Volume read_volume(const std::filesystem::path& path) {
+  if (is_vri_path(path)) return read_vri(path);
   const std::vector<char> raw = read_file_bytes(path);
   const std::string name = path.string();
   auto fail = [&](const std::string& what) -> void { throw InputError(name + ": " + what); };

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "core/core.h"
@@ -188,8 +189,48 @@ VolumeStats volume_stats(const Volume& volume);
 // throws InputError naming the file and the place for damaged, truncated or
 // foreign files, IoError if it cannot be read; write_volume is atomic.
 // Memory while reading is bounded by a small multiple of the file size.
+// A path ending in .vri (any case) is read as VRIP's volume (read_vri,
+// default options), so every command that takes a volume takes those too.
 Volume read_volume(const std::filesystem::path& path);
 void write_volume(const Volume& volume, const std::filesystem::path& path);
+
+// VRIP's run-length volumes (.vri, as vripnew writes them; docs/formats.md).
+// Big-endian: a 44-byte header (xdim ydim zdim axis flip int32, origin xyz
+// and resolution float32, run-code bytes and element bytes int32), then
+// ydim * zdim scanlines (z outer) of uint16 run codes (0xFFFF ends a line,
+// the top bit marks a varying run, the low 15 bits are its length) each
+// followed by its 4-byte elements (uint16 value, uint16 weight).
+//
+// Mapping: weight > 0 is SEEN with weight (weight & 0x7FFF) / 255 (VRIP
+// sums confidence * 255; holefill sums confidence) and distance
+// (0.5 - value / 65535) * ramp width, VRIP's linear ramp from value 0 in
+// front of the surface to 65535 behind it; no normals. A weight with only
+// the top bit (VRIP's "false data": set by hole filling, not observed) is
+// SEEN of weight 0. Weight 0 is EMPTY where value < 32768 (carved: VRIP's
+// carving drives the value to 0) and UNSEEN otherwise (VRIP's initial
+// 65535). The origin is the world position of voxel (0,0,0), as in Volume.
+//
+// Only axis 2 and flip 0 (the layout VRIP writes files in) are accepted.
+// InputError "FILE: byte N: ..." naming the offset at fault for a damaged
+// header (dims not in [1, kMaxDimension], more scanlines than the file can
+// hold, resolution or origin not finite, resolution <= 0, run-code bytes
+// that do not match the scanlines, elements beyond the header's element
+// bytes), a run past xdim, lengths that do not add up to xdim, a file that
+// ends early or has bytes after the last scanline. Nothing large is
+// allocated before the header was checked against the file size.
+// vripnew's ramp at 0.5, 1 and 2 mm voxels is 6 voxels wide (0.003 m at
+// 0.5 mm, measured on ../shared/data/vrip's bunny: the value changes by at
+// most 65535 / 6 per voxel).
+inline constexpr double kDefaultRampWidthVoxels = 6.0;
+inline constexpr std::uint16_t kVriSurfaceValue = 32768;
+struct VriOptions {
+  double ramp_width_m = 0;  // full width of VRIP's value ramp, metres; 0 = kDefaultRampWidthVoxels voxels
+};
+Volume read_vri(const std::filesystem::path& path, const VriOptions& options = {});
+// The same from bytes in memory; `name` is used in messages only.
+Volume parse_vri(std::span<const char> bytes, std::string_view name, const VriOptions& options = {});
+// Whether `path` ends in .vri (case-insensitive).
+bool is_vri_path(const std::filesystem::path& path);
 
 // Dense arrays of a volume's voxels, x fastest, then y, then z (voxel index
 // x + dims.x * (y + dims.y * z)). Non-SEEN voxels have zero distance, weight

@@ -722,8 +722,9 @@ TEST_F(CliBadOptions, RenderElevationOutOfRangeExitsTwoNamingTheOption) {
 }
 
 TEST_F(CliBadOptions, UnknownMeshExtensionExitsTwoNamingTheOutput) {
-  expect_error(run({"fill-fan", kBunnyMesh.string(), "-o", arg("out.stl")}), 2, {"out.stl", ".stl"});
-  expect_no_output(at("out.stl"));
+  expect_error(run({"fill-fan", kBunnyMesh.string(), "-o", arg("out.xyz")}), 2,
+               {"out.xyz: unknown mesh file extension '.xyz' (use .ply, .obj, .off or .stl)"});
+  expect_no_output(at("out.xyz"));
 }
 
 TEST_F(CliBadOptions, UnknownShapeExitsTwoNamingTheShape) {

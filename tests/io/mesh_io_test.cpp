@@ -106,7 +106,8 @@ TEST(IoMesh, WriteMeshChoosesFormatByExtensionIgnoringCase) {
 
 TEST(IoMesh, WriteMeshRejectsUnknownExtension) {
   const auto dir = test::scratch_dir();
-  test::expect_input_error([&] { write_mesh(tetrahedron(), dir / "a.stl"); }, {"a.stl", "'.stl'"});
+  test::expect_input_error([&] { write_mesh(tetrahedron(), dir / "a.xyz"); },
+                           {"a.xyz: unknown mesh file extension '.xyz' (use .ply, .obj, .off or .stl)"});
   EXPECT_TRUE(folder_has_only(dir, 0));
 }
 

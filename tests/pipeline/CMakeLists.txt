@@ -7,4 +7,6 @@ if(TARGET holefill_pipeline)
     HOLEFILL_BUNNY_BASELINE="${CMAKE_CURRENT_SOURCE_DIR}/bunny_baseline.json")
   holefill_test(pipeline_errors_test SOURCES pipeline_errors_test.cpp
     DEPS holefill::pipeline holefill::shapes holefill::scan)
+  holefill_test(pipeline_vri_bunny_test SOURCES vri_bunny_test.cpp
+    DEPS holefill::pipeline holefill::merge holefill::scan)
 endif()
