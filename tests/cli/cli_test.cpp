@@ -264,7 +264,7 @@ TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
   EXPECT_EQ(r.status, 0) << describe(r);
   for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
                               "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles",
-                              "align", "jitter", "holes", "compare"})
+                              "align", "jitter", "holes", "compare", "import-vri"})
     EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
 }
 
@@ -852,6 +852,75 @@ TEST_F(CliMesh, StatsTableOnBunnyShowsFacesAndGenus) {
       EXPECT_TRUE(line.ends_with(" 0")) << line;
     }
   EXPECT_TRUE(found) << r.out;
+}
+
+// The same mesh as OBJ, OFF, binary and ascii STL gives the same report as
+// the PLY (STL by welding its corners). Also fill-fan's and extract's
+// outputs in each format.
+TEST_F(CliMesh, StatsGivesTheSameReportForEveryMeshFormat) {
+  const json expected = parse_json(run_ok({"stats", kBunnyMesh.string(), "--json"}));
+  const Mesh bunny = io::read_mesh(kBunnyMesh);
+  io::write_mesh(bunny, at("bunny.obj"));
+  io::write_mesh(bunny, at("bunny.OFF"));
+  io::write_mesh(bunny, at("bunny.stl"));
+  io::write_mesh(bunny, at("bunny_ascii.stl"), {.stl_ascii = true});
+  for (const std::string name : {"bunny.obj", "bunny.OFF", "bunny.stl", "bunny_ascii.stl"}) {
+    json j = parse_json(run_ok({"stats", arg(name), "--json"}));
+    // STL has no vertex list: the 1113 vertices no face of the bunny uses
+    // are not in it.
+    if (name.ends_with(".stl")) {
+      EXPECT_EQ(j.value("isolated_vertices", -1), 0) << name;
+      j["isolated_vertices"] = expected["isolated_vertices"];
+    }
+    EXPECT_EQ(j, expected) << name;
+  }
+}
+
+TEST_F(CliMesh, FillFanAndExtractWriteEveryMeshFormat) {
+  for (const char* name : {"closed.obj", "closed.off", "closed.stl"}) {
+    run_ok({"fill-fan", kBunnyMesh.string(), "-o", arg(name)});
+    EXPECT_TRUE(mesh::topology_report(io::read_mesh(at(name))).is_closed) << name;
+  }
+  run_ok({"synth", "torus", "-o", arg("t.hfv")});
+  for (const char* name : {"t.obj", "t.off", "t.STL"}) {
+    const json j = parse_json(run_ok({"extract", arg("t.hfv"), "-o", arg(name), "--json"}));
+    EXPECT_EQ(j.value("genus", -1), 1) << name;
+    EXPECT_EQ(mesh::topology_report(io::read_mesh(at(name))).genus, 1) << name;
+  }
+}
+
+TEST_F(CliMesh, BadObjExitsTwoNamingTheFileAndLine) {
+  std::ofstream(at("bad.obj")) << "v 0 0 0\nv 1 0 0\nf 1 2 3\n";
+  expect_error(run({"stats", arg("bad.obj")}), 2, {"bad.obj:3: face vertex index 3 > vertex count 2"});
+}
+
+// A hand-made VRIP volume: import-vri writes the .hfv, and every volume
+// command takes the .vri itself.
+TEST_F(CliMesh, ImportVriAndVolumeCommandsReadVripVolumes) {
+  // 3 x 1 x 1: EMPTY, SEEN on the surface (value 32768, weight 255), UNSEEN.
+  const unsigned char vri[] = {0, 0, 0, 3, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 0,  // dims, axis, flip
+                               0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,                          // origin
+                               0x3F, 0x80, 0, 0,                                            // resolution 1 m
+                               0, 0, 0, 8, 0, 0, 0, 12,                                     // run, element bytes
+                               0, 1, 0, 0, 0, 0,                                            // 1 x EMPTY
+                               0, 1, 0x80, 0, 0, 0xFF,                                      // 1 x SEEN
+                               0, 1, 0xFF, 0xFF, 0, 0,                                      // 1 x UNSEEN
+                               0xFF, 0xFF};
+  std::ofstream(at("v.vri"), std::ios::binary).write(reinterpret_cast<const char*>(vri), sizeof vri);
+  const RunResult r = run_ok({"import-vri", arg("v.vri"), "-o", arg("v.hfv")});
+  EXPECT_NE(r.out.find("3 x 1 x 1 voxels of 1000 mm, 1 EMPTY, 1 UNSEEN, 1 SEEN"), std::string::npos) << r.out;
+  const volume::Volume vol = volume::read_volume(at("v.hfv"));
+  std::vector<volume::Element> line(3);
+  vol.read_line(0, 0, line);
+  EXPECT_EQ(line[1], volume::Element::seen(0.0f, 1.0f, {}));
+  const RunResult info = run_ok({"info", arg("v.vri")});
+  EXPECT_NE(info.out.find("SEEN        1"), std::string::npos) << info.out;
+  // Damaged: the last byte of the end code missing.
+  std::ofstream(at("cut.vri"), std::ios::binary).write(reinterpret_cast<const char*>(vri), sizeof vri - 1);
+  expect_error(run({"import-vri", arg("cut.vri"), "-o", arg("cut.hfv")}), 2,
+               {"cut.vri: byte 62: line y=0 z=0: truncated: no run code (the file ends)"});
+  expect_no_output(at("cut.hfv"));
+  expect_error(run({"import-vri", arg("v.vri"), "-o", arg("v.ply")}), 2, {"-o", "v.ply", ".hfv"});
 }
 
 TEST_F(CliMesh, FillFanClosesTheBunny) {

@@ -23,11 +23,13 @@ namespace {
 const std::filesystem::path kVri = HOLEFILL_SHARED_DATA_DIR "/vrip/bunny_0.5mm_carved.vri";
 const std::filesystem::path kBunnyConf = HOLEFILL_DATA_DIR "/bunny/scans/bun.conf";
 // Agreement of holefill's states with VRIP's, per VRIP state: lower bounds a
-// little under what was measured (docs/formats.md).
-constexpr double kMinAgreementEmpty = 0.0;
-constexpr double kMinAgreementUnseen = 0.0;
-constexpr double kMinAgreementSeen = 0.0;
-constexpr double kMinAgreementOverall = 0.0;
+// little under what was measured (docs/formats.md): EMPTY 0.9651, UNSEEN
+// 0.9988, SEEN 0.5801 (VRIP's SEEN band reaches 9 voxels in front of the
+// surface, holefill's default 4), overall 0.9428.
+constexpr double kMinAgreementEmpty = 0.96;
+constexpr double kMinAgreementUnseen = 0.995;
+constexpr double kMinAgreementSeen = 0.57;
+constexpr double kMinAgreementOverall = 0.94;
 
 class VriBunny : public ::testing::Test {
  protected:
