@@ -94,7 +94,8 @@ PointToMesh point_to_mesh(std::span<const Vec3f> points, const Mesh& mesh, doubl
   if (points.empty()) return result;
   std::vector<float> dist(points.size(), static_cast<float>(max_search_m));
   if (!mesh.triangles.empty()) {
-    const auto [lo, hi] = bounding_box(mesh.positions);
+    const std::array<Vec3f, 2> box = bounding_box(mesh.positions);
+    const Vec3f lo = box[0], hi = box[1];  // not a structured binding: clang 14 cannot capture one
     double edge_sum = 0;
     for (const auto& t : mesh.triangles) edge_sum += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
     const float cell = std::max(1e-6f, static_cast<float>(2.0 * edge_sum / mesh.triangles.size()));
@@ -164,7 +165,8 @@ InventedSurface invented_surface(const Mesh& mesh, std::span<const Vec3f> points
   InventedSurface result;
   if (mesh.triangles.empty()) return result;
   const float threshold = static_cast<float>(threshold_m);
-  const auto [lo, hi] = bounding_box(points);
+  const std::array<Vec3f, 2> box = bounding_box(points);
+  const Vec3f lo = box[0], hi = box[1];  // not a structured binding: clang 14 cannot capture one
   // Cells as large as the threshold: a point within threshold of a sample is
   // in the sample's cell or one of its 26 neighbours.
   CellGrid grid(lo, hi, threshold);
