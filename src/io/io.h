@@ -16,6 +16,7 @@
 // It never crashes, hangs or allocates without bound on hostile input (the
 // counts of a header are checked against the size of the file before any
 // allocation). Writers go through write_file_atomically: no partial output.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <initializer_list>
@@ -23,6 +24,9 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include "core/core.h"
@@ -33,17 +37,104 @@ enum class PlyFormat { kAscii, kBinaryLittleEndian, kBinaryBigEndian };
 
 enum class PlyType { kInt8, kUInt8, kInt16, kUInt16, kInt32, kUInt32, kFloat32, kFloat64 };
 
+// The values of one property, held at a size of their own: the reader keeps
+// each property at the type its file declares (a float costs 4 bytes, an int
+// 4, a uchar 1), values built by hand are held as double. They read as
+// double, which is exact for every PLY type, whatever they are held as.
+class PlyValues {
+ public:
+  PlyValues() = default;  // empty, held as double
+  PlyValues(std::vector<double> values) : data_(std::move(values)) {}  // NOLINT: implicit on purpose
+  PlyValues(std::initializer_list<double> values) : data_(std::vector<double>(values)) {}
+  // No values, held as `type`.
+  static PlyValues of_type(PlyType type);
+
+  // The type the values are held as.
+  PlyType storage_type() const { return static_cast<PlyType>(kStorageTypes[data_.index()]); }
+  std::size_t size() const {
+    return std::visit([](const auto& v) { return v.size(); }, data_);
+  }
+  bool empty() const { return size() == 0; }
+  double operator[](std::size_t i) const {
+    return std::visit([i](const auto& v) { return static_cast<double>(v[i]); }, data_);
+  }
+  // set and push_back convert `value` to the storage type, which it must
+  // fit (the reader only stores values of the declared type; values held as
+  // double take any double).
+  void set(std::size_t i, double value) {
+    std::visit([&](auto& v) { v[i] = static_cast<typename std::decay_t<decltype(v)>::value_type>(value); }, data_);
+  }
+  void push_back(double value) {
+    std::visit([&](auto& v) { v.push_back(static_cast<typename std::decay_t<decltype(v)>::value_type>(value)); },
+               data_);
+  }
+  void reserve(std::size_t n) {
+    std::visit([n](auto& v) { v.reserve(n); }, data_);
+  }
+  void resize(std::size_t n) {
+    std::visit([n](auto& v) { v.resize(n); }, data_);
+  }
+  // Replaces the values with [first, last), held as double.
+  template <typename It>
+  void assign(It first, It last) {
+    data_ = std::vector<double>(first, last);
+  }
+  // Appends [first, last), each converted as by push_back.
+  template <typename It>
+  void append(It first, It last) {
+    for (; first != last; ++first) push_back(static_cast<double>(*first));
+  }
+  // The vector holding the values if they are held as T, else nullptr.
+  template <typename T>
+  const std::vector<T>* as_vector() const {
+    return std::get_if<std::vector<T>>(&data_);
+  }
+  template <typename T>
+  std::vector<T>* as_vector() {
+    return std::get_if<std::vector<T>>(&data_);
+  }
+  // Bytes held by the values.
+  std::size_t memory_bytes() const {
+    return std::visit([](const auto& v) { return v.capacity() * sizeof(v[0]); }, data_);
+  }
+  std::vector<double> to_vector() const {
+    std::vector<double> out(size());
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = (*this)[i];
+    return out;
+  }
+
+  // Equal values, whatever they are held as.
+  friend bool operator==(const PlyValues& a, const PlyValues& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (a[i] != b[i]) return false;
+    return true;
+  }
+  friend bool operator==(const PlyValues& a, const std::vector<double>& b) { return a == PlyValues(b); }
+
+ private:
+  // Alternative i of data_ holds PlyType kStorageTypes[i]; double comes
+  // first so that a default PlyValues holds doubles.
+  static constexpr std::array<int, 8> kStorageTypes = {
+      static_cast<int>(PlyType::kFloat64), static_cast<int>(PlyType::kInt8),   static_cast<int>(PlyType::kUInt8),
+      static_cast<int>(PlyType::kInt16),   static_cast<int>(PlyType::kUInt16), static_cast<int>(PlyType::kInt32),
+      static_cast<int>(PlyType::kUInt32),  static_cast<int>(PlyType::kFloat32)};
+  std::variant<std::vector<double>, std::vector<std::int8_t>, std::vector<std::uint8_t>, std::vector<std::int16_t>,
+               std::vector<std::uint16_t>, std::vector<std::int32_t>, std::vector<std::uint32_t>, std::vector<float>>
+      data_;
+};
+
 // One property of an element. Scalar properties hold `count` values in
 // `values`; list properties hold, for item i, the values
 // values[offsets[i] .. offsets[i+1]) (offsets has count + 1 entries).
-// Values are stored as double whatever the file type (exact for every PLY
-// type); `type` (and `count_type` for lists) say what the file used.
+// `type` (and `count_type` for lists) say what the file used; the reader
+// holds the values as `type` (see PlyValues).
 struct PlyProperty {
   std::string name;
   PlyType type = PlyType::kFloat32;
   bool is_list = false;
   PlyType count_type = PlyType::kUInt8;  // lists only
-  std::vector<double> values;
+  PlyValues values;
   std::vector<std::uint64_t> offsets;    // lists only
 };
 

@@ -526,6 +526,12 @@ Mesh read_mesh(const std::filesystem::path& path) {
     throw InputError(path.string() + ": unknown mesh file extension '" + path.extension().string() +
                      "' (use .ply, .obj, .off or .stl)");
   }
+  if (*format == MeshFormat::kPly) {
+    // The file's bytes are let go before the mesh is built: the peak is
+    // the larger of bytes + PlyData and PlyData + mesh, not all three.
+    PlyData data = read_ply(path);
+    return mesh_from_ply(data, path.string());
+  }
   const std::vector<char> bytes = read_file_bytes(path);
   return parse_mesh(bytes, *format, path.string());
 }

@@ -102,25 +102,28 @@ double load_value(PlyType type, const char* p, bool swap) {
   return 0;
 }
 
-// A strided column of one scalar property of a list-free element: the hot
-// path for vertices, one tight loop per type instead of a switch per value.
+// A strided column of one scalar property of a list-free element, into
+// values held at the property's own type: the hot path for vertices, one
+// tight loop per type instead of a switch per value.
 template <typename T>
-void load_column(const char* first, std::size_t stride, std::size_t count, bool swap,
-                 double* out) {
-  for (std::size_t i = 0; i < count; ++i) out[i] = static_cast<double>(load_raw<T>(first + i * stride, swap));
+void load_column(const char* first, std::size_t stride, std::size_t count, bool swap, PlyValues& values) {
+  std::vector<T>& out = *values.as_vector<T>();
+  out.resize(count);
+  for (std::size_t i = 0; i < count; ++i) out[i] = load_raw<T>(first + i * stride, swap);
 }
 
 void load_column(PlyType type, const char* first, std::size_t stride, std::size_t count,
-                 bool swap, double* out) {
+                 bool swap, PlyValues& values) {
+  values = PlyValues::of_type(type);
   switch (type) {
-    case PlyType::kInt8: return load_column<std::int8_t>(first, stride, count, swap, out);
-    case PlyType::kUInt8: return load_column<std::uint8_t>(first, stride, count, swap, out);
-    case PlyType::kInt16: return load_column<std::int16_t>(first, stride, count, swap, out);
-    case PlyType::kUInt16: return load_column<std::uint16_t>(first, stride, count, swap, out);
-    case PlyType::kInt32: return load_column<std::int32_t>(first, stride, count, swap, out);
-    case PlyType::kUInt32: return load_column<std::uint32_t>(first, stride, count, swap, out);
-    case PlyType::kFloat32: return load_column<float>(first, stride, count, swap, out);
-    case PlyType::kFloat64: return load_column<double>(first, stride, count, swap, out);
+    case PlyType::kInt8: return load_column<std::int8_t>(first, stride, count, swap, values);
+    case PlyType::kUInt8: return load_column<std::uint8_t>(first, stride, count, swap, values);
+    case PlyType::kInt16: return load_column<std::int16_t>(first, stride, count, swap, values);
+    case PlyType::kUInt16: return load_column<std::uint16_t>(first, stride, count, swap, values);
+    case PlyType::kInt32: return load_column<std::int32_t>(first, stride, count, swap, values);
+    case PlyType::kUInt32: return load_column<std::uint32_t>(first, stride, count, swap, values);
+    case PlyType::kFloat32: return load_column<float>(first, stride, count, swap, values);
+    case PlyType::kFloat64: return load_column<double>(first, stride, count, swap, values);
   }
 }
 
@@ -318,17 +321,20 @@ class PlyParser {
         // Checked against the file size by check_counts_against_size.
         std::size_t offset = 0;
         for (PlyProperty& q : e.properties) {
-          q.values.resize(e.count);
-          load_column(q.type, p + offset, stride, e.count, swap, q.values.data());
+          load_column(q.type, p + offset, stride, e.count, swap, q.values);
           offset += detail::type_size(q.type);
         }
         p += stride * e.count;
         continue;
       }
-      for (PlyProperty& q : e.properties) {
+      const std::vector<std::uint64_t> list_values = count_list_values(e, p, swap);
+      for (std::size_t k = 0; k < e.properties.size(); ++k) {
+        PlyProperty& q = e.properties[k];
+        q.values = PlyValues::of_type(q.type);
         if (q.is_list) {
           q.offsets.reserve(e.count + 1);
           q.offsets.push_back(0);
+          q.values.reserve(list_values[k]);
         } else {
           q.values.reserve(e.count);
         }
@@ -362,6 +368,36 @@ class PlyParser {
       fail(std::to_string(end_ - p) + " bytes after the last element (binary, byte offset " +
            std::to_string(p - begin_) + "): the header's counts are too small");
     }
+  }
+
+  // How many values each list property of `e` holds, from a first pass over
+  // its items that reads only the list counts, so that each list is
+  // reserved once, exactly, instead of growing by doubling (up to twice its
+  // size). The pass stops early at anything wrong; the reading pass then
+  // reports it at its place, and the counts so far are only an
+  // underestimate.
+  std::vector<std::uint64_t> count_list_values(const PlyElement& e, const char* p, bool swap) const {
+    std::vector<std::uint64_t> totals(e.properties.size(), 0);
+    for (std::size_t i = 0; i < e.count; ++i) {
+      for (std::size_t k = 0; k < e.properties.size(); ++k) {
+        const PlyProperty& q = e.properties[k];
+        if (!q.is_list) {
+          const std::size_t size = detail::type_size(q.type);
+          if (static_cast<std::size_t>(end_ - p) < size) return totals;
+          p += size;
+          continue;
+        }
+        const std::size_t count_size = detail::type_size(q.count_type);
+        if (static_cast<std::size_t>(end_ - p) < count_size) return totals;
+        const double count = load_value(q.count_type, p, swap);
+        p += count_size;
+        const std::size_t size = detail::type_size(q.type);
+        if (count < 0 || static_cast<std::size_t>(count) > static_cast<std::size_t>(end_ - p) / size) return totals;
+        totals[k] += static_cast<std::size_t>(count);
+        p += static_cast<std::size_t>(count) * size;
+      }
+    }
+    return totals;
   }
 
   [[noreturn]] void fail_truncated(const PlyElement& e, std::size_t item, const PlyProperty& q,
@@ -441,6 +477,7 @@ class PlyParser {
     ascii_line_ = body_line_;
     for (PlyElement& e : data_.elements) {
       for (PlyProperty& q : e.properties) {
+        q.values = PlyValues::of_type(q.type);
         if (q.is_list) {
           q.offsets.reserve(e.count + 1);
           q.offsets.push_back(0);

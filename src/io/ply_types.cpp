@@ -36,6 +36,29 @@ std::optional<PlyType> parse_type_name(std::string_view name) {
   return std::nullopt;
 }
 
+}  // namespace holefill::io::detail
+
+namespace holefill::io {
+
+PlyValues PlyValues::of_type(PlyType type) {
+  PlyValues v;
+  switch (type) {
+    case PlyType::kInt8: v.data_ = std::vector<std::int8_t>(); break;
+    case PlyType::kUInt8: v.data_ = std::vector<std::uint8_t>(); break;
+    case PlyType::kInt16: v.data_ = std::vector<std::int16_t>(); break;
+    case PlyType::kUInt16: v.data_ = std::vector<std::uint16_t>(); break;
+    case PlyType::kInt32: v.data_ = std::vector<std::int32_t>(); break;
+    case PlyType::kUInt32: v.data_ = std::vector<std::uint32_t>(); break;
+    case PlyType::kFloat32: v.data_ = std::vector<float>(); break;
+    case PlyType::kFloat64: break;
+  }
+  return v;
+}
+
+}  // namespace holefill::io
+
+namespace holefill::io::detail {
+
 std::string quote_token(std::string_view text) {
   constexpr std::size_t kMaxChars = 32;
   std::string out;

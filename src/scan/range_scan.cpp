@@ -159,7 +159,7 @@ void write_range_scan(const RangeScan& scan, const std::filesystem::path& path, 
     p.name = axes[a];
     p.type = io::PlyType::kFloat32;
     p.values.resize(n);
-    for (std::size_t i = 0; i < n; ++i) p.values[i] = scan.points[i][a];
+    for (std::size_t i = 0; i < n; ++i) p.values.set(i, scan.points[i][a]);
     vertex.properties.push_back(std::move(p));
   }
   if (!scan.confidence.empty()) {

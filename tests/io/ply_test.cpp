@@ -29,7 +29,7 @@ PlyProperty list(std::string name, PlyType count_type, PlyType type, std::vector
   p.type = type;
   p.offsets.push_back(0);
   for (const auto& item : items) {
-    p.values.insert(p.values.end(), item.begin(), item.end());
+    p.values.append(item.begin(), item.end());
     p.offsets.push_back(p.values.size());
   }
   return p;
@@ -274,6 +274,50 @@ TEST(IoPlyRead, ParsesEveryFuzzSeedAsAMesh) {
     ++seeds;
   }
   EXPECT_GE(seeds, 5u);
+}
+
+// Each property is held at the size its file declares, not as double:
+// float x, y, z at 4 bytes a value, the faces' int indices at 4, uchar
+// properties at 1; the values read back exactly. A binary file's lists are
+// reserved exactly (an ascii file's grow by doubling).
+TEST(IoPlyRead, HoldsEachPropertyAtItsDeclaredSize) {
+  const auto path = test::scratch_dir() / "bunny.ply";
+  const PlyData ascii = read_ply(HOLEFILL_DATA_DIR "/bunny/reconstruction/bun_zipper.ply");
+  write_ply(ascii, path, PlyFormat::kBinaryLittleEndian);
+  const PlyData data = read_ply(path);
+  const PlyElement& vertex = *data.find("vertex");
+  for (const char* axis : {"x", "y", "z"}) {
+    const PlyValues& v = vertex.find(axis)->values;
+    EXPECT_EQ(v.storage_type(), PlyType::kFloat32) << axis;
+    EXPECT_EQ(v.memory_bytes(), 4 * vertex.count) << axis;
+  }
+  EXPECT_EQ(vertex.find("x")->values[0], static_cast<double>(-0.0378297f));
+  const PlyProperty& faces = *data.find("face")->find("vertex_indices");
+  EXPECT_EQ(faces.values.storage_type(), PlyType::kInt32);
+  EXPECT_EQ(faces.values.memory_bytes(), 4 * 3 * data.find("face")->count);
+  const PlyData every = parse_ply(test::as_bytes("ply\nformat ascii 1.0\nelement e 2\nproperty uchar a\n"
+                                                 "property list uchar short b\nend_header\n7 2 -3 4\n255 0\n"),
+                                  "e.ply");
+  const PlyElement& e = every.elements[0];
+  EXPECT_EQ(e.properties[0].values.storage_type(), PlyType::kUInt8);
+  EXPECT_EQ(e.properties[0].values, (std::vector<double>{7, 255}));
+  EXPECT_EQ(e.properties[1].values.storage_type(), PlyType::kInt16);
+  EXPECT_EQ(e.properties[1].values, (std::vector<double>{-3, 4}));
+}
+
+TEST(IoPlyValues, HandMadeValuesAreHeldAsDoubleAndCompareByValue) {
+  PlyValues v = {1.5, -2};
+  EXPECT_EQ(v.storage_type(), PlyType::kFloat64);
+  v.push_back(3);
+  v.set(0, 0.25);
+  EXPECT_EQ(v, (std::vector<double>{0.25, -2, 3}));
+  PlyValues f = PlyValues::of_type(PlyType::kFloat32);
+  f.push_back(0.25);
+  f.push_back(-2);
+  f.push_back(3);
+  EXPECT_EQ(f, v);
+  EXPECT_EQ(f.memory_bytes(), 4 * f.as_vector<float>()->capacity());
+  EXPECT_EQ(v.to_vector(), (std::vector<double>{0.25, -2, 3}));
 }
 
 }  // namespace
