@@ -159,7 +159,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
-       app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area");
+       app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area; a .ply output gets each vertex's distance to the nearest scan point as its quality (MeshLab colours by it)");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
        return [args] {
@@ -221,7 +221,12 @@ const bool kRegistered = cli::register_command(
          create_parent(args->output, "-o");
          if (result.volume) create_parent(args->keep_volume, "--keep-volume");
          if (picture) create_parent(args->picture, "--picture");
-         io::write_mesh(result.mesh, args->output);
+         // With --evaluate, a PLY carries each vertex's distance to the
+         // nearest scan point as `quality`, which MeshLab colours by.
+         io::write_mesh(result.mesh, args->output,
+                        {.vertex_quality = io::mesh_format_of(args->output) == io::MeshFormat::kPly
+                                               ? std::span<const float>(result.vertex_distance_m)
+                                               : std::span<const float>()});
          if (result.volume) volume::write_volume(*result.volume, args->keep_volume);
          if (picture) render::write_png(*picture, args->picture);
          if (args->json) {

@@ -5,6 +5,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -228,6 +229,41 @@ InventedSurface invented_surface(const Mesh& mesh, std::span<const Vec3f> points
   result.invented_m2 = sums.invented;
   result.fraction = sums.area > 0 ? sums.invented / sums.area : 0;
   return result;
+}
+
+std::vector<float> vertex_distance_to_points(const Mesh& mesh, std::span<const Vec3f> points, double max_m) {
+  const float cap = static_cast<float>(max_m);
+  std::vector<float> dist(mesh.vertex_count(), cap);
+  if (points.empty() || mesh.positions.empty()) return dist;
+  const std::array<Vec3f, 2> box = bounding_box(points);
+  const Vec3f lo = box[0], hi = box[1];
+  // Cells as large as the cap: every point within the cap of a vertex lies
+  // in the cells within `reach` of the vertex's (clamped) cell.
+  CellGrid grid(lo, hi, cap);
+  const float cell = grid.cell();
+  grid.build(points.size(), [&](std::size_t i, auto&& add) {
+    add(grid.index(grid.coord(points[i].x, 0), grid.coord(points[i].y, 1), grid.coord(points[i].z, 2)));
+  });
+  const int reach = static_cast<int>(std::ceil(cap / cell));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.vertex_count(), 1024), [&](const auto& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+      const Vec3f q = mesh.positions[v];
+      bool far = false;
+      for (int a = 0; a < 3; ++a) far = far || q[a] < lo[a] - cap || q[a] > hi[a] + cap;
+      if (far) continue;
+      float best2 = cap * cap;
+      const int cx = grid.coord(q.x, 0), cy = grid.coord(q.y, 1), cz = grid.coord(q.z, 2);
+      for (int z = std::max(0, cz - reach); z <= std::min(grid.dim(2) - 1, cz + reach); ++z)
+        for (int y = std::max(0, cy - reach); y <= std::min(grid.dim(1) - 1, cy + reach); ++y)
+          for (int x = std::max(0, cx - reach); x <= std::min(grid.dim(0) - 1, cx + reach); ++x)
+            for (const std::uint32_t i : grid.items(grid.index(x, y, z))) {
+              const Vec3f d = points[i] - q;
+              best2 = std::min(best2, dot(d, d));
+            }
+      dist[v] = std::min(cap, std::sqrt(best2));
+    }
+  });
+  return dist;
 }
 
 }  // namespace holefill::eval

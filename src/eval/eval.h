@@ -5,6 +5,7 @@
 // surface: hole fills, and VRIP's sheets).
 #include <cstddef>
 #include <span>
+#include <vector>
 
 #include "core/core.h"
 
@@ -30,5 +31,12 @@ struct InventedSurface {
 // sampled (subdivided until their edges are below threshold_m / 4) and each
 // sample's share of the area counts if its nearest point is farther.
 InventedSurface invented_surface(const Mesh& mesh, std::span<const Vec3f> points, double threshold_m = 0.002);
+
+// For each vertex of the mesh, the distance to the nearest point, metres,
+// capped at max_m (> 0): a per-vertex measure of invented surface (a vertex
+// farther than invented_surface's threshold from every point lies on
+// surface the scanner never saw). Written as the PLY `quality` property by
+// `reconstruct --evaluate`, which MeshLab colours by. All cores.
+std::vector<float> vertex_distance_to_points(const Mesh& mesh, std::span<const Vec3f> points, double max_m);
 
 }  // namespace holefill::eval

@@ -257,6 +257,11 @@ Mesh parse_stl(std::span<const char> bytes, std::string_view name);
 struct MeshWriteOptions {
   PlyFormat format = PlyFormat::kBinaryLittleEndian;  // PLY only
   bool stl_ascii = false;                             // STL only: ascii instead of binary
+  // PLY only: one value per vertex, written as the vertex property `float
+  // quality` (MeshLab colours by it), e.g. the distance to the nearest scan
+  // point of `reconstruct --evaluate`; empty = none. InputError naming the
+  // path if its size is not the vertex count, or if given for another format.
+  std::span<const float> vertex_quality = {};
 };
 
 // Writes a mesh as PLY (vertex x y z float32, face vertex_indices

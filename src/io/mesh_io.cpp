@@ -159,6 +159,8 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const MeshW
     throw InputError(path.string() + ": unknown mesh file extension '" + path.extension().string() +
                      "' (use .ply, .obj, .off or .stl)");
   }
+  if (*format != MeshFormat::kPly && !options.vertex_quality.empty())
+    throw InputError(path.string() + ": per-vertex quality is written to PLY only");
   switch (*format) {
     case MeshFormat::kPly: return write_mesh_ply(mesh, path, options);
     case MeshFormat::kObj: return write_mesh_obj(mesh, path);

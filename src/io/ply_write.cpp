@@ -182,6 +182,12 @@ void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path, const M
   if (n > static_cast<std::size_t>(INT32_MAX)) {
     throw InputError(path.string() + ": " + std::to_string(n) + " vertices do not fit int32 indices");
   }
+  const std::span<const float> quality = options.vertex_quality;
+  if (!quality.empty() && quality.size() != n) {
+    throw InputError(path.string() + ": " + std::to_string(quality.size()) + " quality values for " +
+                     std::to_string(n) + " vertices");
+  }
+  const bool has_quality = !quality.empty();
   const PlyFormat format = options.format;
   const bool swap = needs_swap(format);
   write_file_atomically(path, [&](std::ostream& out) {
@@ -189,15 +195,21 @@ void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path, const M
     buffer.append("ply\nformat ");
     buffer.append(format_name(format));
     buffer.append(" 1.0\nelement vertex " + std::to_string(n) +
-                  "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+                  "\nproperty float x\nproperty float y\nproperty float z\n" +
+                  (has_quality ? "property float quality\n" : "") + "element face " +
                   std::to_string(mesh.face_count()) + "\nproperty list uchar int vertex_indices\nend_header\n");
     if (format == PlyFormat::kAscii) {
-      for (const Vec3f& p : mesh.positions) {
+      for (std::size_t v = 0; v < n; ++v) {
+        const Vec3f& p = mesh.positions[v];
         buffer.append_number(p.x);
         buffer.append(' ');
         buffer.append_number(p.y);
         buffer.append(' ');
         buffer.append_number(p.z);
+        if (has_quality) {
+          buffer.append(' ');
+          buffer.append_number(quality[v]);
+        }
         buffer.append('\n');
       }
       for (const auto& t : mesh.triangles) {
@@ -210,10 +222,12 @@ void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path, const M
         buffer.append('\n');
       }
     } else {
-      for (const Vec3f& p : mesh.positions) {
+      for (std::size_t v = 0; v < n; ++v) {
+        const Vec3f& p = mesh.positions[v];
         buffer.append_binary(p.x, swap);
         buffer.append_binary(p.y, swap);
         buffer.append_binary(p.z, swap);
+        if (has_quality) buffer.append_binary(quality[v], swap);
       }
       for (const auto& t : mesh.triangles) {
         buffer.append_binary(std::uint8_t{3}, swap);

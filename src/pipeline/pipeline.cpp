@@ -200,6 +200,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
       for (const Vec3f& p : s.scan.points) world.push_back(s.to_world.to_world(p));
     result.scan_to_mesh = eval::point_to_mesh(world, result.mesh);
     result.invented = eval::invented_surface(result.mesh, world, opts.invented_threshold_m);
+    result.vertex_distance_m = eval::vertex_distance_to_points(result.mesh, world, 2 * opts.invented_threshold_m);
     result.timings.eval_s = clock.lap();
   }
   return result;

@@ -109,6 +109,11 @@ struct ReconstructResult {
   std::optional<volume::Volume> volume;    // if keep_volume
   std::optional<eval::PointToMesh> scan_to_mesh;  // if evaluate
   std::optional<eval::InventedSurface> invented;  // if evaluate
+  // If evaluate: per vertex of `mesh`, the distance to the nearest scan
+  // point, metres, capped at twice invented_threshold_m (a vertex above the
+  // threshold lies on invented surface); reconstruct writes it as the PLY
+  // vertex property `quality`.
+  std::vector<float> vertex_distance_m;
 };
 
 // Runs the whole pipeline on a .conf of aligned range scans. Throws

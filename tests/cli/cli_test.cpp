@@ -1219,6 +1219,27 @@ TEST_F(CliReconstruct, JsonReportsClosedTopologyOfTheWrittenMesh) {
   expect_report_json(j["topology"], mesh::topology_report(io::read_mesh(at("out/bunny.ply"))));
 }
 
+// --evaluate with a .ply output: every vertex carries its distance to the
+// nearest scan point as `quality`, in [0, 4 mm] (twice the 2 mm invented
+// threshold), and the fraction above 2 mm is of the order of the invented
+// area fraction.
+TEST_F(CliReconstruct, EvaluatedPlyHasAQualityPerVertex) {
+  const io::PlyData ply = io::read_ply(at("out/bunny.ply"));
+  const io::PlyElement& vertex = *ply.find("vertex");
+  const io::PlyProperty* quality = vertex.find("quality");
+  ASSERT_NE(quality, nullptr);
+  EXPECT_EQ(quality->type, io::PlyType::kFloat32);
+  ASSERT_EQ(quality->values.size(), vertex.count);
+  std::size_t above = 0;
+  for (std::size_t v = 0; v < vertex.count; ++v) {
+    EXPECT_GE(quality->values[v], 0.0);
+    EXPECT_LE(quality->values[v], static_cast<double>(0.004f));
+    above += quality->values[v] > 0.002;
+  }
+  const double fraction = parse_json(*result_)["invented"].value("fraction", -1.0);
+  EXPECT_NEAR(static_cast<double>(above) / vertex.count, fraction, 0.1);
+}
+
 TEST_F(CliReconstruct, PictureIsAPng) {
   const auto size = png_size(at("out/bunny.png"));
   ASSERT_TRUE(size.has_value());

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
 #include "eval/eval.h"
 
 namespace holefill::eval {
@@ -62,6 +66,22 @@ TEST(InventedSurface, FullyObservedMeshInventsNothing) {
   for (int j = 0; j <= 50; ++j)
     for (int i = 0; i <= 50; ++i) points.push_back({0.02f * i, 0.02f * j, 0.001f});
   EXPECT_EQ(invented_surface(mesh, points, 0.05).invented_m2, 0.0);
+}
+
+// Each vertex's distance to the nearest point, exact where a point is
+// within the cap, the cap beyond it: points on the line x = 0.4 of a square
+// with vertices every 0.1.
+TEST(VertexDistanceToPoints, IsTheDistanceToTheNearestPointCapped) {
+  const Mesh mesh = unit_square(10);
+  std::vector<Vec3f> points;
+  for (int j = 0; j <= 100; ++j) points.push_back({0.4f, 0.01f * j, 0.0f});
+  const std::vector<float> d = vertex_distance_to_points(mesh, points, 0.25);
+  ASSERT_EQ(d.size(), mesh.vertex_count());
+  for (std::size_t v = 0; v < d.size(); ++v) {
+    const float expected = std::min(0.25f, std::abs(mesh.positions[v].x - 0.4f));
+    EXPECT_NEAR(d[v], expected, 1e-6) << v;
+  }
+  EXPECT_EQ(vertex_distance_to_points(mesh, {}, 0.5), std::vector<float>(mesh.vertex_count(), 0.5f));
 }
 
 }  // namespace

@@ -126,6 +126,27 @@ TEST(IoMeshFormats, BunnyKeepsItsTopologyThroughEveryFormat) {
   }
 }
 
+TEST(IoMeshFormats, PlyCarriesAPerVertexQualityExactly) {
+  const auto dir = test::scratch_dir();
+  const std::vector<float> quality = {0.5f, 0.0f, 1e-3f, 7.25f};
+  for (const PlyFormat format : {PlyFormat::kAscii, PlyFormat::kBinaryBigEndian}) {
+    write_mesh(tetrahedron(), dir / "q.ply", {.format = format, .vertex_quality = quality});
+    const PlyData data = read_ply(dir / "q.ply");
+    const PlyProperty* q = data.find("vertex")->find("quality");
+    ASSERT_NE(q, nullptr);
+    EXPECT_EQ(q->type, PlyType::kFloat32);
+    EXPECT_EQ(q->values, (std::vector<double>{0.5, 0.0, static_cast<double>(1e-3f), 7.25}));
+    EXPECT_EQ(read_mesh(dir / "q.ply").positions, tetrahedron().positions);
+  }
+  test::expect_input_error(
+      [&] { write_mesh(tetrahedron(), dir / "bad.ply", {.vertex_quality = std::span(quality).first(3)}); },
+      {"bad.ply: 3 quality values for 4 vertices"});
+  test::expect_input_error([&] { write_mesh(tetrahedron(), dir / "q.obj", {.vertex_quality = quality}); },
+                           {"q.obj: per-vertex quality is written to PLY only"});
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.ply"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "q.obj"));
+}
+
 // ---------------------------------------------------------------- OBJ
 
 TEST(IoObj, ReadsCornerFormsNegativeIndicesAndPolygons) {
