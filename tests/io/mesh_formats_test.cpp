@@ -147,6 +147,22 @@ TEST(IoMeshFormats, PlyCarriesAPerVertexQualityExactly) {
   EXPECT_FALSE(std::filesystem::exists(dir / "q.obj"));
 }
 
+// The fuzzer's seeds stay valid meshes (fuzz/seeds/fuzz_mesh: the first
+// byte picks OBJ, OFF or STL, as in fuzz/fuzz_mesh.cpp).
+TEST(IoMeshFormats, EveryFuzzSeedParses) {
+  constexpr MeshFormat kFormats[] = {MeshFormat::kObj, MeshFormat::kOff, MeshFormat::kStl};
+  std::size_t seeds = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(HOLEFILL_DATA_DIR "/../fuzz/seeds/fuzz_mesh")) {
+    const std::string bytes = test::read_text(entry.path());
+    ASSERT_FALSE(bytes.empty()) << entry.path();
+    const Mesh m = parse_mesh(std::span(bytes).subspan(1), kFormats[static_cast<unsigned char>(bytes[0]) % 3],
+                              entry.path().string());
+    EXPECT_GE(m.face_count(), 1u) << entry.path();
+    ++seeds;
+  }
+  EXPECT_GE(seeds, 4u);
+}
+
 // ---------------------------------------------------------------- OBJ
 
 TEST(IoObj, ReadsCornerFormsNegativeIndicesAndPolygons) {

@@ -155,6 +155,17 @@ TEST(VolumeVri, ErrorsNameTheFileAndByteOffset) {
   }
 }
 
+// The fuzzer's seeds stay valid files (fuzz/seeds/fuzz_vri).
+TEST(VolumeVri, EveryFuzzSeedParses) {
+  std::size_t seeds = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(HOLEFILL_DATA_DIR "/../fuzz/seeds/fuzz_vri")) {
+    const Volume v = read_volume(entry.path());
+    EXPECT_EQ(volume_stats(v).empty + volume_stats(v).unseen + volume_stats(v).seen, v.dims().count());
+    ++seeds;
+  }
+  EXPECT_GE(seeds, 3u);
+}
+
 TEST(VolumeVri, MissingFileIsAnIoErrorNamingIt) {
   try {
     (void)read_vri("no/such/file.vri");
