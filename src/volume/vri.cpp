@@ -88,9 +88,13 @@ class VriParser {
       fail(40, "header: element bytes " + std::to_string(element_bytes_max) + " negative");
 
     const Dims d{static_cast<int>(dims[0]), static_cast<int>(dims[1]), static_cast<int>(dims[2])};
+    if (!std::isfinite(options_.ramp_width_m) || options_.ramp_width_m < 0)
+      throw InputError(name_ + ": ramp width " + std::to_string(options_.ramp_width_m) +
+                       " m not finite and >= 0 (0 = the default)");
     ramp_width_voxels_ = options_.ramp_width_m > 0 ? options_.ramp_width_m / resolution : kDefaultRampWidthVoxels;
-    if (!std::isfinite(ramp_width_voxels_) || !(ramp_width_voxels_ > 0))
-      throw InputError(name_ + ": ramp width " + std::to_string(options_.ramp_width_m) + " m not usable");
+    if (!std::isfinite(ramp_width_voxels_))
+      throw InputError(name_ + ": ramp width " + std::to_string(options_.ramp_width_m) + " m is " +
+                       "not finite in voxels of " + std::to_string(resolution) + " m");
     Volume volume(d, resolution, origin, Element::unseen());
     std::vector<Element> line(static_cast<std::size_t>(d.x));
     std::size_t p = kHeaderBytes;

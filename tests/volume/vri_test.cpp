@@ -73,6 +73,16 @@ TEST(VolumeVri, RampWidthOptionScalesDistances) {
   EXPECT_EQ(line_of(v, 0, 1)[3], Element::seen(-2.0f, 3.0f, {}));
 }
 
+TEST(VolumeVri, NegativeRampWidthIsRefused) {
+  const std::vector<char> bytes = test::tiny_vri().bytes();
+  try {
+    (void)parse_vri(bytes, "tiny.vri", {.ramp_width_m = -1});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "tiny.vri: ramp width -1.000000 m not finite and >= 0 (0 = the default)");
+  }
+}
+
 TEST(VolumeVri, ReadVolumeDispatchesOnTheExtensionInAnyCase) {
   test::TempDir dir;
   const std::vector<char> bytes = test::tiny_vri().bytes();
