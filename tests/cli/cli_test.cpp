@@ -334,6 +334,7 @@ INSTANTIATE_TEST_SUITE_P(
                       HelpCase{"import-raw", {"--dims", "--states", "--distance", "--weight", "--normals",
                                               "--voxel", "--origin", "--output"}},
                       HelpCase{"export-raw", {"VOL", "--states", "--distance", "--weight", "--normals"}},
+                      HelpCase{"import-vri", {"VRI", "--output", "--ramp-width"}},
                       HelpCase{"ops", {"IN", "--output", "--ops", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
                                        "--min-area", "--margin"}},
                       HelpCase{"extract", {"VOL", "--output", "--fill", "--threads", "--json"}},
