@@ -128,7 +128,7 @@ const bool kRegistered = cli::register_command(
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<Args>();
        app.add_option("SCANS", args->conf, "the .conf of aligned range scans (default: the bundled bunny)");
-       app.add_option("-o,--output", args->output, "output mesh, .ply or .obj (default with the bunny: out/bunny.ply)");
+       app.add_option("-o,--output", args->output, "output mesh, .ply, .obj, .off or .stl (default with the bunny: out/bunny.ply)");
        app.add_option("--voxel", args->voxel, "voxel size: metres, or with mm/cm (default 0.5mm)");
        app.add_option("--ops", args->recipe, "operator recipe, e.g. dilate:1,erode:1 ('none' for no operators)")
            ->capture_default_str();
@@ -160,7 +160,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
-       app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area");
+       app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area; a .ply output gets each vertex's distance to the nearest scan point as its quality (MeshLab colours by it)");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
        args->memory.add_to(app);
@@ -203,7 +203,7 @@ const bool kRegistered = cli::register_command(
          } catch (const InputError& e) {
            throw InputError(std::string("--ops: ") + e.what());
          }
-         cli::check_output_path(args->output, "-o", {".ply", ".obj"}, true);
+         cli::check_output_path(args->output, "-o", io::kMeshExtensions, true);
          if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, true);
          const std::pair<int, int> picture_size = cli::parse_image_size(args->picture_size, "--picture-size");
          if (!args->keep_volume.empty()) cli::check_output_path(args->keep_volume, "--keep-volume", {".hfv"}, true);
@@ -224,7 +224,12 @@ const bool kRegistered = cli::register_command(
          if (result.volume) create_parent(args->keep_volume, "--keep-volume");
          if (picture) create_parent(args->picture, "--picture");
          OutputBatch outputs;  // the mesh, the volume and the picture appear together or not at all
-         io::write_mesh(result.mesh, args->output);
+         // With --evaluate, a PLY carries each vertex's distance to the
+         // nearest scan point as `quality`, which MeshLab colours by.
+         io::write_mesh(result.mesh, args->output,
+                        {.vertex_quality = io::mesh_format_of(args->output) == io::MeshFormat::kPly
+                                               ? std::span<const float>(result.vertex_distance_m)
+                                               : std::span<const float>()});
          if (result.volume) volume::write_volume(*result.volume, args->keep_volume);
          if (picture) render::write_png(*picture, args->picture);
          outputs.commit();
