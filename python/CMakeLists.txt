@@ -9,8 +9,11 @@ set(PYBIND11_FINDPYTHON ON)
 find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
 
-pybind11_add_module(holefill_python holefill_py.cpp)
-set_target_properties(holefill_python PROPERTIES OUTPUT_NAME holefill
+# NO_EXTRAS: no link-time optimisation (its serial-compilation warning would
+# fail a -Werror build, and the module gains nothing from it: the work is in
+# the static libraries); symbols hidden as pybind11 recommends.
+pybind11_add_module(holefill_python NO_EXTRAS holefill_py.cpp)
+set_target_properties(holefill_python PROPERTIES OUTPUT_NAME holefill CXX_VISIBILITY_PRESET hidden
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 target_link_libraries(holefill_python PRIVATE holefill::pipeline holefill::io holefill::extract holefill::fill
   holefill::ops holefill::merge holefill::scan holefill::volume holefill::mesh holefill_warnings)
