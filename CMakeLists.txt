@@ -38,6 +38,7 @@ function(holefill_module name)
 endfunction()
 
 add_subdirectory(src)
+add_subdirectory(web)
 add_subdirectory(apps/holefill)
 
 if(HOLEFILL_BUILD_TESTS)

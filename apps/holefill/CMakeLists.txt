@@ -13,12 +13,12 @@ add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_rep
 add_dependencies(holefill holefill_version)
 target_include_directories(holefill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(HOLEFILL_APP_MODULES)
-foreach(module core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval pipeline)
+foreach(module core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval pipeline view)
   if(TARGET holefill_${module})
     list(APPEND HOLEFILL_APP_MODULES holefill::${module})
   endif()
 endforeach()
-target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} CLI11::CLI11
+target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} holefill::web CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt holefill_warnings)
 # The binary lands at build/holefill, where the README and tests expect it.
 set_target_properties(holefill PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

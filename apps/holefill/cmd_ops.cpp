@@ -19,6 +19,7 @@ struct OpsArgs {
   std::string input;
   std::string output;
   std::string recipe;
+  std::optional<std::string> recipe_file;
   std::optional<std::string> box;
   float tolerance_deg = 22.5f;
   int threads = 0;
@@ -56,7 +57,9 @@ const bool kRegistered = cli::register_command(
        auto args = std::make_shared<OpsArgs>();
        app.add_option("IN", args->input, "input volume (.hfv)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
-       app.add_option("--ops", args->recipe, "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space")->required();
+       app.add_option("--ops", args->recipe, "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space");
+       app.add_option("--recipe", args->recipe_file,
+                      "recipe file: one step a line, OP:N [box=x0:x1,y0:y1,z0:z1] (what `holefill view` exports)");
        app.add_option("--box", args->box, "x0:x1,y0:y1,z0:z1: only these voxels may change (inclusive)");
        app.add_option("--tolerance", args->tolerance_deg,
                       "expand: max deviation from 90 degrees, in (0, 90] (default 22.5)");
@@ -70,6 +73,24 @@ const bool kRegistered = cli::register_command(
        app.add_option("--margin", args->margin,
                       "with --per-hole: voxels added round each hole's box (default: the recipe's sweeps)");
        return [args] {
+         if (args->recipe_file.has_value() == !args->recipe.empty())
+           throw InputError("ops: give either --ops RECIPE or --recipe FILE");
+         if (args->recipe_file) {
+           if (args->box || args->per_hole || args->hole)
+             throw InputError("--recipe: the file gives each step's box; --box and --per-hole do not apply");
+           if (!(args->tolerance_deg > 0 && args->tolerance_deg <= 90))
+             throw InputError(fmt::format("--tolerance: {} not in (0, 90] degrees", args->tolerance_deg));
+           if (args->threads < 0) throw InputError("--threads: " + std::to_string(args->threads) + " < 0");
+           const std::vector<char> bytes = read_file_bytes(*args->recipe_file);
+           const std::vector<ops::BoxedStep> steps =
+               ops::parse_recipe_file({bytes.data(), bytes.size()}, *args->recipe_file);
+           volume::Volume vol = volume::read_volume(args->input);
+           const std::int64_t changed = ops::apply_recipe(
+               vol, steps, {.expand_tolerance_deg = args->tolerance_deg, .threads = args->threads});
+           fmt::print("{} step(s), {} voxels changed\n", steps.size(), changed);
+           volume::write_volume(vol, args->output);
+           return 0;
+         }
          std::vector<ops::Step> steps;
          try {
            steps = ops::parse_recipe(args->recipe);

@@ -1,5 +1,5 @@
-// holefill slice: PNG pictures of volume slices (voxel states, normals or
-// weights), one slice or every slice of an axis.
+// holefill slice: PNG pictures of volume slices (voxel states, normals,
+// weights or signed distance), one slice or every slice of an axis.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -27,12 +27,12 @@ struct SliceArgs {
 };
 
 const bool kRegistered = cli::register_command(
-    {"slice", "PNG of a volume slice: voxel types, normals or weights", [](CLI::App& app) -> cli::RunFn {
+    {"slice", "PNG of a volume slice: voxel types, normals, weights or signed distance", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<SliceArgs>();
        app.add_option("VOL", args->volume, "input volume (.hfv)")->required();
        app.add_option("--axis", args->axis, "axis the slice is perpendicular to: x, y or z (default z)");
        auto* index = app.add_option("--index", args->index, "slice index along the axis");
-       app.add_option("--view", args->view, "types (default), normals or weights");
+       app.add_option("--view", args->view, "types (default), normals, weights or distance");
        auto* output = app.add_option("-o,--output", args->output, "output PNG (with --index)");
        auto* all = app.add_option("--all", args->all_dir,
                                   "write every slice of the axis to DIR/slice_<axis>_<index>.png");

@@ -151,4 +151,32 @@ void undo(volume::Volume& volume, UndoRecord record);
 std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps,
                           const SweepOptions& opts = {});
 
+// ---------------------------------------------------------------------------
+// Recipe files: steps with boxes (`holefill ops --recipe FILE`, and the log
+// the viewer exports). One step a line: "OP[:N]" as in parse_recipe,
+// optionally followed by whitespace and "box=x0:x1,y0:y1,z0:z1" (inclusive
+// voxel bounds; no box = the whole volume). Blank lines and lines starting
+// with '#' are comments. Example:
+//   # holefill recipe
+//   erode:1 box=10:40,0:63,20:30
+//   dilate:2
+
+struct BoxedStep {
+  Step step{};
+  std::optional<Box> box = {};  // none = the whole volume
+  friend bool operator==(const BoxedStep&, const BoxedStep&) = default;
+};
+
+// Parses a recipe file's text; InputError "SOURCE:LINE: ..." naming the
+// line for an unknown operator, a bad count (as parse_recipe), a malformed
+// or empty box, or anything else on the line.
+std::vector<BoxedStep> parse_recipe_file(std::string_view text, std::string_view source);
+// The text parse_recipe_file reads back to `steps`, one line a step, after
+// a comment line.
+std::string format_recipe_file(std::span<const BoxedStep> steps);
+
+// Applies each step as apply_recipe does, in its own box (opts.box is
+// replaced by the step's). Returns the voxels changed in all.
+std::int64_t apply_recipe(volume::Volume& volume, std::span<const BoxedStep> steps, const SweepOptions& opts = {});
+
 }  // namespace holefill::ops

@@ -3,6 +3,8 @@
 #include <charconv>
 #include <string>
 
+#include "volume/volume.h"
+
 #include "ops/ops.h"
 
 namespace holefill::ops {
@@ -69,6 +71,93 @@ std::string format_recipe(std::span<const Step> steps) {
     text += std::to_string(step.sweeps);
   }
   return text;
+}
+
+namespace {
+
+// "a:b" with a <= b, both integers; false otherwise.
+bool parse_range(std::string_view text, int& lo, int& hi) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string_view::npos) return false;
+  auto parse = [](std::string_view t, int& v) {
+    const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    return !t.empty() && ec == std::errc{} && ptr == t.data() + t.size();
+  };
+  return parse(text.substr(0, colon), lo) && parse(text.substr(colon + 1), hi) && lo <= hi;
+}
+
+}  // namespace
+
+std::vector<BoxedStep> parse_recipe_file(std::string_view text, std::string_view source) {
+  std::vector<BoxedStep> steps;
+  int line_number = 0;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t eol = text.find('\n', pos);
+    if (eol == std::string_view::npos) eol = text.size();
+    std::string_view line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    line = trim(line);
+    if (line.empty() || line.front() == '#') continue;
+    auto fail = [&](const std::string& why) {
+      throw InputError(std::string(source) + ":" + std::to_string(line_number) + ": " + why);
+    };
+    const std::size_t space = line.find_first_of(" \t");
+    const std::string_view step_text = line.substr(0, space);
+    const std::string_view rest = space == std::string_view::npos ? std::string_view{} : trim(line.substr(space));
+    BoxedStep boxed;
+    try {
+      const std::vector<Step> parsed = parse_recipe(step_text);
+      if (parsed.size() != 1) fail("'" + std::string(step_text) + "' is not one step (one step a line)");
+      boxed.step = parsed[0];
+    } catch (const InputError& e) {
+      fail(e.what());
+    }
+    if (!rest.empty()) {
+      constexpr std::string_view kKey = "box=";
+      if (rest.substr(0, kKey.size()) != kKey) fail("'" + std::string(rest) + "' is not box=x0:x1,y0:y1,z0:z1");
+      const std::string_view spec = rest.substr(kKey.size());
+      Box box;
+      int* bounds[3][2] = {{&box.x0, &box.x1}, {&box.y0, &box.y1}, {&box.z0, &box.z1}};
+      std::size_t at = 0;
+      for (int axis = 0; axis < 3; ++axis) {
+        const std::size_t comma = axis < 2 ? spec.find(',', at) : spec.size();
+        if (comma == std::string_view::npos ||
+            !parse_range(spec.substr(at, comma - at), *bounds[axis][0], *bounds[axis][1]))
+          fail("box '" + std::string(spec) + "' is not x0:x1,y0:y1,z0:z1 with each lower bound <= its upper");
+        at = comma + 1;
+      }
+      boxed.box = box;
+    }
+    steps.push_back(boxed);
+  }
+  return steps;
+}
+
+std::string format_recipe_file(std::span<const BoxedStep> steps) {
+  std::string text = "# holefill recipe: one step a line, OP:N [box=x0:x1,y0:y1,z0:z1]\n";
+  for (const BoxedStep& s : steps) {
+    text += format_recipe({&s.step, 1});
+    if (s.box) {
+      const Box& b = *s.box;
+      text += " box=" + std::to_string(b.x0) + ":" + std::to_string(b.x1) + "," + std::to_string(b.y0) + ":" +
+              std::to_string(b.y1) + "," + std::to_string(b.z0) + ":" + std::to_string(b.z1);
+    }
+    text += '\n';
+  }
+  return text;
+}
+
+std::int64_t apply_recipe(volume::Volume& volume, std::span<const BoxedStep> steps, const SweepOptions& opts) {
+  std::int64_t changed = 0;
+  for (const BoxedStep& s : steps) {
+    SweepOptions one = opts;
+    one.box = s.box;
+    changed += apply_recipe(volume, std::span<const Step>(&s.step, 1), one);
+  }
+  return changed;
 }
 
 }  // namespace holefill::ops

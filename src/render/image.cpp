@@ -35,8 +35,9 @@ void Image::set(int x, int y, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
   rgb[i + 2] = b;
 }
 
-void write_png(const Image& image, const std::filesystem::path& path) {
-  const std::string name = path.string();
+namespace {
+
+std::vector<std::uint8_t> encode_png_named(const Image& image, const std::string& name) {
   if (image.width <= 0 || image.height <= 0)
     throw InputError(name + ": cannot write an empty image (" + std::to_string(image.width) + "x" +
                      std::to_string(image.height) + ") as PNG");
@@ -61,7 +62,7 @@ void write_png(const Image& image, const std::filesystem::path& path) {
     png_image_free(&png);
     throw IoError(name + ": PNG encoding failed: " + message);
   }
-  std::vector<char> encoded(size);
+  std::vector<std::uint8_t> encoded(size);
   if (!png_image_write_to_memory(&png, encoded.data(), &size, 0, image.rgb.data(), row_stride,
                                  nullptr)) {
     const std::string message = png.message;
@@ -69,8 +70,17 @@ void write_png(const Image& image, const std::filesystem::path& path) {
     throw IoError(name + ": PNG encoding failed: " + message);
   }
   encoded.resize(size);
+  return encoded;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_png(const Image& image) { return encode_png_named(image, "PNG image"); }
+
+void write_png(const Image& image, const std::filesystem::path& path) {
+  const std::vector<std::uint8_t> encoded = encode_png_named(image, path.string());
   write_file_atomically(path, [&](std::ostream& out) {
-    out.write(encoded.data(), static_cast<std::streamsize>(encoded.size()));
+    out.write(reinterpret_cast<const char*>(encoded.data()), static_cast<std::streamsize>(encoded.size()));
   });
 }
 

@@ -84,6 +84,20 @@ void draw_legend(render::Image& image, const SliceLayout& layout, Axis axis, int
       label(text);
       break;
     }
+    case SliceView::kDistance: {
+      char text[32];
+      std::snprintf(text, sizeof text, "-%.3g", kDefaultMaxDistanceVoxels);
+      label(text);
+      const int bar = 64 * s;
+      for (int i = 0; i < bar; ++i)
+        fill_rect(image, x + i, ty, 1, box,
+                  distance_colour((2.0f * i / float(bar - 1) - 1.0f) * kDefaultMaxDistanceVoxels,
+                                  kDefaultMaxDistanceVoxels));
+      x += bar + 4 * s;
+      std::snprintf(text, sizeof text, "+%.3g voxels", kDefaultMaxDistanceVoxels);
+      label(text);
+      break;
+    }
   }
 }
 
@@ -100,8 +114,9 @@ SliceView parse_view(std::string_view text, std::string_view option) {
   if (text == "types") return SliceView::kTypes;
   if (text == "normals") return SliceView::kNormals;
   if (text == "weights") return SliceView::kWeights;
+  if (text == "distance") return SliceView::kDistance;
   throw InputError(std::string(option) + ": '" + std::string(text) +
-                   "' is not one of types, normals, weights");
+                   "' is not one of types, normals, weights, distance");
 }
 
 char axis_name(Axis axis) { return axis == Axis::kX ? 'x' : (axis == Axis::kY ? 'y' : 'z'); }
@@ -111,6 +126,7 @@ std::string_view view_name(SliceView view) {
     case SliceView::kTypes: return "types";
     case SliceView::kNormals: return "normals";
     case SliceView::kWeights: return "weights";
+    case SliceView::kDistance: return "distance";
   }
   return "types";
 }
@@ -150,8 +166,17 @@ Rgb voxel_colour(const volume::Element& element, SliceView view, float max_w) {
       return {unit_to_byte(n.x), unit_to_byte(n.y), unit_to_byte(n.z)};
     }
     case SliceView::kWeights: return heat(max_w > 0 ? element.weight() / max_w : 0.0f);
+    case SliceView::kDistance: return distance_colour(element.distance_voxels(), kDefaultMaxDistanceVoxels);
   }
   return kSeenColour;
+}
+
+Rgb distance_colour(float distance_voxels, float max_distance_voxels) {
+  const float t = max_distance_voxels > 0 ? std::clamp(distance_voxels / max_distance_voxels, -1.0f, 1.0f) : 0.0f;
+  // Diverging: blue inside, white on the surface, red outside.
+  auto mix = [](float a, float b, float f) { return static_cast<std::uint8_t>(std::lround(a + (b - a) * f)); };
+  if (t < 0) return {mix(255, 30, -t), mix(255, 60, -t), 255};
+  return {255, mix(255, 40, t), mix(255, 30, t)};
 }
 
 render::Image render_slice(const volume::Volume& volume, Axis axis, int index, SliceView view,
@@ -172,11 +197,10 @@ render::Image render_slice(const volume::Volume& volume, Axis axis, int index, S
     return cells[static_cast<std::size_t>(v) * layout.width_voxels + u];
   };
   if (axis == Axis::kX) {
+    // One voxel of every line: walking its run headers is O(runs), where a
+    // full decode would be O(dims.x) (the dragon at 0.35 mm: 30x faster).
     for (int z = 0; z < dims.z; ++z)
-      for (int y = 0; y < dims.y; ++y) {
-        volume.read_line(y, z, line);
-        cell(y, z) = line[index];
-      }
+      for (int y = 0; y < dims.y; ++y) cell(y, z) = volume.encoded_line(y, z).at(index);
   } else {
     for (int v = 0; v < layout.height_voxels; ++v) {
       volume.read_line(axis == Axis::kZ ? v : index, axis == Axis::kZ ? index : v, line);

@@ -26,9 +26,10 @@ enum class SliceView {
   kTypes,    // EMPTY black, UNSEEN brown, SEEN white
   kNormals,  // SEEN: normal as colour (n + 1) / 2 (grey without a normal); others as kTypes
   kWeights,  // SEEN: heat map of the weight, blue (0) .. red (max_weight); others as kTypes
+  kDistance, // SEEN: signed distance, blue (inside) .. white (0) .. red (outside), see distance_colour; others as kTypes
 };
 
-// Parse "x", "y", "z" and "types", "normals", "weights"; InputError naming
+// Parse "x", "y", "z" and "types", "normals", "weights", "distance"; InputError naming
 // `option` otherwise.
 Axis parse_axis(std::string_view text, std::string_view option = "--axis");
 SliceView parse_view(std::string_view text, std::string_view option = "--view");
@@ -63,6 +64,11 @@ SliceLayout slice_layout(Dims dims, Axis axis, const SliceOptions& opts = {});
 
 // The number of slices along `axis` (dims along it).
 int slice_count(Dims dims, Axis axis);
+
+// The distance view's ramp: -max .. 0 .. +max voxels as blue .. white ..
+// red, clamped beyond; kDistance uses kDefaultMaxDistanceVoxels.
+inline constexpr float kDefaultMaxDistanceVoxels = 4.0f;
+Rgb distance_colour(float distance_voxels, float max_distance_voxels);
 
 // The colour of one voxel in a view, with the weights view scaled to
 // max_weight (> 0).

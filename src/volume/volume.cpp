@@ -240,6 +240,29 @@ void EncodedLine::decode(std::span<Element> out) const {
   });
 }
 
+Element EncodedLine::at(int x) const {
+  assert(x >= 0 && x < voxel_count());
+  // Walks the run headers only; the one run holding x is decoded.
+  const std::uint8_t* p = data();
+  const std::uint8_t* end = p + size_;
+  std::int64_t start = 0;
+  RunHeader h;
+  while (p < end) {
+    p += detail::get_header(p, end, &h);
+    if (x < start + h.length) {
+      switch (h.kind) {
+        case RunKind::kEmpty: return Element::empty();
+        case RunKind::kUnseen: return Element::unseen();
+        case RunKind::kSeenConstant: return detail::get_body(p);
+        case RunKind::kSeenVarying: return detail::get_body(p + (x - start) * detail::kBodyBytes);
+      }
+    }
+    start += h.length;
+    p += detail::payload_bytes(h, detail::kBodyBytes);
+  }
+  return Element::unseen();
+}
+
 void EncodedLine::decode_states(std::span<State> out) const {
   std::size_t x = 0;
   for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t*) {

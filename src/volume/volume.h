@@ -104,6 +104,10 @@ class EncodedLine {
   void decode_seen(std::span<State> states, std::span<Element> seen,
                    std::vector<std::array<int, 2>>& seen_spans) const;
 
+  // The element of voxel x (0 <= x < voxel_count(), asserted): O(runs),
+  // headers only up to x, so a slice across lines needs no full decodes.
+  Element at(int x) const;
+
   // Sum of the run lengths. O(runs).
   int voxel_count() const;
   // Number of runs. O(runs).

@@ -1,0 +1,444 @@
+#include "web/server.h"
+
+#include <httplib.h>
+
+#include <atomic>
+#include <charconv>
+#include <cstring>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string_view>
+
+#include "web/assets.h"
+
+namespace holefill::web {
+
+namespace {
+
+using nlohmann::json;
+
+// An error the client caused, with its HTTP status.
+struct HttpError : std::runtime_error {
+  int status;
+  HttpError(int s, const std::string& message) : std::runtime_error(message), status(s) {}
+};
+
+std::string random_token() {
+  std::random_device device;
+  std::string token;
+  static constexpr char kHex[] = "0123456789abcdef";
+  for (int i = 0; i < 32; ++i) token += kHex[device() % 16];
+  return token;
+}
+
+// Compares without an early exit, so the time taken says nothing about
+// how much of a guess was right.
+bool same_secret(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  unsigned char diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i]);
+  return diff == 0;
+}
+
+bool is_loopback_host(std::string_view host) {
+  std::string_view name = host;
+  std::string_view port;
+  if (host.starts_with('[')) {
+    const std::size_t close = host.find(']');
+    if (close == std::string_view::npos) return false;
+    name = host.substr(0, close + 1);
+    port = host.substr(close + 1);
+  } else if (const std::size_t colon = host.find(':'); colon != std::string_view::npos) {
+    name = host.substr(0, colon);
+    port = host.substr(colon);
+  }
+  if (!port.empty()) {
+    if (port.size() < 2 || port[0] != ':') return false;
+    for (char c : port.substr(1))
+      if (c < '0' || c > '9') return false;
+  }
+  return name == "127.0.0.1" || name == "localhost" || name == "[::1]";
+}
+
+bool is_loopback_address(std::string_view host) {
+  return host == "127.0.0.1" || host == "::1" || host == "localhost" || host.starts_with("127.");
+}
+
+void send_json(httplib::Response& res, const json& body, int status = 200) {
+  res.status = status;
+  res.set_content(body.dump(), "application/json");
+}
+
+void send_error(httplib::Response& res, int status, const std::string& message) {
+  send_json(res, json{{"error", message}}, status);
+}
+
+int int_param(const httplib::Request& req, const char* name) {
+  if (!req.has_param(name)) throw HttpError(400, std::string("missing query parameter '") + name + "'");
+  const std::string text = req.get_param_value(name);
+  int value = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc{} || ptr != text.data() + text.size())
+    throw HttpError(400, std::string("query parameter '") + name + "': '" + text + "' is not an integer");
+  return value;
+}
+
+std::string string_param(const httplib::Request& req, const char* name, const char* fallback) {
+  return req.has_param(name) ? req.get_param_value(name) : std::string(fallback);
+}
+
+json parse_body(const httplib::Request& req) {
+  json body;
+  try {
+    body = json::parse(req.body.empty() ? std::string("{}") : req.body);
+  } catch (const json::parse_error& e) {
+    throw HttpError(400, std::string("request body is not JSON: ") + e.what());
+  }
+  if (!body.is_object()) throw HttpError(400, "request body must be a JSON object");
+  return body;
+}
+
+std::string string_field(const json& body, const char* name, std::optional<std::string> fallback = {}) {
+  if (!body.contains(name)) {
+    if (fallback) return *fallback;
+    throw HttpError(400, std::string("field '") + name + "' is missing");
+  }
+  if (!body[name].is_string()) throw HttpError(400, std::string("field '") + name + "' must be a string");
+  return body[name].get<std::string>();
+}
+
+int int_field(const json& body, const char* name, int fallback) {
+  if (!body.contains(name)) return fallback;
+  const json& v = body[name];
+  if (!v.is_number_integer()) throw HttpError(400, std::string("field '") + name + "' must be an integer");
+  const auto value = v.get<std::int64_t>();
+  if (value < -(1LL << 30) || value > (1LL << 30))
+    throw HttpError(400, std::string("field '") + name + "' is out of range");
+  return static_cast<int>(value);
+}
+
+std::optional<Box> box_field(const json& body) {
+  if (!body.contains("box") || body["box"].is_null()) return std::nullopt;
+  const json& b = body["box"];
+  if (!b.is_array() || b.size() != 6)
+    throw HttpError(400, "field 'box' must be null or [x0, x1, y0, y1, z0, z1] (six integers)");
+  int v[6];
+  for (int i = 0; i < 6; ++i) {
+    if (!b[i].is_number_integer()) throw HttpError(400, "field 'box': entry " + std::to_string(i) + " is not an integer");
+    const auto x = b[i].get<std::int64_t>();
+    if (x < -(1LL << 30) || x > (1LL << 30)) throw HttpError(400, "field 'box': entry " + std::to_string(i) + " is out of range");
+    v[i] = static_cast<int>(x);
+  }
+  const Box box{v[0], v[1], v[2], v[3], v[4], v[5]};
+  if (box.is_empty()) throw HttpError(400, "field 'box': a lower bound is above its upper bound");
+  return box;
+}
+
+ops::Operator parse_operator(const std::string& name) {
+  for (ops::Operator op : {ops::Operator::kErode, ops::Operator::kDilate, ops::Operator::kExpand,
+                           ops::Operator::kErodeAll, ops::Operator::kDilateAll, ops::Operator::kDiffuse})
+    if (ops::operator_name(op) == name) return op;
+  throw HttpError(400, "unknown operator '" + name + "' (erode, dilate, expand, erode-all, dilate-all, diffuse)");
+}
+
+json box_json(const std::optional<Box>& box) {
+  if (!box) return nullptr;
+  return json::array({box->x0, box->x1, box->y0, box->y1, box->z0, box->z1});
+}
+
+json entry_json(const view::LogEntry& e) {
+  return {{"op", ops::operator_name(e.step.step.op)},
+          {"sweeps", e.step.step.sweeps},
+          {"box", box_json(e.step.box)},
+          {"voxels_changed", e.voxels_changed}};
+}
+
+json summary_json(const view::Summary& s) {
+  json log = json::array();
+  for (const view::LogEntry& e : s.log) log.push_back(entry_json(e));
+  return {{"dims", {s.dims.x, s.dims.y, s.dims.z}},
+          {"voxel_size_mm", s.voxel_size_m * 1e3},
+          {"origin_mm", {s.origin_m[0] * 1e3, s.origin_m[1] * 1e3, s.origin_m[2] * 1e3}},
+          {"counts", {{"empty", s.empty}, {"unseen", s.unseen}, {"seen", s.seen}}},
+          {"max_weight", s.max_weight},
+          {"log", log},
+          {"undo_depth", s.undo_depth},
+          {"redo_depth", s.redo_depth},
+          {"revision", s.revision}};
+}
+
+json report_json(const mesh::TopologyReport& r) {
+  json j = {{"vertices", r.vertices},       {"edges", r.edges},
+            {"faces", r.faces},             {"components", r.components},
+            {"boundary_loops", r.boundary_loops}, {"boundary_edges", r.boundary_edges},
+            {"nonmanifold_edges", r.nonmanifold_edges}, {"nonmanifold_vertices", r.nonmanifold_vertices},
+            {"euler", r.euler},             {"is_manifold", r.is_manifold},
+            {"is_closed", r.is_closed}};
+  j["genus"] = r.genus ? json(*r.genus) : json(nullptr);
+  return j;
+}
+
+std::vector<std::uint8_t> mesh_binary(const view::MeshResult& m) {
+  const auto nv = static_cast<std::uint32_t>(m.mesh.positions.size());
+  const auto nf = static_cast<std::uint32_t>(m.mesh.triangles.size());
+  const auto nb = static_cast<std::uint32_t>(m.boundary_edges.size());
+  std::vector<std::uint8_t> out(12 + std::size_t{nv} * 12 + std::size_t{nf} * 12 + std::size_t{nb} * 8);
+  std::uint8_t* p = out.data();
+  auto put = [&p](const void* src, std::size_t n) {
+    std::memcpy(p, src, n);
+    p += n;
+  };
+  put(&nv, 4);
+  put(&nf, 4);
+  put(&nb, 4);
+  for (const Vec3f& v : m.mesh.positions) {
+    const float mm[3] = {v.x * 1e3f, v.y * 1e3f, v.z * 1e3f};
+    put(mm, 12);
+  }
+  for (const auto& t : m.mesh.triangles) put(t.data(), 12);
+  for (const auto& e : m.boundary_edges) put(e.data(), 8);
+  return out;
+}
+
+}  // namespace
+
+struct Server::Impl {
+  view::Session& session;
+  ServerOptions opts;
+  httplib::Server http;
+  int port = 0;
+  std::string token;
+  std::string cookie_name;
+  std::atomic<bool> stop_requested{false};
+
+  std::mutex mesh_mutex;  // one extraction at a time; guards mesh_bin
+  std::shared_ptr<const std::vector<std::uint8_t>> mesh_bin;
+
+  std::mutex progress_mutex;
+  std::string progress_stage;
+  double progress_fraction = 0;
+
+  Impl(view::Session& s, ServerOptions o) : session(s), opts(std::move(o)) {}
+
+  bool has_token(const httplib::Request& req) const {
+    if (req.has_param("token") && same_secret(req.get_param_value("token"), token)) return true;
+    if (req.has_header("X-Holefill-Token") && same_secret(req.get_header_value("X-Holefill-Token"), token))
+      return true;
+    const std::string cookies = req.get_header_value("Cookie");
+    const std::string key = cookie_name + "=";
+    for (std::size_t at = 0; at < cookies.size();) {
+      std::size_t end = cookies.find(';', at);
+      if (end == std::string::npos) end = cookies.size();
+      std::string_view item(cookies.data() + at, end - at);
+      while (item.starts_with(' ')) item.remove_prefix(1);
+      if (item.starts_with(key) && same_secret(item.substr(key.size()), token)) return true;
+      at = end + 1;
+    }
+    return false;
+  }
+
+  // Runs a handler, turning every exception into an answer with a message:
+  // the server must survive whatever a request holds.
+  httplib::Server::Handler guarded(std::function<void(const httplib::Request&, httplib::Response&)> fn) {
+    return [fn = std::move(fn)](const httplib::Request& req, httplib::Response& res) {
+      try {
+        fn(req, res);
+      } catch (const HttpError& e) {
+        send_error(res, e.status, e.what());
+      } catch (const InputError& e) {
+        send_error(res, 400, e.what());
+      } catch (const json::exception& e) {
+        send_error(res, 400, std::string("bad request: ") + e.what());
+      } catch (const IoError& e) {
+        send_error(res, 500, e.what());
+      } catch (const std::exception& e) {
+        send_error(res, 500, std::string("internal error: ") + e.what());
+      }
+    };
+  }
+
+  void routes();
+};
+
+void Server::Impl::routes() {
+  http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    if (!is_loopback_host(req.get_header_value("Host"))) {
+      send_error(res, 403, "the Host header must name a loopback address (127.0.0.1, localhost or [::1])");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (!has_token(req)) {
+      send_error(res, 403, "missing or wrong token: open the URL that `holefill view` printed");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  http.set_error_handler([](const httplib::Request&, httplib::Response& res) {
+    if (!res.body.empty()) return;
+    if (res.status == 413)
+      send_error(res, 413, "request body too large");
+    else if (res.status == 404)
+      send_error(res, 404, "no such path");
+    else
+      send_error(res, res.status, "request refused (HTTP " + std::to_string(res.status) + ")");
+  });
+  http.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+    send_error(res, 500, "internal error");
+  });
+
+  for (const Asset& asset : assets()) {
+    http.Get(std::string(asset.path), [this, &asset](const httplib::Request& req, httplib::Response& res) {
+      const std::string type = std::string(asset.content_type) + "; charset=utf-8";
+      res.set_content(reinterpret_cast<const char*>(asset.bytes.data()), asset.bytes.size(), type.c_str());
+      res.set_header("Cache-Control", "no-store");
+      res.set_header("X-Content-Type-Options", "nosniff");
+      if (asset.path == "/") {
+        (void)req;
+        res.set_header("Set-Cookie", cookie_name + "=" + token + "; Path=/; HttpOnly; SameSite=Strict");
+        res.set_header("Content-Security-Policy",
+                       "default-src 'self'; img-src 'self' blob:; script-src 'self'; style-src 'self'; "
+                       "connect-src 'self'; frame-ancestors 'none'");
+      }
+    });
+  }
+
+  http.Get("/api/info", guarded([this](const httplib::Request&, httplib::Response& res) {
+    send_json(res, summary_json(session.summary()));
+  }));
+
+  http.Get("/api/slice", guarded([this](const httplib::Request& req, httplib::Response& res) {
+    const slice::Axis axis = slice::parse_axis(string_param(req, "axis", "z"), "axis");
+    const slice::SliceView view = slice::parse_view(string_param(req, "view", "types"), "view");
+    const int index = int_param(req, "index");
+    const std::vector<std::uint8_t> png = session.slice_png(axis, index, view);
+    res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
+    res.set_header("Cache-Control", "no-store");
+  }));
+
+  http.Get("/api/voxel", guarded([this](const httplib::Request& req, httplib::Response& res) {
+    const view::Probe p = session.probe(int_param(req, "x"), int_param(req, "y"), int_param(req, "z"));
+    static constexpr const char* kStates[] = {"EMPTY", "UNSEEN", "SEEN"};
+    const Vec3f n = p.element.normal();
+    json j = {{"index", {p.x, p.y, p.z}},
+              {"world_mm", p.world_mm},
+              {"state", kStates[static_cast<int>(p.element.state)]}};
+    if (p.element.state == volume::State::kSeen) {
+      j["distance_voxels"] = p.element.distance_voxels();
+      j["weight"] = p.element.weight();
+      j["normal"] = p.element.has_normal() ? json::array({n.x, n.y, n.z}) : json(nullptr);
+    }
+    send_json(res, j);
+  }));
+
+  http.Post("/api/apply", guarded([this](const httplib::Request& req, httplib::Response& res) {
+    const json body = parse_body(req);
+    ops::BoxedStep step;
+    step.step.op = parse_operator(string_field(body, "op"));
+    step.step.sweeps = int_field(body, "sweeps", 1);
+    step.box = box_field(body);
+    const view::LogEntry entry = session.apply(step);
+    send_json(res, {{"applied", entry_json(entry)}, {"summary", summary_json(session.summary())}});
+  }));
+
+  http.Post("/api/undo", guarded([this](const httplib::Request&, httplib::Response& res) {
+    const bool done = session.undo();
+    send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
+  }));
+  http.Post("/api/redo", guarded([this](const httplib::Request&, httplib::Response& res) {
+    const bool done = session.redo();
+    send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
+  }));
+
+  http.Get("/api/recipe", guarded([this](const httplib::Request&, httplib::Response& res) {
+    res.set_content(session.recipe(), "text/plain; charset=utf-8");
+    res.set_header("Content-Disposition", "attachment; filename=\"recipe.txt\"");
+  }));
+
+  http.Post("/api/save", guarded([this](const httplib::Request& req, httplib::Response& res) {
+    const json body = parse_body(req);
+    const std::filesystem::path path = session.save_volume(string_field(body, "path"));
+    send_json(res, {{"saved", path.filename().string()}});
+  }));
+
+  http.Post("/api/save-slices", guarded([this](const httplib::Request& req, httplib::Response& res) {
+    const json body = parse_body(req);
+    const std::string path = string_field(body, "path");
+    const slice::Axis axis = slice::parse_axis(string_field(body, "axis", "z"), "axis");
+    const slice::SliceView view = slice::parse_view(string_field(body, "view", "types"), "view");
+    const int files = session.save_slices(path, axis, view, [this](std::string_view stage, double fraction) {
+      std::lock_guard lock(progress_mutex);
+      progress_stage = stage;
+      progress_fraction = fraction;
+    });
+    send_json(res, {{"files", files}, {"folder", path}});
+  }));
+
+  http.Get("/api/progress", guarded([this](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard lock(progress_mutex);
+    send_json(res, {{"stage", progress_stage}, {"fraction", progress_fraction}});
+  }));
+
+  http.Post("/api/mesh", guarded([this](const httplib::Request& req, httplib::Response& res) {
+    const json body = parse_body(req);
+    const view::MeshFill fill = view::parse_mesh_fill(string_field(body, "fill", "vrip"), "fill");
+    std::lock_guard lock(mesh_mutex);
+    const view::MeshResult m = session.extract(fill);
+    mesh_bin = std::make_shared<const std::vector<std::uint8_t>>(mesh_binary(m));
+    send_json(res, {{"report", report_json(m.report)}, {"seconds", m.seconds}});
+  }));
+
+  http.Get("/api/mesh.bin", guarded([this](const httplib::Request&, httplib::Response& res) {
+    std::shared_ptr<const std::vector<std::uint8_t>> bin;
+    {
+      std::lock_guard lock(mesh_mutex);
+      bin = mesh_bin;
+    }
+    if (!bin) throw HttpError(404, "no mesh yet: POST /api/mesh first");
+    res.set_content(reinterpret_cast<const char*>(bin->data()), bin->size(), "application/octet-stream");
+  }));
+}
+
+Server::Server(view::Session& session, ServerOptions opts) : impl_(std::make_unique<Impl>(session, std::move(opts))) {
+  Impl& s = *impl_;
+  if (!is_loopback_address(s.opts.host))
+    throw InputError("view: host '" + s.opts.host + "' is not a loopback address; the viewer serves this machine only");
+  if (s.opts.port < 0 || s.opts.port > 65535)
+    throw InputError("--port: " + std::to_string(s.opts.port) + " not in [0, 65535]");
+  if (s.opts.threads < 1) throw InputError("view: threads " + std::to_string(s.opts.threads) + " < 1");
+  s.token = s.opts.token.empty() ? random_token() : s.opts.token;
+  s.http.set_payload_max_length(s.opts.max_body_bytes);
+  s.http.set_read_timeout(5, 0);
+  s.http.set_write_timeout(30, 0);
+  const int threads = s.opts.threads;
+  s.http.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
+  if (s.opts.port == 0) {
+    s.port = s.http.bind_to_any_port(s.opts.host);
+  } else {
+    s.port = s.http.bind_to_port(s.opts.host, s.opts.port) ? s.opts.port : -1;
+  }
+  if (s.port <= 0)
+    throw IoError("view: cannot listen on " + s.opts.host + ":" + std::to_string(s.opts.port) +
+                  " (in use, or not permitted)");
+  s.cookie_name = "holefill_token_" + std::to_string(s.port);
+  s.routes();
+}
+
+Server::~Server() = default;
+
+int Server::port() const { return impl_->port; }
+const std::string& Server::token() const { return impl_->token; }
+std::string Server::url() const {
+  return "http://127.0.0.1:" + std::to_string(impl_->port) + "/?token=" + impl_->token;
+}
+
+void Server::run() {
+  if (impl_->stop_requested) return;
+  impl_->http.listen_after_bind();
+}
+
+void Server::stop() {
+  impl_->stop_requested = true;
+  impl_->http.stop();
+}
+
+}  // namespace holefill::web
