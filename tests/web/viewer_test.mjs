@@ -1,0 +1,239 @@
+// End-to-end test of `holefill view` in a real browser: Debian's chromium,
+// headless, driven by playwright-core (web/node_modules; no browser
+// download). On a small synthetic torus it opens the page, steps through
+// slices, switches views and axes, drags a selection, applies erode and
+// checks the counts against the CLI, undoes and redoes, exports the recipe
+// and replays it with `holefill ops --recipe` (byte-identical to the saved
+// volume), saves every slice, opens the 3D view, and takes screenshots.
+//
+// Usage: node viewer_test.mjs BINARY [SCREENSHOT_DIR]
+// Exits 0 when every check passed; prints each check.
+import { spawn, execFileSync } from 'node:child_process';
+import { createRequire } from 'node:module';
+import fs from 'node:fs';
+import http from 'node:http';
+import os from 'node:os';
+import path from 'node:path';
+
+const require = createRequire(new URL('../../web/package.json', import.meta.url));
+const { chromium } = require('playwright-core');
+
+const binary = path.resolve(process.argv[2] || 'build/holefill');
+const shots = process.argv[3] ? path.resolve(process.argv[3]) : null;
+const chromiumPath = process.env.HOLEFILL_CHROMIUM || '/usr/bin/chromium';
+const work = fs.mkdtempSync(path.join(os.tmpdir(), 'holefill-viewer-'));
+
+let failures = 0;
+function check(ok, what) {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
+  if (!ok) failures++;
+  return ok;
+}
+function holefill(...args) {
+  return execFileSync(binary, args, { cwd: work, encoding: 'utf8' });
+}
+function counts(file) {
+  const info = holefill('info', file);
+  const n = (name) => Number(info.match(new RegExp(`^\\s*${name}\\s+(\\d+)`, 'm'))[1]);
+  return { empty: n('EMPTY'), unseen: n('UNSEEN'), seen: n('SEEN') };
+}
+function pageCounts(page) {
+  return page.evaluate(() => ['empty', 'unseen', 'seen'].map(
+    (k) => Number(document.getElementById(`count-${k}`).textContent.replaceAll(',', ''))));
+}
+function get(port, pathAndQuery, headers = {}) {
+  return new Promise((resolve, reject) => {
+    const req = http.request({ host: '127.0.0.1', port, path: pathAndQuery, headers }, (res) => {
+      res.resume();
+      res.on('end', () => resolve(res.statusCode));
+    });
+    req.on('error', reject);
+    req.end();
+  });
+}
+
+async function main() {
+  // A torus seen from 4 views: it has UNSEEN pockets for erode to act on.
+  holefill('synth', 'torus', '--views', '4', '--voxel', '0.05', '-o', 'vol.hfv');
+  const before = counts('vol.hfv');
+
+  const server = spawn(binary, ['view', 'vol.hfv', '--port', '0'], { cwd: work });
+  let out = '';
+  server.stdout.on('data', (d) => { out += d; });
+  server.stderr.on('data', (d) => { process.stderr.write(d); });
+  const exited = new Promise((resolve) => server.on('exit', (code, signal) => resolve({ code, signal })));
+  const url = await new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error(`no URL printed: ${out}`)), 20000);
+    server.stdout.on('data', () => {
+      const m = out.match(/http:\/\/127\.0\.0\.1:\d+\/\?token=[0-9a-f]+/);
+      if (m) { clearTimeout(timer); resolve(m[0]); }
+    });
+  });
+  const port = Number(new URL(url).port);
+  const token = new URL(url).searchParams.get('token');
+  check(true, `server printed ${url.replace(token, '<token>')}`);
+
+  // The door: no token, a wrong token, a foreign Host header.
+  check(await get(port, '/') === 403, 'page without token: 403');
+  check(await get(port, '/api/info?token=0000') === 403, 'wrong token: 403');
+  check(await get(port, `/api/info?token=${token}`, { Host: 'attacker.example:80' }) === 403,
+        'foreign Host header (DNS rebinding): 403');
+  check(await get(port, `/api/info?token=${token}`) === 200, 'with token: 200');
+
+  const browser = await chromium.launch({
+    executablePath: chromiumPath, headless: true,
+    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  });
+  try {
+    const page = await browser.newPage({ viewport: { width: 1320, height: 860 }, acceptDownloads: true, bypassCSP: true });
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(e.message));
+    await page.goto(url);
+    await page.waitForFunction(() => window.viewer.ready, null, { timeout: 10000 });
+    const firstSlice = await page.evaluate(() => window.viewer.firstSliceMs);
+    console.log(await page.evaluate(() => JSON.stringify(performance.getEntries().map((e) => [e.name.replace(/token=\w+/, ''), Math.round(e.startTime), Math.round(e.duration)]))));
+    check(firstSlice < 5000, `first slice drawn ${firstSlice.toFixed(0)} ms after navigation`);
+    const dims = await page.evaluate(() => window.viewer && fetch('/api/info').then((r) => r.json()).then((j) => j.dims));
+    check(JSON.stringify(await pageCounts(page)) === JSON.stringify([before.empty, before.unseen, before.seen]),
+          `page counts match holefill info (${before.empty} / ${before.unseen} / ${before.seen})`);
+
+    // Slices: keys step, the field follows.
+    const drawn = () => page.evaluate(() => window.viewer.slicesDrawn);
+    const waitDrawn = async (n) => page.waitForFunction((k) => window.viewer.slicesDrawn > k, n);
+    const mid = Math.floor(dims[2] / 2);
+    check(Number(await page.inputValue('#index-value')) === mid, `starts at the middle z slice ${mid}`);
+    await page.click('#slice');
+    for (let i = 0; i < 3; i++) await page.keyboard.press('ArrowUp');
+    await page.keyboard.press('PageDown');
+    await page.keyboard.press('ArrowDown');
+    const expected = Math.max(0, mid + 3 - 10 - 1);
+    await page.waitForFunction((e) => Number(document.getElementById('index-value').value) === e, expected);
+    check(true, `arrow keys and page down step to slice ${expected}`);
+    await page.fill('#index-value', String(mid));
+    await page.press('#index-value', 'Enter');
+
+    for (const view of ['normals', 'weights', 'distance', 'types']) {
+      const n = await drawn();
+      await page.selectOption('#view', view);
+      await waitDrawn(n);
+      check(true, `view ${view} drawn`);
+    }
+    check((await page.textContent('#legend')).includes('EMPTY'), 'types legend shown');
+    for (const axis of ['x', 'y', 'z']) {
+      const n = await drawn();
+      await page.selectOption('#axis', axis);
+      await waitDrawn(n);
+      const max = Number(await page.getAttribute('#index', 'max'));
+      check(max === dims['xyz'.indexOf(axis)] - 1, `axis ${axis}: slider spans ${max + 1} slices`);
+    }
+
+    // Selection: a drag on the z slice sets x and y, and z spans the whole depth.
+    const box = await page.locator('#slice').boundingBox();
+    await page.mouse.move(box.x + box.width * 0.2, box.y + box.height * 0.15);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.5, { steps: 5 });
+    await page.mouse.move(box.x + box.width * 0.8, box.y + box.height * 0.85, { steps: 5 });
+    await page.mouse.up();
+    const sel = await page.evaluate(() => ['x0', 'x1', 'y0', 'y1', 'z0', 'z1'].map(
+      (n) => Number(document.getElementById(`sel-${n}`).value)));
+    check(sel[0] > 0 && sel[1] < dims[0] - 1 && sel[0] < sel[1] && sel[2] < sel[3],
+          `drag selects x ${sel[0]}..${sel[1]}, y ${sel[2]}..${sel[3]}`);
+    check(sel[4] === 0 && sel[5] === dims[2] - 1, `selection spans the whole z depth (${sel[4]}..${sel[5]})`);
+    await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.5);
+    await page.waitForFunction(() => document.getElementById('readout').textContent.includes('world'));
+    check(/voxel \(\d+, \d+, \d+\)\s+world .* mm\s+(EMPTY|UNSEEN|SEEN)/.test(await page.textContent('#readout')),
+          `readout: ${(await page.textContent('#readout')).split('\n')[0]}`);
+
+    // Erode in the selection: counts as the CLI's in the same box.
+    const boxArg = `${sel[0]}:${sel[1]},${sel[2]}:${sel[3]},${sel[4]}:${sel[5]}`;
+    holefill('ops', 'vol.hfv', '-o', 'cli_eroded.hfv', '--ops', 'erode:1', '--box', boxArg);
+    const after = counts('cli_eroded.hfv');
+    check(after.unseen < before.unseen, `the CLI's erode in the box changes ${before.unseen - after.unseen} voxels`);
+    let n = await drawn();
+    await page.click('#op-erode');
+    await waitDrawn(n);
+    const applyMs = await page.evaluate(() => window.viewer.lastApplyMs);
+    check(JSON.stringify(await pageCounts(page)) === JSON.stringify([after.empty, after.unseen, after.seen]),
+          `erode: counts ${after.empty} / ${after.unseen} / ${after.seen}, as the CLI's (${applyMs.toFixed(0)} ms with the slice)`);
+    if (shots) {
+      fs.mkdirSync(shots, { recursive: true });
+      await page.screenshot({ path: path.join(shots, 'viewer.png') });
+    }
+    await page.click('#undo');
+    await page.waitForFunction((u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u, before.unseen);
+    check(JSON.stringify(await pageCounts(page)) === JSON.stringify([before.empty, before.unseen, before.seen]),
+          'undo: counts back to the original');
+    await page.click('#redo');
+    await page.waitForFunction((u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u, after.unseen);
+    check(true, 'redo: counts as after erode again');
+    // A second step on the whole volume, so that the recipe has two boxes.
+    await page.click('#sel-clear');
+    n = await drawn();
+    await page.click('#op-dilate');
+    await waitDrawn(n);
+    check((await page.locator('#log li').count()) === 2, 'log lists two steps');
+
+    // Export the recipe, save the volume, replay with the CLI: byte-identical.
+    const [download] = await Promise.all([page.waitForEvent('download'), page.click('#export-recipe')]);
+    await download.saveAs(path.join(work, 'recipe.txt'));
+    const recipe = fs.readFileSync(path.join(work, 'recipe.txt'), 'utf8');
+    check(recipe.includes(`erode:1 box=${boxArg}`) && /\ndilate:1\n/.test(recipe), 'recipe lists erode in the box, then dilate');
+    await page.fill('#save-path', 'edited.hfv');
+    await page.click('#save');
+    await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('saved edited.hfv'));
+    holefill('ops', 'vol.hfv', '-o', 'replayed.hfv', '--recipe', 'recipe.txt');
+    const same = Buffer.compare(fs.readFileSync(path.join(work, 'edited.hfv')),
+                                fs.readFileSync(path.join(work, 'replayed.hfv'))) === 0;
+    check(same, 'holefill ops --recipe replays the session to a byte-identical volume');
+    await page.fill('#save-path', '../escape.hfv');
+    await page.click('#save');
+    await page.waitForFunction(() => document.getElementById('status').classList.contains('error'));
+    check(!fs.existsSync(path.join(work, '..', 'escape.hfv')) && (await page.textContent('#status')).includes('..'),
+          `a save outside the start folder is refused: ${await page.textContent('#status')}`);
+
+    // Every slice of the current axis (z) as PNG.
+    await page.fill('#slices-path', 'slices');
+    await page.click('#save-slices');
+    await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('saved '));
+    const pngs = fs.readdirSync(path.join(work, 'slices')).filter((f) => f.endsWith('.png'));
+    check(pngs.length === dims[2], `saved ${pngs.length} slice PNGs (z has ${dims[2]})`);
+
+    // The 3D view.
+    await page.click('#extract');
+    await page.waitForFunction(() => window.viewer.meshDrawn || document.getElementById('status').classList.contains('error'),
+                               null, { timeout: 30000 });
+    check(await page.evaluate(() => window.viewer.meshDrawn), `3D view drawn (${await page.textContent('#status')})`);
+    const genus = await page.textContent('#mesh-genus');
+    check(genus === '1' && (await page.textContent('#mesh-closed')) === 'closed', `vrip mesh: genus ${genus}, closed`);
+    await page.selectOption('#mesh-fill', 'none');
+    await page.evaluate(() => { window.viewer.meshDrawn = false; });
+    await page.click('#extract');
+    await page.waitForFunction(() => window.viewer.meshDrawn, null, { timeout: 30000 });
+    check((await page.textContent('#mesh-closed')) === 'open', 'fill none: the mesh is open (its boundary edges in red)');
+    // Rotate it with the mouse.
+    const mv = await page.locator('#mesh-view canvas').boundingBox();
+    await page.mouse.move(mv.x + mv.width / 2, mv.y + mv.height / 2);
+    await page.mouse.down();
+    await page.mouse.move(mv.x + mv.width / 2 + 60, mv.y + mv.height / 2 + 30, { steps: 6 });
+    await page.mouse.up();
+    if (shots) await page.screenshot({ path: path.join(shots, 'viewer-3d.png') });
+    check(errors.length === 0, `no errors on the page${errors.length ? ': ' + errors.join('; ') : ''}`);
+  } finally {
+    await browser.close();
+  }
+
+  server.kill('SIGINT');
+  const { code } = await exited;
+  check(code === 0 && out.includes('stopped'), `Ctrl-C stops the server cleanly (exit ${code})`);
+}
+
+const timeout = setTimeout(() => { console.log('FAIL timed out'); process.exit(1); }, 120000);
+main().then(() => {
+  clearTimeout(timeout);
+  fs.rmSync(work, { recursive: true, force: true });
+  console.log(failures ? `${failures} check(s) failed` : 'all checks passed');
+  process.exit(failures ? 1 : 0);
+}, (e) => {
+  console.log(`FAIL ${e.stack || e}`);
+  process.exit(1);
+});
