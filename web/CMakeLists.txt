@@ -2,7 +2,7 @@
 # and the page's files, embedded in the binary at build time so that the
 # served set is exactly the fixed table of web_assets.cpp.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 
 set(WEB_NODE_MODULES ${CMAKE_CURRENT_SOURCE_DIR}/node_modules)
 # Served path, content type, source file.

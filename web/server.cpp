@@ -67,7 +67,8 @@ bool is_loopback_address(std::string_view host) {
 
 void send_json(httplib::Response& res, const json& body, int status = 200) {
   res.status = status;
-  res.set_content(body.dump(), "application/json");
+  // Messages may quote a client's bytes, which need not be UTF-8.
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
 void send_error(httplib::Response& res, int status, const std::string& message) {
@@ -406,6 +407,12 @@ Server::Server(view::Session& session, ServerOptions opts) : impl_(std::make_uni
     throw InputError("--port: " + std::to_string(s.opts.port) + " not in [0, 65535]");
   if (s.opts.threads < 1) throw InputError("view: threads " + std::to_string(s.opts.threads) + " < 1");
   s.token = s.opts.token.empty() ? random_token() : s.opts.token;
+  // httplib's default sets SO_REUSEPORT, which would let a second server
+  // share the port unnoticed; SO_REUSEADDR alone allows a quick restart.
+  s.http.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   s.http.set_payload_max_length(s.opts.max_body_bytes);
   s.http.set_read_timeout(5, 0);
   s.http.set_write_timeout(30, 0);
