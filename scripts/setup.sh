@@ -1,11 +1,17 @@
 #!/usr/bin/env bash
 # Installs the Debian packages holefill needs (idempotent; as root, or with
-# sudo), then configures and builds into build/. Usage: scripts/setup.sh
+# sudo), the viewer's npm packages (web/package-lock.json: three.js, which
+# the binary embeds, and playwright-core for the browser tests, which drive
+# Debian's chromium: no browser download), then configures and builds into
+# build/. Usage: scripts/setup.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config libgtest-dev libbenchmark-dev libcli11-dev
-  libfmt-dev nlohmann-json3-dev libtbb-dev libpng-dev jq libeigen3-dev libnanoflann-dev help2man)
+  libfmt-dev nlohmann-json3-dev libtbb-dev libpng-dev jq libeigen3-dev libnanoflann-dev help2man
+  libcpp-httplib-dev chromium nodejs)
+# Debian's npm is its own package; NodeSource's nodejs bundles it.
+command -v npm >/dev/null || packages+=(npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -15,6 +21,12 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}"
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+# npm ci again only when the lock file changed since the last install.
+if [ ! -f web/node_modules/.package-lock.json ] || [ web/package-lock.json -nt web/node_modules/.package-lock.json ]; then
+  echo "setup: npm ci in web/"
+  (cd web && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release ${HOLEFILL_CMAKE_ARGS:-} >/dev/null

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
+#include "serve_view.h"
 #include "io/io.h"
 #include "merge_flags.h"
 #include "ops/ops.h"
@@ -42,6 +43,8 @@ struct Args {
   std::string picture;
   std::string picture_size = "800x800";
   std::string keep_volume;
+  bool view = false;
+  int view_port = 0;
   cli::MergeFlags merge;
   std::size_t min_component_faces = 0;
   std::string handle_loop = "10mm";
@@ -159,6 +162,9 @@ const bool kRegistered = cli::register_command(
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
+       app.add_flag("--view", args->view,
+                    "then serve the repaired volume (as --keep-volume writes it) in the browser viewer, until Ctrl-C");
+       app.add_option("--view-port", args->view_port, "with --view: port on 127.0.0.1, 0 = a free one (default 0)");
        app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
@@ -190,7 +196,9 @@ const bool kRegistered = cli::register_command(
          opts.cap_continuity = args->cap_continuity;  // the pipeline checks it
          opts.align = args->align;
          if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
-         opts.keep_volume = !args->keep_volume.empty();
+         opts.keep_volume = !args->keep_volume.empty() || args->view;
+         if (args->view_port < 0 || args->view_port > 65535)
+           throw InputError(fmt::format("--view-port: {} not in [0, 65535]", args->view_port));
          opts.evaluate = args->evaluate;
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
@@ -219,13 +227,17 @@ const bool kRegistered = cli::register_command(
            picture = render::render_mesh(result.mesh, ro);
          }
          create_parent(args->output, "-o");
-         if (result.volume) create_parent(args->keep_volume, "--keep-volume");
+         if (result.volume && !args->keep_volume.empty()) create_parent(args->keep_volume, "--keep-volume");
          if (picture) create_parent(args->picture, "--picture");
          io::write_mesh(result.mesh, args->output);
-         if (result.volume) volume::write_volume(*result.volume, args->keep_volume);
+         if (result.volume && !args->keep_volume.empty()) volume::write_volume(*result.volume, args->keep_volume);
          if (picture) render::write_png(*picture, args->picture);
          if (args->json) {
            std::cout << result_json(result, *args, voxel_m).dump(2) << "\n";
+           if (args->view) {
+             std::cout.flush();
+             return cli::serve_view(*result.volume, args->conf + " (repaired)", {.port = args->view_port, .threads = args->threads});
+           }
            return 0;
          }
          const auto& t = result.timings;
@@ -252,6 +264,10 @@ const bool kRegistered = cli::register_command(
          std::cout << "wrote " << args->output;
          if (!args->picture.empty()) std::cout << " and " << args->picture;
          std::cout << "\n";
+         if (args->view) {
+           std::cout.flush();
+           return cli::serve_view(*result.volume, args->conf + " (repaired)", {.port = args->view_port, .threads = args->threads});
+         }
          return 0;
        };
      }});

@@ -1,25 +1,17 @@
 // holefill view: the volume viewer in the browser (thesis sections 3.2 and
 // 3.4), served on 127.0.0.1 behind a random token until Ctrl-C.
 #include <fmt/format.h>
-#include <pthread.h>
-#include <signal.h>
-#include <spawn.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <thread>
 
 #include "cli.h"
 #include "merge/merge.h"
 #include "merge_flags.h"
 #include "scan/scan.h"
-#include "view/view.h"
+#include "serve_view.h"
 #include "volume/volume.h"
-#include "web/server.h"
-
-extern char** environ;
 
 namespace holefill {
 namespace {
@@ -53,14 +45,6 @@ volume::Volume load(const ViewArgs& args) {
   return merge::merge_scans(scan::load_scans(path, {}, opts.progress), opts);
 }
 
-// Best effort: a desktop without xdg-open still has the printed URL.
-void open_browser(const std::string& url) {
-  const char* argv[] = {"xdg-open", url.c_str(), nullptr};
-  pid_t pid = 0;
-  if (posix_spawnp(&pid, "xdg-open", nullptr, nullptr, const_cast<char**>(argv), environ) != 0)
-    std::fprintf(stderr, "holefill view: could not run xdg-open; open the URL above\n");
-}
-
 const bool kRegistered = cli::register_command(
     {"view", "Serve the volume viewer on 127.0.0.1: slices, selection, operators, undo, save, 3D mesh",
      [](CLI::App& app) -> cli::RunFn {
@@ -73,38 +57,12 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--open", args->open, "open the page in the default browser (xdg-open)");
        app.add_option("--threads", args->threads, "worker threads for sweeps, 0 = all cores (default 0)");
        return [args] {
+         // Checked before a merge that may take a while.
          if (args->port < 0 || args->port > 65535)
            throw InputError(fmt::format("--port: {} not in [0, 65535]", args->port));
          if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
-         view::Session session(load(*args), {.root = std::filesystem::current_path(), .threads = args->threads});
-
-         // SIGINT and SIGTERM are taken by one thread with sigwait, which
-         // stops the server: no work in a signal handler. They are blocked
-         // before the server starts its threads, which inherit the mask.
-         sigset_t signals;
-         sigemptyset(&signals);
-         sigaddset(&signals, SIGINT);
-         sigaddset(&signals, SIGTERM);
-         pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-
-         web::Server server(session, {.port = args->port});
-         const Dims d = session.dims();
-         std::printf("holefill view: %s (%d x %d x %d voxels)\n", args->input.c_str(), d.x, d.y, d.z);
-         std::printf("serving on %s\n", server.url().c_str());
-         std::printf("saves go below %s; Ctrl-C stops\n", std::filesystem::current_path().string().c_str());
-         std::fflush(stdout);
-         if (args->open) open_browser(server.url());
-
-         std::thread watcher([&server, signals] {
-           int sig = 0;
-           sigwait(&signals, &sig);
-           server.stop();
-         });
-         server.run();
-         // run() returns only after stop(), which only the watcher calls.
-         watcher.join();
-         std::printf("holefill view: stopped\n");
-         return 0;
+         return cli::serve_view(load(*args), args->input,
+                                {.port = args->port, .open = args->open, .threads = args->threads});
        };
      }});
 

@@ -334,7 +334,8 @@ INSTANTIATE_TEST_SUITE_P(
                       HelpCase{"import-raw", {"--dims", "--states", "--distance", "--weight", "--normals",
                                               "--voxel", "--origin", "--output"}},
                       HelpCase{"export-raw", {"VOL", "--states", "--distance", "--weight", "--normals"}},
-                      HelpCase{"ops", {"IN", "--output", "--ops", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
+                      HelpCase{"view", {"VOLUME", "--port", "--open", "--voxel", "--threads"}},
+                      HelpCase{"ops", {"IN", "--output", "--ops", "--recipe", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
                                        "--min-area", "--margin"}},
                       HelpCase{"extract", {"VOL", "--output", "--fill", "--threads", "--json"}},
                       HelpCase{"slice", {"VOL", "--axis", "--index", "--view", "--output", "--all", "--scale",
@@ -345,7 +346,7 @@ INSTANTIATE_TEST_SUITE_P(
                                          "--margin-voxels", "--threads"}},
                       HelpCase{"scan-sim", {"MESH", "--output", "--views", "--layout", "--spacing", "--noise",
                                             "--misalign", "--seed", "--ascii"}},
-                      HelpCase{"reconstruct", {"SCANS", "--output", "--voxel", "--ops", "--fill", "--picture",
+                      HelpCase{"reconstruct", {"SCANS", "--output", "--voxel", "--ops", "--fill", "--picture", "--view", "--view-port",
                                                "--keep-volume", "--evaluate", "--json", "--handle-loop",
                                                "--no-handle-removal", "--genus-target", "--keep-components",
                                                "--caps", "--cap-continuity"}},
@@ -687,6 +688,33 @@ TEST_F(CliOpsOptions, UnknownOperatorExitsTwoNamingTheOption) {
   expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "frobnicate:2"}), 2,
                {"--ops", "frobnicate"});
   expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliOpsOptions, RecipeFileReplaysStepsWithTheirBoxes) {
+  write_text(at("r.txt"), "# two steps\nerode:1 box=2:6,1:7,0:8\ndilate:2\n");
+  run_ok({"ops", arg("v.hfv"), "-o", arg("file.hfv"), "--recipe", arg("r.txt")});
+  run_ok({"ops", arg("v.hfv"), "-o", arg("step1.hfv"), "--ops", "erode:1", "--box", "2:6,1:7,0:8"});
+  run_ok({"ops", arg("step1.hfv"), "-o", arg("step2.hfv"), "--ops", "dilate:2"});
+  EXPECT_EQ(read_text(at("file.hfv")), read_text(at("step2.hfv")));
+}
+
+TEST_F(CliOpsOptions, RecipeFileErrorsNameTheFileAndLine) {
+  write_text(at("r.txt"), "erode:1\nfrobnicate:2\n");
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--recipe", arg("r.txt")}), 2,
+               {"r.txt:2", "frobnicate"});
+  write_text(at("b.txt"), "erode:1 box=1:2\n");
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--recipe", arg("b.txt")}), 2, {"b.txt:1", "box"});
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--recipe", arg("r.txt"), "--ops", "erode"}), 2,
+               {"--ops", "--recipe"});
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv")}), 2, {"--ops", "--recipe"});
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--recipe", arg("missing.txt")}), 3, {"missing.txt"});
+  expect_no_output(at("out.hfv"));
+}
+
+TEST_F(CliOpsOptions, ViewRefusesBadOptionsBeforeServing) {
+  expect_error(run({"view", arg("v.hfv"), "--port", "70000"}), 2, {"--port", "70000"});
+  expect_error(run({"view", arg("missing.hfv")}), 3, {"missing.hfv"});
+  expect_error(run({"view", arg("v.hfv"), "--voxel", "1mm"}), 2, {"--voxel"});
 }
 
 TEST_F(CliOpsOptions, ToleranceOutOfRangeExitsTwoNamingTheOption) {
