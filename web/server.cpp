@@ -413,6 +413,8 @@ Server::Server(view::Session& session, ServerOptions opts) : impl_(std::make_uni
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
   });
+  // Small answers go out at once (Nagle plus delayed ACK cost 40 ms a slice).
+  s.http.set_tcp_nodelay(true);
   s.http.set_payload_max_length(s.opts.max_body_bytes);
   s.http.set_read_timeout(5, 0);
   s.http.set_write_timeout(30, 0);

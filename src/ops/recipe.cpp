@@ -75,6 +75,16 @@ std::string format_recipe(std::span<const Step> steps) {
 
 namespace {
 
+// Built by appends: "'" + std::string(...) trips GCC 12's -Wrestrict.
+std::string quote(std::string_view text) {
+  std::string quoted;
+  quoted.reserve(text.size() + 2);
+  quoted += '\'';
+  quoted += text;
+  quoted += '\'';
+  return quoted;
+}
+
 // "a:b" with a <= b, both integers; false otherwise.
 bool parse_range(std::string_view text, int& lo, int& hi) {
   const std::size_t colon = text.find(':');
@@ -108,16 +118,17 @@ std::vector<BoxedStep> parse_recipe_file(std::string_view text, std::string_view
     const std::string_view step_text = line.substr(0, space);
     const std::string_view rest = space == std::string_view::npos ? std::string_view{} : trim(line.substr(space));
     BoxedStep boxed;
+    std::vector<Step> parsed;
     try {
-      const std::vector<Step> parsed = parse_recipe(step_text);
-      if (parsed.size() != 1) fail("'" + std::string(step_text) + "' is not one step (one step a line)");
-      boxed.step = parsed[0];
+      parsed = parse_recipe(step_text);
     } catch (const InputError& e) {
       fail(e.what());
     }
+    if (parsed.size() != 1) fail(quote(step_text) + " is not one step (one step a line)");
+    boxed.step = parsed[0];
     if (!rest.empty()) {
       constexpr std::string_view kKey = "box=";
-      if (rest.substr(0, kKey.size()) != kKey) fail("'" + std::string(rest) + "' is not box=x0:x1,y0:y1,z0:z1");
+      if (rest.substr(0, kKey.size()) != kKey) fail(quote(rest) + " is not box=x0:x1,y0:y1,z0:z1");
       const std::string_view spec = rest.substr(kKey.size());
       Box box;
       int* bounds[3][2] = {{&box.x0, &box.x1}, {&box.y0, &box.y1}, {&box.z0, &box.z1}};
@@ -126,7 +137,7 @@ std::vector<BoxedStep> parse_recipe_file(std::string_view text, std::string_view
         const std::size_t comma = axis < 2 ? spec.find(',', at) : spec.size();
         if (comma == std::string_view::npos ||
             !parse_range(spec.substr(at, comma - at), *bounds[axis][0], *bounds[axis][1]))
-          fail("box '" + std::string(spec) + "' is not x0:x1,y0:y1,z0:z1 with each lower bound <= its upper");
+          fail("box " + quote(spec) + " is not x0:x1,y0:y1,z0:z1 with each lower bound <= its upper");
         at = comma + 1;
       }
       boxed.box = box;

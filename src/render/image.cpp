@@ -37,7 +37,7 @@ void Image::set(int x, int y, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
 
 namespace {
 
-std::vector<std::uint8_t> encode_png_named(const Image& image, const std::string& name) {
+std::vector<std::uint8_t> encode_png_named(const Image& image, const std::string& name, bool fast) {
   if (image.width <= 0 || image.height <= 0)
     throw InputError(name + ": cannot write an empty image (" + std::to_string(image.width) + "x" +
                      std::to_string(image.height) + ") as PNG");
@@ -55,6 +55,7 @@ std::vector<std::uint8_t> encode_png_named(const Image& image, const std::string
   png.width = static_cast<png_uint_32>(image.width);
   png.height = static_cast<png_uint_32>(image.height);
   png.format = PNG_FORMAT_RGB;
+  if (fast) png.flags |= PNG_IMAGE_FLAG_FAST;
   const png_int_32 row_stride = image.width * 3;
   png_alloc_size_t size = 0;
   if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.rgb.data(), row_stride, nullptr)) {
@@ -75,10 +76,12 @@ std::vector<std::uint8_t> encode_png_named(const Image& image, const std::string
 
 }  // namespace
 
-std::vector<std::uint8_t> encode_png(const Image& image) { return encode_png_named(image, "PNG image"); }
+std::vector<std::uint8_t> encode_png(const Image& image, const PngOptions& opts) {
+  return encode_png_named(image, "PNG image", opts.fast);
+}
 
 void write_png(const Image& image, const std::filesystem::path& path) {
-  const std::vector<std::uint8_t> encoded = encode_png_named(image, path.string());
+  const std::vector<std::uint8_t> encoded = encode_png_named(image, path.string(), false);
   write_file_atomically(path, [&](std::ostream& out) {
     out.write(reinterpret_cast<const char*>(encoded.data()), static_cast<std::streamsize>(encoded.size()));
   });

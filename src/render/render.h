@@ -47,7 +47,10 @@ struct Image {
 // width * height * 3, IoError when the file cannot be written.
 void write_png(const Image& image, const std::filesystem::path& path);
 // The same PNG in memory (for serving); InputError and IoError as above.
-std::vector<std::uint8_t> encode_png(const Image& image);
+struct PngOptions {
+  bool fast = false;  // libpng's PNG_IMAGE_FLAG_FAST: several times faster, files about a quarter larger
+};
+std::vector<std::uint8_t> encode_png(const Image& image, const PngOptions& opts = {});
 
 // Draws text in a small built-in bitmap font (ASCII 32..126; other bytes
 // draw as '?', '\n' starts a new line below x), top-left at (x, y) in pixels,

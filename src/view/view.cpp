@@ -47,7 +47,15 @@ std::vector<const ops::UndoRecord::Line*> first_entries(const ops::UndoRecord& r
   return lines;
 }
 
-std::string in_quotes(std::string_view text) { return "'" + std::string(text) + "'"; }
+// Built by appends: "'" + std::string(...) trips GCC 12's -Wrestrict.
+std::string in_quotes(std::string_view text) {
+  std::string quoted;
+  quoted.reserve(text.size() + 2);
+  quoted += '\'';
+  quoted += text;
+  quoted += '\'';
+  return quoted;
+}
 
 }  // namespace
 
@@ -97,7 +105,9 @@ std::vector<std::uint8_t> Session::slice_png(slice::Axis axis, int index, slice:
       slice::render_slice(volume_, axis, index, view,
                           {.scale = 1, .max_weight = max_weight_ > 0 ? max_weight_ : 1.0f, .legend = false});
   lock.unlock();
-  return render::encode_png(image);
+  // Served once and thrown away: speed over size (measured on the dragon's
+  // z slice, 717 x 473: 35 ms to 8 ms, 8 to 10 KB).
+  return render::encode_png(image, {.fast = true});
 }
 
 Probe Session::probe(int x, int y, int z) const {
