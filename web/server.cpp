@@ -288,7 +288,13 @@ void Server::Impl::routes() {
   });
 
   for (const Asset& asset : assets()) {
-    http.Get(std::string(asset.path), [this, &asset](const httplib::Request& req, httplib::Response& res) {
+    // httplib's patterns are regular expressions: match the name literally.
+    std::string pattern;
+    for (char c : asset.path) {
+      if (c == '.') pattern += '\\';
+      pattern += c;
+    }
+    http.Get(pattern, [this, &asset](const httplib::Request& req, httplib::Response& res) {
       const std::string type = std::string(asset.content_type) + "; charset=utf-8";
       res.set_content(reinterpret_cast<const char*>(asset.bytes.data()), asset.bytes.size(), type.c_str());
       res.set_header("Cache-Control", "no-store");

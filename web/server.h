@@ -35,7 +35,7 @@ struct ServerOptions {
   int port = 0;                         // [0, 65535]; 0 = a free port
   std::string token = {};               // empty = 32 random hex digits
   std::size_t max_body_bytes = 1 << 16; // larger request bodies get 413
-  int threads = 8;                      // request threads, >= 1
+  int threads = 32;                     // request threads, >= 1; a browser keeps ~6 connections open per tab
 };
 
 class Server {

@@ -131,7 +131,7 @@ TEST_F(ServerTest, ServesOnlyTheEmbeddedFiles) {
   EXPECT_EQ(get("/OrbitControls.js")->body.find("from 'three'"), std::string::npos);
   for (const char* path : {"/../CMakeLists.txt", "/%2e%2e/%2e%2e/etc/passwd", "/etc/passwd", "/web/page/app.js",
                            "/app.js/", "//app.js", "/index.html", "/node_modules/three/package.json",
-                           "/api/../app.js", "/api"}) {
+                           "/api/../app.js", "/api", "/appXjs", "/three-module.min.js"}) {
     const auto r = get(path);
     ASSERT_TRUE(r) << path;
     EXPECT_TRUE(r->status == 404 || r->status == 400) << path << " -> " << r->status;

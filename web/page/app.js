@@ -176,6 +176,9 @@ function draw() {
     ctx.fillRect(x0, y0, x1 - x0, y1 - y0);
     ctx.strokeRect(x0, y0, x1 - x0, y1 - y0);
     ctx.restore();
+    window.viewer.selectionRect = { x0, y0, x1, y1, zoom: S.zoom, inside };
+  } else {
+    window.viewer.selectionRect = null;
   }
   if (S.drag && S.drag.kind === 'select' && S.drag.moved) {
     ctx.save();
