@@ -213,6 +213,7 @@ const bool kRegistered = cli::register_command(
          const std::pair<int, int> picture_size = cli::parse_image_size(args->picture_size, "--picture-size");
          if (!args->keep_volume.empty()) cli::check_output_path(args->keep_volume, "--keep-volume", {".hfv"}, true);
 
+         if (args->view) cli::take_stop_signals();  // before the pipeline starts worker threads
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
          // The picture is rendered and the folders made before any file is
          // written, so that a late failure leaves as few outputs as possible

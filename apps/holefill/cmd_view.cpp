@@ -61,6 +61,7 @@ const bool kRegistered = cli::register_command(
          if (args->port < 0 || args->port > 65535)
            throw InputError(fmt::format("--port: {} not in [0, 65535]", args->port));
          if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
+         cli::take_stop_signals();  // before a merge starts worker threads
          return cli::serve_view(load(*args), args->input,
                                 {.port = args->port, .open = args->open, .threads = args->threads});
        };

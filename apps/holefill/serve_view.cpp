@@ -6,7 +6,10 @@
 #include <spawn.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <future>
+#include <mutex>
 #include <thread>
 
 #include "view/view.h"
@@ -26,23 +29,50 @@ void open_browser(const std::string& url) {
     std::fprintf(stderr, "holefill view: could not run xdg-open; open the URL above\n");
 }
 
+// The watcher's state: the server to stop, and the promise it keeps once it
+// has stopped it (the server must outlive that call).
+std::mutex watch_mutex;
+web::Server* watched = nullptr;
+std::promise<void>* stopped = nullptr;
+bool signals_taken = false;
+
 }  // namespace
 
-int serve_view(volume::Volume volume, const std::string& name, const ServeOptions& opts) {
-  if (opts.port < 0 || opts.port > 65535) throw InputError(fmt::format("--port: {} not in [0, 65535]", opts.port));
-  if (opts.threads < 0) throw InputError(fmt::format("--threads: {} < 0", opts.threads));
-  const std::filesystem::path root = std::filesystem::current_path();
-  view::Session session(std::move(volume), {.root = root, .threads = opts.threads});
-
-  // SIGINT and SIGTERM are taken by one thread with sigwait, which stops
-  // the server: no work in a signal handler. They are blocked before the
-  // server starts its threads, which inherit the mask.
+void take_stop_signals() {
+  std::lock_guard lock(watch_mutex);
+  if (signals_taken) return;
+  signals_taken = true;
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Detached: it may still wait in sigwait when the process exits.
+  std::thread([signals] {
+    for (;;) {
+      int sig = 0;
+      if (sigwait(&signals, &sig) != 0) continue;
+      std::lock_guard lock(watch_mutex);
+      if (!watched) {
+        std::fputs("holefill: interrupted\n", stderr);
+        std::_Exit(130);
+      }
+      watched->stop();
+      stopped->set_value();
+      watched = nullptr;
+      return;
+    }
+  }).detach();
+}
 
+int serve_view(volume::Volume volume, const std::string& name, const ServeOptions& opts) {
+  if (opts.port < 0 || opts.port > 65535) throw InputError(fmt::format("--port: {} not in [0, 65535]", opts.port));
+  if (opts.threads < 0) throw InputError(fmt::format("--threads: {} < 0", opts.threads));
+  // No work in a signal handler: one thread takes the signals with
+  // sigwait and stops the server.
+  take_stop_signals();
+  const std::filesystem::path root = std::filesystem::current_path();
+  view::Session session(std::move(volume), {.root = root, .threads = opts.threads});
   web::Server server(session, {.port = opts.port});
   const Dims d = session.dims();
   std::printf("holefill view: %s (%d x %d x %d voxels)\n", name.c_str(), d.x, d.y, d.z);
@@ -51,14 +81,16 @@ int serve_view(volume::Volume volume, const std::string& name, const ServeOption
   std::fflush(stdout);
   if (opts.open) open_browser(server.url());
 
-  std::thread watcher([&server, signals] {
-    int sig = 0;
-    sigwait(&signals, &sig);
-    server.stop();
-  });
+  std::promise<void> done;
+  {
+    std::lock_guard lock(watch_mutex);
+    watched = &server;
+    stopped = &done;
+  }
   server.run();
-  // run() returns only after stop(), which only the watcher calls.
-  watcher.join();
+  // run() returns only after stop(), which only the watcher calls; wait
+  // until that call has returned before the server goes.
+  done.get_future().wait();
   std::printf("holefill view: stopped\n");
   return 0;
 }

@@ -13,7 +13,14 @@ struct ServeOptions {
   int threads = 0;      // sweeps' worker threads, 0 = all cores
 };
 
-// Prints the URL (with its token) on stdout, serves on 127.0.0.1 with
+// Takes SIGINT and SIGTERM for the rest of the process: blocks them here
+// (so in every thread started later, TBB's workers included) and waits for
+// them in one thread. Until serve_view runs, such a signal ends the process
+// at once (status 130, as an interrupted command); then it stops the
+// server. Call first in a command, before any worker thread exists.
+void take_stop_signals();
+
+// Calls take_stop_signals() (if the command did not), then prints the URL (with its token) on stdout, serves on 127.0.0.1 with
 // saves going below the current folder, and returns 0 once SIGINT or
 // SIGTERM stopped the server. InputError for options out of range,
 // IoError if the port cannot be bound.
