@@ -53,9 +53,17 @@ function sliceSize() {
 function showSummary(info) {
   S.info = info;
   const c = info.counts;
-  $('count-empty').textContent = c.empty.toLocaleString('en');
-  $('count-unseen').textContent = c.unseen.toLocaleString('en');
-  $('count-seen').textContent = c.seen.toLocaleString('en');
+  for (const k of ['empty', 'unseen', 'seen']) {
+    const el = $(`count-${k}`);
+    const text = c[k].toLocaleString('en');
+    // A count that changed flashes, so a sweep's effect shows at a glance.
+    if (el.textContent !== '-' && el.textContent !== text) {
+      el.classList.remove('changed');
+      void el.offsetWidth;  // restart the animation
+      el.classList.add('changed');
+    }
+    el.textContent = text;
+  }
   $('undo').disabled = info.undo_depth === 0;
   $('redo').disabled = info.redo_depth === 0;
   const log = $('log');
