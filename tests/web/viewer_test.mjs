@@ -128,6 +128,29 @@ async function main() {
       check(max === dims['xyz'.indexOf(axis)] - 1, `axis ${axis}: slider spans ${max + 1} slices`);
     }
 
+    // Zoom (button, wheel about the cursor), pan (shift-drag), fit.
+    const view0 = await page.evaluate(() => window.viewer.view());
+    await page.click('#zoom-in');
+    const view1 = await page.evaluate(() => window.viewer.view());
+    check(Math.abs(view1.zoom / view0.zoom - 1.25) < 1e-9, `zoom button: x${(view1.zoom / view0.zoom).toFixed(2)}`);
+    const cb = await page.locator('#slice').boundingBox();
+    await page.mouse.move(cb.x + 100, cb.y + 100);
+    await page.mouse.wheel(0, -100);
+    await page.waitForFunction((z) => window.viewer.view().zoom > z, view1.zoom);
+    const wheeled = await page.evaluate(() => window.viewer.view());
+    await page.keyboard.down('Shift');
+    await page.mouse.down();
+    await page.mouse.move(cb.x + 160, cb.y + 140, { steps: 4 });
+    await page.mouse.up();
+    await page.keyboard.up('Shift');
+    const view2 = await page.evaluate(() => window.viewer.view());
+    check(view2.zoom > view1.zoom, `wheel zooms to x${(view2.zoom / view0.zoom).toFixed(2)}`);
+    check(Math.abs(view2.pan[0] - wheeled.pan[0] - 60) < 1e-6 && Math.abs(view2.pan[1] - wheeled.pan[1] - 40) < 1e-6 && view2.zoom === wheeled.zoom,
+          `shift-drag pans by the drag (${view2.pan[0] - wheeled.pan[0]}, ${view2.pan[1] - wheeled.pan[1]})`);
+    await page.click('#zoom-fit');
+    const view3 = await page.evaluate(() => window.viewer.view());
+    check(view3.zoom === view0.zoom && view3.pan[0] === view0.pan[0] && view3.pan[1] === view0.pan[1], 'fit restores the view');
+
     // Selection: a drag on the z slice sets x and y, and z spans the whole depth.
     const box = await page.locator('#slice').boundingBox();
     await page.mouse.move(box.x + box.width * 0.2, box.y + box.height * 0.15);

@@ -20,7 +20,10 @@ const S = {
   request: 0,          // slice requests sent; older answers are dropped
   busy: false,
 };
-window.viewer = { ready: false, firstSliceMs: null, slicesDrawn: 0, lastApplyMs: null, meshDrawn: false };
+window.viewer = {
+  ready: false, firstSliceMs: null, slicesDrawn: 0, lastApplyMs: null, meshDrawn: false,
+  view: () => ({ zoom: S.zoom, pan: [...S.pan], axis: S.axis, index: S.index }),
+};
 
 async function api(path, { method = 'GET', body, as = 'json' } = {}) {
   const res = await fetch(path, {
