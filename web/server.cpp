@@ -309,6 +309,9 @@ void Server::Impl::routes() {
     });
   }
 
+  // Browsers ask for it unprompted; no icon, and no 404 in the console.
+  http.Get("/favicon\\.ico", [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
+
   http.Get("/api/info", guarded([this](const httplib::Request&, httplib::Response& res) {
     send_json(res, summary_json(session.summary()));
   }));

@@ -41,6 +41,17 @@ function pageCounts(page) {
   return page.evaluate(() => ['empty', 'unseen', 'seen'].map(
     (k) => Number(document.getElementById(`count-${k}`).textContent.replaceAll(',', ''))));
 }
+// Polls fn(arg) in the page until it is true. (Playwright's waitForFunction
+// compiles its predicate in the page, which the page's strict CSP forbids;
+// the test keeps the CSP, so that the page is checked as users get it.)
+async function waitFor(page, fn, arg = undefined, { timeout = 30000 } = {}) {
+  const end = Date.now() + timeout;
+  while (!(await page.evaluate(fn, arg))) {
+    if (Date.now() > end) throw new Error(`timed out waiting for ${fn}`);
+    await new Promise((r) => setTimeout(r, 25));
+  }
+}
+
 function get(port, pathAndQuery, headers = {}) {
   return new Promise((resolve, reject) => {
     const req = http.request({ host: '127.0.0.1', port, path: pathAndQuery, headers }, (res) => {
@@ -87,11 +98,13 @@ async function main() {
     args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
   });
   try {
-    const page = await browser.newPage({ viewport: { width: 1320, height: 860 }, acceptDownloads: true, bypassCSP: true });
+    const page = await browser.newPage({ viewport: { width: 1320, height: 860 }, acceptDownloads: true });
     const errors = [];
     page.on('pageerror', (e) => errors.push(e.message));
+    // CSP violations and failed loads show as console errors.
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
     await page.goto(url);
-    await page.waitForFunction(() => window.viewer.ready, null, { timeout: 30000 });
+    await waitFor(page, () => window.viewer.ready, null, { timeout: 30000 });
     const firstSlice = await page.evaluate(() => window.viewer.firstSliceMs);
     console.log(`     (first slice drawn ${firstSlice.toFixed(0)} ms after navigation; timings are not asserted)`);
     const dims = await page.evaluate(() => window.viewer && fetch('/api/info').then((r) => r.json()).then((j) => j.dims));
@@ -100,7 +113,7 @@ async function main() {
 
     // Slices: keys step, the field follows.
     const drawn = () => page.evaluate(() => window.viewer.slicesDrawn);
-    const waitDrawn = async (n) => page.waitForFunction((k) => window.viewer.slicesDrawn > k, n);
+    const waitDrawn = async (n) => waitFor(page, (k) => window.viewer.slicesDrawn > k, n);
     const mid = Math.floor(dims[2] / 2);
     check(Number(await page.inputValue('#index-value')) === mid, `starts at the middle z slice ${mid}`);
     await page.click('#slice');
@@ -108,7 +121,7 @@ async function main() {
     await page.keyboard.press('PageDown');
     await page.keyboard.press('ArrowDown');
     const expected = Math.max(0, mid + 3 - 10 - 1);
-    await page.waitForFunction((e) => Number(document.getElementById('index-value').value) === e, expected);
+    await waitFor(page, (e) => Number(document.getElementById('index-value').value) === e, expected);
     check(true, `arrow keys and page down step to slice ${expected}`);
     await page.fill('#index-value', String(mid));
     await page.press('#index-value', 'Enter');
@@ -136,7 +149,7 @@ async function main() {
     const cb = await page.locator('#slice').boundingBox();
     await page.mouse.move(cb.x + 100, cb.y + 100);
     await page.mouse.wheel(0, -100);
-    await page.waitForFunction((z) => window.viewer.view().zoom > z, view1.zoom);
+    await waitFor(page, (z) => window.viewer.view().zoom > z, view1.zoom);
     const wheeled = await page.evaluate(() => window.viewer.view());
     await page.keyboard.down('Shift');
     await page.mouse.down();
@@ -182,7 +195,7 @@ async function main() {
     await page.selectOption('#axis', 'z');
     await waitDrawn(n0);
     await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.5);
-    await page.waitForFunction(() => document.getElementById('readout').textContent.includes('world'));
+    await waitFor(page, () => document.getElementById('readout').textContent.includes('world'));
     check(/voxel \(\d+, \d+, \d+\)\s+world .* mm\s+(EMPTY|UNSEEN|SEEN)/.test(await page.textContent('#readout')),
           `readout: ${(await page.textContent('#readout')).split('\n')[0]}`);
 
@@ -202,11 +215,11 @@ async function main() {
       await page.screenshot({ path: path.join(shots, 'viewer.png') });
     }
     await page.click('#undo');
-    await page.waitForFunction((u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u, before.unseen);
+    await waitFor(page, (u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u, before.unseen);
     check(JSON.stringify(await pageCounts(page)) === JSON.stringify([before.empty, before.unseen, before.seen]),
           'undo: counts back to the original');
     await page.click('#redo');
-    await page.waitForFunction((u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u, after.unseen);
+    await waitFor(page, (u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u, after.unseen);
     check(true, 'redo: counts as after erode again');
     // A second step on the whole volume, so that the recipe has two boxes.
     await page.click('#sel-clear');
@@ -222,27 +235,27 @@ async function main() {
     check(recipe.includes(`erode:1 box=${boxArg}`) && /\ndilate:1\n/.test(recipe), 'recipe lists erode in the box, then dilate');
     await page.fill('#save-path', 'edited.hfv');
     await page.click('#save');
-    await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('saved edited.hfv'));
+    await waitFor(page, () => document.getElementById('status').textContent.startsWith('saved edited.hfv'));
     holefill('ops', 'vol.hfv', '-o', 'replayed.hfv', '--recipe', 'recipe.txt');
     const same = Buffer.compare(fs.readFileSync(path.join(work, 'edited.hfv')),
                                 fs.readFileSync(path.join(work, 'replayed.hfv'))) === 0;
     check(same, 'holefill ops --recipe replays the session to a byte-identical volume');
     await page.fill('#save-path', '../escape.hfv');
     await page.click('#save');
-    await page.waitForFunction(() => document.getElementById('status').classList.contains('error'));
+    await waitFor(page, () => document.getElementById('status').classList.contains('error'));
     check(!fs.existsSync(path.join(work, '..', 'escape.hfv')) && (await page.textContent('#status')).includes('..'),
           `a save outside the start folder is refused: ${await page.textContent('#status')}`);
 
     // Every slice of the current axis (z) as PNG.
     await page.fill('#slices-path', 'slices');
     await page.click('#save-slices');
-    await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('saved '));
+    await waitFor(page, () => document.getElementById('status').textContent.startsWith('saved '));
     const pngs = fs.readdirSync(path.join(work, 'slices')).filter((f) => f.endsWith('.png'));
     check(pngs.length === dims[2], `saved ${pngs.length} slice PNGs (z has ${dims[2]})`);
 
     // The 3D view.
     await page.click('#extract');
-    await page.waitForFunction(() => window.viewer.meshDrawn || document.getElementById('status').classList.contains('error'),
+    await waitFor(page, () => window.viewer.meshDrawn || document.getElementById('status').classList.contains('error'),
                                null, { timeout: 30000 });
     check(await page.evaluate(() => window.viewer.meshDrawn), `3D view drawn (${await page.textContent('#status')})`);
     const genus = await page.textContent('#mesh-genus');
@@ -250,7 +263,7 @@ async function main() {
     await page.selectOption('#mesh-fill', 'none');
     await page.evaluate(() => { window.viewer.meshDrawn = false; });
     await page.click('#extract');
-    await page.waitForFunction(() => window.viewer.meshDrawn, null, { timeout: 30000 });
+    await waitFor(page, () => window.viewer.meshDrawn, null, { timeout: 30000 });
     check((await page.textContent('#mesh-closed')) === 'open', 'fill none: the mesh is open (its boundary edges in red)');
     // Rotate it with the mouse.
     const mv = await page.locator('#mesh-view canvas').boundingBox();
@@ -259,7 +272,7 @@ async function main() {
     await page.mouse.move(mv.x + mv.width / 2 + 60, mv.y + mv.height / 2 + 30, { steps: 6 });
     await page.mouse.up();
     if (shots) await page.screenshot({ path: path.join(shots, 'viewer-3d.png') });
-    check(errors.length === 0, `no errors on the page${errors.length ? ': ' + errors.join('; ') : ''}`);
+    check(errors.length === 0, `no errors on the page or its console${errors.length ? ': ' + errors.join('; ') : ''}`);
   } finally {
     await browser.close();
   }
