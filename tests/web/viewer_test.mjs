@@ -272,7 +272,10 @@ async function main() {
     await page.mouse.move(mv.x + mv.width / 2 + 60, mv.y + mv.height / 2 + 30, { steps: 6 });
     await page.mouse.up();
     if (shots) await page.screenshot({ path: path.join(shots, 'viewer-3d.png') });
-    check(errors.length === 0, `no errors on the page or its console${errors.length ? ': ' + errors.join('; ') : ''}`);
+    // One 400 is expected: the refused save outside the start folder.
+    const unexpected = errors.filter((e) => !e.includes('status of 400'));
+    check(unexpected.length === 0 && errors.length === 1,
+          `no errors on the page or its console but the refused save's 400${unexpected.length ? ': ' + unexpected.join('; ') : ''}`);
   } finally {
     await browser.close();
   }
