@@ -294,13 +294,12 @@ void Server::Impl::routes() {
       if (c == '.') pattern += '\\';
       pattern += c;
     }
-    http.Get(pattern, [this, &asset](const httplib::Request& req, httplib::Response& res) {
+    http.Get(pattern, [this, &asset](const httplib::Request&, httplib::Response& res) {
       const std::string type = std::string(asset.content_type) + "; charset=utf-8";
       res.set_content(reinterpret_cast<const char*>(asset.bytes.data()), asset.bytes.size(), type.c_str());
       res.set_header("Cache-Control", "no-store");
       res.set_header("X-Content-Type-Options", "nosniff");
       if (asset.path == "/") {
-        (void)req;
         res.set_header("Set-Cookie", cookie_name + "=" + token + "; Path=/; HttpOnly; SameSite=Strict");
         res.set_header("Content-Security-Policy",
                        "default-src 'self'; img-src 'self' blob:; script-src 'self'; style-src 'self'; "
