@@ -34,7 +34,7 @@ target_compile_options(holefill_warnings INTERFACE -Wall -Wextra -Wpedantic
 
 # The modules, in dependency order (each depends only on modules before it).
 set(HOLEFILL_MODULES core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval
-  pipeline)
+  pipeline view)
 
 # holefill_module(NAME SOURCES... DEPS ...): one static library per module,
 # holefill::NAME here and once installed, its public header at
@@ -50,6 +50,7 @@ function(holefill_module name)
 endfunction()
 
 add_subdirectory(src)
+add_subdirectory(web)
 add_subdirectory(apps/holefill)
 include(cmake/install.cmake)
 if(HOLEFILL_BUILD_PYTHON)

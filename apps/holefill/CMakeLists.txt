@@ -8,7 +8,7 @@ add_custom_target(holefill_version
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   COMMENT "holefill version")
-add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp ${HOLEFILL_COMMANDS}
+add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp serve_view.cpp ${HOLEFILL_COMMANDS}
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_dependencies(holefill holefill_version)
 target_include_directories(holefill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -18,7 +18,7 @@ foreach(module ${HOLEFILL_MODULES})
     list(APPEND HOLEFILL_APP_MODULES holefill::${module})
   endif()
 endforeach()
-target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} CLI11::CLI11
+target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} holefill::web CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt holefill_warnings)
 # The binary lands at build/holefill, where the README and tests expect it.
 set_target_properties(holefill PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
