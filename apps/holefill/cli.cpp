@@ -191,10 +191,13 @@ std::string with_flag_names(std::string message) {
   };
   auto is_word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
   for (const auto& [field, flag] : kFields)
-    for (std::size_t at = message.find(field); at != std::string::npos; at = message.find(field, at + 1)) {
+    for (std::size_t at = message.find(field); at != std::string::npos;) {
       const std::size_t end = at + field.size();
-      if ((at > 0 && is_word(message[at - 1])) || (end < message.size() && is_word(message[end]))) continue;
-      message.replace(at, field.size(), flag);
+      // A flag already in the message ("--threads") is left as it is.
+      const bool inside = (at > 0 && (is_word(message[at - 1]) || message[at - 1] == '-')) ||
+                          (end < message.size() && is_word(message[end]));
+      if (!inside) message.replace(at, field.size(), flag);
+      at = message.find(field, inside ? at + 1 : at + flag.size());
     }
   return message;
 }
