@@ -189,15 +189,18 @@ std::string with_flag_names(std::string message) {
       {"margin_voxels", "--margin-voxels"},  {"bounds_m", "--bounds"},
       {"filler", "--fill"},                  {"threads", "--threads"},
   };
-  auto is_word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  // A field stands as a word of its own: after the start, a space or '(',
+  // before ':', ')', ',', a space or the end. So "--threads" and a path
+  // such as "/data/threads/a.ply" are left as they are.
+  auto starts = [&](std::size_t at) { return at == 0 || message[at - 1] == ' ' || message[at - 1] == '('; };
+  auto ends = [&](std::size_t end) {
+    return end == message.size() || std::string_view(":), ").find(message[end]) != std::string_view::npos;
+  };
   for (const auto& [field, flag] : kFields)
     for (std::size_t at = message.find(field); at != std::string::npos;) {
-      const std::size_t end = at + field.size();
-      // A flag already in the message ("--threads") is left as it is.
-      const bool inside = (at > 0 && (is_word(message[at - 1]) || message[at - 1] == '-')) ||
-                          (end < message.size() && is_word(message[end]));
-      if (!inside) message.replace(at, field.size(), flag);
-      at = message.find(field, inside ? at + 1 : at + flag.size());
+      const bool alone = starts(at) && ends(at + field.size());
+      if (alone) message.replace(at, field.size(), flag);
+      at = message.find(field, alone ? at + flag.size() : at + 1);
     }
   return message;
 }

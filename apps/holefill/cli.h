@@ -121,7 +121,8 @@ void check_fill_memory(const volume::Volume& volume, const MemoryLimit& limit, s
 std::uint64_t parse_size_bytes(const std::string& text, const std::string& option);
 
 // `message` (a library error) with the names of option fields replaced by
-// the flags that set them ("max_memory_bytes" -> "--max-memory").
+// the flags that set them ("max_memory_bytes" -> "--max-memory"), where a
+// field stands as a word of its own (not inside a path or a flag).
 std::string with_flag_names(std::string message);
 
 }  // namespace holefill::cli

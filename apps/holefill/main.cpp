@@ -44,8 +44,8 @@ int main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());
     return 2;
-  } catch (const IoError& e) {
-    std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());
+  } catch (const IoError& e) {  // names paths and the system's words, never option fields
+    std::fprintf(stderr, "holefill: %s\n", e.what());
     return 3;
   } catch (const ResourceError& e) {
     std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());

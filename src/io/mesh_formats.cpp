@@ -542,20 +542,12 @@ void write_mesh_off(const Mesh& mesh, const std::filesystem::path& path) {
     detail::OutBuffer buffer(out);
     buffer.append("OFF\n" + std::to_string(mesh.vertex_count()) + " " + std::to_string(mesh.face_count()) + " 0\n");
     for (const Vec3f& p : mesh.positions) {
-      buffer.append_number(p.x);
-      buffer.append(' ');
-      buffer.append_number(p.y);
-      buffer.append(' ');
-      buffer.append_number(p.z);
+      buffer.append_numbers(p.x, p.y, p.z);
       buffer.append('\n');
     }
     for (const auto& t : mesh.triangles) {
       buffer.append("3 ");
-      buffer.append_number(t[0]);
-      buffer.append(' ');
-      buffer.append_number(t[1]);
-      buffer.append(' ');
-      buffer.append_number(t[2]);
+      buffer.append_numbers(t[0], t[1], t[2]);
       buffer.append('\n');
     }
     buffer.flush();
@@ -589,11 +581,7 @@ void write_mesh_stl(const Mesh& mesh, const std::filesystem::path& path, bool as
         buffer.append("\nouter loop\n");
         for (const Vec3f& p : {a, b, c}) {
           buffer.append("vertex ");
-          buffer.append_number(p.x);
-          buffer.append(' ');
-          buffer.append_number(p.y);
-          buffer.append(' ');
-          buffer.append_number(p.z);
+          buffer.append_numbers(p.x, p.y, p.z);
           buffer.append('\n');
         }
         buffer.append("endloop\nendfacet\n");

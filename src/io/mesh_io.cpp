@@ -134,11 +134,7 @@ void write_mesh_obj(const Mesh& mesh, const std::filesystem::path& path) {
     detail::OutBuffer buffer(out);
     for (const Vec3f& p : mesh.positions) {
       buffer.append("v ");
-      buffer.append_number(p.x);
-      buffer.append(' ');
-      buffer.append_number(p.y);
-      buffer.append(' ');
-      buffer.append_number(p.z);
+      buffer.append_numbers(p.x, p.y, p.z);
       buffer.append('\n');
     }
     for (const auto& t : mesh.triangles) {

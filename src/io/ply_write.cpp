@@ -201,11 +201,7 @@ void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path, const M
     if (format == PlyFormat::kAscii) {
       for (std::size_t v = 0; v < n; ++v) {
         const Vec3f& p = mesh.positions[v];
-        buffer.append_number(p.x);
-        buffer.append(' ');
-        buffer.append_number(p.y);
-        buffer.append(' ');
-        buffer.append_number(p.z);
+        buffer.append_numbers(p.x, p.y, p.z);
         if (has_quality) {
           buffer.append(' ');
           buffer.append_number(quality[v]);
@@ -214,11 +210,7 @@ void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path, const M
       }
       for (const auto& t : mesh.triangles) {
         buffer.append("3 ");
-        buffer.append_number(t[0]);
-        buffer.append(' ');
-        buffer.append_number(t[1]);
-        buffer.append(' ');
-        buffer.append_number(t[2]);
+        buffer.append_numbers(t[0], t[1], t[2]);
         buffer.append('\n');
       }
     } else {

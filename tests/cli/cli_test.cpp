@@ -1766,6 +1766,12 @@ TEST_F(CliNamedErrors, AConfWithNoScansOrNoPointsNamesTheConf) {
   write_text(at("empty.conf"), "");
   expect_error(run({"merge", arg("empty.conf"), "--voxel", "1mm", "-o", arg("v.hfv")}), 2,
                {"empty.conf", "names no scans", "bmesh FILE"});
+  // Option fields in messages become flags ("threads" -> "--threads"), but
+  // never inside a path.
+  fs::create_directories(at("threads"));
+  write_text(at("threads/empty.conf"), "");
+  expect_error(run({"merge", "threads/empty.conf", "--voxel", "1mm", "-o", arg("v.hfv")}), 2,
+               {"holefill: threads/empty.conf: names no scans"});
   write_text(at("camera.conf"), "camera 0 0 0 0 0 0 1\n");
   expect_error(run({"reconstruct", arg("camera.conf"), "--voxel", "1mm", "-o", arg("m.ply")}), 2,
                {"camera.conf", "names no scans"});
@@ -1901,6 +1907,30 @@ TEST_F(CliRanges, EveryRangeTheHelpGivesIsEnforced) {
     }
   }
   EXPECT_GE(checked, 20);  // as many as the help stated when this test was written
+}
+
+using CliReconstructView = Cli;
+
+TEST_F(CliReconstructView, ServesTheRepairedVolumeAndStopsCleanlyOnCtrlC) {
+  // reconstruct --view writes its outputs, then serves the repaired volume
+  // on 127.0.0.1 with a token until SIGINT, and exits 0.
+  const Spawned child = spawn({"reconstruct", kBunnyConf.string(), "--voxel", "2mm", "-o", arg("b.ply"), "--view",
+                               "--view-port", "0"});
+  std::string out;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (out.find("serving on") == std::string::npos && std::chrono::steady_clock::now() < deadline &&
+         ::waitpid(child.pid, nullptr, WNOHANG) == 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    out = read_text(child.out_path);
+  }
+  ASSERT_NE(out.find("serving on http://127.0.0.1:"), std::string::npos) << out;
+  EXPECT_NE(out.find("/?token="), std::string::npos) << out;
+  EXPECT_NE(out.find("(repaired)"), std::string::npos) << out;
+  EXPECT_TRUE(fs::exists(at("b.ply")));  // written before serving
+  ::kill(child.pid, SIGINT);
+  const RunResult r = wait_holefill(child, std::chrono::seconds(30));
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("holefill view: stopped"), std::string::npos) << r.out;
 }
 
 }  // namespace

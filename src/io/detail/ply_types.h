@@ -111,6 +111,15 @@ class OutBuffer {
     const auto result = std::to_chars(text, text + sizeof(text), value);
     append(std::string_view(text, result.ptr - text));
   }
+  // "a b c": append_number of each, one space apart (a position, a triangle).
+  template <typename T>
+  void append_numbers(T a, T b, T c) {
+    append_number(a);
+    append(' ');
+    append_number(b);
+    append(' ');
+    append_number(c);
+  }
   void flush() {
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
     buffer_.clear();
