@@ -54,6 +54,7 @@ void take_stop_signals() {
       if (sigwait(&signals, &sig) != 0) continue;
       std::lock_guard lock(watch_mutex);
       if (!watched) {
+        remove_temporary_files();  // as main()'s handler does for the other commands
         std::fputs("holefill: interrupted\n", stderr);
         std::_Exit(130);
       }
