@@ -1,6 +1,5 @@
 // holefill slice: PNG pictures of volume slices (voxel states, normals,
 // weights or signed distance), one slice or every slice of an axis.
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -60,11 +59,13 @@ const bool kRegistered = cli::register_command(
          opts.legend = !args->no_legend;
          const volume::Volume vol = volume::read_volume(args->volume);
          {
-           // A picture of the largest slice, 4 bytes a pixel, and its PNG.
-           const Dims d = vol.dims();
-           const std::uint64_t side = std::max({d.x, d.y, d.z}), scale = opts.scale ? opts.scale : 1;
-           check_memory(2 * 4 * side * side * scale * scale, args->memory.bytes(), "slice",
-                        fmt::format("pictures of up to {} x {} voxels at {} pixels a voxel", side, side, scale));
+           // The picture slice_layout gives every slice of this axis, 4 bytes a
+           // pixel, and its PNG.
+           const slice::SliceLayout layout = slice::slice_layout(vol.dims(), axis, opts);
+           const std::uint64_t width = std::uint64_t(layout.width_voxels) * layout.scale,
+                               height = std::uint64_t(layout.height_voxels) * layout.scale + layout.legend_height_px;
+           check_memory(2 * 4 * width * height, args->memory.bytes(), "slice",
+                        fmt::format("pictures of {} x {} pixels", width, height));
          }
          if (args->index) {
            render::write_png(slice::render_slice(vol, axis, *args->index, view, opts), args->output);
