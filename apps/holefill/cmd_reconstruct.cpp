@@ -109,6 +109,13 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
                   {"fan", t.fan_s},
                   {"total", t.total_s},     {"eval", t.eval_s}};
   j["peak_rss_mb"] = t.peak_rss_mb;
+  if (r.cut)
+    j["cut"] = {{"unseen", r.cut->unseen},           {"nodes", r.cut->nodes},
+                {"coarse_nodes", r.cut->coarse_nodes}, {"coarse_factor", r.cut->coarse_factor},
+                {"outside", r.cut->outside},         {"cut_faces", r.cut->cut_faces},
+                {"graph_bytes", r.cut->graph_bytes},
+                {"seconds", {{"coarse", r.cut->coarse_s}, {"build", r.cut->build_s}, {"flow", r.cut->flow_s},
+                             {"relabel", r.cut->relabel_s}}}};
   if (r.handles) j["handles"] = cli::removal_json(*r.handles, voxel_m);
   if (r.alignment) j["align"] = cli::align_json(*r.alignment, {}, true);
   if (r.caps)

@@ -50,6 +50,7 @@ struct MinCutOptions {
   // more than f voxels away from the coarse one. 0 = automatic: 4 when the
   // box holds more than kExactLimit UNSEEN voxels, else 1.
   int coarse_factor = 0;
+  int threads = 0;        // worker threads, 0 = all cores; the result is the same for any count
   ProgressFn progress{};  // stage "min-cut"
 };
 
@@ -64,6 +65,9 @@ struct MinCutStats {
   std::int64_t cut_faces = 0;     // value of the final cut (voxel faces)
   std::size_t graph_bytes = 0;    // peak bytes held by a graph
   int coarse_factor = 1;          // the factor used
+  // Seconds in each step: the coarse problem (built and solved), building
+  // the exact graph, its maximum flow, and relabelling the volume.
+  double coarse_s = 0, build_s = 0, flow_s = 0, relabel_s = 0;
 };
 
 // Labels the UNSEEN voxels by the minimum cut described above and turns

@@ -13,11 +13,18 @@
 // graph covers only the neighbourhood of the cut.
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <limits>
+#include <span>
 #include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
 
 #include "fill/fill.h"
 
@@ -51,6 +58,27 @@ constexpr std::array<int, 6> kDx{1, -1, 0, 0, 0, 0};
 constexpr std::array<int, 6> kDy{0, 0, 1, -1, 0, 0};
 constexpr std::array<int, 6> kDz{0, 0, 0, 0, 1, -1};
 
+// Runs fn on `threads` worker threads (0 = all cores).
+template <class Fn>
+void in_arena(int threads, Fn fn) {
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute(fn);
+}
+
+// Seconds since the last lap.
+class Stopwatch {
+ public:
+  double lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
 
 
 // A maximum-flow problem on a 3-D grid of cells, 6-connected. Cells that
@@ -79,9 +107,23 @@ class FlowGrid {
       tiles_.push_back(static_cast<std::int64_t>(t));
     }
     const std::size_t slots = tiles_.size() << kSlotShift;
+    neighbour_tile_.assign(tiles_.size() * 6, -1);
+    for (std::size_t t = 0; t < tiles_.size(); ++t) {
+      const std::int64_t tile = tiles_[t];
+      const int tx = static_cast<int>(tile % tdims_.x);
+      const int ty = static_cast<int>((tile / tdims_.x) % tdims_.y);
+      const int tz = static_cast<int>(tile / (std::int64_t{tdims_.x} * tdims_.y));
+      for (int d = 0; d < 6; ++d) {
+        const int nx = tx + kDx[d], ny = ty + kDy[d], nz = tz + kDz[d];
+        if (nx < 0 || ny < 0 || nz < 0 || nx >= tdims_.x || ny >= tdims_.y || nz >= tdims_.z) continue;
+        neighbour_tile_[t * 6 + static_cast<std::size_t>(d)] =
+            tile_base_[(std::int64_t{nz} * tdims_.y + ny) * tdims_.x + nx];
+      }
+    }
     rcap_.assign(slots, {0, 0, 0, 0, 0, 0});
     node_mask_.assign(slots, 0);
     tcap_.assign(slots, 0);
+    touches_.assign(slots, 0);
     tree_.assign(slots, kFree);
     parent_.assign(slots, kOrphan);
     ts_.assign(slots, 0);
@@ -103,26 +145,62 @@ class FlowGrid {
     rcap_[s][d] = static_cast<std::uint8_t>(rcap_[s][d] + cap);
     node_mask_[s] |= static_cast<std::uint8_t>(1u << d);
   }
-  // Faces toward the source and the sink. Both at once send min of the two
-  // straight through: that flow is part of every cut.
-  void set_terminals(std::int32_t s, int from_source, int to_sink) {
-    constant_flow_ += std::min(from_source, to_sink);
-    tcap_[s] = static_cast<std::int16_t>(from_source - to_sink);
+  // Faces toward the source and the sink, n at a time (step 3 too). Until
+  // finalize_terminals the counts live in ts_ and dist_, which the flow
+  // only needs afterwards: that saves 8 bytes a slot at the peak.
+  void add_terminal(std::int32_t s, bool source, int n) {
+    (source ? ts_ : dist_)[s] += static_cast<std::uint32_t>(n);
   }
+  // Step 3b: the terminal capacities. A node with faces toward both sends
+  // the smaller count straight through: that flow is part of every cut.
+  void finalize_terminals() {
+    for (std::size_t s = 0; s < tcap_.size(); ++s) {
+      const auto a = static_cast<std::int32_t>(ts_[s]), b = static_cast<std::int32_t>(dist_[s]);
+      constant_flow_ += std::min(a, b);
+      tcap_[s] = static_cast<std::int16_t>(a - b);
+      touches_[s] = static_cast<std::uint8_t>((a > 0 ? 1 : 0) | (b > 0 ? 2 : 0));
+      ts_[s] = dist_[s] = 0;
+    }
+  }
+  bool touches_source(std::int32_t s) const { return touches_[s] & 1; }
+  bool touches_sink(std::int32_t s) const { return touches_[s] & 2; }
 
-  // Step 4. Returns the value of the minimum cut.
-  std::int64_t max_flow(const std::function<void(double)>& report) {
-    report_ = report;
-    max_flow_bk();
-    return flow_ + constant_flow_;
+  // Step 4. Returns the value of the minimum cut. The connected components
+  // of the graph are independent problems, solved on `threads` threads
+  // (0 = all cores); the result does not depend on the count.
+  std::int64_t max_flow(int threads, const std::function<void(double)>& report) {
+    active_flag_.assign(rcap_.size(), 0);
+    std::vector<std::int32_t> order;
+    std::vector<std::size_t> first;
+    components(order, first);
+    const std::size_t count = first.size() - 1;
+    std::vector<std::int64_t> flows(count, 0);
+    in_arena(threads, [&] {
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, count, 1),
+          [&](const tbb::blocked_range<std::size_t>& range) {
+            for (std::size_t c = range.begin(); c != range.end(); ++c) {
+              Search k;
+              if (c == 0) k.report = report;  // the largest component stands for all
+              max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
+              flows[c] = k.flow;
+            }
+          },
+          tbb::simple_partitioner());
+    });
+    std::int64_t flow = constant_flow_;
+    for (const std::int64_t f : flows) flow += f;
+    return flow;
   }
   bool source_side(std::int32_t s) const { return tree_[s] == kTreeS; }
   bool is_node(std::int32_t s) const { return is_node_[s] != 0; }
 
   std::int64_t nodes() const { return nodes_; }
+  // Bytes held by the graph now.
   std::size_t bytes() const {
-    return rcap_.size() * (sizeof(rcap_[0]) + sizeof(tcap_[0]) + 4 + 4 + 4) + tile_base_.size() * 4 +
-           tiles_.size() * 8 + (active_.capacity() + orphans_.capacity()) * 4;
+    auto held = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+    return held(tile_base_) + held(tiles_) + held(neighbour_tile_) + held(rcap_) + held(node_mask_) + held(tcap_) + held(touches_) + held(tree_) + held(parent_) + held(is_node_) + held(active_flag_) +
+           held(ts_) + held(dist_);
   }
 
  private:
@@ -143,40 +221,90 @@ class FlowGrid {
     z = (tz << kTileShift) | (local >> (2 * kTileShift));
   }
   // The neighbour of node `slot` in direction d; only called where
-  // node_mask_ says that neighbour is a node.
+  // node_mask_ says that neighbour is a node. Crossing into the next tile
+  // flips the coordinate between 0 and kTile - 1 (an XOR) and takes that
+  // tile's first slot from the table (no division on the hot path).
   std::int32_t neighbour(std::int32_t slot, int d) const {
     const int local = slot & (kSlotsPerTile - 1);
     const int shift = (d >> 1) * kTileShift;
     const int coord = (local >> shift) & (kTile - 1);
     const int step = (d & 1) ? -1 : 1;
     if (coord + step >= 0 && coord + step < kTile) return slot + step * (1 << shift);
-    int x, y, z;
-    coords_of(slot, x, y, z);
-    return this->slot(x + kDx[d], y + kDy[d], z + kDz[d]);
+    return neighbour_tile_[static_cast<std::size_t>(slot >> kSlotShift) * 6 + d] + (local ^ ((kTile - 1) << shift));
   }
 
   // ---- Boykov-Kolmogorov ---------------------------------------------------
+  // The state of one search: components of the graph are searched apart
+  // (each touches only its own nodes, so searches run side by side).
+  struct Search {
+    std::vector<std::int32_t> active, orphans;
+    std::uint32_t time = 0;
+    std::int64_t flow = 0;
+    std::function<void(double)> report;
+  };
+
+  // The nodes grouped by connected component (each group in slot order),
+  // largest component first; first[c] .. first[c + 1] is component c.
+  void components(std::vector<std::int32_t>& order, std::vector<std::size_t>& first) {
+    std::vector<std::int32_t> stack;
+    std::vector<std::pair<std::size_t, std::size_t>> spans;  // (size, begin) per component
+    order.clear();
+    order.reserve(static_cast<std::size_t>(nodes_));
+    for (std::int32_t s = 0; s < static_cast<std::int32_t>(rcap_.size()); ++s) {
+      if (!is_node_[s] || active_flag_[s]) continue;
+      const std::size_t begin = order.size();
+      active_flag_[s] = 1;  // visited
+      stack.push_back(s);
+      while (!stack.empty()) {
+        const std::int32_t u = stack.back();
+        stack.pop_back();
+        order.push_back(u);
+        for (int d = 0; d < 6; ++d) {
+          if (!(node_mask_[u] >> d & 1)) continue;
+          const std::int32_t q = neighbour(u, d);
+          if (!active_flag_[q]) {
+            active_flag_[q] = 1;
+            stack.push_back(q);
+          }
+        }
+      }
+      std::sort(order.begin() + static_cast<std::ptrdiff_t>(begin), order.end());
+      spans.emplace_back(order.size() - begin, begin);
+    }
+    for (const std::int32_t u : order) active_flag_[u] = 0;
+    std::stable_sort(spans.begin(), spans.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<std::int32_t> sorted;
+    sorted.reserve(order.size());
+    first.assign(1, 0);
+    for (const auto& [size, begin] : spans) {
+      sorted.insert(sorted.end(), order.begin() + static_cast<std::ptrdiff_t>(begin),
+                    order.begin() + static_cast<std::ptrdiff_t>(begin + size));
+      first.push_back(sorted.size());
+    }
+    order = std::move(sorted);
+  }
+
   // True if the edge from p toward its neighbour in direction d can carry
   // flow in the direction the tree of p grows (S: p -> q; T: q -> p).
   bool tree_edge_open(std::int32_t p, int d, std::int32_t q, std::uint8_t tree) const {
     return tree == kTreeS ? rcap_[p][d] > 0 : rcap_[q][d ^ 1] > 0;
   }
 
-  void activate(std::int32_t s) {
+  void activate(Search& k, std::int32_t s) {
     if (!active_flag_[s]) {
       active_flag_[s] = 1;
-      active_.push_back(s);
+      k.active.push_back(s);
     }
   }
 
-  void max_flow_bk() {
-    active_flag_.assign(rcap_.size(), 0);
-    for (std::int32_t s = 0; s < static_cast<std::int32_t>(rcap_.size()); ++s) {
-      if (!is_node_[s] || tcap_[s] == 0) continue;
+  // Solves the component whose nodes (in slot order) are `nodes`.
+  void max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
+    for (const std::int32_t s : nodes) {
+      if (tcap_[s] == 0) continue;
       tree_[s] = tcap_[s] > 0 ? kTreeS : kTreeT;
       parent_[s] = kTerminal;
       dist_[s] = 1;
-      activate(s);
+      activate(k, s);
     }
     std::size_t head = 0;
     std::int32_t current = -1;
@@ -186,16 +314,16 @@ class FlowGrid {
       current = -1;
       if (p < 0 || tree_[p] == kFree) {
         p = -1;
-        while (head < active_.size()) {
-          const std::int32_t s = active_[head++];
+        while (head < k.active.size()) {
+          const std::int32_t s = k.active[head++];
           active_flag_[s] = 0;
           if (tree_[s] != kFree) {
             p = s;
             break;
           }
         }
-        if (head > (1u << 20) && head * 2 > active_.size()) {
-          active_.erase(active_.begin(), active_.begin() + static_cast<std::ptrdiff_t>(head));
+        if (head > (1u << 20) && head * 2 > k.active.size()) {
+          k.active.erase(k.active.begin(), k.active.begin() + static_cast<std::ptrdiff_t>(head));
           head = 0;
         }
         if (p < 0) break;
@@ -213,7 +341,7 @@ class FlowGrid {
           parent_[q] = static_cast<std::uint8_t>(d ^ 1);
           ts_[q] = ts_[p];
           dist_[q] = dist_[p] + 1;
-          activate(q);
+          activate(k, q);
         } else if (tree_[q] != tree) {
           meet_d = d;
           meet_q = q;
@@ -225,20 +353,20 @@ class FlowGrid {
         }
       }
       if (meet_d < 0) continue;
-      ++time_;
+      ++k.time;
       if (tree == kTreeS) {
-        augment(p, meet_d, meet_q);
+        augment(k, p, meet_d, meet_q);
       } else {
-        augment(meet_q, meet_d ^ 1, p);
+        augment(k, meet_q, meet_d ^ 1, p);
       }
-      adopt();
+      adopt(k);
       current = p;  // p may still have unexplored open edges
-      if ((++iterations & 0xFFFF) == 0 && report_) report_(std::min(1.0, double(head) / double(active_.size())));
+      if ((++iterations & 0xFFFF) == 0 && k.report) k.report(std::min(1.0, double(head) / double(k.active.size())));
     }
   }
 
   // Pushes the bottleneck along source -> ... -> a -(d)-> b -> ... -> sink.
-  void augment(std::int32_t a, int d, std::int32_t b) {
+  void augment(Search& k, std::int32_t a, int d, std::int32_t b) {
     int f = rcap_[a][d];
     std::int32_t u = a;
     while (parent_[u] != kTerminal) {
@@ -262,35 +390,35 @@ class FlowGrid {
       const std::int32_t pu = neighbour(u, pd);
       rcap_[pu][pd ^ 1] = static_cast<std::uint8_t>(rcap_[pu][pd ^ 1] - f);
       rcap_[u][pd] = static_cast<std::uint8_t>(rcap_[u][pd] + f);
-      if (rcap_[pu][pd ^ 1] == 0) make_orphan(u);
+      if (rcap_[pu][pd ^ 1] == 0) make_orphan(k, u);
       u = pu;
     }
     tcap_[u] = static_cast<std::int16_t>(tcap_[u] - f);
-    if (tcap_[u] == 0) make_orphan(u);
+    if (tcap_[u] == 0) make_orphan(k, u);
     u = b;
     while (parent_[u] != kTerminal) {
       const int pd = parent_[u];
       const std::int32_t pu = neighbour(u, pd);
       rcap_[u][pd] = static_cast<std::uint8_t>(rcap_[u][pd] - f);
       rcap_[pu][pd ^ 1] = static_cast<std::uint8_t>(rcap_[pu][pd ^ 1] + f);
-      if (rcap_[u][pd] == 0) make_orphan(u);
+      if (rcap_[u][pd] == 0) make_orphan(k, u);
       u = pu;
     }
     tcap_[u] = static_cast<std::int16_t>(tcap_[u] + f);
-    if (tcap_[u] == 0) make_orphan(u);
-    flow_ += f;
+    if (tcap_[u] == 0) make_orphan(k, u);
+    k.flow += f;
   }
 
-  void make_orphan(std::int32_t u) {
+  void make_orphan(Search& k, std::int32_t u) {
     parent_[u] = kOrphan;
-    orphans_.push_back(u);
+    k.orphans.push_back(u);
   }
 
   // Finds each orphan a new parent in its tree whose path to the terminal is
   // intact, or frees it (and orphans its children).
-  void adopt() {
-    for (std::size_t i = 0; i < orphans_.size(); ++i) {
-      const std::int32_t p = orphans_[i];
+  void adopt(Search& k) {
+    for (std::size_t i = 0; i < k.orphans.size(); ++i) {
+      const std::int32_t p = k.orphans[i];
       const std::uint8_t tree = tree_[p];
       int best_d = -1;
       std::uint32_t best_dist = std::numeric_limits<std::uint32_t>::max();
@@ -304,14 +432,14 @@ class FlowGrid {
         std::int32_t j = q;
         bool rooted = false;
         while (true) {
-          if (ts_[j] == time_) {
+          if (ts_[j] == k.time) {
             depth += dist_[j];
             rooted = true;
             break;
           }
           ++depth;
           if (parent_[j] == kTerminal) {
-            ts_[j] = time_;
+            ts_[j] = k.time;
             dist_[j] = 1;
             rooted = true;
             break;
@@ -324,14 +452,14 @@ class FlowGrid {
           best_dist = depth;
           best_d = d;
         }
-        for (j = q; ts_[j] != time_; j = neighbour(j, parent_[j])) {
-          ts_[j] = time_;
+        for (j = q; ts_[j] != k.time; j = neighbour(j, parent_[j])) {
+          ts_[j] = k.time;
           dist_[j] = depth--;
         }
       }
       if (best_d >= 0) {
         parent_[p] = static_cast<std::uint8_t>(best_d);
-        ts_[p] = time_;
+        ts_[p] = k.time;
         dist_[p] = best_dist + 1;
         continue;
       }
@@ -339,26 +467,228 @@ class FlowGrid {
         if (!(node_mask_[p] >> d & 1)) continue;
         const std::int32_t q = neighbour(p, d);
         if (tree_[q] != tree) continue;
-        if (tree == kTreeS ? rcap_[q][d ^ 1] > 0 : rcap_[p][d] > 0) activate(q);
-        if (parent_[q] != kTerminal && parent_[q] != kOrphan && parent_[q] == (d ^ 1)) make_orphan(q);
+        if (tree == kTreeS ? rcap_[q][d ^ 1] > 0 : rcap_[p][d] > 0) activate(k, q);
+        if (parent_[q] != kTerminal && parent_[q] != kOrphan && parent_[q] == (d ^ 1)) make_orphan(k, q);
       }
       tree_[p] = kFree;
     }
-    orphans_.clear();
+    k.orphans.clear();
   }
 
   Dims dims_, tdims_;
   std::vector<std::int32_t> tile_base_;  // per tile: first slot, or -1
   std::vector<std::int64_t> tiles_;      // allocated tiles, in slot order
+  std::vector<std::int32_t> neighbour_tile_;  // per allocated tile and direction: that tile's first slot, or -1
   std::vector<std::array<std::uint8_t, 6>> rcap_;  // residual capacity toward each neighbour
   std::vector<std::uint8_t> node_mask_;  // bit d: the neighbour in direction d is a node
   std::vector<std::int16_t> tcap_;       // residual terminal capacity: > 0 source, < 0 sink
+  std::vector<std::uint8_t> touches_;    // bit 0: a face toward the source, bit 1: toward the sink
   std::vector<std::uint8_t> tree_, parent_, is_node_, active_flag_;
   std::vector<std::uint32_t> ts_, dist_;
-  std::vector<std::int32_t> active_, orphans_;
-  std::function<void(double)> report_;
-  std::uint32_t time_ = 0;
-  std::int64_t flow_ = 0, constant_flow_ = 0, nodes_ = 0;
+  std::int64_t constant_flow_ = 0, nodes_ = 0;
+};
+
+// The classes of a volume's voxels for the cut, as runs per line: every
+// line (y, z) is a list of maximal runs of one class, closed by a sentinel
+// run that begins at dims.x. Runs make the graph's construction cost
+// O(runs + nodes) instead of O(voxels): most UNSEEN voxels lie in long runs
+// deep inside the object or out in space no line of sight crossed.
+struct ClassRun {
+  std::uint32_t begin : 28;  // read as int (a bit-field narrower than int promotes to int)
+  std::uint32_t cls : 4;
+};
+static_assert(sizeof(ClassRun) == 4);
+static_assert(volume::kMaxDimension < (1 << 28));
+inline ClassRun class_run(std::int32_t begin, std::uint8_t cls) {
+  return {static_cast<std::uint32_t>(begin), cls};
+}
+
+// kSource, kSink and kNode, and for UNSEEN voxels that the coarse cut
+// labelled (outside the refined blocks): on the outside (a source for the
+// exact graph, EMPTY afterwards) or the inside (a sink, left UNSEEN).
+constexpr std::uint8_t kUnseenOut = 3;
+constexpr std::uint8_t kUnseenIn = 4;
+constexpr bool is_source(std::uint8_t cls) { return cls == kSource || cls == kUnseenOut; }
+
+class ClassLines {
+ public:
+  ClassLines() = default;
+  // Builds every line by calling make(y, z, out), which appends the runs of
+  // line (y, z) (without the sentinel) to out; slices in parallel.
+  template <class Make>
+  ClassLines(Dims dims, int threads, Make make) : dims_(dims) {
+    border_[1] = class_run(dims.x, kSource);
+    std::vector<std::vector<ClassRun>> slabs(static_cast<std::size_t>(dims.z));
+    std::vector<std::vector<std::uint32_t>> counts(static_cast<std::size_t>(dims.z));
+    in_arena(threads, [&] {
+      tbb::parallel_for(0, dims.z, [&](int z) {
+        auto& runs = slabs[static_cast<std::size_t>(z)];
+        auto& n = counts[static_cast<std::size_t>(z)];
+        n.resize(static_cast<std::size_t>(dims.y));
+        for (int y = 0; y < dims.y; ++y) {
+          const std::size_t before = runs.size();
+          make(y, z, runs);
+          runs.push_back(class_run(dims.x, kSource));  // sentinel
+          n[static_cast<std::size_t>(y)] = static_cast<std::uint32_t>(runs.size() - before);
+        }
+      });
+    });
+    std::size_t total = 0;
+    for (const auto& slab : slabs) total += slab.size();
+    runs_.reserve(total);
+    first_.reserve(static_cast<std::size_t>(dims.y) * dims.z + 1);
+    for (int z = 0; z < dims.z; ++z) {
+      std::size_t at = runs_.size();
+      for (const std::uint32_t n : counts[static_cast<std::size_t>(z)]) {
+        first_.push_back(at);
+        at += n;
+      }
+      runs_.insert(runs_.end(), slabs[static_cast<std::size_t>(z)].begin(), slabs[static_cast<std::size_t>(z)].end());
+      slabs[static_cast<std::size_t>(z)] = {};
+    }
+    first_.push_back(runs_.size());
+  }
+
+  // The runs of line (y, z) with their sentinel; lines beyond the border
+  // are one source run.
+  std::span<const ClassRun> line(int y, int z) const {
+    if (y < 0 || z < 0 || y >= dims_.y || z >= dims_.z) return border_;
+    const std::size_t i = static_cast<std::size_t>(y) + static_cast<std::size_t>(dims_.y) * z;
+    return {runs_.data() + first_[i], first_[i + 1] - first_[i]};
+  }
+  bool has_node(int y, int z) const {
+    for (const ClassRun& r : line(y, z))
+      if (r.cls == kNode) return true;
+    return false;
+  }
+  std::size_t bytes() const { return runs_.capacity() * sizeof(ClassRun) + first_.capacity() * sizeof(first_[0]); }
+
+ private:
+  Dims dims_;
+  std::vector<ClassRun> runs_;
+  std::vector<std::size_t> first_;  // per line: its first run; one more at the end
+  std::array<ClassRun, 2> border_{class_run(0, kSource), class_run(0, kSource)};  // a line beyond the border
+};
+
+// Appends a run of class cls at x to `out`, merged with the run before it
+// (from `first` on) if that has the same class.
+inline void append_run(std::vector<ClassRun>& out, std::size_t first, std::int32_t x, std::uint8_t cls) {
+  if (out.size() == first || out.back().cls != cls) out.push_back(class_run(x, cls));
+}
+
+// Visits every face of the grid that has a node on at least one side, once,
+// in the box's lines (and the faces between them and their neighbours):
+//   v.node_run(y, z, a, b): the nodes [a, b) of line (y, z), once each;
+//   v.terminal(y, z, a, b, source): each node [a, b) of line (y, z) has one
+//     face toward the source (source = true) or the sink;
+//   v.link(axis, y, z, a, b): each node [a, b) of line (y, z) has a face
+//     toward the node after it along axis (0 x, 1 y, 2 z).
+// Beyond the grid's border is source. Lines of one z are visited in order,
+// slices in order.
+template <class Visitor>
+void visit_faces(const ClassLines& lines, Dims dims, const Box& box, Visitor& v) {
+  // Faces between line (y, z) (lower) and the next line along axis.
+  auto between = [&](int axis, int y, int z) {
+    const int y2 = axis == 1 ? y + 1 : y, z2 = axis == 2 ? z + 1 : z;
+    const auto lo = lines.line(y, z), hi = lines.line(y2, z2);
+    std::size_t i = 0, j = 0;
+    std::int32_t x = 0;
+    while (x < dims.x) {
+      const std::int32_t end = std::min(lo[i + 1].begin, hi[j + 1].begin);
+      const auto a = static_cast<std::uint8_t>(lo[i].cls), b = static_cast<std::uint8_t>(hi[j].cls);
+      if (a == kNode && b == kNode) v.link(axis, y, z, x, end);
+      else if (a == kNode) v.terminal(y, z, x, end, is_source(b));
+      else if (b == kNode) v.terminal(y2, z2, x, end, is_source(a));
+      x = end;
+      if (lo[i + 1].begin == end) ++i;
+      if (hi[j + 1].begin == end) ++j;
+    }
+  };
+  for (int z = box.z0 - 1; z <= box.z1; ++z) {
+    for (int y = box.y0 - 1; y <= box.y1; ++y) {
+      const bool here = y >= box.y0 && z >= box.z0 && lines.has_node(y, z);
+      if (here) {
+        const auto runs = lines.line(y, z);
+        for (std::size_t i = 0; i + 1 < runs.size(); ++i) {
+          if (runs[i].cls != kNode) continue;
+          const std::int32_t a = runs[i].begin, b = runs[i + 1].begin;
+          v.node_run(y, z, a, b);
+          v.terminal(y, z, a, a + 1, i == 0 || is_source(static_cast<std::uint8_t>(runs[i - 1].cls)));
+          v.terminal(y, z, b - 1, b, i + 2 == runs.size() || is_source(static_cast<std::uint8_t>(runs[i + 1].cls)));
+          if (b - a > 1) v.link(0, y, z, a, b - 1);
+        }
+      }
+      // Toward y + 1 (within this slice) and toward z + 1.
+      if (z >= box.z0 && (here || (y + 1 <= box.y1 && lines.has_node(y + 1, z)))) between(1, y, z);
+      if (y >= box.y0 && (here || (z + 1 <= box.z1 && lines.has_node(y, z + 1)))) between(2, y, z);
+    }
+  }
+}
+
+// Visitors of visit_faces that build a FlowGrid whose cells are blocks of
+// f^3 voxels (f = 1: the voxels). MarkTiles: the tiles that hold nodes.
+struct MarkTiles {
+  FlowGrid& grid;
+  int f;
+  void node_run(int y, int z, std::int32_t a, std::int32_t b) {
+    for (std::int32_t c = a / f; c <= (b - 1) / f; ++c) grid.mark(c, y / f, z / f);
+  }
+  void terminal(int, int, std::int32_t, std::int32_t, bool) {}
+  void link(int, int, int, std::int32_t, std::int32_t) {}
+};
+
+// Every voxel a node, every face a capacity of 1.
+struct ExactGraph {
+  FlowGrid& grid;
+  void node_run(int y, int z, std::int32_t a, std::int32_t b) {
+    for (std::int32_t x = a; x < b; ++x) grid.make_node(grid.slot(x, y, z));
+  }
+  void terminal(int y, int z, std::int32_t a, std::int32_t b, bool source) {
+    for (std::int32_t x = a; x < b; ++x) grid.add_terminal(grid.slot(x, y, z), source, 1);
+  }
+  void link(int axis, int y, int z, std::int32_t a, std::int32_t b) {
+    const int dx = axis == 0, dy = axis == 1, dz = axis == 2;
+    for (std::int32_t x = a; x < b; ++x) {
+      grid.add_capacity(grid.slot(x, y, z), 2 * axis, 1);
+      grid.add_capacity(grid.slot(x + dx, y + dy, z + dz), 2 * axis + 1, 1);
+    }
+  }
+};
+
+// The nodes of a block are one node: faces inside a block tie its voxels
+// together, faces between blocks add up to the capacities.
+struct BlockGraph {
+  FlowGrid& grid;
+  int f;
+  // Calls fn(block column, voxels of [a, b) in it) for the blocks [a, b) crosses.
+  template <class Fn>
+  void blocks(std::int32_t a, std::int32_t b, Fn fn) const {
+    for (std::int32_t c = a / f; c <= (b - 1) / f; ++c) fn(c, std::min(b, (c + 1) * f) - std::max(a, c * f));
+  }
+  void node_run(int y, int z, std::int32_t a, std::int32_t b) {
+    blocks(a, b, [&](std::int32_t c, int) { grid.make_node(grid.slot(c, y / f, z / f)); });
+  }
+  void terminal(int y, int z, std::int32_t a, std::int32_t b, bool source) {
+    blocks(a, b, [&](std::int32_t c, int n) { grid.add_terminal(grid.slot(c, y / f, z / f), source, n); });
+  }
+  void link(int axis, int y, int z, std::int32_t a, std::int32_t b) {
+    if (axis == 0) {
+      // Voxel x links to x + 1; a face between blocks where x + 1 is a
+      // multiple of f.
+      for (std::int32_t next = (a / f + 1) * f; next - 1 < b; next += f) {
+        grid.add_capacity(grid.slot(next / f - 1, y / f, z / f), 0, 1);
+        grid.add_capacity(grid.slot(next / f, y / f, z / f), 1, 1);
+      }
+      return;
+    }
+    const int along = axis == 1 ? y : z;
+    if ((along + 1) % f != 0) return;  // inside a block
+    const int y2 = (axis == 1 ? y + 1 : y) / f, z2 = (axis == 2 ? z + 1 : z) / f;
+    blocks(a, b, [&](std::int32_t c, int n) {
+      grid.add_capacity(grid.slot(c, y / f, z / f), 2 * axis, n);
+      grid.add_capacity(grid.slot(c, y2, z2), 2 * axis + 1, n);
+    });
+  }
 };
 
 // The cut problem of fill.h on a volume, exact or coarse to fine.
@@ -372,28 +702,33 @@ class VolumeCut {
   MinCutStats run() {
     MinCutStats stats;
     if (box_.is_empty()) return stats;
-    stats.unseen = count_unseen();
+    Stopwatch clock;
+    base_ = classify();
+    stats.unseen = count_nodes(base_);
     int f = opts_.coarse_factor;
     if (f == 0) f = stats.unseen > kExactLimit ? 4 : 1;
     stats.coarse_factor = f;
+    report(0.05);
     if (f > 1) {
       factor_ = f;
       cdims_ = {(dims_.x + f - 1) / f, (dims_.y + f - 1) / f, (dims_.z + f - 1) / f};
       stats.coarse_nodes = solve_coarse(stats);
       choose_refined_blocks();
+      fine_ = refine();
+      base_ = {};  // the exact problem needs only the refined classes
     }
+    stats.coarse_s = clock.lap();
+    const ClassLines& fine_lines = f > 1 ? fine_ : base_;
     FlowGrid fine(dims_);
-    auto rule = [&](int x, int y, int z) { return fine_rule(x, y, z); };
-    for_each_unseen([&](int x, int y, int z) {
-      if (rule(x, y, z) == kNode) fine.mark(x, y, z);
-    });
-    fine.allocate();
-    build_fine(fine, rule);
+    build(fine, fine_lines, 1);
     stats.nodes = fine.nodes();
-    stats.graph_bytes = std::max(stats.graph_bytes, fine.bytes());
-    stats.cut_faces = fine.max_flow([&](double t) { report(0.55 + 0.35 * t); });
-    stats.graph_bytes = std::max(stats.graph_bytes, fine.bytes());
-    stats.outside = relabel(fine);
+    stats.graph_bytes = std::max(stats.graph_bytes, fine.bytes() + fine_lines.bytes());
+    stats.build_s = clock.lap();
+    stats.cut_faces = fine.max_flow(opts_.threads, [&](double t) { report(0.55 + 0.35 * t); });
+    stats.graph_bytes = std::max(stats.graph_bytes, fine.bytes() + fine_lines.bytes());
+    stats.flow_s = clock.lap();
+    stats.outside = relabel(fine, fine_lines);
+    stats.relabel_s = clock.lap();
     report(1.0);
     return stats;
   }
@@ -403,127 +738,65 @@ class VolumeCut {
     if (opts_.progress) opts_.progress("min-cut", fraction);
   }
 
-  static std::uint8_t classify(const Element& e) {
-    switch (e.state) {
-      case State::kEmpty: return kSource;
-      case State::kSeen: return e.distance_q > 0 ? kSource : kSink;
-      case State::kUnseen: return kNode;
-    }
-    return kSink;
+  // The class of every voxel: EMPTY and SEEN in front are source, SEEN on
+  // or behind the surface sink, UNSEEN a node in the box and sink outside.
+  ClassLines classify() const {
+    return ClassLines(dims_, opts_.threads, [&](int y, int z, std::vector<ClassRun>& out) {
+      thread_local std::vector<volume::SideRun> sides;
+      sides.clear();
+      volume_.encoded_line(y, z).side_runs(sides);
+      const bool in_box = y >= box_.y0 && y <= box_.y1 && z >= box_.z0 && z <= box_.z1;
+      const std::size_t first = out.size();
+      for (std::size_t i = 0; i < sides.size(); ++i) {
+        const std::int32_t a = sides[i].begin, b = i + 1 < sides.size() ? sides[i + 1].begin : dims_.x;
+        switch (sides[i].side) {
+          case volume::Side::kEmpty:
+          case volume::Side::kFront: append_run(out, first, a, kSource); break;
+          case volume::Side::kBehind: append_run(out, first, a, kSink); break;
+          case volume::Side::kUnseen: {
+            if (!in_box || b <= box_.x0 || a > box_.x1) {
+              append_run(out, first, a, kSink);
+              break;
+            }
+            const std::int32_t na = std::max(a, box_.x0), nb = std::min(b, box_.x1 + 1);
+            if (a < na) append_run(out, first, a, kSink);
+            append_run(out, first, na, kNode);
+            if (nb < b) append_run(out, first, nb, kSink);
+            break;
+          }
+        }
+      }
+    });
   }
 
-  // Calls fn(x, y, z) for every UNSEEN voxel in the box, z outer.
-  template <class Fn>
-  void for_each_unseen(Fn fn) const {
-    std::vector<Element> line(static_cast<std::size_t>(dims_.x));
+  std::int64_t count_nodes(const ClassLines& lines) const {
+    std::int64_t n = 0;
     for (int z = box_.z0; z <= box_.z1; ++z)
       for (int y = box_.y0; y <= box_.y1; ++y) {
-        Element constant;
-        if (volume_.line_is_constant(y, z, &constant)) {
-          if (constant.state == State::kUnseen)
-            for (int x = box_.x0; x <= box_.x1; ++x) fn(x, y, z);
-          continue;
-        }
-        if (!(volume_.encoded_line(y, z).state_mask() & volume::state_bit(State::kUnseen))) continue;
-        volume_.read_line(y, z, line);
-        for (int x = box_.x0; x <= box_.x1; ++x)
-          if (line[x].state == State::kUnseen) fn(x, y, z);
+        const auto runs = lines.line(y, z);
+        for (std::size_t i = 0; i + 1 < runs.size(); ++i)
+          if (runs[i].cls == kNode) n += runs[i + 1].begin - runs[i].begin;
       }
-  }
-
-  std::int64_t count_unseen() const {
-    std::int64_t n = 0;
-    for_each_unseen([&](int, int, int) { ++n; });
     return n;
   }
 
-  // Fills `out` (dims.x * dims.y) with the classes of slice z: kSource,
-  // kSink, or for UNSEEN voxels in the box what `rule` says; UNSEEN voxels
-  // outside the box are kSink, slices beyond the border kSource.
-  template <class Rule>
-  void classify_slice(int z, std::vector<std::uint8_t>& out, Rule rule) const {
-    if (z < 0 || z >= dims_.z) {
-      std::fill(out.begin(), out.end(), kSource);
-      return;
+  // Builds the graph of `lines` in `grid`, whose cells are blocks of f^3
+  // voxels (f = 1: the voxels): the nodes of a block are one node, faces
+  // inside a block tie its voxels together, faces between blocks are the
+  // capacities. Two passes: the tiles that hold nodes, then the capacities.
+  void build(FlowGrid& grid, const ClassLines& lines, int f) const {
+    MarkTiles mark{grid, f};
+    visit_faces(lines, dims_, box_, mark);
+    grid.allocate();
+    report(f > 1 ? 0.1 : 0.4);
+    if (f == 1) {
+      ExactGraph exact{grid};
+      visit_faces(lines, dims_, box_, exact);
+    } else {
+      BlockGraph blocks{grid, f};
+      visit_faces(lines, dims_, box_, blocks);
     }
-    std::vector<Element>& line = line_buffer_;
-    line.resize(static_cast<std::size_t>(dims_.x));
-    const bool z_in = z >= box_.z0 && z <= box_.z1;
-    for (int y = 0; y < dims_.y; ++y) {
-      std::uint8_t* row = out.data() + static_cast<std::size_t>(y) * dims_.x;
-      const bool yz_in = z_in && y >= box_.y0 && y <= box_.y1;
-      Element constant;
-      if (volume_.line_is_constant(y, z, &constant)) {
-        const std::uint8_t c = classify(constant);
-        std::fill(row, row + dims_.x, c == kNode ? kSink : c);
-        if (c == kNode && yz_in)
-          for (int x = box_.x0; x <= box_.x1; ++x) row[x] = rule(x, y, z);
-        continue;
-      }
-      volume_.read_line(y, z, line);
-      for (int x = 0; x < dims_.x; ++x) {
-        const std::uint8_t c = classify(line[x]);
-        row[x] = c != kNode ? c : (yz_in && x >= box_.x0 && x <= box_.x1 ? rule(x, y, z) : kSink);
-      }
-    }
-  }
-
-  // Walks the box slice by slice with the classes of slices z-1, z, z+1 and
-  // calls visit(x, y, z, neighbour_classes[6]) for every voxel of class
-  // kNode (neighbours beyond the x/y border are kSource).
-  template <class Rule, class Visit>
-  void for_each_node_face(Rule rule, Visit visit, double p0, double p1) const {
-    const std::size_t slice = static_cast<std::size_t>(dims_.x) * dims_.y;
-    std::vector<std::uint8_t> cls[3];
-    for (auto& c : cls) c.assign(slice, kSource);
-    classify_slice(box_.z0 - 1, cls[0], rule);
-    classify_slice(box_.z0, cls[1], rule);
-    for (int z = box_.z0; z <= box_.z1; ++z) {
-      classify_slice(z + 1, cls[2], rule);
-      for (int y = box_.y0; y <= box_.y1; ++y) {
-        const std::uint8_t* row = cls[1].data() + static_cast<std::size_t>(y) * dims_.x;
-        for (int x = box_.x0; x <= box_.x1; ++x) {
-          if (row[x] != kNode) continue;
-          std::uint8_t n[6];
-          for (int d = 0; d < 6; ++d) {
-            const int nx = x + kDx[d], ny = y + kDy[d];
-            if (nx < 0 || nx >= dims_.x || ny < 0 || ny >= dims_.y) {
-              n[d] = kSource;
-              continue;
-            }
-            const auto& plane = d == 4 ? cls[2] : (d == 5 ? cls[0] : cls[1]);
-            n[d] = plane[static_cast<std::size_t>(ny) * dims_.x + nx];
-          }
-          visit(x, y, z, n);
-        }
-      }
-      std::swap(cls[0], cls[1]);
-      std::swap(cls[1], cls[2]);
-      report(p0 + (p1 - p0) * (z - box_.z0 + 1) / (box_.z1 - box_.z0 + 1));
-    }
-  }
-
-  template <class Rule>
-  void build_fine(FlowGrid& grid, Rule rule) {
-    for_each_node_face(
-        rule,
-        [&](int x, int y, int z, const std::uint8_t* n) {
-          const std::int32_t s = grid.slot(x, y, z);
-          grid.make_node(s);
-          int from_source = 0, to_sink = 0;
-          for (int d = 0; d < 6; ++d) {
-            if (n[d] == kNode) grid.add_capacity(s, d, 1);
-            else if (n[d] == kSource) ++from_source;
-            else ++to_sink;
-          }
-          grid.set_terminals(s, from_source, to_sink);
-        },
-        0.4, 0.55);
-  }
-
-  // ---- coarse to fine ----------------------------------------------------
-  std::size_t cell_of(int x, int y, int z) const {
-    return (static_cast<std::size_t>(z / factor_) * cdims_.y + y / factor_) * cdims_.x + x / factor_;
+    grid.finalize_terminals();
   }
 
   // Solves the problem with the UNSEEN voxels of each block as one node
@@ -531,39 +804,10 @@ class VolumeCut {
   // and whether it touches the source and the sink.
   std::int64_t solve_coarse(MinCutStats& stats) {
     FlowGrid coarse(cdims_);
-    const int f = factor_;
-    for_each_unseen([&](int x, int y, int z) { coarse.mark(x / f, y / f, z / f); });
-    coarse.allocate();
+    build(coarse, base_, factor_);
+    coarse.max_flow(opts_.threads, [&](double t) { report(0.15 + 0.15 * t); });
     const std::size_t cells = static_cast<std::size_t>(cdims_.count());
-    std::vector<std::int32_t> from_source(cells, 0), to_sink(cells, 0);
-    for_each_node_face(
-        [](int, int, int) { return kNode; },
-        [&](int x, int y, int z, const std::uint8_t* n) {
-          const std::int32_t s = coarse.slot(x / f, y / f, z / f);
-          coarse.make_node(s);
-          const std::size_t cell = cell_of(x, y, z);
-          for (int d = 0; d < 6; ++d) {
-            if (n[d] == kNode) {
-              // Faces inside a block tie voxels together; between blocks
-              // they are the coarse capacities.
-              if (cell_of(x + kDx[d], y + kDy[d], z + kDz[d]) != cell) coarse.add_capacity(s, d, 1);
-            } else if (n[d] == kSource) {
-              ++from_source[cell];
-            } else {
-              ++to_sink[cell];
-            }
-          }
-        },
-        0.0, 0.15);
-    for (std::size_t cell = 0; cell < cells; ++cell) {
-      if (!from_source[cell] && !to_sink[cell]) continue;
-      const int cz = static_cast<int>(cell / (static_cast<std::size_t>(cdims_.x) * cdims_.y));
-      const int cy = static_cast<int>((cell / cdims_.x) % cdims_.y);
-      const int cx = static_cast<int>(cell % cdims_.x);
-      coarse.set_terminals(coarse.slot(cx, cy, cz), from_source[cell], to_sink[cell]);
-    }
-    coarse.max_flow([&](double t) { report(0.15 + 0.15 * t); });
-    stats.graph_bytes = coarse.bytes() + cells * 8;
+    stats.graph_bytes = coarse.bytes() + base_.bytes() + cells * 2;
     // 0 no UNSEEN, 1 inside, 2 outside; bit 2: touches the source, bit 3: the sink.
     coarse_label_.assign(cells, 0);
     for (int cz = 0; cz < cdims_.z; ++cz)
@@ -571,12 +815,11 @@ class VolumeCut {
         for (int cx = 0; cx < cdims_.x; ++cx) {
           if (!coarse.has_tile(cx, cy, cz)) continue;
           const std::int32_t s = coarse.slot(cx, cy, cz);
-          const std::size_t cell = (static_cast<std::size_t>(cz) * cdims_.y + cy) * cdims_.x + cx;
           if (!coarse.is_node(s)) continue;
           std::uint8_t label = coarse.source_side(s) ? 2 : 1;
-          if (from_source[cell]) label |= 4;
-          if (to_sink[cell]) label |= 8;
-          coarse_label_[cell] = label;
+          if (coarse.touches_source(s)) label |= 4;
+          if (coarse.touches_sink(s)) label |= 8;
+          coarse_label_[(static_cast<std::size_t>(cz) * cdims_.y + cy) * cdims_.x + cx] = label;
         }
     return coarse.nodes();
   }
@@ -617,42 +860,60 @@ class VolumeCut {
         }
   }
 
-  // The class of an UNSEEN voxel in the box at the fine level.
-  std::uint8_t fine_rule(int x, int y, int z) const {
-    if (factor_ == 1) return kNode;
-    const std::size_t cell = cell_of(x, y, z);
-    if (refined_[cell]) return kNode;
-    return (coarse_label_[cell] & 3) == 2 ? kSource : kSink;
+  // The classes of the exact problem: nodes in refined blocks stay nodes,
+  // the others take their block's label.
+  ClassLines refine() const {
+    const int f = factor_;
+    return ClassLines(dims_, opts_.threads, [&](int y, int z, std::vector<ClassRun>& out) {
+      const auto runs = base_.line(y, z);
+      const std::size_t first = out.size();
+      const std::size_t row = (static_cast<std::size_t>(z / f) * cdims_.y + y / f) * cdims_.x;
+      for (std::size_t i = 0; i + 1 < runs.size(); ++i) {
+        if (runs[i].cls != kNode) {
+          append_run(out, first, runs[i].begin, static_cast<std::uint8_t>(runs[i].cls));
+          continue;
+        }
+        const std::int32_t a = runs[i].begin, b = runs[i + 1].begin;
+        for (std::int32_t c = a / f; c <= (b - 1) / f; ++c) {
+          const std::size_t cell = row + static_cast<std::size_t>(c);
+          const std::uint8_t cls = refined_[cell] ? kNode : ((coarse_label_[cell] & 3) == 2 ? kUnseenOut : kUnseenIn);
+          append_run(out, first, std::max(a, c * f), cls);
+        }
+      }
+    });
   }
 
   // UNSEEN voxels on the source side become EMPTY.
-  std::int64_t relabel(const FlowGrid& fine) {
-    std::int64_t outside = 0;
-    std::vector<Element> line(static_cast<std::size_t>(dims_.x));
-    for (int z = box_.z0; z <= box_.z1; ++z) {
-      for (int y = box_.y0; y <= box_.y1; ++y) {
-        Element constant;
-        const bool is_constant = volume_.line_is_constant(y, z, &constant);
-        if (is_constant ? constant.state != State::kUnseen
-                        : !(volume_.encoded_line(y, z).state_mask() & volume::state_bit(State::kUnseen)))
-          continue;
-        volume_.read_line(y, z, line);
-        bool changed = false;
-        for (int x = box_.x0; x <= box_.x1; ++x) {
-          if (line[x].state != State::kUnseen) continue;
-          const std::uint8_t c = fine_rule(x, y, z);
-          const bool is_outside = c == kNode ? fine.source_side(fine.slot(x, y, z)) : c == kSource;
-          if (is_outside) {
-            line[x] = Element::empty();
-            changed = true;
-            ++outside;
+  std::int64_t relabel(const FlowGrid& fine, const ClassLines& lines) {
+    std::vector<std::int64_t> outside(static_cast<std::size_t>(dims_.z), 0);
+    in_arena(opts_.threads, [&] {
+      tbb::parallel_for(box_.z0, box_.z1 + 1, [&](int z) {
+        std::vector<Element> line(static_cast<std::size_t>(dims_.x));
+        std::int64_t n = 0;
+        for (int y = box_.y0; y <= box_.y1; ++y) {
+          const auto runs = lines.line(y, z);
+          bool read = false;
+          for (std::size_t i = 0; i + 1 < runs.size(); ++i) {
+            const auto cls = static_cast<std::uint8_t>(runs[i].cls);
+            if (cls != kUnseenOut && cls != kNode) continue;
+            if (!read) {
+              volume_.read_line(y, z, line);
+              read = true;
+            }
+            for (std::int32_t x = runs[i].begin; x < runs[i + 1].begin; ++x) {
+              if (cls == kNode && !fine.source_side(fine.slot(x, y, z))) continue;
+              line[static_cast<std::size_t>(x)] = Element::empty();
+              ++n;
+            }
           }
+          if (read) volume_.write_line(y, z, line);
         }
-        if (changed) volume_.write_line(y, z, line);
-      }
-      report(0.9 + 0.1 * (z - box_.z0 + 1) / (box_.z1 - box_.z0 + 1));
-    }
-    return outside;
+        outside[static_cast<std::size_t>(z)] = n;
+      });
+    });
+    std::int64_t total = 0;
+    for (const std::int64_t n : outside) total += n;
+    return total;
   }
 
   Volume& volume_;
@@ -661,9 +922,9 @@ class VolumeCut {
   Box box_;
   int factor_ = 1;
   Dims cdims_;
+  ClassLines base_, fine_;                  // the classes, before and after the coarse cut
   std::vector<std::uint8_t> coarse_label_;  // per block, see solve_coarse
   std::vector<std::uint8_t> refined_;       // per block: solved exactly
-  mutable std::vector<Element> line_buffer_;
 };
 
 }  // namespace

@@ -125,7 +125,8 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
   std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
     if (opts.remove_handles || opts.smooth_caps) before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
-    result.cut_outside_voxels = fill::fill_mincut(volume, {.progress = opts.progress}).outside;
+    result.cut = fill::fill_mincut(volume, {.threads = opts.threads, .progress = opts.progress});
+    result.cut_outside_voxels = result.cut->outside;
   }
   result.timings.fill_s = clock.lap();
   if (before_cut && opts.remove_handles) {

@@ -103,6 +103,7 @@ struct ReconstructResult {
   volume::VolumeStats merged;              // state counts after merging
   std::int64_t ops_changed_voxels = 0;
   std::int64_t cut_outside_voxels = 0;     // kCut: UNSEEN voxels labelled outside
+  std::optional<fill::MinCutStats> cut;    // kCut: the minimum cut's figures
   std::optional<handles::HandleRemovalStats> handles;  // kCut with remove_handles
   std::optional<align::AlignResult> alignment;         // with align
   std::optional<fill::SmoothCapsStats> caps;           // kCut with smooth_caps

@@ -369,6 +369,26 @@ void EncodedLine::decode_seen(std::span<State> states, std::span<Element> seen,
   });
 }
 
+void EncodedLine::side_runs(std::vector<SideRun>& out) const {
+  const std::size_t first = out.size();
+  auto add = [&](std::int32_t begin, Side side) {
+    if (out.size() == first || out.back().side != side) out.push_back({begin, side});
+  };
+  std::int32_t x = 0;
+  for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t* p) {
+    switch (h.kind) {
+      case RunKind::kEmpty: add(x, Side::kEmpty); break;
+      case RunKind::kUnseen: add(x, Side::kUnseen); break;
+      case RunKind::kSeenConstant: add(x, detail::get_body(p).distance_q > 0 ? Side::kFront : Side::kBehind); break;
+      case RunKind::kSeenVarying:
+        for (std::uint32_t k = 0; k < h.length; ++k, p += detail::kBodyBytes)
+          add(x + static_cast<std::int32_t>(k), detail::get_body(p).distance_q > 0 ? Side::kFront : Side::kBehind);
+        break;
+    }
+    x += static_cast<std::int32_t>(h.length);
+  });
+}
+
 int EncodedLine::voxel_count() const {
   std::int64_t n = 0;
   for_each_run(data(), data() + size_, [&](const RunHeader& h, const std::uint8_t*) { n += h.length; });

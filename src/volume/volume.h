@@ -61,6 +61,15 @@ struct Element {
 };
 static_assert(sizeof(Element) == 8);
 
+// Where a voxel lies relative to the observed surface, as the minimum cut
+// sees it: carved, never observed, SEEN in front of the surface (distance
+// > 0), or SEEN on or behind it.
+enum class Side : std::uint8_t { kEmpty, kUnseen, kFront, kBehind };
+struct SideRun {
+  std::int32_t begin = 0;  // first voxel; the run ends where the next begins
+  Side side = Side::kEmpty;
+};
+
 // Largest extent of a volume along any axis, in voxels.
 inline constexpr int kMaxDimension = 1 << 16;
 
@@ -114,6 +123,10 @@ class EncodedLine {
   // O(runs + SEEN voxels) plus a byte fill of the states.
   void decode_seen(std::span<State> states, std::span<Element> seen,
                    std::vector<std::array<int, 2>>& seen_spans) const;
+
+  // Appends to `out` the maximal runs of voxels on one Side, in order.
+  // O(runs + voxels of varying SEEN runs): no element is decoded.
+  void side_runs(std::vector<SideRun>& out) const;
 
   // The element of voxel x (0 <= x < voxel_count(), asserted): O(runs),
   // headers only up to x, so a slice across lines needs no full decodes.

@@ -264,6 +264,39 @@ TEST(FillMinCut, CoarseToFineCapsTheHoleLikeTheExactCut) {
     }
 }
 
+// Many separate holes make many independent components of the exact
+// graph, which are solved side by side: every thread count, and the exact
+// solve, must label each voxel the same, and the cut must match the
+// reference.
+TEST(FillMinCut, SameLabellingForAnyThreadCount) {
+  const Dims dims{36, 30, 34};
+  std::mt19937 rng(5);
+  std::vector<Element> voxels = random_voxels(dims, rng);
+  for (int k = 0; k < 60; ++k) {  // specks of UNSEEN in carved space: components of their own
+    const int x = static_cast<int>(rng() % dims.x), y = static_cast<int>(rng() % dims.y),
+              z = static_cast<int>(rng() % dims.z);
+    voxels[(std::int64_t{z} * dims.y + y) * dims.x + x] = Element::unseen();
+  }
+  const Reference ref = reference_cut(voxels, dims, Box::of(dims));
+  std::vector<std::vector<Element>> results;
+  for (const int threads : {1, 2, 3}) {
+    Volume vol = make_volume(voxels, dims);
+    const MinCutStats stats = fill_mincut(vol, {.coarse_factor = 1, .threads = threads});
+    EXPECT_EQ(stats.cut_faces, ref.cut) << threads << " threads";
+    std::vector<Element> all(dims.count());
+    for (int z = 0; z < dims.z; ++z)
+      for (int y = 0; y < dims.y; ++y)
+        vol.read_line(y, z, std::span(all).subspan((std::int64_t{z} * dims.y + y) * dims.x, dims.x));
+    results.push_back(std::move(all));
+  }
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const Element expected = ref.outside[i] ? Element::empty() : voxels[i];
+    ASSERT_EQ(results[0][i], expected) << "voxel " << i;
+    ASSERT_EQ(results[1][i], expected) << "voxel " << i;
+    ASSERT_EQ(results[2][i], expected) << "voxel " << i;
+  }
+}
+
 TEST(FillMinCut, BadOptionsThrow) {
   Volume vol({4, 4, 4}, 0.001, {0, 0, 0});
   EXPECT_THROW(fill_mincut(vol, {.box = Box{3, 1, 0, 3, 0, 3}}), InputError);

@@ -73,6 +73,37 @@ TEST(VolumeEncodedLine, RandomLinesRoundTripExactly) {
   }
 }
 
+// side_runs against the side of each decoded voxel: maximal runs, in order,
+// appended after what the vector held.
+TEST(VolumeEncodedLine, SideRunsMatchTheDecodedVoxels) {
+  std::mt19937 rng(11);
+  auto side_of = [](const Element& e) {
+    switch (e.state) {
+      case State::kEmpty: return Side::kEmpty;
+      case State::kUnseen: return Side::kUnseen;
+      case State::kSeen: break;
+    }
+    return e.distance_q > 0 ? Side::kFront : Side::kBehind;
+  };
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = static_cast<int>(rng() % 2000) + 1;
+    std::vector<Element> line = random_line(rng, n);
+    for (Element& e : line)  // distances of both signs, and exactly 0
+      if (e.state == State::kSeen && rng() % 3 == 0) e.distance_q = static_cast<std::int16_t>(rng() % 3) - 1;
+    std::vector<SideRun> runs{{-1, Side::kFront}};  // kept: runs are appended
+    EncodedLine::encode(line).side_runs(runs);
+    ASSERT_EQ(runs.front().begin, -1);
+    std::vector<SideRun> expected{{-1, Side::kFront}};
+    for (int x = 0; x < n; ++x)
+      if (x == 0 || side_of(line[x]) != side_of(line[x - 1])) expected.push_back({x, side_of(line[x])});
+    ASSERT_EQ(runs.size(), expected.size()) << "trial " << trial;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      ASSERT_EQ(runs[i].begin, expected[i].begin) << "trial " << trial << " run " << i;
+      ASSERT_EQ(runs[i].side, expected[i].side) << "trial " << trial << " run " << i;
+    }
+  }
+}
+
 TEST(VolumeEncodedLine, ConstantRunCostsAFewBytesWhateverItsLength) {
   for (int n : {1, 63, 64, 65, 1000, kMaxDimension}) {
     const std::vector<Element> line(static_cast<std::size_t>(n), Element::unseen());
