@@ -13,6 +13,9 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <exception>
+#include <memory>
+#include <mutex>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -38,30 +41,72 @@ bool register_command(Command command) {
 
 const std::vector<Command>& commands() { return registry(); }
 
-ProgressFn terminal_progress() {
-  if (!::isatty(STDERR_FILENO)) return {};
-  // Redraw at most ten times a second: the library may report very often.
-  struct State {
-    std::string stage;
-    int percent = -1;
-    std::chrono::steady_clock::time_point last{};
-  };
-  auto state = std::make_shared<State>();
-  return [state](std::string_view stage, double fraction) {
-    const int percent = static_cast<int>(std::lround(std::clamp(fraction, 0.0, 1.0) * 100));
-    const auto now = std::chrono::steady_clock::now();
-    const bool new_stage = stage != state->stage;
-    if (!new_stage && (percent == state->percent ||
-                       (percent < 100 && now - state->last < std::chrono::milliseconds(100))))
-      return;
-    if (new_stage && !state->stage.empty() && state->percent < 100) std::fputc('\n', stderr);
-    state->stage = stage;
-    state->percent = percent;
-    state->last = now;
-    std::fprintf(stderr, "\r%-12.*s %3d%%", static_cast<int>(stage.size()), stage.data(), percent);
-    if (percent >= 100) std::fputc('\n', stderr);
+namespace {
+bool g_quiet = false;
+
+// The state behind terminal_progress: the stage being shown, when it began,
+// and what was last drawn. Stages end when the next one begins or when the
+// command ends (the destructor), so the last one gets its line too.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool terminal) : terminal_(terminal) {}
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+  // A command that fails says so in one line of its own: the stage it
+  // failed in gets no line.
+  ~ProgressLine() {
+    if (std::uncaught_exceptions() == 0) end_stage();
+    else if (terminal_ && !stage_.empty()) std::fputs("\r\x1b[K", stderr);
+  }
+
+  void update(std::string_view stage, double fraction) {
+    const std::lock_guard lock(mutex_);  // the library may report from worker threads
+    const auto now = Clock::now();
+    if (stage != stage_) {
+      end_stage();
+      stage_ = stage;
+      begin_ = now;
+      drawn_ = {};
+    }
+    fraction_ = std::clamp(fraction, 0.0, 1.0);
+    if (!terminal_ || now - drawn_ < std::chrono::milliseconds(100)) return;  // at most ten redraws a second
+    drawn_ = now;
+    const double elapsed = std::chrono::duration<double>(now - begin_).count();
+    constexpr int kWidth = 24;
+    const int filled = static_cast<int>(fraction_ * kWidth);
+    std::string eta = "";
+    if (fraction_ > 0.02 && fraction_ < 1.0 && elapsed > 0.5)
+      eta = fmt::format("  ETA {:.0f} s", elapsed * (1.0 - fraction_) / fraction_);
+    std::fprintf(stderr, "\r%-12s [%s%s] %3.0f%%  %.1f s%s\x1b[K", stage_.c_str(), std::string(filled, '#').c_str(),
+                 std::string(kWidth - filled, '-').c_str(), fraction_ * 100, elapsed, eta.c_str());
     std::fflush(stderr);
-  };
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  // One line for the stage that ends: rewritten in place on a terminal.
+  void end_stage() {
+    if (stage_.empty()) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - begin_).count();
+    std::fprintf(stderr, "%s%-12s %.2f s\n", terminal_ ? "\r\x1b[K" : "", stage_.c_str(), elapsed);
+    std::fflush(stderr);
+    stage_.clear();
+  }
+
+  bool terminal_;
+  std::mutex mutex_;
+  std::string stage_;
+  Clock::time_point begin_{}, drawn_{};
+  double fraction_ = 0;
+};
+}  // namespace
+
+void set_quiet(bool quiet) { g_quiet = quiet; }
+
+ProgressFn terminal_progress() {
+  if (g_quiet) return {};
+  auto line = std::make_shared<ProgressLine>(::isatty(STDERR_FILENO) != 0);
+  return [line](std::string_view stage, double fraction) { line->update(stage, fraction); };
 }
 
 Box parse_box(const std::string& text, const std::string& option) {

@@ -45,9 +45,13 @@ struct Command {
 bool register_command(Command command);
 const std::vector<Command>& commands();
 
-// Progress on stderr as one rewritten line when stderr is a terminal
-// ("merge  42%"), nothing otherwise.
+// Progress on stderr. On a terminal one rewritten line per stage, with a
+// bar, the share done, the seconds so far and an estimate of those left
+// ("merge  [##########--------------]  42%  1.3 s  ETA 2 s"), left as
+// "merge  3.10 s" when the stage ends; elsewhere only that last line per
+// stage. Nothing after set_quiet(true) (the --quiet flag).
 ProgressFn terminal_progress();
+void set_quiet(bool quiet);
 
 // Parses "x0:x1,y0:y1,z0:z1" (inclusive voxel bounds); InputError naming
 // `option` otherwise.

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
@@ -34,6 +35,12 @@
 namespace holefill {
 namespace {
 
+// Seconds of the work the command does itself, after the pipeline.
+struct OutputTimings {
+  double picture_s = 0, write_s = 0;
+  std::uint64_t picture_pixels = 0, written_bytes = 0;
+};
+
 struct Args {
   std::string conf;
   std::string output;
@@ -58,6 +65,7 @@ struct Args {
   bool align = false;
   std::string bounds;
   bool json = false;
+  bool profile = false;
   int threads = 0;
   cli::MemoryLimit memory;  // --max-memory
 };
@@ -88,7 +96,31 @@ void create_parent(const std::filesystem::path& path, std::string_view option) {
                               path.parent_path().string(), ec.message()));
 }
 
-nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& args, double voxel_m) {
+// What each stage did and how fast, for --profile and --json.
+std::vector<cli::StageProfile> stage_profile(const pipeline::ReconstructResult& r, const OutputTimings& out) {
+  const auto& t = r.timings;
+  const double voxels = static_cast<double>(r.merged.empty + r.merged.unseen + r.merged.seen);
+  const double faces = static_cast<double>(r.mesh.face_count());
+  std::vector<cli::StageProfile> rows{
+      {"load", t.load_s, static_cast<double>(r.scan_points), "points"},
+      {"merge", t.merge_s, voxels, "voxels"},
+      {"stats", t.stats_s, static_cast<double>(r.merged.runs), "runs"},
+      {"ops", t.ops_s, voxels, "voxels"},
+      {"fill", t.fill_s, r.cut ? static_cast<double>(r.cut->unseen) : voxels, r.cut ? "UNSEEN voxels" : "voxels"},
+      {"handles", t.handles_s, voxels, "voxels"},
+      {"extract", t.extract_s, faces, "triangles"},
+      {"caps", t.caps_s, r.caps ? static_cast<double>(r.caps->cap_vertices) : 0.0, "cap vertices"},
+      {"report", t.report_s, faces, "triangles"},
+      {"picture", out.picture_s, static_cast<double>(out.picture_pixels), "pixels"},
+      {"write", out.write_s, static_cast<double>(out.written_bytes), "bytes"}};
+  if (r.alignment) rows.insert(rows.begin() + 1, {"align", t.align_s, static_cast<double>(r.scan_points), "points"});
+  if (t.fan_s > 1e-3) rows.push_back({"fan", t.fan_s, faces, "triangles"});
+  if (t.eval_s > 0) rows.push_back({"eval", t.eval_s, static_cast<double>(r.scan_points), "points"});
+  return rows;
+}
+
+nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& args, double voxel_m,
+                           const OutputTimings& out) {
   nlohmann::json j;
   j["conf"] = args.conf;
   j["output"] = args.output;
@@ -104,10 +136,17 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
   j["ops_changed_voxels"] = r.ops_changed_voxels;
   j["cut_outside_voxels"] = r.cut_outside_voxels;
   const auto& t = r.timings;
-  j["seconds"] = {{"load", t.load_s},       {"align", t.align_s}, {"merge", t.merge_s}, {"ops", t.ops_s},
-                  {"fill", t.fill_s},       {"handles", t.handles_s}, {"extract", t.extract_s}, {"caps", t.caps_s},
-                  {"fan", t.fan_s},
-                  {"total", t.total_s},     {"eval", t.eval_s}};
+  j["seconds"] = {{"load", t.load_s},       {"align", t.align_s},     {"merge", t.merge_s},
+                  {"stats", t.stats_s},     {"ops", t.ops_s},         {"fill", t.fill_s},
+                  {"handles", t.handles_s}, {"extract", t.extract_s}, {"caps", t.caps_s},
+                  {"fan", t.fan_s},         {"report", t.report_s},   {"total", t.total_s},
+                  {"eval", t.eval_s},       {"picture", out.picture_s}, {"write", out.write_s},
+                  {"wall", t.total_s + t.eval_s + out.picture_s + out.write_s}};
+  nlohmann::json profile = nlohmann::json::array();
+  for (const cli::StageProfile& row : stage_profile(r, out))
+    profile.push_back({{"stage", row.stage}, {"seconds", row.seconds}, {"work", row.work}, {"unit", row.unit},
+                       {"per_second", row.seconds > 0 ? row.work / row.seconds : 0.0}});
+  j["profile"] = profile;
   j["peak_rss_mb"] = t.peak_rss_mb;
   if (r.cut)
     j["cut"] = {{"unseen", r.cut->unseen},           {"nodes", r.cut->nodes},
@@ -175,6 +214,9 @@ const bool kRegistered = cli::register_command(
        app.add_option("--view-port", args->view_port, "with --view: port on 127.0.0.1, 0 = a free one (default 0)");
        app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area; a .ply output gets each vertex's distance to the nearest scan point as its quality (MeshLab colours by it)");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
+       app.add_flag("--profile", args->profile,
+                    "also print each stage's seconds, share of the run and throughput (voxels, triangles... per second; "
+                    "on stderr with --json, whose \"profile\" holds the same)");
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
        args->memory.add_to(app);
        return [args] {
@@ -227,15 +269,27 @@ const bool kRegistered = cli::register_command(
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
          // The picture is rendered and the folders made before any file is
          // written.
+         OutputTimings out_timings;
+         auto started = std::chrono::steady_clock::now();
+         auto lap = [&started] {
+           const auto now = std::chrono::steady_clock::now();
+           const double s = std::chrono::duration<double>(now - started).count();
+           started = now;
+           return s;
+         };
          std::optional<render::Image> picture;
          if (!args->picture.empty()) {
+           if (opts.progress) opts.progress("picture", 0.0);
            render::RenderOptions ro;
            std::tie(ro.width, ro.height) = picture_size;
            ro.caption = fmt::format("{} fill={} ops={} genus={}", std::filesystem::path(args->conf).filename().string(),
                                     args->fill, args->recipe,
                                     result.report.genus ? std::to_string(*result.report.genus) : "n/a");
            picture = render::render_mesh(result.mesh, ro);
+           out_timings.picture_pixels = static_cast<std::uint64_t>(ro.width) * static_cast<std::uint64_t>(ro.height);
          }
+         out_timings.picture_s = lap();
+         if (opts.progress) opts.progress("write", 0.0);
          create_parent(args->output, "-o");
          if (result.volume && !args->keep_volume.empty()) create_parent(args->keep_volume, "--keep-volume");
          if (picture) create_parent(args->picture, "--picture");
@@ -249,8 +303,12 @@ const bool kRegistered = cli::register_command(
          if (result.volume && !args->keep_volume.empty()) volume::write_volume(*result.volume, args->keep_volume);
          if (picture) render::write_png(*picture, args->picture);
          outputs.commit();
+         out_timings.write_s = lap();
+         std::error_code size_error;
+         out_timings.written_bytes = std::filesystem::file_size(args->output, size_error);
          if (args->json) {
-           std::cout << result_json(result, *args, voxel_m).dump(2) << "\n";
+           if (args->profile) std::cerr << cli::profile_table(stage_profile(result, out_timings));
+           std::cout << result_json(result, *args, voxel_m, out_timings).dump(2) << "\n";
            if (args->view) {
              std::cout.flush();
              return cli::serve_view(*result.volume, args->conf + " (repaired)", {.port = args->view_port, .threads = args->threads});
@@ -265,10 +323,11 @@ const bool kRegistered = cli::register_command(
                                   result.merged.unseen, result.merged.seen);
          if (result.alignment) std::cout << cli::align_summary(*result.alignment) << "\n";
          std::cout << fmt::format(
-             "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, extract {:.2f} s, "
-             "caps {:.2f} s, fan {:.2f} s; total {:.2f} s; peak memory {:.0f} MB\n",
-             t.load_s, t.align_s, t.merge_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.caps_s, t.fan_s, t.total_s,
-             t.peak_rss_mb);
+             "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, stats {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, "
+             "extract {:.2f} s, caps {:.2f} s, fan {:.2f} s, report {:.2f} s; total {:.2f} s; picture {:.2f} s, write {:.2f} s; "
+             "peak memory {:.0f} MB\n",
+             t.load_s, t.align_s, t.merge_s, t.stats_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.caps_s, t.fan_s,
+             t.report_s, t.total_s, out_timings.picture_s, out_timings.write_s, t.peak_rss_mb);
          if (result.handles) std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
          if (result.scan_to_mesh)
            std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",
@@ -281,6 +340,7 @@ const bool kRegistered = cli::register_command(
          std::cout << "wrote " << args->output;
          if (!args->picture.empty()) std::cout << " and " << args->picture;
          std::cout << "\n";
+         if (args->profile) std::cout << cli::profile_table(stage_profile(result, out_timings));
          if (args->view) {
            std::cout.flush();
            return cli::serve_view(*result.volume, args->conf + " (repaired)", {.port = args->view_port, .threads = args->threads});

@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   CLI::App app{"holefill: turn laser range scans into clean, watertight meshes"};
   app.set_version_flag("--version", std::string(cli::version_text()), "print the version (and the git commit) and exit");
   app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "no progress on stderr (before or after the command's name)");
+  app.fallthrough();  // so that `holefill reconstruct ... --quiet` works too
   std::map<CLI::App*, cli::RunFn> runs;
   for (const cli::Command& command : cli::commands()) {
     CLI::App* sub = app.add_subcommand(command.name, command.description);
@@ -37,6 +40,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 1;
   }
+  cli::set_quiet(quiet);
   try {
     for (auto& [sub, run] : runs)
       if (sub->parsed()) return run();

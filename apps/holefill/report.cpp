@@ -70,4 +70,18 @@ void print_report(const mesh::TopologyReport& report, bool json) {
     std::cout << report_table(report);
 }
 
+std::string profile_table(const std::vector<StageProfile>& stages) {
+  double total = 0;
+  for (const StageProfile& s : stages) total += s.seconds;
+  std::string out = fmt::format("{:<10} {:>9} {:>7} {:>12}  {:<14} {:>12}\n", "stage", "seconds", "share", "work", "",
+                                "per second");
+  for (const StageProfile& s : stages) {
+    const std::string rate = s.seconds > 0 && s.work > 0 ? fmt::format("{:.3g}", s.work / s.seconds) : "-";
+    out += fmt::format("{:<10} {:>9.3f} {:>6.1f}% {:>12.4g}  {:<14} {:>12}\n", s.stage, s.seconds,
+                       total > 0 ? 100 * s.seconds / total : 0.0, s.work, s.unit, rate);
+  }
+  out += fmt::format("{:<10} {:>9.3f} {:>6.1f}%\n", "sum", total, 100.0);
+  return out;
+}
+
 }  // namespace holefill::cli

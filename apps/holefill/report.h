@@ -3,6 +3,7 @@
 // prints one (stats, fill-fan, extract, reconstruct).
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "mesh/mesh.h"
 
@@ -23,5 +24,19 @@ std::string report_table(const mesh::TopologyReport& report);
 
 // Prints the report to stdout: report_json (indented) if `json`, else the table.
 void print_report(const mesh::TopologyReport& report, bool json);
+
+// One stage of a run for --profile: its seconds and the work it did
+// (`work` counted in `unit`, e.g. 1.2e8 "voxels").
+struct StageProfile {
+  std::string stage;
+  double seconds = 0;
+  double work = 0;
+  std::string unit;
+};
+
+// A table of the stages: seconds, share of their sum, work and work per
+// second ("merge  2.10 s  23.4 %  1.6e+08 voxels  7.4e+07 voxels/s"),
+// then the sum; ends in a newline.
+std::string profile_table(const std::vector<StageProfile>& stages);
 
 }  // namespace holefill::cli

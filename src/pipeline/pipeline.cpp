@@ -161,9 +161,11 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
   if (opts.min_component_faces > 0) result.mesh = drop_small_components(result.mesh, opts.min_component_faces);
   result.timings.fan_s = clock.lap();
 
+  if (opts.progress) opts.progress("report", 0.0);
   result.report = mesh::topology_report(result.mesh);
+  result.timings.report_s = clock.lap();
   const Timings& t = result.timings;
-  result.timings.total_s = t.ops_s + t.fill_s + t.handles_s + t.extract_s + t.caps_s + t.fan_s;
+  result.timings.total_s = t.ops_s + t.fill_s + t.handles_s + t.extract_s + t.caps_s + t.fan_s + t.report_s;
   result.timings.peak_rss_mb = peak_rss_mb();
   if (opts.keep_volume) result.volume.emplace(std::move(volume));
   return result;
@@ -216,12 +218,14 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   const volume::VolumeStats merged_stats = volume::volume_stats(merge_result.volume);
   std::size_t points = 0;
   for (const auto& s : scans) points += s.scan.points.size();
+  const double stats_s = clock.lap();
 
   ReconstructResult result = reconstruct_merged(std::move(merge_result.volume), &merge_result.weak_evidence, opts);
   result.timings.load_s = load_s;
   result.timings.align_s = align_s;
   result.alignment = std::move(alignment);
   result.timings.merge_s = merge_s;
+  result.timings.stats_s = stats_s;
   result.timings.total_s = total.lap();
   result.timings.peak_rss_mb = peak_rss_mb();
   result.merged = merged_stats;

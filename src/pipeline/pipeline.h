@@ -88,10 +88,12 @@ struct ReconstructOptions {
   ProgressFn progress{};
 };
 
-// Seconds per stage, and the peak resident memory of the process.
+// Seconds per stage, and the peak resident memory of the process. Every
+// second of total_s belongs to a stage: the merged volume's statistics are
+// stats_s, the topology report report_s.
 struct Timings {
-  double load_s = 0, align_s = 0, merge_s = 0, ops_s = 0, fill_s = 0, handles_s = 0, extract_s = 0, caps_s = 0,
-         fan_s = 0, total_s = 0;
+  double load_s = 0, align_s = 0, merge_s = 0, stats_s = 0, ops_s = 0, fill_s = 0, handles_s = 0, extract_s = 0,
+         caps_s = 0, fan_s = 0, report_s = 0, total_s = 0;
   double eval_s = 0;  // not part of total_s
   double peak_rss_mb = 0;
 };
