@@ -50,6 +50,8 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/holefill.pc.in ${PROJECT_BINARY_DIR}/
 install(FILES ${PROJECT_BINARY_DIR}/holefill.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 install(TARGETS holefill RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/completions/holefill.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+        RENAME holefill)
 if(TARGET holefill_man)
   install(FILES ${PROJECT_BINARY_DIR}/holefill.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 endif()

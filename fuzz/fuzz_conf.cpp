@@ -24,8 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* bytes, std::size_t siz
       if (e.file.empty()) __builtin_trap();
       const auto& x = e.to_world;
       if (!std::isfinite(x.t.x) || !std::isfinite(x.t.y) || !std::isfinite(x.t.z)) __builtin_trap();
-      const double qn = double{x.q[0]} * x.q[0] + double{x.q[1]} * x.q[1] + double{x.q[2]} * x.q[2] +
-                        double{x.q[3]} * x.q[3];
+      const double qn =
+          double{x.q[0]} * x.q[0] + double{x.q[1]} * x.q[1] + double{x.q[2]} * x.q[2] + double{x.q[3]} * x.q[3];
       if (!(std::abs(qn - 1) < 1e-4)) __builtin_trap();
       const holefill::Vec3f p = x.to_world({1, 2, 3});
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) __builtin_trap();

@@ -121,7 +121,8 @@ volume::Volume volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_st
     if (!a) return;
     const bool ok = a->ndim() == (components == 1 ? 3 : 4) && a->shape(0) == d.z && a->shape(1) == d.y &&
                     a->shape(2) == d.x && (components == 1 || a->shape(3) == components);
-    if (!ok) throw InputError(std::string(name) + ": expected the shape of states" + (components == 1 ? "" : " + (3,)"));
+    if (!ok)
+      throw InputError(std::string(name) + ": expected the shape of states" + (components == 1 ? "" : " + (3,)"));
   };
   check(distance, "distance", 1);
   check(weight, "weight", 1);
@@ -137,9 +138,11 @@ volume::Volume volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_st
           case 0: line[x] = volume::Element::empty(); break;
           case 1: line[x] = volume::Element::unseen(); break;
           case 2: {
-            const Vec3f n = normals ? Vec3f{normals->data()[3 * i], normals->data()[3 * i + 1], normals->data()[3 * i + 2]}
-                                    : Vec3f{};
-            line[x] = volume::Element::seen(distance ? distance->data()[i] : 0.0f, weight ? weight->data()[i] : 0.0f, n);
+            const Vec3f n = normals
+                                ? Vec3f{normals->data()[3 * i], normals->data()[3 * i + 1], normals->data()[3 * i + 2]}
+                                : Vec3f{};
+            line[x] =
+                volume::Element::seen(distance ? distance->data()[i] : 0.0f, weight ? weight->data()[i] : 0.0f, n);
             break;
           }
           default:
@@ -189,7 +192,8 @@ PYBIND11_MODULE(holefill, m) {
       py::arg("path"), py::arg("vertices"), py::arg("faces"), "Writes a mesh (by extension), atomically.");
   m.def(
       "stats",
-      [](const FloatArray& vertices, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& faces) {
+      [](const FloatArray& vertices,
+         const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& faces) {
         const Mesh mesh = mesh_from_numpy(vertices, faces);
         mesh::TopologyReport report;
         {
@@ -198,14 +202,16 @@ PYBIND11_MODULE(holefill, m) {
         }
         return report_dict(report);
       },
-      py::arg("vertices"), py::arg("faces"), "The topology report: components, boundary loops, manifold, closed, genus.");
+      py::arg("vertices"), py::arg("faces"),
+      "The topology report: components, boundary loops, manifold, closed, genus.");
 
   // ---- volumes
   py::class_<volume::Volume>(m, "Volume", "A three-state volume (EMPTY 0, UNSEEN 1, SEEN 2), run-length encoded.")
-      .def_property_readonly("dims", [](const volume::Volume& v) {
-        const Dims d = v.dims();
-        return py::make_tuple(d.x, d.y, d.z);
-      })
+      .def_property_readonly("dims",
+                             [](const volume::Volume& v) {
+                               const Dims d = v.dims();
+                               return py::make_tuple(d.x, d.y, d.z);
+                             })
       .def_property_readonly("voxel_size", &volume::Volume::voxel_size_m, "metres")
       .def_property_readonly("origin", &volume::Volume::origin_m, "world position of voxel (0, 0, 0), metres")
       .def("counts",
@@ -222,10 +228,13 @@ PYBIND11_MODULE(holefill, m) {
            "Dense arrays indexed [z, y, x]: states uint8, distance float32 (voxel units, positive outside), "
            "weight float32, normals float32 [..., 3]")
       .def("copy", [](const volume::Volume& v) { return volume::Volume(v); })
-      .def("write", [](const volume::Volume& v, const std::filesystem::path& path) {
-        py::gil_scoped_release release;
-        volume::write_volume(v, path);
-      }, py::arg("path"), "Writes the volume (.hfv), atomically.");
+      .def(
+          "write",
+          [](const volume::Volume& v, const std::filesystem::path& path) {
+            py::gil_scoped_release release;
+            volume::write_volume(v, path);
+          },
+          py::arg("path"), "Writes the volume (.hfv), atomically.");
   m.def("read_volume", &volume::read_volume, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
         "Reads a volume (.hfv).");
   m.def("volume_from_numpy", &volume_from_numpy, py::arg("states"), py::arg("distance") = py::none(),
@@ -253,7 +262,8 @@ PYBIND11_MODULE(holefill, m) {
       [](volume::Volume& vol, const std::string& op, int sweeps, const std::optional<std::array<int, 6>>& box) {
         const ops::Operator which = operator_of(op);
         py::gil_scoped_release release;
-        if (which == ops::Operator::kDiffuse) return ops::diffuse(vol, {.reach = sweeps, .box = box_of(box)}).voxels_changed;
+        if (which == ops::Operator::kDiffuse)
+          return ops::diffuse(vol, {.reach = sweeps, .box = box_of(box)}).voxels_changed;
         std::int64_t changed = 0;
         for (int i = 0; i < sweeps; ++i) changed += ops::sweep(vol, which, {.box = box_of(box)}).voxels_changed;
         return changed;

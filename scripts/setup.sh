@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config libgtest-dev libbenchmark-dev libcli11-dev
   libfmt-dev nlohmann-json3-dev libtbb-dev libpng-dev jq libeigen3-dev libnanoflann-dev help2man
-  pybind11-dev python3-dev python3-numpy python3-pytest libcpp-httplib-dev chromium nodejs)
+  pybind11-dev python3-dev python3-numpy python3-pytest libcpp-httplib-dev chromium nodejs
+  clang-format clang-tidy)
 # Debian's npm is its own package; NodeSource's nodejs bundles it.
 command -v npm >/dev/null || packages+=(npm)
 missing=()

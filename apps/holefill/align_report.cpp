@@ -17,10 +17,7 @@ nlohmann::json align_json(const align::AlignResult& r, std::span<const std::stri
   nlohmann::json scans = nlohmann::json::array();
   for (std::size_t i = 0; i < r.scans.size(); ++i) {
     const align::ScanReport& s = r.scans[i];
-    nlohmann::json j = {{"index", i},
-                        {"samples", s.samples},
-                        {"fixed", s.fixed},
-                        {"isolated", s.isolated}};
+    nlohmann::json j = {{"index", i}, {"samples", s.samples}, {"fixed", s.fixed}, {"isolated", s.isolated}};
     if (i < files.size()) j["file"] = files[i];
     if (refined) {
       j["moved_mm"] = s.moved_m * 1e3;
@@ -30,8 +27,8 @@ nlohmann::json align_json(const align::AlignResult& r, std::span<const std::stri
   }
   nlohmann::json pairs = nlohmann::json::array();
   for (const align::PairReport& p : r.pairs) {
-    nlohmann::json j = {{"a", p.a}, {"b", p.b}, {"overlap", p.overlap}, {"edge", p.edge},
-                        {"before", residuals_json(p.before)}};
+    nlohmann::json j = {
+        {"a", p.a}, {"b", p.b}, {"overlap", p.overlap}, {"edge", p.edge}, {"before", residuals_json(p.before)}};
     if (refined) j["after"] = residuals_json(p.after);
     pairs.push_back(j);
   }

@@ -6,11 +6,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
-#include <cctype>
-#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -55,8 +55,10 @@ class ProgressLine {
   // A command that fails says so in one line of its own: the stage it
   // failed in gets no line.
   ~ProgressLine() {
-    if (std::uncaught_exceptions() == 0) end_stage();
-    else if (terminal_ && !stage_.empty()) std::fputs("\r\x1b[K", stderr);
+    if (std::uncaught_exceptions() == 0)
+      end_stage();
+    else if (terminal_ && !stage_.empty())
+      std::fputs("\r\x1b[K", stderr);
   }
 
   void update(std::string_view stage, double fraction) {
@@ -110,9 +112,7 @@ ProgressFn terminal_progress() {
 }
 
 Box parse_box(const std::string& text, const std::string& option) {
-  auto fail = [&] {
-    throw InputError(option + ": '" + text + "' is not a box x0:x1,y0:y1,z0:z1 with x0 <= x1 etc.");
-  };
+  auto fail = [&] { throw InputError(option + ": '" + text + "' is not a box x0:x1,y0:y1,z0:z1 with x0 <= x1 etc."); };
   int v[6];
   std::size_t pos = 0;
   for (int axis = 0; axis < 3; ++axis) {
@@ -121,8 +121,7 @@ Box parse_box(const std::string& text, const std::string& option) {
     const std::string_view part(text.data() + pos, comma - pos);
     const std::size_t colon = part.find(':');
     if (colon == std::string_view::npos) fail();
-    if (!parse_int(part.substr(0, colon), v[2 * axis]) || !parse_int(part.substr(colon + 1), v[2 * axis + 1]))
-      fail();
+    if (!parse_int(part.substr(0, colon), v[2 * axis]) || !parse_int(part.substr(colon + 1), v[2 * axis + 1])) fail();
     if (v[2 * axis] > v[2 * axis + 1]) fail();
     pos = comma + 1;
   }
@@ -135,11 +134,11 @@ std::vector<float> parse_numbers(const std::string& text, std::size_t count, con
   std::size_t pos = 0;
   for (std::size_t i = 0; i < count; ++i) {
     const std::size_t comma = i + 1 < count ? text.find(',', pos) : text.size();
-    const std::string part = comma == std::string::npos || pos > text.size() ? std::string()
-                                                                             : text.substr(pos, comma - pos);
+    const std::string part =
+        comma == std::string::npos || pos > text.size() ? std::string() : text.substr(pos, comma - pos);
     const auto [ptr, ec] = std::from_chars(part.data(), part.data() + part.size(), v[i]);
     if (part.empty() || ec != std::errc{} || ptr != part.data() + part.size() || !std::isfinite(v[i]))
-      throw InputError(option + ": '" + text + "' is not " + std::string(format));
+      throw InputError(fmt::format("{}: '{}' is not {}", option, text, format));
     pos = comma + 1;
   }
   return v;
@@ -183,11 +182,19 @@ std::uint64_t parse_size_bytes(const std::string& text, const std::string& optio
   std::string lower;
   for (unsigned char c : text)
     if (!std::isspace(c)) lower.push_back(static_cast<char>(std::tolower(c)));
-  static const std::pair<const char*, double> kUnits[] = {
-      {"kib", 1024.0}, {"mib", 1024.0 * 1024}, {"gib", 1024.0 * 1024 * 1024}, {"tib", 1024.0 * 1024 * 1024 * 1024},
-      {"kb", 1e3},     {"mb", 1e6},            {"gb", 1e9},                   {"tb", 1e12},
-      {"k", 1e3},      {"m", 1e6},             {"g", 1e9},                    {"t", 1e12},
-      {"b", 1.0}};
+  static const std::pair<const char*, double> kUnits[] = {{"kib", 1024.0},
+                                                          {"mib", 1024.0 * 1024},
+                                                          {"gib", 1024.0 * 1024 * 1024},
+                                                          {"tib", 1024.0 * 1024 * 1024 * 1024},
+                                                          {"kb", 1e3},
+                                                          {"mb", 1e6},
+                                                          {"gb", 1e9},
+                                                          {"tb", 1e12},
+                                                          {"k", 1e3},
+                                                          {"m", 1e6},
+                                                          {"g", 1e9},
+                                                          {"t", 1e12},
+                                                          {"b", 1.0}};
   double scale = 1.0;
   for (const auto& [suffix, factor] : kUnits) {
     const std::size_t n = std::strlen(suffix);
@@ -200,8 +207,7 @@ std::uint64_t parse_size_bytes(const std::string& text, const std::string& optio
   double value = -1;
   const auto [ptr, ec] = std::from_chars(lower.data(), lower.data() + lower.size(), value);
   const double bytes = value * scale;
-  if (lower.empty() || ec != std::errc{} || ptr != lower.data() + lower.size() || !(bytes >= 0) ||
-      !(bytes < 1.8e19))
+  if (lower.empty() || ec != std::errc{} || ptr != lower.data() + lower.size() || !(bytes >= 0) || !(bytes < 1.8e19))
     throw InputError(option + ": '" + text + "' is not a size (e.g. 8GB, 512MB, or 0 for no limit)");
   return static_cast<std::uint64_t>(bytes);
 }
@@ -227,12 +233,18 @@ std::string with_flag_names(std::string message) {
   // Option fields of the library's structs and the flags that set them;
   // only whole identifiers are replaced.
   static const std::pair<std::string_view, std::string_view> kFields[] = {
-      {"max_memory_bytes", "--max-memory"},  {"voxel_size_m", "--voxel"},
-      {"ramp_voxels", "--ramp-voxels"},      {"ramp_m", "--ramp"},
-      {"handle_max_loop_m", "--handle-loop"}, {"genus_target", "--genus-target"},
-      {"cap_continuity", "--cap-continuity"}, {"carve_margin_voxels", "--carve-margin"},
-      {"margin_voxels", "--margin-voxels"},  {"bounds_m", "--bounds"},
-      {"filler", "--fill"},                  {"threads", "--threads"},
+      {"max_memory_bytes", "--max-memory"},
+      {"voxel_size_m", "--voxel"},
+      {"ramp_voxels", "--ramp-voxels"},
+      {"ramp_m", "--ramp"},
+      {"handle_max_loop_m", "--handle-loop"},
+      {"genus_target", "--genus-target"},
+      {"cap_continuity", "--cap-continuity"},
+      {"carve_margin_voxels", "--carve-margin"},
+      {"margin_voxels", "--margin-voxels"},
+      {"bounds_m", "--bounds"},
+      {"filler", "--fill"},
+      {"threads", "--threads"},
   };
   // A field stands as a word of its own: after the start, a space or '(',
   // before ':', ')', ',', a space or the end. So "--threads" and a path
@@ -263,8 +275,8 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end())
-    throw InputError(fmt::format("{}: '{}': the extension must be {}", option, path.string(),
-                                 fmt::join(extensions, " or ")));
+    throw InputError(
+        fmt::format("{}: '{}': the extension must be {}", option, path.string(), fmt::join(extensions, " or ")));
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw IoError(fmt::format("{}: '{}' is a folder", option, path.string()));
   // A FIFO, device or socket is never replaced, and a link is followed to
@@ -284,8 +296,8 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
     st = fs::status(dir, ec);
   }
   if (!fs::is_directory(st))
-    throw IoError(fmt::format("{}: '{}': folder '{}' does not exist or is not a folder", option, path.string(),
-                              dir.string()));
+    throw IoError(
+        fmt::format("{}: '{}': folder '{}' does not exist or is not a folder", option, path.string(), dir.string()));
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     throw IoError(fmt::format("{}: '{}': folder '{}' is not writable: {}", option, path.string(), dir.string(),
                               std::strerror(errno)));

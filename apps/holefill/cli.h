@@ -15,14 +15,14 @@
 #include <CLI/CLI.hpp>
 
 #include <array>
-#include <filesystem>
 #include <charconv>
+#include <filesystem>
 #include <functional>
-#include <utility>
 #include <initializer_list>
-#include <string_view>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "core/core.h"

@@ -38,16 +38,16 @@ int parse_fixed(const std::string& text, const std::vector<scan::ConfEntry>& ent
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), index);
   if (ec != std::errc{} || ptr != text.data() + text.size() || index < 0 ||
       static_cast<std::size_t>(index) >= entries.size())
-    throw InputError(fmt::format("--fixed: '{}' is neither a scan file of the .conf nor an index in [0, {})",
-                                 text, entries.size()));
+    throw InputError(
+        fmt::format("--fixed: '{}' is neither a scan file of the .conf nor an index in [0, {})", text, entries.size()));
   return index;
 }
 
 void print_result(const align::AlignResult& r, const std::vector<scan::ConfEntry>& entries, bool refined) {
   std::size_t isolated = 0;
   for (const align::ScanReport& s : r.scans) isolated += s.isolated;
-  std::printf("%zu scans; pose graph: %d edges, %d part%s, %zu isolated scan%s", r.scans.size(), r.edges,
-              r.parts, r.parts == 1 ? "" : "s", isolated, isolated == 1 ? "" : "s");
+  std::printf("%zu scans; pose graph: %d edges, %d part%s, %zu isolated scan%s", r.scans.size(), r.edges, r.parts,
+              r.parts == 1 ? "" : "s", isolated, isolated == 1 ? "" : "s");
   if (refined) std::printf("; %d iterations", r.iterations);
   std::printf("; %.2f s\n", r.seconds);
   std::printf("point-to-plane residual (mm): before median %.3f p90 %.3f (%zu matches)", r.before.median_m * 1e3,
@@ -78,6 +78,7 @@ void print_result(const align::AlignResult& r, const std::vector<scan::ConfEntry
 
 std::vector<std::string> file_names(const std::vector<scan::ConfEntry>& entries) {
   std::vector<std::string> names;
+  names.reserve(entries.size());
   for (const scan::ConfEntry& e : entries) names.push_back(e.file.filename().string());
   return names;
 }
@@ -111,8 +112,8 @@ const bool kRegistered = cli::register_command(
          if (args->sample_spacing != "auto")
            opts.sample_spacing_m = cli::parse_length_m(args->sample_spacing, "--sample-spacing");
          if (opts.final_distance_m > opts.initial_distance_m)
-           throw InputError(fmt::format("--final-distance: {} is more than --initial-distance {}",
-                                        args->final_distance, args->initial_distance));
+           throw InputError(fmt::format("--final-distance: {} is more than --initial-distance {}", args->final_distance,
+                                        args->initial_distance));
          if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
@@ -124,6 +125,7 @@ const bool kRegistered = cli::register_command(
          align::AlignResult result;
          if (args->measure) {
            std::vector<scan::RigidTransform> poses;
+           poses.reserve(scans.size());
            for (const scan::AlignedScan& s : scans) poses.push_back(s.to_world);
            result = align::measure_alignment(scans, poses, opts);
          } else {

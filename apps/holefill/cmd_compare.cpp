@@ -52,17 +52,17 @@ const bool kRegistered = cli::register_command(
          const double diagonal = norm(hi - lo) + 1.0;
          const eval::PointToMesh d = eval::point_to_mesh(points, reference, diagonal);
          if (args->json) {
-           const nlohmann::json j = {{"mesh", args->mesh},       {"reference", args->reference},
-                                     {"cone", args->cone},       {"vertices", d.points},
-                                     {"mean_m", d.mean_m},       {"p90_m", d.p90_m},
-                                     {"p99_m", d.p99_m},         {"max_m", d.max_m}};
+           const nlohmann::json j = {{"mesh", args->mesh}, {"reference", args->reference},
+                                     {"cone", args->cone}, {"vertices", d.points},
+                                     {"mean_m", d.mean_m}, {"p90_m", d.p90_m},
+                                     {"p99_m", d.p99_m},   {"max_m", d.max_m}};
            std::cout << j.dump(2) << "\n";
            return 0;
          }
-         std::cout << fmt::format("{} vertices{}: distance to the reference mean {:.3f} mm, p90 {:.3f} mm, "
-                                  "p99 {:.3f} mm, max {:.3f} mm\n",
-                                  d.points, cone ? " in the cone" : "", d.mean_m * 1e3, d.p90_m * 1e3,
-                                  d.p99_m * 1e3, d.max_m * 1e3);
+         std::cout << fmt::format(
+             "{} vertices{}: distance to the reference mean {:.3f} mm, p90 {:.3f} mm, "
+             "p99 {:.3f} mm, max {:.3f} mm\n",
+             d.points, cone ? " in the cone" : "", d.mean_m * 1e3, d.p90_m * 1e3, d.p99_m * 1e3, d.max_m * 1e3);
          return 0;
        };
      }});

@@ -35,7 +35,6 @@ struct ExtractArgs {
   cli::MemoryLimit memory;  // --max-memory
 };
 
-
 const bool kRegistered = cli::register_command(
     {"extract", "Mesh of a volume by marching cubes, hole-filled (vrip) or not (none)",
      [](CLI::App& app) -> cli::RunFn {
@@ -51,8 +50,7 @@ const bool kRegistered = cli::register_command(
        return [args] {
          extract::ExtractOptions opts;
          opts.fill = extract::parse_fill(args->fill, "--fill");
-         if (args->threads < 0)
-           throw InputError("--threads: " + std::to_string(args->threads) + " is negative");
+         if (args->threads < 0) throw InputError("--threads: " + std::to_string(args->threads) + " is negative");
          opts.threads = args->threads;
          opts.progress = cli::terminal_progress();
          cli::check_output_path(args->output, "-o", io::kMeshExtensions, false);

@@ -41,8 +41,7 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--json", args->json, "print one JSON object instead of tables");
        return [args] {
          if (args->min_component_faces < 1)
-           throw InputError("--min-component-faces: " + std::to_string(args->min_component_faces) +
-                            " not >= 1");
+           throw InputError("--min-component-faces: " + std::to_string(args->min_component_faces) + " not >= 1");
          // Fail before the work, not after it.
          if (!io::mesh_format_of(args->output))
            throw InputError(args->output + ": unknown mesh file extension '" +
@@ -50,8 +49,7 @@ const bool kRegistered = cli::register_command(
                             "' (use .ply, .obj, .off or .stl)");
          const Mesh input = io::read_mesh(args->input);
          const mesh::TopologyReport before = mesh::topology_report(input);
-         const mesh::FanFillResult result =
-             mesh::fill_fan(input, {.min_component_faces = args->min_component_faces});
+         const mesh::FanFillResult result = mesh::fill_fan(input, {.min_component_faces = args->min_component_faces});
          const mesh::TopologyReport after = mesh::topology_report(result.mesh);
          io::write_mesh(result.mesh, args->output);
          if (args->json) {

@@ -29,22 +29,21 @@ struct HandlesArgs {
   cli::MemoryLimit memory;  // --max-memory
 };
 
-bool is_mesh_path(const std::filesystem::path& p) {
-  return io::mesh_format_of(p).has_value();
-}
+bool is_mesh_path(const std::filesystem::path& p) { return io::mesh_format_of(p).has_value(); }
 
 const bool kRegistered = cli::register_command(
-    {"handles",
-     "Every handle of a volume or closed mesh: position, tunnel and handle loops, cheaper repair, evidence",
+    {"handles", "Every handle of a volume or closed mesh: position, tunnel and handle loops, cheaper repair, evidence",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<HandlesArgs>();
-       app.add_option("INPUT", args->input,
-                      "a merged volume (.hfv; the default cut fill runs first), or a closed mesh (.ply, .obj, .off, .stl)")
+       app.add_option(
+              "INPUT", args->input,
+              "a merged volume (.hfv; the default cut fill runs first), or a closed mesh (.ply, .obj, .off, .stl)")
            ->required();
        app.add_flag("--filled", args->filled,
                     "the volume is already filled (e.g. reconstruct --keep-volume): no cut, EMPTY counts as carved");
        app.add_option("--voxel", args->voxel, "voxel size for a mesh input")->capture_default_str();
-       app.add_option("--radius", args->radius, "search radius, voxels [1, 64]: tunnels and tubes up to ~2x as wide are located")
+       app.add_option("--radius", args->radius,
+                      "search radius, voxels [1, 64]: tunnels and tubes up to ~2x as wide are located")
            ->capture_default_str();
        app.add_option("--picture", args->picture, "render the mesh with each handle marked to this PNG");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
@@ -73,9 +72,9 @@ const bool kRegistered = cli::register_command(
          if (!args->picture.empty()) {
            const Mesh mesh = extract::extract_mesh(*filled, {.fill = extract::Fill::kVrip});
            render::RenderOptions ro;
-           ro.caption = fmt::format("{}: genus {}, {} handle(s) located",
-                                    std::filesystem::path(args->input).filename().string(), report.before.genus,
-                                    report.handles.size());
+           ro.caption =
+               fmt::format("{}: genus {}, {} handle(s) located", std::filesystem::path(args->input).filename().string(),
+                           report.before.genus, report.handles.size());
            for (std::size_t k = 0; k < report.handles.size(); ++k)
              ro.markers.push_back({report.handles[k].position_m, std::to_string(k + 1)});
            render::write_png(render::render_mesh(mesh, ro), args->picture);

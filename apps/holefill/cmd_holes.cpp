@@ -26,7 +26,8 @@ const bool kRegistered = cli::register_command(
     {"holes", "The holes the fill closes: box (voxels and mm), centre, area, rim and surface voxels",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<HolesArgs>();
-       app.add_option("VOL", args->input, "a merged volume (.hfv or VRIP's .vri; the default cut fill runs first)")->required();
+       app.add_option("VOL", args->input, "a merged volume (.hfv or VRIP's .vri; the default cut fill runs first)")
+           ->required();
        app.add_flag("--filled", args->filled, "the volume is already filled (e.g. reconstruct --keep-volume)");
        app.add_option("--min-area", args->min_area_mm2, "list only holes of at least this area, mm^2")
            ->capture_default_str();
@@ -46,8 +47,9 @@ const bool kRegistered = cli::register_command(
            for (const fill::Hole& h : holes)
              list.push_back({{"id", h.id},
                              {"box_voxels", {h.box.x0, h.box.x1, h.box.y0, h.box.y1, h.box.z0, h.box.z1}},
-                             {"box_mm", {h.box_m[0].x * 1e3, h.box_m[0].y * 1e3, h.box_m[0].z * 1e3,
-                                         h.box_m[1].x * 1e3, h.box_m[1].y * 1e3, h.box_m[1].z * 1e3}},
+                             {"box_mm",
+                              {h.box_m[0].x * 1e3, h.box_m[0].y * 1e3, h.box_m[0].z * 1e3, h.box_m[1].x * 1e3,
+                               h.box_m[1].y * 1e3, h.box_m[1].z * 1e3}},
                              {"center_mm", {h.center_m.x * 1e3, h.center_m.y * 1e3, h.center_m.z * 1e3}},
                              {"voxels", h.voxels},
                              {"faces", h.faces},
@@ -58,11 +60,11 @@ const bool kRegistered = cli::register_command(
          }
          std::printf("%zu hole(s)", all.size());
          if (holes.size() != all.size()) std::printf(", %zu of at least %g mm^2", holes.size(), args->min_area_mm2);
-         std::printf("\n%4s %-34s %-30s %10s %8s %8s\n", "id", "box (voxels)", "centre (mm)", "area mm2",
-                     "rim vox", "voxels");
+         std::printf("\n%4s %-34s %-30s %10s %8s %8s\n", "id", "box (voxels)", "centre (mm)", "area mm2", "rim vox",
+                     "voxels");
          for (const fill::Hole& h : holes) {
-           const std::string box = fmt::format("{}:{},{}:{},{}:{}", h.box.x0, h.box.x1, h.box.y0, h.box.y1,
-                                               h.box.z0, h.box.z1);
+           const std::string box =
+               fmt::format("{}:{},{}:{},{}:{}", h.box.x0, h.box.x1, h.box.y0, h.box.y1, h.box.z0, h.box.z1);
            const std::string center =
                fmt::format("{:.1f}, {:.1f}, {:.1f}", h.center_m.x * 1e3, h.center_m.y * 1e3, h.center_m.z * 1e3);
            std::printf("%4d %-34s %-30s %10.1f %8lld %8lld%s\n", h.id, box.c_str(), center.c_str(), h.area_m2 * 1e6,

@@ -44,9 +44,7 @@ const bool kRegistered = cli::register_command(
     {"import-raw", "Volume (.hfv) from dense raw arrays: uint8 states, float32 distance/weight/normals",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ImportArgs>();
-       app.add_option("--dims", args->dims, "X Y Z in voxels (x fastest, then y, then z)")
-           ->expected(3)
-           ->required();
+       app.add_option("--dims", args->dims, "X Y Z in voxels (x fastest, then y, then z)")->expected(3)->required();
        app.add_option("--states", args->states, "uint8 per voxel: 0 EMPTY, 1 UNSEEN, 2 SEEN")->required();
        app.add_option("--distance", args->distance, "float32 per voxel, voxel units, positive outside");
        app.add_option("--weight", args->weight, "float32 per voxel, >= 0");
@@ -58,18 +56,18 @@ const bool kRegistered = cli::register_command(
          const Dims dims{args->dims[0], args->dims[1], args->dims[2]};
          for (int d : args->dims)
            if (d < 1 || d > volume::kMaxDimension)
-             throw InputError("--dims: " + std::to_string(d) + " not in [1, " +
-                              std::to_string(volume::kMaxDimension) + "]");
+             throw InputError("--dims: " + std::to_string(d) + " not in [1, " + std::to_string(volume::kMaxDimension) +
+                              "]");
          volume::RawFiles files{.states = args->states};
          if (args->distance) files.distance = *args->distance;
          if (args->weight) files.weight = *args->weight;
          if (args->normals) files.normals = *args->normals;
-         const volume::Volume vol = volume::import_raw(files, dims, cli::parse_length_m(args->voxel, "--voxel"),
-                                                       parse_origin(args->origin));
+         const volume::Volume vol =
+             volume::import_raw(files, dims, cli::parse_length_m(args->voxel, "--voxel"), parse_origin(args->origin));
          volume::write_volume(vol, args->output);
          const volume::VolumeStats stats = volume::volume_stats(vol);
-         fmt::print("{}: {} x {} x {} voxels, {} EMPTY, {} UNSEEN, {} SEEN\n", args->output, dims.x, dims.y,
-                    dims.z, stats.empty, stats.unseen, stats.seen);
+         fmt::print("{}: {} x {} x {} voxels, {} EMPTY, {} UNSEEN, {} SEEN\n", args->output, dims.x, dims.y, dims.z,
+                    stats.empty, stats.unseen, stats.seen);
          return 0;
        };
      }});

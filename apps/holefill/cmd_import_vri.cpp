@@ -19,8 +19,7 @@ struct ImportVriArgs {
 };
 
 const bool kRegistered = cli::register_command(
-    {"import-vri", "Volume (.hfv) from VRIP's run-length volume (.vri)",
-     [](CLI::App& app) -> cli::RunFn {
+    {"import-vri", "Volume (.hfv) from VRIP's run-length volume (.vri)", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ImportVriArgs>();
        app.add_option("VRI", args->input, "VRIP volume (.vri)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
@@ -34,8 +33,8 @@ const bool kRegistered = cli::register_command(
          volume::write_volume(vol, args->output);
          const volume::VolumeStats stats = volume::volume_stats(vol);
          const Dims d = vol.dims();
-         fmt::print("{}: {} x {} x {} voxels of {:.4g} mm, {} EMPTY, {} UNSEEN, {} SEEN\n", args->output, d.x, d.y,
-                    d.z, vol.voxel_size_m() * 1000, stats.empty, stats.unseen, stats.seen);
+         fmt::print("{}: {} x {} x {} voxels of {:.4g} mm, {} EMPTY, {} UNSEEN, {} SEEN\n", args->output, d.x, d.y, d.z,
+                    vol.voxel_size_m() * 1000, stats.empty, stats.unseen, stats.seen);
          return 0;
        };
      }});

@@ -18,8 +18,7 @@ struct InfoArgs {
 };
 
 const bool kRegistered = cli::register_command(
-    {"info", "Dimensions, voxel counts by state, runs and bytes of a volume (.hfv)",
-     [](CLI::App& app) -> cli::RunFn {
+    {"info", "Dimensions, voxel counts by state, runs and bytes of a volume (.hfv)", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<InfoArgs>();
        app.add_option("VOL", args->volume, "input volume (.hfv, or VRIP's .vri)")->required();
        app.add_flag("--json", args->json, "print one JSON object instead of text");

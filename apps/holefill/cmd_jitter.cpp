@@ -54,9 +54,9 @@ const bool kRegistered = cli::register_command(
          std::vector<scan::ConfEntry> entries = scan::files_relative_to(scan::read_conf(args->conf), args->output);
          std::mt19937_64 rng(args->seed);
          for (scan::ConfEntry& e : entries)
-           e.to_world = scan::compose(e.to_world,
-                                      scan::random_motion(center, static_cast<float>(translation),
-                                                          static_cast<float>(args->rotation_deg * kPi / 180), rng));
+           e.to_world =
+               scan::compose(e.to_world, scan::random_motion(center, static_cast<float>(translation),
+                                                             static_cast<float>(args->rotation_deg * kPi / 180), rng));
          scan::write_conf(entries, args->output);
          std::printf("wrote %s: %zu poses jittered by %.4g mm and %.4g deg (standard deviations), seed %llu\n",
                      args->output.c_str(), entries.size(), translation * 1e3, args->rotation_deg,

@@ -50,8 +50,7 @@ const bool kRegistered = cli::register_command(
          merge::MergeOptions opts;
          opts.voxel_size_m = cli::parse_length_m(args->voxel, "--voxel");
          if (!(args->margin_voxels >= 0) || !std::isfinite(args->margin_voxels))
-           throw InputError(
-               fmt::format("--margin-voxels: {} is not a finite number >= 0", args->margin_voxels));
+           throw InputError(fmt::format("--margin-voxels: {} is not a finite number >= 0", args->margin_voxels));
          if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
          pipeline::ReconstructOptions flags;
          flags.voxel_size_m = opts.voxel_size_m;
@@ -77,15 +76,15 @@ const bool kRegistered = cli::register_command(
          const volume::VolumeStats stats = volume::volume_stats(vol);
          const Dims d = vol.dims();
          const double total = static_cast<double>(d.count());
-         std::printf("%zu scans, voxel %g mm, ramp %g voxels, carving %s\n", scans.size(),
-                     opts.voxel_size_m * 1000.0, opts.ramp_voxels, opts.carve ? "on" : "off");
+         std::printf("%zu scans, voxel %g mm, ramp %g voxels, carving %s\n", scans.size(), opts.voxel_size_m * 1000.0,
+                     opts.ramp_voxels, opts.carve ? "on" : "off");
          std::printf("dims %d x %d x %d (%lld voxels)\n", d.x, d.y, d.z, static_cast<long long>(d.count()));
          std::printf("EMPTY %lld (%.1f%%)  UNSEEN %lld (%.1f%%)  SEEN %lld (%.1f%%)\n",
                      static_cast<long long>(stats.empty), 100.0 * stats.empty / total,
                      static_cast<long long>(stats.unseen), 100.0 * stats.unseen / total,
                      static_cast<long long>(stats.seen), 100.0 * stats.seen / total);
-         std::printf("time: load %.2f s, merge %.2f s, write %.2f s\n", seconds(start, loaded),
-                     seconds(loaded, merged), seconds(merged, written));
+         std::printf("time: load %.2f s, merge %.2f s, write %.2f s\n", seconds(start, loaded), seconds(loaded, merged),
+                     seconds(merged, written));
          std::printf("%s: %.2f MB (%.2f MB in memory)\n", args->output.c_str(),
                      static_cast<double>(std::filesystem::file_size(args->output)) / 1e6,
                      static_cast<double>(stats.memory_bytes) / 1e6);

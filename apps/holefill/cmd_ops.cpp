@@ -1,8 +1,8 @@
 // holefill ops: apply a recipe of the thesis operators to a volume.
 #include <fmt/format.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <string>
@@ -40,9 +40,10 @@ std::vector<std::pair<int, Box>> hole_boxes(const volume::Volume& vol, double mi
   fill::fill_mincut(filled, {.progress = cli::terminal_progress()});
   const std::vector<fill::Hole> holes = fill::find_holes(filled);
   if (only && (*only < 0 || static_cast<std::size_t>(*only) >= holes.size()))
-    throw InputError(fmt::format("--hole: {} is not a hole id; the volume has {} hole(s), ids 0 to {} "
-                                 "(holefill holes lists them)",
-                                 *only, holes.size(), static_cast<int>(holes.size()) - 1));
+    throw InputError(
+        fmt::format("--hole: {} is not a hole id; the volume has {} hole(s), ids 0 to {} "
+                    "(holefill holes lists them)",
+                    *only, holes.size(), static_cast<int>(holes.size()) - 1));
   std::vector<std::pair<int, Box>> boxes;
   for (const fill::Hole& h : holes) {
     if (only ? h.id != *only : h.area_m2 * 1e6 < min_area_mm2) continue;
@@ -59,7 +60,9 @@ const bool kRegistered = cli::register_command(
        auto args = std::make_shared<OpsArgs>();
        app.add_option("IN", args->input, "input volume (.hfv, or VRIP's .vri)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
-       app.add_option("--ops", args->recipe, "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space");
+       app.add_option(
+           "--ops", args->recipe,
+           "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space");
        app.add_option("--recipe", args->recipe_file,
                       "recipe file: one step a line, OP:N [box=x0:x1,y0:y1,z0:z1] (what `holefill view` exports)");
        app.add_option("--box", args->box, "x0:x1,y0:y1,z0:z1: only these voxels may change (inclusive)");
@@ -88,8 +91,8 @@ const bool kRegistered = cli::register_command(
            const std::vector<ops::BoxedStep> steps =
                ops::parse_recipe_file({bytes.data(), bytes.size()}, *args->recipe_file);
            volume::Volume vol = volume::read_volume(args->input);
-           const std::int64_t changed = ops::apply_recipe(
-               vol, steps, {.expand_tolerance_deg = args->tolerance_deg, .threads = args->threads});
+           const std::int64_t changed =
+               ops::apply_recipe(vol, steps, {.expand_tolerance_deg = args->tolerance_deg, .threads = args->threads});
            fmt::print("{} step(s), {} voxels changed\n", steps.size(), changed);
            volume::write_volume(vol, args->output);
            return 0;
@@ -127,8 +130,8 @@ const bool kRegistered = cli::register_command(
            for (const auto& [id, box] : boxes) {
              opts.box = box;
              const std::int64_t changed = ops::apply_recipe(vol, steps, opts);
-             fmt::print("hole {:<4} box {}:{},{}:{},{}:{}  {:>10} voxels changed\n", id, box.x0, box.x1, box.y0,
-                        box.y1, box.z0, box.z1, changed);
+             fmt::print("hole {:<4} box {}:{},{}:{},{}:{}  {:>10} voxels changed\n", id, box.x0, box.x1, box.y0, box.y1,
+                        box.z0, box.z1, changed);
              total += changed;
            }
            fmt::print("{} hole(s), {} voxels changed\n", boxes.size(), total);
@@ -136,9 +139,11 @@ const bool kRegistered = cli::register_command(
            return 0;
          }
          // Diffusion holds its box dense, about 10 bytes a voxel (ops.h).
-         if (std::any_of(steps.begin(), steps.end(), [](const ops::Step& s) { return s.op == ops::Operator::kDiffuse; })) {
+         if (std::any_of(steps.begin(), steps.end(),
+                         [](const ops::Step& s) { return s.op == ops::Operator::kDiffuse; })) {
            const Box b = opts.box ? intersect(*opts.box, Box::of(vol.dims())) : Box::of(vol.dims());
-           const auto voxels = static_cast<std::uint64_t>(b.x1 - b.x0 + 1) * static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
+           const auto voxels = static_cast<std::uint64_t>(b.x1 - b.x0 + 1) *
+                               static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
                                static_cast<std::uint64_t>(b.z1 - b.z0 + 1);
            check_memory(10 * voxels, args->memory.bytes(), "ops diffuse",
                         fmt::format("a box of {} voxels held dense", voxels));

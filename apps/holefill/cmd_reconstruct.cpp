@@ -2,34 +2,34 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <initializer_list>
 #include <iostream>
 #include <memory>
-#include <tuple>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "align_report.h"
 #include "cli.h"
-#include "serve_view.h"
+#include "handles_report.h"
 #include "io/io.h"
 #include "merge_flags.h"
 #include "ops/ops.h"
 #include "pipeline/pipeline.h"
 #include "render/render.h"
-#include "align_report.h"
-#include "handles_report.h"
 #include "report.h"
+#include "serve_view.h"
 #include "volume/volume.h"
 
 namespace holefill {
@@ -73,7 +73,7 @@ struct Args {
 // The bundled bunny: data/bunny/scans/bun.conf below the working folder or
 // next to the build folder that holds this binary.
 std::filesystem::path bundled_bunny() {
-  const std::filesystem::path relative = "data/bunny/scans/bun.conf";
+  std::filesystem::path relative = "data/bunny/scans/bun.conf";
   if (std::filesystem::exists(relative)) return relative;
   std::error_code ec;
   const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
@@ -83,7 +83,6 @@ std::filesystem::path bundled_bunny() {
   }
   throw InputError("reconstruct: no SCANS.conf given and the bundled " + relative.string() + " was not found");
 }
-
 
 // Creates the folder of `path`; filesystem errors become IoError naming the
 // option and the path (exit status 3, not an internal error).
@@ -131,53 +130,70 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
   j["scans"] = r.scans;
   j["scan_points"] = r.scan_points;
   j["ramp_voxels"] = r.ramp_voxels;
-  j["merged"] = {{"empty", r.merged.empty}, {"unseen", r.merged.unseen}, {"seen", r.merged.seen},
+  j["merged"] = {{"empty", r.merged.empty},
+                 {"unseen", r.merged.unseen},
+                 {"seen", r.merged.seen},
                  {"memory_bytes", r.merged.memory_bytes}};
   j["ops_changed_voxels"] = r.ops_changed_voxels;
   j["cut_outside_voxels"] = r.cut_outside_voxels;
   const auto& t = r.timings;
-  j["seconds"] = {{"load", t.load_s},       {"align", t.align_s},     {"merge", t.merge_s},
-                  {"stats", t.stats_s},     {"ops", t.ops_s},         {"fill", t.fill_s},
-                  {"handles", t.handles_s}, {"extract", t.extract_s}, {"caps", t.caps_s},
-                  {"fan", t.fan_s},         {"report", t.report_s},   {"total", t.total_s},
-                  {"eval", t.eval_s},       {"picture", out.picture_s}, {"write", out.write_s},
-                  {"wall", t.total_s + t.eval_s + out.picture_s + out.write_s}};
+  j["seconds"] = {{"load", t.load_s},       {"align", t.align_s},
+                  {"merge", t.merge_s},     {"stats", t.stats_s},
+                  {"ops", t.ops_s},         {"fill", t.fill_s},
+                  {"handles", t.handles_s}, {"extract", t.extract_s},
+                  {"caps", t.caps_s},       {"fan", t.fan_s},
+                  {"report", t.report_s},   {"total", t.total_s},
+                  {"eval", t.eval_s},       {"picture", out.picture_s},
+                  {"write", out.write_s},   {"wall", t.total_s + t.eval_s + out.picture_s + out.write_s}};
   nlohmann::json profile = nlohmann::json::array();
   for (const cli::StageProfile& row : stage_profile(r, out))
-    profile.push_back({{"stage", row.stage}, {"seconds", row.seconds}, {"work", row.work}, {"unit", row.unit},
+    profile.push_back({{"stage", row.stage},
+                       {"seconds", row.seconds},
+                       {"work", row.work},
+                       {"unit", row.unit},
                        {"per_second", row.seconds > 0 ? row.work / row.seconds : 0.0}});
   j["profile"] = profile;
   j["peak_rss_mb"] = t.peak_rss_mb;
   if (r.cut)
-    j["cut"] = {{"unseen", r.cut->unseen},           {"nodes", r.cut->nodes},
-                {"coarse_nodes", r.cut->coarse_nodes}, {"coarse_factor", r.cut->coarse_factor},
-                {"outside", r.cut->outside},         {"cut_faces", r.cut->cut_faces},
+    j["cut"] = {{"unseen", r.cut->unseen},
+                {"nodes", r.cut->nodes},
+                {"coarse_nodes", r.cut->coarse_nodes},
+                {"coarse_factor", r.cut->coarse_factor},
+                {"outside", r.cut->outside},
+                {"cut_faces", r.cut->cut_faces},
                 {"graph_bytes", r.cut->graph_bytes},
-                {"seconds", {{"coarse", r.cut->coarse_s}, {"build", r.cut->build_s}, {"flow", r.cut->flow_s},
-                             {"relabel", r.cut->relabel_s}}}};
+                {"seconds",
+                 {{"coarse", r.cut->coarse_s},
+                  {"build", r.cut->build_s},
+                  {"flow", r.cut->flow_s},
+                  {"relabel", r.cut->relabel_s}}}};
   if (r.handles) j["handles"] = cli::removal_json(*r.handles, voxel_m);
   if (r.alignment) j["align"] = cli::align_json(*r.alignment, {}, true);
   if (r.caps)
-    j["caps"] = {{"caps", r.caps->caps}, {"cap_vertices", r.caps->cap_vertices},
-                 {"pinned_vertices", r.caps->pinned_vertices}, {"kept_caps", r.caps->kept_caps},
+    j["caps"] = {{"caps", r.caps->caps},
+                 {"cap_vertices", r.caps->cap_vertices},
+                 {"pinned_vertices", r.caps->pinned_vertices},
+                 {"kept_caps", r.caps->kept_caps},
                  {"max_move_m", r.caps->max_move_m}};
   j["topology"] = cli::report_json(r.report);
   if (r.scan_to_mesh)
-    j["scan_to_mesh_m"] = {{"mean", r.scan_to_mesh->mean_m}, {"p90", r.scan_to_mesh->p90_m},
-                           {"p99", r.scan_to_mesh->p99_m}, {"max", r.scan_to_mesh->max_m}};
+    j["scan_to_mesh_m"] = {{"mean", r.scan_to_mesh->mean_m},
+                           {"p90", r.scan_to_mesh->p90_m},
+                           {"p99", r.scan_to_mesh->p99_m},
+                           {"max", r.scan_to_mesh->max_m}};
   if (r.invented)
-    j["invented"] = {{"area_m2", r.invented->area_m2}, {"invented_m2", r.invented->invented_m2},
-                     {"fraction", r.invented->fraction}};
+    j["invented"] = {
+        {"area_m2", r.invented->area_m2}, {"invented_m2", r.invented->invented_m2}, {"fraction", r.invented->fraction}};
   return j;
 }
 
 const bool kRegistered = cli::register_command(
-    {"reconstruct",
-     "Range scans to a closed mesh: merge, operators, hole filling, extraction, topology report",
+    {"reconstruct", "Range scans to a closed mesh: merge, operators, hole filling, extraction, topology report",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<Args>();
        app.add_option("SCANS", args->conf, "the .conf of aligned range scans (default: the bundled bunny)");
-       app.add_option("-o,--output", args->output, "output mesh, .ply, .obj, .off or .stl (default with the bunny: out/bunny.ply)");
+       app.add_option("-o,--output", args->output,
+                      "output mesh, .ply, .obj, .off or .stl (default with the bunny: out/bunny.ply)");
        app.add_option("--voxel", args->voxel, "voxel size: metres, or with mm/cm (default 0.5mm)");
        app.add_option("--ops", args->recipe, "operator recipe, e.g. dilate:1,erode:1 ('none' for no operators)")
            ->capture_default_str();
@@ -212,11 +228,14 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--view", args->view,
                     "then serve the repaired volume (as --keep-volume writes it) in the browser viewer, until Ctrl-C");
        app.add_option("--view-port", args->view_port, "with --view: port on 127.0.0.1, 0 = a free one (default 0)");
-       app.add_flag("--evaluate", args->evaluate, "measure scan-point-to-mesh distances and invented area; a .ply output gets each vertex's distance to the nearest scan point as its quality (MeshLab colours by it)");
+       app.add_flag("--evaluate", args->evaluate,
+                    "measure scan-point-to-mesh distances and invented area; a .ply output gets each vertex's distance "
+                    "to the nearest scan point as its quality (MeshLab colours by it)");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
-       app.add_flag("--profile", args->profile,
-                    "also print each stage's seconds, share of the run and throughput (voxels, triangles... per second; "
-                    "on stderr with --json, whose \"profile\" holds the same)");
+       app.add_flag(
+           "--profile", args->profile,
+           "also print each stage's seconds, share of the run and throughput (voxels, triangles... per second; "
+           "on stderr with --json, whose \"profile\" holds the same)");
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
        args->memory.add_to(app);
        return [args] {
@@ -311,24 +330,28 @@ const bool kRegistered = cli::register_command(
            std::cout << result_json(result, *args, voxel_m, out_timings).dump(2) << "\n";
            if (args->view) {
              std::cout.flush();
-             return cli::serve_view(*result.volume, args->conf + " (repaired)", {.port = args->view_port, .threads = args->threads});
+             return cli::serve_view(*result.volume, args->conf + " (repaired)",
+                                    {.port = args->view_port, .threads = args->threads});
            }
            return 0;
          }
          const auto& t = result.timings;
          std::cout << fmt::format("{} scans, {} points; voxel {:.3g} mm, ramp {:.3g} voxels; ops {}; fill {}\n",
-                                  result.scans, result.scan_points, voxel_m * 1000, result.ramp_voxels,
-                                  args->recipe, args->fill);
+                                  result.scans, result.scan_points, voxel_m * 1000, result.ramp_voxels, args->recipe,
+                                  args->fill);
          std::cout << fmt::format("merged: {} EMPTY, {} UNSEEN, {} SEEN voxels\n", result.merged.empty,
                                   result.merged.unseen, result.merged.seen);
          if (result.alignment) std::cout << cli::align_summary(*result.alignment) << "\n";
          std::cout << fmt::format(
-             "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, stats {:.2f} s, ops {:.2f} s, fill {:.2f} s, handles {:.2f} s, "
-             "extract {:.2f} s, caps {:.2f} s, fan {:.2f} s, report {:.2f} s; total {:.2f} s; picture {:.2f} s, write {:.2f} s; "
+             "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, stats {:.2f} s, ops {:.2f} s, fill {:.2f} s, "
+             "handles {:.2f} s, "
+             "extract {:.2f} s, caps {:.2f} s, fan {:.2f} s, report {:.2f} s; total {:.2f} s; picture {:.2f} s, write "
+             "{:.2f} s; "
              "peak memory {:.0f} MB\n",
              t.load_s, t.align_s, t.merge_s, t.stats_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.caps_s, t.fan_s,
              t.report_s, t.total_s, out_timings.picture_s, out_timings.write_s, t.peak_rss_mb);
-         if (result.handles) std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
+         if (result.handles)
+           std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
          if (result.scan_to_mesh)
            std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",
                                     result.scan_to_mesh->mean_m * 1e3, result.scan_to_mesh->p90_m * 1e3,
@@ -343,7 +366,8 @@ const bool kRegistered = cli::register_command(
          if (args->profile) std::cout << cli::profile_table(stage_profile(result, out_timings));
          if (args->view) {
            std::cout.flush();
-           return cli::serve_view(*result.volume, args->conf + " (repaired)", {.port = args->view_port, .threads = args->threads});
+           return cli::serve_view(*result.volume, args->conf + " (repaired)",
+                                  {.port = args->view_port, .threads = args->threads});
          }
          return 0;
        };

@@ -38,8 +38,7 @@ const nlohmann::json& field(const nlohmann::json& j, const std::string& path, co
 }
 
 const bool kRegistered = cli::register_command(
-    {"results-table", "Markdown table of reconstruct --json --evaluate outputs",
-     [](CLI::App& app) -> cli::RunFn {
+    {"results-table", "Markdown table of reconstruct --json --evaluate outputs", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<Args>();
        app.add_option("JSON", args->inputs, "outputs of holefill reconstruct --json --evaluate")->required();
        app.add_option("-o,--output", args->output, "the Markdown file to write")->required();
@@ -85,12 +84,13 @@ const bool kRegistered = cli::register_command(
              picture = fmt::format("<img src=\"{}\" width=\"160\">", rel);
            }
            const std::string model = std::filesystem::path(field(j, path, "conf").get<std::string>()).stem().string();
-           md << fmt::format("| {} | {:.2f} mm | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.0f} | {} | {} | {} |\n",
-                             model, field(j, path, "voxel_m").get<double>() * 1e3, j.value("recipe", "?"),
-                             fill, field(topo, path, "vertices").dump(), topo["faces"].dump(),
-                             topo["components"].dump(), topo["boundary_loops"].dump(), number_or_na(topo["genus"]),
-                             number_or_na(topo["largest_component_genus"]), handles, field(sec, path, "total").get<double>(),
-                             field(j, path, "peak_rss_mb").get<double>(), fidelity, invented, picture);
+           md << fmt::format(
+               "| {} | {:.2f} mm | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.0f} | {} | {} | {} |\n",
+               model, field(j, path, "voxel_m").get<double>() * 1e3, j.value("recipe", "?"), fill,
+               field(topo, path, "vertices").dump(), topo["faces"].dump(), topo["components"].dump(),
+               topo["boundary_loops"].dump(), number_or_na(topo["genus"]),
+               number_or_na(topo["largest_component_genus"]), handles, field(sec, path, "total").get<double>(),
+               field(j, path, "peak_rss_mb").get<double>(), fidelity, invented, picture);
          }
          const std::string text = md.str();
          write_file_atomically(args->output, [&](std::ostream& out) { out << text; });

@@ -46,12 +46,10 @@ double parse_length_or_zero(const std::string& text, const std::string& option) 
 }
 
 const bool kRegistered = cli::register_command(
-    {"scan-sim", "Virtual range scanner: Stanford-format scans + .conf of a mesh",
-     [](CLI::App& app) -> cli::RunFn {
+    {"scan-sim", "Virtual range scanner: Stanford-format scans + .conf of a mesh", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ScanSimArgs>();
        app.add_option("MESH", args->mesh, "input mesh (.ply, .obj, .off, .stl)")->required();
-       app.add_option("-o,--output", args->output, "output folder (scans.conf, scan_<i>.ply)")
-           ->required();
+       app.add_option("-o,--output", args->output, "output folder (scans.conf, scan_<i>.ply)")->required();
        app.add_option("--views", args->views, "number of scans, [1, 1000] (default 8)");
        app.add_option("--layout", args->layout,
                       "fibonacci (even on the sphere, default) or turntable (ring about +y, "
@@ -95,8 +93,7 @@ const bool kRegistered = cli::register_command(
            opts.misalign_rotation_rad = radius > 0 ? static_cast<float>(m / radius) : 0.0f;
          }
          const auto scans = scan::simulate(mesh, opts);
-         scan::write_scans(args->output, scans,
-                           args->ascii ? scan::ScanFormat::kAscii : scan::ScanFormat::kBinary);
+         scan::write_scans(args->output, scans, args->ascii ? scan::ScanFormat::kAscii : scan::ScanFormat::kBinary);
          std::size_t points = 0;
          for (const auto& s : scans) points += s.scan.points.size();
          fmt::print("{} scans, {} points -> {}\n", scans.size(), points,

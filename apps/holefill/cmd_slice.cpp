@@ -30,25 +30,24 @@ struct SliceArgs {
 };
 
 const bool kRegistered = cli::register_command(
-    {"slice", "PNG of a volume slice: voxel types, normals, weights or signed distance", [](CLI::App& app) -> cli::RunFn {
+    {"slice", "PNG of a volume slice: voxel types, normals, weights or signed distance",
+     [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<SliceArgs>();
        app.add_option("VOL", args->volume, "input volume (.hfv, or VRIP's .vri)")->required();
        app.add_option("--axis", args->axis, "axis the slice is perpendicular to: x, y or z (default z)");
        auto* index = app.add_option("--index", args->index, "slice index along the axis");
        app.add_option("--view", args->view, "types (default), normals, weights or distance");
        auto* output = app.add_option("-o,--output", args->output, "output PNG (with --index)");
-       auto* all = app.add_option("--all", args->all_dir,
-                                  "write every slice of the axis to DIR/slice_<axis>_<index>.png");
+       auto* all =
+           app.add_option("--all", args->all_dir, "write every slice of the axis to DIR/slice_<axis>_<index>.png");
        index->needs(output);
        output->needs(index);
        all->excludes(index)->excludes(output);
-       app.add_option("--scale", args->scale,
-                      "pixels per voxel, [1, 64]; default: the longer side at least 512 px");
+       app.add_option("--scale", args->scale, "pixels per voxel, [1, 64]; default: the longer side at least 512 px");
        app.add_flag("--no-legend", args->no_legend, "no legend strip below the picture");
        args->memory.add_to(app);
        return [args] {
-         if (!args->index && args->all_dir.empty())
-           throw InputError("slice: give --index I -o PNG, or --all DIR");
+         if (!args->index && args->all_dir.empty()) throw InputError("slice: give --index I -o PNG, or --all DIR");
          const slice::Axis axis = slice::parse_axis(args->axis, "--axis");
          const slice::SliceView view = slice::parse_view(args->view, "--view");
          // A value given is checked, 0 included (it is not a way to say "default").

@@ -29,12 +29,9 @@ const bool kRegistered = cli::register_command(
     {"synth", "Synthetic volume of a shape seen from N views (sphere, torus, double-torus, ...)",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<SynthArgs>();
-       app.add_option("SHAPE", args->shape,
-                      "sphere, torus, double-torus, triple-torus or pocket-sphere")
-           ->required();
+       app.add_option("SHAPE", args->shape, "sphere, torus, double-torus, triple-torus or pocket-sphere")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
-       app.add_option("--voxel", args->voxel,
-                      "voxel size in metres, the shape being of unit scale (default 0.05)");
+       app.add_option("--voxel", args->voxel, "voxel size in metres, the shape being of unit scale (default 0.05)");
        app.add_option("--views", args->views, "views spread evenly on a sphere, [1, 1000] (default 26)");
        app.add_option("--noise", args->noise,
                       "probability of EMPTY/UNSEEN flips near their boundary, [0, 1] (default 0)");
@@ -46,7 +43,8 @@ const bool kRegistered = cli::register_command(
          // The library checks these too, naming its fields; here they are named by their flags.
          if (args->views < 1 || args->views > 1000)
            throw InputError(fmt::format("--views: {} not in [1, 1000]", args->views));
-         if (!(args->noise >= 0 && args->noise <= 1)) throw InputError(fmt::format("--noise: {} not in [0, 1]", args->noise));
+         if (!(args->noise >= 0 && args->noise <= 1))
+           throw InputError(fmt::format("--noise: {} not in [0, 1]", args->noise));
          if (args->margin < 1 || args->margin > 64)
            throw InputError(fmt::format("--margin: {} not in [1, 64]", args->margin));
          if (!(args->ramp_voxels >= 1 && args->ramp_voxels <= 16))

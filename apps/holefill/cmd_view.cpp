@@ -49,8 +49,7 @@ const bool kRegistered = cli::register_command(
     {"view", "Serve the volume viewer on 127.0.0.1: slices, selection, operators, undo, save, 3D mesh",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ViewArgs>();
-       app.add_option("VOLUME", args->input, "volume (.hfv), or scans (.conf) to merge first with --voxel")
-           ->required();
+       app.add_option("VOLUME", args->input, "volume (.hfv), or scans (.conf) to merge first with --voxel")->required();
        app.add_option("--voxel", args->voxel, "with a .conf: voxel edge, metres or with a unit (0.5mm)");
        args->merge.add_to(app);
        app.add_option("--port", args->port, "port on 127.0.0.1, 0 = a free one (default 0)");

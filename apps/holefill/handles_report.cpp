@@ -48,9 +48,9 @@ nlohmann::json handle_report_json(const handles::HandleReport& report) {
 }
 
 std::string handle_report_table(const handles::HandleReport& report) {
-  std::string out = fmt::format("genus {} in {} piece(s), {} cavity(ies); {} handle(s) located, {} larger than the search\n",
-                                report.before.genus, report.before.components, report.before.cavities,
-                                report.handles.size(), report.unlocated);
+  std::string out = fmt::format(
+      "genus {} in {} piece(s), {} cavity(ies); {} handle(s) located, {} larger than the search\n", report.before.genus,
+      report.before.components, report.before.cavities, report.handles.size(), report.unlocated);
   out += fmt::format("{:>3}  {:>26}  {:>18}  {:>18}  {:>5}  {}\n", "#", "position (mm)", "tunnel loop (fill)",
                      "handle loop (cut)", "best", "evidence of the cheaper repair");
   auto loop = [](const std::optional<handles::RepairSite>& s) {

@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   using namespace holefill;
   for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) std::signal(signal_number, remove_temporaries_and_die);
   CLI::App app{"holefill: turn laser range scans into clean, watertight meshes"};
-  app.set_version_flag("--version", std::string(cli::version_text()), "print the version (and the git commit) and exit");
+  app.set_version_flag("--version", std::string(cli::version_text()),
+                       "print the version (and the git commit) and exit");
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress on stderr (before or after the command's name)");

@@ -12,9 +12,9 @@
 namespace holefill::cli {
 
 struct MergeFlags {
-  std::string ramp = "2mm";  // --ramp, a length
-  std::optional<float> ramp_voxels;  // --ramp-voxels; none = from --ramp
-  bool no_carve = false;     // --no-carve
+  std::string ramp = "2mm";                                                        // --ramp, a length
+  std::optional<float> ramp_voxels;                                                // --ramp-voxels; none = from --ramp
+  bool no_carve = false;                                                           // --no-carve
   float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;  // --carve-margin
 
   // Adds --ramp, --ramp-voxels, --no-carve and --carve-margin to `app`.

@@ -26,9 +26,8 @@ nlohmann::json report_json(const mesh::TopologyReport& r) {
   j["manifold"] = r.is_manifold;
   j["closed"] = r.is_closed;
   j["genus"] = r.genus ? nlohmann::json(*r.genus) : nlohmann::json(nullptr);
-  j["largest_component_genus"] = r.largest_component_genus
-                                     ? nlohmann::json(*r.largest_component_genus)
-                                     : nlohmann::json(nullptr);
+  j["largest_component_genus"] =
+      r.largest_component_genus ? nlohmann::json(*r.largest_component_genus) : nlohmann::json(nullptr);
   j["largest_component_faces"] = r.largest_component_faces;
   j["split_vertices"] = r.split_vertices;
   return j;
@@ -73,8 +72,8 @@ void print_report(const mesh::TopologyReport& report, bool json) {
 std::string profile_table(const std::vector<StageProfile>& stages) {
   double total = 0;
   for (const StageProfile& s : stages) total += s.seconds;
-  std::string out = fmt::format("{:<10} {:>9} {:>7} {:>12}  {:<14} {:>12}\n", "stage", "seconds", "share", "work", "",
-                                "per second");
+  std::string out =
+      fmt::format("{:<10} {:>9} {:>7} {:>12}  {:<14} {:>12}\n", "stage", "seconds", "share", "work", "", "per second");
   for (const StageProfile& s : stages) {
     const std::string rate = s.seconds > 0 && s.work > 0 ? fmt::format("{:.3g}", s.work / s.seconds) : "-";
     out += fmt::format("{:<10} {:>9.3f} {:>6.1f}% {:>12.4g}  {:<14} {:>12}\n", s.stage, s.seconds,

@@ -37,8 +37,8 @@ void run(benchmark::State& state, const std::filesystem::path& conf) {
   for (const align::ScanReport& s : r.scans) samples += s.samples;
   state.counters["scans/s"] =
       benchmark::Counter(static_cast<double>(scans.size()), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["sample_iterations/s"] = benchmark::Counter(static_cast<double>(samples) * r.iterations,
-                                                             benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["sample_iterations/s"] =
+      benchmark::Counter(static_cast<double>(samples) * r.iterations, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["iterations"] = r.iterations;
   state.counters["edges"] = r.edges;
   state.counters["peak_rss_MiB"] = bench::peak_rss_bytes() / (1 << 20);

@@ -71,7 +71,8 @@ BENCHMARK(BM_RemoveHandlesBunny)->Unit(benchmark::kMillisecond);
 void BM_FindHandlesTripleTorus(benchmark::State& state) {
   const volume::Volume& v = triple_torus();
   for (auto _ : state) {
-    const handles::HandleReport r = handles::find_handles(v, nullptr, {.radius_voxels = static_cast<int>(state.range(0))});
+    const handles::HandleReport r =
+        handles::find_handles(v, nullptr, {.radius_voxels = static_cast<int>(state.range(0))});
     benchmark::DoNotOptimize(r.handles.size());
   }
   report(state, v);

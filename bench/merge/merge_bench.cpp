@@ -12,8 +12,7 @@ namespace holefill {
 namespace {
 
 const std::vector<scan::AlignedScan>& bunny_scans() {
-  static const std::vector<scan::AlignedScan> scans =
-      scan::load_scans(HOLEFILL_DATA_DIR "/bunny/scans/bun.conf");
+  static const std::vector<scan::AlignedScan> scans = scan::load_scans(HOLEFILL_DATA_DIR "/bunny/scans/bun.conf");
   return scans;
 }
 

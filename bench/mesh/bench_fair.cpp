@@ -36,8 +36,10 @@ Cap cap(float half_angle_deg, bool sunk) {
     if (p.y <= lid) continue;
     c.free[v] = 1;
     ++c.free_count;
-    if (sunk) p = p * 0.9f;
-    else p.y = lid;
+    if (sunk)
+      p = p * 0.9f;
+    else
+      p.y = lid;
   }
   return c;
 }

@@ -3,8 +3,8 @@
 // computes none of them).
 #include <benchmark/benchmark.h>
 
-#include <vtkFlyingEdges3D.h>
 #include <vtkFloatArray.h>
+#include <vtkFlyingEdges3D.h>
 #include <vtkImageData.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>

@@ -53,7 +53,8 @@ std::int64_t dense_sweep(const std::vector<Element>& old, std::vector<Element>& 
           for (int zm = -1; zm <= 1; ++zm)
             for (int ym = -1; ym <= 1; ++ym)
               for (int xm = -1; xm <= 1; ++xm) {
-                const std::size_t t = i + zm * static_cast<std::ptrdiff_t>(sz) + ym * static_cast<std::ptrdiff_t>(sy) + xm;
+                const std::size_t t =
+                    i + zm * static_cast<std::ptrdiff_t>(sz) + ym * static_cast<std::ptrdiff_t>(sy) + xm;
                 if (old[t].state == State::kSeen) continue;
                 const float dp = dot(normalized(Vec3f{float(xm), float(ym), float(zm)}), n);
                 if (std::abs(dp) < limit) {
@@ -66,9 +67,7 @@ std::int64_t dense_sweep(const std::vector<Element>& old, std::vector<Element>& 
   }
   const bool erode = op == Operator::kErode || op == Operator::kErodeAll;
   const bool all = op == Operator::kErodeAll || op == Operator::kDilateAll;
-  auto from = [&](State s) {
-    return erode ? (s == State::kUnseen || (all && s == State::kSeen)) : s == State::kEmpty;
-  };
+  auto from = [&](State s) { return erode ? (s == State::kUnseen || (all && s == State::kSeen)) : s == State::kEmpty; };
   auto trigger = [&](State s) {
     return erode ? s == State::kEmpty : (s == State::kUnseen || (all && s == State::kSeen));
   };
@@ -104,7 +103,8 @@ void BM_Sweep(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(d.count()), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["changed"] = static_cast<double>(last.voxels_changed);
   state.counters["lines_skipped"] = static_cast<double>(last.lines_skipped) / static_cast<double>(last.lines_visited);
-  state.counters["decodes_per_line"] = static_cast<double>(last.lines_decoded) / static_cast<double>(last.lines_visited);
+  state.counters["decodes_per_line"] =
+      static_cast<double>(last.lines_decoded) / static_cast<double>(last.lines_visited);
   state.counters["peak_rss_bytes"] = peak_rss_bytes();
 }
 
@@ -115,15 +115,15 @@ void BM_DenseSweep(benchmark::State& state) {
   std::vector<Element> buffer;
   std::int64_t changed = 0;
   for (auto _ : state) changed = dense_sweep(old, buffer, sphere().dims(), op);
-  state.counters["voxels_per_s"] = benchmark::Counter(static_cast<double>(sphere().dims().count()),
-                                                      benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["voxels_per_s"] =
+      benchmark::Counter(static_cast<double>(sphere().dims().count()), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["changed"] = static_cast<double>(changed);
   state.counters["peak_rss_bytes"] = peak_rss_bytes();
 }
 
 void operators(benchmark::internal::Benchmark* b, bool with_threads) {
-  for (Operator op : {Operator::kErode, Operator::kDilate, Operator::kExpand, Operator::kErodeAll,
-                      Operator::kDilateAll}) {
+  for (Operator op :
+       {Operator::kErode, Operator::kDilate, Operator::kExpand, Operator::kErodeAll, Operator::kDilateAll}) {
     if (with_threads) {
       for (int threads : {1, 2}) b->Args({static_cast<int>(op), threads});
     } else {
@@ -155,9 +155,9 @@ void BM_Diffuse(benchmark::State& state) {
   state.counters["peak_rss_bytes"] = peak_rss_bytes();
 }
 
-BENCHMARK(BM_Sweep)->Apply([](auto* b) { operators(b, true); })->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Sweep)->Apply([](auto* b) { operators(b, true); }) -> Unit(benchmark::kMillisecond) -> UseRealTime();
 BENCHMARK(BM_Diffuse)->ArgNames({"box", "reach"})->ArgsProduct({{64, 128}, {4, 16}})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_DenseSweep)->Apply([](auto* b) { operators(b, false); })->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_DenseSweep)->Apply([](auto* b) { operators(b, false); }) -> Unit(benchmark::kMillisecond) -> Iterations(2);
 
 }  // namespace
 }  // namespace holefill::bench

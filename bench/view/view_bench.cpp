@@ -32,7 +32,8 @@ struct Fixture {
     volume::Volume vol = path ? volume::read_volume(path)
                               : synth::synthesize({.shape = shapes::Kind::kTorus, .voxel = 0.01f, .views = 6});
     dims = vol.dims();
-    session = std::make_unique<view::Session>(std::move(vol), view::SessionOptions{.root = std::filesystem::temp_directory_path()});
+    session = std::make_unique<view::Session>(std::move(vol),
+                                              view::SessionOptions{.root = std::filesystem::temp_directory_path()});
     server = std::make_unique<web::Server>(*session, web::ServerOptions{.token = "bench"});
     thread = std::thread([this] { server->run(); });
     client = std::make_unique<httplib::Client>("127.0.0.1", server->port());
@@ -62,8 +63,8 @@ void BM_Slice(benchmark::State& state) {
   const int n[3] = {f.dims.x, f.dims.y, f.dims.z};
   std::size_t bytes = 0;
   for (auto _ : state) bytes = f.slice("xyz"[axis], n[axis] / 2).size();
-  state.SetLabel(std::string("axis ") + "xyz"[axis] + ", " + std::to_string(f.dims.x) + "x" +
-                 std::to_string(f.dims.y) + "x" + std::to_string(f.dims.z));
+  state.SetLabel(std::string("axis ") + "xyz"[axis] + ", " + std::to_string(f.dims.x) + "x" + std::to_string(f.dims.y) +
+                 "x" + std::to_string(f.dims.z));
   state.counters["png_bytes"] = static_cast<double>(bytes);
 }
 BENCHMARK(BM_Slice)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -73,7 +74,9 @@ void BM_SliceParts(benchmark::State& state) {
   Fixture& f = fixture();
   const int axis = static_cast<int>(state.range(0));
   const int n[3] = {f.dims.x, f.dims.y, f.dims.z};
-  for (auto _ : state) benchmark::DoNotOptimize(f.session->slice_png(static_cast<slice::Axis>(axis), n[axis] / 2, slice::SliceView::kTypes));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        f.session->slice_png(static_cast<slice::Axis>(axis), n[axis] / 2, slice::SliceView::kTypes));
   state.SetLabel(std::string("session only, axis ") + "xyz"[axis]);
 }
 BENCHMARK(BM_SliceParts)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -85,7 +88,8 @@ void BM_SliceRenderOnly(benchmark::State& state) {
   const int n[3] = {f.dims.x, f.dims.y, f.dims.z};
   for (auto _ : state)
     benchmark::DoNotOptimize(slice::render_slice(vol, static_cast<slice::Axis>(axis), n[axis] / 2,
-                                                 slice::SliceView::kTypes, {.scale = 1, .max_weight = 1, .legend = false}));
+                                                 slice::SliceView::kTypes,
+                                                 {.scale = 1, .max_weight = 1, .legend = false}));
 }
 BENCHMARK(BM_SliceRenderOnly)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

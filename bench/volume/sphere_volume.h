@@ -27,7 +27,8 @@ inline volume::Volume sphere_volume(int n = 512, float radius = 200.0f, float ba
     return centre + normalized(dir) * (radius + offset);
   };
   std::vector<Ball> patches, holes;
-  for (int i = 0; i < 150; ++i) patches.push_back({on_sphere(band + 2.0f + 6.0f * (u(rng) + 1.0f)), 2.0f + 2.0f * (u(rng) + 1.0f)});
+  for (int i = 0; i < 150; ++i)
+    patches.push_back({on_sphere(band + 2.0f + 6.0f * (u(rng) + 1.0f)), 2.0f + 2.0f * (u(rng) + 1.0f)});
   for (int i = 0; i < 40; ++i) holes.push_back({on_sphere(0.0f), 3.0f + 4.0f * (u(rng) + 1.0f)});
 
   volume::Volume vol({n, n, n}, 0.0005, {0.0, 0.0, 0.0}, Element::empty());

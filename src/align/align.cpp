@@ -1,12 +1,12 @@
 // Multi-view point-to-plane ICP over a pose graph (align.h for the method).
 #include "align/align.h"
 
-#include <Eigen/Geometry>
-#include <Eigen/SparseCholesky>
 #include <fmt/format.h>
-#include <nanoflann.hpp>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <Eigen/Geometry>
+#include <Eigen/SparseCholesky>
+#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <array>
@@ -51,8 +51,7 @@ Pose pose_of(const scan::RigidTransform& x) {
 scan::RigidTransform transform_of(const Pose& p) {
   // Re-orthonormalised through a quaternion, against drift over iterations.
   const Mat3 r = Eigen::Quaterniond(p.rotation).normalized().toRotationMatrix();
-  return scan::transform_from_axes(to_vec3f(r.col(0)), to_vec3f(r.col(1)), to_vec3f(r.col(2)),
-                                   to_vec3f(p.translation));
+  return scan::transform_from_axes(to_vec3f(r.col(0)), to_vec3f(r.col(1)), to_vec3f(r.col(2)), to_vec3f(p.translation));
 }
 
 // A scan as ICP sees it: its points, normals and confidences in its own
@@ -63,11 +62,12 @@ struct Cloud {
   std::size_t kdtree_get_point_count() const { return points->size(); }
   float kdtree_get_pt(std::size_t i, int dim) const { return (*points)[i][dim]; }
   template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
 };
 
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Cloud>, Cloud, 3,
-                                                   std::uint32_t>;
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Cloud>, Cloud, 3, std::uint32_t>;
 
 struct ScanData {
   const scan::AlignedScan* scan = nullptr;
@@ -88,9 +88,8 @@ std::vector<std::uint32_t> pick_samples(const scan::AlignedScan& s, const AlignO
   const double spacing =
       opts.sample_spacing_m > 0
           ? opts.sample_spacing_m
-          : std::max(1e-9, s.mesh.grid_spacing_m *
-                               std::sqrt(static_cast<double>(s.scan.points.size()) /
-                                         static_cast<double>(opts.target_samples)));
+          : std::max(1e-9, s.mesh.grid_spacing_m * std::sqrt(static_cast<double>(s.scan.points.size()) /
+                                                             static_cast<double>(opts.target_samples)));
   std::vector<std::pair<std::uint64_t, std::uint32_t>> binned;
   binned.reserve(s.scan.points.size());
   for (const std::int32_t i : s.scan.grid) {
@@ -189,11 +188,9 @@ void for_each_match(const ScanData& from, const ScanData& to, const Pose& pose_f
     const Vec3 p_to = r * p_local + t;
     // Cheap rejection: outside to's bounds (grown by the distance) there is no match.
     bool outside = false;
-    for (int a = 0; a < 3; ++a)
-      outside |= p_to[a] < to.box[0][a] - distance || p_to[a] > to.box[1][a] + distance;
+    for (int a = 0; a < 3; ++a) outside |= p_to[a] < to.box[0][a] - distance || p_to[a] > to.box[1][a] + distance;
     if (outside) continue;
-    const float query[3] = {static_cast<float>(p_to.x()), static_cast<float>(p_to.y()),
-                            static_cast<float>(p_to.z())};
+    const float query[3] = {static_cast<float>(p_to.x()), static_cast<float>(p_to.y()), static_cast<float>(p_to.z())};
     NearestWithin nearest(max_d2);
     to.tree->findNeighbors(nearest, query, nanoflann::SearchParams());
     if (!nearest.found()) continue;
@@ -237,8 +234,8 @@ void validate(std::span<const scan::AlignedScan> scans, const AlignOptions& o) {
   if (scans.empty()) throw InputError("align: no scans");
   if (!positive(o.initial_distance_m)) throw InputError("align: initial_distance_m must be a positive length");
   if (!positive(o.final_distance_m) || o.final_distance_m > o.initial_distance_m)
-    throw InputError(fmt::format("align: final_distance_m {} not in (0, initial_distance_m = {}]",
-                                 o.final_distance_m, o.initial_distance_m));
+    throw InputError(fmt::format("align: final_distance_m {} not in (0, initial_distance_m = {}]", o.final_distance_m,
+                                 o.initial_distance_m));
   if (!(o.sample_spacing_m >= 0 && std::isfinite(o.sample_spacing_m)))
     throw InputError("align: sample_spacing_m must be a length >= 0");
   if (o.target_samples < 100 || o.target_samples > 10'000'000)
@@ -259,8 +256,7 @@ void validate(std::span<const scan::AlignedScan> scans, const AlignOptions& o) {
   for (const scan::AlignedScan& s : scans)
     if (s.mesh.normals.size() != s.scan.points.size() || s.mesh.confidence.size() != s.scan.points.size() ||
         s.scan.grid.size() != static_cast<std::size_t>(s.scan.rows) * s.scan.cols)
-      throw InputError(fmt::format("align: scan {} is not triangulated (normals and confidence missing)",
-                                   s.scan.name));
+      throw InputError(fmt::format("align: scan {} is not triangulated (normals and confidence missing)", s.scan.name));
 }
 
 class Aligner {
@@ -298,7 +294,8 @@ class Aligner {
     }
     if (count > 0) center_ /= static_cast<double>(count);
     for (std::size_t a = 0; a < data_.size(); ++a)
-      for (std::size_t b = a + 1; b < data_.size(); ++b) candidates_.push_back({static_cast<int>(a), static_cast<int>(b)});
+      for (std::size_t b = a + 1; b < data_.size(); ++b)
+        candidates_.push_back({static_cast<int>(a), static_cast<int>(b)});
   }
 
   // Matches and residuals of every candidate pair at `distance`.
@@ -512,7 +509,7 @@ class Aligner {
   std::vector<std::array<int, 2>> candidates_;  // every pair (a < b)
   std::vector<std::size_t> edges_;              // indices into candidates_
   std::vector<bool> fixed_;
-  std::vector<int> unknown_;                    // first unknown of each scan, -1 if fixed
+  std::vector<int> unknown_;  // first unknown of each scan, -1 if fixed
   int unknowns_ = 0;
 };
 
@@ -520,8 +517,8 @@ int thread_count(int threads) { return threads > 0 ? threads : tbb::this_task_ar
 
 }  // namespace
 
-AlignResult measure_alignment(std::span<const scan::AlignedScan> scans,
-                              std::span<const scan::RigidTransform> poses, const AlignOptions& opts) {
+AlignResult measure_alignment(std::span<const scan::AlignedScan> scans, std::span<const scan::RigidTransform> poses,
+                              const AlignOptions& opts) {
   validate(scans, opts);
   if (poses.size() != scans.size())
     throw InputError(fmt::format("align: {} poses for {} scans", poses.size(), scans.size()));

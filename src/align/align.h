@@ -6,9 +6,9 @@
 //
 // Method (docs/pipeline.md, "Alignment"):
 // - Samples: every scan's grid points at a spacing of about sample_spacing_m
-//   (by default chosen per scan for about target_samples samples), skipping points near the grid's border and holes and at grazing angles
-//   (triangulation confidence below min_confidence): silhouettes are where
-//   range scanners put their stray points.
+//   (by default chosen per scan for about target_samples samples), skipping points near the grid's border and holes and
+//   at grazing angles (triangulation confidence below min_confidence): silhouettes are where range scanners put their
+//   stray points.
 // - Correspondences, for each ordered pair of scans (a, b): a sample of a,
 //   its nearest point of b (a nanoflann k-d tree over b's points, in b's own
 //   frame, built once), kept if closer than the stage's distance, if that
@@ -61,9 +61,9 @@ struct AlignOptions {
   // Residuals are reported for matches closer than this (the same rule as
   // the correspondences otherwise), before and after, metres (> 0).
   double residual_distance_m = 0.002;
-  int fixed_scan = 0;                 // the scan whose pose is kept, [0, scans)
-  int threads = 0;                    // 0 = all cores
-  ProgressFn progress{};              // stage "align"
+  int fixed_scan = 0;     // the scan whose pose is kept, [0, scans)
+  int threads = 0;        // 0 = all cores
+  ProgressFn progress{};  // stage "align"
 };
 
 // Point-to-plane residuals |n . (p - q)| of the matches of a pair (or of all
@@ -74,18 +74,18 @@ struct Residuals {
 };
 
 struct PairReport {
-  int a = 0, b = 0;            // scan indices, a < b
-  double overlap = 0;          // fraction of both scans' samples that match the other (before)
-  bool edge = false;           // used as an edge of the pose graph
+  int a = 0, b = 0;    // scan indices, a < b
+  double overlap = 0;  // fraction of both scans' samples that match the other (before)
+  bool edge = false;   // used as an edge of the pose graph
   Residuals before, after;
 };
 
 struct ScanReport {
-  std::size_t samples = 0;     // ICP samples of this scan
-  bool fixed = false;          // its pose was kept (the fixed scan of its part of the graph)
-  bool isolated = false;       // overlaps no other scan: left as it is
-  double moved_m = 0;          // displacement of its samples' centroid, metres
-  double rotated_deg = 0;      // angle of its change of rotation, degrees
+  std::size_t samples = 0;  // ICP samples of this scan
+  bool fixed = false;       // its pose was kept (the fixed scan of its part of the graph)
+  bool isolated = false;    // overlaps no other scan: left as it is
+  double moved_m = 0;       // displacement of its samples' centroid, metres
+  double rotated_deg = 0;   // angle of its change of rotation, degrees
 };
 
 struct AlignResult {
@@ -111,7 +111,7 @@ AlignResult align_scans(std::span<const scan::AlignedScan> scans, const AlignOpt
 // align_scans (samples, matching, residual_distance_m): the `before` and
 // `pairs` of AlignResult without refining anything. InputError as above, or
 // if poses.size() != scans.size().
-AlignResult measure_alignment(std::span<const scan::AlignedScan> scans,
-                              std::span<const scan::RigidTransform> poses, const AlignOptions& opts = {});
+AlignResult measure_alignment(std::span<const scan::AlignedScan> scans, std::span<const scan::RigidTransform> poses,
+                              const AlignOptions& opts = {});
 
 }  // namespace holefill::align

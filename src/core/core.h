@@ -121,9 +121,8 @@ struct Box {
   static constexpr Box of(Dims d) { return {0, d.x - 1, 0, d.y - 1, 0, d.z - 1}; }
   // The intersection of two boxes (possibly empty).
   friend constexpr Box intersect(Box a, Box b) {
-    return {a.x0 > b.x0 ? a.x0 : b.x0, a.x1 < b.x1 ? a.x1 : b.x1,
-            a.y0 > b.y0 ? a.y0 : b.y0, a.y1 < b.y1 ? a.y1 : b.y1,
-            a.z0 > b.z0 ? a.z0 : b.z0, a.z1 < b.z1 ? a.z1 : b.z1};
+    return {a.x0 > b.x0 ? a.x0 : b.x0, a.x1 < b.x1 ? a.x1 : b.x1, a.y0 > b.y0 ? a.y0 : b.y0,
+            a.y1 < b.y1 ? a.y1 : b.y1, a.z0 > b.z0 ? a.z0 : b.z0, a.z1 < b.z1 ? a.z1 : b.z1};
   }
   friend constexpr bool operator==(Box, Box) = default;
 };
@@ -149,8 +148,7 @@ std::filesystem::path output_target(const std::filesystem::path& path);
 // `write` propagate; output_target's InputError comes before anything is
 // written. Temporary files are listed for remove_temporary_files() while
 // they exist.
-void write_file_atomically(const std::filesystem::path& path,
-                           const std::function<void(std::ostream&)>& write);
+void write_file_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
 
 // Makes the outputs of one piece of work appear together or not at all.
 // While a batch is open, write_file_atomically on this thread writes each

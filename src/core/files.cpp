@@ -1,3 +1,4 @@
+#include <unistd.h>
 #include <atomic>
 #include <cinttypes>
 #include <cstdio>
@@ -6,7 +7,6 @@
 #include <fstream>
 #include <string>
 #include <system_error>
-#include <unistd.h>
 
 #include "core/core.h"
 
@@ -121,9 +121,8 @@ std::string format_bytes(std::uint64_t bytes) {
 void check_memory(std::uint64_t estimate_bytes, std::uint64_t limit_bytes, std::string_view what,
                   std::string_view detail, std::string_view field) {
   if (limit_bytes == 0 || estimate_bytes <= limit_bytes) return;
-  throw ResourceError(std::string(what) + " needs about " + format_bytes(estimate_bytes) + " (" +
-                      std::string(detail) + "), more than the limit of " + format_bytes(limit_bytes) + " (" +
-                      std::string(field) + ")");
+  throw ResourceError(std::string(what) + " needs about " + format_bytes(estimate_bytes) + " (" + std::string(detail) +
+                      "), more than the limit of " + format_bytes(limit_bytes) + " (" + std::string(field) + ")");
 }
 
 std::filesystem::path output_target(const std::filesystem::path& path) {
@@ -143,8 +142,7 @@ std::filesystem::path output_target(const std::filesystem::path& path) {
   }
 }
 
-void write_file_atomically(const std::filesystem::path& requested,
-                           const std::function<void(std::ostream&)>& write) {
+void write_file_atomically(const std::filesystem::path& requested, const std::function<void(std::ostream&)>& write) {
   // The temporary lives in the target's folder so the rename stays on one
   // file system and is atomic; pid and a counter keep concurrent writers apart.
   static std::atomic<unsigned> counter{0};

@@ -33,9 +33,7 @@ class CellGrid {
   int coord(float v, int axis) const {
     return std::clamp(static_cast<int>((v - lo_[axis]) / cell_), 0, dims_[axis] - 1);
   }
-  std::size_t index(int x, int y, int z) const {
-    return (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x;
-  }
+  std::size_t index(int x, int y, int z) const { return (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x; }
 
   // Two passes over the items: count, then fill. visit(i, fn) calls fn(cell)
   // for every cell item i covers.
@@ -79,8 +77,7 @@ float distance2_to_triangle(Vec3f p, Vec3f a, Vec3f b, Vec3f c) {
   const float vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return d2_to(a + ac * (d2 / (d2 - d6)));
   const float va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return d2_to(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return d2_to(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
   const float denom = 1.0f / (va + vb + vc);
   return d2_to(a + ab * (vb * denom) + ac * (vc * denom));
 }
@@ -152,7 +149,8 @@ PointToMesh point_to_mesh(std::span<const Vec3f> points, const Mesh& mesh, doubl
   for (const float d : dist) sum += d;
   result.mean_m = sum / dist.size();
   auto percentile = [&](double q) {
-    const std::size_t k = std::min(dist.size() - 1, static_cast<std::size_t>(q * (dist.size() - 1) + 0.5));
+    const std::size_t k =
+        std::min(dist.size() - 1, static_cast<std::size_t>(std::llround(q * static_cast<double>(dist.size() - 1))));
     std::nth_element(dist.begin(), dist.begin() + static_cast<std::ptrdiff_t>(k), dist.end());
     return static_cast<double>(dist[k]);
   };

@@ -22,9 +22,9 @@ struct PointToMesh {
 PointToMesh point_to_mesh(std::span<const Vec3f> points, const Mesh& mesh, double max_search_m = 0.02);
 
 struct InventedSurface {
-  double area_m2 = 0;           // total area of the mesh
-  double invented_m2 = 0;       // area farther than threshold_m from every point
-  double fraction = 0;          // invented_m2 / area_m2 (0 for an empty mesh)
+  double area_m2 = 0;      // total area of the mesh
+  double invented_m2 = 0;  // area farther than threshold_m from every point
+  double fraction = 0;     // invented_m2 / area_m2 (0 for an empty mesh)
 };
 
 // The mesh area farther than threshold_m from every point: triangles are

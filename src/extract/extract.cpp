@@ -50,25 +50,20 @@ Fill parse_fill(std::string_view text, std::string_view option) {
 
 float sample_value(const volume::Element& element, Fill fill) {
   switch (element.state) {
-    case volume::State::kSeen:
-      return element.distance_voxels();
-    case volume::State::kEmpty:
-      return fill == Fill::kVrip ? kHoleFillDistanceVoxels : kNoData;
-    case volume::State::kUnseen:
-      return fill == Fill::kVrip ? -kHoleFillDistanceVoxels : kNoData;
+    case volume::State::kSeen: return element.distance_voxels();
+    case volume::State::kEmpty: return fill == Fill::kVrip ? kHoleFillDistanceVoxels : kNoData;
+    case volume::State::kUnseen: return fill == Fill::kVrip ? -kHoleFillDistanceVoxels : kNoData;
   }
   return kNoData;
 }
 
 Mesh extract_mesh(const volume::Volume& volume, const ExtractOptions& opts) {
-  if (opts.threads < 0)
-    throw InputError("extract: threads " + std::to_string(opts.threads) + " is negative");
+  if (opts.threads < 0) throw InputError("extract: threads " + std::to_string(opts.threads) + " is negative");
   const VolumeSampler sampler(volume, opts.fill);
   const auto origin = volume.origin_m();
   mesh::MarchingCubesOptions mc;
   mc.iso = 0.0f;
-  mc.origin = {static_cast<float>(origin[0]), static_cast<float>(origin[1]),
-               static_cast<float>(origin[2])};
+  mc.origin = {static_cast<float>(origin[0]), static_cast<float>(origin[1]), static_cast<float>(origin[2])};
   mc.voxel_size = static_cast<float>(volume.voxel_size_m());
   mc.threads = opts.threads;
   mc.progress = opts.progress;

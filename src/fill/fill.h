@@ -85,13 +85,13 @@ MinCutStats fill_mincut(volume::Volume& volume, const MinCutOptions& opts = {});
 // 26-adjacency. Its rim is where it meets the observed surface: its voxels
 // with a SEEN voxel among their 26 neighbours.
 struct Hole {
-  int id = 0;                  // 0 = the largest (by area), then by area down
-  Box box{};                   // voxel bounds of its surface voxels, inclusive
+  int id = 0;                    // 0 = the largest (by area), then by area down
+  Box box{};                     // voxel bounds of its surface voxels, inclusive
   std::array<Vec3f, 2> box_m{};  // the same in world metres (voxel centres)
-  Vec3f center_m{};            // mean of its surface voxels' centres, metres
-  std::int64_t voxels = 0;     // its surface voxels (UNSEEN with an EMPTY face neighbour)
-  std::int64_t faces = 0;      // UNSEEN-EMPTY voxel faces: its area in voxel faces
-  double area_m2 = 0;          // faces * voxel^2 (the staircase's area: up to sqrt 3 times the smooth one)
+  Vec3f center_m{};              // mean of its surface voxels' centres, metres
+  std::int64_t voxels = 0;       // its surface voxels (UNSEEN with an EMPTY face neighbour)
+  std::int64_t faces = 0;        // UNSEEN-EMPTY voxel faces: its area in voxel faces
+  double area_m2 = 0;            // faces * voxel^2 (the staircase's area: up to sqrt 3 times the smooth one)
   // Its voxels next to SEEN (the band where the fill meets the observed
   // surface, a few voxels wide: a count, not a length); 0 = a surface
   // detached from the scans.
@@ -129,16 +129,16 @@ struct SmoothCapsOptions {
   // margin, which a hole's true surface may leave (a sphere's cap whose
   // top returned no data rises above the highest scan point).
   bool grid_is_bound = true;
-  int threads = 0;     // 0 = all cores; the mesh does not depend on it
+  int threads = 0;        // 0 = all cores; the mesh does not depend on it
   ProgressFn progress{};  // stage "caps"
 };
 
 struct SmoothCapsStats {
-  std::size_t caps = 0;           // regions of cap vertices
-  std::size_t cap_vertices = 0;   // vertices free to move
+  std::size_t caps = 0;             // regions of cap vertices
+  std::size_t cap_vertices = 0;     // vertices free to move
   std::size_t pinned_vertices = 0;  // held where the cut put them, out of carved space
-  std::size_t kept_caps = 0;      // caps left as the cut made them (unanchored, or in carved space after the rounds)
-  double max_move_m = 0;          // largest distance a vertex moved
+  std::size_t kept_caps = 0;        // caps left as the cut made them (unanchored, or in carved space after the rounds)
+  double max_move_m = 0;            // largest distance a vertex moved
 };
 
 // Shapes the caps of `mesh`, extracted from `filled` (fill_mincut's result,

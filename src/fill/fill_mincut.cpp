@@ -16,9 +16,9 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
-#include <string>
 #include <limits>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -32,10 +32,9 @@ namespace holefill::fill {
 namespace {
 
 using volume::Element;
-using volume::State;
 using volume::Volume;
 
-constexpr int kTileShift = 2;                  // tiles of 4 cells a side
+constexpr int kTileShift = 2;  // tiles of 4 cells a side
 constexpr int kTile = 1 << kTileShift;
 constexpr int kSlotsPerTile = kTile * kTile * kTile;
 constexpr int kSlotShift = 3 * kTileShift;
@@ -78,8 +77,6 @@ class Stopwatch {
  private:
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
-
-
 
 // A maximum-flow problem on a 3-D grid of cells, 6-connected. Cells that
 // are nodes live in allocated 4x4x4 tiles; every other cell is not part of
@@ -148,9 +145,7 @@ class FlowGrid {
   // Faces toward the source and the sink, n at a time (step 3 too). Until
   // finalize_terminals the counts live in ts_ and dist_, which the flow
   // only needs afterwards: that saves 8 bytes a slot at the peak.
-  void add_terminal(std::int32_t s, bool source, int n) {
-    (source ? ts_ : dist_)[s] += static_cast<std::uint32_t>(n);
-  }
+  void add_terminal(std::int32_t s, bool source, int n) { (source ? ts_ : dist_)[s] += static_cast<std::uint32_t>(n); }
   // Step 3b: the terminal capacities. A node with faces toward both sends
   // the smaller count straight through: that flow is part of every cut.
   void finalize_terminals() {
@@ -199,8 +194,8 @@ class FlowGrid {
   // Bytes held by the graph now.
   std::size_t bytes() const {
     auto held = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-    return held(tile_base_) + held(tiles_) + held(neighbour_tile_) + held(rcap_) + held(node_mask_) + held(tcap_) + held(touches_) + held(tree_) + held(parent_) + held(is_node_) + held(active_flag_) +
-           held(ts_) + held(dist_);
+    return held(tile_base_) + held(tiles_) + held(neighbour_tile_) + held(rcap_) + held(node_mask_) + held(tcap_) +
+           held(touches_) + held(tree_) + held(parent_) + held(is_node_) + held(active_flag_) + held(ts_) + held(dist_);
   }
 
  private:
@@ -476,13 +471,13 @@ class FlowGrid {
   }
 
   Dims dims_, tdims_;
-  std::vector<std::int32_t> tile_base_;  // per tile: first slot, or -1
-  std::vector<std::int64_t> tiles_;      // allocated tiles, in slot order
-  std::vector<std::int32_t> neighbour_tile_;  // per allocated tile and direction: that tile's first slot, or -1
+  std::vector<std::int32_t> tile_base_;            // per tile: first slot, or -1
+  std::vector<std::int64_t> tiles_;                // allocated tiles, in slot order
+  std::vector<std::int32_t> neighbour_tile_;       // per allocated tile and direction: that tile's first slot, or -1
   std::vector<std::array<std::uint8_t, 6>> rcap_;  // residual capacity toward each neighbour
-  std::vector<std::uint8_t> node_mask_;  // bit d: the neighbour in direction d is a node
-  std::vector<std::int16_t> tcap_;       // residual terminal capacity: > 0 source, < 0 sink
-  std::vector<std::uint8_t> touches_;    // bit 0: a face toward the source, bit 1: toward the sink
+  std::vector<std::uint8_t> node_mask_;            // bit d: the neighbour in direction d is a node
+  std::vector<std::int16_t> tcap_;                 // residual terminal capacity: > 0 source, < 0 sink
+  std::vector<std::uint8_t> touches_;              // bit 0: a face toward the source, bit 1: toward the sink
   std::vector<std::uint8_t> tree_, parent_, is_node_, active_flag_;
   std::vector<std::uint32_t> ts_, dist_;
   std::int64_t constant_flow_ = 0, nodes_ = 0;
@@ -499,9 +494,7 @@ struct ClassRun {
 };
 static_assert(sizeof(ClassRun) == 4);
 static_assert(volume::kMaxDimension < (1 << 28));
-inline ClassRun class_run(std::int32_t begin, std::uint8_t cls) {
-  return {static_cast<std::uint32_t>(begin), cls};
-}
+inline ClassRun class_run(std::int32_t begin, std::uint8_t cls) { return {static_cast<std::uint32_t>(begin), cls}; }
 
 // kSource, kSink and kNode, and for UNSEEN voxels that the coarse cut
 // labelled (outside the refined blocks): on the outside (a source for the
@@ -596,9 +589,12 @@ void visit_faces(const ClassLines& lines, Dims dims, const Box& box, Visitor& v)
     while (x < dims.x) {
       const std::int32_t end = std::min(lo[i + 1].begin, hi[j + 1].begin);
       const auto a = static_cast<std::uint8_t>(lo[i].cls), b = static_cast<std::uint8_t>(hi[j].cls);
-      if (a == kNode && b == kNode) v.link(axis, y, z, x, end);
-      else if (a == kNode) v.terminal(y, z, x, end, is_source(b));
-      else if (b == kNode) v.terminal(y2, z2, x, end, is_source(a));
+      if (a == kNode && b == kNode)
+        v.link(axis, y, z, x, end);
+      else if (a == kNode)
+        v.terminal(y, z, x, end, is_source(b));
+      else if (b == kNode)
+        v.terminal(y2, z2, x, end, is_source(a));
       x = end;
       if (lo[i + 1].begin == end) ++i;
       if (hi[j + 1].begin == end) ++j;
@@ -694,8 +690,7 @@ struct BlockGraph {
 // The cut problem of fill.h on a volume, exact or coarse to fine.
 class VolumeCut {
  public:
-  VolumeCut(Volume& volume, const MinCutOptions& opts)
-      : volume_(volume), opts_(opts), dims_(volume.dims()) {
+  VolumeCut(Volume& volume, const MinCutOptions& opts) : volume_(volume), opts_(opts), dims_(volume.dims()) {
     box_ = opts.box ? intersect(*opts.box, Box::of(dims_)) : Box::of(dims_);
   }
 
@@ -838,8 +833,8 @@ class VolumeCut {
           if (!label) continue;
           const int side = label & 3;
           const bool touches_source = label & 4, touches_sink = label & 8;
-          bool refine = (touches_source && touches_sink) || (side == 2 && touches_sink) ||
-                        (side == 1 && touches_source);
+          bool refine =
+              (touches_source && touches_sink) || (side == 2 && touches_sink) || (side == 1 && touches_source);
           for (int d = 0; d < 6 && !refine; ++d) {
             const int nx = cx + kDx[d], ny = cy + kDy[d], nz = cz + kDz[d];
             if (nx < 0 || ny < 0 || nz < 0 || nx >= cdims_.x || ny >= cdims_.y || nz >= cdims_.z) continue;

@@ -99,8 +99,7 @@ std::vector<std::uint8_t> observed_vertices(const Mesh& mesh, const volume::Volu
       if (f > largest) largest = f, axis = a;
     }
     std::array<int, 3> lo{};
-    for (int a = 0; a < 3; ++a)
-      lo[a] = static_cast<int>(a == axis ? std::floor(g[a]) : std::round(g[a]));
+    for (int a = 0; a < 3; ++a) lo[a] = static_cast<int>(a == axis ? std::floor(g[a]) : std::round(g[a]));
     std::array<int, 3> hi = lo;
     if (axis >= 0) ++hi[axis];
     batch.ask(lo[0], lo[1], lo[2]);
@@ -143,7 +142,8 @@ std::vector<std::uint8_t> in_carved_space(const Mesh& mesh, std::span<const std:
       continue;
     }
     for (std::size_t c = kProbes * i; c < kProbes * (i + 1); ++c)
-      if (states[c] != static_cast<std::uint8_t>(State::kEmpty) || earlier[c] == static_cast<std::uint8_t>(State::kUnseen))
+      if (states[c] != static_cast<std::uint8_t>(State::kEmpty) ||
+          earlier[c] == static_cast<std::uint8_t>(State::kUnseen))
         carved[i] = 0;
   }
   return carved;
@@ -187,7 +187,7 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
   // min(1, rings / kBlendRings) by the number of edges to the nearest held
   // vertex. Only vertices the blend moved need checking again.
   constexpr std::uint8_t kFar = 255;
-  std::vector<std::uint8_t> rings(n, kFar);  // edges to the nearest held vertex, kFar beyond kBlendRings
+  std::vector<std::uint8_t> rings(n, kFar);                 // edges to the nearest held vertex, kFar beyond kBlendRings
   std::vector<std::array<std::uint32_t, 3>> cap_triangles;  // those with a free vertex: all the blend walks
   for (const auto& t : mesh.triangles)
     if (free[t[0]] || free[t[1]] || free[t[2]]) cap_triangles.push_back(t);

@@ -90,8 +90,10 @@ int euler_change(Cube cube) {
     int mask = 0, centre = 0;
     for (int k = 0; k < 8; ++k) {
       const int dx = cx + (k & 1), dy = cy + ((k >> 1) & 1), dz = cz + ((k >> 2) & 1);
-      if (dx == 0 && dy == 0 && dz == 0) centre = 1 << k;
-      else if (cube >> cube_bit(dx, dy, dz) & 1) mask |= 1 << k;
+      if (dx == 0 && dy == 0 && dz == 0)
+        centre = 1 << k;
+      else if (cube >> cube_bit(dx, dy, dz) & 1)
+        mask |= 1 << k;
     }
     x4 += table[mask | centre] - table[mask];
   }

@@ -20,13 +20,13 @@ const RepairSite& Handle::cheaper() const {
 namespace {
 
 using detail::Components;
-using detail::SolidGrid;
 using detail::kCandidate;
 using detail::kFlippable;
 using detail::kInside;
 using detail::kMark;
 using detail::kOrigInside;
 using detail::kQueued;
+using detail::SolidGrid;
 
 // Cube bits of the six face neighbours, and masks of the 6- and
 // 18-neighbourhoods.
@@ -36,8 +36,8 @@ constexpr Cube kFace6 = [] {
   for (int b : kFaceBits) m |= Cube{1} << b;
   return m;
 }();
-constexpr Cube kEdge18 = ((1u << 27) - 1) & ~((1u << 0) | (1u << 2) | (1u << 6) | (1u << 8) | (1u << 18) |
-                                                (1u << 20) | (1u << 24) | (1u << 26) | (1u << 13));
+constexpr Cube kEdge18 = ((1u << 27) - 1) & ~((1u << 0) | (1u << 2) | (1u << 6) | (1u << 8) | (1u << 18) | (1u << 20) |
+                                              (1u << 24) | (1u << 26) | (1u << 13));
 
 // An open-addressing map from voxel index to a small id, for searches that
 // visit few voxels of a large grid.
@@ -88,8 +88,7 @@ class IndexMap {
 // as soon as a region other than the exterior runs out of frontier, or
 // after `budget` voxels (so a failure may be a false alarm, never a false
 // success).
-bool seeds_connected(const SolidGrid& grid, std::span<const std::size_t> seeds, bool inside,
-                     std::int64_t budget) {
+bool seeds_connected(const SolidGrid& grid, std::span<const std::size_t> seeds, bool inside, std::int64_t budget) {
   if (seeds.size() <= 1) return true;
   const auto& off = grid.neighbour_offsets();
   const Cube adjacency = inside ? kFace6 : kEdge18;
@@ -433,8 +432,8 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
     sum[0] += x;
     sum[1] += y;
     sum[2] += z;
-    box = {std::min(box.x0, x), std::max(box.x1, x), std::min(box.y0, y), std::max(box.y1, y),
-           std::min(box.z0, z), std::max(box.z1, z)};
+    box = {std::min(box.x0, x), std::max(box.x1, x), std::min(box.y0, y),
+           std::max(box.y1, y), std::min(box.z0, z), std::max(box.z1, z)};
     switch (grid.evidence(i)) {
       case volume::State::kEmpty: ++out.evidence.empty; break;
       case volume::State::kUnseen: ++out.evidence.unseen; break;
@@ -498,8 +497,8 @@ std::vector<Site> all_sites(SolidGrid& grid, int radius, bool fills = true, bool
 }
 
 bool boxes_near(const Box& a, const Box& b, int gap) {
-  return a.x0 <= b.x1 + gap && b.x0 <= a.x1 + gap && a.y0 <= b.y1 + gap && b.y0 <= a.y1 + gap &&
-         a.z0 <= b.z1 + gap && b.z0 <= a.z1 + gap;
+  return a.x0 <= b.x1 + gap && b.x0 <= a.x1 + gap && a.y0 <= b.y1 + gap && b.y0 <= a.y1 + gap && a.z0 <= b.z1 + gap &&
+         b.z0 <= a.z1 + gap;
 }
 
 // Writes the flips at grid voxels `changed` back to the volume (UNSEEN for
@@ -521,7 +520,7 @@ void write_back(const SolidGrid& grid, std::vector<std::size_t> changed, volume:
       if (was_inside == grid.is_inside(changed[k])) continue;
       if (e.state == volume::State::kSeen)
         e.distance_q = e.distance_q == 0 ? std::int16_t{-1}
-                                        : static_cast<std::int16_t>(std::clamp(-int{e.distance_q}, -32767, 32767));
+                                         : static_cast<std::int16_t>(std::clamp(-int{e.distance_q}, -32767, 32767));
       else
         e = was_inside ? volume::Element::empty() : volume::Element::unseen();
     }
@@ -594,7 +593,7 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
       cut_used[best_cut] = 1;
       h.cut = cuts[best_cut];
     }
-    report.handles.push_back(std::move(h));
+    report.handles.push_back(h);
   }
   for (std::size_t c = 0; c < cuts.size(); ++c)
     if (!cut_used[c]) report.handles.push_back({cuts[c].position_m, std::nullopt, cuts[c]});
@@ -617,8 +616,10 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   const double h = filled.voxel_size_m();
   // A plug of loop length L spans a tunnel about L / pi wide: the growth
   // must reach half of that from either wall.
-  const int radius = opts.genus_target ? 16
-                                       : std::clamp(static_cast<int>(std::ceil(opts.max_loop_m / std::numbers::pi / 2 / h)) + 1, 2, 32);
+  const int radius =
+      opts.genus_target
+          ? 16
+          : std::clamp(static_cast<int>(std::ceil(opts.max_loop_m / std::numbers::pi / 2 / h)) + 1, 2, 32);
   if (opts.progress) opts.progress("handles", 0.0);
   SolidGrid grid(filled, before_cut, opts.evidence, radius + 2, opts.weak_evidence);
   HandleRemovalStats stats;

@@ -69,9 +69,9 @@ int euler_change(Cube cube);
 
 // Topology of the inside voxels, counted the way the mesh counts it.
 struct SolidTopology {
-  std::int64_t components = 0;  // 6-connected pieces of the inside
-  std::int64_t cavities = 0;    // 18-connected outside regions enclosed by the inside
-  std::int64_t genus = 0;       // total genus of the boundary surfaces
+  std::int64_t components = 0;      // 6-connected pieces of the inside
+  std::int64_t cavities = 0;        // 18-connected outside regions enclosed by the inside
+  std::int64_t genus = 0;           // total genus of the boundary surfaces
   std::int64_t largest_voxels = 0;  // inside voxels of the largest piece
 };
 
@@ -109,8 +109,12 @@ struct EvidenceRule {
 
 // An evidence rule that lets every voxel flip, for reporting every handle
 // whatever it crosses.
-inline constexpr EvidenceRule kAnyEvidence{.flip_unseen = true, .weak_seen_weight = 1e9f, .ambiguous_seen_voxels = 1e9f,
-                                           .flip_empty = true, .flip_weak_empty = true, .flip_disputed_seen = true};
+inline constexpr EvidenceRule kAnyEvidence{.flip_unseen = true,
+                                           .weak_seen_weight = 1e9f,
+                                           .ambiguous_seen_voxels = 1e9f,
+                                           .flip_empty = true,
+                                           .flip_weak_empty = true,
+                                           .flip_disputed_seen = true};
 
 // Voxels by state before the cut, of a plug or membrane: the evidence its
 // repair would overrule.
@@ -124,15 +128,15 @@ enum class Repair { kFill, kCut };
 // One way to remove a handle: a plug (fill) or a membrane (cut).
 struct RepairSite {
   Repair repair = Repair::kFill;
-  Vec3f position_m{};            // centroid, world metres
-  Box box{};                     // voxel bounds
-  std::int64_t voxels = 0;       // voxels to flip
-  double loop_m = 0;             // length of the rim loop (tunnel loop for a fill, handle loop for a cut)
-  int loop_voxels = 0;           // the same in voxels (rim voxels)
-  double area_m2 = 0;            // area of the plug or membrane (voxels x voxel face)
-  EvidenceCounts evidence;       // what its voxels were before the cut
-  bool allowed = false;          // every voxel may flip under the removal rule
-  int genus_change = 0;          // applied alone: change of genus (-1 for one handle)
+  Vec3f position_m{};       // centroid, world metres
+  Box box{};                // voxel bounds
+  std::int64_t voxels = 0;  // voxels to flip
+  double loop_m = 0;        // length of the rim loop (tunnel loop for a fill, handle loop for a cut)
+  int loop_voxels = 0;      // the same in voxels (rim voxels)
+  double area_m2 = 0;       // area of the plug or membrane (voxels x voxel face)
+  EvidenceCounts evidence;  // what its voxels were before the cut
+  bool allowed = false;     // every voxel may flip under the removal rule
+  int genus_change = 0;     // applied alone: change of genus (-1 for one handle)
 };
 
 // One handle: the fill and the cut that remove it, where found.
@@ -148,16 +152,16 @@ struct Handle {
 struct HandleSearchOptions {
   // Tunnels and tubes up to about twice this wide are found, voxels [1, 64].
   int radius_voxels = 8;
-  EvidenceRule evidence = kAnyEvidence;  // voxels the search may use
-  EvidenceRule removal_rule{};           // the rule RepairSite::allowed is judged by
+  EvidenceRule evidence = kAnyEvidence;           // voxels the search may use
+  EvidenceRule removal_rule{};                    // the rule RepairSite::allowed is judged by
   const volume::Volume* weak_evidence = nullptr;  // merge::MergeResult::weak_evidence, if known
-  ProgressFn progress{};  // stage "handles"
+  ProgressFn progress{};                          // stage "handles"
 };
 
 struct HandleReport {
-  SolidTopology before;               // of the volume as given
-  std::vector<Handle> handles;        // located handles, smallest cheaper repair first
-  std::int64_t unlocated = 0;         // genus not accounted for by located handles (larger than the radius)
+  SolidTopology before;         // of the volume as given
+  std::vector<Handle> handles;  // located handles, smallest cheaper repair first
+  std::int64_t unlocated = 0;   // genus not accounted for by located handles (larger than the radius)
   double voxel_size_m = 0;
 };
 
@@ -197,12 +201,12 @@ struct HandleRemovalOptions {
 
 struct HandleRemovalStats {
   SolidTopology before, after;
-  std::int64_t candidate_sites = 0;    // plugs and membranes under the threshold, tried cheapest first
+  std::int64_t candidate_sites = 0;  // plugs and membranes under the threshold, tried cheapest first
   std::int64_t removed_by_fill = 0;
   std::int64_t removed_by_cut = 0;
-  std::int64_t flipped_voxels = 0;     // by the repairs
-  std::vector<RepairSite> applied;     // in the order applied
-  std::int64_t specks_removed = 0;     // pieces made outside
+  std::int64_t flipped_voxels = 0;  // by the repairs
+  std::vector<RepairSite> applied;  // in the order applied
+  std::int64_t specks_removed = 0;  // pieces made outside
   std::int64_t speck_voxels = 0;
   std::int64_t cavities_filled = 0;
   std::int64_t cavity_voxels = 0;

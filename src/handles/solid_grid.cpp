@@ -12,10 +12,8 @@ namespace holefill::handles::detail {
 
 bool evidence_allows(const EvidenceRule& rule, const volume::Element& now, volume::State was, bool weak) {
   switch (was) {
-    case volume::State::kUnseen:
-      return rule.flip_unseen;
-    case volume::State::kEmpty:
-      return rule.flip_empty || (weak && rule.flip_weak_empty);
+    case volume::State::kUnseen: return rule.flip_unseen;
+    case volume::State::kEmpty: return rule.flip_empty || (weak && rule.flip_weak_empty);
     case volume::State::kSeen:
       return now.weight() < rule.weak_seen_weight || std::abs(now.distance_voxels()) < rule.ambiguous_seen_voxels ||
              (weak && rule.flip_disputed_seen);
@@ -52,7 +50,7 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
         }
       if (first < 0) continue;
       inside_box = {std::min(inside_box.x0, first), std::max(inside_box.x1, last), std::min(inside_box.y0, y),
-                    std::max(inside_box.y1, y), std::min(inside_box.z0, z), std::max(inside_box.z1, z)};
+                    std::max(inside_box.y1, y),     std::min(inside_box.z0, z),    std::max(inside_box.z1, z)};
     }
   if (inside_box.is_empty()) inside_box = {0, 0, 0, 0, 0, 0};
   offset_ = {inside_box.x0 - border, inside_box.y0 - border, inside_box.z0 - border};

@@ -43,7 +43,7 @@ enum class PlyType { kInt8, kUInt8, kInt16, kUInt16, kInt32, kUInt32, kFloat32, 
 // double, which is exact for every PLY type, whatever they are held as.
 class PlyValues {
  public:
-  PlyValues() = default;  // empty, held as double
+  PlyValues() = default;                                               // empty, held as double
   PlyValues(std::vector<double> values) : data_(std::move(values)) {}  // NOLINT: implicit on purpose
   PlyValues(std::initializer_list<double> values) : data_(std::vector<double>(values)) {}
   // No values, held as `type`.
@@ -135,7 +135,7 @@ struct PlyProperty {
   bool is_list = false;
   PlyType count_type = PlyType::kUInt8;  // lists only
   PlyValues values;
-  std::vector<std::uint64_t> offsets;    // lists only
+  std::vector<std::uint64_t> offsets;  // lists only
 };
 
 struct PlyElement {
@@ -267,8 +267,7 @@ struct MeshWriteOptions {
 // Writes a mesh as PLY (vertex x y z float32, face vertex_indices
 // uchar/int32 list). Mesh writers throw InputError naming the path for an
 // index >= vertex count or a non-finite position (nothing is written).
-void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path,
-                    const MeshWriteOptions& options = {});
+void write_mesh_ply(const Mesh& mesh, const std::filesystem::path& path, const MeshWriteOptions& options = {});
 
 // Writes a mesh as Wavefront OBJ ("v x y z" and "f a b c", 1-based).
 void write_mesh_obj(const Mesh& mesh, const std::filesystem::path& path);
@@ -283,7 +282,6 @@ void write_mesh_stl(const Mesh& mesh, const std::filesystem::path& path, bool as
 
 // Writes by extension: .ply, .obj, .off or .stl (any case); anything else
 // throws InputError naming the path.
-void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
-                const MeshWriteOptions& options = {});
+void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const MeshWriteOptions& options = {});
 
 }  // namespace holefill::io

@@ -7,9 +7,9 @@
 #include <bit>
 #include <cctype>
 #include <cmath>
-#include <optional>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -48,8 +48,7 @@ void add_fan(std::vector<std::array<std::uint32_t, 3>>& triangles, const std::ve
 
 class ObjParser {
  public:
-  ObjParser(std::span<const char> bytes, std::string_view name)
-      : text_(bytes.data(), bytes.size()), name_(name) {}
+  ObjParser(std::span<const char> bytes, std::string_view name) : text_(bytes.data(), bytes.size()), name_(name) {}
 
   Mesh parse() {
     LineReader lines(text_);
@@ -75,9 +74,8 @@ class ObjParser {
         // Grouping, materials, texture parameters, lines and points: no
         // part of a triangle mesh's shape.
       } else if (keyword == "cstype" || keyword == "curv" || keyword == "curv2" || keyword == "surf" ||
-                 keyword == "deg" || keyword == "bmat" || keyword == "step" || keyword == "parm" ||
-                 keyword == "trim" || keyword == "hole" || keyword == "scrv" || keyword == "sp" ||
-                 keyword == "end" || keyword == "con") {
+                 keyword == "deg" || keyword == "bmat" || keyword == "step" || keyword == "parm" || keyword == "trim" ||
+                 keyword == "hole" || keyword == "scrv" || keyword == "sp" || keyword == "end" || keyword == "con") {
         fail("free-form geometry ('" + detail::quote_token(keyword) + "') is not supported, only polygons");
       } else {
         fail("unknown keyword '" + detail::quote_token(keyword) + "'");
@@ -173,8 +171,7 @@ class ObjParser {
       if (v > kMaxVertices) fail("face vertex index " + std::to_string(v) + " beyond 32-bit indices");
       polygon.push_back(static_cast<std::uint32_t>(v - 1));
     }
-    if (polygon.size() < 3)
-      fail("face has " + std::to_string(polygon.size()) + " vertices, a face needs at least 3");
+    if (polygon.size() < 3) fail("face has " + std::to_string(polygon.size()) + " vertices, a face needs at least 3");
     add_fan(mesh_.triangles, polygon);
   }
 
@@ -401,8 +398,8 @@ class AsciiStlParser {
         skip_rest_of_line();
         continue;
       }
-      if (word != "facet") fail("facet " + std::to_string(facet) + ": expected 'facet', found '" +
-                                detail::quote_token(word) + "'");
+      if (word != "facet")
+        fail("facet " + std::to_string(facet) + ": expected 'facet', found '" + detail::quote_token(word) + "'");
       expect("normal", facet);
       for (int a = 0; a < 3; ++a) (void)number(facet, "normal");
       expect("outer", facet);
@@ -416,7 +413,8 @@ class AsciiStlParser {
         tri[c] = welder_.add(p, mesh_);
       }
       const std::string_view after = next_word();
-      if (after == "vertex") fail("facet " + std::to_string(facet) + ": more than 3 vertices (STL facets are triangles)");
+      if (after == "vertex")
+        fail("facet " + std::to_string(facet) + ": more than 3 vertices (STL facets are triangles)");
       if (after != "endloop")
         fail("facet " + std::to_string(facet) + ": expected 'endloop', found '" + detail::quote_token(after) + "'");
       expect("endfacet", facet);

@@ -2,8 +2,8 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <charconv>
 #include <cfloat>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -43,9 +43,7 @@ std::string number_text(double v) {
   return std::string(text, result.ptr);
 }
 
-[[noreturn]] void fail(const std::string& file, const std::string& what) {
-  throw InputError(file + ": " + what);
-}
+[[noreturn]] void fail(const std::string& file, const std::string& what) { throw InputError(file + ": " + what); }
 
 }  // namespace
 
@@ -64,8 +62,8 @@ Mesh mesh_from_ply(const PlyData& data, std::string_view name) {
     axes[a] = vertex->find(kAxisNames[a]);
     if (!axes[a] || axes[a]->is_list) fail(file, "element vertex: no scalar property " + std::string(kAxisNames[a]));
     if (axes[a]->values.size() != n) {
-      fail(file, "element vertex, property " + std::string(kAxisNames[a]) + ": " + std::to_string(axes[a]->values.size()) +
-           " values for " + std::to_string(n) + " vertices");
+      fail(file, "element vertex, property " + std::string(kAxisNames[a]) + ": " +
+                     std::to_string(axes[a]->values.size()) + " values for " + std::to_string(n) + " vertices");
     }
   }
 
@@ -99,7 +97,7 @@ Mesh mesh_from_ply(const PlyData& data, std::string_view name) {
     if (end < begin) fail(file, place + ": list offsets decrease at face " + std::to_string(f));
     if (end - begin < 3) {
       fail(file, "element face " + std::to_string(f) + ": " + std::to_string(end - begin) +
-           " vertices, a face needs at least 3");
+                     " vertices, a face needs at least 3");
     }
     triangle_count += end - begin - 2;
   }
@@ -111,11 +109,11 @@ Mesh mesh_from_ply(const PlyData& data, std::string_view name) {
       const double v = indices->values[k];
       if (!(v >= 0) || v != std::trunc(v)) {
         fail(file, "element face " + std::to_string(f) + ": vertex index " + number_text(v) +
-             " is not a non-negative integer");
+                       " is not a non-negative integer");
       }
       if (v >= static_cast<double>(n)) {
         fail(file, "element face " + std::to_string(f) + ": vertex index " + number_text(v) + " >= vertex count " +
-             std::to_string(n));
+                       std::to_string(n));
       }
       polygon.push_back(static_cast<std::uint32_t>(v));
     }

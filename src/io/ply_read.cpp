@@ -42,9 +42,7 @@ PlyElement* PlyData::find(std::string_view element_name) {
 
 namespace {
 
-constexpr bool is_space(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
-}
+constexpr bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
 constexpr bool is_line_space(char c) { return is_space(c) && c != '\n'; }
 
 std::string_view trim(std::string_view s) {
@@ -112,8 +110,7 @@ void load_column(const char* first, std::size_t stride, std::size_t count, bool 
   for (std::size_t i = 0; i < count; ++i) out[i] = load_raw<T>(first + i * stride, swap);
 }
 
-void load_column(PlyType type, const char* first, std::size_t stride, std::size_t count,
-                 bool swap, PlyValues& values) {
+void load_column(PlyType type, const char* first, std::size_t stride, std::size_t count, bool swap, PlyValues& values) {
   values = PlyValues::of_type(type);
   switch (type) {
     case PlyType::kInt8: return load_column<std::int8_t>(first, stride, count, swap, values);
@@ -138,8 +135,7 @@ class PlyParser {
     if (data_.format == PlyFormat::kAscii) {
       parse_ascii();
     } else {
-      parse_binary(data_.format == PlyFormat::kBinaryBigEndian ? !kHostIsBigEndian
-                                                               : kHostIsBigEndian);
+      parse_binary(data_.format == PlyFormat::kBinaryBigEndian ? !kHostIsBigEndian : kHostIsBigEndian);
     }
     return std::move(data_);
   }
@@ -147,9 +143,7 @@ class PlyParser {
  private:
   static constexpr bool kHostIsBigEndian = std::endian::native == std::endian::big;
 
-  [[noreturn]] void fail(const std::string& what) const {
-    throw InputError(name_ + ": " + what);
-  }
+  [[noreturn]] void fail(const std::string& what) const { throw InputError(name_ + ": " + what); }
   [[noreturn]] void fail_header(std::size_t line, const std::string& what) const {
     fail("header line " + std::to_string(line) + ": " + what);
   }
@@ -247,8 +241,8 @@ class PlyParser {
     const auto [ptr, ec] = std::from_chars(tokens[2].data(), tokens[2].data() + tokens[2].size(), count);
     if (ec != std::errc{} || ptr != tokens[2].data() + tokens[2].size() ||
         count > std::numeric_limits<std::size_t>::max()) {
-      fail_header(line_, "element " + detail::quote_token(tokens[1]) + ": bad count '" +
-                             detail::quote_token(tokens[2]) + "'");
+      fail_header(line_,
+                  "element " + detail::quote_token(tokens[1]) + ": bad count '" + detail::quote_token(tokens[2]) + "'");
     }
     PlyElement& e = data_.elements.emplace_back();
     e.name = std::string(tokens[1]);
@@ -313,8 +307,8 @@ class PlyParser {
   void parse_binary(bool swap) {
     const char* p = body_;
     for (PlyElement& e : data_.elements) {
-      const bool has_list = std::any_of(e.properties.begin(), e.properties.end(),
-                                        [](const PlyProperty& q) { return q.is_list; });
+      const bool has_list =
+          std::any_of(e.properties.begin(), e.properties.end(), [](const PlyProperty& q) { return q.is_list; });
       if (!has_list) {
         std::size_t stride = 0;
         for (const auto& q : e.properties) stride += detail::type_size(q.type);
@@ -400,8 +394,7 @@ class PlyParser {
     return totals;
   }
 
-  [[noreturn]] void fail_truncated(const PlyElement& e, std::size_t item, const PlyProperty& q,
-                                   const char* p) const {
+  [[noreturn]] void fail_truncated(const PlyElement& e, std::size_t item, const PlyProperty& q, const char* p) const {
     fail(item_place(e, item, q) + ": truncated data (binary, byte offset " + std::to_string(p - begin_) + ")");
   }
 
@@ -522,11 +515,11 @@ class PlyParser {
   const char* end_;
   std::string name_;
   PlyData data_;
-  const char* pos_ = nullptr;         // header cursor
-  std::size_t line_ = 0;              // current header line, 1-based
-  const char* body_ = nullptr;        // first byte after end_header's line end
-  std::size_t body_line_ = 0;         // line number of the first body line
-  std::size_t ascii_line_ = 0;        // current body line (ascii)
+  const char* pos_ = nullptr;               // header cursor
+  std::size_t line_ = 0;                    // current header line, 1-based
+  const char* body_ = nullptr;              // first byte after end_header's line end
+  std::size_t body_line_ = 0;               // line number of the first body line
+  std::size_t ascii_line_ = 0;              // current body line (ascii)
   std::vector<std::size_t> element_lines_;  // header line of each element
 };
 
@@ -542,9 +535,7 @@ std::optional<std::string> PlyData::obj_info_value(std::string_view key) const {
   return std::nullopt;
 }
 
-PlyData parse_ply(std::span<const char> bytes, std::string_view name) {
-  return PlyParser(bytes, name).parse();
-}
+PlyData parse_ply(std::span<const char> bytes, std::string_view name) { return PlyParser(bytes, name).parse(); }
 
 PlyData read_ply(const std::filesystem::path& path) {
   const std::vector<char> bytes = read_file_bytes(path);

@@ -21,14 +21,22 @@ std::string_view type_name(PlyType type) {
 
 std::optional<PlyType> parse_type_name(std::string_view name) {
   static constexpr std::array<std::pair<std::string_view, PlyType>, 16> kNames{{
-      {"char", PlyType::kInt8},     {"int8", PlyType::kInt8},
-      {"uchar", PlyType::kUInt8},   {"uint8", PlyType::kUInt8},
-      {"short", PlyType::kInt16},   {"int16", PlyType::kInt16},
-      {"ushort", PlyType::kUInt16}, {"uint16", PlyType::kUInt16},
-      {"int", PlyType::kInt32},     {"int32", PlyType::kInt32},
-      {"uint", PlyType::kUInt32},   {"uint32", PlyType::kUInt32},
-      {"float", PlyType::kFloat32}, {"float32", PlyType::kFloat32},
-      {"double", PlyType::kFloat64}, {"float64", PlyType::kFloat64},
+      {"char", PlyType::kInt8},
+      {"int8", PlyType::kInt8},
+      {"uchar", PlyType::kUInt8},
+      {"uint8", PlyType::kUInt8},
+      {"short", PlyType::kInt16},
+      {"int16", PlyType::kInt16},
+      {"ushort", PlyType::kUInt16},
+      {"uint16", PlyType::kUInt16},
+      {"int", PlyType::kInt32},
+      {"int32", PlyType::kInt32},
+      {"uint", PlyType::kUInt32},
+      {"uint32", PlyType::kUInt32},
+      {"float", PlyType::kFloat32},
+      {"float32", PlyType::kFloat32},
+      {"double", PlyType::kFloat64},
+      {"float64", PlyType::kFloat64},
   }};
   for (const auto& [text, type] : kNames) {
     if (text == name) return type;

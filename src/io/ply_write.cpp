@@ -26,9 +26,7 @@ std::string_view format_name(PlyFormat format) {
   return "?";
 }
 
-bool has_blank(std::string_view s) {
-  return s.find_first_of(" \t\r\n\v\f") != std::string_view::npos;
-}
+bool has_blank(std::string_view s) { return s.find_first_of(" \t\r\n\v\f") != std::string_view::npos; }
 
 class PlyWriter {
  public:
@@ -47,8 +45,7 @@ class PlyWriter {
         if (p.name.empty() || has_blank(p.name)) fail(place + ": name is empty or has blanks");
         if (!p.is_list) {
           if (p.values.size() != e.count) {
-            fail(place + ": " + std::to_string(p.values.size()) + " values for " + std::to_string(e.count) +
-                 " items");
+            fail(place + ": " + std::to_string(p.values.size()) + " values for " + std::to_string(e.count) + " items");
           }
           continue;
         }
@@ -130,8 +127,8 @@ class PlyWriter {
   void put(detail::OutBuffer& buffer, PlyType type, double v, const PlyElement& e, std::size_t item,
            const PlyProperty& p, bool& first) const {
     const auto bad = [&](std::string_view why) {
-      fail("element " + e.name + " " + std::to_string(item) + ", property " + p.name + ": value " +
-           std::to_string(v) + " " + std::string(why) + " " + std::string(detail::type_name(type)));
+      fail("element " + e.name + " " + std::to_string(item) + ", property " + p.name + ": value " + std::to_string(v) +
+           " " + std::string(why) + " " + std::string(detail::type_name(type)));
     };
     if (detail::is_integer(type)) {
       // Also rejects NaN: the comparisons are false.

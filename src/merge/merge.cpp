@@ -89,8 +89,7 @@ void validate_scan(const scan::AlignedScan& s, std::size_t index) {
 
 void validate_options(const MergeOptions& opts) {
   if (!(opts.voxel_size_m > 0) || !std::isfinite(opts.voxel_size_m))
-    throw InputError("merge: voxel_size_m: " + std::to_string(opts.voxel_size_m) +
-                     " is not a finite length > 0");
+    throw InputError("merge: voxel_size_m: " + std::to_string(opts.voxel_size_m) + " is not a finite length > 0");
   if (!(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
     throw InputError("merge: ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
   if (!(opts.carve_margin_voxels >= 0 && opts.carve_margin_voxels <= 8))
@@ -166,7 +165,8 @@ void mark_carvable(DepthImage& img, int r) {
   for (int y = 0; y < h; ++y) {
     int run = 0;  // surface pixels ending at x
     std::vector<int> runs(w);
-    for (int x = 0; x < w; ++x) runs[x] = run = img.samples[std::size_t(y) * w + x].depth_vox != kNoSurface ? run + 1 : 0;
+    for (int x = 0; x < w; ++x)
+      runs[x] = run = img.samples[std::size_t(y) * w + x].depth_vox != kNoSurface ? run + 1 : 0;
     // A pixel is kept if the run through it reaches r either way.
     int ahead = 0;
     for (int x = w - 1; x >= 0; --x) {
@@ -220,8 +220,7 @@ ImageFrame image_frame(const scan::AlignedScan& s, double voxel_m) {
   return f;
 }
 
-DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m,
-                              float carve_margin_voxels) {
+DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m, float carve_margin_voxels) {
   DepthImage img;
   const auto& positions = s.mesh.mesh.positions;
   const ImageFrame frame = image_frame(s, voxel_m);
@@ -268,11 +267,9 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
         const std::size_t at = std::size_t(r) * img.width + c;
         if (!(z > img.samples[at].depth_vox)) continue;
         img.samples[at].depth_vox = z;
-        img.samples[at].confidence =
-            std::max(0.0f, b0 * s.mesh.confidence[tri[0]] + b1 * s.mesh.confidence[tri[1]] +
-                               b2 * s.mesh.confidence[tri[2]]);
-        const Vec3f n_scan =
-            b0 * s.mesh.normals[tri[0]] + b1 * s.mesh.normals[tri[1]] + b2 * s.mesh.normals[tri[2]];
+        img.samples[at].confidence = std::max(
+            0.0f, b0 * s.mesh.confidence[tri[0]] + b1 * s.mesh.confidence[tri[1]] + b2 * s.mesh.confidence[tri[2]]);
+        const Vec3f n_scan = b0 * s.mesh.normals[tri[0]] + b1 * s.mesh.normals[tri[1]] + b2 * s.mesh.normals[tri[2]];
         img.normal_q[at] = quantize_normal(s.to_world.direction_to_world(n_scan));
       }
   }
@@ -518,8 +515,8 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
       const Vec3f w = s.to_world.to_world(p);
       std::uint64_t key = 0;
       for (int a = 0; a < 3; ++a)
-        key = key * 2097152u + static_cast<std::uint64_t>(std::floor((w[a] - grid.origin_m[a]) / h) + 1048576.0) %
-                                   2097152u;
+        key = key * 2097152u +
+              static_cast<std::uint64_t>(std::floor((w[a] - grid.origin_m[a]) / h) + 1048576.0) % 2097152u;
       cells.push_back(key);
     }
   std::sort(cells.begin(), cells.end());
@@ -541,10 +538,9 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
   if (opts.max_memory_bytes != 0) {
     const MergeEstimate e = estimate(scans, opts, grid, with_evidence);
     check_memory(e.bytes, opts.max_memory_bytes, "merge",
-                 "a " + std::to_string(e.dims.x) + " x " + std::to_string(e.dims.y) + " x " +
-                     std::to_string(e.dims.z) + " grid; depth images " + format_bytes(e.image_bytes) +
-                     ", line index " + format_bytes(e.index_bytes) + ", about " +
-                     std::to_string(e.seen_voxels) + " SEEN voxels");
+                 "a " + std::to_string(e.dims.x) + " x " + std::to_string(e.dims.y) + " x " + std::to_string(e.dims.z) +
+                     " grid; depth images " + format_bytes(e.image_bytes) + ", line index " +
+                     format_bytes(e.index_bytes) + ", about " + std::to_string(e.seen_voxels) + " SEEN voxels");
   }
   if (opts.progress) opts.progress("merge", 0.0);
 
@@ -579,7 +575,8 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
                             if (!merger.accumulate(j, k, acc)) continue;
                             merger.encode(acc, out);
                             vol.write_line(j, k, out);
-                            if (with_evidence && merger.encode_weak(acc, out)) result.weak_evidence.write_line(j, k, out);
+                            if (with_evidence && merger.encode_weak(acc, out))
+                              result.weak_evidence.write_line(j, k, out);
                           }
                         });
     });

@@ -12,19 +12,19 @@
 namespace holefill::merge {
 
 struct MergeOptions {
-  double voxel_size_m = 0.0005;       // voxel edge, metres (> 0)
-  float ramp_voxels = 3.0f;           // half-width of the SEEN band along the line of sight, voxels [1, 16]
+  double voxel_size_m = 0.0005;  // voxel edge, metres (> 0)
+  float ramp_voxels = 3.0f;      // half-width of the SEEN band along the line of sight, voxels [1, 16]
   // Weights fall linearly to zero over the back half of the ramp (behind the
   // surface), as VRIP does, so that thin walls seen from both sides keep
   // their zero crossings; false = constant weight over the whole ramp.
   bool taper_back = true;
-  bool carve = true;                  // mark voxels in front of observed surfaces EMPTY
+  bool carve = true;  // mark voxels in front of observed surfaces EMPTY
   // Carving only where a scan's surface extends at least this far (voxels,
   // in the scan's image plane) all round: conservative carving, so that the
   // ragged silhouettes of each scan do not carve ragged EMPTY fringes (each
   // fringe a possible handle of the UNSEEN-EMPTY boundary). [0, 8]
   float carve_margin_voxels = 0.0f;
-  float margin_voxels = 4.0f;         // added around the scans' bounding box, voxels
+  float margin_voxels = 4.0f;  // added around the scans' bounding box, voxels
   // World bounding box (min, max corners, metres); none = from the scans.
   std::optional<std::array<Vec3f, 2>> bounds_m{};
   // Weak evidence (merge_scans_with_evidence): an EMPTY voxel carved by
@@ -36,21 +36,21 @@ struct MergeOptions {
   // this * sum w |d| (two scans of one surface, misregistered, each putting
   // the voxel on another side). [0, 1]; 0 = never.
   float disagreement_ratio = 0.5f;
-  int threads = 0;                    // 0 = all cores
+  int threads = 0;  // 0 = all cores
   // Refused up front (ResourceError, before anything large is allocated)
   // when estimate_merge_memory's bytes exceed this; 0 = no limit.
   std::uint64_t max_memory_bytes = 0;
-  ProgressFn progress{};              // stage "merge"
+  ProgressFn progress{};  // stage "merge"
 };
 
 // What a merge will allocate, estimated from the scans and the options
 // without rendering or allocating anything large (O(scan vertices)).
 struct MergeEstimate {
-  Dims dims;                       // the grid merge_scans makes
-  std::uint64_t image_bytes = 0;   // the depth images, exact
-  std::uint64_t index_bytes = 0;   // one encoded line per (y, z), exact
-  std::uint64_t seen_voxels = 0;   // estimated: scan surface area x the band's thickness
-  std::uint64_t bytes = 0;         // the whole merge: images + index + SEEN voxels (+ evidence lines)
+  Dims dims;                      // the grid merge_scans makes
+  std::uint64_t image_bytes = 0;  // the depth images, exact
+  std::uint64_t index_bytes = 0;  // one encoded line per (y, z), exact
+  std::uint64_t seen_voxels = 0;  // estimated: scan surface area x the band's thickness
+  std::uint64_t bytes = 0;        // the whole merge: images + index + SEEN voxels (+ evidence lines)
 };
 // InputError as merge_scans for bad options or scans. The SEEN count is
 // estimated from the number of cells (about 4 voxels or 2 point spacings

@@ -16,8 +16,7 @@ Mesh compact(const Mesh& mesh) {
     out.positions.push_back(mesh.positions[v]);
   }
   out.triangles.reserve(mesh.face_count());
-  for (const auto& t : mesh.triangles)
-    out.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
+  for (const auto& t : mesh.triangles) out.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
   return out;
 }
 

@@ -136,8 +136,10 @@ bool solve_on_mesh(const Adjacency& adj, const Local& region, std::vector<std::i
   for (Eigen::Index i = 0; i < size; ++i) {
     const Vec3f& p = positions[local[static_cast<std::size_t>(i)]];
     const Eigen::RowVector3d q = Eigen::RowVector3d(p.x, p.y, p.z) - centre.transpose();
-    if (i < nf) start.row(i) = q;
-    else fixed.row(i - nf) = q;
+    if (i < nf)
+      start.row(i) = q;
+    else
+      fixed.row(i - nf) = q;
   }
   SparseMatrix system = energy.leftCols(nf);
   // A ridge far below the energy's scale: keeps the system definite where a
@@ -319,8 +321,8 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
       for (int i = 1; i < width - 1; ++i) {
         const std::size_t k = static_cast<std::size_t>(j) * width + i;
         if (cell[k] != kOut) continue;
-        const int covered = (cell[k - 1] != kOut) + (cell[k + 1] != kOut) + (cell[k - width] != kOut) +
-                            (cell[k + width] != kOut);
+        const int covered =
+            (cell[k - 1] != kOut) + (cell[k + 1] != kOut) + (cell[k - width] != kOut) + (cell[k + width] != kOut);
         const bool next_to_unknown = cell[k - 1] == kUnknown || cell[k + 1] == kUnknown ||
                                      cell[k - width] == kUnknown || cell[k + width] == kUnknown;
         if (covered >= 3 && next_to_unknown) gaps.push_back(k);
@@ -351,7 +353,8 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
       for (int dj = -kRimCells; dj <= kRimCells && !rim[k]; ++dj)
         for (int di = -kRimCells; di <= kRimCells; ++di) {
           const int ni = i + di, nj = j + dj;
-          if (ni >= 0 && nj >= 0 && ni < width && nj < rows && cell[static_cast<std::size_t>(nj) * width + ni] == kUnknown) {
+          if (ni >= 0 && nj >= 0 && ni < width && nj < rows &&
+              cell[static_cast<std::size_t>(nj) * width + ni] == kUnknown) {
             rim[k] = 1;
             break;
           }
@@ -393,8 +396,10 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
     if (touches) {
       const auto row = static_cast<int>(rhs_b.size());
       for (const auto& [k, coefficient] : term) {
-        if (variable[k] >= 0) rows_a.emplace_back(row, variable[k], coefficient);
-        else b -= coefficient * value[k];
+        if (variable[k] >= 0)
+          rows_a.emplace_back(row, variable[k], coefficient);
+        else
+          b -= coefficient * value[k];
       }
       rhs_b.push_back(b);
     }
@@ -537,49 +542,54 @@ FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, c
                    [&](std::size_t a, std::size_t b) { return regions[a].size() > regions[b].size(); });
   tbb::enumerable_thread_specific<std::vector<std::int32_t>> slots(n, -1);
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
-     for (std::size_t position = range.begin(); position < range.end(); ++position) {
-      const std::size_t r = order[position];
-      // The region and its fixed vertices ring by ring, breadth first. A
-      // free vertex of another region is left out (its neighbours' rows lose
-      // it), so that each solve reads only positions no other solve writes:
-      // the regions' free vertices are disjoint, fixed ones are only read.
-      Local local{.vertices = regions[r], .free_count = regions[r].size(), .near_count = 0, .triangles = {}};
-      std::vector<std::uint32_t> frontier = local.vertices, seen = local.vertices;
-      std::sort(seen.begin(), seen.end());
-      for (int ring = 0; ring < band_rings; ++ring) {
-        std::vector<std::uint32_t> next;
-        for (const std::uint32_t v : frontier)
-          for (const std::uint32_t w : adj.of(v))
-            if (!free[w]) next.push_back(w);
-        std::sort(next.begin(), next.end());
-        next.erase(std::unique(next.begin(), next.end()), next.end());
-        std::vector<std::uint32_t> fresh;
-        std::set_difference(next.begin(), next.end(), seen.begin(), seen.end(), std::back_inserter(fresh));
-        std::vector<std::uint32_t> merged;
-        std::merge(seen.begin(), seen.end(), fresh.begin(), fresh.end(), std::back_inserter(merged));
-        seen.swap(merged);
-        local.vertices.insert(local.vertices.end(), fresh.begin(), fresh.end());
-        frontier.swap(fresh);
-        if (ring == 1) local.near_count = local.vertices.size();
-      }
-      std::vector<std::uint32_t> triangles;
-      for (const std::uint32_t v : local.vertices)
-        if (needed[v])
-          for (const std::uint32_t t : incident.of(v)) triangles.push_back(t);
-      std::sort(triangles.begin(), triangles.end());
-      triangles.erase(std::unique(triangles.begin(), triangles.end()), triangles.end());
-      for (const std::uint32_t t : triangles) {
-        const auto& tri = mesh.triangles[t];
-        if (std::all_of(tri.begin(), tri.end(),
-                        [&](std::uint32_t v) { return std::binary_search(seen.begin(), seen.end(), v); }))
-          local.triangles.push_back(tri);
-      }
-      std::vector<std::int32_t>& my_slots = slots.local();
-      if (solve_on_grid(local, opts.continuity, my_slots, result.positions)) how[r] = kOnGrid;
-      else if (solve_on_mesh(adj, local, my_slots, result.positions)) how[r] = kOnMesh;
-     }
-    }, tbb::simple_partitioner{});
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, order.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t position = range.begin(); position < range.end(); ++position) {
+            const std::size_t r = order[position];
+            // The region and its fixed vertices ring by ring, breadth first. A
+            // free vertex of another region is left out (its neighbours' rows lose
+            // it), so that each solve reads only positions no other solve writes:
+            // the regions' free vertices are disjoint, fixed ones are only read.
+            Local local{.vertices = regions[r], .free_count = regions[r].size(), .near_count = 0, .triangles = {}};
+            std::vector<std::uint32_t> frontier = local.vertices, seen = local.vertices;
+            std::sort(seen.begin(), seen.end());
+            for (int ring = 0; ring < band_rings; ++ring) {
+              std::vector<std::uint32_t> next;
+              for (const std::uint32_t v : frontier)
+                for (const std::uint32_t w : adj.of(v))
+                  if (!free[w]) next.push_back(w);
+              std::sort(next.begin(), next.end());
+              next.erase(std::unique(next.begin(), next.end()), next.end());
+              std::vector<std::uint32_t> fresh;
+              std::set_difference(next.begin(), next.end(), seen.begin(), seen.end(), std::back_inserter(fresh));
+              std::vector<std::uint32_t> merged;
+              std::merge(seen.begin(), seen.end(), fresh.begin(), fresh.end(), std::back_inserter(merged));
+              seen.swap(merged);
+              local.vertices.insert(local.vertices.end(), fresh.begin(), fresh.end());
+              frontier.swap(fresh);
+              if (ring == 1) local.near_count = local.vertices.size();
+            }
+            std::vector<std::uint32_t> triangles;
+            for (const std::uint32_t v : local.vertices)
+              if (needed[v])
+                for (const std::uint32_t t : incident.of(v)) triangles.push_back(t);
+            std::sort(triangles.begin(), triangles.end());
+            triangles.erase(std::unique(triangles.begin(), triangles.end()), triangles.end());
+            for (const std::uint32_t t : triangles) {
+              const auto& tri = mesh.triangles[t];
+              if (std::all_of(tri.begin(), tri.end(),
+                              [&](std::uint32_t v) { return std::binary_search(seen.begin(), seen.end(), v); }))
+                local.triangles.push_back(tri);
+            }
+            std::vector<std::int32_t>& my_slots = slots.local();
+            if (solve_on_grid(local, opts.continuity, my_slots, result.positions))
+              how[r] = kOnGrid;
+            else if (solve_on_mesh(adj, local, my_slots, result.positions))
+              how[r] = kOnMesh;
+          }
+        },
+        tbb::simple_partitioner{});
   });
   result.mesh_regions = static_cast<std::size_t>(std::count(how.begin(), how.end(), kOnMesh));
   result.unanchored_regions = static_cast<std::size_t>(std::count(how.begin(), how.end(), kUnanchored));

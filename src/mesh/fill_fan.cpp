@@ -74,8 +74,7 @@ std::vector<std::uint32_t> component_sizes(std::span<const Triangle> tris, const
   return out;
 }
 
-std::vector<Triangle> keep_faces(std::span<const Triangle> tris,
-                                 std::span<const std::uint8_t> keep) {
+std::vector<Triangle> keep_faces(std::span<const Triangle> tris, std::span<const std::uint8_t> keep) {
   std::vector<Triangle> out;
   out.reserve(tris.size());
   for (std::size_t f = 0; f < tris.size(); ++f)
@@ -83,8 +82,7 @@ std::vector<Triangle> keep_faces(std::span<const Triangle> tris,
   return out;
 }
 
-std::vector<Triangle> without_nonmanifold_edges(std::span<const Triangle> tris,
-                                                std::size_t vertex_count) {
+std::vector<Triangle> without_nonmanifold_edges(std::span<const Triangle> tris, std::size_t vertex_count) {
   const EdgeTable edges = detail::build_edge_table(tris, vertex_count);
   // Pieces joined across manifold edges only: a fin or a second sheet on an
   // edge is usually the smaller one.
@@ -121,8 +119,7 @@ std::vector<Triangle> without_nonmanifold_edges(std::span<const Triangle> tris,
 FanFillResult fill_fan(const Mesh& mesh, const FanFillOptions& opts) {
   detail::validate_indices(mesh.triangles, mesh.vertex_count(), "fill_fan");
   if (opts.min_component_faces < 1)
-    throw InputError("fill_fan: min_component_faces: " + std::to_string(opts.min_component_faces) +
-                     " not >= 1");
+    throw InputError("fill_fan: min_component_faces: " + std::to_string(opts.min_component_faces) + " not >= 1");
   const std::size_t nv = mesh.vertex_count();
   FanFillResult result;
   FanFillStats& stats = result.stats;
@@ -156,8 +153,7 @@ FanFillResult fill_fan(const Mesh& mesh, const FanFillOptions& opts) {
       }
       const double n = end - begin;
       const auto centre = static_cast<std::uint32_t>(positions.size());
-      positions.push_back(
-          {static_cast<float>(sx / n), static_cast<float>(sy / n), static_cast<float>(sz / n)});
+      positions.push_back({static_cast<float>(sx / n), static_cast<float>(sy / n), static_cast<float>(sz / n)});
       for (std::uint32_t s = begin; s < end; ++s) {
         // Against the direction of the boundary edge in its face, so the fan
         // is oriented like its neighbours.

@@ -78,8 +78,7 @@ std::array<Face, 6> cube_faces() {
   return faces;
 }
 
-CubeCase build_case(int mask, const std::array<Face, 6>& faces,
-                    const std::array<int, 12>& edge_face_mask) {
+CubeCase build_case(int mask, const std::array<Face, 6>& faces, const std::array<int, 12>& edge_face_mask) {
   const auto inside = [mask](int c) { return ((mask >> c) & 1) != 0; };
   std::array<int, 12> next{};
   next.fill(-1);
@@ -183,13 +182,13 @@ const std::array<CubeCase, 256>& cube_cases() {
 
 DenseSampler::DenseSampler(std::span<const float> values, Dims dims) : values_(values), dims_(dims) {
   if (dims.x < 0 || dims.y < 0 || dims.z < 0) {
-    throw InputError("DenseSampler: negative dims " + std::to_string(dims.x) + "x" +
-                     std::to_string(dims.y) + "x" + std::to_string(dims.z));
+    throw InputError("DenseSampler: negative dims " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                     std::to_string(dims.z));
   }
   if (static_cast<std::int64_t>(values.size()) != dims.count()) {
-    throw InputError("DenseSampler: " + std::to_string(values.size()) + " values for dims " +
-                     std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
-                     std::to_string(dims.z) + " (" + std::to_string(dims.count()) + " samples)");
+    throw InputError("DenseSampler: " + std::to_string(values.size()) + " values for dims " + std::to_string(dims.x) +
+                     "x" + std::to_string(dims.y) + "x" + std::to_string(dims.z) + " (" + std::to_string(dims.count()) +
+                     " samples)");
   }
 }
 
@@ -340,8 +339,8 @@ class SlabContourer {
         for (int i = i0; i <= i1; ++i) {
           if (!is_crossed(states[i], states[i + 1])) continue;
           const float t = crossing(values[i], values[i + 1]);
-          s.x_ids[row + i] = add_vertex(position(static_cast<float>(i) + t, static_cast<float>(j),
-                                                 static_cast<float>(k)));
+          s.x_ids[row + i] =
+              add_vertex(position(static_cast<float>(i) + t, static_cast<float>(j), static_cast<float>(k)));
         }
       }
       // y-edges between rows j and j + 1.
@@ -353,8 +352,8 @@ class SlabContourer {
         for (int i = i0; i <= i1; ++i) {
           if (!is_crossed(states[i], states1[i])) continue;
           const float t = crossing(values[i], values1[i]);
-          s.y_ids[row + i] = add_vertex(position(static_cast<float>(i), static_cast<float>(j) + t,
-                                                 static_cast<float>(k)));
+          s.y_ids[row + i] =
+              add_vertex(position(static_cast<float>(i), static_cast<float>(j) + t, static_cast<float>(k)));
         }
       }
     }
@@ -368,8 +367,7 @@ class SlabContourer {
       for (int i = i0; i <= i1; ++i) {
         if (!is_crossed(b.states[row + i], t.states[row + i])) continue;
         const float f = crossing(b.values[row + i], t.values[row + i]);
-        z_ids_[row + i] = add_vertex(position(static_cast<float>(i), static_cast<float>(j),
-                                              static_cast<float>(k) + f));
+        z_ids_[row + i] = add_vertex(position(static_cast<float>(i), static_cast<float>(j), static_cast<float>(k) + f));
       }
     }
   }
@@ -413,9 +411,8 @@ class SlabContourer {
         const std::size_t at = r0 + i;
         // Cube edge e -> the vertex made for that grid edge.
         const std::array<std::uint32_t, 12> edge_ids{
-            b.x_ids[at],  b.x_ids[at + px_],  t.x_ids[at],  t.x_ids[at + px_],
-            b.y_ids[at],  b.y_ids[at + 1],    t.y_ids[at],  t.y_ids[at + 1],
-            z_ids_[at],   z_ids_[at + 1],     z_ids_[at + px_], z_ids_[at + px_ + 1]};
+            b.x_ids[at], b.x_ids[at + px_], t.x_ids[at], t.x_ids[at + px_], b.y_ids[at],      b.y_ids[at + 1],
+            t.y_ids[at], t.y_ids[at + 1],   z_ids_[at],  z_ids_[at + 1],    z_ids_[at + px_], z_ids_[at + px_ + 1]};
         std::copy(edge_ids.begin(), edge_ids.end(), ids.begin());
         for (int p = 0; p < c.centre_count; ++p) {
           Vec3f sum{};
@@ -444,17 +441,16 @@ class SlabContourer {
 void validate(const ScalarSampler& field, const MarchingCubesOptions& opts) {
   const Dims d = field.dims();
   if (d.x < 0 || d.y < 0 || d.z < 0) {
-    throw InputError("marching_cubes: negative field dims " + std::to_string(d.x) + "x" +
-                     std::to_string(d.y) + "x" + std::to_string(d.z));
+    throw InputError("marching_cubes: negative field dims " + std::to_string(d.x) + "x" + std::to_string(d.y) + "x" +
+                     std::to_string(d.z));
   }
   if (d.x > (1 << 20) || d.y > (1 << 20) || d.z > (1 << 20)) {
-    throw InputError("marching_cubes: field dims " + std::to_string(d.x) + "x" + std::to_string(d.y) +
-                     "x" + std::to_string(d.z) + " exceed 2^20 per axis");
+    throw InputError("marching_cubes: field dims " + std::to_string(d.x) + "x" + std::to_string(d.y) + "x" +
+                     std::to_string(d.z) + " exceed 2^20 per axis");
   }
   if (!std::isfinite(opts.iso)) throw InputError("marching_cubes: iso " + std::to_string(opts.iso) + " is not finite");
   if (!(opts.voxel_size > 0.0f) || !std::isfinite(opts.voxel_size)) {
-    throw InputError("marching_cubes: voxel_size " + std::to_string(opts.voxel_size) +
-                     " must be finite and > 0");
+    throw InputError("marching_cubes: voxel_size " + std::to_string(opts.voxel_size) + " must be finite and > 0");
   }
   for (int a = 0; a < 3; ++a) {
     if (!std::isfinite(opts.origin[a])) throw InputError("marching_cubes: origin is not finite");
@@ -538,8 +534,7 @@ Mesh marching_cubes(const ScalarSampler& field, const MarchingCubesOptions& opts
     has_no_data |= r.has_no_data;
   }
   if (offset[slab_count] > std::numeric_limits<std::uint32_t>::max()) {
-    throw NumericError("marching_cubes: " + std::to_string(offset[slab_count]) +
-                       " vertices exceed 32-bit indices");
+    throw NumericError("marching_cubes: " + std::to_string(offset[slab_count]) + " vertices exceed 32-bit indices");
   }
 
   Mesh mesh;

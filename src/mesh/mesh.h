@@ -43,11 +43,11 @@ class DenseSampler final : public ScalarSampler {
 };
 
 struct MarchingCubesOptions {
-  float iso = 0.0f;          // iso level, in the field's units
-  Vec3f origin{};            // position of sample (0,0,0), output units
-  float voxel_size = 1.0f;   // spacing of samples, output units (> 0)
-  int threads = 0;           // worker threads; 0 = all cores
-  ProgressFn progress{};     // optional, stage "extract"
+  float iso = 0.0f;         // iso level, in the field's units
+  Vec3f origin{};           // position of sample (0,0,0), output units
+  float voxel_size = 1.0f;  // spacing of samples, output units (> 0)
+  int threads = 0;          // worker threads; 0 = all cores
+  ProgressFn progress{};    // optional, stage "extract"
 };
 
 // Contours the field at opts.iso into an indexed mesh without duplicate
@@ -74,20 +74,20 @@ const std::array<std::int8_t, 256>& cube_euler_x4();
 // Topology report
 
 struct TopologyReport {
-  std::size_t vertices = 0;             // referenced by at least one face
-  std::size_t isolated_vertices = 0;    // referenced by no face (not counted above)
-  std::size_t edges = 0;                // distinct undirected edges
+  std::size_t vertices = 0;           // referenced by at least one face
+  std::size_t isolated_vertices = 0;  // referenced by no face (not counted above)
+  std::size_t edges = 0;              // distinct undirected edges
   std::size_t faces = 0;
-  std::size_t components = 0;           // connected through shared vertices
-  std::size_t boundary_loops = 0;       // closed chains of boundary edges
-  std::size_t boundary_edges = 0;       // edges in exactly one face
-  std::size_t nonmanifold_edges = 0;    // edges in three or more faces
-  std::size_t nonmanifold_vertices = 0; // faces around it not one edge-connected fan
-  std::size_t degenerate_faces = 0;     // a repeated index or zero area
-  std::size_t duplicate_faces = 0;      // same vertex set as an earlier face
-  std::int64_t euler = 0;               // V - E + F
-  bool is_manifold = false;             // no non-manifold edge or vertex
-  bool is_closed = false;               // manifold and no boundary edge
+  std::size_t components = 0;            // connected through shared vertices
+  std::size_t boundary_loops = 0;        // closed chains of boundary edges
+  std::size_t boundary_edges = 0;        // edges in exactly one face
+  std::size_t nonmanifold_edges = 0;     // edges in three or more faces
+  std::size_t nonmanifold_vertices = 0;  // faces around it not one edge-connected fan
+  std::size_t degenerate_faces = 0;      // a repeated index or zero area
+  std::size_t duplicate_faces = 0;       // same vertex set as an earlier face
+  std::int64_t euler = 0;                // V - E + F
+  bool is_manifold = false;              // no non-manifold edge or vertex
+  bool is_closed = false;                // manifold and no boundary edge
   // Sum over components of (2 - chi - b) / 2. For a mesh without
   // non-manifold edges or repeated-index faces; where faces meet at a
   // vertex only (a pinched vertex, as an open scan mesh has where two holes
@@ -116,10 +116,10 @@ struct FanFillOptions {
 };
 
 struct FanFillStats {
-  std::size_t removed_faces = 0;     // hole-spanning faces and debris
-  std::size_t filled_holes = 0;      // boundary loops closed by a fan
-  std::size_t added_vertices = 0;    // fan centres
-  std::size_t split_vertices = 0;    // extra copies made at non-manifold vertices
+  std::size_t removed_faces = 0;   // hole-spanning faces and debris
+  std::size_t filled_holes = 0;    // boundary loops closed by a fan
+  std::size_t added_vertices = 0;  // fan centres
+  std::size_t split_vertices = 0;  // extra copies made at non-manifold vertices
 };
 
 struct FanFillResult {

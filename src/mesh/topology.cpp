@@ -10,19 +10,18 @@
 namespace holefill::mesh {
 namespace detail {
 
-void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count,
-                      std::string_view where) {
+void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count, std::string_view where) {
   // Occurrence and corner ids are 3 * face + k in 32 bits.
   if (tris.size() > (std::numeric_limits<std::uint32_t>::max() - 3) / 3 ||
       vertex_count >= std::numeric_limits<std::uint32_t>::max())
-    throw InputError(std::string(where) + ": mesh too large (" + std::to_string(tris.size()) +
-                     " faces, " + std::to_string(vertex_count) + " vertices)");
+    throw InputError(std::string(where) + ": mesh too large (" + std::to_string(tris.size()) + " faces, " +
+                     std::to_string(vertex_count) + " vertices)");
   for (std::size_t f = 0; f < tris.size(); ++f)
     for (int k = 0; k < 3; ++k)
       if (tris[f][k] >= vertex_count)
-        throw InputError(std::string(where) + ": face " + std::to_string(f) + ", corner " +
-                         std::to_string(k) + ": vertex index " + std::to_string(tris[f][k]) +
-                         " >= vertex count " + std::to_string(vertex_count));
+        throw InputError(std::string(where) + ": face " + std::to_string(f) + ", corner " + std::to_string(k) +
+                         ": vertex index " + std::to_string(tris[f][k]) + " >= vertex count " +
+                         std::to_string(vertex_count));
 }
 
 EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_count) {
@@ -42,8 +41,7 @@ EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_co
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t a = tris[f][k], b = tris[f][(k + 1) % 3];
       if (a == b) continue;
-      keys[fill[std::min(a, b)]++] =
-          (std::uint64_t{std::max(a, b)} << 32) | static_cast<std::uint32_t>(3 * f + k);
+      keys[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | static_cast<std::uint32_t>(3 * f + k);
     }
   EdgeTable table;
   table.occ.resize(keys.size());
@@ -93,8 +91,7 @@ struct EndKey {
 }  // namespace
 
 BoundaryLoops trace_boundary_loops(std::span<const Triangle> tris, const EdgeTable& edges,
-                                   std::span<const std::uint32_t> fan_root,
-                                   std::size_t vertex_count) {
+                                   std::span<const std::uint32_t> fan_root, std::size_t vertex_count) {
   std::vector<std::uint32_t> boundary;  // edge ids of the boundary edges
   for (std::size_t e = 0; e < edges.edge_count(); ++e)
     if (edges.occurrences(e) == 1) boundary.push_back(static_cast<std::uint32_t>(e));
@@ -215,8 +212,7 @@ TopologyReport topology_report(const Mesh& mesh) {
     // In double, so that only truly collinear corners count as zero area.
     const double ax = double{p1.x} - p0.x, ay = double{p1.y} - p0.y, az = double{p1.z} - p0.z;
     const double bx = double{p2.x} - p0.x, by = double{p2.y} - p0.y, bz = double{p2.z} - p0.z;
-    if (ay * bz - az * by == 0 && az * bx - ax * bz == 0 && ax * by - ay * bx == 0)
-      ++report.degenerate_faces;
+    if (ay * bz - az * by == 0 && az * bx - ax * bz == 0 && ax * by - ay * bx == 0) ++report.degenerate_faces;
   }
   for (std::size_t v = 0; v < nv; ++v) report.vertices += referenced[v];
   report.isolated_vertices = nv - report.vertices;
@@ -275,8 +271,8 @@ TopologyReport topology_report(const Mesh& mesh) {
   for (std::size_t l = 0; l < loops.count(); ++l) ++comp_of(loops.vertices[loops.first[l]]).b;
 
   report.components = comps.size();
-  report.euler = static_cast<std::int64_t>(report.vertices) -
-                 static_cast<std::int64_t>(report.edges) + static_cast<std::int64_t>(report.faces);
+  report.euler = static_cast<std::int64_t>(report.vertices) - static_cast<std::int64_t>(report.edges) +
+                 static_cast<std::int64_t>(report.faces);
   report.is_manifold = report.nonmanifold_edges == 0 && report.nonmanifold_vertices == 0;
   report.is_closed = report.is_manifold && report.boundary_edges == 0;
   std::size_t largest = 0;

@@ -115,7 +115,8 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   result.unknowns = static_cast<std::int64_t>(band.size());
   if (band.empty()) return result;
   std::vector<std::int32_t> unknown(region.states.size(), -1);
-  for (std::size_t i = 0; i < band.size(); ++i) unknown[static_cast<std::size_t>(band[i])] = static_cast<std::int32_t>(i);
+  for (std::size_t i = 0; i < band.size(); ++i)
+    unknown[static_cast<std::size_t>(band[i])] = static_cast<std::int32_t>(i);
   report(0.2);
 
   // The discrete Laplace equation at every unknown: SEEN neighbours hold
@@ -143,8 +144,14 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
       }
       const auto k = static_cast<std::size_t>(region.index(nx, ny, nz));
       switch (region.states[k]) {
-        case State::kSeen: rhs[i] += region.distance[k]; ++degree; break;
-        case State::kEmpty: rhs[i] += 1.0f; ++degree; break;
+        case State::kSeen:
+          rhs[i] += region.distance[k];
+          ++degree;
+          break;
+        case State::kEmpty:
+          rhs[i] += 1.0f;
+          ++degree;
+          break;
         case State::kUnseen:
           if (unknown[k] >= 0) {
             columns[static_cast<std::size_t>(count++)] = unknown[k];
@@ -190,8 +197,7 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
     for (; next < band.size(); ++next) {
       const auto [x, ny, nz] = coordinates(band[next]);
       if (ny != y || nz != z) break;
-      line[static_cast<std::size_t>(x)] =
-          Element::seen(solved[static_cast<Eigen::Index>(next)], 0.0f, {});
+      line[static_cast<std::size_t>(x)] = Element::seen(solved[static_cast<Eigen::Index>(next)], 0.0f, {});
       ++result.voxels_changed;
     }
     volume::EncodedLine encoded = volume::EncodedLine::encode(line);

@@ -42,11 +42,11 @@ std::string format_recipe(std::span<const Step> steps);
 std::string_view operator_name(Operator op);
 
 struct SweepOptions {
-  std::optional<Box> box = {};          // only voxels in the box may change; none = whole volume
-  float expand_tolerance_deg = 22.5f;   // expand: max |angle - 90 deg|, in (0, 90]
-  int threads = 0;                      // 0 = all cores; results do not depend on it
-  ProgressFn progress = {};             // optional, stage = operator name
-  bool keep_undo = false;               // sweep(): return the replaced lines in SweepResult::undo
+  std::optional<Box> box = {};         // only voxels in the box may change; none = whole volume
+  float expand_tolerance_deg = 22.5f;  // expand: max |angle - 90 deg|, in (0, 90]
+  int threads = 0;                     // 0 = all cores; results do not depend on it
+  ProgressFn progress = {};            // optional, stage = operator name
+  bool keep_undo = false;              // sweep(): return the replaced lines in SweepResult::undo
 };
 
 // The encoded lines a sweep replaced, in the order it replaced them: enough
@@ -54,8 +54,8 @@ struct SweepOptions {
 // constant run, up to 8 per SEEN voxel), nothing for lines left unchanged.
 struct UndoRecord {
   struct Line {
-    int y = 0, z = 0;                 // the scanline
-    volume::EncodedLine old_line{};   // its content before the sweep
+    int y = 0, z = 0;                // the scanline
+    volume::EncodedLine old_line{};  // its content before the sweep
   };
   std::vector<Line> lines{};
   std::size_t memory_bytes() const;
@@ -116,11 +116,11 @@ SweepResult sweep(volume::Volume& volume, Operator op, const SweepOptions& opts 
 inline constexpr int kMaxDiffuseReach = 64;
 
 struct DiffuseOptions {
-  int reach = 8;                   // voxels, [1, kMaxDiffuseReach]
-  std::optional<Box> box = {};     // only voxels in the box may change (less the volume's border); none = all
-  double tolerance = 1e-6;         // conjugate gradients (single precision) stop at this relative residual, (0, 1)
-  bool keep_undo = false;          // return the replaced lines in DiffuseResult::undo
-  ProgressFn progress = {};        // stage "diffuse"
+  int reach = 8;                // voxels, [1, kMaxDiffuseReach]
+  std::optional<Box> box = {};  // only voxels in the box may change (less the volume's border); none = all
+  double tolerance = 1e-6;      // conjugate gradients (single precision) stop at this relative residual, (0, 1)
+  bool keep_undo = false;       // return the replaced lines in DiffuseResult::undo
+  ProgressFn progress = {};     // stage "diffuse"
 };
 
 struct DiffuseResult {
@@ -148,8 +148,7 @@ void undo(volume::Volume& volume, UndoRecord record);
 // the same box. Voxels on the volume's outer one-voxel border
 // never change. Returns the number of voxels changed in all. InputError for
 // a step with sweeps < 1 and as sweep().
-std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps,
-                          const SweepOptions& opts = {});
+std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps, const SweepOptions& opts = {});
 
 // ---------------------------------------------------------------------------
 // Recipe files: steps with boxes (`holefill ops --recipe FILE`, and the log

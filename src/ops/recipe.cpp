@@ -11,8 +11,8 @@ namespace holefill::ops {
 
 namespace {
 
-constexpr Operator kOperators[] = {Operator::kErode, Operator::kDilate, Operator::kExpand, Operator::kErodeAll,
-                                   Operator::kDilateAll, Operator::kDiffuse};
+constexpr Operator kOperators[] = {Operator::kErode,    Operator::kDilate,    Operator::kExpand,
+                                   Operator::kErodeAll, Operator::kDilateAll, Operator::kDiffuse};
 // More sweeps than this move a boundary farther than any volume is wide.
 constexpr int kMaxSweeps = 1 << 16;
 

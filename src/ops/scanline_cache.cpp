@@ -36,7 +36,8 @@ void ScanlineCache::prefetch_row(int y) const {
   if (y < 0 || y >= d.y) return;
   for (int z = std::max(z_ - 1, 0); z <= std::min(z_ + 1, d.z - 1); ++z) {
     const auto bytes = volume_.encoded_line(y, z).bytes();
-    for (std::size_t at = 0; at < std::min(bytes.size(), kPrefetchBytes); at += 64) __builtin_prefetch(bytes.data() + at);
+    for (std::size_t at = 0; at < std::min(bytes.size(), kPrefetchBytes); at += 64)
+      __builtin_prefetch(bytes.data() + at);
   }
 }
 
@@ -85,8 +86,7 @@ std::span<const Element> ScanlineCache::elements(int dy, int dz) {
     line(dy, dz).decode(s.elements);
     s.has_elements = true;
     if (!s.has_states) {
-      std::transform(s.elements.begin(), s.elements.end(), s.states.begin(),
-                     [](const Element& e) { return e.state; });
+      std::transform(s.elements.begin(), s.elements.end(), s.states.begin(), [](const Element& e) { return e.state; });
       s.has_states = true;
     }
     ++decodes_;

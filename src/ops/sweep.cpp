@@ -12,8 +12,8 @@
 #include <tbb/task_arena.h>
 
 #if defined(__SSE2__)
-#include <xmmintrin.h>
 #include <emmintrin.h>
+#include <xmmintrin.h>
 #endif
 
 #include <algorithm>
@@ -90,9 +90,7 @@ class LineWorker {
     }
   }
 
-  LineOutcome process(detail::ScanlineCache& cache) {
-    return op_ == Operator::kExpand ? expand(cache) : morph(cache);
-  }
+  LineOutcome process(detail::ScanlineCache& cache) { return op_ == Operator::kExpand ? expand(cache) : morph(cache); }
 
  private:
   LineOutcome morph(detail::ScanlineCache& cache) {
@@ -165,9 +163,9 @@ class LineWorker {
     const __m128 limit = _mm_set1_ps(sin_tolerance_);
     const __m128 magnitude = _mm_castsi128_ps(_mm_set1_epi32(0x7FFFFFFF));
     for (int k = 0; k < kHalf; k += 4) {
-      const __m128 cosine = _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, _mm_load_ps(half_x_ + k)),
-                                                  _mm_mul_ps(ny, _mm_load_ps(half_y_ + k))),
-                                       _mm_mul_ps(nz, _mm_load_ps(half_z_ + k)));
+      const __m128 cosine =
+          _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, _mm_load_ps(half_x_ + k)), _mm_mul_ps(ny, _mm_load_ps(half_y_ + k))),
+                     _mm_mul_ps(nz, _mm_load_ps(half_z_ + k)));
       upper |= static_cast<std::uint32_t>(_mm_movemask_ps(_mm_cmplt_ps(_mm_and_ps(cosine, magnitude), limit))) << k;
     }
     upper &= 0x1FFFu;
@@ -267,7 +265,7 @@ class LineWorker {
   std::vector<std::int8_t> best_rank_;
   std::vector<const Element*> best_src_;
   std::vector<std::array<int, 2>> windows_;  // expand: [begin, end) x-ranges of possible sources
-  std::vector<int> targets_;                  // expand: the x of each voxel that changes, once
+  std::vector<int> targets_;                 // expand: the x of each voxel that changes, once
   static constexpr int kMemoBits = 14;
   std::vector<std::uint64_t> memo_ = std::vector<std::uint64_t>(std::size_t{1} << kMemoBits, 0);  // tag << 32 | mask
   static constexpr int kHalf = 16;  // 13 directions of ranks 14..26, padded for vector lanes
@@ -303,8 +301,7 @@ std::size_t UndoRecord::memory_bytes() const {
 
 SweepResult sweep(Volume& volume, Operator op, const SweepOptions& opts) {
   if (!(opts.expand_tolerance_deg > 0.0f && opts.expand_tolerance_deg <= 90.0f))
-    throw InputError("expand tolerance " + std::to_string(opts.expand_tolerance_deg) +
-                     " degrees: not in (0, 90]");
+    throw InputError("expand tolerance " + std::to_string(opts.expand_tolerance_deg) + " degrees: not in (0, 90]");
   if (opts.threads < 0) throw InputError("threads " + std::to_string(opts.threads) + ": must be >= 0");
   if (op == Operator::kDiffuse) throw InputError("diffuse is a solve, not a sweep: use ops::diffuse or a recipe");
   const Dims d = volume.dims();

@@ -118,13 +118,13 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
   const auto steps = ops::parse_recipe(opts.recipe);
   ReconstructResult result;
   Stopwatch clock;
-  result.ops_changed_voxels =
-      ops::apply_recipe(volume, steps, {.threads = opts.threads, .progress = opts.progress});
+  result.ops_changed_voxels = ops::apply_recipe(volume, steps, {.threads = opts.threads, .progress = opts.progress});
   result.timings.ops_s = clock.lap();
 
   std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
-    if (opts.remove_handles || opts.smooth_caps) before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
+    if (opts.remove_handles || opts.smooth_caps)
+      before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
     result.cut = fill::fill_mincut(volume, {.threads = opts.threads, .progress = opts.progress});
     result.cut_outside_voxels = result.cut->outside;
   }
@@ -143,10 +143,9 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
   result.timings.handles_s = clock.lap();
 
   const bool volume_filled = opts.filler == Filler::kCut || opts.filler == Filler::kVrip;
-  result.mesh = extract::extract_mesh(
-      volume, {.fill = volume_filled ? extract::Fill::kVrip : extract::Fill::kNone,
-               .threads = opts.threads,
-               .progress = opts.progress});
+  result.mesh = extract::extract_mesh(volume, {.fill = volume_filled ? extract::Fill::kVrip : extract::Fill::kNone,
+                                               .threads = opts.threads,
+                                               .progress = opts.progress});
   result.timings.extract_s = clock.lap();
   if (before_cut && opts.smooth_caps)
     result.caps = fill::smooth_caps(result.mesh, volume, *before_cut,
@@ -208,8 +207,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
                                        .progress = opts.progress};
   if (opts.max_memory_bytes != 0) {
     const merge::MergeEstimate e = merge::estimate_merge_memory(scans, merge_opts, true);
-    check_memory(kBaseBytes + e.bytes + after_merge_bytes(e.dims, e.seen_voxels), opts.max_memory_bytes,
-                 "reconstruct",
+    check_memory(kBaseBytes + e.bytes + after_merge_bytes(e.dims, e.seen_voxels), opts.max_memory_bytes, "reconstruct",
                  grid_words(e.dims) + ", about " + std::to_string(e.seen_voxels) + " SEEN voxels; the merge " +
                      format_bytes(e.bytes));
   }

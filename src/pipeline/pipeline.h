@@ -37,12 +37,12 @@ inline constexpr std::string_view kDefaultRecipe = "dilate:1,erode:1";
 inline constexpr float kMinRampVoxels = 3.0f;
 
 struct ReconstructOptions {
-  double voxel_size_m = 0.0005;            // voxel edge, metres (> 0)
+  double voxel_size_m = 0.0005;  // voxel edge, metres (> 0)
   // SEEN band half-width along the lines of sight, in metres; converted to
   // voxels and clamped to [kMinRampVoxels, 16] (see ramp_voxels_for).
   double ramp_m = 0.002;
-  float ramp_voxels = 0.0f;                // if > 0: the half-width in voxels [1, 16], overriding ramp_m
-  bool carve = true;                       // space carving
+  float ramp_voxels = 0.0f;  // if > 0: the half-width in voxels [1, 16], overriding ramp_m
+  bool carve = true;         // space carving
   // Conservative carving (merge.h): carve only where a scan's surface
   // extends this many voxels all round, voxels [0, 8]. 1 reproduces VRIP's
   // -carve_conservative: the bunny at 0.5 mm with VRIP's rule has genus 198
@@ -51,7 +51,7 @@ struct ReconstructOptions {
   // World box to merge (min, max corners, metres); none = the scans' box
   // plus a margin (merge.h).
   std::optional<std::array<Vec3f, 2>> bounds_m{};
-  std::string recipe{kDefaultRecipe};      // operators, as ops::parse_recipe; "none" = no operators
+  std::string recipe{kDefaultRecipe};  // operators, as ops::parse_recipe; "none" = no operators
   Filler filler = Filler::kCut;
   // Connected components with fewer faces are dropped from the final mesh
   // (specks of isolated SEEN voxels); 0 keeps everything.
@@ -60,9 +60,9 @@ struct ReconstructOptions {
   // cheaper repair's loop is shorter than handle_max_loop_m, flipping only
   // voxels the evidence allows (handles.h; docs/pipeline.md for the default).
   bool remove_handles = true;
-  double handle_max_loop_m = 0.010;          // metres, > 0
+  double handle_max_loop_m = 0.010;            // metres, > 0
   std::optional<std::int64_t> genus_target{};  // remove handles smallest first until the genus is this
-  bool keep_components = false;              // keep every piece (no speck removal)
+  bool keep_components = false;                // keep every piece (no speck removal)
   bool handle_fill = true, handle_cut = true;  // repairs the handle stage may use
   // After extraction (kCut only): fair each cap the cut made against the
   // observed surface around it, so that it continues the surface's tangent
@@ -76,12 +76,12 @@ struct ReconstructOptions {
   // struct's). Off by default: docs/pipeline.md, "Alignment", for why.
   bool align = false;
   align::AlignOptions alignment{};
-  bool keep_volume = false;                // return the volume after operators and filling
+  bool keep_volume = false;  // return the volume after operators and filling
   // Measure fidelity against the scan points (eval.h): scan point to mesh
   // distances, and the area farther than invented_threshold_m from any point.
   bool evaluate = false;
   double invented_threshold_m = 0.002;
-  int threads = 0;                         // 0 = all cores
+  int threads = 0;  // 0 = all cores
   // Refused up front (ResourceError, before the merge or the first stage
   // allocates) when the estimated peak memory exceeds this; 0 = no limit.
   std::uint64_t max_memory_bytes = 0;
@@ -99,20 +99,20 @@ struct Timings {
 };
 
 struct ReconstructResult {
-  Mesh mesh;                               // world metres
+  Mesh mesh;  // world metres
   mesh::TopologyReport report;
   Timings timings;
-  volume::VolumeStats merged;              // state counts after merging
+  volume::VolumeStats merged;  // state counts after merging
   std::int64_t ops_changed_voxels = 0;
-  std::int64_t cut_outside_voxels = 0;     // kCut: UNSEEN voxels labelled outside
-  std::optional<fill::MinCutStats> cut;    // kCut: the minimum cut's figures
+  std::int64_t cut_outside_voxels = 0;                 // kCut: UNSEEN voxels labelled outside
+  std::optional<fill::MinCutStats> cut;                // kCut: the minimum cut's figures
   std::optional<handles::HandleRemovalStats> handles;  // kCut with remove_handles
   std::optional<align::AlignResult> alignment;         // with align
   std::optional<fill::SmoothCapsStats> caps;           // kCut with smooth_caps
   std::size_t scans = 0;
   std::size_t scan_points = 0;
-  float ramp_voxels = 0;                   // the ramp the merge used
-  std::optional<volume::Volume> volume;    // if keep_volume
+  float ramp_voxels = 0;                          // the ramp the merge used
+  std::optional<volume::Volume> volume;           // if keep_volume
   std::optional<eval::PointToMesh> scan_to_mesh;  // if evaluate
   std::optional<eval::InventedSurface> invented;  // if evaluate
   // If evaluate: per vertex of `mesh`, the distance to the nearest scan

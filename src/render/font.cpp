@@ -111,19 +111,18 @@ constexpr std::uint8_t kGlyphs[kLastGlyph - kFirstGlyph + 1][kGlyphHeight] = {
     {0x00, 0x00, 0x08, 0x15, 0x02, 0x00, 0x00, 0x00},  // '~'
 };
 
-void fill_rect(Image& image, int x0, int y0, int size, std::uint8_t r, std::uint8_t g,
-               std::uint8_t b) {
+void fill_rect(Image& image, int x0, int y0, int size, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
   for (int y = y0; y < y0 + size; ++y)
     for (int x = x0; x < x0 + size; ++x) image.set(x, y, r, g, b);
 }
 
 }  // namespace
 
-void draw_text(Image& image, int x, int y, const std::string& text, std::uint8_t r, std::uint8_t g,
-               std::uint8_t b, int scale) {
+void draw_text(Image& image, int x, int y, const std::string& text, std::uint8_t r, std::uint8_t g, std::uint8_t b,
+               int scale) {
   if (scale < 1 || scale > kMaxTextScale)
-    throw InputError("draw_text: scale " + std::to_string(scale) + " not in [1, " +
-                     std::to_string(kMaxTextScale) + "]");
+    throw InputError("draw_text: scale " + std::to_string(scale) + " not in [1, " + std::to_string(kMaxTextScale) +
+                     "]");
   // 64-bit pen positions: a long text at a large scale must clip, not wrap.
   std::int64_t pen_x = x;
   std::int64_t pen_y = y;
@@ -134,17 +133,15 @@ void draw_text(Image& image, int x, int y, const std::string& text, std::uint8_t
       continue;
     }
     const int code = static_cast<unsigned char>(c);
-    const int glyph =
-        (code >= kFirstGlyph && code <= kLastGlyph) ? code - kFirstGlyph : '?' - kFirstGlyph;
-    const bool visible = pen_x < image.width && pen_y < image.height &&
-                         pen_x + std::int64_t{kGlyphWidth} * scale > 0 &&
+    const int glyph = (code >= kFirstGlyph && code <= kLastGlyph) ? code - kFirstGlyph : '?' - kFirstGlyph;
+    const bool visible = pen_x < image.width && pen_y < image.height && pen_x + std::int64_t{kGlyphWidth} * scale > 0 &&
                          pen_y + std::int64_t{kGlyphHeight} * scale > 0;
     if (visible) {
       for (int row = 0; row < kGlyphHeight; ++row)
         for (int col = 0; col < kGlyphWidth; ++col)
           if (kGlyphs[glyph][row] & (1u << (kGlyphWidth - 1 - col)))
-            fill_rect(image, static_cast<int>(pen_x) + col * scale,
-                      static_cast<int>(pen_y) + row * scale, scale, r, g, b);
+            fill_rect(image, static_cast<int>(pen_x) + col * scale, static_cast<int>(pen_y) + row * scale, scale, r, g,
+                      b);
     }
     pen_x += std::int64_t{kGlyphAdvance} * scale;
   }

@@ -41,8 +41,7 @@ std::vector<std::uint8_t> encode_png_named(const Image& image, const std::string
   if (image.width <= 0 || image.height <= 0)
     throw InputError(name + ": cannot write an empty image (" + std::to_string(image.width) + "x" +
                      std::to_string(image.height) + ") as PNG");
-  const std::size_t expected =
-      static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3;
+  const std::size_t expected = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3;
   if (image.rgb.size() != expected)
     throw InputError(name + ": image rgb holds " + std::to_string(image.rgb.size()) +
                      " bytes, expected width * height * 3 = " + std::to_string(expected));
@@ -64,8 +63,7 @@ std::vector<std::uint8_t> encode_png_named(const Image& image, const std::string
     throw IoError(name + ": PNG encoding failed: " + message);
   }
   std::vector<std::uint8_t> encoded(size);
-  if (!png_image_write_to_memory(&png, encoded.data(), &size, 0, image.rgb.data(), row_stride,
-                                 nullptr)) {
+  if (!png_image_write_to_memory(&png, encoded.data(), &size, 0, image.rgb.data(), row_stride, nullptr)) {
     const std::string message = png.message;
     png_image_free(&png);
     throw IoError(name + ": PNG encoding failed: " + message);

@@ -56,8 +56,8 @@ std::vector<std::uint8_t> encode_png(const Image& image, const PngOptions& opts 
 // draw as '?', '\n' starts a new line below x), top-left at (x, y) in pixels,
 // scale = pixel size of one font dot. Clips at the image border. Throws
 // InputError unless 1 <= scale <= 64.
-void draw_text(Image& image, int x, int y, const std::string& text,
-               std::uint8_t r, std::uint8_t g, std::uint8_t b, int scale = 1);
+void draw_text(Image& image, int x, int y, const std::string& text, std::uint8_t r, std::uint8_t g, std::uint8_t b,
+               int scale = 1);
 
 // A point to mark on a render: a ring in kMarkerRgb around its projection,
 // drawn over the surface (visible even when behind it), and a label.
@@ -68,12 +68,12 @@ struct Marker {
 inline constexpr std::array<std::uint8_t, 3> kMarkerRgb{200, 0, 200};
 
 struct RenderOptions {
-  int width = 800;               // pixels, [16, 8192]
-  int height = 800;              // pixels, [16, 8192]
-  float azimuth_deg = 30.0f;     // rotation about the vertical (y) axis
-  float elevation_deg = 20.0f;   // camera height above the horizontal plane
-  bool draw_boundary = true;     // boundary edges in red, a few pixels wide
-  std::string caption;           // drawn in the top-left corner if not empty
+  int width = 800;                // pixels, [16, 8192]
+  int height = 800;               // pixels, [16, 8192]
+  float azimuth_deg = 30.0f;      // rotation about the vertical (y) axis
+  float elevation_deg = 20.0f;    // camera height above the horizontal plane
+  bool draw_boundary = true;      // boundary edges in red, a few pixels wide
+  std::string caption;            // drawn in the top-left corner if not empty
   std::vector<Marker> markers{};  // rings drawn over the picture, e.g. handles
 };
 

@@ -45,9 +45,7 @@ struct Camera {
   }
 };
 
-std::uint8_t to_byte(float v) {
-  return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
-}
+std::uint8_t to_byte(float v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
 
 void validate(const Mesh& mesh, const RenderOptions& opts) {
   auto side = [](const char* what, int v) {
@@ -59,18 +57,17 @@ void validate(const Mesh& mesh, const RenderOptions& opts) {
   side("height", opts.height);
   if (!std::isfinite(opts.azimuth_deg)) throw InputError("render_mesh: azimuth_deg is not finite");
   if (!(opts.elevation_deg >= -90.0f && opts.elevation_deg <= 90.0f))
-    throw InputError("render_mesh: elevation_deg " + std::to_string(opts.elevation_deg) +
-                     " not in [-90, 90]");
+    throw InputError("render_mesh: elevation_deg " + std::to_string(opts.elevation_deg) + " not in [-90, 90]");
   const std::size_t n = mesh.positions.size();
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (const std::uint32_t v : mesh.triangles[t]) {
       if (v >= n)
-        throw InputError("render_mesh: triangle " + std::to_string(t) + ": vertex index " +
-                         std::to_string(v) + " >= vertex count " + std::to_string(n));
+        throw InputError("render_mesh: triangle " + std::to_string(t) + ": vertex index " + std::to_string(v) +
+                         " >= vertex count " + std::to_string(n));
       const Vec3f p = mesh.positions[v];
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-        throw InputError("render_mesh: triangle " + std::to_string(t) + ": vertex " +
-                         std::to_string(v) + " is not finite");
+        throw InputError("render_mesh: triangle " + std::to_string(t) + ": vertex " + std::to_string(v) +
+                         " is not finite");
     }
 }
 
@@ -91,8 +88,7 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> boundary_edges(const Mesh& 
     std::size_t j = i + 1;
     while (j < keys.size() && keys[j] == keys[i]) ++j;
     if (j - i == 1)
-      edges.emplace_back(static_cast<std::uint32_t>(keys[i] >> 32),
-                         static_cast<std::uint32_t>(keys[i] & 0xffffffffu));
+      edges.emplace_back(static_cast<std::uint32_t>(keys[i] >> 32), static_cast<std::uint32_t>(keys[i] & 0xffffffffu));
     i = j;
   }
   return edges;
@@ -183,12 +179,10 @@ class Rasterizer {
         int sum[3] = {0, 0, 0};
         for (int sy = 0; sy < factor; ++sy)
           for (int sx = 0; sx < factor; ++sx) {
-            const std::size_t i =
-                (static_cast<std::size_t>(y * factor + sy) * width_ + (x * factor + sx)) * 3;
+            const std::size_t i = (static_cast<std::size_t>(y * factor + sy) * width_ + (x * factor + sx)) * 3;
             for (int k = 0; k < 3; ++k) sum[k] += colour_[i + k];
           }
-        out.set(x, y, static_cast<std::uint8_t>((sum[0] + n / 2) / n),
-                static_cast<std::uint8_t>((sum[1] + n / 2) / n),
+        out.set(x, y, static_cast<std::uint8_t>((sum[0] + n / 2) / n), static_cast<std::uint8_t>((sum[1] + n / 2) / n),
                 static_cast<std::uint8_t>((sum[2] + n / 2) / n));
       }
   }
@@ -215,19 +209,16 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& opts) {
   validate(mesh, opts);
   Image image(opts.width, opts.height, kBackgroundRgb[0], kBackgroundRgb[1], kBackgroundRgb[2]);
 
-  const int text_scale =
-      std::clamp(static_cast<int>(std::lround(std::min(opts.width, opts.height) / 400.0)), 1, 8);
+  const int text_scale = std::clamp(static_cast<int>(std::lround(std::min(opts.width, opts.height) / 400.0)), 1, 8);
   const int text_margin = 4 * text_scale;
   int caption_band = 0;  // output pixels kept free at the top for the caption
   if (!opts.caption.empty()) {
-    const int lines =
-        1 + static_cast<int>(std::count(opts.caption.begin(), opts.caption.end(), '\n'));
+    const int lines = 1 + static_cast<int>(std::count(opts.caption.begin(), opts.caption.end(), '\n'));
     caption_band = text_margin + ((lines - 1) * kLineAdvance + kGlyphHeight) * text_scale;
   }
 
   if (!mesh.triangles.empty()) {
-    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
-             std::numeric_limits<float>::max()};
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
     Vec3f hi = -lo;
     for (const auto& tri : mesh.triangles)
       for (const std::uint32_t v : tri) {
@@ -307,11 +298,10 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& opts) {
         n = -n;
         albedo = kBackAlbedo;
       }
-      const float light = kAmbient + kHeadLight * std::max(0.0f, dot(n, head)) +
-                          kKeyLight * std::max(0.0f, dot(n, key));
-      raster.fill_triangle(
-          screen[tri[0]], screen[tri[1]], screen[tri[2]],
-          {to_byte(albedo.x * light), to_byte(albedo.y * light), to_byte(albedo.z * light)});
+      const float light =
+          kAmbient + kHeadLight * std::max(0.0f, dot(n, head)) + kKeyLight * std::max(0.0f, dot(n, key));
+      raster.fill_triangle(screen[tri[0]], screen[tri[1]], screen[tri[2]],
+                           {to_byte(albedo.x * light), to_byte(albedo.y * light), to_byte(albedo.z * light)});
     }
 
     if (opts.draw_boundary) {
@@ -332,8 +322,8 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& opts) {
         for (int dx = -static_cast<int>(ring) - 2; dx <= static_cast<int>(ring) + 2; ++dx) {
           const float r = std::sqrt(static_cast<float>(dx * dx + dy * dy));
           if (std::abs(r - ring) <= 1.0f)
-            image.set(static_cast<int>(std::lround(at.x)) + dx, static_cast<int>(std::lround(at.y)) + dy,
-                      kMarkerRgb[0], kMarkerRgb[1], kMarkerRgb[2]);
+            image.set(static_cast<int>(std::lround(at.x)) + dx, static_cast<int>(std::lround(at.y)) + dy, kMarkerRgb[0],
+                      kMarkerRgb[1], kMarkerRgb[2]);
         }
       if (!marker.label.empty())
         draw_text(image, static_cast<int>(at.x + ring), static_cast<int>(at.y - ring - kGlyphHeight * text_scale),
@@ -342,8 +332,8 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& opts) {
   }
 
   if (!opts.caption.empty())
-    draw_text(image, text_margin, text_margin, opts.caption, kCaptionRgb[0], kCaptionRgb[1],
-              kCaptionRgb[2], text_scale);
+    draw_text(image, text_margin, text_margin, opts.caption, kCaptionRgb[0], kCaptionRgb[1], kCaptionRgb[2],
+              text_scale);
   return image;
 }
 

@@ -15,15 +15,14 @@ std::vector<AlignedScan> load_scans(const std::filesystem::path& conf, const Tri
   const std::vector<ConfEntry> entries = read_conf(conf);
   const std::string conf_name = conf.filename().string();
   if (entries.empty())
-    throw InputError(fmt::format("{}: names no scans (a scan is a line 'bmesh FILE tx ty tz qx qy qz qw')",
-                                 conf.string()));
+    throw InputError(
+        fmt::format("{}: names no scans (a scan is a line 'bmesh FILE tx ty tz qx qy qz qw')", conf.string()));
   // Checked up front, in .conf order, so the first missing file is the one
   // reported, with its line, before any parallel work starts.
   for (const ConfEntry& entry : entries) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(entry.file, ec))
-      throw InputError(fmt::format("{}:{}: scan file '{}' not found", conf_name, entry.line,
-                                   entry.file.string()));
+      throw InputError(fmt::format("{}:{}: scan file '{}' not found", conf_name, entry.line, entry.file.string()));
   }
   std::vector<AlignedScan> scans(entries.size());
   // Batches as wide as the thread pool: progress is reported between them
@@ -47,8 +46,8 @@ std::vector<AlignedScan> load_scans(const std::filesystem::path& conf, const Tri
     for (std::size_t i = 0; i < entries.size() && i < 3; ++i)
       files += (i ? ", " : "") + entries[i].file.filename().string();
     if (entries.size() > 3) files += ", ...";
-    throw InputError(fmt::format("{}: no scan it names holds any points ({} scan{}: {})", conf.string(),
-                                 entries.size(), entries.size() == 1 ? "" : "s", files));
+    throw InputError(fmt::format("{}: no scan it names holds any points ({} scan{}: {})", conf.string(), entries.size(),
+                                 entries.size() == 1 ? "" : "s", files));
   }
   return scans;
 }

@@ -22,24 +22,19 @@ int grid_size(const io::PlyData& ply, std::string_view key, const std::string& n
   if (!value) throw InputError(fmt::format("{}: obj_info {} missing", name, key));
   std::string_view text = *value;
   while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
-  while (!text.empty() && (text.back() == ' ' || text.back() == '\t' || text.back() == '\r'))
-    text.remove_suffix(1);
+  while (!text.empty() && (text.back() == ' ' || text.back() == '\t' || text.back() == '\r')) text.remove_suffix(1);
   int n = 0;
   const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), n);
   if (ec != std::errc{} || ptr != text.data() + text.size() || n <= 0)
-    throw InputError(fmt::format("{}: obj_info {}: '{}' is not a positive integer", name, key,
-                                 text.substr(0, 40)));
+    throw InputError(fmt::format("{}: obj_info {}: '{}' is not a positive integer", name, key, text.substr(0, 40)));
   return n;
 }
 
-const io::PlyProperty& scalar(const io::PlyElement& element, std::string_view property,
-                              const std::string& name) {
+const io::PlyProperty& scalar(const io::PlyElement& element, std::string_view property, const std::string& name) {
   const io::PlyProperty* p = element.find(property);
-  if (p == nullptr)
-    throw InputError(fmt::format("{}: element {} has no property {}", name, element.name, property));
+  if (p == nullptr) throw InputError(fmt::format("{}: element {} has no property {}", name, element.name, property));
   if (p->is_list || p->values.size() != element.count)
-    throw InputError(fmt::format("{}: element {}, property {}: not a scalar property", name,
-                                 element.name, property));
+    throw InputError(fmt::format("{}: element {}, property {}: not a scalar property", name, element.name, property));
   return *p;
 }
 
@@ -76,9 +71,8 @@ RangeScan read_range_scan(const std::filesystem::path& path) {
   scan.rows = grid_size(ply, "num_rows", name);
   const std::int64_t cells = std::int64_t{scan.cols} * scan.rows;
   if (cells > kMaxGridCells || static_cast<std::uint64_t>(cells) != grid->count)
-    throw InputError(fmt::format(
-        "{}: element range_grid has {} cells, but obj_info num_cols * num_rows = {} * {} = {}", name,
-        grid->count, scan.cols, scan.rows, cells));
+    throw InputError(fmt::format("{}: element range_grid has {} cells, but obj_info num_cols * num_rows = {} * {} = {}",
+                                 name, grid->count, scan.cols, scan.rows, cells));
 
   const io::PlyProperty& xs = scalar(*vertex, "x", name);
   const io::PlyProperty& ys = scalar(*vertex, "y", name);
@@ -86,8 +80,7 @@ RangeScan read_range_scan(const std::filesystem::path& path) {
   const std::size_t n = vertex->count;
   scan.points.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3f p{static_cast<float>(xs.values[i]), static_cast<float>(ys.values[i]),
-                  static_cast<float>(zs.values[i])};
+    const Vec3f p{static_cast<float>(xs.values[i]), static_cast<float>(ys.values[i]), static_cast<float>(zs.values[i])};
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       throw InputError(fmt::format("{}: element vertex {}: coordinates not finite", name, i));
     scan.points[i] = p;
@@ -122,11 +115,9 @@ RangeScan read_range_scan(const std::filesystem::path& path) {
     if (!(index >= 0) || index != std::floor(index))
       throw InputError(fmt::format("{}: vertex index {} is not a valid index", where(), index));
     if (index >= static_cast<double>(n))
-      throw InputError(fmt::format("{}: vertex {} >= vertex count {}", where(),
-                                   static_cast<std::uint64_t>(index), n));
+      throw InputError(fmt::format("{}: vertex {} >= vertex count {}", where(), static_cast<std::uint64_t>(index), n));
     const auto i = static_cast<std::size_t>(index);
-    if (used[i])
-      throw InputError(fmt::format("{}: vertex {} already belongs to another cell", where(), i));
+    if (used[i]) throw InputError(fmt::format("{}: vertex {} already belongs to another cell", where(), i));
     used[i] = true;
     scan.grid[cell] = static_cast<std::int32_t>(i);
   }
@@ -138,12 +129,11 @@ void write_range_scan(const RangeScan& scan, const std::filesystem::path& path, 
   const std::size_t n = scan.points.size();
   if (scan.cols <= 0 || scan.rows <= 0 ||
       scan.grid.size() != static_cast<std::size_t>(scan.cols) * static_cast<std::size_t>(scan.rows))
-    throw InputError(fmt::format("{}: grid of {} cells does not match {} cols * {} rows", name,
-                                 scan.grid.size(), scan.cols, scan.rows));
+    throw InputError(fmt::format("{}: grid of {} cells does not match {} cols * {} rows", name, scan.grid.size(),
+                                 scan.cols, scan.rows));
   if (!scan.confidence.empty() && scan.confidence.size() != n)
     throw InputError(fmt::format("{}: {} confidences for {} points", name, scan.confidence.size(), n));
-  if (n > static_cast<std::size_t>(INT32_MAX))
-    throw InputError(fmt::format("{}: too many points ({})", name, n));
+  if (n > static_cast<std::size_t>(INT32_MAX)) throw InputError(fmt::format("{}: too many points ({})", name, n));
 
   io::PlyData ply;
   ply.comments.push_back("written by holefill (virtual scanner / range scan)");
@@ -186,20 +176,19 @@ void write_range_scan(const RangeScan& scan, const std::filesystem::path& path, 
     const std::int32_t index = scan.grid[cell];
     if (index >= 0) {
       if (static_cast<std::size_t>(index) >= n)
-        throw InputError(fmt::format("{}: range_grid row {}, col {}: vertex {} >= vertex count {}",
-                                     name, cell / scan.cols, cell % scan.cols, index, n));
+        throw InputError(fmt::format("{}: range_grid row {}, col {}: vertex {} >= vertex count {}", name,
+                                     cell / scan.cols, cell % scan.cols, index, n));
       list.values.push_back(index);
     } else if (index != -1) {
-      throw InputError(fmt::format("{}: range_grid row {}, col {}: invalid index {}", name,
-                                   cell / scan.cols, cell % scan.cols, index));
+      throw InputError(fmt::format("{}: range_grid row {}, col {}: invalid index {}", name, cell / scan.cols,
+                                   cell % scan.cols, index));
     }
     list.offsets.push_back(list.values.size());
   }
   grid.properties.push_back(std::move(list));
   ply.elements.push_back(std::move(grid));
 
-  io::write_ply(ply, path,
-                format == ScanFormat::kAscii ? io::PlyFormat::kAscii : io::PlyFormat::kBinaryLittleEndian);
+  io::write_ply(ply, path, format == ScanFormat::kAscii ? io::PlyFormat::kAscii : io::PlyFormat::kBinaryLittleEndian);
 }
 
 }  // namespace holefill::scan

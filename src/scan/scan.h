@@ -54,11 +54,11 @@ RigidTransform compose(const RigidTransform& a, const RigidTransform& b);
 RigidTransform random_motion(Vec3f center, float translation_m, float rotation_rad, std::mt19937_64& rng);
 
 struct RangeScan {
-  std::string name;                 // file name, for messages
+  std::string name;  // file name, for messages
   int cols = 0, rows = 0;
-  std::vector<Vec3f> points;        // scan frame, metres
-  std::vector<float> confidence;    // per point in [0, 1] if the file has it, else empty
-  std::vector<std::int32_t> grid;   // rows * cols: point index, or -1 for no point
+  std::vector<Vec3f> points;       // scan frame, metres
+  std::vector<float> confidence;   // per point in [0, 1] if the file has it, else empty
+  std::vector<std::int32_t> grid;  // rows * cols: point index, or -1 for no point
 };
 
 // Reads a range scan PLY (ascii or binary, LF or CRLF). InputError naming
@@ -72,7 +72,7 @@ RangeScan read_range_scan(const std::filesystem::path& path);
 struct ConfEntry {
   std::filesystem::path file;  // resolved against the .conf's folder
   RigidTransform to_world;
-  int line = 0;                // 1-based line in the .conf
+  int line = 0;  // 1-based line in the .conf
 };
 
 // Reads a .conf; InputError "bun.conf:3: bmesh needs a file and 7 numbers,
@@ -86,8 +86,7 @@ std::vector<ConfEntry> read_conf(const std::filesystem::path& path);
 // rejects non-numeric or non-finite numbers ("bun.conf:4: bmesh field qx:
 // 'abc' is not a number") and a zero quaternion. Never touches the file
 // system.
-std::vector<ConfEntry> parse_conf(std::string_view text, std::string_view name,
-                                  const std::filesystem::path& folder);
+std::vector<ConfEntry> parse_conf(std::string_view text, std::string_view name, const std::filesystem::path& folder);
 
 struct TriangulateOptions {
   // Triangles with an edge longer than this many times the median grid
@@ -120,8 +119,7 @@ struct AlignedScan {
 // Reads a .conf and every scan it lists (in parallel), triangulated.
 // InputError naming the .conf line for a missing scan file, and naming the
 // .conf when it lists no scans or none of its scans holds a point.
-std::vector<AlignedScan> load_scans(const std::filesystem::path& conf,
-                                    const TriangulateOptions& opts = {},
+std::vector<AlignedScan> load_scans(const std::filesystem::path& conf, const TriangulateOptions& opts = {},
                                     const ProgressFn& progress = {});
 
 // ---------------------------------------------------------------------------
@@ -144,8 +142,7 @@ void write_conf(std::span<const ConfEntry> entries, const std::filesystem::path&
 // `entries` with each file named relative to the folder of `conf_path` (a
 // .conf about to be written elsewhere than the one read), or absolute where
 // no relative path exists (another drive).
-std::vector<ConfEntry> files_relative_to(std::span<const ConfEntry> entries,
-                                         const std::filesystem::path& conf_path);
+std::vector<ConfEntry> files_relative_to(std::span<const ConfEntry> entries, const std::filesystem::path& conf_path);
 
 // ---------------------------------------------------------------------------
 // The virtual scanner: orthographic range grids of a triangle mesh.
@@ -157,7 +154,7 @@ enum class ViewLayout {
 };
 
 struct SimOptions {
-  int views = 8;                              // number of scans, [1, 1000]
+  int views = 8;                               // number of scans, [1, 1000]
   ViewLayout layout = ViewLayout::kFibonacci;  // where the scanners sit
   // Distance between grid samples in metres (> 0); 0 = the bounding box
   // diagonal / 200.
@@ -173,7 +170,7 @@ struct SimOptions {
   // Hits on surfaces seen at more than this angle from the line of sight
   // are dropped, as a real triangulation scanner loses them. (0, 90].
   float max_incidence_deg = 85;
-  int margin_cells = 2;   // empty cells around the object's silhouette, [0, 1000]
+  int margin_cells = 2;    // empty cells around the object's silhouette, [0, 1000]
   std::uint64_t seed = 1;  // random seed for noise and misalignment
   // Parts of the surface that return no data in any view (a dark or shiny
   // patch, a base on a turntable): every hit whose direction from the
@@ -181,8 +178,8 @@ struct SimOptions {
   // `direction` is dropped. Holes with a known true surface, for measuring
   // how a filler closes them.
   struct NoDataCap {
-    Vec3f direction{0, 1, 0};    // world, need not be unit (not zero)
-    float half_angle_deg = 30;   // (0, 180]
+    Vec3f direction{0, 1, 0};   // world, need not be unit (not zero)
+    float half_angle_deg = 30;  // (0, 180]
   };
   std::vector<NoDataCap> no_data_caps{};
 };

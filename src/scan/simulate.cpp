@@ -18,8 +18,7 @@ namespace {
 constexpr std::int64_t kMaxCells = std::int64_t{64} << 20;
 
 void validate(const Mesh& mesh, const SimOptions& opts) {
-  if (mesh.positions.empty() || mesh.triangles.empty())
-    throw InputError("simulate: the mesh has no triangles");
+  if (mesh.positions.empty() || mesh.triangles.empty()) throw InputError("simulate: the mesh has no triangles");
   for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
     const Vec3f p = mesh.positions[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
@@ -28,8 +27,8 @@ void validate(const Mesh& mesh, const SimOptions& opts) {
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
     for (uint32_t v : mesh.triangles[f])
       if (v >= mesh.positions.size())
-        throw InputError(fmt::format("simulate: triangle {}: vertex {} >= vertex count {}", f, v,
-                                     mesh.positions.size()));
+        throw InputError(
+            fmt::format("simulate: triangle {}: vertex {} >= vertex count {}", f, v, mesh.positions.size()));
   if (opts.views < 1 || opts.views > 1000)
     throw InputError(fmt::format("simulate: views {} not in [1, 1000]", opts.views));
   if (!(opts.spacing_m >= 0) || !std::isfinite(opts.spacing_m))
@@ -37,11 +36,9 @@ void validate(const Mesh& mesh, const SimOptions& opts) {
   if (!(opts.noise_sigma_m >= 0) || !std::isfinite(opts.noise_sigma_m))
     throw InputError(fmt::format("simulate: noise_sigma_m {} not >= 0", opts.noise_sigma_m));
   if (!(opts.misalign_translation_m >= 0) || !std::isfinite(opts.misalign_translation_m))
-    throw InputError(
-        fmt::format("simulate: misalign_translation_m {} not >= 0", opts.misalign_translation_m));
+    throw InputError(fmt::format("simulate: misalign_translation_m {} not >= 0", opts.misalign_translation_m));
   if (!(opts.misalign_rotation_rad >= 0) || !std::isfinite(opts.misalign_rotation_rad))
-    throw InputError(
-        fmt::format("simulate: misalign_rotation_rad {} not >= 0", opts.misalign_rotation_rad));
+    throw InputError(fmt::format("simulate: misalign_rotation_rad {} not >= 0", opts.misalign_rotation_rad));
   if (!(opts.max_incidence_deg > 0 && opts.max_incidence_deg <= 90))
     throw InputError(fmt::format("simulate: max_incidence_deg {} not in (0, 90]", opts.max_incidence_deg));
   if (opts.margin_cells < 0 || opts.margin_cells > 1000)
@@ -63,8 +60,8 @@ std::vector<Vec3f> view_directions(int views, ViewLayout layout) {
       const double y = 1 - (2.0 * i + 1) / views;
       const double r = std::sqrt(std::max(0.0, 1 - y * y));
       const double phi = golden * i;
-      dirs.push_back(normalized(Vec3f{static_cast<float>(r * std::cos(phi)), static_cast<float>(y),
-                                      static_cast<float>(r * std::sin(phi))}));
+      dirs.push_back(normalized(
+          Vec3f{static_cast<float>(r * std::cos(phi)), static_cast<float>(y), static_cast<float>(r * std::sin(phi))}));
     }
     return dirs;
   }
@@ -136,8 +133,7 @@ RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGri
       const double py = g.y0 + r * g.spacing;
       for (int col = c0; col <= c1; ++col) {
         const double px = g.x0 + col * g.spacing;
-        const double w0 = edge(b, c, px, py) / area, w1 = edge(c, a, px, py) / area,
-                     w2 = edge(a, b, px, py) / area;
+        const double w0 = edge(b, c, px, py) / area, w1 = edge(c, a, px, py) / area, w2 = edge(a, b, px, py) / area;
         if (w0 < 0 || w1 < 0 || w2 < 0) continue;
         const auto z = static_cast<float>(w0 * a.z + w1 * b.z + w2 * c.z);
         const std::size_t cell = static_cast<std::size_t>(r) * g.cols + col;
@@ -161,14 +157,12 @@ RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGri
     const Vec3f n = normalized(cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]));
     if (std::abs(n.z) < min_cos) continue;
     const int r = static_cast<int>(cell / g.cols), col = static_cast<int>(cell % g.cols);
-    const Vec3f hit{static_cast<float>(g.x0 + col * g.spacing), static_cast<float>(g.y0 + r * g.spacing),
-                    depth[cell]};
+    const Vec3f hit{static_cast<float>(g.x0 + col * g.spacing), static_cast<float>(g.y0 + r * g.spacing), depth[cell]};
     if (!opts.no_data_caps.empty() && in_no_data_cap(frame.to_world(hit), center, opts)) continue;
     float z = depth[cell];
     if (opts.noise_sigma_m > 0) z += noise(rng);
     scan.grid[cell] = static_cast<std::int32_t>(scan.points.size());
-    scan.points.push_back({static_cast<float>(g.x0 + col * g.spacing),
-                           static_cast<float>(g.y0 + r * g.spacing), z});
+    scan.points.push_back({static_cast<float>(g.x0 + col * g.spacing), static_cast<float>(g.y0 + r * g.spacing), z});
   }
   return scan;
 }
@@ -220,8 +214,8 @@ std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
     const double r_hi = std::ceil(y_hi / spacing) + opts.margin_cells;
     const double cells = (c_hi - c_lo + 1) * (r_hi - r_lo + 1);
     if (cells > static_cast<double>(kMaxCells))
-      throw InputError(fmt::format("simulate: spacing {} m gives a grid of {:.0f} cells (more than {})",
-                                   spacing, cells, kMaxCells));
+      throw InputError(
+          fmt::format("simulate: spacing {} m gives a grid of {:.0f} cells (more than {})", spacing, cells, kMaxCells));
     g.x0 = c_lo * spacing;
     g.y0 = r_lo * spacing;
     g.cols = static_cast<int>(c_hi - c_lo + 1);
@@ -234,14 +228,13 @@ std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
     out[v].scan.name = fmt::format("scan_{}.ply", v);
     out[v].to_world = out[v].true_to_world;
     if (opts.misalign_translation_m > 0 || opts.misalign_rotation_rad > 0)
-      out[v].to_world = compose(out[v].true_to_world, random_motion(center, opts.misalign_translation_m,
-                                                                      opts.misalign_rotation_rad, rng));
+      out[v].to_world = compose(out[v].true_to_world,
+                                random_motion(center, opts.misalign_translation_m, opts.misalign_rotation_rad, rng));
   });
   return out;
 }
 
-void write_scans(const std::filesystem::path& dir, std::span<const SimulatedScan> scans,
-                 ScanFormat format) {
+void write_scans(const std::filesystem::path& dir, std::span<const SimulatedScan> scans, ScanFormat format) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec || !std::filesystem::is_directory(dir))

@@ -72,8 +72,7 @@ std::array<float, 4> quaternion(const Mat3& m) {
     z = s / 4;
   }
   const double n = std::sqrt(x * x + y * y + z * z + w * w);
-  return {static_cast<float>(x / n), static_cast<float>(y / n), static_cast<float>(z / n),
-          static_cast<float>(w / n)};
+  return {static_cast<float>(x / n), static_cast<float>(y / n), static_cast<float>(z / n), static_cast<float>(w / n)};
 }
 
 }  // namespace
@@ -82,17 +81,13 @@ Vec3f RigidTransform::to_world(Vec3f p_scan) const { return times_transposed(rot
 
 Vec3f RigidTransform::to_scan(Vec3f p_world) const { return times(rotation(q), p_world - t); }
 
-Vec3f RigidTransform::direction_to_world(Vec3f d_scan) const {
-  return times_transposed(rotation(q), d_scan);
-}
+Vec3f RigidTransform::direction_to_world(Vec3f d_scan) const { return times_transposed(rotation(q), d_scan); }
 
 Vec3f RigidTransform::direction_to_scan(Vec3f d_world) const { return times(rotation(q), d_world); }
 
 RigidTransform transform_from_axes(Vec3f x_axis, Vec3f y_axis, Vec3f z_axis, Vec3f origin) {
   // R's rows are the scan axes in world coordinates, so R^T maps them back.
-  const Mat3 r = {{{x_axis.x, x_axis.y, x_axis.z},
-                   {y_axis.x, y_axis.y, y_axis.z},
-                   {z_axis.x, z_axis.y, z_axis.z}}};
+  const Mat3 r = {{{x_axis.x, x_axis.y, x_axis.z}, {y_axis.x, y_axis.y, y_axis.z}, {z_axis.x, z_axis.y, z_axis.z}}};
   return {origin, quaternion(r)};
 }
 

@@ -54,15 +54,13 @@ std::vector<float> distance_to_outside(const std::vector<bool>& inside, int cols
     for (int c = 0; c < cols; ++c) {
       float& v = d[static_cast<std::size_t>(r) * cols + c];
       if (v == 0) continue;
-      v = std::min({v, at(r, c - 1) + 1, at(r - 1, c) + 1, at(r - 1, c - 1) + kDiag,
-                    at(r - 1, c + 1) + kDiag});
+      v = std::min({v, at(r, c - 1) + 1, at(r - 1, c) + 1, at(r - 1, c - 1) + kDiag, at(r - 1, c + 1) + kDiag});
     }
   for (int r = rows - 1; r >= 0; --r)
     for (int c = cols - 1; c >= 0; --c) {
       float& v = d[static_cast<std::size_t>(r) * cols + c];
       if (v == 0) continue;
-      v = std::min({v, at(r, c + 1) + 1, at(r + 1, c) + 1, at(r + 1, c + 1) + kDiag,
-                    at(r + 1, c - 1) + kDiag});
+      v = std::min({v, at(r, c + 1) + 1, at(r + 1, c) + 1, at(r + 1, c + 1) + kDiag, at(r + 1, c - 1) + kDiag});
     }
   return d;
 }
@@ -73,19 +71,17 @@ ScanMesh triangulate(const RangeScan& scan, const TriangulateOptions& opts) {
   if (!(opts.max_edge_factor > 1))
     throw InputError(fmt::format("{}: max_edge_factor {} not > 1", scan.name, opts.max_edge_factor));
   if (!(opts.edge_falloff_cells >= 0))
-    throw InputError(
-        fmt::format("{}: edge_falloff_cells {} not >= 0", scan.name, opts.edge_falloff_cells));
+    throw InputError(fmt::format("{}: edge_falloff_cells {} not >= 0", scan.name, opts.edge_falloff_cells));
   const std::size_t n = scan.points.size();
   if (scan.cols < 0 || scan.rows < 0 ||
       scan.grid.size() != static_cast<std::size_t>(scan.cols) * static_cast<std::size_t>(scan.rows))
-    throw InputError(fmt::format("{}: grid of {} cells does not match {} cols * {} rows", scan.name,
-                                 scan.grid.size(), scan.cols, scan.rows));
+    throw InputError(fmt::format("{}: grid of {} cells does not match {} cols * {} rows", scan.name, scan.grid.size(),
+                                 scan.cols, scan.rows));
   for (std::int32_t i : scan.grid)
     if (i >= 0 && static_cast<std::size_t>(i) >= n)
       throw InputError(fmt::format("{}: grid index {} >= point count {}", scan.name, i, n));
   if (!scan.confidence.empty() && scan.confidence.size() != n)
-    throw InputError(
-        fmt::format("{}: {} confidences for {} points", scan.name, scan.confidence.size(), n));
+    throw InputError(fmt::format("{}: {} confidences for {} points", scan.name, scan.confidence.size(), n));
 
   ScanMesh out;
   out.mesh.positions = scan.points;
@@ -107,8 +103,8 @@ ScanMesh triangulate(const RangeScan& scan, const TriangulateOptions& opts) {
     for (int c = 0; c + 1 < scan.cols; ++c) {
       const std::size_t base = static_cast<std::size_t>(r) * scan.cols + c;
       // Around the block: (r,c), (r,c+1), (r+1,c+1), (r+1,c).
-      const std::int32_t q[4] = {scan.grid[base], scan.grid[base + 1],
-                                 scan.grid[base + scan.cols + 1], scan.grid[base + scan.cols]};
+      const std::int32_t q[4] = {scan.grid[base], scan.grid[base + 1], scan.grid[base + scan.cols + 1],
+                                 scan.grid[base + scan.cols]};
       const int valid = (q[0] >= 0) + (q[1] >= 0) + (q[2] >= 0) + (q[3] >= 0);
       if (valid == 4) {
         // Split along the shorter diagonal: the better-shaped pair.
@@ -170,9 +166,8 @@ ScanMesh triangulate(const RangeScan& scan, const TriangulateOptions& opts) {
     if (!inside[cell]) continue;
     const auto i = static_cast<std::size_t>(scan.grid[cell]);
     // A boundary cell is at distance 1 from the outside: weight 0 there.
-    const float falloff = opts.edge_falloff_cells > 0
-                              ? std::clamp((dist[cell] - 1) / opts.edge_falloff_cells, 0.0f, 1.0f)
-                              : 1.0f;
+    const float falloff =
+        opts.edge_falloff_cells > 0 ? std::clamp((dist[cell] - 1) / opts.edge_falloff_cells, 0.0f, 1.0f) : 1.0f;
     float c = std::clamp(out.normals[i].z, 0.0f, 1.0f) * falloff;
     if (!scan.confidence.empty()) c *= scan.confidence[i];
     out.confidence[i] = c;

@@ -66,14 +66,11 @@ Vec3f unit_half_extent(Kind kind) {
   const float ring = kTorusMajor + kTorusMinor;
   switch (kind) {
     case Kind::kSphere:
-    case Kind::kPocketSphere:
-      return {kSphereRadius, kSphereRadius, kSphereRadius};
-    case Kind::kTorus:
-      return {ring, ring, kTorusMinor};
+    case Kind::kPocketSphere: return {kSphereRadius, kSphereRadius, kSphereRadius};
+    case Kind::kTorus: return {ring, ring, kTorusMinor};
     case Kind::kDoubleTorus:
       return Vec3f{0.5f * kTorusSpacing + ring, ring, kTorusMinor} + Vec3f{1, 1, 1} * (kBlend / 4);
-    case Kind::kTripleTorus:
-      return Vec3f{kTorusSpacing + ring, ring, kTorusMinor} + Vec3f{1, 1, 1} * (kBlend / 4);
+    case Kind::kTripleTorus: return Vec3f{kTorusSpacing + ring, ring, kTorusMinor} + Vec3f{1, 1, 1} * (kBlend / 4);
   }
   return {};
 }
@@ -163,8 +160,8 @@ int Shape::genus() const {
 std::vector<float> sample(const Shape& shape, Dims dims, Vec3f origin, float voxel) {
   check_voxel(voxel, "shapes::sample");
   if (dims.x < 0 || dims.y < 0 || dims.z < 0) {
-    throw InputError("shapes::sample: negative dims " + std::to_string(dims.x) + "x" +
-                     std::to_string(dims.y) + "x" + std::to_string(dims.z));
+    throw InputError("shapes::sample: negative dims " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                     std::to_string(dims.z));
   }
   std::vector<float> values(static_cast<std::size_t>(dims.count()));
   const ShapeSampler sampler(shape, dims, origin, voxel);
@@ -190,8 +187,8 @@ GridFit fit_grid(const Shape& shape, float voxel, int margin_voxels) {
     const double cells = std::ceil(static_cast<double>(hi[a] - lo[a]) / voxel);
     const double count = cells + 1 + 2.0 * margin_voxels;
     if (!(count <= 1 << 20)) {
-      throw InputError("shapes::fit_grid: voxel " + std::to_string(voxel) + " needs " +
-                       std::to_string(count) + " samples along an axis (max 2^20)");
+      throw InputError("shapes::fit_grid: voxel " + std::to_string(voxel) + " needs " + std::to_string(count) +
+                       " samples along an axis (max 2^20)");
     }
     n[a] = static_cast<int>(count);
     // Centre the grid on the bounds, so the margin is the same on both sides.

@@ -13,23 +13,18 @@ namespace {
 
 constexpr int kMaxScale = 64;
 
-std::string range_text(int lo, int hi) {
-  return "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-}
+std::string range_text(int lo, int hi) { return "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]"; }
 
 // A blue-cyan-green-yellow-red ramp: distinct from the white of SEEN in the
 // types view and from the black and brown of the other states.
 Rgb heat(float t) {
-  static constexpr std::array<Rgb, 5> kStops{
-      Rgb{0, 0, 255}, Rgb{0, 255, 255}, Rgb{0, 255, 0}, Rgb{255, 255, 0}, Rgb{255, 0, 0}};
+  static constexpr std::array<Rgb, 5> kStops{Rgb{0, 0, 255}, Rgb{0, 255, 255}, Rgb{0, 255, 0}, Rgb{255, 255, 0},
+                                             Rgb{255, 0, 0}};
   t = std::clamp(t, 0.0f, 1.0f) * (kStops.size() - 1);
   const int i = std::min(static_cast<int>(t), static_cast<int>(kStops.size()) - 2);
   const float f = t - i;
-  auto mix = [f](std::uint8_t a, std::uint8_t b) {
-    return static_cast<std::uint8_t>(std::lround(a + (b - a) * f));
-  };
-  return {mix(kStops[i].r, kStops[i + 1].r), mix(kStops[i].g, kStops[i + 1].g),
-          mix(kStops[i].b, kStops[i + 1].b)};
+  auto mix = [f](std::uint8_t a, std::uint8_t b) { return static_cast<std::uint8_t>(std::lround(a + (b - a) * f)); };
+  return {mix(kStops[i].r, kStops[i + 1].r), mix(kStops[i].g, kStops[i + 1].g), mix(kStops[i].b, kStops[i + 1].b)};
 }
 
 std::uint8_t unit_to_byte(float c) {
@@ -45,8 +40,7 @@ void fill_rect(render::Image& image, int x0, int y0, int w, int h, Rgb c) {
 // a small picture.
 int text_scale(int width_px) { return width_px >= 400 ? 2 : 1; }
 
-void draw_legend(render::Image& image, const SliceLayout& layout, Axis axis, int index,
-                 SliceView view, float max_w) {
+void draw_legend(render::Image& image, const SliceLayout& layout, Axis axis, int index, SliceView view, float max_w) {
   const int s = text_scale(image.width);
   const int y0 = layout.height_voxels * layout.scale;
   const int pad = 2 * s;
@@ -62,8 +56,8 @@ void draw_legend(render::Image& image, const SliceLayout& layout, Axis axis, int
   label(where);
   switch (view) {
     case SliceView::kTypes:
-      for (const auto& [c, name] : {std::pair{kEmptyColour, "EMPTY"}, std::pair{kUnseenColour, "UNSEEN"},
-                                    std::pair{kSeenColour, "SEEN"}}) {
+      for (const auto& [c, name] :
+           {std::pair{kEmptyColour, "EMPTY"}, std::pair{kUnseenColour, "UNSEEN"}, std::pair{kSeenColour, "SEEN"}}) {
         // A light frame so that the black EMPTY swatch shows on the dark strip.
         fill_rect(image, x - 1, ty - 1, box + 2, box + 2, Rgb{160, 160, 160});
         fill_rect(image, x, ty, box, box, c);
@@ -71,9 +65,7 @@ void draw_legend(render::Image& image, const SliceLayout& layout, Axis axis, int
         label(name);
       }
       break;
-    case SliceView::kNormals:
-      label("normal (n+1)/2");
-      break;
+    case SliceView::kNormals: label("normal (n+1)/2"); break;
     case SliceView::kWeights: {
       label("weight 0");
       const int bar = 64 * s;
@@ -90,9 +82,9 @@ void draw_legend(render::Image& image, const SliceLayout& layout, Axis axis, int
       label(text);
       const int bar = 64 * s;
       for (int i = 0; i < bar; ++i)
-        fill_rect(image, x + i, ty, 1, box,
-                  distance_colour((2.0f * i / float(bar - 1) - 1.0f) * kDefaultMaxDistanceVoxels,
-                                  kDefaultMaxDistanceVoxels));
+        fill_rect(
+            image, x + i, ty, 1, box,
+            distance_colour((2.0f * i / float(bar - 1) - 1.0f) * kDefaultMaxDistanceVoxels, kDefaultMaxDistanceVoxels));
       x += bar + 4 * s;
       std::snprintf(text, sizeof text, "+%.3g voxels", kDefaultMaxDistanceVoxels);
       label(text);
@@ -131,9 +123,7 @@ std::string_view view_name(SliceView view) {
   return "types";
 }
 
-int slice_count(Dims dims, Axis axis) {
-  return axis == Axis::kX ? dims.x : (axis == Axis::kY ? dims.y : dims.z);
-}
+int slice_count(Dims dims, Axis axis) { return axis == Axis::kX ? dims.x : (axis == Axis::kY ? dims.y : dims.z); }
 
 SliceLayout slice_layout(Dims dims, Axis axis, const SliceOptions& opts) {
   if (opts.scale < 0 || opts.scale > kMaxScale)
@@ -144,9 +134,7 @@ SliceLayout slice_layout(Dims dims, Axis axis, const SliceOptions& opts) {
   layout.width_voxels = axis == Axis::kX ? dims.y : dims.x;
   layout.height_voxels = axis == Axis::kZ ? dims.y : dims.z;
   const int longer = std::max(1, std::max(layout.width_voxels, layout.height_voxels));
-  layout.scale = opts.scale > 0
-                     ? opts.scale
-                     : std::clamp((opts.min_long_side_px + longer - 1) / longer, 1, kMaxScale);
+  layout.scale = opts.scale > 0 ? opts.scale : std::clamp((opts.min_long_side_px + longer - 1) / longer, 1, kMaxScale);
   if (opts.legend)
     layout.legend_height_px = (render::kGlyphHeight + 4) * text_scale(layout.width_voxels * layout.scale);
   return layout;
@@ -184,8 +172,8 @@ render::Image render_slice(const volume::Volume& volume, Axis axis, int index, S
   const Dims dims = volume.dims();
   const int count = slice_count(dims, axis);
   if (index < 0 || index >= count)
-    throw InputError(std::string("slice: index ") + std::to_string(index) + " on axis " + axis_name(axis) +
-                     " not in " + range_text(0, count - 1));
+    throw InputError(std::string("slice: index ") + std::to_string(index) + " on axis " + axis_name(axis) + " not in " +
+                     range_text(0, count - 1));
   if (!(opts.max_weight >= 0.0f) || !std::isfinite(opts.max_weight))
     throw InputError("slice: max_weight " + std::to_string(opts.max_weight) + " is not >= 0");
   const SliceLayout layout = slice_layout(dims, axis, opts);

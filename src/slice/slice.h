@@ -23,10 +23,11 @@ namespace holefill::slice {
 enum class Axis { kX, kY, kZ };
 
 enum class SliceView {
-  kTypes,    // EMPTY black, UNSEEN brown, SEEN white
-  kNormals,  // SEEN: normal as colour (n + 1) / 2 (grey without a normal); others as kTypes
-  kWeights,  // SEEN: heat map of the weight, blue (0) .. red (max_weight); others as kTypes
-  kDistance, // SEEN: signed distance, blue (inside) .. white (0) .. red (outside), see distance_colour; others as kTypes
+  kTypes,     // EMPTY black, UNSEEN brown, SEEN white
+  kNormals,   // SEEN: normal as colour (n + 1) / 2 (grey without a normal); others as kTypes
+  kWeights,   // SEEN: heat map of the weight, blue (0) .. red (max_weight); others as kTypes
+  kDistance,  // SEEN: signed distance, blue (inside) .. white (0) .. red (outside), see distance_colour; others as
+              // kTypes
 };
 
 // Parse "x", "y", "z" and "types", "normals", "weights", "distance"; InputError naming
@@ -47,18 +48,19 @@ inline constexpr Rgb kSeenColour{255, 255, 255};
 inline constexpr Rgb kNoNormalColour{128, 128, 128};
 
 struct SliceOptions {
-  int scale = 0;              // pixels per voxel, [1, 64]; 0 = the smallest factor that makes the longer side >= min_long_side_px (at most 64)
-  int min_long_side_px = 512; // for scale = 0, > 0
-  float max_weight = 0.0f;    // weights view: weight shown red, > 0; 0 = the largest weight in the slice
-  bool legend = true;         // draw the legend strip
+  int scale = 0;  // pixels per voxel, [1, 64]; 0 = the smallest factor that makes the longer side >= min_long_side_px
+                  // (at most 64)
+  int min_long_side_px = 512;  // for scale = 0, > 0
+  float max_weight = 0.0f;     // weights view: weight shown red, > 0; 0 = the largest weight in the slice
+  bool legend = true;          // draw the legend strip
 };
 
 // Where the picture lies in the image (see Layout above).
 struct SliceLayout {
-  int width_voxels = 0;     // voxels along u
-  int height_voxels = 0;    // voxels along v
-  int scale = 1;            // pixels per voxel
-  int legend_height_px = 0; // strip below the picture; 0 without legend
+  int width_voxels = 0;      // voxels along u
+  int height_voxels = 0;     // voxels along v
+  int scale = 1;             // pixels per voxel
+  int legend_height_px = 0;  // strip below the picture; 0 without legend
 };
 SliceLayout slice_layout(Dims dims, Axis axis, const SliceOptions& opts = {});
 

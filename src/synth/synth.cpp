@@ -41,8 +41,7 @@ void validate(const SynthOptions& o) {
   check(o.ramp_voxels >= 1 && o.ramp_voxels <= 16, "ramp_voxels", o.ramp_voxels, "[1, 16]");
   check(o.min_cos > 0 && o.min_cos < 1, "min_cos", o.min_cos, "(0, 1)");
   check(o.noise >= 0 && o.noise <= 1, "noise", o.noise, "[0, 1]");
-  check(o.noise_band_voxels >= 0 && o.noise_band_voxels <= 8, "noise_band_voxels", o.noise_band_voxels,
-        "[0, 8]");
+  check(o.noise_band_voxels >= 0 && o.noise_band_voxels <= 8, "noise_band_voxels", o.noise_band_voxels, "[0, 8]");
   check(o.threads >= 0, "threads", o.threads, "[0, inf)");
   for (std::size_t i = 0; i < o.view_dirs.size(); ++i) {
     const float n = norm(o.view_dirs[i]);
@@ -142,17 +141,14 @@ class DepthView {
 
   float half_int() const { return static_cast<float>(size_ / 2); }
 
-  void trace(int iu, int iw, const Grid& grid, const shapes::Shape& shape, Vec3f origin, float voxel,
-             float min_cos) {
+  void trace(int iu, int iw, const Grid& grid, const shapes::Shape& shape, Vec3f origin, float voxel, float min_cos) {
     const Vec3f foot = centre_ + a_ * (iu - half_int()) + b_ * (iw - half_int());
     float prev = std::numeric_limits<float>::max();
     for (float h = half_; h >= -half_; h -= kRayStepVoxels) {
       const float value = grid.sample(foot + v_ * h);
       if (value < 0) {
         // Linear refinement between the last outside sample and this one.
-        const float hit = prev == std::numeric_limits<float>::max()
-                              ? h
-                              : h + kRayStepVoxels * value / (value - prev);
+        const float hit = prev == std::numeric_limits<float>::max() ? h : h + kRayStepVoxels * value / (value - prev);
         const std::size_t i = static_cast<std::size_t>(iw) * size_ + iu;
         hit_[i] = hit;
         const Vec3f p_index = foot + v_ * hit;
@@ -234,8 +230,8 @@ std::vector<Vec3f> even_directions(int n) {
     const double z = 1.0 - 2.0 * (i + 0.5) / n;
     const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
     const double phi = golden * i;
-    dirs.push_back({static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)),
-                    static_cast<float>(z)});
+    dirs.push_back(
+        {static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)), static_cast<float>(z)});
   }
   return dirs;
 }
@@ -342,9 +338,7 @@ volume::Volume synthesize(const SynthOptions& options) {
         for (int x = 0; x < dims.x; ++x) {
           const std::int64_t i = grid.at(x, y, z);
           switch (state[i]) {
-            case volume::State::kSeen:
-              line[x] = volume::Element::seen(grid.distance[i], weight[i], normal[i]);
-              break;
+            case volume::State::kSeen: line[x] = volume::Element::seen(grid.distance[i], weight[i], normal[i]); break;
             case volume::State::kEmpty: line[x] = volume::Element::empty(); break;
             case volume::State::kUnseen: line[x] = volume::Element::unseen(); break;
           }

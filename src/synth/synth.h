@@ -23,26 +23,26 @@ namespace holefill::synth {
 
 struct SynthOptions {
   shapes::Kind shape = shapes::Kind::kSphere;  // the implicit shape
-  float scale = 1.0f;          // shape scale, metres (multiplies the unit shape), > 0
-  float voxel = 0.05f;         // voxel size, metres, > 0 (a unit sphere is 2 / voxel voxels across)
-  int margin = 4;              // voxels of outside around the shape's bounds, [1, 64]
-  std::vector<Vec3f> view_dirs{};  // directions from the shape toward the scanner (any length > 0);
-                                 // empty = `views` directions spread evenly on the sphere
-  int views = 26;              // number of even views when view_dirs is empty, [1, 1000]
-  float ramp_voxels = 3.0f;    // SEEN band: voxels with |signed distance| <= ramp, voxels, [1, 16]
-  float min_cos = 0.15f;       // a view sees a surface point only if dot(normal, view) >= min_cos
-                               // (grazing samples are dropped, as scanners do), (0, 1)
-  float noise = 0.0f;          // probability that a non-SEEN voxel near the UNSEEN-EMPTY boundary
-                               // flips (EMPTY <-> UNSEEN), [0, 1]
-  int noise_band_voxels = 2;   // "near": within this many voxels (chessboard distance) of a voxel
-                               // with a 6-neighbour of the other non-SEEN state, [0, 8]
-  std::uint32_t seed = 1;      // noise seed: the same options give the same volume
-  bool carve_background = true;  // lines of sight that miss the shape carve all they cross, as
-                                 // a scanner that sees a backdrop does (Curless & Levoy, sec. 5);
-                                 // false = only lines ending on a surface carve, which leaves
-                                 // e.g. the middle of a torus's hole UNSEEN
-  int threads = 0;             // worker threads, >= 0; 0 = all cores; the result does not depend on it
-  ProgressFn progress{};       // optional, stage "synth"
+  float scale = 1.0f;                          // shape scale, metres (multiplies the unit shape), > 0
+  float voxel = 0.05f;                         // voxel size, metres, > 0 (a unit sphere is 2 / voxel voxels across)
+  int margin = 4;                              // voxels of outside around the shape's bounds, [1, 64]
+  std::vector<Vec3f> view_dirs{};              // directions from the shape toward the scanner (any length > 0);
+                                               // empty = `views` directions spread evenly on the sphere
+  int views = 26;                              // number of even views when view_dirs is empty, [1, 1000]
+  float ramp_voxels = 3.0f;                    // SEEN band: voxels with |signed distance| <= ramp, voxels, [1, 16]
+  float min_cos = 0.15f;                       // a view sees a surface point only if dot(normal, view) >= min_cos
+                                               // (grazing samples are dropped, as scanners do), (0, 1)
+  float noise = 0.0f;                          // probability that a non-SEEN voxel near the UNSEEN-EMPTY boundary
+                                               // flips (EMPTY <-> UNSEEN), [0, 1]
+  int noise_band_voxels = 2;                   // "near": within this many voxels (chessboard distance) of a voxel
+                                               // with a 6-neighbour of the other non-SEEN state, [0, 8]
+  std::uint32_t seed = 1;                      // noise seed: the same options give the same volume
+  bool carve_background = true;                // lines of sight that miss the shape carve all they cross, as
+                                               // a scanner that sees a backdrop does (Curless & Levoy, sec. 5);
+                                               // false = only lines ending on a surface carve, which leaves
+                                               // e.g. the middle of a torus's hole UNSEEN
+  int threads = 0;                             // worker threads, >= 0; 0 = all cores; the result does not depend on it
+  ProgressFn progress{};                       // optional, stage "synth"
 };
 
 // The shape synthesize() scans: options.shape at the origin, scaled.

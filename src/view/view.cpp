@@ -101,9 +101,8 @@ Summary Session::summary() const {
 
 std::vector<std::uint8_t> Session::slice_png(slice::Axis axis, int index, slice::SliceView view) const {
   std::shared_lock lock(mutex_);
-  const render::Image image =
-      slice::render_slice(volume_, axis, index, view,
-                          {.scale = 1, .max_weight = max_weight_ > 0 ? max_weight_ : 1.0f, .legend = false});
+  const render::Image image = slice::render_slice(
+      volume_, axis, index, view, {.scale = 1, .max_weight = max_weight_ > 0 ? max_weight_ : 1.0f, .legend = false});
   lock.unlock();
   // Served once and thrown away: speed over size (measured on the dragon's
   // z slice, 717 x 473: 35 ms to 8 ms, 8 to 10 KB).
@@ -149,8 +148,7 @@ LogEntry Session::apply(const ops::BoxedStep& step) {
   std::unique_lock lock(mutex_);
   ops::UndoRecord record;
   if (step.step.op == ops::Operator::kDiffuse) {
-    ops::DiffuseResult r =
-        ops::diffuse(volume_, {.reach = step.step.sweeps, .box = entry.step.box, .keep_undo = true});
+    ops::DiffuseResult r = ops::diffuse(volume_, {.reach = step.step.sweeps, .box = entry.step.box, .keep_undo = true});
     entry.voxels_changed = r.voxels_changed;
     record = std::move(r.undo);
   } else {
@@ -279,8 +277,8 @@ MeshResult Session::extract(MeshFill rule) const {
   } else {
     std::shared_lock lock(mutex_);
     result.mesh = extract::extract_mesh(
-        volume_, {.fill = rule == MeshFill::kNone ? extract::Fill::kNone : extract::Fill::kVrip,
-                  .threads = opts_.threads});
+        volume_,
+        {.fill = rule == MeshFill::kNone ? extract::Fill::kNone : extract::Fill::kVrip, .threads = opts_.threads});
   }
   result.report = mesh::topology_report(result.mesh);
   // Boundary edges: undirected edges used by exactly one face.

@@ -37,7 +37,7 @@ struct SessionOptions {
 
 // One applied operation, as logged and exported.
 struct LogEntry {
-  ops::BoxedStep step{};             // operator, sweeps (diffuse: reach) and the box, clipped to the volume
+  ops::BoxedStep step{};  // operator, sweeps (diffuse: reach) and the box, clipped to the volume
   std::int64_t voxels_changed = 0;
 };
 
@@ -47,11 +47,11 @@ struct Summary {
   double voxel_size_m = 0;
   std::array<double, 3> origin_m{};
   std::int64_t empty = 0, unseen = 0, seen = 0;  // voxels by state
-  float max_weight = 0;                           // of any SEEN voxel (the weights view's red)
-  std::vector<LogEntry> log{};                    // applied and not undone, oldest first
-  int undo_depth = 0;                             // newest log entries that undo() can take back
-  int redo_depth = 0;                             // undone steps that redo() can reapply
-  std::uint64_t revision = 0;                     // changes by every apply, undo and redo
+  float max_weight = 0;                          // of any SEEN voxel (the weights view's red)
+  std::vector<LogEntry> log{};                   // applied and not undone, oldest first
+  int undo_depth = 0;                            // newest log entries that undo() can take back
+  int redo_depth = 0;                            // undone steps that redo() can reapply
+  std::uint64_t revision = 0;                    // changes by every apply, undo and redo
 };
 
 // The voxel under the mouse.
@@ -71,10 +71,10 @@ enum class MeshFill {
 MeshFill parse_mesh_fill(std::string_view text, std::string_view what);
 
 struct MeshResult {
-  Mesh mesh{};                                         // world metres
+  Mesh mesh{};  // world metres
   holefill::mesh::TopologyReport report{};
   std::vector<std::array<std::uint32_t, 2>> boundary_edges{};  // edges in exactly one face (vertex pairs)
-  double seconds = 0;                                  // extraction time
+  double seconds = 0;                                          // extraction time
 };
 
 class Session {
@@ -140,8 +140,8 @@ class Session {
   SessionOptions opts_;
   std::filesystem::path root_;
   std::vector<LogEntry> committed_;  // logged, beyond the undo depth
-  std::vector<Applied> done_;    // oldest first
-  std::vector<Applied> undone_;  // newest undone last
+  std::vector<Applied> done_;        // oldest first
+  std::vector<Applied> undone_;      // newest undone last
   std::int64_t counts_[3] = {0, 0, 0};
   float max_weight_ = 0;
   std::uint64_t revision_ = 0;

@@ -29,8 +29,7 @@ constexpr std::uint32_t kFieldNormal = 4;    // 3 x int8
 constexpr std::uint32_t kKnownFields = kFieldDistance | kFieldWeight | kFieldNormal;
 
 std::size_t body_bytes_of(std::uint32_t fields) {
-  return ((fields & kFieldDistance) ? 2 : 0) + ((fields & kFieldWeight) ? 2 : 0) +
-         ((fields & kFieldNormal) ? 3 : 0);
+  return ((fields & kFieldDistance) ? 2 : 0) + ((fields & kFieldWeight) ? 2 : 0) + ((fields & kFieldNormal) ? 3 : 0);
 }
 
 // CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), as zlib and PNG use.
@@ -71,9 +70,7 @@ void put_f64(std::vector<std::uint8_t>& out, double v) { put_u64(out, std::bit_c
 std::uint32_t get_u32(const std::uint8_t* p) {
   return std::uint32_t{p[0]} | std::uint32_t{p[1]} << 8 | std::uint32_t{p[2]} << 16 | std::uint32_t{p[3]} << 24;
 }
-std::uint64_t get_u64(const std::uint8_t* p) {
-  return std::uint64_t{get_u32(p)} | std::uint64_t{get_u32(p + 4)} << 32;
-}
+std::uint64_t get_u64(const std::uint8_t* p) { return std::uint64_t{get_u32(p)} | std::uint64_t{get_u32(p + 4)} << 32; }
 double get_f64(const std::uint8_t* p) { return std::bit_cast<double>(get_u64(p)); }
 
 // Writes an element body of the file's layout.
@@ -207,8 +204,7 @@ Volume read_volume(const std::filesystem::path& path) {
          std::to_string(kHeaderBytes + kTrailerBytes));
   const std::uint32_t version = get_u32(data + 8);
   if (version != kVersion)
-    fail("unsupported version " + std::to_string(version) + " (this reader knows " + std::to_string(kVersion) +
-         ")");
+    fail("unsupported version " + std::to_string(version) + " (this reader knows " + std::to_string(kVersion) + ")");
   const std::uint64_t body_size = get_u64(data + 60);
   if (body_size != size - kHeaderBytes - kTrailerBytes)
     fail((body_size > size - kHeaderBytes - kTrailerBytes ? "truncated: header says " : "size mismatch: header says ") +
@@ -282,7 +278,8 @@ Volume read_volume(const std::filesystem::path& path) {
           case RunKind::kUnseen: runs.push_back({Element::unseen(), h.length}); break;
           case RunKind::kSeenConstant: runs.push_back({get_file_body(q, fields), h.length}); break;
           case RunKind::kSeenVarying:
-            for (std::uint32_t k = 0; k < h.length; ++k) runs.push_back({get_file_body(q + k * file_body_bytes, fields), 1});
+            for (std::uint32_t k = 0; k < h.length; ++k)
+              runs.push_back({get_file_body(q + k * file_body_bytes, fields), 1});
             break;
         }
         q += payload;

@@ -69,8 +69,8 @@ inline std::size_t end_of_state_run(const Element* v, std::size_t i, std::size_t
     i += 8;
   }
 #endif
-  while (i + 4 <= n && !((v[i].state != state) | (v[i + 1].state != state) | (v[i + 2].state != state) |
-                         (v[i + 3].state != state)))
+  while (i + 4 <= n &&
+         !((v[i].state != state) | (v[i + 1].state != state) | (v[i + 2].state != state) | (v[i + 3].state != state)))
     i += 4;
   while (i < n && v[i].state == state) ++i;
   return i;
@@ -90,8 +90,7 @@ void encode_runs(std::span<const Element> voxels, std::vector<std::uint8_t>& out
   std::size_t i = 0;
   auto check_state = [&](std::size_t k) {
     if (static_cast<std::uint8_t>(v[k].state) > 2)
-      throw InputError("voxel x=" + std::to_string(k) + ": state " +
-                       std::to_string(static_cast<int>(v[k].state)) +
+      throw InputError("voxel x=" + std::to_string(k) + ": state " + std::to_string(static_cast<int>(v[k].state)) +
                        " is not EMPTY (0), UNSEEN (1) or SEEN (2)");
   };
   while (i < n) {
@@ -100,8 +99,7 @@ void encode_runs(std::span<const Element> voxels, std::vector<std::uint8_t>& out
     std::size_t j = i + 1;
     if (e.state != State::kSeen) {
       j = end_of_state_run(v, j, n, e.state);
-      put_header(out, e.state == State::kEmpty ? RunKind::kEmpty : RunKind::kUnseen,
-                 static_cast<std::uint32_t>(j - i));
+      put_header(out, e.state == State::kEmpty ? RunKind::kEmpty : RunKind::kUnseen, static_cast<std::uint32_t>(j - i));
     } else {
       const std::uint64_t w = word_of(e);
       while (j < n && word_of(v[j]) == w) ++j;
@@ -161,8 +159,7 @@ void for_each_run(const std::uint8_t* p, const std::uint8_t* end, Visit&& visit)
 
 EncodedLine::EncodedLine(const EncodedLine& other) { assign(other.bytes()); }
 
-EncodedLine::EncodedLine(EncodedLine&& other) noexcept
-    : size_(other.size_), capacity_(other.capacity_) {
+EncodedLine::EncodedLine(EncodedLine&& other) noexcept : size_(other.size_), capacity_(other.capacity_) {
   if (capacity_) {
     heap_ = other.heap_;
   } else {
@@ -444,8 +441,7 @@ std::string grid_problem(Dims dims, double voxel_size_m, std::array<double, 3> o
            ": each must be in [1, " + std::to_string(kMaxDimension) + "]";
   char text[320];
   if (!(voxel_size_m >= kMinVoxelSizeM && voxel_size_m <= kMaxVoxelSizeM)) {
-    std::snprintf(text, sizeof text, "voxel size %g m not in [%g, %g] m", voxel_size_m, kMinVoxelSizeM,
-                  kMaxVoxelSizeM);
+    std::snprintf(text, sizeof text, "voxel size %g m not in [%g, %g] m", voxel_size_m, kMinVoxelSizeM, kMaxVoxelSizeM);
     return text;
   }
   const std::array<int, 3> extent = {dims.x, dims.y, dims.z};
@@ -473,9 +469,8 @@ Volume::Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m, E
 
 std::size_t Volume::line_index(int y, int z) const {
   if (y < 0 || y >= dims_.y || z < 0 || z >= dims_.z)
-    throw InputError("volume line y=" + std::to_string(y) + " z=" + std::to_string(z) +
-                     " is outside dims " + std::to_string(dims_.x) + "x" + std::to_string(dims_.y) + "x" +
-                     std::to_string(dims_.z));
+    throw InputError("volume line y=" + std::to_string(y) + " z=" + std::to_string(z) + " is outside dims " +
+                     std::to_string(dims_.x) + "x" + std::to_string(dims_.y) + "x" + std::to_string(dims_.z));
   return static_cast<std::size_t>(y) + static_cast<std::size_t>(dims_.y) * static_cast<std::size_t>(z);
 }
 

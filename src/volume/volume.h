@@ -28,8 +28,8 @@ enum class State : std::uint8_t { kEmpty = 0, kUnseen = 1, kSeen = 2 };
 
 // Quantisation of a stored element (8 bytes in all).
 inline constexpr float kDistanceUnitsPerVoxel = 1024.0f;  // int16: +-32 voxels
-inline constexpr float kWeightUnitsPerOne = 256.0f;        // uint16: 0 .. 255.996
-inline constexpr float kNormalUnits = 127.0f;              // int8 per component
+inline constexpr float kWeightUnitsPerOne = 256.0f;       // uint16: 0 .. 255.996
+inline constexpr float kNormalUnits = 127.0f;             // int8 per component
 
 // One voxel as stored. Only SEEN voxels carry meaningful distance, weight
 // and normal; EMPTY and UNSEEN elements have them zero. A zero normal means
@@ -44,9 +44,7 @@ struct Element {
 
   float distance_voxels() const { return distance_q / kDistanceUnitsPerVoxel; }
   float weight() const { return weight_q / kWeightUnitsPerOne; }
-  Vec3f normal() const {
-    return {normal_q[0] / kNormalUnits, normal_q[1] / kNormalUnits, normal_q[2] / kNormalUnits};
-  }
+  Vec3f normal() const { return {normal_q[0] / kNormalUnits, normal_q[1] / kNormalUnits, normal_q[2] / kNormalUnits}; }
   bool has_normal() const { return normal_q[0] != 0 || normal_q[1] != 0 || normal_q[2] != 0; }
 
   static Element empty() { return {State::kEmpty, {0, 0, 0}, 0, 0}; }
@@ -74,9 +72,7 @@ struct SideRun {
 inline constexpr int kMaxDimension = 1 << 16;
 
 // Bit of `state` in a state mask (EncodedLine::state_mask()).
-constexpr std::uint8_t state_bit(State state) {
-  return static_cast<std::uint8_t>(1u << static_cast<unsigned>(state));
-}
+constexpr std::uint8_t state_bit(State state) { return static_cast<std::uint8_t>(1u << static_cast<unsigned>(state)); }
 
 // One run-length-encoded scanline (the in-memory encoding of
 // docs/hfv-format.md): a sequence of runs, each a one-byte header (kind and
@@ -121,8 +117,7 @@ class EncodedLine {
   // and replaces `seen_spans` with the [begin, end) x-ranges of the SEEN
   // runs, in order. For sweeps that read SEEN elements only: cost is
   // O(runs + SEEN voxels) plus a byte fill of the states.
-  void decode_seen(std::span<State> states, std::span<Element> seen,
-                   std::vector<std::array<int, 2>>& seen_spans) const;
+  void decode_seen(std::span<State> states, std::span<Element> seen, std::vector<std::array<int, 2>>& seen_spans) const;
 
   // Appends to `out` the maximal runs of voxels on one Side, in order.
   // O(runs + voxels of varying SEEN runs): no element is decoded.
@@ -181,8 +176,7 @@ class Volume {
  public:
   // A volume of `dims` voxels, every voxel set to `fill`. InputError with
   // grid_problem()'s words for a grid unfit for a volume.
-  Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m,
-         Element fill = Element::unseen());
+  Volume(Dims dims, double voxel_size_m, std::array<double, 3> origin_m, Element fill = Element::unseen());
 
   Dims dims() const { return dims_; }
   double voxel_size_m() const { return voxel_size_m_; }
@@ -276,10 +270,10 @@ bool is_vri_path(const std::filesystem::path& path);
 // x + dims.x * (y + dims.y * z)). Non-SEEN voxels have zero distance, weight
 // and normal.
 struct DenseArrays {
-  std::vector<std::uint8_t> states;     // 0 EMPTY, 1 UNSEEN, 2 SEEN
-  std::vector<float> distance_voxels;   // voxel units, positive outside
-  std::vector<float> weight;            // >= 0
-  std::vector<float> normals;           // three per voxel; zero = no normal
+  std::vector<std::uint8_t> states;    // 0 EMPTY, 1 UNSEEN, 2 SEEN
+  std::vector<float> distance_voxels;  // voxel units, positive outside
+  std::vector<float> weight;           // >= 0
+  std::vector<float> normals;          // three per voxel; zero = no normal
 };
 // The dequantised contents of `volume` (exactly the stored values).
 DenseArrays to_dense(const Volume& volume);
@@ -300,8 +294,7 @@ struct RawFiles {
 // ignored. InputError naming the file for a size that does not match dims
 // (expected vs actual bytes), a state other than 0, 1, 2 or a NaN value of
 // a SEEN voxel (naming the voxel index); IoError if a file cannot be read.
-Volume import_raw(const RawFiles& files, Dims dims, double voxel_size_m,
-                  std::array<double, 3> origin_m);
+Volume import_raw(const RawFiles& files, Dims dims, double voxel_size_m, std::array<double, 3> origin_m);
 // Writes the files named in `files` from to_dense(volume), all together or
 // none (an OutputBatch: a failure on any file leaves none of them).
 void export_raw(const Volume& volume, const RawFiles& files);

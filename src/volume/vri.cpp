@@ -24,7 +24,7 @@ constexpr std::size_t kHeaderBytes = 44;
 constexpr std::uint16_t kEndOfLine = 0xFFFF;
 constexpr std::uint16_t kVaryingBit = 0x8000;
 constexpr std::uint16_t kFalseDataBit = 0x8000;  // weight flag: set only by hole filling
-constexpr std::int32_t kAxisZ = 2;              // the only layout VRIP writes: scanlines along x
+constexpr std::int32_t kAxisZ = 2;               // the only layout VRIP writes: scanlines along x
 // Bytes a line needs at least: one run code, one element, the end code.
 constexpr std::uint64_t kMinLineBytes = 2 + 4 + 2;
 
@@ -44,7 +44,9 @@ float get_f32(const std::uint8_t* p) {
 class VriParser {
  public:
   VriParser(std::span<const char> bytes, std::string_view name, const VriOptions& options)
-      : data_(reinterpret_cast<const std::uint8_t*>(bytes.data())), size_(bytes.size()), name_(name),
+      : data_(reinterpret_cast<const std::uint8_t*>(bytes.data())),
+        size_(bytes.size()),
+        name_(name),
         options_(options) {}
 
   Volume parse() {
@@ -82,10 +84,9 @@ class VriParser {
                   std::to_string(body) + " bytes after the header (each needs at least " +
                   std::to_string(kMinLineBytes) + ")");
     if (run_bytes < static_cast<std::int64_t>(4 * lines) || static_cast<std::uint64_t>(run_bytes) > body)
-      fail(36, "header: run-code bytes " + std::to_string(run_bytes) + " not in [" + std::to_string(4 * lines) +
-                   ", " + std::to_string(body) + "] (two codes per scanline at least, at most the file)");
-    if (element_bytes_max < 0)
-      fail(40, "header: element bytes " + std::to_string(element_bytes_max) + " negative");
+      fail(36, "header: run-code bytes " + std::to_string(run_bytes) + " not in [" + std::to_string(4 * lines) + ", " +
+                   std::to_string(body) + "] (two codes per scanline at least, at most the file)");
+    if (element_bytes_max < 0) fail(40, "header: element bytes " + std::to_string(element_bytes_max) + " negative");
 
     const Dims d{static_cast<int>(dims[0]), static_cast<int>(dims[1]), static_cast<int>(dims[2])};
     if (!std::isfinite(options_.ramp_width_m) || options_.ramp_width_m < 0)
@@ -136,13 +137,12 @@ class VriParser {
           x += length;
         }
         if (x != d.x)
-          fail(p - 2, where() + "run lengths add up to " + std::to_string(x) + ", expected xdim " +
-                          std::to_string(d.x));
+          fail(p - 2,
+               where() + "run lengths add up to " + std::to_string(x) + ", expected xdim " + std::to_string(d.x));
         EncodedLine line = EncodedLine::encode(runs);
         volume.exchange_line(y, z, line);
       }
-    if (p != size_)
-      fail(p, std::to_string(size_ - p) + " bytes after the last scanline");
+    if (p != size_) fail(p, std::to_string(size_ - p) + " bytes after the last scanline");
     if (codes_bytes != static_cast<std::uint64_t>(run_bytes))
       fail(36, "header: run-code bytes " + std::to_string(run_bytes) + ", the scanlines hold " +
                    std::to_string(codes_bytes));

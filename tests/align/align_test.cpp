@@ -26,8 +26,8 @@ constexpr float kSpacing = 0.0004f;
 constexpr double kAccuracy = 5e-5;
 
 struct Scene {
-  std::vector<scan::AlignedScan> scans;        // poses as given to align
-  std::vector<scan::RigidTransform> truth;     // exact poses
+  std::vector<scan::AlignedScan> scans;     // poses as given to align
+  std::vector<scan::RigidTransform> truth;  // exact poses
   Vec3f center{};
 };
 

@@ -14,17 +14,17 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <map>
 #include <random>
 #include <regex>
 #include <set>
@@ -95,10 +95,8 @@ Spawned spawn_holefill(const std::vector<std::string>& args, const fs::path& cwd
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, child.out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, child.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, child.out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, child.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addchdir_np(&actions, cwd_text.c_str());
   const int rc = posix_spawn(&child.pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
@@ -152,8 +150,8 @@ std::string describe(const RunResult& r) {
 class TempFolder {
  public:
   explicit TempFolder(const std::string& tag) {
-    root_ = fs::temp_directory_path() / ("holefill_cli_" + tag + "_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(std::random_device{}()));
+    root_ = fs::temp_directory_path() /
+            ("holefill_cli_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(std::random_device{}()));
     fs::create_directories(root_ / "work");
     fs::create_directories(root_ / "capture");
   }
@@ -200,13 +198,23 @@ class Cli : public ::testing::Test {
 };
 
 // The error contract: `status`, and one line on stderr that starts with
-// "holefill: " and contains each of `parts`.
+// "holefill: " and contains each of `parts`. Off a terminal, the stages
+// that finished before the failure may each have left their one line
+// ("merge        2.10 s") before it; nothing else may be there.
 void expect_error(const RunResult& r, int status, const std::vector<std::string>& parts) {
   EXPECT_EQ(r.status, status) << describe(r);
-  EXPECT_TRUE(r.err.starts_with("holefill: ")) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "not one line:\n" << r.err;
   EXPECT_TRUE(r.err.ends_with("\n")) << r.err;
-  for (const std::string& part : parts) EXPECT_NE(r.err.find(part), std::string::npos) << "'" << part << "' not in: " << r.err;
+  const std::size_t last = r.err.rfind('\n', r.err.size() >= 2 ? r.err.size() - 2 : 0);
+  const std::string before = last == std::string::npos ? "" : r.err.substr(0, last + 1);
+  const std::string error = last == std::string::npos ? r.err : r.err.substr(last + 1);
+  EXPECT_TRUE(error.starts_with("holefill: ")) << r.err;
+  static const std::regex stage_line(R"([a-z][a-z -]* +[0-9]+\.[0-9]{2} s)");
+  std::istringstream lines(before);
+  for (std::string line; std::getline(lines, line);)
+    EXPECT_TRUE(std::regex_match(line, stage_line)) << "not a stage's line before the error: '" << line << "'\n"
+                                                    << r.err;
+  for (const std::string& part : parts)
+    EXPECT_NE(error.find(part), std::string::npos) << "'" << part << "' not in: " << r.err;
 }
 
 // No partial output: `path` does not exist and its folder (if it exists)
@@ -287,9 +295,9 @@ using CliUsage = Cli;
 TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
   const RunResult r = run({"--help"});
   EXPECT_EQ(r.status, 0) << describe(r);
-  for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
-                              "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles",
-                              "align", "jitter", "holes", "compare", "import-vri"})
+  for (const char* command : {"stats",   "fill-fan", "render", "info",  "import-raw", "export-raw",  "ops",
+                              "extract", "slice",    "synth",  "merge", "scan-sim",   "reconstruct", "results-table",
+                              "handles", "align",    "jitter", "holes", "compare",    "import-vri"})
     EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
 }
 
@@ -342,8 +350,8 @@ class CliCommandHelp : public ::testing::TestWithParam<HelpCase> {};
 
 TEST_P(CliCommandHelp, ExitsZeroAndListsTheOptions) {
   const TempFolder folder("help");
-  const RunResult r = run_holefill({GetParam().command, "--help"}, folder.work(), folder.capture(),
-                                   std::chrono::seconds(30));
+  const RunResult r =
+      run_holefill({GetParam().command, "--help"}, folder.work(), folder.capture(), std::chrono::seconds(30));
   EXPECT_EQ(r.status, 0) << describe(r);
   for (const char* option : GetParam().options)
     EXPECT_NE(r.out.find(option), std::string::npos) << option << " not in:\n" << r.out;
@@ -351,37 +359,40 @@ TEST_P(CliCommandHelp, ExitsZeroAndListsTheOptions) {
 
 INSTANTIATE_TEST_SUITE_P(
     EveryCommand, CliCommandHelp,
-    ::testing::Values(HelpCase{"stats", {"MESH", "--json"}},
-                      HelpCase{"compare", {"MESH", "REFERENCE", "--cone", "--json"}},
-                      HelpCase{"fill-fan", {"IN", "--output", "--min-component-faces", "--json"}},
-                      HelpCase{"render", {"MESH", "--output", "--view", "--size", "--caption", "--no-boundary"}},
-                      HelpCase{"info", {"VOL", "--json"}},
-                      HelpCase{"import-raw", {"--dims", "--states", "--distance", "--weight", "--normals",
-                                              "--voxel", "--origin", "--output"}},
-                      HelpCase{"export-raw", {"VOL", "--states", "--distance", "--weight", "--normals"}},
-                      HelpCase{"import-vri", {"VRI", "--output", "--ramp-width"}},
-                      HelpCase{"view", {"VOLUME", "--port", "--open", "--voxel", "--threads"}},
-                      HelpCase{"ops", {"IN", "--output", "--ops", "--recipe", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
-                                       "--min-area", "--margin"}},
-                      HelpCase{"extract", {"VOL", "--output", "--fill", "--threads", "--json"}},
-                      HelpCase{"slice", {"VOL", "--axis", "--index", "--view", "--output", "--all", "--scale",
-                                         "--no-legend"}},
-                      HelpCase{"synth", {"SHAPE", "--output", "--voxel", "--views", "--noise", "--seed",
-                                         "--margin", "--ramp-voxels", "--scale"}},
-                      HelpCase{"merge", {"SCANS", "--output", "--voxel", "--ramp-voxels", "--no-carve",
-                                         "--margin-voxels", "--threads"}},
-                      HelpCase{"scan-sim", {"MESH", "--output", "--views", "--layout", "--spacing", "--noise",
-                                            "--misalign", "--seed", "--ascii"}},
-                      HelpCase{"reconstruct", {"SCANS", "--output", "--voxel", "--ops", "--fill", "--picture", "--view", "--view-port",
-                                               "--keep-volume", "--evaluate", "--json", "--handle-loop",
-                                               "--no-handle-removal", "--genus-target", "--keep-components",
-                                               "--caps", "--cap-continuity"}},
-                      HelpCase{"results-table", {"JSON", "--output", "--title", "--preamble"}},
-                      HelpCase{"handles", {"INPUT", "--filled", "--voxel", "--radius", "--picture", "--json"}},
-                      HelpCase{"align", {"SCANS", "--output", "--fixed", "--initial-distance", "--final-distance",
-                                         "--sample-spacing", "--measure", "--json", "--threads"}},
-                      HelpCase{"jitter", {"SCANS", "--output", "--translation", "--rotation-deg", "--seed"}},
-                      HelpCase{"holes", {"VOL", "--filled", "--min-area", "--json"}}),
+    ::testing::Values(
+        HelpCase{"stats", {"MESH", "--json"}}, HelpCase{"compare", {"MESH", "REFERENCE", "--cone", "--json"}},
+        HelpCase{"fill-fan", {"IN", "--output", "--min-component-faces", "--json"}},
+        HelpCase{"render", {"MESH", "--output", "--view", "--size", "--caption", "--no-boundary"}},
+        HelpCase{"info", {"VOL", "--json"}},
+        HelpCase{"import-raw",
+                 {"--dims", "--states", "--distance", "--weight", "--normals", "--voxel", "--origin", "--output"}},
+        HelpCase{"export-raw", {"VOL", "--states", "--distance", "--weight", "--normals"}},
+        HelpCase{"import-vri", {"VRI", "--output", "--ramp-width"}},
+        HelpCase{"view", {"VOLUME", "--port", "--open", "--voxel", "--threads"}},
+        HelpCase{"ops",
+                 {"IN", "--output", "--ops", "--recipe", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
+                  "--min-area", "--margin"}},
+        HelpCase{"extract", {"VOL", "--output", "--fill", "--threads", "--json"}},
+        HelpCase{"slice", {"VOL", "--axis", "--index", "--view", "--output", "--all", "--scale", "--no-legend"}},
+        HelpCase{
+            "synth",
+            {"SHAPE", "--output", "--voxel", "--views", "--noise", "--seed", "--margin", "--ramp-voxels", "--scale"}},
+        HelpCase{"merge",
+                 {"SCANS", "--output", "--voxel", "--ramp-voxels", "--no-carve", "--margin-voxels", "--threads"}},
+        HelpCase{
+            "scan-sim",
+            {"MESH", "--output", "--views", "--layout", "--spacing", "--noise", "--misalign", "--seed", "--ascii"}},
+        HelpCase{"reconstruct",
+                 {"SCANS", "--output", "--voxel", "--ops", "--fill", "--picture", "--view", "--view-port",
+                  "--keep-volume", "--evaluate", "--json", "--handle-loop", "--no-handle-removal", "--genus-target",
+                  "--keep-components", "--caps", "--cap-continuity"}},
+        HelpCase{"results-table", {"JSON", "--output", "--title", "--preamble"}},
+        HelpCase{"handles", {"INPUT", "--filled", "--voxel", "--radius", "--picture", "--json"}},
+        HelpCase{"align",
+                 {"SCANS", "--output", "--fixed", "--initial-distance", "--final-distance", "--sample-spacing",
+                  "--measure", "--json", "--threads"}},
+        HelpCase{"jitter", {"SCANS", "--output", "--translation", "--rotation-deg", "--seed"}},
+        HelpCase{"holes", {"VOL", "--filled", "--min-area", "--json"}}),
     [](const ::testing::TestParamInfo<HelpCase>& info) {
       std::string name = info.param.command;
       std::replace(name.begin(), name.end(), '-', '_');
@@ -613,8 +624,7 @@ TEST_F(CliOutputErrors, MissingOutputFolderExitsThree) {
 
 TEST_F(CliOutputErrors, OutputFolderThatIsAFileExitsThree) {
   write_text(at("file"), "x");
-  expect_error(run({"render", kBunnyMesh.string(), "--size", "64x64", "-o", arg("file/out.png")}), 3,
-               {"file/out.png"});
+  expect_error(run({"render", kBunnyMesh.string(), "--size", "64x64", "-o", arg("file/out.png")}), 3, {"file/out.png"});
   EXPECT_EQ(read_text(at("file")), "x");
   expect_no_output(at("out.png"));
 }
@@ -673,8 +683,8 @@ TEST_F(CliBadOptions, RampOutOfRangeExitsTwoNamingTheOption) {
 TEST_F(CliBadOptions, BoundsNotSixNumbersExitsTwoNamingTheOption) {
   expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--bounds", "0,0,0,1,1"}), 2,
                {"--bounds", "0,0,0,1,1"});
-  expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--bounds", "0,0,0,1,-1,1"}),
-               2, {"--bounds", "min corner"});
+  expect_error(run({"merge", kBunnyConf.string(), "-o", arg("v.hfv"), "--voxel", "3mm", "--bounds", "0,0,0,1,-1,1"}), 2,
+               {"--bounds", "min corner"});
   expect_no_output(at("v.hfv"));
 }
 
@@ -704,15 +714,13 @@ TEST_F(CliOpsOptions, InvertedBoxExitsTwoNamingTheOption) {
 }
 
 TEST_F(CliOpsOptions, BoxOutsideTheVolumeExitsTwoNamingTheOption) {
-  expect_error(
-      run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1", "--box", "500:600,0:1,0:1"}), 2,
-      {"--box", "500:600"});
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1", "--box", "500:600,0:1,0:1"}), 2,
+               {"--box", "500:600"});
   expect_no_output(at("out.hfv"));
 }
 
 TEST_F(CliOpsOptions, UnknownOperatorExitsTwoNamingTheOption) {
-  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "frobnicate:2"}), 2,
-               {"--ops", "frobnicate"});
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "frobnicate:2"}), 2, {"--ops", "frobnicate"});
   expect_no_output(at("out.hfv"));
 }
 
@@ -755,8 +763,7 @@ TEST_F(CliOpsOptions, UnknownFillExitsTwoNamingTheOption) {
 }
 
 TEST_F(CliOpsOptions, UnknownAxisExitsTwoNamingTheOption) {
-  expect_error(run({"slice", arg("v.hfv"), "--axis", "w", "--index", "0", "-o", arg("out.png")}), 2,
-               {"--axis", "'w'"});
+  expect_error(run({"slice", arg("v.hfv"), "--axis", "w", "--index", "0", "-o", arg("out.png")}), 2, {"--axis", "'w'"});
   expect_no_output(at("out.png"));
 }
 
@@ -792,8 +799,8 @@ TEST_F(CliBadOptions, ScanViewsOutOfRangeExitsTwoNamingTheOption) {
 }
 
 TEST_F(CliBadOptions, ReconstructUnknownFillExitsTwoNamingTheOption) {
-  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("out.ply"), "--voxel", "3mm", "--fill", "glue"}),
-               2, {"--fill", "glue"});
+  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("out.ply"), "--voxel", "3mm", "--fill", "glue"}), 2,
+               {"--fill", "glue"});
   expect_no_output(at("out.ply"));
 }
 
@@ -805,8 +812,7 @@ TEST_F(CliBadOptions, ReconstructUnknownOperatorExitsTwoNamingTheOption) {
 }
 
 TEST_F(CliBadOptions, ReconstructNegativeVoxelExitsTwoNamingTheOption) {
-  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("out.ply"), "--voxel", "-1"}), 2,
-               {"--voxel", "-1"});
+  expect_error(run({"reconstruct", kBunnyConf.string(), "-o", arg("out.ply"), "--voxel", "-1"}), 2, {"--voxel", "-1"});
   expect_no_output(at("out.ply"));
 }
 
@@ -833,8 +839,7 @@ TEST_F(CliNoPartialOutput, FailedFillFanLeavesExistingMeshUntouched) {
 TEST_F(CliNoPartialOutput, FailedOpsLeavesExistingVolumeUntouched) {
   run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.25", "--views", "6"});
   write_text(at("out.hfv"), "previous result");
-  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1", "--box", "0:1,0:1"}), 2,
-               {"--box"});
+  expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "erode:1", "--box", "0:1,0:1"}), 2, {"--box"});
   EXPECT_EQ(read_text(at("out.hfv")), "previous result");
   expect_no_output(at("no_other_output"));
 }
@@ -847,7 +852,11 @@ TEST_F(CliNoPartialOutput, FailedResultsTableLeavesExistingTableUntouched) {
                      {"recipe", "none"},
                      {"fill", "vrip"},
                      {"topology",
-                      {{"vertices", 10}, {"faces", 16}, {"components", 1}, {"boundary_loops", 0}, {"genus", 0},
+                      {{"vertices", 10},
+                       {"faces", 16},
+                       {"components", 1},
+                       {"boundary_loops", 0},
+                       {"genus", 0},
                        {"largest_component_genus", 0}}},
                      {"seconds", {{"total", 1.5}}},
                      {"peak_rss_mb", 12.0}};
@@ -876,10 +885,10 @@ using CliMesh = Cli;
 TEST_F(CliMesh, StatsJsonOnBunnyHasTheDocumentedKeysAndValues) {
   const RunResult r = run_ok({"stats", kBunnyMesh.string(), "--json"});
   const json j = parse_json(r);
-  for (const char* key : {"vertices", "isolated_vertices", "edges", "faces", "components", "boundary_loops",
-                          "boundary_edges", "nonmanifold_edges", "nonmanifold_vertices", "degenerate_faces",
-                          "duplicate_faces", "euler", "manifold", "closed", "genus", "largest_component_genus",
-                          "largest_component_faces"})
+  for (const char* key :
+       {"vertices", "isolated_vertices", "edges", "faces", "components", "boundary_loops", "boundary_edges",
+        "nonmanifold_edges", "nonmanifold_vertices", "degenerate_faces", "duplicate_faces", "euler", "manifold",
+        "closed", "genus", "largest_component_genus", "largest_component_faces"})
     EXPECT_TRUE(j.contains(key)) << key;
   // The zippered Stanford bunny: 35947 vertices, 69451 faces, one piece
   // with five holes in its base, genus 0.
@@ -952,13 +961,14 @@ TEST_F(CliMesh, BadObjExitsTwoNamingTheFileAndLine) {
 // command takes the .vri itself.
 TEST_F(CliMesh, ImportVriAndVolumeCommandsReadVripVolumes) {
   // 3 x 1 x 1: EMPTY, SEEN on the surface (value 32768, weight 255), UNSEEN.
-  const unsigned char vri[] = {0, 0, 0, 3, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 0,  // dims, axis, flip
-                               0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,                          // origin
-                               0x3F, 0x80, 0, 0,                                            // resolution 1 m
-                               0, 0, 0, 8, 0, 0, 0, 12,                                     // run, element bytes
-                               0, 1, 0, 0, 0, 0,                                            // 1 x EMPTY
-                               0, 1, 0x80, 0, 0, 0xFF,                                      // 1 x SEEN
-                               0, 1, 0xFF, 0xFF, 0, 0,                                      // 1 x UNSEEN
+  const unsigned char vri[] = {0,    0,    0,    3,    0, 0,    0, 1,  0, 0, 0, 1,
+                               0,    0,    0,    2,    0, 0,    0, 0,               // dims, axis, flip
+                               0,    0,    0,    0,    0, 0,    0, 0,  0, 0, 0, 0,  // origin
+                               0x3F, 0x80, 0,    0,                                 // resolution 1 m
+                               0,    0,    0,    8,    0, 0,    0, 12,              // run, element bytes
+                               0,    1,    0,    0,    0, 0,                        // 1 x EMPTY
+                               0,    1,    0x80, 0,    0, 0xFF,                     // 1 x SEEN
+                               0,    1,    0xFF, 0xFF, 0, 0,                        // 1 x UNSEEN
                                0xFF, 0xFF};
   std::ofstream(at("v.vri"), std::ios::binary).write(reinterpret_cast<const char*>(vri), sizeof vri);
   const RunResult r = run_ok({"import-vri", arg("v.vri"), "-o", arg("v.hfv")});
@@ -1056,7 +1066,8 @@ TEST_F(CliVolume, SynthInfoOpsExtractTorusIsClosedGenusOne) {
   EXPECT_NE(ops.out.find("total"), std::string::npos) << ops.out;
   EXPECT_EQ(volume::read_volume(at("ops.hfv")).dims(), vol.dims());
 
-  const json report = parse_json(run_ok({"extract", arg("ops.hfv"), "-o", arg("torus.ply"), "--fill", "vrip", "--json"}));
+  const json report =
+      parse_json(run_ok({"extract", arg("ops.hfv"), "-o", arg("torus.ply"), "--fill", "vrip", "--json"}));
   EXPECT_EQ(report.value("closed", false), true);
   EXPECT_EQ(report.value("genus", -1), 1);
   EXPECT_EQ(report.value("components", 0), 1);
@@ -1077,7 +1088,8 @@ TEST_F(CliVolume, InfoTextNamesTheStates) {
 TEST_F(CliVolume, OpsInABoxChangesNoVoxelOutsideIt) {
   run_ok({"synth", "torus", "-o", arg("torus.hfv"), "--voxel", "0.1", "--views", "6", "--noise", "0.3"});
   const Box box{0, 12, 0, 30, 3, 9};
-  run_ok({"ops", arg("torus.hfv"), "-o", arg("ops.hfv"), "--ops", "erode:2,dilate:1,expand:1", "--box", "0:12,0:30,3:9"});
+  run_ok(
+      {"ops", arg("torus.hfv"), "-o", arg("ops.hfv"), "--ops", "erode:2,dilate:1,expand:1", "--box", "0:12,0:30,3:9"});
   const volume::Volume before = volume::read_volume(at("torus.hfv"));
   const volume::Volume after = volume::read_volume(at("ops.hfv"));
   ASSERT_EQ(before.dims(), after.dims());
@@ -1088,8 +1100,8 @@ TEST_F(CliVolume, OpsInABoxChangesNoVoxelOutsideIt) {
     for (int y = 0; y < d.y; ++y)
       for (int x = 0; x < d.x; ++x) {
         const std::size_t i = static_cast<std::size_t>(x + d.x * (y + std::int64_t{d.y} * z));
-        const bool differs = a.states[i] != b.states[i] || a.distance_voxels[i] != b.distance_voxels[i] ||
-                             a.weight[i] != b.weight[i];
+        const bool differs =
+            a.states[i] != b.states[i] || a.distance_voxels[i] != b.distance_voxels[i] || a.weight[i] != b.weight[i];
         (box.contains(x, y, z) ? changed_inside : changed_outside) += differs ? 1 : 0;
       }
   EXPECT_EQ(changed_outside, 0);
@@ -1099,8 +1111,8 @@ TEST_F(CliVolume, OpsInABoxChangesNoVoxelOutsideIt) {
 TEST_F(CliVolume, SliceWritesPngOfTheSliceLayout) {
   run_ok({"synth", "sphere", "-o", arg("v.hfv"), "--voxel", "0.2", "--views", "6"});
   const Dims d = volume::read_volume(at("v.hfv")).dims();
-  run_ok({"slice", arg("v.hfv"), "--axis", "z", "--index", std::to_string(d.z / 2), "--scale", "4", "--no-legend",
-          "-o", arg("mid.png")});
+  run_ok({"slice", arg("v.hfv"), "--axis", "z", "--index", std::to_string(d.z / 2), "--scale", "4", "--no-legend", "-o",
+          arg("mid.png")});
   const auto size = png_size(at("mid.png"));
   ASSERT_TRUE(size.has_value());
   EXPECT_EQ(size->first, static_cast<std::uint32_t>(d.x * 4));
@@ -1156,8 +1168,8 @@ TEST_F(CliVolume, ImportExportRawRoundTripIsByteIdentical) {
   EXPECT_DOUBLE_EQ(vol.voxel_size_m(), 0.002);
   EXPECT_EQ(vol.origin_m(), (std::array<double, 3>{0.5, -1, 2}));
 
-  run_ok({"export-raw", arg("v.hfv"), "--states", arg("s2.raw"), "--distance", arg("d2.raw"), "--weight",
-          arg("w2.raw"), "--normals", arg("n2.raw")});
+  run_ok({"export-raw", arg("v.hfv"), "--states", arg("s2.raw"), "--distance", arg("d2.raw"), "--weight", arg("w2.raw"),
+          "--normals", arg("n2.raw")});
   for (const char* name : {"s", "d", "w", "n"}) {
     const std::string a = read_text(at(std::string(name) + ".raw"));
     const std::string b = read_text(at(std::string(name) + "2.raw"));
@@ -1200,7 +1212,8 @@ using CliScans = Cli;
 TEST_F(CliScans, ScanSimMergeExtractOfASphereIsClosedGenusZero) {
   run_ok({"synth", "sphere", "-o", arg("sphere.hfv"), "--voxel", "0.1", "--views", "26"});
   run_ok({"extract", arg("sphere.hfv"), "-o", arg("sphere.ply")});
-  const RunResult sim = run_ok({"scan-sim", arg("sphere.ply"), "-o", arg("scans"), "--views", "6", "--spacing", "0.02"});
+  const RunResult sim =
+      run_ok({"scan-sim", arg("sphere.ply"), "-o", arg("scans"), "--views", "6", "--spacing", "0.02"});
   EXPECT_TRUE(fs::exists(at("scans/scans.conf")));
   std::size_t scan_files = 0;
   for (const auto& entry : fs::directory_iterator(at("scans")))
@@ -1229,10 +1242,10 @@ class CliReconstruct : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     folder_ = new TempFolder("reconstruct");
-    result_ = new RunResult(run_holefill({"reconstruct", kBunnyConf.string(), "--voxel", "3mm", "-o",
-                                          (folder_->work() / "out/bunny.ply").string(), "--picture",
-                                          (folder_->work() / "out/bunny.png").string(), "--evaluate", "--json"},
-                                         folder_->work(), folder_->capture(), std::chrono::seconds(300)));
+    result_ = new RunResult(run_holefill(
+        {"reconstruct", kBunnyConf.string(), "--voxel", "3mm", "-o", (folder_->work() / "out/bunny.ply").string(),
+         "--picture", (folder_->work() / "out/bunny.png").string(), "--evaluate", "--json", "--profile"},
+        folder_->work(), folder_->capture(), std::chrono::seconds(300)));
   }
   static void TearDownTestSuite() {
     delete result_;
@@ -1273,6 +1286,68 @@ TEST_F(CliReconstruct, JsonReportsClosedTopologyOfTheWrittenMesh) {
   expect_report_json(j["topology"], mesh::topology_report(io::read_mesh(at("out/bunny.ply"))));
 }
 
+// Every second of the run belongs to a stage: the stages add up to the
+// pipeline's total, and the command's wall time adds the picture, the
+// file and the evaluation; --profile's rows (in the JSON, and as a table on
+// stderr with --json) give each stage's work and rate.
+TEST_F(CliReconstruct, StagesAccountForEverySecondAndProfileGivesRates) {
+  const json j = parse_json(*result_);
+  const json& t = j["seconds"];
+  double stages = 0;
+  for (const char* stage :
+       {"load", "align", "merge", "stats", "ops", "fill", "handles", "extract", "caps", "fan", "report"}) {
+    ASSERT_TRUE(t.contains(stage)) << stage;
+    EXPECT_GE(t[stage].get<double>(), 0.0) << stage;
+    stages += t[stage].get<double>();
+  }
+  const double total = t["total"].get<double>();
+  EXPECT_NEAR(stages, total, 0.01 + 0.01 * total);
+  EXPECT_NEAR(t["wall"].get<double>(),
+              total + t["eval"].get<double>() + t["picture"].get<double>() + t["write"].get<double>(), 1e-6);
+  EXPECT_GT(t["picture"].get<double>(), 0.0);
+  EXPECT_GT(t["write"].get<double>(), 0.0);
+  std::set<std::string> seen;
+  for (const json& row : j["profile"]) {
+    const std::string stage = row["stage"];
+    seen.insert(stage);
+    const double seconds = row["seconds"], work = row["work"], rate = row["per_second"];
+    if (seconds > 0) {
+      EXPECT_NEAR(rate, work / seconds, 1e-6 * rate) << stage;
+    }
+    if (t.contains(stage)) {
+      EXPECT_DOUBLE_EQ(seconds, t[stage].get<double>()) << stage;
+    }
+  }
+  for (const char* stage : {"load", "merge", "fill", "extract", "report", "picture", "write"})
+    EXPECT_TRUE(seen.count(stage)) << stage;
+  // Off a terminal, stderr holds one line per stage, then the table.
+  EXPECT_NE(result_->err.find("\nmerge "), std::string::npos) << result_->err;
+  EXPECT_NE(result_->err.find("\nmin-cut "), std::string::npos) << result_->err;
+  EXPECT_NE(result_->err.find("stage "), std::string::npos) << result_->err;
+  EXPECT_NE(result_->err.find("\nsum "), std::string::npos) << result_->err;
+}
+
+// --quiet silences the progress, before or after the command's name.
+TEST(CliProgress, QuietLeavesStderrEmpty) {
+  TempFolder folder("quiet");
+  for (const bool before : {true, false}) {
+    std::vector<std::string> args{
+        "reconstruct", kBunnyConf.string(), "--voxel", "6mm", "-o", (folder.work() / "q.ply").string()};
+    if (before)
+      args.insert(args.begin(), "--quiet");
+    else
+      args.push_back("-q");
+    const RunResult r = run_holefill(args, folder.work(), folder.capture(), std::chrono::seconds(120));
+    ASSERT_EQ(r.status, 0) << describe(r);
+    EXPECT_EQ(r.err, "") << (before ? "--quiet first" : "-q last");
+  }
+  const RunResult loud =
+      run_holefill({"reconstruct", kBunnyConf.string(), "--voxel", "6mm", "-o", (folder.work() / "q.ply").string()},
+                   folder.work(), folder.capture(), std::chrono::seconds(120));
+  ASSERT_EQ(loud.status, 0) << describe(loud);
+  EXPECT_NE(loud.err.find("merge "), std::string::npos) << loud.err;
+}
+
 // --evaluate with a .ply output: every vertex carries its distance to the
 // nearest scan point as `quality`, in [0, 4 mm] (twice the 2 mm invented
 // threshold), and the fraction above 2 mm is of the order of the invented
@@ -1303,9 +1378,9 @@ TEST_F(CliReconstruct, PictureIsAPng) {
 TEST_F(CliReconstruct, ResultsTableWritesAMarkdownRow) {
   const json j = parse_json(*result_);
   write_text(at("bunny.json"), result_->out);
-  const RunResult r = run_holefill({"results-table", at("bunny.json").string(), "-o", at("table.md").string(),
-                                    "--title", "Bunny"},
-                                   folder_->work(), folder_->capture(), std::chrono::seconds(30));
+  const RunResult r =
+      run_holefill({"results-table", at("bunny.json").string(), "-o", at("table.md").string(), "--title", "Bunny"},
+                   folder_->work(), folder_->capture(), std::chrono::seconds(30));
   ASSERT_EQ(r.status, 0) << describe(r);
   const std::string md = read_text(at("table.md"));
   EXPECT_TRUE(md.starts_with("# Bunny\n")) << md;
@@ -1328,9 +1403,9 @@ TEST_F(CliReconstruct, ResultsTableWritesAMarkdownRow) {
 
 TEST_F(CliReconstruct, UnwritableOutputAfterThePipelineExitsThree) {
   write_text(at("file"), "x");
-  const RunResult r = run_holefill({"reconstruct", kBunnyConf.string(), "--voxel", "3mm", "-o",
-                                    at("file/bunny.ply").string()},
-                                   folder_->work(), folder_->capture(), std::chrono::seconds(300));
+  const RunResult r =
+      run_holefill({"reconstruct", kBunnyConf.string(), "--voxel", "3mm", "-o", at("file/bunny.ply").string()},
+                   folder_->work(), folder_->capture(), std::chrono::seconds(300));
   expect_error(r, 3, {"file/bunny.ply"});
   EXPECT_EQ(read_text(at("file")), "x");
 }
@@ -1386,8 +1461,8 @@ TEST_F(CliHandles, BadInputsExitWithTheirClass) {
 TEST_F(CliHandles, ReconstructPrintsTheHandleSummaryAndJson) {
   const RunResult r = run_ok({"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--voxel", "2mm"});
   EXPECT_NE(r.out.find("handles: genus"), std::string::npos) << r.out;
-  const json j = parse_json(
-      run_ok({"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--voxel", "2mm", "--json"}));
+  const json j =
+      parse_json(run_ok({"reconstruct", kBunnyConf.string(), "-o", arg("b.ply"), "--voxel", "2mm", "--json"}));
   EXPECT_EQ(j.at("handles").at("after").at("components"), 1);
   EXPECT_EQ(j.at("topology").at("components"), 1);
   const json none = parse_json(run_ok(
@@ -1436,8 +1511,8 @@ TEST_F(CliAlign, RefinesMisalignedScansAndWritesAConfTheOtherCommandsRead) {
   run_ok({"merge", arg("refined/aligned.conf"), "-o", arg("merged.hfv"), "--voxel", "2mm"});
 
   // The same scans fixed at another one, named by file.
-  const json other = parse_json(run_ok({"align", arg("scans/scans.conf"), "-o", arg("other.conf"), "--fixed",
-                                        "scan_2.ply", "--json"}));
+  const json other = parse_json(
+      run_ok({"align", arg("scans/scans.conf"), "-o", arg("other.conf"), "--fixed", "scan_2.ply", "--json"}));
   EXPECT_TRUE(other.at("scans")[2].at("fixed").get<bool>());
   EXPECT_FALSE(other.at("scans")[0].at("fixed").get<bool>());
   // The table names every scan and the pose graph.
@@ -1449,18 +1524,18 @@ TEST_F(CliAlign, RefinesMisalignedScansAndWritesAConfTheOtherCommandsRead) {
 TEST_F(CliAlign, ReconstructAlignsFirstAndReportsIt) {
   run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "6", "--spacing", "1mm", "--misalign",
           "0.5mm", "--seed", "3"});
-  const json j = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("bunny.ply"), "--voxel",
-                                    "2mm", "--align", "--json"}));
+  const json j = parse_json(
+      run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("bunny.ply"), "--voxel", "2mm", "--align", "--json"}));
   ASSERT_TRUE(j.contains("align")) << j.dump();
   EXPECT_LT(j.at("align").at("after").at("median_mm").get<double>(),
             j.at("align").at("before").at("median_mm").get<double>());
   EXPECT_GT(j.at("seconds").at("align").get<double>(), 0.0);
   EXPECT_TRUE(j.at("topology").at("closed").get<bool>());
-  const RunResult table = run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b2.ply"), "--voxel", "2mm",
-                                  "--align"});
+  const RunResult table =
+      run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b2.ply"), "--voxel", "2mm", "--align"});
   EXPECT_NE(table.out.find("align: 6 scans"), std::string::npos) << table.out;
-  const json plain = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b3.ply"), "--voxel",
-                                        "2mm", "--json"}));
+  const json plain =
+      parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b3.ply"), "--voxel", "2mm", "--json"}));
   EXPECT_FALSE(plain.contains("align"));
 }
 
@@ -1510,12 +1585,12 @@ using CliHoles = Cli;
 
 TEST_F(CliHoles, NoDataCapMakesAHoleThatTheDefaultCloses) {
   run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("full"), "--views", "6", "--spacing", "1.5mm"});
-  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("capped"), "--views", "6", "--spacing", "1.5mm",
-          "--no-data-cap", "0,1,0,30", "--no-data-cap", "1,0,0,20"});
-  const json full = parse_json(run_ok({"reconstruct", arg("full/scans.conf"), "-o", arg("full.ply"), "--voxel",
-                                       "3mm", "--fill", "none", "--json"}));
-  const json capped = parse_json(run_ok({"reconstruct", arg("capped/scans.conf"), "-o", arg("capped.ply"),
-                                         "--voxel", "3mm", "--fill", "none", "--json"}));
+  run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("capped"), "--views", "6", "--spacing", "1.5mm", "--no-data-cap",
+          "0,1,0,30", "--no-data-cap", "1,0,0,20"});
+  const json full = parse_json(run_ok(
+      {"reconstruct", arg("full/scans.conf"), "-o", arg("full.ply"), "--voxel", "3mm", "--fill", "none", "--json"}));
+  const json capped = parse_json(run_ok({"reconstruct", arg("capped/scans.conf"), "-o", arg("capped.ply"), "--voxel",
+                                         "3mm", "--fill", "none", "--json"}));
   EXPECT_LT(capped.at("scan_points").get<std::size_t>(), full.at("scan_points").get<std::size_t>());
   // The open surface has no vertex well inside the caps (10 degrees in from
   // the rim); the full one has many there.
@@ -1531,13 +1606,12 @@ TEST_F(CliHoles, NoDataCapMakesAHoleThatTheDefaultCloses) {
   };
   EXPECT_EQ(inside_caps(io::read_mesh(at("capped.ply"))), 0u);
   EXPECT_GT(inside_caps(io::read_mesh(at("full.ply"))), 50u);
-  const json closed = parse_json(run_ok({"reconstruct", arg("capped/scans.conf"), "-o", arg("closed.ply"),
-                                         "--voxel", "3mm", "--json"}));
+  const json closed = parse_json(
+      run_ok({"reconstruct", arg("capped/scans.conf"), "-o", arg("closed.ply"), "--voxel", "3mm", "--json"}));
   EXPECT_TRUE(closed.at("topology").at("closed").get<bool>());
   EXPECT_EQ(closed.at("topology").at("components").get<std::size_t>(), 1u);
   for (const char* bad : {"0,1,0", "0,0,0,30", "0,1,0,0", "0,1,0,200", "a,b,c,d"})
-    expect_error(run({"scan-sim", kBunnyMesh.string(), "-o", arg("bad"), "--no-data-cap", bad}), 2,
-                 {"--no-data-cap"});
+    expect_error(run({"scan-sim", kBunnyMesh.string(), "-o", arg("bad"), "--no-data-cap", bad}), 2, {"--no-data-cap"});
   EXPECT_FALSE(fs::exists(at("bad")));
 }
 
@@ -1577,10 +1651,10 @@ TEST_F(CliHoles, ReconstructShapesTheCapsUnlessAskedForFlatOnes) {
   const Mesh truth = io::read_mesh(at("s.ply"));
   run_ok({"scan-sim", arg("s.ply"), "-o", arg("scans"), "--views", "16", "--spacing", "0.5mm", "--no-data-cap",
           "0,1,0,40"});
-  const json smooth = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("smooth.ply"),
-                                         "--voxel", "1mm", "--json"}));
-  const json flat = parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("flat.ply"),
-                                       "--voxel", "1mm", "--caps", "flat", "--json"}));
+  const json smooth =
+      parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("smooth.ply"), "--voxel", "1mm", "--json"}));
+  const json flat = parse_json(run_ok(
+      {"reconstruct", arg("scans/scans.conf"), "-o", arg("flat.ply"), "--voxel", "1mm", "--caps", "flat", "--json"}));
   ASSERT_TRUE(smooth.contains("caps")) << smooth.dump();
   EXPECT_FALSE(flat.contains("caps"));
   EXPECT_GE(smooth.at("caps").at("caps").get<int>(), 1);
@@ -1598,7 +1672,8 @@ TEST_F(CliHoles, ReconstructShapesTheCapsUnlessAskedForFlatOnes) {
   // `compare` measures the caps against the true sphere: within the goal of
   // docs/pipeline.md (mean below half a voxel, max below 1.5), the flat lid
   // far off; a mesh against itself is at distance zero.
-  const json round_cap = parse_json(run_ok({"compare", arg("smooth.ply"), arg("s.ply"), "--cone", "0,1,0,40", "--json"}));
+  const json round_cap =
+      parse_json(run_ok({"compare", arg("smooth.ply"), arg("s.ply"), "--cone", "0,1,0,40", "--json"}));
   const json flat_cap = parse_json(run_ok({"compare", arg("flat.ply"), arg("s.ply"), "--cone", "0,1,0,40", "--json"}));
   EXPECT_GT(round_cap.at("vertices").get<int>(), 1000);
   EXPECT_LT(round_cap.at("mean_m").get<double>(), 0.0005);
@@ -1646,8 +1721,8 @@ TEST_F(CliHoles, OpsPerHoleChangesOnlyInsideTheHolesBoxes) {
   };
   const volume::Volume before = volume::read_volume(at("m.hfv"));
 
-  const RunResult both = run_ok({"ops", arg("m.hfv"), "-o", arg("both.hfv"), "--ops", "dilate:2", "--per-hole",
-                                 "--min-area", "10"});
+  const RunResult both =
+      run_ok({"ops", arg("m.hfv"), "-o", arg("both.hfv"), "--ops", "dilate:2", "--per-hole", "--min-area", "10"});
   EXPECT_NE(both.out.find("2 hole(s)"), std::string::npos) << both.out;
   const auto changed = changed_voxels(before, volume::read_volume(at("both.hfv")));
   EXPECT_FALSE(changed.empty());
@@ -1663,11 +1738,11 @@ TEST_F(CliHoles, OpsPerHoleChangesOnlyInsideTheHolesBoxes) {
 
   expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--hole", "99"}), 2,
                {"--hole", "99"});
-  expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--per-hole", "--box",
-                    "0:5,0:5,0:5"}),
-               2, {"--per-hole", "--box"});
-  expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--per-hole", "--margin", "-1"}),
-               2, {"--margin"});
+  expect_error(
+      run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--per-hole", "--box", "0:5,0:5,0:5"}), 2,
+      {"--per-hole", "--box"});
+  expect_error(run({"ops", arg("m.hfv"), "-o", arg("bad.hfv"), "--ops", "dilate:1", "--per-hole", "--margin", "-1"}), 2,
+               {"--margin"});
   expect_no_output(at("bad.hfv"));
 }
 
@@ -1705,9 +1780,9 @@ TEST_F(CliResources, MergeOverTheMemoryLimitExitsSixWithTheEstimateAndTheFlag) {
 TEST_F(CliResources, ATinyVoxelIsRefusedAtOnceNotAfterMinutes) {
   // 0.05 mm on the bunny is a 3522 x 3305 x 2578 grid (3e10 voxels): the
   // estimate says so before anything large is allocated.
-  const RunResult r = run({"reconstruct", kBunnyConf.string(), "--voxel", "0.05mm", "-o", arg("b.ply"), "--max-memory",
-                           "4GB"},
-                          std::chrono::seconds(30));
+  const RunResult r =
+      run({"reconstruct", kBunnyConf.string(), "--voxel", "0.05mm", "-o", arg("b.ply"), "--max-memory", "4GB"},
+          std::chrono::seconds(30));
   expect_error(r, 6, {"reconstruct needs about", "3522 x 3305 x 2578 grid", "(--max-memory)"});
   expect_no_output(at("b.ply"));
   // Finer still, the grid passes the largest dimension a volume may have.
@@ -1754,8 +1829,9 @@ TEST_F(CliResources, AVolumeWhoseFillWouldNotFitIsRefusedBeforeTheCut) {
   expect_error(run({"handles", arg("big.hfv"), "--max-memory", "1GB"}), 6, {"handles needs about"});
   expect_error(run({"extract", arg("big.hfv"), "-o", arg("m.ply"), "--max-memory", "10MB"}), 6,
                {"extract needs about", "slabs of 2000 x 1000 voxels"});
-  expect_error(run({"slice", arg("big.hfv"), "--axis", "z", "--index", "0", "-o", arg("s.png"), "--max-memory", "10MB"}),
-               6, {"slice needs about"});
+  expect_error(
+      run({"slice", arg("big.hfv"), "--axis", "z", "--index", "0", "-o", arg("s.png"), "--max-memory", "10MB"}), 6,
+      {"slice needs about"});
   expect_no_output(at("m.ply"));
   expect_no_output(at("s.png"));
 }
@@ -1883,9 +1959,12 @@ TEST_F(CliRanges, EveryRangeTheHelpGivesIsEnforced) {
       if (option.empty() || type.empty() || text.find("clamped") != std::string::npos) continue;
       const double step = type == "FLOAT" ? 0.5 : 1.0;
       std::vector<double> outside;
-      if (std::regex_search(text, m, closed)) outside = {std::stod(m[1]) - step, std::stod(m[2]) + step};
-      else if (std::regex_search(text, m, half_open)) outside = {std::stod(m[1]), std::stod(m[2]) + step};
-      else if (std::regex_search(text, m, at_least)) outside = {std::stod(m[1]) - step};
+      if (std::regex_search(text, m, closed))
+        outside = {std::stod(m[1]) - step, std::stod(m[2]) + step};
+      else if (std::regex_search(text, m, half_open))
+        outside = {std::stod(m[1]), std::stod(m[2]) + step};
+      else if (std::regex_search(text, m, at_least))
+        outside = {std::stod(m[1]) - step};
       if (outside.empty()) continue;
       ASSERT_TRUE(valid.count(command)) << command << " " << option << " states a range: list a valid command line";
       for (double value : outside) {
@@ -1894,10 +1973,8 @@ TEST_F(CliRanges, EveryRangeTheHelpGivesIsEnforced) {
         std::snprintf(number, sizeof number, "%g", value);
         args.insert(args.end(), {option, number});
         const RunResult r = run(args, std::chrono::seconds(60));
-        EXPECT_TRUE(r.status == 1 || r.status == 2) << command << " " << option << " " << number << ": "
-                                                    << describe(r);
-        EXPECT_NE(r.err.find(option), std::string::npos) << command << " " << option << " " << number << ": "
-                                                         << r.err;
+        EXPECT_TRUE(r.status == 1 || r.status == 2) << command << " " << option << " " << number << ": " << describe(r);
+        EXPECT_NE(r.err.find(option), std::string::npos) << command << " " << option << " " << number << ": " << r.err;
         for (const char* out : {"out.conf", "out.ply", "out.hfv", "out_dir", "out.png"}) {
           expect_no_output(at(out));
           fs::remove_all(at(out));  // so that one failure does not repeat in every later case
@@ -1914,8 +1991,8 @@ using CliReconstructView = Cli;
 TEST_F(CliReconstructView, ServesTheRepairedVolumeAndStopsCleanlyOnCtrlC) {
   // reconstruct --view writes its outputs, then serves the repaired volume
   // on 127.0.0.1 with a token until SIGINT, and exits 0.
-  const Spawned child = spawn({"reconstruct", kBunnyConf.string(), "--voxel", "2mm", "-o", arg("b.ply"), "--view",
-                               "--view-port", "0"});
+  const Spawned child =
+      spawn({"reconstruct", kBunnyConf.string(), "--voxel", "2mm", "-o", arg("b.ply"), "--view", "--view-port", "0"});
   std::string out;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (out.find("serving on") == std::string::npos && std::chrono::steady_clock::now() < deadline &&

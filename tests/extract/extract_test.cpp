@@ -61,8 +61,7 @@ TEST(ExtractMesh, VripTorusIsClosedWithGenusOne) {
 }
 
 TEST(ExtractMesh, VripDoubleTorusIsClosedWithGenusTwo) {
-  expect_closed_genus(
-      report_of(synth::synthesize(full_coverage(shapes::Kind::kDoubleTorus, 0.04f)), Fill::kVrip), 2);
+  expect_closed_genus(report_of(synth::synthesize(full_coverage(shapes::Kind::kDoubleTorus, 0.04f)), Fill::kVrip), 2);
 }
 
 // Where the eight voxels of a marching cube are SEEN the vertex comes from

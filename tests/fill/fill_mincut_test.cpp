@@ -54,9 +54,12 @@ Reference reference_cut(const std::vector<Element>& voxels, Dims dims, Box box) 
           }
           // Unit capacity on every face, both ways between two nodes (each
           // direction is set from its own side).
-          if (v == source) cap[source][u] += 1;
-          else if (v == sink) cap[u][sink] += 1;
-          else cap[u][v] = 1;
+          if (v == source)
+            cap[source][u] += 1;
+          else if (v == sink)
+            cap[u][sink] += 1;
+          else
+            cap[u][v] = 1;
         }
       }
   Reference ref;
@@ -223,8 +226,10 @@ TEST(FillMinCut, CapsAHoleInsteadOfLeaking) {
       for (int x = 0; x < dims.x; ++x) {
         const float d = std::sqrt(float((x - 12) * (x - 12) + (y - 12) * (y - 12) + (z - 12) * (z - 12))) - 7.0f;
         const bool hole = z < 9 && std::abs(x - 12) < 4 && std::abs(y - 12) < 4;  // the unseen base
-        if (std::abs(d) <= 1.0f && !hole) at(x, y, z) = Element::seen(d, 1, {0, 0, 1});
-        else if (d > 1.0f && z > 12) at(x, y, z) = Element::empty();  // carved from above only
+        if (std::abs(d) <= 1.0f && !hole)
+          at(x, y, z) = Element::seen(d, 1, {0, 0, 1});
+        else if (d > 1.0f && z > 12)
+          at(x, y, z) = Element::empty();  // carved from above only
       }
   Volume vol = make_volume(voxels, dims);
   const MinCutStats stats = fill_mincut(vol);
@@ -245,8 +250,10 @@ TEST(FillMinCut, CoarseToFineCapsTheHoleLikeTheExactCut) {
         const float d = std::sqrt(float((x - 20) * (x - 20) + (y - 20) * (y - 20) + (z - 20) * (z - 20))) - 12.0f;
         const bool hole = z < 14 && std::abs(x - 20) < 6 && std::abs(y - 20) < 6;
         Element& e = voxels[(std::int64_t{z} * dims.y + y) * dims.x + x];
-        if (std::abs(d) <= 1.5f && !hole) e = Element::seen(d, 1, {0, 0, 1});
-        else if (d > 1.5f && z > 18) e = Element::empty();
+        if (std::abs(d) <= 1.5f && !hole)
+          e = Element::seen(d, 1, {0, 0, 1});
+        else if (d > 1.5f && z > 18)
+          e = Element::empty();
       }
   Volume exact = make_volume(voxels, dims);
   Volume coarse = make_volume(voxels, dims);

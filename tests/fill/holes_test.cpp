@@ -48,8 +48,8 @@ std::vector<Hole> dense_holes(const std::vector<State>& s, Dims d) {
           const auto [cx, cy, cz] = queue[q];
           ++h.voxels;
           h.faces += faces(cx, cy, cz);
-          h.box = {std::min(h.box.x0, cx), std::max(h.box.x1, cx), std::min(h.box.y0, cy), std::max(h.box.y1, cy),
-                   std::min(h.box.z0, cz), std::max(h.box.z1, cz)};
+          h.box = {std::min(h.box.x0, cx), std::max(h.box.x1, cx), std::min(h.box.y0, cy),
+                   std::max(h.box.y1, cy), std::min(h.box.z0, cz), std::max(h.box.z1, cz)};
           bool rim = false;
           for (int dz = -1; dz <= 1; ++dz)
             for (int dy = -1; dy <= 1; ++dy)
@@ -87,7 +87,7 @@ TEST(FindHoles, EqualsTheDenseReferenceOnRandomVolumes) {
         for (int x = 0; x < d.x; ++x) {
           const auto s = static_cast<State>(pick(rng));
           states[(static_cast<std::size_t>(z) * d.y + y) * d.x + x] = s;
-          line[x] = s == State::kEmpty ? Element::empty()
+          line[x] = s == State::kEmpty    ? Element::empty()
                     : s == State::kUnseen ? Element::unseen()
                                           : Element::seen(0.5f, 1.0f, {0, 0, 1});
         }
@@ -114,7 +114,8 @@ std::vector<Hole> holes_of_capped_sphere(bool caps) {
   constexpr float kRadius = 0.035f;
   const Mesh mesh = shapes::shape_mesh({.kind = shapes::Kind::kSphere, .scale = kRadius}, 0.0007f);
   scan::SimOptions sim{.views = 16, .spacing_m = 0.0005f};
-  if (caps) sim.no_data_caps = {{.direction = {0, 1, 0}, .half_angle_deg = 40}, {.direction = {1, 0, 0}, .half_angle_deg = 20}};
+  if (caps)
+    sim.no_data_caps = {{.direction = {0, 1, 0}, .half_angle_deg = 40}, {.direction = {1, 0, 0}, .half_angle_deg = 20}};
   std::vector<scan::AlignedScan> scans;
   for (const scan::SimulatedScan& s : scan::simulate(mesh, sim)) {
     scan::AlignedScan a{.scan = s.scan, .to_world = s.to_world, .mesh = {}};

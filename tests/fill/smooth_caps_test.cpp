@@ -26,14 +26,15 @@ struct CappedSphere {
 CappedSphere capped_sphere() {
   const Mesh sphere = shapes::shape_mesh({.kind = shapes::Kind::kSphere, .scale = kRadius}, 0.0007f);
   std::vector<scan::AlignedScan> scans;
-  for (const scan::SimulatedScan& s :
-       scan::simulate(sphere, {.views = 16, .spacing_m = 0.0005f,
-                               .no_data_caps = {{.direction = {0, 1, 0}, .half_angle_deg = 40}}})) {
+  for (const scan::SimulatedScan& s : scan::simulate(
+           sphere,
+           {.views = 16, .spacing_m = 0.0005f, .no_data_caps = {{.direction = {0, 1, 0}, .half_angle_deg = 40}}})) {
     scan::AlignedScan a{.scan = s.scan, .to_world = s.to_world, .mesh = {}};
     a.mesh = scan::triangulate(a.scan);
     scans.push_back(std::move(a));
   }
-  volume::Volume merged = merge::merge_scans(scans, {.voxel_size_m = 0.001, .ramp_voxels = 3, .carve_margin_voxels = 1});
+  volume::Volume merged =
+      merge::merge_scans(scans, {.voxel_size_m = 0.001, .ramp_voxels = 3, .carve_margin_voxels = 1});
   volume::Volume filled = merged;
   fill_mincut(filled);
   Mesh mesh = extract::extract_mesh(filled, {.fill = extract::Fill::kVrip});

@@ -47,10 +47,10 @@ Cube cube_at(const std::vector<std::uint8_t>& inside, Dims d, int x, int y, int 
 }
 
 TEST(DigitalTopology, IsolatedAndInteriorVoxelsAreNotSimple) {
-  EXPECT_FALSE(is_simple(0));                          // a new piece
+  EXPECT_FALSE(is_simple(0));                                 // a new piece
   EXPECT_FALSE(is_simple(~Cube{0} & ((Cube{1} << 27) - 1)));  // a new cavity
-  EXPECT_TRUE(is_simple(Cube{1} << cube_bit(1, 0, 0)));      // a bump on a face
-  EXPECT_FALSE(is_simple(Cube{1} << cube_bit(1, 1, 0)));     // only an edge neighbour: a new 6-piece
+  EXPECT_TRUE(is_simple(Cube{1} << cube_bit(1, 0, 0)));       // a bump on a face
+  EXPECT_FALSE(is_simple(Cube{1} << cube_bit(1, 1, 0)));      // only an edge neighbour: a new 6-piece
   EXPECT_EQ(euler_change(0), 1);
   EXPECT_EQ(euler_change(Cube{1} << cube_bit(1, 0, 0)), 0);
   // Joining two face neighbours on opposite sides closes nothing but joins
@@ -145,8 +145,8 @@ TEST(FindHandles, TorusHasOneHandleWithBothLoopsAtTheRightPlaces) {
 }
 
 TEST(FindHandles, KnownGenusGivesThatManyHandles) {
-  for (auto [kind, genus] : {std::pair{shapes::Kind::kSphere, 0}, {shapes::Kind::kDoubleTorus, 2},
-                             {shapes::Kind::kTripleTorus, 3}}) {
+  for (auto [kind, genus] :
+       {std::pair{shapes::Kind::kSphere, 0}, {shapes::Kind::kDoubleTorus, 2}, {shapes::Kind::kTripleTorus, 3}}) {
     const HandleReport r = find_handles(scanned(kind, 0.05f), nullptr, {.radius_voxels = 16});
     EXPECT_EQ(r.before.genus, genus);
     EXPECT_EQ(static_cast<int>(r.handles.size()), genus);
@@ -194,8 +194,8 @@ TEST(RemoveHandles, OnlyVoxelsTheEvidenceAllowsAreFlipped) {
       before.read_line(y, z, was);
       now = was;
       for (int x = d.x / 2; x < d.x; ++x) {
-        const bool inside = was[x].state == volume::State::kUnseen ||
-                            (was[x].state == volume::State::kSeen && was[x].distance_q < 0);
+        const bool inside =
+            was[x].state == volume::State::kUnseen || (was[x].state == volume::State::kSeen && was[x].distance_q < 0);
         was[x] = Element::unseen();
         now[x] = inside ? Element::unseen() : Element::empty();
       }
@@ -256,7 +256,8 @@ TEST(RemoveHandles, WeakCarvingIsTheOnlyEmptyThatMayBeFilled) {
   // the wall too); fills only, so that the tube is not cut instead.
   const EvidenceRule seen_too{.weak_seen_weight = 1e9f};
   Volume kept = torus;
-  EXPECT_EQ(remove_handles(kept, nullptr, {.genus_target = 0, .evidence = seen_too, .allow_cut = false}).after.genus, 1);
+  EXPECT_EQ(remove_handles(kept, nullptr, {.genus_target = 0, .evidence = seen_too, .allow_cut = false}).after.genus,
+            1);
   Volume filled = torus;
   const HandleRemovalStats s = remove_handles(
       filled, nullptr, {.genus_target = 0, .evidence = seen_too, .weak_evidence = &weak, .allow_cut = false});
@@ -277,7 +278,9 @@ TEST(RemoveHandles, WeakCarvingIsTheOnlyEmptyThatMayBeFilled) {
 TEST(RemoveHandles, SpecksAndCavitiesGoWhateverTheEvidence) {
   const Dims d{24, 24, 24};
   std::vector<std::uint8_t> inside(static_cast<std::size_t>(d.count()), 0);
-  auto at = [&](int x, int y, int z) -> std::uint8_t& { return inside[x + std::size_t(d.x) * (y + std::size_t(d.y) * z)]; };
+  auto at = [&](int x, int y, int z) -> std::uint8_t& {
+    return inside[x + std::size_t(d.x) * (y + std::size_t(d.y) * z)];
+  };
   for (int z = 2; z < 16; ++z)
     for (int y = 2; y < 16; ++y)
       for (int x = 2; x < 16; ++x) at(x, y, z) = 1;  // the object

@@ -21,6 +21,18 @@ fi
 test -x "$work/prefix/bin/holefill"
 "$work/prefix/bin/holefill" --version
 
+# The bash completion completes command names and a command's flags from
+# the installed binary's own --help.
+completion="$work/prefix/share/bash-completion/completions/holefill"
+test -f "$completion"
+complete_words() {  # complete_words WORD... : what TAB offers after them
+  bash -c 'source "$1"; shift; COMP_WORDS=("$@"); COMP_CWORD=$(($# - 1)); _holefill; printf "%s\n" "${COMPREPLY[@]}"' \
+    _ "$completion" "$@"
+}
+[ "$(complete_words "$work/prefix/bin/holefill" recons)" = "reconstruct" ] || { echo "completion: no reconstruct"; exit 1; }
+complete_words "$work/prefix/bin/holefill" reconstruct --vox | grep -qx -- "--voxel" || { echo "completion: no --voxel"; exit 1; }
+complete_words "$work/prefix/bin/holefill" merge --carve | grep -qx -- "--carve-margin" || { echo "completion: no --carve-margin"; exit 1; }
+
 cmake -S "$here/consumer" -B "$work/cmake-build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
   > "$work/configure.log"
 cmake --build "$work/cmake-build" -j 2 > "$work/build.log"

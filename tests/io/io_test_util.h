@@ -3,6 +3,7 @@
 // bytes, and an assertion on InputError messages.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <bit>
 #include <cstring>
 #include <filesystem>
@@ -14,7 +15,6 @@
 #include <string>
 #include <string_view>
 #include <system_error>
-#include <unistd.h>
 
 #include "io/io.h"
 

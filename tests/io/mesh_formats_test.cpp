@@ -194,8 +194,7 @@ TEST(IoObj, ErrorsNameTheFileLineAndWhat) {
   EXPECT_EQ(obj("v 0 0 1e39\n"), "m.obj:1: vertex 1: '1e39' is out of range for float");
   EXPECT_EQ(obj("v 0 nan 0\n"), "m.obj:1: vertex 1: 'nan' is not finite");
   EXPECT_EQ(obj("v 0 0 0 0\n"), "m.obj:1: vertex 1: w is 0");
-  EXPECT_EQ(obj("v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 9\nf 1 2 3\n"),
-            "m.obj:5: face vertex index 9 > vertex count 3");
+  EXPECT_EQ(obj("v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 9\nf 1 2 3\n"), "m.obj:5: face vertex index 9 > vertex count 3");
   EXPECT_EQ(obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n"),
             "m.obj:4: face corner '-4': vertex index -4 reaches before the first of 3 so far");
   EXPECT_EQ(obj("v 0 0 0\nf 1 0 1\n"), "m.obj:2: face corner '0': vertex index '0' is not a non-zero integer");
@@ -204,8 +203,7 @@ TEST(IoObj, ErrorsNameTheFileLineAndWhat) {
             "m.obj:3: face corner '1/2': texture index 2 > texture count 1 so far");
   EXPECT_EQ(obj("v 0 0 0\nf 1//1 1 1\n"), "m.obj:2: face corner '1//1': normal index 1 > normal count 0 so far");
   EXPECT_EQ(obj("v 0 0 0\nf 1/ 1 1\n"), "m.obj:2: face corner '1/' is not v, v/vt, v//vn or v/vt/vn");
-  EXPECT_EQ(obj("v 0 0 0\ncurv 0 1 1 2\n"),
-            "m.obj:2: free-form geometry ('curv') is not supported, only polygons");
+  EXPECT_EQ(obj("v 0 0 0\ncurv 0 1 1 2\n"), "m.obj:2: free-form geometry ('curv') is not supported, only polygons");
   EXPECT_EQ(obj("v 0 0 0\nvv 1 2 3\n"), "m.obj:2: unknown keyword 'vv'");
 }
 
@@ -224,8 +222,8 @@ TEST(IoOff, ReadsCommentsPolygonsColoursAndCountsOnTheHeaderLine) {
   EXPECT_EQ(m.triangles, expected);
   const Mesh same = parse_off(test::as_bytes("OFF 3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"), "m.off");
   EXPECT_EQ(same.face_count(), 1u);
-  const Mesh coloured = parse_off(test::as_bytes("COFF\n3 1 0\n0 0 0 1 1 1 1\n1 0 0 1 1 1 1\n0 1 0 1 1 1 1\n3 0 1 2\n"),
-                                  "m.off");
+  const Mesh coloured =
+      parse_off(test::as_bytes("COFF\n3 1 0\n0 0 0 1 1 1 1\n1 0 0 1 1 1 1\n0 1 0 1 1 1 1\n3 0 1 2\n"), "m.off");
   EXPECT_EQ(coloured.positions[1], (Vec3f{1, 0, 0}));
 }
 
@@ -242,8 +240,7 @@ TEST(IoOff, ErrorsNameTheFileLineAndWhat) {
   EXPECT_EQ(off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n"), "m.off:6: face 0: vertex index 3 >= vertex count 3");
   EXPECT_EQ(off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n"),
             "m.off:6: face 0: vertex count '2' is not an integer >= 3");
-  EXPECT_EQ(off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n"),
-            "m.off:6: face 0: 3 indices, header of the face says 4");
+  EXPECT_EQ(off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n"), "m.off:6: face 0: 3 indices, header of the face says 4");
   EXPECT_EQ(off("OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n          \n"),
             "m.off:7: face 1: the file ends (header says 2 faces)");
   EXPECT_EQ(off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n"),
@@ -265,8 +262,8 @@ std::string binary_stl(const std::string& header80, const std::vector<std::array
 }
 
 TEST(IoStl, BinaryFileBeginningWithSolidIsReadAsBinary) {
-  const std::string bytes = binary_stl("solid but binary", {{0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0},
-                                                            {0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1}});
+  const std::string bytes =
+      binary_stl("solid but binary", {{0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1}});
   const Mesh m = parse_stl(test::as_bytes(bytes), "b.stl");
   EXPECT_EQ(m.vertex_count(), 4u);  // (0,0,0) and (0,1,0) shared
   const std::vector<std::array<std::uint32_t, 3>> expected = {{0, 1, 2}, {0, 2, 3}};
@@ -274,8 +271,8 @@ TEST(IoStl, BinaryFileBeginningWithSolidIsReadAsBinary) {
 }
 
 TEST(IoStl, WeldsMinusZeroWithZero) {
-  const std::string bytes = binary_stl("", {{0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0},
-                                            {0, 0, 1, -0.0f, -0.0f, 0, 0, 1, 0, 0, 0, 1}});
+  const std::string bytes =
+      binary_stl("", {{0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 0, 1, -0.0f, -0.0f, 0, 0, 1, 0, 0, 0, 1}});
   EXPECT_EQ(parse_stl(test::as_bytes(bytes), "b.stl").vertex_count(), 4u);
 }
 
@@ -292,7 +289,8 @@ TEST(IoStl, ReadsAsciiWithSeveralSolids) {
 
 TEST(IoStl, ErrorsNameTheFileAndThePlace) {
   const auto stl = [](const std::string& text) { return error_of(MeshFormat::kStl, text, "m.stl"); };
-  EXPECT_EQ(stl("hello"), "m.stl: not an STL file: 5 bytes, shorter than a binary STL header (84) and not ascii ('solid')");
+  EXPECT_EQ(stl("hello"),
+            "m.stl: not an STL file: 5 bytes, shorter than a binary STL header (84) and not ascii ('solid')");
   std::string bytes = binary_stl("", {{0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0}});
   EXPECT_EQ(stl(bytes.substr(0, 120)),
             "m.stl: binary STL: header says 1 triangles (134 bytes), the file has 120 bytes");

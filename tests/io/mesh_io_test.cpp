@@ -26,8 +26,8 @@ void expect_same_mesh(const Mesh& a, const Mesh& b) {
 }
 
 bool folder_has_only(const std::filesystem::path& dir, std::size_t files) {
-  return static_cast<std::size_t>(std::distance(std::filesystem::directory_iterator(dir),
-                                                std::filesystem::directory_iterator())) == files;
+  return static_cast<std::size_t>(
+             std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator())) == files;
 }
 
 TEST(IoMesh, ReadsZipperedBunny) {
@@ -51,8 +51,8 @@ TEST(IoMesh, TriangulatesPolygonsAsFans) {
       "property uchar red\nelement face 3\nproperty list uchar uint vertex_index\nend_header\n"
       "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n0.5 2 0 1\n0 0 1 1\n4 0 1 2 3\n5 0 1 2 4 3\n3 0 1 5\n";
   const Mesh mesh = mesh_from_ply(parse_ply(test::as_bytes(text), "poly.ply"), "poly.ply");
-  const std::vector<std::array<std::uint32_t, 3>> expected = {
-      {0, 1, 2}, {0, 2, 3}, {0, 1, 2}, {0, 2, 4}, {0, 4, 3}, {0, 1, 5}};
+  const std::vector<std::array<std::uint32_t, 3>> expected = {{0, 1, 2}, {0, 2, 3}, {0, 1, 2},
+                                                              {0, 2, 4}, {0, 4, 3}, {0, 1, 5}};
   EXPECT_EQ(mesh.triangles, expected);
   EXPECT_EQ(mesh.positions[4], (Vec3f{0.5f, 2, 0}));
 }

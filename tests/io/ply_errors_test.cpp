@@ -107,10 +107,17 @@ TEST(IoPlyErrors, TruncatedBinaryData) {
   // The size check passes for a body of 16 bytes < 24 only if counted per
   // item, so cut the file inside a list instead.
   Bytes lists;
-  lists.text("ply\nformat binary_little_endian 1.0\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n")
-      .little(std::uint8_t{3}).little(0).little(1).little(2).little(std::uint8_t{3}).little(0);
-  expect_parse_error(lists.data, {"bad.ply: element face 1, property vertex_indices: truncated data",
-                                  "binary, byte offset"});
+  lists
+      .text(
+          "ply\nformat binary_little_endian 1.0\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n")
+      .little(std::uint8_t{3})
+      .little(0)
+      .little(1)
+      .little(2)
+      .little(std::uint8_t{3})
+      .little(0);
+  expect_parse_error(lists.data,
+                     {"bad.ply: element face 1, property vertex_indices: truncated data", "binary, byte offset"});
   expect_parse_error(b.data, {"bad.ply:", "element vertex", "cannot fit"});
 }
 
@@ -166,13 +173,15 @@ TEST(IoPlyErrors, GarbageBytes) {
 TEST(IoPlyErrors, NegativeBinaryListCount) {
   Bytes b;
   b.text("ply\nformat binary_big_endian 1.0\nelement face 1\nproperty list char int vertex_indices\nend_header\n")
-      .big(std::int8_t{-1}).big(0);
+      .big(std::int8_t{-1})
+      .big(0);
   expect_parse_error(b.data, {"bad.ply: element face 0, property vertex_indices: negative list count -1"});
 }
 
 TEST(IoPlyErrors, NegativeAsciiListCount) {
-  expect_parse_error("ply\nformat ascii 1.0\nelement face 1\nproperty list int int vertex_indices\nend_header\n-2 0 1\n",
-                     {"bad.ply: element face 0, property vertex_indices (line 6): negative list count -2"});
+  expect_parse_error(
+      "ply\nformat ascii 1.0\nelement face 1\nproperty list int int vertex_indices\nend_header\n-2 0 1\n",
+      {"bad.ply: element face 0, property vertex_indices (line 6): negative list count -2"});
 }
 
 TEST(IoPlyErrors, HugeBinaryListCount) {
@@ -185,26 +194,30 @@ TEST(IoPlyErrors, HugeBinaryListCount) {
 }
 
 TEST(IoPlyErrors, HugeAsciiListCount) {
-  expect_parse_error("ply\nformat ascii 1.0\nelement face 1\nproperty list uint int vertex_indices\nend_header\n"
-                     "4000000000 1 2\n",
-                     {"bad.ply: element face 0, property vertex_indices (line 6): missing value"});
+  expect_parse_error(
+      "ply\nformat ascii 1.0\nelement face 1\nproperty list uint int vertex_indices\nend_header\n"
+      "4000000000 1 2\n",
+      {"bad.ply: element face 0, property vertex_indices (line 6): missing value"});
 }
 
 TEST(IoPlyErrors, VertexIndexOutOfRange) {
-  expect_mesh_error(kAsciiVertexHeader + "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
-                                         "0 0 0\n1 1 1\n3 0 1 5\n",
+  expect_mesh_error(kAsciiVertexHeader +
+                        "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0\n1 1 1\n3 0 1 5\n",
                     {"bad.ply: element face 0: vertex index 5 >= vertex count 2"});
 }
 
 TEST(IoPlyErrors, NegativeVertexIndex) {
-  expect_mesh_error(kAsciiVertexHeader + "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
-                                         "0 0 0\n1 1 1\n3 0 1 -1\n",
+  expect_mesh_error(kAsciiVertexHeader +
+                        "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0\n1 1 1\n3 0 1 -1\n",
                     {"bad.ply: element face 0: vertex index -1 is not a non-negative integer"});
 }
 
 TEST(IoPlyErrors, FaceWithTwoVertices) {
-  expect_mesh_error(kAsciiVertexHeader + "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
-                                         "0 0 0\n1 1 1\n3 0 1 1\n2 0 1\n",
+  expect_mesh_error(kAsciiVertexHeader +
+                        "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0\n1 1 1\n3 0 1 1\n2 0 1\n",
                     {"bad.ply: element face 1: 2 vertices, a face needs at least 3"});
 }
 

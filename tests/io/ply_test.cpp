@@ -166,10 +166,10 @@ TEST(IoPlyRead, AcceptsClassicAndSizedTypeNames) {
       "end_header\n-1 -2 3 4 -5 -6 7 8 -9 -10 11 12 0.5 1.5 2.5 3.5\n";
   const PlyData data = parse_ply(test::as_bytes(text), "types.ply");
   const auto& props = data.elements[0].properties;
-  const std::vector<PlyType> expected = {
-      PlyType::kInt8,    PlyType::kInt8,    PlyType::kUInt8,   PlyType::kUInt8,   PlyType::kInt16,  PlyType::kInt16,
-      PlyType::kUInt16,  PlyType::kUInt16,  PlyType::kInt32,   PlyType::kInt32,   PlyType::kUInt32, PlyType::kUInt32,
-      PlyType::kFloat32, PlyType::kFloat32, PlyType::kFloat64, PlyType::kFloat64};
+  const std::vector<PlyType> expected = {PlyType::kInt8,    PlyType::kInt8,    PlyType::kUInt8,   PlyType::kUInt8,
+                                         PlyType::kInt16,   PlyType::kInt16,   PlyType::kUInt16,  PlyType::kUInt16,
+                                         PlyType::kInt32,   PlyType::kInt32,   PlyType::kUInt32,  PlyType::kUInt32,
+                                         PlyType::kFloat32, PlyType::kFloat32, PlyType::kFloat64, PlyType::kFloat64};
   ASSERT_EQ(props.size(), expected.size());
   for (std::size_t i = 0; i < props.size(); ++i) EXPECT_EQ(props[i].type, expected[i]) << props[i].name;
   EXPECT_EQ(props[12].values, std::vector<double>{0.5});
@@ -177,7 +177,8 @@ TEST(IoPlyRead, AcceptsClassicAndSizedTypeNames) {
 }
 
 TEST(IoPlyRead, AsciiFloatIsStoredAsTheFloat32ABinaryFileWouldHold) {
-  const std::string text = "ply\nformat ascii 1.0\nelement v 1\nproperty float x\nproperty double y\nend_header\n0.1 0.1\n";
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement v 1\nproperty float x\nproperty double y\nend_header\n0.1 0.1\n";
   const PlyData data = parse_ply(test::as_bytes(text), "f.ply");
   EXPECT_EQ(data.elements[0].properties[0].values[0], static_cast<double>(0.1f));
   EXPECT_EQ(data.elements[0].properties[1].values[0], 0.1);

@@ -76,20 +76,18 @@ TEST_F(MergeBunny, ZeroCrossingLiesOnTheScans) {
   // Scan points (world) hashed into cells of 1 mm.
   constexpr float kCell = 0.001f;
   auto key = [](int x, int y, int z) {
-    return (std::uint64_t(std::uint32_t(x + (1 << 20))) << 42) ^
-           (std::uint64_t(std::uint32_t(y + (1 << 20))) << 21) ^ std::uint64_t(std::uint32_t(z + (1 << 20)));
+    return (std::uint64_t(std::uint32_t(x + (1 << 20))) << 42) ^ (std::uint64_t(std::uint32_t(y + (1 << 20))) << 21) ^
+           std::uint64_t(std::uint32_t(z + (1 << 20)));
   };
   std::unordered_map<std::uint64_t, std::vector<Vec3f>> cells;
   for (const scan::AlignedScan& s : *scans_)
     for (const Vec3f& p_scan : s.scan.points) {
       const Vec3f p = s.to_world.to_world(p_scan);
-      cells[key(int(std::floor(p.x / kCell)), int(std::floor(p.y / kCell)), int(std::floor(p.z / kCell)))]
-          .push_back(p);
+      cells[key(int(std::floor(p.x / kCell)), int(std::floor(p.y / kCell)), int(std::floor(p.z / kCell)))].push_back(p);
     }
   auto nearest = [&](Vec3f q) {
     float best = std::numeric_limits<float>::infinity();
-    const int cx = int(std::floor(q.x / kCell)), cy = int(std::floor(q.y / kCell)),
-              cz = int(std::floor(q.z / kCell));
+    const int cx = int(std::floor(q.x / kCell)), cy = int(std::floor(q.y / kCell)), cz = int(std::floor(q.z / kCell));
     for (int dz = -2; dz <= 2; ++dz)
       for (int dy = -2; dy <= 2; ++dy)
         for (int dx = -2; dx <= 2; ++dx) {

@@ -308,9 +308,7 @@ TEST(MergeScanCheck, TriangleIndexPastVerticesThrowsNamingTriangle) {
   }
 }
 
-TEST(MergeScanCheck, NoScansAndNoBoundsThrows) {
-  EXPECT_THROW(merge_scans({}, {.voxel_size_m = 0.001}), InputError);
-}
+TEST(MergeScanCheck, NoScansAndNoBoundsThrows) { EXPECT_THROW(merge_scans({}, {.voxel_size_m = 0.001}), InputError); }
 
 }  // namespace
 }  // namespace holefill::merge
@@ -368,7 +366,7 @@ TEST(MergeWeakEvidence, ScansThatDisagreeAboutTheSideAreWeak) {
     EXPECT_EQ(e.state, State::kSeen) << "at z " << z;
     return element_near(r.weak_evidence, {0.001f, 0.001f, z}).state == State::kUnseen;
   };
-  EXPECT_TRUE(weak_at(kPlaneZ + kVoxel));        // d = +1 and -1
+  EXPECT_TRUE(weak_at(kPlaneZ + kVoxel));          // d = +1 and -1
   EXPECT_FALSE(weak_at(kPlaneZ + 4.5f * kVoxel));  // in front of both
   EXPECT_FALSE(weak_at(kPlaneZ - 0.5f * kVoxel));  // behind both
 }

@@ -12,8 +12,8 @@
 namespace holefill::merge::testing {
 
 // f returns the height at (x, y), or nothing where the grid has no point.
-inline scan::AlignedScan height_field_scan(const std::function<std::optional<float>(float, float)>& f,
-                                           float x0, float y0, float spacing, int cols, int rows,
+inline scan::AlignedScan height_field_scan(const std::function<std::optional<float>(float, float)>& f, float x0,
+                                           float y0, float spacing, int cols, int rows,
                                            scan::RigidTransform to_world = {}) {
   scan::AlignedScan s;
   s.scan.name = "synthetic.ply";
@@ -44,8 +44,7 @@ inline scan::AlignedScan height_field_scan(const std::function<std::optional<flo
     const float h = spacing * 0.25f;
     const auto zx0 = f(p.x - h, p.y), zx1 = f(p.x + h, p.y), zy0 = f(p.x, p.y - h), zy1 = f(p.x, p.y + h);
     Vec3f n{0, 0, 1};
-    if (zx0 && zx1 && zy0 && zy1)
-      n = normalized(Vec3f{-(*zx1 - *zx0) / (2 * h), -(*zy1 - *zy0) / (2 * h), 1.0f});
+    if (zx0 && zx1 && zy0 && zy1) n = normalized(Vec3f{-(*zx1 - *zx0) / (2 * h), -(*zy1 - *zy0) / (2 * h), 1.0f});
     s.mesh.normals.push_back(n);
     s.mesh.confidence.push_back(1.0f);
   }
@@ -55,8 +54,7 @@ inline scan::AlignedScan height_field_scan(const std::function<std::optional<flo
 // A flat square at height z over [-half, half]^2, spacing apart.
 inline scan::AlignedScan plane_scan(float z, float half, float spacing) {
   const int n = static_cast<int>(std::lround(2 * half / spacing)) + 1;
-  return height_field_scan([z](float, float) { return std::optional<float>(z); }, -half, -half, spacing, n,
-                           n);
+  return height_field_scan([z](float, float) { return std::optional<float>(z); }, -half, -half, spacing, n, n);
 }
 
 // The hemisphere of radius r about the scan-frame origin facing +z, sampled

@@ -245,8 +245,7 @@ TEST(FillFan, OutOfRangeIndexThrows) {
 }
 
 TEST(FillFan, BunnyBecomesClosedManifold) {
-  const std::filesystem::path path =
-      std::filesystem::path(HOLEFILL_DATA_DIR) / "bunny/reconstruction/bun_zipper.ply";
+  const std::filesystem::path path = std::filesystem::path(HOLEFILL_DATA_DIR) / "bunny/reconstruction/bun_zipper.ply";
   const Mesh bunny = io::read_mesh(path);
   // Baseline of the zippered bunny: manifold, genus 0, five holes in its base.
   const TopologyReport before = topology_report(bunny);

@@ -45,7 +45,7 @@ Field random_field(Dims dims, Values kind, std::mt19937& rng) {
   for (float& v : f.values) {
     switch (kind) {
       case Values::kContinuous: v = uniform(rng); break;
-      case Values::kTernary: v = static_cast<float>(ternary(rng)); break;   // a third exactly at iso 0
+      case Values::kTernary: v = static_cast<float>(ternary(rng)); break;  // a third exactly at iso 0
       case Values::kQuantised: v = 0.25f * static_cast<float>(levels(rng)); break;
     }
   }
@@ -56,8 +56,7 @@ Field sphere_field(Dims dims, Vec3f centre, float radius) {
   Field f{std::vector<float>(static_cast<std::size_t>(dims.count())), dims};
   for (int z = 0; z < dims.z; ++z)
     for (int y = 0; y < dims.y; ++y)
-      for (int x = 0; x < dims.x; ++x)
-        f.at(x, y, z) = norm(Vec3f{float(x), float(y), float(z)} - centre) - radius;
+      for (int x = 0; x < dims.x; ++x) f.at(x, y, z) = norm(Vec3f{float(x), float(y), float(z)} - centre) - radius;
   return f;
 }
 

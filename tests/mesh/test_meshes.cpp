@@ -25,8 +25,7 @@ Mesh tetrahedron() {
 
 Mesh cube() {
   Mesh m;
-  for (int i = 0; i < 8; ++i)
-    m.positions.push_back({float(i & 1), float((i >> 1) & 1), float((i >> 2) & 1)});
+  for (int i = 0; i < 8; ++i) m.positions.push_back({float(i & 1), float((i >> 1) & 1), float((i >> 2) & 1)});
   add_quad(m, 0, 2, 3, 1);  // z = 0, normal -z
   add_quad(m, 4, 5, 7, 6);  // z = 1
   add_quad(m, 0, 1, 5, 4);  // y = 0
@@ -43,13 +42,12 @@ Mesh torus(int nu, int nv, Vec3f centre) {
     for (int i = 0; i < nu; ++i) {
       const double u = 2 * std::numbers::pi * i / nu, v = 2 * std::numbers::pi * j / nv;
       const double rho = big + small * std::cos(v);
-      m.positions.push_back(centre + Vec3f{float(rho * std::cos(u)), float(rho * std::sin(u)),
-                                           float(small * std::sin(v))});
+      m.positions.push_back(centre +
+                            Vec3f{float(rho * std::cos(u)), float(rho * std::sin(u)), float(small * std::sin(v))});
     }
   auto id = [&](int i, int j) { return std::uint32_t(((j + nv) % nv) * nu + (i + nu) % nu); };
   for (int j = 0; j < nv; ++j)
-    for (int i = 0; i < nu; ++i)
-      add_quad(m, id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+    for (int i = 0; i < nu; ++i) add_quad(m, id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
   return m;
 }
 
@@ -82,8 +80,7 @@ Mesh disk(int n) {
     const double a = 2 * std::numbers::pi * i / n;
     m.positions.push_back({float(std::cos(a)), float(std::sin(a)), 0});
   }
-  for (int i = 0; i < n; ++i)
-    m.triangles.push_back({0, std::uint32_t(1 + i), std::uint32_t(1 + (i + 1) % n)});
+  for (int i = 0; i < n; ++i) m.triangles.push_back({0, std::uint32_t(1 + i), std::uint32_t(1 + (i + 1) % n)});
   return m;
 }
 

@@ -159,12 +159,11 @@ TEST(TopologyReport, HoleInTorusLowersEulerNotGenus) {
 
 TEST(TopologyReport, CountsDegenerateAndDuplicateFaces) {
   Mesh m = tetrahedron();
-  m.positions.push_back({2, 0, 0});       // 4: collinear with 0 and 1
-  m.triangles.push_back({0, 1, 4});       // zero area
-  m.triangles.push_back({2, 2, 3});       // repeated index
-  m.triangles.push_back(m.triangles[0]);  // duplicate
-  m.triangles.push_back(
-      {m.triangles[1][1], m.triangles[1][0], m.triangles[1][2]});  // duplicate set
+  m.positions.push_back({2, 0, 0});                                                  // 4: collinear with 0 and 1
+  m.triangles.push_back({0, 1, 4});                                                  // zero area
+  m.triangles.push_back({2, 2, 3});                                                  // repeated index
+  m.triangles.push_back(m.triangles[0]);                                             // duplicate
+  m.triangles.push_back({m.triangles[1][1], m.triangles[1][0], m.triangles[1][2]});  // duplicate set
   const TopologyReport r = topology_report(m);
   EXPECT_EQ(r.degenerate_faces, 2u);
   EXPECT_EQ(r.duplicate_faces, 2u);
@@ -203,8 +202,7 @@ TEST(TopologyReport, OutOfRangeIndexThrowsNamingFace) {
     topology_report(m);
     FAIL() << "no exception";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("face 2, corner 1: vertex index 4 >= vertex count 4"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("face 2, corner 1: vertex index 4 >= vertex count 4"), std::string::npos)
         << e.what();
   }
 }
@@ -212,8 +210,8 @@ TEST(TopologyReport, OutOfRangeIndexThrowsNamingFace) {
 // A slow reference: maps for edges, a breadth-first search over the faces
 // around each vertex, union-find by relabelling for components.
 struct Reference {
-  std::size_t edges = 0, boundary_edges = 0, nonmanifold_edges = 0, nonmanifold_vertices = 0,
-              components = 0, vertices = 0;
+  std::size_t edges = 0, boundary_edges = 0, nonmanifold_edges = 0, nonmanifold_vertices = 0, components = 0,
+              vertices = 0;
 };
 
 Reference reference_report(const Mesh& m) {

@@ -69,9 +69,12 @@ std::vector<float> dense_reference(const volume::Volume& v, int reach, const Box
               continue;
             }
             const auto n = static_cast<std::size_t>(at(nx, ny, nz));
-            if (a.states[n] == 2) sum += a.distance_voxels[n], ++degree;
-            else if (a.states[n] == 0) sum += 1, ++degree;
-            else if (steps[n] > 0) sum += value[n], ++degree;
+            if (a.states[n] == 2)
+              sum += a.distance_voxels[n], ++degree;
+            else if (a.states[n] == 0)
+              sum += 1, ++degree;
+            else if (steps[n] > 0)
+              sum += value[n], ++degree;
           }
           const double next = sum / degree;
           change = std::max(change, std::abs(next - value[static_cast<std::size_t>(k)]));
@@ -150,9 +153,12 @@ TEST(Diffuse, ClosesAHoleInASeenPlane) {
         const float distance = static_cast<float>(z) - 10.3f;
         const bool hole = (x - 16) * (x - 16) + (y - 16) * (y - 16) < 25;
         Element& e = line[static_cast<std::size_t>(x)];
-        if (hole) e = Element::unseen();
-        else if (std::abs(distance) <= 2) e = Element::seen(distance, 1, {0, 0, 1});
-        else e = distance > 0 ? Element::empty() : Element::unseen();
+        if (hole)
+          e = Element::unseen();
+        else if (std::abs(distance) <= 2)
+          e = Element::seen(distance, 1, {0, 0, 1});
+        else
+          e = distance > 0 ? Element::empty() : Element::unseen();
       }
       v.write_line(y, z, line);
     }

@@ -22,9 +22,7 @@ using volume::Volume;
 struct Dense {
   Dims d;
   std::vector<Element> v;
-  const Element& at(int x, int y, int z) const {
-    return v[(static_cast<std::size_t>(z) * d.y + y) * d.x + x];
-  }
+  const Element& at(int x, int y, int z) const { return v[(static_cast<std::size_t>(z) * d.y + y) * d.x + x]; }
   Element& at(int x, int y, int z) { return v[(static_cast<std::size_t>(z) * d.y + y) * d.x + x]; }
 };
 
@@ -56,8 +54,8 @@ Dense reference_sweep(const Dense& old, Operator op, Box box, float tolerance_de
                 const int tx = x + xm, ty = y + ym, tz = z + zm;
                 if (!changeable(tx, ty, tz)) continue;
                 if (old.at(tx, ty, tz).state == State::kSeen) continue;
-                const Vec3f dir = normalized(Vec3f{static_cast<float>(xm), static_cast<float>(ym),
-                                                   static_cast<float>(zm)});
+                const Vec3f dir =
+                    normalized(Vec3f{static_cast<float>(xm), static_cast<float>(ym), static_cast<float>(zm)});
                 const float dp = dot(dir, n);
                 if (-limit < dp && dp < limit) buffer.at(tx, ty, tz) = s;
               }
@@ -66,8 +64,7 @@ Dense reference_sweep(const Dense& old, Operator op, Box box, float tolerance_de
   }
   std::initializer_list<State> from, trigger;
   Element to;
-  const std::initializer_list<State> kE = {State::kEmpty}, kU = {State::kUnseen},
-                                     kUS = {State::kUnseen, State::kSeen};
+  const std::initializer_list<State> kE = {State::kEmpty}, kU = {State::kUnseen}, kUS = {State::kUnseen, State::kSeen};
   switch (op) {
     case Operator::kErode: from = kU, trigger = kE, to = Element::empty(); break;
     case Operator::kDilate: from = kE, trigger = kU, to = Element::unseen(); break;
@@ -78,12 +75,10 @@ Dense reference_sweep(const Dense& old, Operator op, Box box, float tolerance_de
     for (int y = 1; y < d.y - 1; ++y)
       for (int x = 1; x < d.x - 1; ++x) {
         if (!changeable(x, y, z) || !in_any(old.at(x, y, z).state, from)) continue;
-        const bool adjacent = in_any(old.at(x - 1, y, z).state, trigger) ||
-                              in_any(old.at(x + 1, y, z).state, trigger) ||
-                              in_any(old.at(x, y - 1, z).state, trigger) ||
-                              in_any(old.at(x, y + 1, z).state, trigger) ||
-                              in_any(old.at(x, y, z - 1).state, trigger) ||
-                              in_any(old.at(x, y, z + 1).state, trigger);
+        const bool adjacent =
+            in_any(old.at(x - 1, y, z).state, trigger) || in_any(old.at(x + 1, y, z).state, trigger) ||
+            in_any(old.at(x, y - 1, z).state, trigger) || in_any(old.at(x, y + 1, z).state, trigger) ||
+            in_any(old.at(x, y, z - 1).state, trigger) || in_any(old.at(x, y, z + 1).state, trigger);
         if (adjacent) buffer.at(x, y, z) = to;
       }
   return buffer;
@@ -107,8 +102,7 @@ Box random_box(std::mt19937& rng, Dims d, int kind) {
     case 0: return Box::of(d);
     case 1: return {-5, d.x + 5, -1, d.y, 0, d.z - 1};  // beyond every border
     case 2: {
-      const int x = static_cast<int>(rng() % d.x), y = static_cast<int>(rng() % d.y),
-                z = static_cast<int>(rng() % d.z);
+      const int x = static_cast<int>(rng() % d.x), y = static_cast<int>(rng() % d.y), z = static_cast<int>(rng() % d.z);
       return {x, x + 1, y, y, z, z + 2};
     }
     default:
@@ -135,8 +129,7 @@ TEST_P(OperatorMatchesDense, OnRandomVolumesWithBoxesAndThreads) {
     const Dense expected = reference_sweep(dense_of(start), op, box, tolerance);
     for (int threads : {1, 2}) {
       Volume vol = start;
-      const SweepResult r =
-          sweep(vol, op, {.box = box, .expand_tolerance_deg = tolerance, .threads = threads});
+      const SweepResult r = sweep(vol, op, {.box = box, .expand_tolerance_deg = tolerance, .threads = threads});
       const Dense got = dense_of(vol);
       ASSERT_EQ(count_differences(got, expected), 0)
           << operator_name(op) << " trial " << trial << " threads " << threads;
@@ -154,8 +147,8 @@ TEST_P(OperatorMatchesDense, OnRandomVolumesWithBoxesAndThreads) {
 }
 
 INSTANTIATE_TEST_SUITE_P(OpsAllOperators, OperatorMatchesDense,
-                         ::testing::Values(Operator::kErode, Operator::kDilate, Operator::kExpand,
-                                           Operator::kErodeAll, Operator::kDilateAll),
+                         ::testing::Values(Operator::kErode, Operator::kDilate, Operator::kExpand, Operator::kErodeAll,
+                                           Operator::kDilateAll),
                          [](const auto& info) {
                            std::string name(operator_name(info.param));
                            std::erase(name, '-');
@@ -236,8 +229,8 @@ TEST(OpsExpand, CopiesTheWholeElementOfTheLastQualifyingSeenVoxel) {
 
 TEST(OpsSweep, ConstantVolumeSkipsEveryLineAndDecodesNothing) {
   Volume vol({50, 40, 30}, 0.001, {0, 0, 0}, Element::unseen());
-  for (Operator op : {Operator::kErode, Operator::kDilate, Operator::kExpand, Operator::kErodeAll,
-                      Operator::kDilateAll}) {
+  for (Operator op :
+       {Operator::kErode, Operator::kDilate, Operator::kExpand, Operator::kErodeAll, Operator::kDilateAll}) {
     const SweepResult r = sweep(vol, op);
     EXPECT_EQ(r.lines_visited, 38 * 28);
     EXPECT_EQ(r.lines_skipped, r.lines_visited) << operator_name(op);

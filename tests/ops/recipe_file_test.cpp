@@ -7,7 +7,8 @@ namespace holefill::ops {
 namespace {
 
 TEST(RecipeFile, ParsesStepsBoxesAndComments) {
-  const auto steps = parse_recipe_file("# a comment\r\n\nerode:2 box=1:5,0:3,-2:7\n  dilate\t\ndiffuse:4 box=0:0,0:0,0:0", "r.txt");
+  const auto steps =
+      parse_recipe_file("# a comment\r\n\nerode:2 box=1:5,0:3,-2:7\n  dilate\t\ndiffuse:4 box=0:0,0:0,0:0", "r.txt");
   ASSERT_EQ(steps.size(), 3u);
   EXPECT_EQ(steps[0], (BoxedStep{{Operator::kErode, 2}, Box{1, 5, 0, 3, -2, 7}}));
   EXPECT_EQ(steps[1], (BoxedStep{{Operator::kDilate, 1}, std::nullopt}));
@@ -48,8 +49,8 @@ TEST(RecipeFile, ApplyUsesEachStepsBox) {
   volume::Volume b = a;
   const Box box{1, 5, 1, 10, 1, 10};
   const std::int64_t changed = apply_recipe(a, std::vector<BoxedStep>{{{Operator::kErode, 2}, box}});
-  const std::int64_t expected = sweep(b, Operator::kErode, {.box = box}).voxels_changed +
-                                sweep(b, Operator::kErode, {.box = box}).voxels_changed;
+  const std::int64_t expected =
+      sweep(b, Operator::kErode, {.box = box}).voxels_changed + sweep(b, Operator::kErode, {.box = box}).voxels_changed;
   EXPECT_EQ(changed, expected);
   EXPECT_GT(changed, 0);
   for (int z = 0; z < 12; ++z)

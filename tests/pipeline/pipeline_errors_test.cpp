@@ -80,8 +80,9 @@ TEST(PipelineErrors, NonPositiveOrNanVoxelIsAnInputErrorNamingTheOption) {
 }
 
 TEST(PipelineErrors, NonPositiveVoxelIsRefusedForAVolumeToo) {
-  const std::string what =
-      message_of<InputError>([] { reconstruct_volume(volume::Volume({2, 2, 2}, 0.001, {0, 0, 0}), {.voxel_size_m = 0}); });
+  const std::string what = message_of<InputError>([] {
+    reconstruct_volume(volume::Volume({2, 2, 2}, 0.001, {0, 0, 0}), {.voxel_size_m = 0});
+  });
   EXPECT_NE(what.find("voxel"), std::string::npos) << what;
 }
 
@@ -99,8 +100,7 @@ TEST(PipelineErrors, UnknownFillerNameIsAnInputErrorNamingIt) {
 }
 
 TEST(PipelineErrors, FillerNamesRoundTrip) {
-  for (const Filler f : {Filler::kCut, Filler::kVrip, Filler::kFan, Filler::kNone})
-    EXPECT_EQ(parse_filler(name(f)), f);
+  for (const Filler f : {Filler::kCut, Filler::kVrip, Filler::kFan, Filler::kNone}) EXPECT_EQ(parse_filler(name(f)), f);
 }
 
 TEST(PipelineErrors, BadRecipeIsAnInputErrorNamingTheStepBeforeLoading) {

@@ -18,8 +18,8 @@
 namespace holefill::pipeline {
 namespace {
 
-using testing::Scene;
 using testing::ScanSetup;
+using testing::Scene;
 
 // Every shape is scaled to this largest extent and reconstructed at 1/60 of
 // it; the scanner samples at half the voxel, the shape's mesh at a third.
@@ -115,11 +115,12 @@ TEST_P(PipelineShapes, ClosedManifoldOfTheShapesGenusOnTheSurface) {
   RecordProperty("rms_voxels", std::to_string(e.rms_voxels));
   RecordProperty("max_voxels", std::to_string(e.max_voxels));
   RecordProperty("unobserved", std::to_string(e.unobserved_fraction));
-  std::printf("  %s %s %s: genus %lld, %zu faces, %zu comps, observed error rms %.3f max %.3f voxels; "
-              "unobserved %.2f %% (max %.2f voxels); %.2f s\n",
-              std::string(shapes::name(kind)).c_str(), std::string(name(filler)).c_str(), recipe.c_str(),
-              static_cast<long long>(r.report.genus.value_or(-1)), r.report.faces, r.report.components,
-              e.rms_voxels, e.max_voxels, 100 * e.unobserved_fraction, e.unobserved_max_voxels, r.timings.total_s);
+  std::printf(
+      "  %s %s %s: genus %lld, %zu faces, %zu comps, observed error rms %.3f max %.3f voxels; "
+      "unobserved %.2f %% (max %.2f voxels); %.2f s\n",
+      std::string(shapes::name(kind)).c_str(), std::string(name(filler)).c_str(), recipe.c_str(),
+      static_cast<long long>(r.report.genus.value_or(-1)), r.report.faces, r.report.components, e.rms_voxels,
+      e.max_voxels, 100 * e.unobserved_fraction, e.unobserved_max_voxels, r.timings.total_s);
 }
 
 std::string case_name(const ::testing::TestParamInfo<ShapeCase>& info) {
@@ -131,12 +132,12 @@ std::string case_name(const ::testing::TestParamInfo<ShapeCase>& info) {
   return s;
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    KnownGenus, PipelineShapes,
-    ::testing::Combine(::testing::Values(shapes::Kind::kSphere, shapes::Kind::kTorus, shapes::Kind::kDoubleTorus),
-                       ::testing::Values(Filler::kVrip, Filler::kCut),
-                       ::testing::Values(std::string("none"), std::string(kDefaultRecipe))),
-    case_name);
+INSTANTIATE_TEST_SUITE_P(KnownGenus, PipelineShapes,
+                         ::testing::Combine(::testing::Values(shapes::Kind::kSphere, shapes::Kind::kTorus,
+                                                              shapes::Kind::kDoubleTorus),
+                                            ::testing::Values(Filler::kVrip, Filler::kCut),
+                                            ::testing::Values(std::string("none"), std::string(kDefaultRecipe))),
+                         case_name);
 
 // ---------------------------------------------------------------------------
 // Invariance
@@ -192,8 +193,7 @@ TEST_P(PipelinePocket, PocketSphereFromFewViewsIsClosed) {
 // the unseen chamber walls: the sphere's genus 0 is recovered.
 TEST(PipelinePocketCut, PocketSphereFromFewViewsHasGenusZero) {
   const Scene scene = scene_of(shapes::Kind::kPocketSphere);
-  const ReconstructResult r =
-      scan_and_reconstruct(scene, setup_for(kVoxelM, 4), options(Filler::kCut, "none")).result;
+  const ReconstructResult r = scan_and_reconstruct(scene, setup_for(kVoxelM, 4), options(Filler::kCut, "none")).result;
   expect_closed_one_large_component_of_genus(r, 0);
 }
 
@@ -254,11 +254,12 @@ TEST(PipelineAlign, MisalignedScansGetTheirTopologyAndAccuracyBack) {
   const auto given = scan_and_reconstruct(scene, setup, opts);
   opts.align = true;
   const auto aligned = scan_and_reconstruct(scene, setup, opts);
-  std::printf("  misaligned double torus: genus %lld in %zu pieces, error max %.2f voxels; aligned: genus %lld in "
-              "%zu pieces, error max %.2f voxels\n",
-              static_cast<long long>(given.result.report.genus.value_or(-1)), given.result.report.components,
-              given.error.max_voxels, static_cast<long long>(aligned.result.report.genus.value_or(-1)),
-              aligned.result.report.components, aligned.error.max_voxels);
+  std::printf(
+      "  misaligned double torus: genus %lld in %zu pieces, error max %.2f voxels; aligned: genus %lld in "
+      "%zu pieces, error max %.2f voxels\n",
+      static_cast<long long>(given.result.report.genus.value_or(-1)), given.result.report.components,
+      given.error.max_voxels, static_cast<long long>(aligned.result.report.genus.value_or(-1)),
+      aligned.result.report.components, aligned.error.max_voxels);
   EXPECT_GT(given.result.report.components, 1u);
   EXPECT_GT(given.error.max_voxels, 1.0);
   EXPECT_TRUE(aligned.result.report.is_closed);
@@ -354,11 +355,11 @@ TEST_P(PipelineCappedSphere, GetsARoundCapNotAFlatLid) {
   const float half_angle = GetParam();
   const Scene scene{.shape = {.kind = shapes::Kind::kSphere, .center = {0.001f, -0.002f, 0.0f}, .scale = 0.035f}};
   const CapRun run = reconstruct_both_ways(scene, {0, 1, 0}, half_angle);
-  std::printf("  sphere of 35 mm, no data within %.0f deg of +y, at 1 mm: cap error mean / max: flat %.2f / %.2f mm, "
-              "smooth %.2f / %.2f mm (%zu vertices); caps %.3f s of %.3f s\n",
-              half_angle, run.flat_error.mean_m * 1e3, run.flat_error.max_m * 1e3, run.smooth_error.mean_m * 1e3,
-              run.smooth_error.max_m * 1e3, run.smooth_error.vertices, run.smooth.timings.caps_s,
-              run.smooth.timings.total_s);
+  std::printf(
+      "  sphere of 35 mm, no data within %.0f deg of +y, at 1 mm: cap error mean / max: flat %.2f / %.2f mm, "
+      "smooth %.2f / %.2f mm (%zu vertices); caps %.3f s of %.3f s\n",
+      half_angle, run.flat_error.mean_m * 1e3, run.flat_error.max_m * 1e3, run.smooth_error.mean_m * 1e3,
+      run.smooth_error.max_m * 1e3, run.smooth_error.vertices, run.smooth.timings.caps_s, run.smooth.timings.total_s);
   expect_same_mesh_off_the_cap(run, scene.shape, {0, 1, 0}, half_angle);
   ASSERT_TRUE(run.smooth.caps.has_value());
   EXPECT_EQ(run.smooth.caps->kept_caps, 0u);
@@ -385,9 +386,10 @@ TEST(PipelineCaps, TorusSeenFromAboveGetsARoundUnderside) {
   // the underside of the tube, from below its outer equator to its inner one.
   const Scene scene{.shape = {.kind = shapes::Kind::kTorus, .center = {0.001f, -0.002f, 0.0f}, .scale = 0.03f}};
   const CapRun run = reconstruct_both_ways(scene, {0, 0, -1}, 80);
-  std::printf("  torus seen from above at 1 mm: underside error mean / max: flat %.2f / %.2f mm, smooth %.2f / %.2f mm\n",
-              run.flat_error.mean_m * 1e3, run.flat_error.max_m * 1e3, run.smooth_error.mean_m * 1e3,
-              run.smooth_error.max_m * 1e3);
+  std::printf(
+      "  torus seen from above at 1 mm: underside error mean / max: flat %.2f / %.2f mm, smooth %.2f / %.2f mm\n",
+      run.flat_error.mean_m * 1e3, run.flat_error.max_m * 1e3, run.smooth_error.mean_m * 1e3,
+      run.smooth_error.max_m * 1e3);
   expect_same_mesh_off_the_cap(run, scene.shape, {0, 0, -1}, 80);
   // The tube's underside is no height field (vertical at both equators),
   // so it is faired on the mesh: round, not a plate, though its worst

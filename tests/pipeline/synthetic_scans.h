@@ -9,9 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <numeric>
 #include <random>
 #include <span>
-#include <numeric>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -71,14 +71,13 @@ struct ScanSetup {
 };
 
 struct WrittenScans {
-  std::filesystem::path conf;     // DIR/scans.conf
-  std::vector<Vec3f> points_m;    // every scan point, world
+  std::filesystem::path conf;   // DIR/scans.conf
+  std::vector<Vec3f> points_m;  // every scan point, world
 };
 
 // Meshes scene.shape at setup.mesh_voxel_m, moves the mesh by scene.motion,
 // scans it and writes DIR/scans.conf with its scans.
-inline WrittenScans write_scene_scans(const Scene& scene, const ScanSetup& setup,
-                                      const std::filesystem::path& dir) {
+inline WrittenScans write_scene_scans(const Scene& scene, const ScanSetup& setup, const std::filesystem::path& dir) {
   Mesh mesh = shapes::shape_mesh(scene.shape, setup.mesh_voxel_m);
   for (Vec3f& p : mesh.positions) p = scene.motion.to_world(p);
   const auto scans = scan::simulate(mesh, {.views = setup.views,
@@ -154,10 +153,10 @@ inline std::vector<std::size_t> component_face_counts(const Mesh& mesh) {
 // into vertices near the scan points (within one voxel of one: the surface
 // was observed there) and the others (inferred by the hole filler).
 struct SurfaceError {
-  double max_voxels = 0;           // over the observed vertices
-  double rms_voxels = 0;           // over the observed vertices
-  double fraction_beyond_half = 0; // of the observed vertices, farther than half a voxel
-  double unobserved_fraction = 0;  // of all vertices, those with no scan point within a voxel
+  double max_voxels = 0;            // over the observed vertices
+  double rms_voxels = 0;            // over the observed vertices
+  double fraction_beyond_half = 0;  // of the observed vertices, farther than half a voxel
+  double unobserved_fraction = 0;   // of all vertices, those with no scan point within a voxel
   double unobserved_max_voxels = 0;
 };
 

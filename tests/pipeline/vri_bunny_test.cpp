@@ -73,9 +73,10 @@ TEST_F(VriBunny, StatesAgreeWithHolefillsMergeOfTheSameScans) {
   }
   const std::vector<scan::AlignedScan> scans = scan::load_scans(kBunnyConf);
   const ReconstructOptions defaults;
-  const volume::Volume ours = merge::merge_scans(
-      scans, {.voxel_size_m = h, .ramp_voxels = ramp_voxels_for({.voxel_size_m = h}),
-              .carve_margin_voxels = defaults.carve_margin_voxels, .bounds_m = bounds});
+  const volume::Volume ours = merge::merge_scans(scans, {.voxel_size_m = h,
+                                                         .ramp_voxels = ramp_voxels_for({.voxel_size_m = h}),
+                                                         .carve_margin_voxels = defaults.carve_margin_voxels,
+                                                         .bounds_m = bounds});
   const Dims od = ours.dims();
   ASSERT_GE(od.x, d.x);
   ASSERT_GE(od.y, d.y);
@@ -100,9 +101,9 @@ TEST_F(VriBunny, StatesAgreeWithHolefillsMergeOfTheSameScans) {
     agreement[s] = row ? static_cast<double>(counts[s][s]) / static_cast<double>(row) : 0.0;
     same += counts[s][s];
     total += row;
-    std::printf("VRIP %-6s %9lld voxels: holefill EMPTY %9lld, UNSEEN %9lld, SEEN %9lld; agreement %.4f\n",
-                kNames[s], static_cast<long long>(row), static_cast<long long>(counts[s][0]),
-                static_cast<long long>(counts[s][1]), static_cast<long long>(counts[s][2]), agreement[s]);
+    std::printf("VRIP %-6s %9lld voxels: holefill EMPTY %9lld, UNSEEN %9lld, SEEN %9lld; agreement %.4f\n", kNames[s],
+                static_cast<long long>(row), static_cast<long long>(counts[s][0]), static_cast<long long>(counts[s][1]),
+                static_cast<long long>(counts[s][2]), agreement[s]);
   }
   const double overall = static_cast<double>(same) / static_cast<double>(total);
   std::printf("overall agreement %.4f\n", overall);

@@ -18,9 +18,8 @@ namespace fs = std::filesystem;
 class TempDir {
  public:
   TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("holefill_render_test_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    path_ = fs::temp_directory_path() / ("holefill_render_test_" + std::to_string(::getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -135,8 +134,7 @@ TEST(RenderText, DrawsPixelsInsideTheGlyphCell) {
   // Every drawn pixel lies inside the two glyph cells.
   for (int y = 0; y < image.height; ++y)
     for (int x = 0; x < image.width; ++x) {
-      const bool inside =
-          x >= 3 && x < 3 + kGlyphAdvance + kGlyphWidth && y >= 4 && y < 4 + kGlyphHeight;
+      const bool inside = x >= 3 && x < 3 + kGlyphAdvance + kGlyphWidth && y >= 4 && y < 4 + kGlyphHeight;
       if (!inside) {
         EXPECT_EQ(image.rgb[(y * image.width + x) * 3], 255) << x << "," << y;
       }
@@ -175,8 +173,7 @@ TEST(RenderText, NewlineStartsALineBelow) {
   EXPECT_TRUE(row_has_ink(2 + kLineAdvance, 2 + kLineAdvance + kGlyphHeight));
   // Both glyphs start at the left edge: nothing right of one glyph cell.
   for (int y = 0; y < image.height; ++y)
-    for (int x = 2 + kGlyphWidth; x < image.width; ++x)
-      EXPECT_EQ(image.rgb[(y * image.width + x) * 3], 255);
+    for (int x = 2 + kGlyphWidth; x < image.width; ++x) EXPECT_EQ(image.rgb[(y * image.width + x) * 3], 255);
 }
 
 TEST(RenderText, ClipsAtTheBorderWithoutWritingOutside) {

@@ -20,9 +20,7 @@ Rgb pixel(const Image& image, int x, int y) {
   return {image.rgb[i], image.rgb[i + 1], image.rgb[i + 2]};
 }
 
-bool is_background(Rgb p) {
-  return p.r == kBackgroundRgb[0] && p.g == kBackgroundRgb[1] && p.b == kBackgroundRgb[2];
-}
+bool is_background(Rgb p) { return p.r == kBackgroundRgb[0] && p.g == kBackgroundRgb[1] && p.b == kBackgroundRgb[2]; }
 
 // Strongly red: only boundary lines (and their blend with white) look so.
 bool is_red(Rgb p) { return p.r > 180 && p.g < 90 && p.b < 90; }
@@ -34,9 +32,7 @@ int count_if(const Image& image, bool (*pred)(Rgb)) {
   return n;
 }
 
-int count_covered(const Image& image) {
-  return image.width * image.height - count_if(image, is_background);
-}
+int count_covered(const Image& image) { return image.width * image.height - count_if(image, is_background); }
 
 // An axis-aligned square of side `size` centred at `c`, in the plane normal
 // to `axis` (0 x, 1 y, 2 z), counter-clockwise seen from +axis unless `flip`.
@@ -296,8 +292,7 @@ TEST(RenderMesh, BadAnglesThrowInputError) {
   const Mesh m = square({0, 0, 0}, 1);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  for (const auto& [az, el] :
-       {std::pair{nan, 0.0f}, {inf, 0.0f}, {0.0f, 90.5f}, {0.0f, -91.0f}, {0.0f, nan}}) {
+  for (const auto& [az, el] : {std::pair{nan, 0.0f}, {inf, 0.0f}, {0.0f, 90.5f}, {0.0f, -91.0f}, {0.0f, nan}}) {
     RenderOptions o = front_view();
     o.azimuth_deg = az;
     o.elevation_deg = el;

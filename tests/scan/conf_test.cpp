@@ -42,21 +42,17 @@ TEST(ScanParseConf, WrongNumberOfFieldsNamesFileLineAndCount) {
   EXPECT_EQ(error_of("camera 0 0 0 0 0 0 1\nbmesh a.ply 0 0 0 0 0 0 1\nbmesh b.ply 1 2 3 4 5\n"),
             "bun.conf:3: bmesh needs a file and 7 numbers, found 5");
   EXPECT_EQ(error_of("bmesh\n"), "bun.conf:1: bmesh needs a file and 7 numbers, found 0");
-  EXPECT_EQ(error_of("bmesh a.ply 1 2 3 4 5 6 7 8\n"),
-            "bun.conf:1: bmesh needs a file and 7 numbers, found 8");
+  EXPECT_EQ(error_of("bmesh a.ply 1 2 3 4 5 6 7 8\n"), "bun.conf:1: bmesh needs a file and 7 numbers, found 8");
 }
 
 TEST(ScanParseConf, NonNumericFieldNamesLineAndField) {
-  EXPECT_EQ(error_of("\nbmesh a.ply 0 0 0 abc 0 0 1\n"),
-            "bun.conf:2: bmesh field qx: 'abc' is not a number");
-  EXPECT_EQ(error_of("bmesh a.ply 0 0 1.5x 0 0 0 1\n"),
-            "bun.conf:1: bmesh field tz: '1.5x' is not a number");
+  EXPECT_EQ(error_of("\nbmesh a.ply 0 0 0 abc 0 0 1\n"), "bun.conf:2: bmesh field qx: 'abc' is not a number");
+  EXPECT_EQ(error_of("bmesh a.ply 0 0 1.5x 0 0 0 1\n"), "bun.conf:1: bmesh field tz: '1.5x' is not a number");
 }
 
 TEST(ScanParseConf, NonFiniteFieldIsAnError) {
   EXPECT_EQ(error_of("bmesh a.ply 0 nan 0 0 0 0 1\n"), "bun.conf:1: bmesh field ty: 'nan' is not finite");
-  EXPECT_EQ(error_of("bmesh a.ply 1e39 0 0 0 0 0 1\n"),
-            "bun.conf:1: bmesh field tx: '1e39' is not finite");
+  EXPECT_EQ(error_of("bmesh a.ply 1e39 0 0 0 0 0 1\n"), "bun.conf:1: bmesh field tx: '1e39' is not finite");
 }
 
 TEST(ScanParseConf, ZeroQuaternionIsAnError) {
@@ -83,9 +79,7 @@ TEST(ScanReadConf, ResolvesFilesAgainstTheConfFolderAndNamesTheFile) {
   EXPECT_EQ(entries[0].file, dir / "s.ply");
 }
 
-TEST(ScanReadConf, MissingFileIsAnIoError) {
-  EXPECT_THROW(read_conf("/nonexistent/holefill/x.conf"), IoError);
-}
+TEST(ScanReadConf, MissingFileIsAnIoError) { EXPECT_THROW(read_conf("/nonexistent/holefill/x.conf"), IoError); }
 
 TEST(ScanWriteConf, RoundTripsThroughReadConf) {
   testing::TempDir dir("conf_rt");
@@ -93,8 +87,7 @@ TEST(ScanWriteConf, RoundTripsThroughReadConf) {
   entries[0].file = "a.ply";
   entries[0].to_world = {{0.125f, -1e-5f, 3}, {0, 0, 0, 1}};
   entries[1].file = "b.ply";
-  entries[1].to_world = {{-0.0520211f, -0.000383981f, -0.0109223f},
-                         {0.00548449f, -0.294635f, -0.0038555f, 0.955586f}};
+  entries[1].to_world = {{-0.0520211f, -0.000383981f, -0.0109223f}, {0.00548449f, -0.294635f, -0.0038555f, 0.955586f}};
   write_conf(entries, dir / "x.conf");
   const auto back = read_conf(dir / "x.conf");
   ASSERT_EQ(back.size(), 2u);

@@ -12,12 +12,11 @@ const std::filesystem::path kBunnyScans = std::filesystem::path(HOLEFILL_DATA_DI
 
 // A tiny ascii range scan: `header_extra` goes among the obj_info lines,
 // `cells` is the range_grid body (one cell a line).
-std::string tiny_ply(const std::string& obj_info, int vertices, const std::string& vertex_body,
-                     int cells, const std::string& cell_body) {
+std::string tiny_ply(const std::string& obj_info, int vertices, const std::string& vertex_body, int cells,
+                     const std::string& cell_body) {
   return "ply\nformat ascii 1.0\n" + obj_info + "element vertex " + std::to_string(vertices) +
-         "\nproperty float x\nproperty float y\nproperty float z\nelement range_grid " +
-         std::to_string(cells) + "\nproperty list uchar int vertex_indices\nend_header\n" + vertex_body +
-         cell_body;
+         "\nproperty float x\nproperty float y\nproperty float z\nelement range_grid " + std::to_string(cells) +
+         "\nproperty list uchar int vertex_indices\nend_header\n" + vertex_body + cell_body;
 }
 
 const std::string kSizes = "obj_info num_cols 2\nobj_info num_rows 2\n";
@@ -71,28 +70,25 @@ TEST(ScanReadRangeScan, IndexBeyondVertexCountNamesRowAndCol) {
 TEST(ScanReadRangeScan, CellWithTwoIndicesIsAnError) {
   testing::TempDir dir("rs");
   testing::write_text(dir / "t.ply", tiny_ply(kSizes, 3, kThreeVertices, 4, "1 0\n2 1 2\n0\n0\n"));
-  EXPECT_EQ(error_of(dir / "t.ply"),
-            "t.ply: range_grid row 0, col 1: 2 vertex indices (at most 1 allowed)");
+  EXPECT_EQ(error_of(dir / "t.ply"), "t.ply: range_grid row 0, col 1: 2 vertex indices (at most 1 allowed)");
 }
 
 TEST(ScanReadRangeScan, VertexInTwoCellsIsAnError) {
   testing::TempDir dir("rs");
   testing::write_text(dir / "t.ply", tiny_ply(kSizes, 3, kThreeVertices, 4, "1 0\n1 0\n0\n0\n"));
-  EXPECT_EQ(error_of(dir / "t.ply"),
-            "t.ply: range_grid row 0, col 1: vertex 0 already belongs to another cell");
+  EXPECT_EQ(error_of(dir / "t.ply"), "t.ply: range_grid row 0, col 1: vertex 0 already belongs to another cell");
 }
 
 TEST(ScanReadRangeScan, MissingNumColsIsAnError) {
   testing::TempDir dir("rs");
-  testing::write_text(dir / "t.ply",
-                      tiny_ply("obj_info num_rows 2\n", 3, kThreeVertices, 4, "1 0\n0\n0\n0\n"));
+  testing::write_text(dir / "t.ply", tiny_ply("obj_info num_rows 2\n", 3, kThreeVertices, 4, "1 0\n0\n0\n0\n"));
   EXPECT_EQ(error_of(dir / "t.ply"), "t.ply: obj_info num_cols missing");
 }
 
 TEST(ScanReadRangeScan, NonNumericNumRowsIsAnError) {
   testing::TempDir dir("rs");
-  testing::write_text(dir / "t.ply", tiny_ply("obj_info num_cols 2\nobj_info num_rows two\n", 3,
-                                              kThreeVertices, 4, "1 0\n0\n0\n0\n"));
+  testing::write_text(dir / "t.ply",
+                      tiny_ply("obj_info num_cols 2\nobj_info num_rows two\n", 3, kThreeVertices, 4, "1 0\n0\n0\n0\n"));
   EXPECT_EQ(error_of(dir / "t.ply"), "t.ply: obj_info num_rows: 'two' is not a positive integer");
 }
 

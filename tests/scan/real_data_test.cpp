@@ -10,16 +10,13 @@
 namespace holefill::scan {
 namespace {
 
-const std::filesystem::path kBunnyConf =
-    std::filesystem::path(HOLEFILL_DATA_DIR) / "bunny" / "scans" / "bun.conf";
-const std::filesystem::path kDragonConf = std::filesystem::path(HOLEFILL_SHARED_DATA_DIR) / "stanford" /
-                                          "dragon_stand" / "dragonStandRight.conf";
+const std::filesystem::path kBunnyConf = std::filesystem::path(HOLEFILL_DATA_DIR) / "bunny" / "scans" / "bun.conf";
+const std::filesystem::path kDragonConf =
+    std::filesystem::path(HOLEFILL_SHARED_DATA_DIR) / "stanford" / "dragon_stand" / "dragonStandRight.conf";
 
 // The usual convention, p_world = R(q) p + t, written as the .conf one with
 // the conjugate quaternion (R(q*) = R(q)^T).
-RigidTransform usual_convention(const RigidTransform& x) {
-  return {x.t, {-x.q[0], -x.q[1], -x.q[2], x.q[3]}};
-}
+RigidTransform usual_convention(const RigidTransform& x) { return {x.t, {-x.q[0], -x.q[1], -x.q[2], x.q[3]}}; }
 
 struct Loaded {
   std::vector<RangeScan> scans;

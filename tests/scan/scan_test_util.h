@@ -51,13 +51,13 @@ inline void write_text(const std::filesystem::path& path, const std::string& tex
 // An icosphere of `subdivisions` levels, radius r about c, outward CCW.
 inline Mesh icosphere(float r, Vec3f c, int subdivisions) {
   const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
-  std::vector<Vec3f> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                          {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Vec3f> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                          {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (Vec3f& p : v) p = normalized(p);
-  std::vector<std::array<uint32_t, 3>> f = {
-      {0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-      {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-      {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  std::vector<std::array<uint32_t, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                            {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                            {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                            {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
     auto midpoint = [&](uint32_t a, uint32_t b) {
@@ -69,8 +69,7 @@ inline Mesh icosphere(float r, Vec3f c, int subdivisions) {
     };
     std::vector<std::array<uint32_t, 3>> g;
     for (const auto& tri : f) {
-      const uint32_t a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]),
-                     cc = midpoint(tri[2], tri[0]);
+      const uint32_t a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), cc = midpoint(tri[2], tri[0]);
       g.push_back({tri[0], a, cc});
       g.push_back({tri[1], b, a});
       g.push_back({tri[2], cc, b});
@@ -125,8 +124,7 @@ class PointHash {
  private:
   std::uint64_t key(Vec3f p, int dx, int dy, int dz) const {
     const auto i = [&](float v, int d) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / radius_)) + d + (1 << 20)) &
-             0x1fffff;
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / radius_)) + d + (1 << 20)) & 0x1fffff;
     };
     return (i(p.x, dx) << 42) | (i(p.y, dy) << 21) | i(p.z, dz);
   }

@@ -39,8 +39,7 @@ TEST(ScanSimulate, ScannerSeesTheSideFacingIt) {
   const auto scans = simulate(sphere(), {.views = 5, .spacing_m = kSpacing});
   for (const SimulatedScan& s : scans) {
     const Vec3f towards_scanner = s.true_to_world.direction_to_world({0, 0, 1});
-    for (const Vec3f& p : s.scan.points)
-      ASSERT_GT(dot(s.to_world.to_world(p) - kCenter, towards_scanner), 0);
+    for (const Vec3f& p : s.scan.points) ASSERT_GT(dot(s.to_world.to_world(p) - kCenter, towards_scanner), 0);
   }
 }
 
@@ -107,8 +106,7 @@ TEST(ScanSimulate, MisalignmentMovesOnlyTheWrittenTransform) {
 TEST(ScanSimulate, TurntableLayoutIsARingPlusTopAndBottom) {
   const auto scans = simulate(sphere(), {.views = 6, .layout = ViewLayout::kTurntable, .spacing_m = 0.004f});
   ASSERT_EQ(scans.size(), 6u);
-  for (std::size_t v = 0; v < 4; ++v)
-    EXPECT_NEAR(scans[v].true_to_world.direction_to_world({0, 0, 1}).y, 0, 1e-6f);
+  for (std::size_t v = 0; v < 4; ++v) EXPECT_NEAR(scans[v].true_to_world.direction_to_world({0, 0, 1}).y, 0, 1e-6f);
   EXPECT_NEAR(scans[4].true_to_world.direction_to_world({0, 0, 1}).y, 1, 1e-6f);
   EXPECT_NEAR(scans[5].true_to_world.direction_to_world({0, 0, 1}).y, -1, 1e-6f);
 }
@@ -129,8 +127,8 @@ Mesh two_squares() {
 TEST(ScanSimulate, OcclusionHidesTheFarSurfaceBehindTheNearOne) {
   // One turntable view looks along world -z; a spacing of 1/32 m puts
   // samples exactly on the squares' edges.
-  const auto scans = simulate(two_squares(), {.views = 1, .layout = ViewLayout::kTurntable,
-                                              .spacing_m = 0.03125f, .margin_cells = 0});
+  const auto scans =
+      simulate(two_squares(), {.views = 1, .layout = ViewLayout::kTurntable, .spacing_m = 0.03125f, .margin_cells = 0});
   ASSERT_EQ(scans.size(), 1u);
   const SimulatedScan& s = scans[0];
   EXPECT_EQ(s.scan.cols, 65);
@@ -153,8 +151,11 @@ TEST(ScanSimulate, OcclusionHidesTheFarSurfaceBehindTheNearOne) {
 
 void expect_round_trip(ScanFormat format) {
   testing::TempDir dir("sim");
-  const auto scans = simulate(sphere(), {.views = 3, .spacing_m = 0.002f, .noise_sigma_m = 1e-4f,
-                                         .misalign_translation_m = 1e-3f, .misalign_rotation_rad = 0.01f});
+  const auto scans = simulate(sphere(), {.views = 3,
+                                         .spacing_m = 0.002f,
+                                         .noise_sigma_m = 1e-4f,
+                                         .misalign_translation_m = 1e-3f,
+                                         .misalign_rotation_rad = 0.01f});
   write_scans(dir.path() / "out", scans, format);
   const auto loaded = load_scans(dir.path() / "out" / "scans.conf");
   ASSERT_EQ(loaded.size(), scans.size());
@@ -200,8 +201,9 @@ TEST(ScanSimulate, BadInputIsAnInputError) {
 TEST(ScanSimulate, NoDataCapLeavesAHoleWhereAskedAndOnlyThere) {
   const Vec3f up = normalized(Vec3f{0.3f, 1.0f, -0.2f});
   const float half_angle = 40;
-  const auto capped = simulate(sphere(), {.views = 12, .spacing_m = kSpacing,
-                                          .no_data_caps = {{.direction = up * 5.0f, .half_angle_deg = half_angle}}});
+  const auto capped = simulate(
+      sphere(),
+      {.views = 12, .spacing_m = kSpacing, .no_data_caps = {{.direction = up * 5.0f, .half_angle_deg = half_angle}}});
   const auto full = simulate(sphere(), {.views = 12, .spacing_m = kSpacing});
   const float cos_cap = std::cos(half_angle * 3.14159265f / 180);
   std::size_t near_rim = 0, capped_points = 0, full_points = 0;

@@ -47,8 +47,7 @@ TEST(ScanRigidTransform, ComposeAppliesTheFirstThenTheSecond) {
   const RigidTransform a{{0.1f, 0.2f, 0.3f}, {0.1f, 0.7f, -0.2f, 0.677f}};
   const RigidTransform b = quarter_turn_z();
   const RigidTransform ab = compose(a, b);
-  for (Vec3f p : {Vec3f{1, 0, 0}, Vec3f{0.3f, -2, 0.5f}})
-    expect_near(ab.to_world(p), b.to_world(a.to_world(p)), 1e-5f);
+  for (Vec3f p : {Vec3f{1, 0, 0}, Vec3f{0.3f, -2, 0.5f}}) expect_near(ab.to_world(p), b.to_world(a.to_world(p)), 1e-5f);
 }
 
 }  // namespace

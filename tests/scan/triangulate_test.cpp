@@ -60,23 +60,22 @@ TEST(ScanTriangulate, GridSpacingIsTheMedianNeighbourDistance) {
 
 TEST(ScanTriangulate, ConfidenceRampsUpFromBoundaryAndHoles) {
   // 11 x 11 plane with a hole at the centre cell (5, 5); ramp of 2 cells.
-  const ScanMesh m =
-      triangulate(grid_scan(11, 11, 1, 1, kFlat, {5 * 11 + 5}), {.edge_falloff_cells = 2});
+  const ScanMesh m = triangulate(grid_scan(11, 11, 1, 1, kFlat, {5 * 11 + 5}), {.edge_falloff_cells = 2});
   const auto conf = [&](int c, int r) {
     const RangeScan s = grid_scan(11, 11, 1, 1, kFlat, {5 * 11 + 5});
     return m.confidence[s.grid[r * 11 + c]];
   };
-  EXPECT_FLOAT_EQ(conf(0, 0), 0.0f);   // on the border
-  EXPECT_FLOAT_EQ(conf(4, 5), 0.0f);   // next to the hole
-  EXPECT_FLOAT_EQ(conf(1, 5), 0.5f);   // one cell inside the border
-  EXPECT_FLOAT_EQ(conf(3, 5), 0.5f);   // one cell from the hole's edge
-  EXPECT_FLOAT_EQ(conf(2, 8), 1.0f);   // two cells in, far from the hole
+  EXPECT_FLOAT_EQ(conf(0, 0), 0.0f);  // on the border
+  EXPECT_FLOAT_EQ(conf(4, 5), 0.0f);  // next to the hole
+  EXPECT_FLOAT_EQ(conf(1, 5), 0.5f);  // one cell inside the border
+  EXPECT_FLOAT_EQ(conf(3, 5), 0.5f);  // one cell from the hole's edge
+  EXPECT_FLOAT_EQ(conf(2, 8), 1.0f);  // two cells in, far from the hole
 }
 
 TEST(ScanTriangulate, ConfidenceIsTheCosineToTheLineOfSight) {
   const float slope = std::tan(0.5f);  // 0.5 rad tilt about the y axis
-  const ScanMesh m = triangulate(grid_scan(9, 9, 1, 1, [&](int c, int) { return slope * c; }),
-                                 {.edge_falloff_cells = 0});
+  const ScanMesh m =
+      triangulate(grid_scan(9, 9, 1, 1, [&](int c, int) { return slope * c; }), {.edge_falloff_cells = 0});
   for (std::size_t i = 0; i < m.confidence.size(); ++i) {
     EXPECT_NEAR(m.confidence[i], std::cos(0.5f), 1e-5f);
     EXPECT_NEAR(m.normals[i].x, -std::sin(0.5f), 1e-5f);

@@ -23,7 +23,7 @@ struct ClosedManifoldCheck {
   std::size_t faces = 0;
   std::size_t components = 0;
   std::int64_t euler = 0;
-  std::int64_t genus = 0;  // sum over components of (2 - chi) / 2
+  std::int64_t genus = 0;    // sum over components of (2 - chi) / 2
   double signed_volume = 0;  // by the divergence theorem; > 0 when outward
 };
 
@@ -113,8 +113,8 @@ inline ClosedManifoldCheck check_closed_manifold(const Mesh& mesh) {
   for (std::size_t v = 0; v < n; ++v) {
     if (uses[v] > 0 && find(static_cast<std::uint32_t>(v)) == v) ++r.components;
   }
-  r.euler = static_cast<std::int64_t>(r.vertices) - static_cast<std::int64_t>(r.edges) +
-            static_cast<std::int64_t>(r.faces);
+  r.euler =
+      static_cast<std::int64_t>(r.vertices) - static_cast<std::int64_t>(r.edges) + static_cast<std::int64_t>(r.faces);
   r.genus = (2 * static_cast<std::int64_t>(r.components) - r.euler) / 2;
   r.is_closed_manifold = r.problem.empty();
   return r;

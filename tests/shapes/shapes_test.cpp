@@ -15,8 +15,7 @@ namespace {
 
 using test::check_closed_manifold;
 
-constexpr Kind kAllKinds[] = {Kind::kSphere, Kind::kTorus, Kind::kDoubleTorus, Kind::kTripleTorus,
-                              Kind::kPocketSphere};
+constexpr Kind kAllKinds[] = {Kind::kSphere, Kind::kTorus, Kind::kDoubleTorus, Kind::kTripleTorus, Kind::kPocketSphere};
 
 // Contours the shape on a grid fitted to it and then shifted by `shift`
 // voxels, so the surface meets the grid at other places.
@@ -56,8 +55,7 @@ TEST(Shapes, MeshHasTheShapesGenusAtSeveralResolutionsAndOffsets) {
     const Shape shape{.kind = k, .center = {0.3f, -1.2f, 2.0f}, .scale = 1.5f};
     for (const float voxel : {0.12f, 0.08f, 0.05f}) {
       for (const Vec3f shift : shifts) {
-        SCOPED_TRACE(std::string(name(k)) + " voxel " + std::to_string(voxel) + " shift " +
-                     std::to_string(shift.x));
+        SCOPED_TRACE(std::string(name(k)) + " voxel " + std::to_string(voxel) + " shift " + std::to_string(shift.x));
         const auto check = check_closed_manifold(mesh_on_shifted_grid(shape, voxel, shift));
         ASSERT_TRUE(check.is_closed_manifold) << check.problem;
         EXPECT_EQ(check.components, 1u);
@@ -160,16 +158,17 @@ TEST(Shapes, FitGridLeavesTheMarginOutside) {
     const GridFit fit = fit_grid(shape, voxel, 2);
     for (int a = 0; a < 3; ++a) {
       EXPECT_LE(fit.origin[a], shape.bounds_min()[a] - 2 * voxel + 1e-4f);
-      EXPECT_GE(fit.origin[a] + voxel * float(fit.dims.x * (a == 0) + fit.dims.y * (a == 1) + fit.dims.z * (a == 2) - 1),
-                shape.bounds_max()[a] + 2 * voxel - 1e-4f);
+      EXPECT_GE(
+          fit.origin[a] + voxel * float(fit.dims.x * (a == 0) + fit.dims.y * (a == 1) + fit.dims.z * (a == 2) - 1),
+          shape.bounds_max()[a] + 2 * voxel - 1e-4f);
     }
     const std::vector<float> v = sample(shape, fit.dims, fit.origin, voxel);
     const auto at = [&](int x, int y, int z) { return v[(std::size_t(z) * fit.dims.y + y) * fit.dims.x + x]; };
     for (int z = 0; z < fit.dims.z; ++z)
       for (int y = 0; y < fit.dims.y; ++y)
         for (int x = 0; x < fit.dims.x; ++x) {
-          const bool border = x < 2 || y < 2 || z < 2 || x >= fit.dims.x - 2 || y >= fit.dims.y - 2 ||
-                              z >= fit.dims.z - 2;
+          const bool border =
+              x < 2 || y < 2 || z < 2 || x >= fit.dims.x - 2 || y >= fit.dims.y - 2 || z >= fit.dims.z - 2;
           if (border) {
             ASSERT_GT(at(x, y, z), 0.0f);
           }
@@ -188,10 +187,10 @@ TEST(Shapes, SampleIsXFastestAtTheGivenOrigin) {
 
 TEST(Shapes, PocketSphereHasAHiddenChamberOpenToTheOutside) {
   const Shape s{.kind = Kind::kPocketSphere};
-  EXPECT_GT(s.value({0, 0, -0.1f}), 0.0f);   // the chamber is outside the solid
-  EXPECT_GT(s.value({0, 0, 0.9f}), 0.0f);    // so is the channel through the mouth
+  EXPECT_GT(s.value({0, 0, -0.1f}), 0.0f);           // the chamber is outside the solid
+  EXPECT_GT(s.value({0, 0, 0.9f}), 0.0f);            // so is the channel through the mouth
   EXPECT_LT(s.value({0.6f, 0, 0.9f * 0.6f}), 0.0f);  // beside the channel: solid
-  EXPECT_LT(s.value({0, 0, -0.8f}), 0.0f);   // below the chamber: solid
+  EXPECT_LT(s.value({0, 0, -0.8f}), 0.0f);           // below the chamber: solid
   // The chamber is wider than the mouth: a point in the chamber wall's shadow.
   EXPECT_GT(s.value({0.35f, 0, -0.1f}), 0.0f);
   const double sphere_volume = 4.0 / 3.0 * 3.14159265;

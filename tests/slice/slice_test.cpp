@@ -42,7 +42,7 @@ TEST(SliceLayout, AutoScaleMakesTheLongerSideAtLeast512) {
   const SliceLayout l = slice_layout({40, 30, 4}, Axis::kZ);
   EXPECT_EQ(l.width_voxels, 40);
   EXPECT_EQ(l.height_voxels, 30);
-  EXPECT_EQ(l.scale, 13);  // 40 * 13 = 520 >= 512 > 40 * 12
+  EXPECT_EQ(l.scale, 13);                                  // 40 * 13 = 520 >= 512 > 40 * 12
   EXPECT_EQ(slice_layout({6, 5, 4}, Axis::kZ).scale, 64);  // the largest factor
   EXPECT_EQ(slice_layout({600, 5, 4}, Axis::kZ).scale, 1);
 }

@@ -28,8 +28,7 @@ struct Counts {
 };
 Counts count(const std::vector<Element>& all) {
   Counts c;
-  for (const Element& e : all)
-    (e.state == State::kEmpty ? c.empty : (e.state == State::kUnseen ? c.unseen : c.seen))++;
+  for (const Element& e : all) (e.state == State::kEmpty ? c.empty : (e.state == State::kUnseen ? c.unseen : c.seen))++;
   return c;
 }
 
@@ -68,8 +67,8 @@ TEST(Synthesize, FullCoverageGivesBandCarvedOutsideAndUnseenInside) {
   const volume::Volume vol = synthesize(o);
   const std::vector<Element> all = dense(vol);
   const shapes::Shape shape = synth_shape(o);
-  const std::vector<float> value = shapes::sample(shape, vol.dims(), {float(vol.origin_m()[0]),
-      float(vol.origin_m()[1]), float(vol.origin_m()[2])}, o.voxel);
+  const std::vector<float> value = shapes::sample(
+      shape, vol.dims(), {float(vol.origin_m()[0]), float(vol.origin_m()[1]), float(vol.origin_m()[2])}, o.voxel);
   std::int64_t band = 0, wrong = 0;
   for (std::size_t i = 0; i < all.size(); ++i) {
     const float d = value[i] / o.voxel;
@@ -109,8 +108,7 @@ TEST(Synthesize, SeenNormalsFollowTheShapeGradient) {
       for (int x = 0; x < d.x; ++x) {
         const Element& e = all[(std::size_t(z) * d.y + y) * d.x + x];
         if (e.state != State::kSeen) continue;
-        const Vec3f p{float(origin[0] + x * o.voxel), float(origin[1] + y * o.voxel),
-                      float(origin[2] + z * o.voxel)};
+        const Vec3f p{float(origin[0] + x * o.voxel), float(origin[1] + y * o.voxel), float(origin[2] + z * o.voxel)};
         EXPECT_GT(dot(normalized(e.normal()), normalized(p)), 0.99f);
       }
 }

@@ -54,8 +54,9 @@ TEST(ViewSession, UndoRestoresAndRedoReappliesExactLines) {
   Root root;
   const volume::Volume original = torus();
   Session session(original, {.root = root.path()});
-  const std::vector<ops::BoxedStep> steps = {
-      {{ops::Operator::kErode, 2}, kBox}, {{ops::Operator::kDilate, 1}, std::nullopt}, {{ops::Operator::kExpand, 1}, kBox}};
+  const std::vector<ops::BoxedStep> steps = {{{ops::Operator::kErode, 2}, kBox},
+                                             {{ops::Operator::kDilate, 1}, std::nullopt},
+                                             {{ops::Operator::kExpand, 1}, kBox}};
   std::int64_t changed = 0;
   for (const auto& s : steps) changed += session.apply(s).voxels_changed;
   EXPECT_GT(changed, 0);

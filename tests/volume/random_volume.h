@@ -15,9 +15,9 @@ namespace holefill::test {
 inline volume::Element random_seen(std::mt19937& rng, Vec3f normal) {
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   const int kind = static_cast<int>(rng() % 8);
-  if (kind == 0) normal = {};                          // no normal
-  if (kind == 1) normal = {u(rng), u(rng), u(rng)};    // a wild one
-  if (kind == 2) normal = {0, 0, 1};                   // axis-aligned
+  if (kind == 0) normal = {};                        // no normal
+  if (kind == 1) normal = {u(rng), u(rng), u(rng)};  // a wild one
+  if (kind == 2) normal = {0, 0, 1};                 // axis-aligned
   return volume::Element::seen(u(rng) * 3.0f, 0.5f + 10.0f * (u(rng) + 1.0f), normal);
 }
 

@@ -88,14 +88,15 @@ TEST_F(ServerTest, RefusesRequestsWithoutTheToken) {
   EXPECT_EQ(client_.Get("/api/info?token=testtoke")->status, 403);
   EXPECT_EQ(client_.Get("/api/info?token=testtokenx")->status, 403);
   EXPECT_EQ(client_.Get("/api/info", {{"X-Holefill-Token", "wrong"}})->status, 403);
-  EXPECT_EQ(client_.Get("/api/info", {{"Cookie", "holefill_token_1=testtoken"}})->status, 403);  // another port's cookie
+  EXPECT_EQ(client_.Get("/api/info", {{"Cookie", "holefill_token_1=testtoken"}})->status,
+            403);  // another port's cookie
   EXPECT_EQ(client_.Post("/api/apply", R"({"op":"erode"})", "application/json")->status, 403);
   EXPECT_EQ(session_.summary().revision, 0u);
 }
 
 TEST_F(ServerTest, RefusesForeignHostHeaders) {
-  for (const char* host : {"evil.example", "evil.example:80", "127.0.0.1.evil.example", "localhost.evil",
-                           "[::2]:80", "127.0.0.1:80x", ""}) {
+  for (const char* host : {"evil.example", "evil.example:80", "127.0.0.1.evil.example", "localhost.evil", "[::2]:80",
+                           "127.0.0.1:80x", ""}) {
     const auto r = client_.Get("/api/info?token=testtoken", {{"Host", host}});
     ASSERT_TRUE(r) << host;
     EXPECT_EQ(r->status, 403) << host;
@@ -130,8 +131,8 @@ TEST_F(ServerTest, ServesOnlyTheEmbeddedFiles) {
   }
   EXPECT_EQ(get("/OrbitControls.js")->body.find("from 'three'"), std::string::npos);
   for (const char* path : {"/../CMakeLists.txt", "/%2e%2e/%2e%2e/etc/passwd", "/etc/passwd", "/web/page/app.js",
-                           "/app.js/", "//app.js", "/index.html", "/node_modules/three/package.json",
-                           "/api/../app.js", "/api", "/appXjs", "/three-module.min.js"}) {
+                           "/app.js/", "//app.js", "/index.html", "/node_modules/three/package.json", "/api/../app.js",
+                           "/api", "/appXjs", "/three-module.min.js"}) {
     const auto r = get(path);
     ASSERT_TRUE(r) << path;
     EXPECT_TRUE(r->status == 404 || r->status == 400) << path << " -> " << r->status;
@@ -172,9 +173,9 @@ TEST_F(ServerTest, InfoSliceAndVoxel) {
   original_.read_line(d.y / 2, d.z / 2, line);
   int seen = 0;
   for (int x = 0; x < d.x; ++x) {
-    const json v = json::parse(get("/api/voxel?x=" + std::to_string(x) + "&y=" + std::to_string(d.y / 2) +
-                                   "&z=" + std::to_string(d.z / 2))
-                                   ->body);
+    const json v = json::parse(
+        get("/api/voxel?x=" + std::to_string(x) + "&y=" + std::to_string(d.y / 2) + "&z=" + std::to_string(d.z / 2))
+            ->body);
     static const char* kStates[] = {"EMPTY", "UNSEEN", "SEEN"};
     EXPECT_EQ(v["state"], kStates[static_cast<int>(line[x].state)]);
     if (line[x].state == volume::State::kSeen) {
@@ -261,18 +262,40 @@ TEST_F(ServerTest, SaveSlicesProgressAndMesh) {
 // Hundreds of bad requests; then the server still answers and the volume
 // is exactly as it was.
 TEST_F(ServerTest, SurvivesAStormOfMalformedRequests) {
-  std::vector<std::string> bodies = {
-      "", "{", "}", "null", "[]", "42", "\"erode\"", "{\"op\": }", "{\"op\": \"erode\",}",
-      R"({"op": "frobnicate"})", R"({"op": 7})", R"({"op": null})", R"({"op": ["erode"]})",
-      R"({"op": "erode", "sweeps": "1"})", R"({"op": "erode", "sweeps": 1.5})", R"({"op": "erode", "sweeps": 0})",
-      R"({"op": "erode", "sweeps": -3})", R"({"op": "erode", "sweeps": 65})", R"({"op": "erode", "sweeps": 1e30})",
-      R"({"op": "erode", "sweeps": 99999999999999999999})", R"({"op": "diffuse", "sweeps": 65})",
-      R"({"op": "erode", "box": [1, 2, 3]})", R"({"op": "erode", "box": "0:1,0:1,0:1"})",
-      R"({"op": "erode", "box": [5, 1, 0, 1, 0, 1]})", R"({"op": "erode", "box": [1000, 2000, 0, 1, 0, 1]})",
-      R"({"op": "erode", "box": [-9, -5, 0, 1, 0, 1]})", R"({"op": "erode", "box": [0, 1, 0, 1, 0, 1.5]})",
-      R"({"op": "erode", "box": [0, 1, 0, 1, 0, 99999999999]})", R"({"op": "erode", "box": {"x0": 1}})",
-      "\xff\xfe\x00garbage", std::string(1000, '['), std::string(5000, '{') + std::string(5000, '}'),
-      R"({"op": "erode\u0000"})", R"({"op": "ERODE"})"};
+  std::vector<std::string> bodies = {"",
+                                     "{",
+                                     "}",
+                                     "null",
+                                     "[]",
+                                     "42",
+                                     "\"erode\"",
+                                     "{\"op\": }",
+                                     "{\"op\": \"erode\",}",
+                                     R"({"op": "frobnicate"})",
+                                     R"({"op": 7})",
+                                     R"({"op": null})",
+                                     R"({"op": ["erode"]})",
+                                     R"({"op": "erode", "sweeps": "1"})",
+                                     R"({"op": "erode", "sweeps": 1.5})",
+                                     R"({"op": "erode", "sweeps": 0})",
+                                     R"({"op": "erode", "sweeps": -3})",
+                                     R"({"op": "erode", "sweeps": 65})",
+                                     R"({"op": "erode", "sweeps": 1e30})",
+                                     R"({"op": "erode", "sweeps": 99999999999999999999})",
+                                     R"({"op": "diffuse", "sweeps": 65})",
+                                     R"({"op": "erode", "box": [1, 2, 3]})",
+                                     R"({"op": "erode", "box": "0:1,0:1,0:1"})",
+                                     R"({"op": "erode", "box": [5, 1, 0, 1, 0, 1]})",
+                                     R"({"op": "erode", "box": [1000, 2000, 0, 1, 0, 1]})",
+                                     R"({"op": "erode", "box": [-9, -5, 0, 1, 0, 1]})",
+                                     R"({"op": "erode", "box": [0, 1, 0, 1, 0, 1.5]})",
+                                     R"({"op": "erode", "box": [0, 1, 0, 1, 0, 99999999999]})",
+                                     R"({"op": "erode", "box": {"x0": 1}})",
+                                     "\xff\xfe\x00garbage",
+                                     std::string(1000, '['),
+                                     std::string(5000, '{') + std::string(5000, '}'),
+                                     R"({"op": "erode\u0000"})",
+                                     R"({"op": "ERODE"})"};
   std::mt19937 rng(7);
   for (int i = 0; i < 150; ++i) {
     std::string junk(static_cast<std::size_t>(rng() % 300), ' ');
@@ -285,8 +308,10 @@ TEST_F(ServerTest, SurvivesAStormOfMalformedRequests) {
     ++answered;
   }
   const std::vector<std::pair<std::string, std::vector<std::string>>> others = {
-      {"/api/save", {"{", "[1]", R"({"path": 1})", R"({"path": ["a"]})", R"({"path": "s"})", R"({"path": "../s.hfv"})"}},
-      {"/api/save-slices", {"{", "[1]", R"({"path": 1})", R"({"axis": 1, "path": "s"})", R"({"path": "s", "view": "x"})"}},
+      {"/api/save",
+       {"{", "[1]", R"({"path": 1})", R"({"path": ["a"]})", R"({"path": "s"})", R"({"path": "../s.hfv"})"}},
+      {"/api/save-slices",
+       {"{", "[1]", R"({"path": 1})", R"({"axis": 1, "path": "s"})", R"({"path": "s", "view": "x"})"}},
       {"/api/mesh", {"{", "[1]", R"({"fill": 1})", R"({"fill": "cubes"})", R"({"fill": null})"}}};
   for (const auto& [path, list] : others)
     for (const std::string& body : list) {
@@ -311,7 +336,8 @@ TEST_F(ServerTest, SurvivesAStormOfMalformedRequests) {
   // a client that goes away.
   for (const std::string& raw :
        {std::string("GARBAGE\r\n\r\n"), std::string("GET /api/info HTTP/9.9\r\n\r\n"),
-        std::string("POST /api/apply?token=testtoken HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 99999999999\r\n\r\n{"),
+        std::string(
+            "POST /api/apply?token=testtoken HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 99999999999\r\n\r\n{"),
         std::string("POST /api/apply?token=testtoken HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 50\r\n\r\n{\"op\""),
         std::string(70000, 'A'), std::string("GET /") + std::string(100000, 'a') + " HTTP/1.1\r\n\r\n"}) {
     const int fd = socket(AF_INET, SOCK_STREAM, 0);

@@ -17,10 +17,10 @@ inline constexpr std::uint8_t kOrigInside = 2;  // inside as given
 inline constexpr std::uint8_t kFlippable = 4;   // the evidence rule lets it flip
 inline constexpr std::uint8_t kCandidate = 8;   // part of the current search
 inline constexpr std::uint8_t kQueued = 16;
-inline constexpr std::uint8_t kMark = 32;       // scratch of the thinning: tried once
+inline constexpr std::uint8_t kMark = 32;  // scratch of the thinning: tried once
 // Bits 6-7: the voxel's state before the cut (volume::State), or kBeyond.
 inline constexpr int kEvidenceShift = 6;
-inline constexpr std::uint8_t kBeyond = 3;      // outside the volume
+inline constexpr std::uint8_t kBeyond = 3;  // outside the volume
 // kInside in each byte of a 64-bit word: 8 voxels tested at once.
 inline constexpr std::uint64_t kInsideBits = 0x0101010101010101ull * kInside;
 
@@ -38,8 +38,8 @@ class SolidGrid {
   // bounding box grown by `border` voxels, which may reach past the volume.
   // Evidence comes from `before_cut` (or `filled`) and `weak_evidence`;
   // kFlippable is set on the voxels that `rule` lets flip.
-  SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule,
-            int border, const volume::Volume* weak_evidence = nullptr);
+  SolidGrid(const volume::Volume& filled, const volume::Volume* before_cut, const EvidenceRule& rule, int border,
+            const volume::Volume* weak_evidence = nullptr);
 
   int nx() const { return nx_; }
   int ny() const { return ny_; }
@@ -48,7 +48,8 @@ class SolidGrid {
   std::uint8_t operator[](std::size_t i) const { return flags_[i]; }
   const std::uint8_t* data() const { return flags_.data(); }
   std::size_t index(int x, int y, int z) const {
-    return static_cast<std::size_t>(x) + static_cast<std::size_t>(nx_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * z);
+    return static_cast<std::size_t>(x) +
+           static_cast<std::size_t>(nx_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * z);
   }
   std::array<int, 3> coords(std::size_t i) const {
     return {static_cast<int>(i % nx_), static_cast<int>(i / nx_ % ny_), static_cast<int>(i / (std::size_t(nx_) * ny_))};
@@ -69,6 +70,7 @@ class SolidGrid {
     for (int b = 0; b < 27; ++b) c |= Cube(flags_[i + offsets_[b]] & kInside) << b;
     return c;
   }
+
  private:
   int nx_ = 0, ny_ = 0, nz_ = 0;
   std::array<int, 3> offset_{};
@@ -84,7 +86,7 @@ struct Components {
     std::uint32_t component;
   };
   std::vector<Run> runs;
-  std::vector<std::int64_t> voxels;    // per component
+  std::vector<std::int64_t> voxels;     // per component
   std::vector<std::uint8_t> on_border;  // per component: touches the grid's border
 };
 Components label_components(const SolidGrid& grid, bool inside);

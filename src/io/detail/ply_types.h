@@ -30,9 +30,7 @@ constexpr std::size_t type_size(PlyType type) {
   return 0;
 }
 
-constexpr bool is_integer(PlyType type) {
-  return type != PlyType::kFloat32 && type != PlyType::kFloat64;
-}
+constexpr bool is_integer(PlyType type) { return type != PlyType::kFloat32 && type != PlyType::kFloat64; }
 
 // Smallest and largest value of an integer type.
 constexpr double type_min(PlyType type) {

@@ -18,13 +18,10 @@ inline constexpr std::uint32_t kNone = 0xffffffffu;
 // Throws InputError "<where>: face F, corner K: vertex index I >= vertex
 // count N" for the first out-of-range index, and when the counts do not fit
 // the 32-bit ids used here.
-void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count,
-                      std::string_view where);
+void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count, std::string_view where);
 
 // True when two indices of the face are equal.
-inline bool has_repeated_index(const Triangle& t) {
-  return t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
-}
+inline bool has_repeated_index(const Triangle& t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }
 
 // Occurrence o = 3 * face + k stands for the face's directed edge
 // tris[face][k] -> tris[face][(k + 1) % 3]. Self-loop edges (a face with a
@@ -48,8 +45,7 @@ EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_co
 std::vector<std::uint32_t> corner_fans(std::span<const Triangle> tris, const EdgeTable& edges);
 
 // The corner of occurrence `o` at its endpoint `vertex`.
-inline std::uint32_t corner_at(std::span<const Triangle> tris, std::uint32_t o,
-                               std::uint32_t vertex) {
+inline std::uint32_t corner_at(std::span<const Triangle> tris, std::uint32_t o, std::uint32_t vertex) {
   const std::uint32_t f = o / 3, k = o % 3;
   return tris[f][k] == vertex ? o : 3 * f + (k + 1) % 3;
 }
@@ -70,7 +66,6 @@ struct BoundaryLoops {
 };
 
 BoundaryLoops trace_boundary_loops(std::span<const Triangle> tris, const EdgeTable& edges,
-                                   std::span<const std::uint32_t> fan_root,
-                                   std::size_t vertex_count);
+                                   std::span<const std::uint32_t> fan_root, std::size_t vertex_count);
 
 }  // namespace holefill::mesh::detail

@@ -34,8 +34,7 @@ struct RunHeader {
 };
 
 constexpr State state_of(RunKind kind) {
-  return kind == RunKind::kEmpty ? State::kEmpty
-                                 : (kind == RunKind::kUnseen ? State::kUnseen : State::kSeen);
+  return kind == RunKind::kEmpty ? State::kEmpty : (kind == RunKind::kUnseen ? State::kUnseen : State::kSeen);
 }
 
 inline void put_varint(std::vector<std::uint8_t>& out, std::uint32_t value) {
@@ -106,8 +105,8 @@ inline Element get_body(const std::uint8_t* p) {
                   offsetof(Element, distance_q) == 4 && offsetof(Element, weight_q) == 6);
     std::uint32_t distance_weight;  // bytes 0-3 of the body are bytes 4-7 of the element
     std::memcpy(&distance_weight, p, 4);
-    const std::uint64_t word = std::uint64_t{static_cast<std::uint8_t>(State::kSeen)} |
-                               std::uint64_t{p[4]} << 8 | std::uint64_t{p[5]} << 16 | std::uint64_t{p[6]} << 24 |
+    const std::uint64_t word = std::uint64_t{static_cast<std::uint8_t>(State::kSeen)} | std::uint64_t{p[4]} << 8 |
+                               std::uint64_t{p[5]} << 16 | std::uint64_t{p[6]} << 24 |
                                std::uint64_t{distance_weight} << 32;
     Element e;
     std::memcpy(static_cast<void*>(&e), &word, sizeof word);
