@@ -294,6 +294,26 @@ class FlowGrid {
 
   // Solves the component whose nodes (in slot order) are `nodes`.
   void max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
+    // First the paths of two nodes, source -> s -> q -> sink, pushed
+    // directly: most of the cut runs right along the terminals, and BK
+    // would find each of these through its trees at far greater cost. Any
+    // flow may start the search; the residual graph's source side at the
+    // end is the same.
+    for (const std::int32_t s : nodes) {
+      if (tcap_[s] <= 0) continue;
+      for (int d = 0; d < 6 && tcap_[s] > 0; ++d) {
+        if (!(node_mask_[s] >> d & 1) || rcap_[s][d] == 0) continue;
+        const std::int32_t q = neighbour(s, d);
+        if (tcap_[q] >= 0) continue;
+        const int f =
+            std::min({static_cast<int>(tcap_[s]), -static_cast<int>(tcap_[q]), static_cast<int>(rcap_[s][d])});
+        tcap_[s] = static_cast<std::int16_t>(tcap_[s] - f);
+        tcap_[q] = static_cast<std::int16_t>(tcap_[q] + f);
+        rcap_[s][d] = static_cast<std::uint8_t>(rcap_[s][d] - f);
+        rcap_[q][d ^ 1] = static_cast<std::uint8_t>(rcap_[q][d ^ 1] + f);
+        k.flow += f;
+      }
+    }
     for (const std::int32_t s : nodes) {
       if (tcap_[s] == 0) continue;
       tree_[s] = tcap_[s] > 0 ? kTreeS : kTreeT;
