@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Per-stage timings of holefill's default `reconstruct`, best of N runs, as
+a Markdown table against VRIP 0.31's wall time on the same scans (measured
+on this kind of machine, 2 cores: `vripnew -carve_conservative` +
+`vripsurf -fill_holes`; VRIP is not available here to rerun). With
+--baseline OLD_BINARY, the same runs of another build (e.g. the previous
+commit's, built in a worktree) side by side: seconds old -> new per stage.
+
+Usage: scripts/bench_stages.py [--runs 3] [--binary build/holefill]
+                                [--baseline OLD/holefill] [--threads N]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DRAGON = os.path.join(ROOT, "..", "shared", "data", "stanford", "dragon_stand", "dragonStandRight.conf")
+# (name, conf, voxel, VRIP's wall seconds)
+CASES = [("bunny 0.5 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.5mm", 10.2),
+         ("bunny 0.25 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.25mm", 31.8),
+         ("dragon 0.35 mm", DRAGON, "0.35mm", 48.3)]
+STAGES = ["load", "merge", "stats", "ops", "fill", "handles", "extract", "caps", "report", "write"]
+
+
+def run(binary, conf, voxel, threads):
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [binary, "reconstruct", conf, "--voxel", voxel, "-o", os.path.join(tmp, "m.ply"), "--json", "-q"]
+        if threads:
+            cmd += ["--threads", str(threads)]
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+        return json.loads(out)
+
+
+def best(binary, conf, voxel, runs, threads):
+    results = [run(binary, conf, voxel, threads) for _ in range(runs)]
+    return min(results, key=lambda j: j["seconds"]["wall"])
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--binary", default=os.path.join(ROOT, "build", "holefill"))
+    p.add_argument("--baseline")
+    p.add_argument("--threads", type=int, default=0)
+    a = p.parse_args()
+    print(f"Best of {a.runs} runs, {os.cpu_count()} cores; seconds.\n")
+    head = "| model | VRIP | holefill | ratio | " + " | ".join(STAGES) + " | peak MB | genus | pieces |"
+    print(head)
+    print("|---|" + "--:|" * (head.count("|") - 2))
+    for name, conf, voxel, vrip in CASES:
+        if not os.path.exists(conf):
+            print(f"| {name} | {vrip} | (scans not found) |", file=sys.stdout)
+            continue
+        new = best(a.binary, conf, voxel, a.runs, a.threads)
+        old = best(a.baseline, conf, voxel, a.runs, a.threads) if a.baseline else None
+        s = new["seconds"]
+
+        def cell(stage):
+            if old is None:
+                return f"{s.get(stage, 0):.2f}"
+            return f"{old['seconds'].get(stage, 0):.2f} → {s.get(stage, 0):.2f}"
+
+        wall = s["wall"]
+        total = f"{old['seconds']['wall']:.2f} → {wall:.2f}" if old else f"{wall:.2f}"
+        print(f"| {name} | {vrip} | {total} | {vrip / wall:.1f}× | " + " | ".join(cell(t) for t in STAGES) +
+              f" | {new['peak_rss_mb']:.0f} | {new['topology']['genus']} | {new['topology']['components']} |")
+
+
+if __name__ == "__main__":
+    main()
