@@ -126,9 +126,11 @@ std::optional<Box> box_field(const json& body) {
     throw HttpError(400, "field 'box' must be null or [x0, x1, y0, y1, z0, z1] (six integers)");
   int v[6];
   for (int i = 0; i < 6; ++i) {
-    if (!b[i].is_number_integer()) throw HttpError(400, "field 'box': entry " + std::to_string(i) + " is not an integer");
+    if (!b[i].is_number_integer())
+      throw HttpError(400, "field 'box': entry " + std::to_string(i) + " is not an integer");
     const auto x = b[i].get<std::int64_t>();
-    if (x < -(1LL << 30) || x > (1LL << 30)) throw HttpError(400, "field 'box': entry " + std::to_string(i) + " is out of range");
+    if (x < -(1LL << 30) || x > (1LL << 30))
+      throw HttpError(400, "field 'box': entry " + std::to_string(i) + " is out of range");
     v[i] = static_cast<int>(x);
   }
   const Box box{v[0], v[1], v[2], v[3], v[4], v[5]};
@@ -170,11 +172,16 @@ json summary_json(const view::Summary& s) {
 }
 
 json report_json(const mesh::TopologyReport& r) {
-  json j = {{"vertices", r.vertices},       {"edges", r.edges},
-            {"faces", r.faces},             {"components", r.components},
-            {"boundary_loops", r.boundary_loops}, {"boundary_edges", r.boundary_edges},
-            {"nonmanifold_edges", r.nonmanifold_edges}, {"nonmanifold_vertices", r.nonmanifold_vertices},
-            {"euler", r.euler},             {"is_manifold", r.is_manifold},
+  json j = {{"vertices", r.vertices},
+            {"edges", r.edges},
+            {"faces", r.faces},
+            {"components", r.components},
+            {"boundary_loops", r.boundary_loops},
+            {"boundary_edges", r.boundary_edges},
+            {"nonmanifold_edges", r.nonmanifold_edges},
+            {"nonmanifold_vertices", r.nonmanifold_vertices},
+            {"euler", r.euler},
+            {"is_manifold", r.is_manifold},
             {"is_closed", r.is_closed}};
   j["genus"] = r.genus ? json(*r.genus) : json(nullptr);
   return j;
@@ -224,8 +231,7 @@ struct Server::Impl {
 
   bool has_token(const httplib::Request& req) const {
     if (req.has_param("token") && same_secret(req.get_param_value("token"), token)) return true;
-    if (req.has_header("X-Holefill-Token") && same_secret(req.get_header_value("X-Holefill-Token"), token))
-      return true;
+    if (req.has_header("X-Holefill-Token") && same_secret(req.get_header_value("X-Holefill-Token"), token)) return true;
     const std::string cookies = req.get_header_value("Cookie");
     const std::string key = cookie_name + "=";
     for (std::size_t at = 0; at < cookies.size();) {
@@ -312,99 +318,114 @@ void Server::Impl::routes() {
   http.Get("/favicon\\.ico", [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
 
   http.Get("/api/info", guarded([this](const httplib::Request&, httplib::Response& res) {
-    send_json(res, summary_json(session.summary()));
-  }));
+             send_json(res, summary_json(session.summary()));
+           }));
 
   http.Get("/api/slice", guarded([this](const httplib::Request& req, httplib::Response& res) {
-    const slice::Axis axis = slice::parse_axis(string_param(req, "axis", "z"), "axis");
-    const slice::SliceView view = slice::parse_view(string_param(req, "view", "types"), "view");
-    const int index = int_param(req, "index");
-    const std::vector<std::uint8_t> png = session.slice_png(axis, index, view);
-    res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
-    res.set_header("Cache-Control", "no-store");
-  }));
+             const slice::Axis axis = slice::parse_axis(string_param(req, "axis", "z"), "axis");
+             const slice::SliceView view = slice::parse_view(string_param(req, "view", "types"), "view");
+             const int index = int_param(req, "index");
+             const std::vector<std::uint8_t> png = session.slice_png(axis, index, view);
+             res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
+             res.set_header("Cache-Control", "no-store");
+           }));
 
   http.Get("/api/voxel", guarded([this](const httplib::Request& req, httplib::Response& res) {
-    const view::Probe p = session.probe(int_param(req, "x"), int_param(req, "y"), int_param(req, "z"));
-    static constexpr const char* kStates[] = {"EMPTY", "UNSEEN", "SEEN"};
-    const Vec3f n = p.element.normal();
-    json j = {{"index", {p.x, p.y, p.z}},
-              {"world_mm", p.world_mm},
-              {"state", kStates[static_cast<int>(p.element.state)]}};
-    if (p.element.state == volume::State::kSeen) {
-      j["distance_voxels"] = p.element.distance_voxels();
-      j["weight"] = p.element.weight();
-      j["normal"] = p.element.has_normal() ? json::array({n.x, n.y, n.z}) : json(nullptr);
-    }
-    send_json(res, j);
-  }));
+             const view::Probe p = session.probe(int_param(req, "x"), int_param(req, "y"), int_param(req, "z"));
+             static constexpr const char* kStates[] = {"EMPTY", "UNSEEN", "SEEN"};
+             const Vec3f n = p.element.normal();
+             json j = {{"index", {p.x, p.y, p.z}},
+                       {"world_mm", p.world_mm},
+                       {"state", kStates[static_cast<int>(p.element.state)]}};
+             if (p.element.state == volume::State::kSeen) {
+               j["distance_voxels"] = p.element.distance_voxels();
+               j["weight"] = p.element.weight();
+               j["normal"] = p.element.has_normal() ? json::array({n.x, n.y, n.z}) : json(nullptr);
+             }
+             send_json(res, j);
+           }));
 
   http.Post("/api/apply", guarded([this](const httplib::Request& req, httplib::Response& res) {
-    const json body = parse_body(req);
-    ops::BoxedStep step;
-    step.step.op = parse_operator(string_field(body, "op"));
-    step.step.sweeps = int_field(body, "sweeps", 1);
-    step.box = box_field(body);
-    const view::LogEntry entry = session.apply(step);
-    send_json(res, {{"applied", entry_json(entry)}, {"summary", summary_json(session.summary())}});
-  }));
+              const json body = parse_body(req);
+              ops::BoxedStep step;
+              step.step.op = parse_operator(string_field(body, "op"));
+              step.step.sweeps = int_field(body, "sweeps", 1);
+              step.box = box_field(body);
+              const view::LogEntry entry = session.apply(step);
+              send_json(res, {{"applied", entry_json(entry)}, {"summary", summary_json(session.summary())}});
+            }));
 
   http.Post("/api/undo", guarded([this](const httplib::Request&, httplib::Response& res) {
-    const bool done = session.undo();
-    send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
-  }));
+              const bool done = session.undo();
+              send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
+            }));
   http.Post("/api/redo", guarded([this](const httplib::Request&, httplib::Response& res) {
-    const bool done = session.redo();
-    send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
-  }));
+              const bool done = session.redo();
+              send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
+            }));
+
+  // The holes the cut closes, largest first: the page offers each box as
+  // the selection (per-hole work, as `holefill ops --per-hole`).
+  http.Get("/api/holes", guarded([this](const httplib::Request&, httplib::Response& res) {
+             json list = json::array();
+             for (const fill::Hole& h : session.holes(100)) {
+               const Box& b = h.box;
+               list.push_back({{"id", h.id},
+                               {"box", {b.x0, b.x1, b.y0, b.y1, b.z0, b.z1}},
+                               {"center_mm", {h.center_m.x * 1e3, h.center_m.y * 1e3, h.center_m.z * 1e3}},
+                               {"area_mm2", h.area_m2 * 1e6},
+                               {"rim_voxels", h.rim_voxels}});
+             }
+             send_json(res, {{"holes", list}});
+           }));
 
   http.Get("/api/recipe", guarded([this](const httplib::Request&, httplib::Response& res) {
-    res.set_content(session.recipe(), "text/plain; charset=utf-8");
-    res.set_header("Content-Disposition", "attachment; filename=\"recipe.txt\"");
-  }));
+             res.set_content(session.recipe(), "text/plain; charset=utf-8");
+             res.set_header("Content-Disposition", "attachment; filename=\"recipe.txt\"");
+           }));
 
   http.Post("/api/save", guarded([this](const httplib::Request& req, httplib::Response& res) {
-    const json body = parse_body(req);
-    const std::filesystem::path path = session.save_volume(string_field(body, "path"));
-    send_json(res, {{"saved", path.filename().string()}});
-  }));
+              const json body = parse_body(req);
+              const std::filesystem::path path = session.save_volume(string_field(body, "path"));
+              send_json(res, {{"saved", path.filename().string()}});
+            }));
 
   http.Post("/api/save-slices", guarded([this](const httplib::Request& req, httplib::Response& res) {
-    const json body = parse_body(req);
-    const std::string path = string_field(body, "path");
-    const slice::Axis axis = slice::parse_axis(string_field(body, "axis", "z"), "axis");
-    const slice::SliceView view = slice::parse_view(string_field(body, "view", "types"), "view");
-    const int files = session.save_slices(path, axis, view, [this](std::string_view stage, double fraction) {
-      std::lock_guard lock(progress_mutex);
-      progress_stage = stage;
-      progress_fraction = fraction;
-    });
-    send_json(res, {{"files", files}, {"folder", path}});
-  }));
+              const json body = parse_body(req);
+              const std::string path = string_field(body, "path");
+              const slice::Axis axis = slice::parse_axis(string_field(body, "axis", "z"), "axis");
+              const slice::SliceView view = slice::parse_view(string_field(body, "view", "types"), "view");
+              const int files = session.save_slices(path, axis, view, [this](std::string_view stage, double fraction) {
+                std::lock_guard lock(progress_mutex);
+                progress_stage = stage;
+                progress_fraction = fraction;
+              });
+              send_json(res, {{"files", files}, {"folder", path}});
+            }));
 
   http.Get("/api/progress", guarded([this](const httplib::Request&, httplib::Response& res) {
-    std::lock_guard lock(progress_mutex);
-    send_json(res, {{"stage", progress_stage}, {"fraction", progress_fraction}});
-  }));
+             std::lock_guard lock(progress_mutex);
+             send_json(res, {{"stage", progress_stage}, {"fraction", progress_fraction}});
+           }));
 
   http.Post("/api/mesh", guarded([this](const httplib::Request& req, httplib::Response& res) {
-    const json body = parse_body(req);
-    const view::MeshFill fill = view::parse_mesh_fill(string_field(body, "fill", "vrip"), "fill");
-    std::lock_guard lock(mesh_mutex);
-    const view::MeshResult m = session.extract(fill);
-    mesh_bin = std::make_shared<const std::vector<std::uint8_t>>(mesh_binary(m));
-    send_json(res, {{"report", report_json(m.report)}, {"seconds", m.seconds}});
-  }));
+              const json body = parse_body(req);
+              const view::MeshFill fill = view::parse_mesh_fill(string_field(body, "fill", "vrip"), "fill");
+              std::lock_guard lock(mesh_mutex);
+              const view::MeshResult m = session.extract(fill);
+              mesh_bin = std::make_shared<const std::vector<std::uint8_t>>(mesh_binary(m));
+              send_json(res, {{"report", report_json(m.report)}, {"seconds", m.seconds}});
+            }));
 
   http.Get("/api/mesh.bin", guarded([this](const httplib::Request&, httplib::Response& res) {
-    std::shared_ptr<const std::vector<std::uint8_t>> bin;
-    {
-      std::lock_guard lock(mesh_mutex);
-      bin = mesh_bin;
-    }
-    if (!bin) throw HttpError(404, "no mesh yet: POST /api/mesh first");
-    res.set_content(reinterpret_cast<const char*>(bin->data()), bin->size(), "application/octet-stream");
-  }));
+             std::shared_ptr<const std::vector<std::uint8_t>> bin;
+             {
+               std::lock_guard lock(mesh_mutex);
+               bin = mesh_bin;
+             }
+             if (!bin) throw HttpError(404, "no mesh yet: POST /api/mesh first");
+             res.set_content(reinterpret_cast<const char*>(bin->data()), bin->size(), "application/octet-stream");
+           }));
 }
 
 Server::Server(view::Session& session, ServerOptions opts) : impl_(std::make_unique<Impl>(session, std::move(opts))) {

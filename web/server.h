@@ -17,6 +17,8 @@
 //   GET  /api/voxel?x=&y=&z=                the voxel: state, distance, weight, normal, world mm
 //   POST /api/apply {"op": NAME, "sweeps": N, "box": [x0,x1,y0,y1,z0,z1] | null}
 //   POST /api/undo, /api/redo               {"done": bool, "summary": ...}
+//   GET  /api/holes                         {"holes": [{id, box, center_mm, area_mm2, rim_voxels}]}: the holes
+//                                           a min-cut of the volume closes, largest first (at most 100)
 //   GET  /api/recipe                        text/plain: the log as a recipe file (holefill ops --recipe)
 //   POST /api/save {"path": "rel/out.hfv"}  the volume, atomically, below the start folder
 //   POST /api/save-slices {"path": "rel/folder", "axis": "z", "view": "types"}
@@ -31,11 +33,11 @@
 namespace holefill::web {
 
 struct ServerOptions {
-  std::string host = "127.0.0.1";       // a loopback address; anything else is refused (InputError)
-  int port = 0;                         // [0, 65535]; 0 = a free port
-  std::string token = {};               // empty = 32 random hex digits
-  std::size_t max_body_bytes = 1 << 16; // larger request bodies get 413
-  int threads = 32;                     // request threads, >= 1; a browser keeps ~6 connections open per tab
+  std::string host = "127.0.0.1";        // a loopback address; anything else is refused (InputError)
+  int port = 0;                          // [0, 65535]; 0 = a free port
+  std::string token = {};                // empty = 32 random hex digits
+  std::size_t max_body_bytes = 1 << 16;  // larger request bodies get 413
+  int threads = 32;                      // request threads, >= 1; a browser keeps ~6 connections open per tab
 };
 
 class Server {

@@ -265,6 +265,16 @@ int Session::save_slices(std::string_view relative, slice::Axis axis, slice::Sli
   return count;
 }
 
+std::vector<fill::Hole> Session::holes(std::size_t limit) const {
+  std::shared_lock lock(mutex_);
+  volume::Volume copy = volume_;
+  lock.unlock();
+  fill::fill_mincut(copy, {.threads = opts_.threads});
+  std::vector<fill::Hole> found = fill::find_holes(copy);
+  if (found.size() > limit) found.resize(limit);
+  return found;
+}
+
 MeshResult Session::extract(MeshFill rule) const {
   const auto start = std::chrono::steady_clock::now();
   MeshResult result;
@@ -272,7 +282,7 @@ MeshResult Session::extract(MeshFill rule) const {
     std::shared_lock lock(mutex_);
     volume::Volume copy = volume_;
     lock.unlock();
-    fill::fill_mincut(copy, {});
+    fill::fill_mincut(copy, {.threads = opts_.threads});
     result.mesh = extract::extract_mesh(copy, {.fill = extract::Fill::kVrip, .threads = opts_.threads});
   } else {
     std::shared_lock lock(mutex_);

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/core.h"
+#include "fill/fill.h"
 #include "mesh/mesh.h"
 #include "ops/ops.h"
 #include "slice/slice.h"
@@ -122,6 +123,11 @@ class Session {
   // The mesh of the current volume. Cost: one extraction (plus a min-cut
   // for kCut) of the whole volume.
   MeshResult extract(MeshFill rule) const;
+
+  // The holes a minimum cut of the current volume closes (fill::find_holes
+  // on a cut copy; a volume that is already filled gives its own), largest
+  // first, at most `limit`. Cost: one min-cut of the whole volume.
+  std::vector<fill::Hole> holes(std::size_t limit) const;
 
   // The path a save of `relative` would go to, checked as save_volume does
   // (no extension rule). For the server and tests.

@@ -253,6 +253,20 @@ async function main() {
     const pngs = fs.readdirSync(path.join(work, 'slices')).filter((f) => f.endsWith('.png'));
     check(pngs.length === dims[2], `saved ${pngs.length} slice PNGs (z has ${dims[2]})`);
 
+    // The holes the cut closes, as `holefill holes` lists them for the same
+    // volume (the page's is the one just saved); a click selects one's box.
+    const cliHoles = JSON.parse(holefill('holes', 'edited.hfv', '--json', '-q')).holes.slice(0, 100);
+    await page.click('#find-holes');
+    await waitFor(page, () => /^\d+ hole\(s\)$/.test(document.getElementById('status').textContent));
+    const pageHoles = await page.$$eval('#holes li', (lis) => lis.map((li) => JSON.parse(li.dataset.box)));
+    check(cliHoles.length > 0 && JSON.stringify(pageHoles) === JSON.stringify(cliHoles.map((h) => h.box_voxels)),
+          `the page lists the ${pageHoles.length} hole(s) holefill holes finds, in the same order`);
+    await page.click('#holes li:first-child');
+    const holeSel = await page.evaluate(() => ['x0', 'x1', 'y0', 'y1', 'z0', 'z1'].map(
+      (n) => Number(document.getElementById(`sel-${n}`).value)));
+    const want = pageHoles[0].map((v, i) => Math.max(0, Math.min(dims[i >> 1] - 1, v + (i & 1 ? 1 : -1))));
+    check(JSON.stringify(holeSel) === JSON.stringify(want), `a click selects the hole box and its rim: ${holeSel}`);
+
     // The 3D view.
     await page.click('#extract');
     await waitFor(page, () => window.viewer.meshDrawn || document.getElementById('status').classList.contains('error'),

@@ -247,6 +247,33 @@ function selectRectangle(p, q) {
   showSelection();
 }
 
+// ---------------------------------------------------------------- holes
+// The holes a minimum cut of the volume closes, largest first; a click
+// selects a hole's box (one voxel more all round, so its rim is in) and
+// shows the slice through its centre.
+async function findHoles() {
+  status('finding holes (one minimum cut)...');
+  const r = await api('/api/holes');
+  const list = $('holes');
+  list.replaceChildren();
+  for (const h of r.holes) {
+    const li = document.createElement('li');
+    const [x0, x1, y0, y1, z0, z1] = h.box;
+    li.textContent = `#${h.id}: ${h.area_mm2.toFixed(1)} mm², box ${x0}:${x1},${y0}:${y1},${z0}:${z1}`;
+    li.dataset.box = JSON.stringify(h.box);
+    li.tabIndex = 0;
+    li.addEventListener('click', () => {
+      S.sel = clampSelection([x0 - 1, y0 - 1, z0 - 1], [x1 + 1, y1 + 1, z1 + 1]);
+      showSelection();
+      const a = axisIndex();
+      setIndex(Math.round((h.box[2 * a] + h.box[2 * a + 1]) / 2));
+      status(`hole #${h.id} selected`);
+    });
+    list.append(li);
+  }
+  status(`${r.holes.length} hole(s)`);
+}
+
 // ---------------------------------------------------------------- readout
 let probeAt = '';
 let probeBusy = false;
@@ -435,6 +462,7 @@ function wire() {
   $('save').addEventListener('click', saveVolume);
   $('save-slices').addEventListener('click', saveSlices);
   $('extract').addEventListener('click', extractMesh);
+  $('find-holes').addEventListener('click', () => findHoles().catch((e) => status(e.message, true)));
 }
 
 async function main() {
