@@ -27,11 +27,13 @@ STAGES = ["load", "merge", "stats", "ops", "fill", "handles", "extract", "caps",
 
 def run(binary, conf, voxel, threads):
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [binary, "reconstruct", conf, "--voxel", voxel, "-o", os.path.join(tmp, "m.ply"), "--json", "-q"]
+        cmd = [binary, "reconstruct", conf, "--voxel", voxel, "-o", os.path.join(tmp, "m.ply"), "--json"]
         if threads:
             cmd += ["--threads", str(threads)]
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-        return json.loads(out)
+        j = json.loads(out)
+        j["seconds"].setdefault("wall", j["seconds"]["total"])  # builds before the stage accounting
+        return j
 
 
 def best(binary, conf, voxel, runs, threads):
