@@ -13,7 +13,6 @@
 // graph covers only the neighbourhood of the cut.
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -26,6 +25,7 @@
 #include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
+#include "core/stopwatch.h"
 #include "fill/fill.h"
 
 namespace holefill::fill {
@@ -63,20 +63,6 @@ void in_arena(int threads, Fn fn) {
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   arena.execute(fn);
 }
-
-// Seconds since the last lap.
-class Stopwatch {
- public:
-  double lap() {
-    const auto now = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-    return s;
-  }
-
- private:
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
 
 // A maximum-flow problem on a 3-D grid of cells, 6-connected. Cells that
 // are nodes live in allocated 4x4x4 tiles; every other cell is not part of

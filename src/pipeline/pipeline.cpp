@@ -7,6 +7,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/stopwatch.h"
 #include "extract/extract.h"
 #include "fill/fill.h"
 #include "merge/merge.h"
@@ -15,19 +16,6 @@
 
 namespace holefill::pipeline {
 namespace {
-
-class Stopwatch {
- public:
-  double lap() {
-    const auto now = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-    return s;
-  }
-
- private:
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
 
 // Drops the vertex-connected components with fewer than min_faces faces.
 Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
