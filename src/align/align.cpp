@@ -1,5 +1,6 @@
 // Multi-view point-to-plane ICP over a pose graph (align.h for the method).
 #include "align/align.h"
+#include "core/parallel.h"
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -513,7 +514,7 @@ class Aligner {
   int unknowns_ = 0;
 };
 
-int thread_count(int threads) { return threads > 0 ? threads : tbb::this_task_arena::max_concurrency(); }
+int thread_count(int threads) { return arena_threads(threads); }
 
 }  // namespace
 

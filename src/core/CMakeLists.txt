@@ -1,1 +1,1 @@
-holefill_module(core SOURCES files.cpp DEPS Threads::Threads)
+holefill_module(core SOURCES files.cpp DEPS Threads::Threads TBB::tbb)

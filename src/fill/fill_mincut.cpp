@@ -25,6 +25,7 @@
 #include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
+#include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "fill/fill.h"
 
@@ -60,7 +61,7 @@ constexpr std::array<int, 6> kDz{0, 0, 0, 0, 1, -1};
 // Runs fn on `threads` worker threads (0 = all cores).
 template <class Fn>
 void in_arena(int threads, Fn fn) {
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_threads(threads));
   arena.execute(fn);
 }
 

@@ -4,6 +4,7 @@
 // line's projection, which is affine in x. Only one line of accumulators per
 // worker is ever dense.
 #include "merge/merge.h"
+#include "core/parallel.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -544,7 +545,7 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
   }
   if (opts.progress) opts.progress("merge", 0.0);
 
-  tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_threads(opts.threads));
   std::vector<DepthImage> images(scans.size());
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, scans.size(), [&](std::size_t s) {

@@ -22,6 +22,7 @@
 #include <string>
 #include <utility>
 
+#include "core/parallel.h"
 #include "ops/detail/scanline_cache.h"
 #include "ops/ops.h"
 
@@ -336,7 +337,7 @@ SweepResult sweep(Volume& volume, Operator op, const SweepOptions& opts) {
   if (opts.threads == 1) {
     work(all);
   } else {
-    tbb::task_arena arena(opts.threads == 0 ? tbb::task_arena::automatic : opts.threads);
+    tbb::task_arena arena(arena_threads(opts.threads));
     arena.execute([&] { tbb::parallel_for(all, work); });
   }
 

@@ -1,4 +1,5 @@
 #include "synth/synth.h"
+#include "core/parallel.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
@@ -251,8 +252,7 @@ volume::Volume synthesize(const SynthOptions& options) {
     if (progress) progress("synth", f);
   };
 
-  const int threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
-  tbb::task_arena arena(threads);
+  tbb::task_arena arena(arena_threads(options.threads));
 
   Grid grid{dims, shapes::sample(shape, dims, fit.origin, voxel)};
   for (float& v : grid.distance) v /= voxel;

@@ -1327,7 +1327,8 @@ TEST_F(CliReconstruct, StagesAccountForEverySecondAndProfileGivesRates) {
   EXPECT_NE(result_->err.find("\nsum "), std::string::npos) << result_->err;
 }
 
-// --quiet silences the progress, before or after the command's name.
+// --quiet silences the progress, before or after the command's name, and
+// nothing else writes to stderr.
 TEST(CliProgress, QuietLeavesStderrEmpty) {
   TempFolder folder("quiet");
   for (const bool before : {true, false}) {
