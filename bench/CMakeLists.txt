@@ -10,7 +10,7 @@ function(holefill_bench name)
     HOLEFILL_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 endfunction()
 
-foreach(module io mesh volume ops fill handles extract scan align merge pipeline view)
+foreach(module io mesh volume vdb ops fill handles extract scan align merge pipeline view)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -1,21 +1,24 @@
 #!/usr/bin/env bash
 # Builds the tests of the readers and the volume core with AddressSanitizer
 # and UndefinedBehaviorSanitizer (gcc) into build-asan/ and runs them: the
-# modules that take hostile input (PLY, OBJ/OFF/STL, .conf, .hfv, .vri, raw)
-# and the run-length volume every operator rests on. A subset of the suite,
+# modules that take hostile input (PLY, OBJ/OFF/STL, .conf, .hfv, .vri, raw,
+# .vdb) and the run-length volume every operator rests on. OpenVDB itself is
+# Debian's uninstrumented library; scripts/lsan.supp names the one leak of
+# its own that the .vdb tests provoke. A subset of the suite,
 # so that CI stays within its time. Run after scripts/setup.sh.
 # Usage: scripts/test_sanitizers.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 targets=(core_test io_ply_test io_ply_errors_test io_mesh_test io_mesh_formats_test volume_test scan_conf_test
-  ops_test ops_recipe_file_test mesh_topology_test)
+  ops_test ops_recipe_file_test mesh_topology_test vdb_test)
 flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DHOLEFILL_BUILD_BENCH=OFF -DHOLEFILL_BUILD_PYTHON=OFF \
   ${HOLEFILL_CMAKE_ARGS:-} >/dev/null
 cmake --build build-asan -j "$(nproc)" --target "${targets[@]}"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
+export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp
 for t in "${targets[@]}"; do
   binary=$(find build-asan/tests -name "$t" -type f -perm -u+x | head -1)
   echo "sanitizers: $t"

@@ -14,7 +14,7 @@ function(holefill_test name)
 endfunction()
 
 include(GoogleTest)
-foreach(module core io mesh shapes render volume ops fill extract handles slice synth scan align merge eval pipeline view cli web)
+foreach(module core io mesh shapes render volume vdb ops fill extract handles slice synth scan align merge eval pipeline view cli web)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -289,7 +289,7 @@ TEST_F(CliUsage, HelpExitsZeroAndListsEveryCommand) {
   EXPECT_EQ(r.status, 0) << describe(r);
   for (const char* command : {"stats", "fill-fan", "render", "info", "import-raw", "export-raw", "ops", "extract",
                               "slice", "synth", "merge", "scan-sim", "reconstruct", "results-table", "handles",
-                              "align", "jitter", "holes", "compare", "import-vri"})
+                              "align", "jitter", "holes", "compare", "import-vri", "export-vdb", "import-vdb"})
     EXPECT_NE(r.out.find(command), std::string::npos) << command << " not in:\n" << r.out;
 }
 
@@ -360,6 +360,8 @@ INSTANTIATE_TEST_SUITE_P(
                                               "--voxel", "--origin", "--output"}},
                       HelpCase{"export-raw", {"VOL", "--states", "--distance", "--weight", "--normals"}},
                       HelpCase{"import-vri", {"VRI", "--output", "--ramp-width"}},
+                      HelpCase{"export-vdb", {"VOL", "--output", "--compression", "--half"}},
+                      HelpCase{"import-vdb", {"VDB", "--output", "--max-memory"}},
                       HelpCase{"view", {"VOLUME", "--port", "--open", "--voxel", "--threads"}},
                       HelpCase{"ops", {"IN", "--output", "--ops", "--recipe", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
                                        "--min-area", "--margin"}},
@@ -1072,6 +1074,67 @@ TEST_F(CliVolume, InfoTextNamesTheStates) {
   const RunResult r = run_ok({"info", arg("v.hfv")});
   for (const char* word : {"dims", "EMPTY", "UNSEEN", "SEEN", "runs"})
     EXPECT_NE(r.out.find(word), std::string::npos) << word << " not in:\n" << r.out;
+}
+
+// export-vdb then import-vdb: the bunny's volume comes back voxel for voxel,
+// and `info` says the same of both files but for their names and sizes.
+TEST_F(CliVolume, ExportVdbThenImportVdbGivesTheSameVolume) {
+  run_ok({"merge", kBunnyConf.string(), "-o", arg("bunny.hfv"), "--voxel", "2mm"});
+  const RunResult exported = run_ok({"export-vdb", arg("bunny.hfv"), "-o", arg("bunny.vdb")});
+  EXPECT_NE(exported.out.find("bunny.vdb: "), std::string::npos) << exported.out;
+  const RunResult imported = run_ok({"import-vdb", arg("bunny.vdb"), "-o", arg("back.hfv")});
+  EXPECT_NE(imported.out.find("back.hfv: "), std::string::npos) << imported.out;
+
+  json original = parse_json(run_ok({"info", arg("bunny.hfv"), "--json"}));
+  json back = parse_json(run_ok({"info", arg("back.hfv"), "--json"}));
+  for (json* j : {&original, &back}) {
+    j->erase("file");
+    j->erase("file_bytes");
+  }
+  EXPECT_EQ(back, original);
+  EXPECT_GT(original["voxels"].value("seen", 0), 0);
+  // The text too, without its first line (the file) and "on disk".
+  auto body = [](std::string text) {
+    text = text.substr(text.find('\n') + 1);
+    return text.substr(0, text.find("  on disk"));
+  };
+  EXPECT_EQ(body(run_ok({"info", arg("back.hfv")}).out), body(run_ok({"info", arg("bunny.hfv")}).out));
+
+  const volume::Volume a = volume::read_volume(at("bunny.hfv")), b = volume::read_volume(at("back.hfv"));
+  ASSERT_EQ(a.dims(), b.dims());
+  EXPECT_EQ(a.voxel_size_m(), b.voxel_size_m());
+  EXPECT_EQ(a.origin_m(), b.origin_m());
+  int differing_lines = 0;
+  for (int z = 0; z < a.dims().z; ++z)
+    for (int y = 0; y < a.dims().y; ++y) differing_lines += !(a.encoded_line(y, z) == b.encoded_line(y, z));
+  EXPECT_EQ(differing_lines, 0);
+  EXPECT_TRUE(read_text(at("back.hfv")) == read_text(at("bunny.hfv"))) << "the .hfv files differ";
+
+  // zlib and half floats: the states still come back exactly.
+  run_ok({"export-vdb", arg("bunny.hfv"), "-o", arg("half.vdb"), "--compression", "zip", "--half"});
+  run_ok({"import-vdb", arg("half.vdb"), "-o", arg("half.hfv")});
+  json half = parse_json(run_ok({"info", arg("half.hfv"), "--json"}));
+  EXPECT_EQ(half["voxels"], original["voxels"]);
+}
+
+TEST_F(CliVolume, VdbErrorsNameTheFileAndTheOption) {
+  write_text(at("text.vdb"), "not a vdb\n");
+  expect_error(run({"import-vdb", arg("text.vdb"), "-o", arg("v.hfv")}), 2, {"text.vdb: not a VDB file"});
+  expect_no_output(at("v.hfv"));
+  run_ok({"synth", "sphere", "-o", arg("s.hfv"), "--voxel", "0.25", "--views", "6"});
+  run_ok({"export-vdb", arg("s.hfv"), "-o", arg("s.vdb")});
+  const std::string bytes = read_text(at("s.vdb"));
+  write_text(at("cut.vdb"), bytes.substr(0, bytes.size() / 2));
+  expect_error(run({"import-vdb", arg("cut.vdb"), "-o", arg("v.hfv")}), 2, {"cut.vdb: byte ", "truncated"});
+  expect_no_output(at("v.hfv"));
+  expect_error(run({"import-vdb", arg("missing.vdb"), "-o", arg("v.hfv")}), 3, {"missing.vdb"});
+  expect_error(run({"import-vdb", arg("s.vdb"), "-o", arg("v.vdb")}), 2, {"-o", "v.vdb", ".hfv"});
+  expect_error(run({"export-vdb", arg("s.hfv"), "-o", arg("v.ply")}), 2, {"-o", "v.ply", ".vdb"});
+  expect_no_output(at("v.ply"));
+  expect_error(run({"export-vdb", arg("s.hfv"), "-o", arg("v.vdb"), "--compression", "lzma"}), 2,
+               {"--compression: 'lzma' is not one of blosc, zip, none"});
+  expect_error(run({"import-vdb", arg("s.vdb"), "-o", arg("v.hfv"), "--max-memory", "1kB"}), 6,
+               {"s.vdb", "--max-memory"});
 }
 
 TEST_F(CliVolume, OpsInABoxChangesNoVoxelOutsideIt) {

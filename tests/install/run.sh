@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the build into a temporary prefix, then builds the program in
 # consumer/ against it twice, as users would: with CMake (find_package) and
-# with pkg-config; each must build, run and print "genus 2 closed 1".
+# with pkg-config; each must build, run and print "genus 2 closed 1 vdb 1".
 # Usage: tests/install/run.sh BUILD_DIR
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -26,7 +26,7 @@ cmake -S "$here/consumer" -B "$work/cmake-build" -DCMAKE_PREFIX_PATH="$work/pref
 cmake --build "$work/cmake-build" -j 2 > "$work/build.log"
 out=$("$work/cmake-build/consumer")
 echo "find_package: $out"
-[ "$out" = "genus 2 closed 1" ]
+[ "$out" = "genus 2 closed 1 vdb 1" ]
 
 export PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig"
 libdir=$(pkg-config --variable=libdir holefill)
@@ -35,4 +35,4 @@ test -f "$libdir/libholefill_core.a"
 g++ -std=c++20 -O1 -o "$work/consumer-pc" "$here/consumer/main.cpp" $(pkg-config --cflags --libs --static holefill)
 out=$("$work/consumer-pc")
 echo "pkg-config: $out"
-[ "$out" = "genus 2 closed 1" ]
+[ "$out" = "genus 2 closed 1 vdb 1" ]

@@ -1,11 +1,17 @@
 // A program outside the holefill tree, built against the installed package
 // (find_package(holefill) or pkg-config): a double torus seen from 26 views,
 // reconstructed by the default pipeline; prints the genus of the mesh and
-// whether it is closed. tests/install/run.sh checks the output.
+// whether it is closed, then whether its volume survives a round trip
+// through OpenVDB (holefill::vdb, which links OpenVDB). tests/install/run.sh
+// checks the output.
 #include <holefill/pipeline/pipeline.h>
 #include <holefill/synth/synth.h>
+#include <holefill/vdb/vdb.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <string>
+#include <unistd.h>
 
 int main() {
   using namespace holefill;
@@ -13,9 +19,16 @@ int main() {
     synth::SynthOptions shape;
     shape.shape = shapes::Kind::kDoubleTorus;
     shape.voxel = 0.04f;
-    const pipeline::ReconstructResult result = pipeline::reconstruct_volume(synth::synthesize(shape));
-    std::printf("genus %lld closed %d\n", static_cast<long long>(result.report.genus.value_or(-1)),
-                result.report.is_closed ? 1 : 0);
+    const volume::Volume volume = synth::synthesize(shape);
+    const pipeline::ReconstructResult result = pipeline::reconstruct_volume(volume);
+    const std::filesystem::path path =
+        std::filesystem::temp_directory_path() / ("holefill_consumer_" + std::to_string(::getpid()) + ".vdb");
+    vdb::write_vdb(volume, path);
+    const volume::VolumeStats before = volume::volume_stats(volume), after = volume::volume_stats(vdb::read_vdb(path));
+    std::filesystem::remove(path);
+    const bool same = before.empty == after.empty && before.unseen == after.unseen && before.seen == after.seen;
+    std::printf("genus %lld closed %d vdb %d\n", static_cast<long long>(result.report.genus.value_or(-1)),
+                result.report.is_closed ? 1 : 0, same ? 1 : 0);
     return 0;
   } catch (const InputError& e) {
     std::fprintf(stderr, "%s\n", e.what());

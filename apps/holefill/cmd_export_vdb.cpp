@@ -1,0 +1,57 @@
+// holefill export-vdb: a volume as OpenVDB grids (.vdb) for Houdini, Blender
+// and other OpenVDB tools; the grids are described in src/vdb/vdb.h and
+// docs/formats.md.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "cli.h"
+#include "vdb/vdb.h"
+#include "volume/volume.h"
+
+namespace holefill {
+namespace {
+
+struct ExportVdbArgs {
+  std::string volume;
+  std::string output;
+  std::string compression = "blosc";
+  bool half = false;
+};
+
+vdb::Compression parse_compression(const std::string& text) {
+  if (text == "blosc") return vdb::Compression::kBlosc;
+  if (text == "zip") return vdb::Compression::kZip;
+  if (text == "none") return vdb::Compression::kNone;
+  throw InputError("--compression: '" + text + "' is not one of blosc, zip, none");
+}
+
+const bool kRegistered = cli::register_command(
+    {"export-vdb", "OpenVDB grids (.vdb) of a volume: level set \"surface\", \"state\", \"weight\", \"normal\"",
+     [](CLI::App& app) -> cli::RunFn {
+       auto args = std::make_shared<ExportVdbArgs>();
+       app.add_option("VOL", args->volume, "input volume (.hfv, or VRIP's .vri)")->required();
+       app.add_option("-o,--output", args->output, "output file (.vdb)")->required();
+       app.add_option("--compression", args->compression, "blosc (default), zip or none");
+       app.add_flag("--half", args->half,
+                    "store distances as 16-bit floats too, as normals always are (distances then read back only to within 1/64 voxel)");
+       return [args] {
+         const vdb::VdbOptions opts{.compression = parse_compression(args->compression), .half_float = args->half};
+         cli::check_output_path(args->output, "-o", {".vdb"}, false);
+         const volume::Volume vol = volume::read_volume(args->volume);
+         const auto start = std::chrono::steady_clock::now();
+         vdb::write_vdb(vol, args->output, opts);
+         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+         const Dims d = vol.dims();
+         fmt::print("{}: {} x {} x {} voxels of {:.4g} mm, {:.2f} MB, written in {:.2f} s\n", args->output, d.x, d.y,
+                    d.z, vol.voxel_size_m() * 1000,
+                    static_cast<double>(std::filesystem::file_size(args->output)) / 1e6, seconds);
+         return 0;
+       };
+     }});
+
+}  // namespace
+}  // namespace holefill

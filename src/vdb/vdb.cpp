@@ -1,0 +1,580 @@
+// A volume as OpenVDB grids and back; the grids are described in vdb.h and
+// docs/formats.md.
+//
+// Reading: OpenVDB's parser trusts its input, so the file is read into
+// memory, walked first by detail::scan_vdb (which checks every size and
+// count OpenVDB will read), and only the grids chosen from that walk are
+// handed to OpenVDB, through a stream that throws on a short read.
+#include <openvdb/io/GridDescriptor.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <new>
+#include <optional>
+#include <span>
+#include <streambuf>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "vdb/detail/scan.h"
+#include "vdb/vdb.h"
+
+namespace holefill::vdb {
+
+namespace {
+
+using volume::Element;
+using volume::State;
+
+// Archive::writeHeader's first 8 bytes: the int64 0x56444220 ("VDB "),
+// little endian.
+constexpr std::array<unsigned char, 8> kMagic = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
+// OpenVDB's scale maps throw for |determinant| < 3 * 1e-15 (Maps.h).
+constexpr double kMinScaleDeterminant = 3.0 * 1e-15;
+// Leaf nodes are 8^3: slabs of 8 z-planes never share a leaf.
+constexpr int kLeafDim = 8;
+
+void initialize_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+openvdb::math::Transform::Ptr transform_of(const volume::Volume& vol) {
+  openvdb::math::Transform::Ptr t = openvdb::math::Transform::createLinearTransform(vol.voxel_size_m());
+  const std::array<double, 3> o = vol.origin_m();
+  t->postTranslate(openvdb::Vec3d(o[0], o[1], o[2]));
+  return t;
+}
+
+std::uint32_t compression_flags(Compression c) {
+  switch (c) {
+    case Compression::kBlosc: return openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK;
+    case Compression::kZip: return openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK;
+    case Compression::kNone: return openvdb::io::COMPRESS_ACTIVE_MASK;
+  }
+  return openvdb::io::COMPRESS_ACTIVE_MASK;
+}
+
+// io::File writes only to a file it opens itself; this writes the same
+// (seekable, with grid offsets) to write_file_atomically's stream.
+class StreamWriter : public openvdb::io::Archive {
+ public:
+  void write_to(std::ostream& out, const openvdb::GridCPtrVec& grids) const {
+    Archive::write(out, grids, /*seekable=*/true);
+  }
+};
+
+// The four trees of a z-range of the volume, built by one thread.
+struct Trees {
+  openvdb::Int32Tree state;
+  openvdb::FloatTree surface, weight;
+  openvdb::Vec3STree normal;
+  float max_abs_distance_voxels = 0;
+  bool has_normals = false;
+  Trees(int state_background, float surface_background)
+      : state(state_background), surface(surface_background), weight(0.0f), normal(openvdb::Vec3s(0.0f)) {}
+};
+
+// The grids of write_vdb, in the order written.
+openvdb::GridCPtrVec build_grids(const volume::Volume& vol, const VdbOptions& options) {
+  const Dims d = vol.dims();
+  const volume::VolumeStats stats = volume::volume_stats(vol);
+  State common = State::kEmpty;
+  if (stats.unseen > stats.empty) common = State::kUnseen;
+  if (stats.seen > std::max(stats.empty, stats.unseen)) common = State::kSeen;
+  const int state_background = static_cast<int>(common);
+  const double voxel = vol.voxel_size_m();
+
+  // Each thread fills its own trees over whole slabs of 8 z-planes, so no
+  // two threads touch one leaf; the trees are merged afterwards (a merge of
+  // disjoint leaves moves pointers). The surface's background is set once
+  // the band is known.
+  tbb::enumerable_thread_specific<Trees> per_thread([&] { return Trees(state_background, 1.0f); });
+  const int slabs = (d.z + kLeafDim - 1) / kLeafDim;
+  tbb::parallel_for(tbb::blocked_range<int>(0, slabs), [&](const tbb::blocked_range<int>& range) {
+    Trees& t = per_thread.local();
+    openvdb::tree::ValueAccessor<openvdb::Int32Tree> state(t.state);
+    openvdb::tree::ValueAccessor<openvdb::FloatTree> surface(t.surface), weight(t.weight);
+    openvdb::tree::ValueAccessor<openvdb::Vec3STree> normal(t.normal);
+    std::vector<Element> line(static_cast<std::size_t>(d.x));
+    for (int z = range.begin() * kLeafDim; z < std::min(d.z, range.end() * kLeafDim); ++z)
+      for (int y = 0; y < d.y; ++y) {
+        Element constant;
+        // A line of the common state adds nothing, unless SEEN (values).
+        if (common != State::kSeen && vol.line_is_constant(y, z, &constant) && constant.state == common) continue;
+        vol.read_line(y, z, line);
+        for (int x = 0; x < d.x; ++x) {
+          const Element& e = line[static_cast<std::size_t>(x)];
+          const openvdb::Coord ijk(x, y, z);
+          if (e.state != common) state.setValueOn(ijk, static_cast<int>(e.state));
+          if (e.state != State::kSeen) continue;
+          t.max_abs_distance_voxels = std::max(t.max_abs_distance_voxels, std::abs(e.distance_voxels()));
+          surface.setValueOn(ijk, static_cast<float>(static_cast<double>(e.distance_voxels()) * voxel));
+          weight.setValueOn(ijk, e.weight());
+          if (e.has_normal()) {
+            const Vec3f n = e.normal();
+            normal.setValueOn(ijk, openvdb::Vec3s(n.x, n.y, n.z));
+            t.has_normals = true;
+          }
+        }
+      }
+  });
+
+  auto state = openvdb::Int32Grid::create(state_background);
+  auto surface = openvdb::FloatGrid::create(1.0f);
+  auto weight = openvdb::FloatGrid::create(0.0f);
+  auto normal = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+  float max_abs = 0;
+  bool has_normals = false;
+  for (Trees& t : per_thread) {
+    state->tree().merge(t.state, openvdb::MERGE_ACTIVE_STATES);
+    surface->tree().merge(t.surface, openvdb::MERGE_ACTIVE_STATES);
+    weight->tree().merge(t.weight, openvdb::MERGE_ACTIVE_STATES);
+    normal->tree().merge(t.normal, openvdb::MERGE_ACTIVE_STATES);
+    max_abs = std::max(max_abs, t.max_abs_distance_voxels);
+    has_normals = has_normals || t.has_normals;
+  }
+  // Uniform 8^3 blocks of one state (the inside of an object, say) become
+  // tiles, and so on up the tree.
+  openvdb::tools::prune(state->tree());
+
+  // Level-set conventions: the background is the half band width, and the
+  // inactive voxels take its sign from their side of the surface.
+  const float half_band_m = static_cast<float>(std::max(1.0f, std::ceil(max_abs)) * voxel);
+  surface->tree().root().setBackground(half_band_m, /*updateChildNodes=*/true);
+  openvdb::tools::signedFloodFill(surface->tree());
+
+  const openvdb::math::Transform::Ptr transform = transform_of(vol);
+  const std::array<double, 3> origin = vol.origin_m();
+  surface->setName(std::string(kSurfaceGrid));
+  surface->setGridClass(openvdb::GRID_LEVEL_SET);
+  surface->setIsInWorldSpace(true);
+  surface->setSaveFloatAsHalf(options.half_float);
+  state->setName(std::string(kStateGrid));
+  state->insertMeta("holefill_dims", openvdb::Vec3IMetadata(openvdb::Vec3i(d.x, d.y, d.z)));
+  state->insertMeta("holefill_voxel_size_m", openvdb::DoubleMetadata(voxel));
+  state->insertMeta("holefill_origin_m", openvdb::Vec3DMetadata(openvdb::Vec3d(origin[0], origin[1], origin[2])));
+  state->insertMeta("holefill_format", openvdb::Int32Metadata(kFormat));
+  weight->setName(std::string(kWeightGrid));
+  normal->setName(std::string(kNormalGrid));
+  normal->setVectorType(openvdb::VEC_COVARIANT_NORMALIZE);
+  normal->setIsInWorldSpace(true);
+  // Half floats keep 11 bits: a component k/127 comes back within 2^-12 of
+  // itself, far inside half of holefill's step, so normals stay exact at
+  // half the size.
+  normal->setSaveFloatAsHalf(true);
+
+  openvdb::GridCPtrVec grids = {surface, state, weight};
+  if (has_normals) grids.push_back(normal);
+  // One transform for all: Transform::copy() goes through the constructor
+  // that "simplifies" a map by measuring it, which turns 0.00037 into
+  // 0.00037000000000000054.
+  for (const openvdb::GridBase::ConstPtr& g : grids) {
+    openvdb::GridBase::Ptr grid = openvdb::ConstPtrCast<openvdb::GridBase>(g);
+    grid->setTransform(transform);
+    grid->setCreator("holefill");
+  }
+  return grids;
+}
+
+// ---------------------------------------------------------------------------
+// Reading
+
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& what) {
+  throw InputError(path.string() + ": " + what);
+}
+
+// A seekable stream buffer over the file's bytes in memory.
+class MemoryBuffer : public std::streambuf {
+ public:
+  explicit MemoryBuffer(std::span<char> bytes) { setg(bytes.data(), bytes.data(), bytes.data() + bytes.size()); }
+
+ protected:
+  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode which) override {
+    const off_type size = egptr() - eback();
+    const off_type base = dir == std::ios_base::beg ? 0 : (dir == std::ios_base::cur ? gptr() - eback() : size);
+    if (!(which & std::ios_base::in) || base + off < 0 || base + off > size) return pos_type(off_type(-1));
+    setg(eback(), eback() + base + off, egptr());
+    return pos_type(base + off);
+  }
+  pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
+    return seekoff(off_type(pos), std::ios_base::beg, which);
+  }
+};
+
+struct Named {
+  std::string name;
+  openvdb::GridBase::Ptr grid;
+};
+
+// The chosen grids of a scanned file (detail::scan_vdb checked every byte
+// OpenVDB reads of them), read as io::Stream reads grids.
+class StreamReader : public openvdb::io::Archive {
+ public:
+  std::vector<Named> read(std::istream& in, const std::vector<const detail::GridRecord*>& chosen) {
+    readHeader(in);
+    // The stream's metadata must outlive every read that consults it.
+    metadata_ = std::make_shared<openvdb::io::StreamMetadata>();
+    openvdb::io::setStreamMetadataPtr(in, metadata_, /*transfer=*/false);
+    openvdb::io::setVersion(in, libraryVersion(), fileVersion());
+    openvdb::io::setDataCompression(in, compression());
+    openvdb::MetaMap file_metadata;
+    file_metadata.readMeta(in);
+    std::vector<Named> grids;
+    for (const detail::GridRecord* record : chosen) {
+      in.seekg(static_cast<std::streamoff>(record->descriptor_at));
+      openvdb::io::GridDescriptor descriptor;
+      openvdb::GridBase::Ptr grid = descriptor.read(in);
+      read_grid(grid, descriptor, in);
+      grids.push_back({record->name, grid});
+    }
+    return grids;
+  }
+
+ private:
+  // A tree whose read stopped halfway has child masks whose pointers were
+  // never set, and its destructor would free them. The scan leaves nothing
+  // for a read to stop at; should one stop all the same, its grid is kept
+  // for the life of the process rather than destroyed (a leak of what that
+  // read had allocated).
+  static void read_grid(const openvdb::GridBase::Ptr& grid, const openvdb::io::GridDescriptor& descriptor,
+                        std::istream& in) {
+    try {
+      Archive::readGrid(grid, descriptor, in);
+    } catch (...) {
+      static std::mutex mutex;
+      static auto* const kept = new std::vector<openvdb::GridBase::Ptr>;
+      const std::lock_guard lock(mutex);
+      kept->push_back(grid);
+      throw;
+    }
+  }
+
+  openvdb::io::StreamMetadata::Ptr metadata_;
+};
+
+// Voxel size and origin of a grid's transform, which must map index (i, j,
+// k) to origin + size * (i, j, k): linear, uniform scale, no rotation.
+struct Frame {
+  double voxel_size_m = 0;
+  std::array<double, 3> origin_m{};
+};
+
+Frame frame_of(const openvdb::GridBase& grid, const std::string& where) {
+  const openvdb::math::Transform& t = grid.constTransform();
+  if (!t.isLinear()) throw InputError(where + ": transform is not linear (" + t.mapType() + ")");
+  const openvdb::math::MapBase::ConstPtr map = t.baseMap();
+  const openvdb::Mat4d m = map->getAffineMap()->getMat4();
+  const double s = m(0, 0);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const double expected = r == c ? s : 0.0;
+      if (!(std::abs(m(r, c) - expected) <= 1e-9 * std::abs(s)))
+        throw InputError(where + ": transform is not a uniform scale without rotation (" + t.mapType() + ")");
+    }
+  if (!(s > 0) || !std::isfinite(s)) throw InputError(where + ": voxel size " + std::to_string(s) + " is not positive");
+  // The numbers as stored where the map keeps them: the matrix, and
+  // OpenVDB's own voxelSize(), are computed (0.0005 comes back as
+  // 0.0005000000000000004); the image of index 0 is the translation itself.
+  double voxel_size = s;
+  if (const auto* scale_translate = dynamic_cast<const openvdb::math::ScaleTranslateMap*>(map.get()))
+    voxel_size = scale_translate->getScale()[0];
+  else if (const auto* scale = dynamic_cast<const openvdb::math::ScaleMap*>(map.get()))
+    voxel_size = scale->getScale()[0];
+  const openvdb::Vec3d origin = map->applyMap(openvdb::Vec3d(0.0, 0.0, 0.0));
+  return {voxel_size, {origin.x(), origin.y(), origin.z()}};
+}
+
+std::int16_t quantise_distance(double voxels) {
+  return static_cast<std::int16_t>(std::clamp(std::round(voxels * volume::kDistanceUnitsPerVoxel), -32768.0, 32767.0));
+}
+std::uint16_t quantise_weight(float w) {
+  return static_cast<std::uint16_t>(std::clamp(std::round(w * volume::kWeightUnitsPerOne), 0.0f, 65535.0f));
+}
+std::int8_t quantise_normal(float c) {
+  return static_cast<std::int8_t>(std::round(std::clamp(c, -1.0f, 1.0f) * volume::kNormalUnits));
+}
+
+std::string coord_text(const openvdb::Coord& c) {
+  return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " + std::to_string(c.z()) + ")";
+}
+
+void check_memory_for(Dims dims, std::uint64_t seen, const VdbReadOptions& options, const std::filesystem::path& path) {
+  const std::uint64_t lines = static_cast<std::uint64_t>(dims.y) * static_cast<std::uint64_t>(dims.z);
+  const std::uint64_t estimate = lines * sizeof(volume::EncodedLine) + seen * sizeof(Element);
+  check_memory(estimate, options.max_memory_bytes, path.string() + ": the volume",
+               std::to_string(dims.x) + " x " + std::to_string(dims.y) + " x " + std::to_string(dims.z) + " voxels");
+}
+
+const openvdb::GridBase::Ptr* find(const std::vector<Named>& grids, std::string_view name) {
+  for (const Named& g : grids)
+    if (g.name == name) return &g.grid;
+  return nullptr;
+}
+
+// The grid of type GridT named `name` (its type was checked when it was
+// chosen), or null if there is none; InputError if its transform is not
+// `frame_grid`'s.
+template <typename GridT>
+typename GridT::ConstPtr typed(const std::vector<Named>& grids, std::string_view name,
+                               const openvdb::GridBase* frame_grid, const std::filesystem::path& path) {
+  const openvdb::GridBase::Ptr* g = find(grids, name);
+  if (g == nullptr) return nullptr;
+  typename GridT::ConstPtr grid = openvdb::GridBase::constGrid<GridT>(*g);
+  if (!grid) fail(path, "grid \"" + std::string(name) + "\" is a " + (*g)->type());
+  if (frame_grid != nullptr && !(grid->constTransform() == frame_grid->constTransform()))
+    fail(path, "grid \"" + std::string(name) + "\": transform differs from grid \"" + frame_grid->getName() + "\"'s");
+  return grid;
+}
+
+// The volume of write_vdb's grids.
+volume::Volume from_state_grid(const std::vector<Named>& grids, const VdbReadOptions& options,
+                               const std::filesystem::path& path) {
+  const auto state = typed<openvdb::Int32Grid>(grids, kStateGrid, nullptr, path);
+  const auto surface = typed<openvdb::FloatGrid>(grids, kSurfaceGrid, state.get(), path);
+  const auto weight = typed<openvdb::FloatGrid>(grids, kWeightGrid, state.get(), path);
+  const auto normal = typed<openvdb::Vec3SGrid>(grids, kNormalGrid, state.get(), path);
+  const Frame frame = frame_of(*state, path.string() + ": grid \"state\"");
+
+  const openvdb::Metadata::ConstPtr dims_meta = (*state)["holefill_dims"];
+  if (!dims_meta) fail(path, "grid \"state\" has no holefill_dims metadata");
+  const auto* dims_vec = dynamic_cast<const openvdb::Vec3IMetadata*>(dims_meta.get());
+  if (dims_vec == nullptr)
+    fail(path, "grid \"state\": holefill_dims is a " + dims_meta->typeName() + ", expected vec3i");
+  const openvdb::Vec3i dv = dims_vec->value();
+  const Dims dims{dv.x(), dv.y(), dv.z()};
+  if (const std::string problem = volume::grid_problem(dims, frame.voxel_size_m, frame.origin_m); !problem.empty())
+    fail(path, "grid \"state\": " + problem);
+
+  const openvdb::CoordBBox inside(openvdb::Coord(0, 0, 0), openvdb::Coord(dims.x - 1, dims.y - 1, dims.z - 1));
+  for (const openvdb::GridBase* g : std::initializer_list<const openvdb::GridBase*>{
+           state.get(), surface.get(), weight.get(), normal.get()}) {
+    if (g == nullptr) continue;
+    const openvdb::CoordBBox box = g->evalActiveVoxelBoundingBox();
+    if (!box.empty() && !inside.isInside(box))
+      fail(path, "grid \"" + g->getName() + "\": active voxels from " + coord_text(box.min()) + " to " +
+                     coord_text(box.max()) + " reach outside holefill_dims " + std::to_string(dims.x) + " x " +
+                     std::to_string(dims.y) + " x " + std::to_string(dims.z));
+  }
+  const int background = state->background();
+  if (background < 0 || background > 2)
+    fail(path, "grid \"state\": background " + std::to_string(background) + " is not a state (0, 1, 2)");
+  check_memory_for(dims, surface ? surface->activeVoxelCount() : 0, options, path);
+  volume::Volume vol(dims, frame.voxel_size_m, frame.origin_m);
+
+  const double voxel = frame.voxel_size_m;
+  // Lines are independent and a const tree may be read from many threads,
+  // each with its own accessors.
+  tbb::parallel_for(tbb::blocked_range<int>(0, dims.z), [&](const tbb::blocked_range<int>& range) {
+    openvdb::Int32Grid::ConstAccessor states = state->getConstAccessor();
+    std::optional<openvdb::FloatGrid::ConstAccessor> distances, weights;
+    std::optional<openvdb::Vec3SGrid::ConstAccessor> normals;
+    if (surface) distances.emplace(surface->getConstAccessor());
+    if (weight) weights.emplace(weight->getConstAccessor());
+    if (normal) normals.emplace(normal->getConstAccessor());
+    std::vector<Element> line(static_cast<std::size_t>(dims.x));
+    for (int z = range.begin(); z < range.end(); ++z)
+      for (int y = 0; y < dims.y; ++y) {
+        // Eight voxels of a line lie in one leaf or one tile: one lookup
+        // for each eight (most of the time goes here otherwise).
+        std::array<int, kLeafDim> block{};
+        for (int x = 0; x < dims.x; ++x) {
+          const openvdb::Coord ijk(x, y, z);
+          if (x % kLeafDim == 0) {
+            if (const openvdb::Int32Tree::LeafNodeType* leaf = states.probeConstLeaf(ijk)) {
+              for (int i = 0; i < kLeafDim; ++i) block[i] = leaf->getValue(ijk.offsetBy(i, 0, 0));
+            } else {
+              block.fill(states.getValue(ijk));
+            }
+          }
+          const int s = block[static_cast<std::size_t>(x % kLeafDim)];
+          Element& e = line[static_cast<std::size_t>(x)];
+          if (s == static_cast<int>(State::kEmpty)) {
+            e = Element::empty();
+            continue;
+          }
+          if (s == static_cast<int>(State::kUnseen)) {
+            e = Element::unseen();
+            continue;
+          }
+          if (s != static_cast<int>(State::kSeen))
+            fail(path, "grid \"state\": voxel " + coord_text(ijk) + ": value " + std::to_string(s) +
+                           " is not a state (0 EMPTY, 1 UNSEEN, 2 SEEN)");
+          float d = 0;
+          if (!distances || !distances->probeValue(ijk, d))
+            fail(path, "voxel " + coord_text(ijk) + " is SEEN in grid \"state\" but has no active value in grid \"surface\"");
+          if (!std::isfinite(d)) fail(path, "grid \"surface\": voxel " + coord_text(ijk) + ": distance not finite");
+          e = Element{State::kSeen, {0, 0, 0}, quantise_distance(static_cast<double>(d) / voxel), 0};
+          const float w = weights ? weights->getValue(ijk) : 1.0f;
+          if (std::isnan(w)) fail(path, "grid \"weight\": voxel " + coord_text(ijk) + ": weight is NaN");
+          e.weight_q = quantise_weight(w);
+          if (normals) {
+            const openvdb::Vec3s n = normals->getValue(ijk);
+            if (std::isnan(n.x()) || std::isnan(n.y()) || std::isnan(n.z()))
+              fail(path, "grid \"normal\": voxel " + coord_text(ijk) + ": normal is NaN");
+            e.normal_q = {quantise_normal(n.x()), quantise_normal(n.y()), quantise_normal(n.z())};
+          }
+        }
+        vol.write_line(y, z, line);
+      }
+  });
+  return vol;
+}
+
+// The volume of a level set without holefill's other grids.
+volume::Volume from_level_set(const openvdb::FloatGrid& surface, const VdbReadOptions& options,
+                              const std::filesystem::path& path) {
+  const std::string where = path.string() + ": grid \"" + surface.getName() + "\"";
+  const Frame f = frame_of(surface, where);
+  const openvdb::CoordBBox box = surface.evalActiveVoxelBoundingBox();
+  if (box.empty()) throw InputError(where + ": no active voxels");
+  // One voxel more on every side, so that the band is enclosed.
+  const openvdb::Coord lo = box.min().offsetBy(-1);
+  const std::array<std::int64_t, 3> extent = {std::int64_t{box.max().x()} - lo.x() + 2,
+                                              std::int64_t{box.max().y()} - lo.y() + 2,
+                                              std::int64_t{box.max().z()} - lo.z() + 2};
+  for (int i = 0; i < 3; ++i)
+    if (extent[i] > volume::kMaxDimension)
+      throw InputError(where + ": active voxels span " + std::to_string(extent[i]) + " voxels along " + "xyz"[i] +
+                       ", more than " + std::to_string(volume::kMaxDimension));
+  const Dims dims{static_cast<int>(extent[0]), static_cast<int>(extent[1]), static_cast<int>(extent[2])};
+  const std::array<double, 3> origin = {f.origin_m[0] + f.voxel_size_m * lo.x(), f.origin_m[1] + f.voxel_size_m * lo.y(),
+                                        f.origin_m[2] + f.voxel_size_m * lo.z()};
+  if (const std::string problem = volume::grid_problem(dims, f.voxel_size_m, origin); !problem.empty())
+    throw InputError(where + ": " + problem);
+  check_memory_for(dims, surface.activeVoxelCount(), options, path);
+  volume::Volume vol(dims, f.voxel_size_m, origin);
+  tbb::parallel_for(tbb::blocked_range<int>(0, dims.z), [&](const tbb::blocked_range<int>& range) {
+    openvdb::FloatGrid::ConstAccessor acc = surface.getConstAccessor();
+    std::vector<Element> line(static_cast<std::size_t>(dims.x));
+    for (int z = range.begin(); z < range.end(); ++z)
+      for (int y = 0; y < dims.y; ++y) {
+        for (int x = 0; x < dims.x; ++x) {
+          const openvdb::Coord ijk(lo.x() + x, lo.y() + y, lo.z() + z);
+          float d = 0;
+          Element& e = line[static_cast<std::size_t>(x)];
+          if (!acc.probeValue(ijk, d)) {
+            e = d < 0 ? Element::unseen() : Element::empty();
+            continue;
+          }
+          if (!std::isfinite(d)) throw InputError(where + ": voxel " + coord_text(ijk) + ": distance not finite");
+          e = Element{State::kSeen, {0, 0, 0}, quantise_distance(static_cast<double>(d) / f.voxel_size_m),
+                      quantise_weight(1.0f)};
+        }
+        vol.write_line(y, z, line);
+      }
+  });
+  return vol;
+}
+
+}  // namespace
+
+void write_vdb(const volume::Volume& vol, const std::filesystem::path& path, const VdbOptions& options) {
+  initialize_openvdb();
+  const double voxel = vol.voxel_size_m();
+  if (voxel * voxel * voxel < kMinScaleDeterminant) {
+    char text[160];
+    std::snprintf(text, sizeof text, ": voxel size %g m is below OpenVDB's smallest, %.6g m", voxel, kMinVoxelSizeM);
+    throw InputError(path.string() + text);
+  }
+  const openvdb::GridCPtrVec grids = build_grids(vol, options);
+  write_file_atomically(path, [&](std::ostream& out) {
+    StreamWriter writer;
+    writer.setCompression(compression_flags(options.compression));
+    try {
+      writer.write_to(out, grids);
+    } catch (const openvdb::Exception& e) {
+      throw IoError(path.string() + ": " + e.what());
+    }
+  });
+}
+
+volume::Volume read_vdb(const std::filesystem::path& path, const VdbReadOptions& options) {
+  const std::vector<char> bytes = read_file_bytes(path);
+  return parse_vdb(bytes, path.string(), options);
+}
+
+volume::Volume parse_vdb(std::span<const char> bytes, std::string_view name, const VdbReadOptions& options) {
+  initialize_openvdb();
+  const std::filesystem::path path(name);
+  if (bytes.size() < kMagic.size() || std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) != 0)
+    fail(path, "not a VDB file (its first 8 bytes are not OpenVDB's magic number)");
+  const std::vector<detail::GridRecord> records = detail::scan_vdb(bytes, name);
+
+  // The grids to read, chosen from the scan: nothing else is parsed.
+  auto named = [&](std::string_view name) -> const detail::GridRecord* {
+    for (const detail::GridRecord& r : records)
+      if (r.name == name) return &r;
+    return nullptr;
+  };
+  auto check = [&](const detail::GridRecord& r, std::string_view type, const char* type_name) {
+    if (r.type != type)
+      fail(path, "grid \"" + r.name + "\" is a " + r.type + ", expected " + type_name + " (" + std::string(type) + ")");
+    if (r.is_instance) fail(path, "grid \"" + r.name + "\" shares another grid's tree (an instance): not supported");
+  };
+  std::vector<const detail::GridRecord*> chosen;
+  const bool has_state = named(kStateGrid) != nullptr;
+  if (has_state) {
+    const std::array<std::tuple<std::string_view, std::string_view, const char*>, 4> kOurs = {{
+        {kStateGrid, detail::kInt32Tree, "Int32Grid"},
+        {kSurfaceGrid, detail::kFloatTree, "FloatGrid"},
+        {kWeightGrid, detail::kFloatTree, "FloatGrid"},
+        {kNormalGrid, detail::kVec3sTree, "Vec3SGrid"},
+    }};
+    for (const auto& [name, type, type_name] : kOurs)
+      if (const detail::GridRecord* r = named(name)) {
+        check(*r, type, type_name);
+        chosen.push_back(r);
+      }
+  } else {
+    const detail::GridRecord* level_set = named(kSurfaceGrid);
+    if (level_set == nullptr || level_set->type != detail::kFloatTree) {
+      level_set = nullptr;
+      for (const detail::GridRecord& r : records)
+        if (r.type == detail::kFloatTree && r.grid_class == "level set") {
+          level_set = &r;
+          break;
+        }
+    }
+    if (level_set == nullptr)
+      fail(path, "no grid named \"state\" (holefill's states) and no FloatGrid level set to derive them from");
+    check(*level_set, detail::kFloatTree, "FloatGrid");
+    chosen.push_back(level_set);
+  }
+  std::uint64_t tree_bytes = 0;
+  for (const detail::GridRecord* r : chosen) tree_bytes += r->tree_bytes;
+  check_memory(bytes.size() + tree_bytes, options.max_memory_bytes, path.string() + ": reading its grids",
+               "the file and " + std::to_string(chosen.size()) + " OpenVDB trees");
+
+  // The stream only reads: its get area may point into const bytes.
+  MemoryBuffer buffer(std::span(const_cast<char*>(bytes.data()), bytes.size()));
+  std::istream in(&buffer);
+  in.exceptions(std::ios::failbit | std::ios::badbit);
+  std::vector<Named> grids;
+  try {
+    grids = StreamReader().read(in, chosen);
+  } catch (const std::ios_base::failure&) {
+    fail(path, "truncated: a read ran past the end of the file");
+  } catch (const std::bad_alloc&) {
+    fail(path, "cannot allocate the memory its grids need");
+  } catch (const std::exception& e) {
+    // openvdb::Exception (a singular matrix, metadata of two types under one
+    // name) and the std exceptions of sizes.
+    fail(path, std::string("not readable by OpenVDB ") + openvdb::getLibraryVersionString() + ": " + e.what());
+  }
+  if (has_state) return from_state_grid(grids, options, path);
+  return from_level_set(*openvdb::GridBase::constGrid<openvdb::FloatGrid>(grids.front().grid), options, path);
+}
+
+}  // namespace holefill::vdb
