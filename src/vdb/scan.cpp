@@ -277,7 +277,10 @@ class Scanner {
 
   // Tree::readTopology and RootNode::readTopology (current format).
   void topology(Tree& tree) {
-    get<std::int32_t>("buffer count");
+    // Always 1 since OpenVDB 3; other counts only make it print a warning.
+    const std::uint64_t buffers_at = pos_;
+    if (const std::int32_t buffers = get<std::int32_t>("buffer count"); buffers != 1)
+      fail(buffers_at, "buffer count " + std::to_string(buffers) + ", expected 1");
     skip(tree.kind.bytes, "background");
     const std::uint64_t counts_at = pos_;
     const std::uint32_t tiles = get<std::uint32_t>("tile count");

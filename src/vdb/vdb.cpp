@@ -42,6 +42,12 @@ using volume::State;
 constexpr std::array<unsigned char, 8> kMagic = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
 // OpenVDB's scale maps throw for |determinant| < 3 * 1e-15 (Maps.h).
 constexpr double kMinScaleDeterminant = 3.0 * 1e-15;
+// Accessors that do not register with their tree: a registered ("safe")
+// one goes into the tree's tbb::concurrent_hash_map, whose iterator casts
+// sentinel pointers (UBSan flags it under fuzz_vdb), and registration only
+// matters when a tree changes under a live accessor, which none here sees.
+template <typename TreeT>
+using Accessor = openvdb::tree::ValueAccessor<TreeT, /*IsSafe=*/false>;
 // Leaf nodes are 8^3: slabs of 8 z-planes never share a leaf.
 constexpr int kLeafDim = 8;
 
@@ -104,9 +110,9 @@ openvdb::GridCPtrVec build_grids(const volume::Volume& vol, const VdbOptions& op
   const int slabs = (d.z + kLeafDim - 1) / kLeafDim;
   tbb::parallel_for(tbb::blocked_range<int>(0, slabs), [&](const tbb::blocked_range<int>& range) {
     Trees& t = per_thread.local();
-    openvdb::tree::ValueAccessor<openvdb::Int32Tree> state(t.state);
-    openvdb::tree::ValueAccessor<openvdb::FloatTree> surface(t.surface), weight(t.weight);
-    openvdb::tree::ValueAccessor<openvdb::Vec3STree> normal(t.normal);
+    Accessor<openvdb::Int32Tree> state(t.state);
+    Accessor<openvdb::FloatTree> surface(t.surface), weight(t.weight);
+    Accessor<openvdb::Vec3STree> normal(t.normal);
     std::vector<Element> line(static_cast<std::size_t>(d.x));
     for (int z = range.begin() * kLeafDim; z < std::min(d.z, range.end() * kLeafDim); ++z)
       for (int y = 0; y < d.y; ++y) {
@@ -274,26 +280,38 @@ struct Frame {
 Frame frame_of(const openvdb::GridBase& grid, const std::string& where) {
   const openvdb::math::Transform& t = grid.constTransform();
   if (!t.isLinear()) throw InputError(where + ": transform is not linear (" + t.mapType() + ")");
-  const openvdb::math::MapBase::ConstPtr map = t.baseMap();
-  const openvdb::Mat4d m = map->getAffineMap()->getMat4();
-  const double s = m(0, 0);
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) {
-      const double expected = r == c ? s : 0.0;
-      if (!(std::abs(m(r, c) - expected) <= 1e-9 * std::abs(s)))
-        throw InputError(where + ": transform is not a uniform scale without rotation (" + t.mapType() + ")");
+  const openvdb::math::MapBase* map = t.baseMap().get();
+  // The numbers as the map stores them: a matrix (and OpenVDB's own
+  // voxelSize()) is computed from them, and 0.0005 comes back as
+  // 0.0005000000000000004. Only rotations and shears need the matrix, and
+  // building one from a damaged map throws (a singular matrix).
+  openvdb::Vec3d scale(1.0), translation(0.0);
+  bool is_diagonal = true;
+  if (const auto* st = dynamic_cast<const openvdb::math::ScaleTranslateMap*>(map)) {
+    scale = st->getScale();
+    translation = st->getTranslation();
+  } else if (const auto* sc = dynamic_cast<const openvdb::math::ScaleMap*>(map)) {
+    scale = sc->getScale();
+  } else if (const auto* tr = dynamic_cast<const openvdb::math::TranslationMap*>(map)) {
+    translation = tr->getTranslation();
+  } else {
+    openvdb::Mat4d m;
+    try {
+      m = map->getAffineMap()->getMat4();
+    } catch (const openvdb::Exception& e) {
+      throw InputError(where + ": transform " + t.mapType() + " not usable: " + e.what());
     }
+    scale = openvdb::Vec3d(m(0, 0), m(1, 1), m(2, 2));
+    translation = m.getTranslation();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        if (r != c && !(std::abs(m(r, c)) <= 1e-9 * std::abs(m(0, 0)))) is_diagonal = false;
+  }
+  const double s = scale[0];
+  if (!is_diagonal || !(std::abs(scale[1] - s) <= 1e-9 * std::abs(s)) || !(std::abs(scale[2] - s) <= 1e-9 * std::abs(s)))
+    throw InputError(where + ": transform is not a uniform scale without rotation (" + t.mapType() + ")");
   if (!(s > 0) || !std::isfinite(s)) throw InputError(where + ": voxel size " + std::to_string(s) + " is not positive");
-  // The numbers as stored where the map keeps them: the matrix, and
-  // OpenVDB's own voxelSize(), are computed (0.0005 comes back as
-  // 0.0005000000000000004); the image of index 0 is the translation itself.
-  double voxel_size = s;
-  if (const auto* scale_translate = dynamic_cast<const openvdb::math::ScaleTranslateMap*>(map.get()))
-    voxel_size = scale_translate->getScale()[0];
-  else if (const auto* scale = dynamic_cast<const openvdb::math::ScaleMap*>(map.get()))
-    voxel_size = scale->getScale()[0];
-  const openvdb::Vec3d origin = map->applyMap(openvdb::Vec3d(0.0, 0.0, 0.0));
-  return {voxel_size, {origin.x(), origin.y(), origin.z()}};
+  return {s, {translation.x(), translation.y(), translation.z()}};
 }
 
 std::int16_t quantise_distance(double voxels) {
@@ -338,6 +356,40 @@ typename GridT::ConstPtr typed(const std::vector<Named>& grids, std::string_view
   return grid;
 }
 
+// The depth getValueDepth gives a leaf's voxels in a 5-4-3 tree (-1 is the
+// background, 0 a root tile, 1 and 2 the tiles of internal nodes).
+constexpr int kLeafDepth = 3;
+
+// How far, from global index x, the tile or background region that holds a
+// value at `depth` (< kLeafDepth) extends along x: to the end of its node's
+// span (4096 voxels for the background and root tiles, 128, 8; a leaf's
+// row is depth 2's span).
+int span_of(int depth, int x) {
+  const int dim = depth <= 0 ? 4096 : (depth == 1 ? 128 : 8);
+  return dim - (x & (dim - 1));
+}
+
+// A line as runs, committed with EncodedLine::encode(runs): O(runs), so a
+// line across tiles costs nothing per voxel (a tiny file can describe
+// 65536 EMPTY voxels a line).
+class LineRuns {
+ public:
+  void clear() { runs_.clear(); }
+  void add(const Element& e, int count) {
+    if (!runs_.empty() && runs_.back().element == e)
+      runs_.back().count += static_cast<std::uint32_t>(count);
+    else
+      runs_.push_back({e, static_cast<std::uint32_t>(count)});
+  }
+  void commit(volume::Volume& vol, int y, int z) const {
+    volume::EncodedLine line = volume::EncodedLine::encode(runs_);
+    vol.exchange_line(y, z, line);
+  }
+
+ private:
+  std::vector<volume::EncodedLine::Run> runs_;
+};
+
 // The volume of write_vdb's grids.
 volume::Volume from_state_grid(const std::vector<Named>& grids, const VdbReadOptions& options,
                                const std::filesystem::path& path) {
@@ -377,65 +429,69 @@ volume::Volume from_state_grid(const std::vector<Named>& grids, const VdbReadOpt
   // Lines are independent and a const tree may be read from many threads,
   // each with its own accessors.
   tbb::parallel_for(tbb::blocked_range<int>(0, dims.z), [&](const tbb::blocked_range<int>& range) {
-    openvdb::Int32Grid::ConstAccessor states = state->getConstAccessor();
-    std::optional<openvdb::FloatGrid::ConstAccessor> distances, weights;
-    std::optional<openvdb::Vec3SGrid::ConstAccessor> normals;
-    if (surface) distances.emplace(surface->getConstAccessor());
-    if (weight) weights.emplace(weight->getConstAccessor());
-    if (normal) normals.emplace(normal->getConstAccessor());
-    std::vector<Element> line(static_cast<std::size_t>(dims.x));
+    Accessor<const openvdb::Int32Tree> states(state->tree());
+    std::optional<Accessor<const openvdb::FloatTree>> distances, weights;
+    std::optional<Accessor<const openvdb::Vec3STree>> normals;
+    if (surface) distances.emplace(surface->tree());
+    if (weight) weights.emplace(weight->tree());
+    if (normal) normals.emplace(normal->tree());
+    auto seen = [&](const openvdb::Coord& ijk) {
+      float d = 0;
+      if (!distances || !distances->probeValue(ijk, d))
+        fail(path, "voxel " + coord_text(ijk) + " is SEEN in grid \"state\" but has no active value in grid \"surface\"");
+      if (!std::isfinite(d)) fail(path, "grid \"surface\": voxel " + coord_text(ijk) + ": distance not finite");
+      Element e{State::kSeen, {0, 0, 0}, quantise_distance(static_cast<double>(d) / voxel), 0};
+      const float w = weights ? weights->getValue(ijk) : 1.0f;
+      if (std::isnan(w)) fail(path, "grid \"weight\": voxel " + coord_text(ijk) + ": weight is NaN");
+      e.weight_q = quantise_weight(w);
+      if (normals) {
+        const openvdb::Vec3s n = normals->getValue(ijk);
+        if (std::isnan(n.x()) || std::isnan(n.y()) || std::isnan(n.z()))
+          fail(path, "grid \"normal\": voxel " + coord_text(ijk) + ": normal is NaN");
+        e.normal_q = {quantise_normal(n.x()), quantise_normal(n.y()), quantise_normal(n.z())};
+      }
+      return e;
+    };
+    LineRuns runs;
     for (int z = range.begin(); z < range.end(); ++z)
       for (int y = 0; y < dims.y; ++y) {
-        // Eight voxels of a line lie in one leaf or one tile: one lookup
-        // for each eight (most of the time goes here otherwise).
-        std::array<int, kLeafDim> block{};
-        for (int x = 0; x < dims.x; ++x) {
-          const openvdb::Coord ijk(x, y, z);
-          if (x % kLeafDim == 0) {
-            if (const openvdb::Int32Tree::LeafNodeType* leaf = states.probeConstLeaf(ijk)) {
-              for (int i = 0; i < kLeafDim; ++i) block[i] = leaf->getValue(ijk.offsetBy(i, 0, 0));
-            } else {
-              block.fill(states.getValue(ijk));
-            }
-          }
-          const int s = block[static_cast<std::size_t>(x % kLeafDim)];
-          Element& e = line[static_cast<std::size_t>(x)];
+        runs.clear();
+        // n voxels from ijk of state s (SEEN ones each with their values).
+        auto add = [&](const openvdb::Coord& ijk, int s, int n) {
           if (s == static_cast<int>(State::kEmpty)) {
-            e = Element::empty();
-            continue;
-          }
-          if (s == static_cast<int>(State::kUnseen)) {
-            e = Element::unseen();
-            continue;
-          }
-          if (s != static_cast<int>(State::kSeen))
+            runs.add(Element::empty(), n);
+          } else if (s == static_cast<int>(State::kUnseen)) {
+            runs.add(Element::unseen(), n);
+          } else if (s == static_cast<int>(State::kSeen)) {
+            for (int i = 0; i < n; ++i) runs.add(seen(ijk.offsetBy(i, 0, 0)), 1);
+          } else {
             fail(path, "grid \"state\": voxel " + coord_text(ijk) + ": value " + std::to_string(s) +
                            " is not a state (0 EMPTY, 1 UNSEEN, 2 SEEN)");
-          float d = 0;
-          if (!distances || !distances->probeValue(ijk, d))
-            fail(path, "voxel " + coord_text(ijk) + " is SEEN in grid \"state\" but has no active value in grid \"surface\"");
-          if (!std::isfinite(d)) fail(path, "grid \"surface\": voxel " + coord_text(ijk) + ": distance not finite");
-          e = Element{State::kSeen, {0, 0, 0}, quantise_distance(static_cast<double>(d) / voxel), 0};
-          const float w = weights ? weights->getValue(ijk) : 1.0f;
-          if (std::isnan(w)) fail(path, "grid \"weight\": voxel " + coord_text(ijk) + ": weight is NaN");
-          e.weight_q = quantise_weight(w);
-          if (normals) {
-            const openvdb::Vec3s n = normals->getValue(ijk);
-            if (std::isnan(n.x()) || std::isnan(n.y()) || std::isnan(n.z()))
-              fail(path, "grid \"normal\": voxel " + coord_text(ijk) + ": normal is NaN");
-            e.normal_q = {quantise_normal(n.x()), quantise_normal(n.y()), quantise_normal(n.z())};
           }
+        };
+        for (int x = 0; x < dims.x;) {
+          const openvdb::Coord ijk(x, y, z);
+          // A leaf's row voxel by voxel; a tile (or the background) holds
+          // its value over its whole span.
+          if (const openvdb::Int32Tree::LeafNodeType* leaf = states.probeConstLeaf(ijk)) {
+            const int end = std::min(x + span_of(2, x), dims.x);
+            for (; x < end; ++x) add(openvdb::Coord(x, y, z), leaf->getValue(openvdb::Coord(x, y, z)), 1);
+            continue;
+          }
+          const int n = std::min(span_of(states.getValueDepth(ijk), x), dims.x - x);
+          add(ijk, states.getValue(ijk), n);
+          x += n;
         }
-        vol.write_line(y, z, line);
+        runs.commit(vol, y, z);
       }
   });
   return vol;
 }
 
 // The volume of a level set without holefill's other grids.
-volume::Volume from_level_set(const openvdb::FloatGrid& surface, const VdbReadOptions& options,
-                              const std::filesystem::path& path) {
-  const std::string where = path.string() + ": grid \"" + surface.getName() + "\"";
+volume::Volume from_level_set(const Named& grid, const VdbReadOptions& options, const std::filesystem::path& path) {
+  const openvdb::FloatGrid& surface = *openvdb::GridBase::constGrid<openvdb::FloatGrid>(grid.grid);
+  const std::string where = path.string() + ": grid \"" + grid.name + "\"";
   const Frame f = frame_of(surface, where);
   const openvdb::CoordBBox box = surface.evalActiveVoxelBoundingBox();
   if (box.empty()) throw InputError(where + ": no active voxels");
@@ -456,23 +512,27 @@ volume::Volume from_level_set(const openvdb::FloatGrid& surface, const VdbReadOp
   check_memory_for(dims, surface.activeVoxelCount(), options, path);
   volume::Volume vol(dims, f.voxel_size_m, origin);
   tbb::parallel_for(tbb::blocked_range<int>(0, dims.z), [&](const tbb::blocked_range<int>& range) {
-    openvdb::FloatGrid::ConstAccessor acc = surface.getConstAccessor();
-    std::vector<Element> line(static_cast<std::size_t>(dims.x));
+    Accessor<const openvdb::FloatTree> acc(surface.tree());
+    LineRuns runs;
     for (int z = range.begin(); z < range.end(); ++z)
       for (int y = 0; y < dims.y; ++y) {
-        for (int x = 0; x < dims.x; ++x) {
+        runs.clear();
+        for (int x = 0; x < dims.x;) {
           const openvdb::Coord ijk(lo.x() + x, lo.y() + y, lo.z() + z);
-          float d = 0;
-          Element& e = line[static_cast<std::size_t>(x)];
+          const int depth = acc.getValueDepth(ijk);
+          const int n = std::min(depth == kLeafDepth ? 1 : span_of(depth, ijk.x()), dims.x - x);
+          float d = 0;  // (a leaf's voxels one by one: level sets from elsewhere are read once)
           if (!acc.probeValue(ijk, d)) {
-            e = d < 0 ? Element::unseen() : Element::empty();
-            continue;
+            runs.add(d < 0 ? Element::unseen() : Element::empty(), n);
+          } else {
+            if (!std::isfinite(d)) throw InputError(where + ": voxel " + coord_text(ijk) + ": distance not finite");
+            runs.add(Element{State::kSeen, {0, 0, 0}, quantise_distance(static_cast<double>(d) / f.voxel_size_m),
+                             quantise_weight(1.0f)},
+                     n);
           }
-          if (!std::isfinite(d)) throw InputError(where + ": voxel " + coord_text(ijk) + ": distance not finite");
-          e = Element{State::kSeen, {0, 0, 0}, quantise_distance(static_cast<double>(d) / f.voxel_size_m),
-                      quantise_weight(1.0f)};
+          x += n;
         }
-        vol.write_line(y, z, line);
+        runs.commit(vol, y, z);
       }
   });
   return vol;
@@ -573,8 +633,14 @@ volume::Volume parse_vdb(std::span<const char> bytes, std::string_view name, con
     // name) and the std exceptions of sizes.
     fail(path, std::string("not readable by OpenVDB ") + openvdb::getLibraryVersionString() + ": " + e.what());
   }
-  if (has_state) return from_state_grid(grids, options, path);
-  return from_level_set(*openvdb::GridBase::constGrid<openvdb::FloatGrid>(grids.front().grid), options, path);
+  try {
+    if (has_state) return from_state_grid(grids, options, path);
+    return from_level_set(grids.front(), options, path);
+  } catch (const openvdb::Exception& e) {
+    // What the grids' own methods throw on values a damaged file left
+    // (none is known to: a last line of defence).
+    fail(path, std::string("grids not usable: ") + e.what());
+  }
 }
 
 }  // namespace holefill::vdb

@@ -315,6 +315,48 @@ TEST_F(VdbGrids, StateGridIsSparseWithTheCommonStateAsBackgroundAndNamesTheGrid)
   ASSERT_NE(openvdb::gridPtrCast<openvdb::FloatGrid>(grid_named(grids, "weight")), nullptr);
 }
 
+// Lines are read as runs across tiles: a state grid with a root tile, 128^3
+// and 8^3 tiles, leaves and background reads as its voxels, checked against
+// the grid voxel by voxel.
+TEST_F(VdbGrids, StateTilesOfEveryLevelReadAsTheirVoxels) {
+  const Dims dims{8300, 140, 20};
+  vdb::write_vdb(Volume(dims, 0.001, {0.0, 0.0, 0.0}, Element::empty()), dir_ / "tiles.vdb");
+  openvdb::GridPtrVec grids = read_grids(dir_ / "tiles.vdb");
+  const auto state = openvdb::gridPtrCast<openvdb::Int32Grid>(grid_named(grids, "state"));
+  ASSERT_NE(state, nullptr);
+  // Inactive, so that tiles may reach past the dims; the values count.
+  state->tree().fill(openvdb::CoordBBox({8192, 0, 0}, {12287, 4095, 4095}), 1, /*active=*/false);
+  state->tree().fill(openvdb::CoordBBox({0, 0, 0}, {4095, 4095, 4095}), 1, false);
+  state->tree().fill(openvdb::CoordBBox({128, 0, 0}, {255, 127, 127}), 0, false);
+  state->tree().fill(openvdb::CoordBBox({16, 8, 8}, {23, 15, 15}), 0, false);
+  state->tree().setValue(openvdb::Coord(4100, 5, 5), 1);
+  state->tree().setValue(openvdb::Coord(4101, 5, 5), 1);
+  state->tree().setValue(openvdb::Coord(7, 130, 19), 0);
+  const auto acc = state->getConstAccessor();
+  EXPECT_EQ(acc.getValueDepth(openvdb::Coord(8250, 50, 10)), 0);  // a root tile
+  EXPECT_EQ(acc.getValueDepth(openvdb::Coord(200, 50, 10)), 1);   // a 128^3 tile
+  EXPECT_EQ(acc.getValueDepth(openvdb::Coord(20, 10, 10)), 2);    // an 8^3 tile
+  EXPECT_EQ(acc.getValueDepth(openvdb::Coord(4102, 5, 5)), 3);    // a leaf's voxel
+  EXPECT_EQ(acc.getValueDepth(openvdb::Coord(5000, 50, 10)), 1);  // background in a node
+  write_grids(dir_ / "tiles.vdb", grids);
+  const Volume vol = vdb::read_vdb(dir_ / "tiles.vdb");
+  ASSERT_EQ(vol.dims(), dims);
+  std::vector<Element> line(static_cast<std::size_t>(dims.x));
+  std::int64_t unseen = 0, wrong = 0;
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y) {
+      vol.read_line(y, z, line);
+      for (int x = 0; x < dims.x; ++x) {
+        const int expected = acc.getValue(openvdb::Coord(x, y, z));
+        wrong += static_cast<int>(line[static_cast<std::size_t>(x)].state) != expected;
+        unseen += expected == 1;
+      }
+    }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(volume::volume_stats(vol).unseen, unseen);
+  EXPECT_EQ(unseen, std::int64_t{4096} * 140 * 20 - 128 * 128 * 20 - 8 * 8 * 8 - 1 + 2 + (8300 - 8192) * 140 * 20);
+}
+
 // ---------------------------------------------------------------------------
 // Another tool's level set
 
@@ -480,6 +522,24 @@ TEST_F(VdbDamagedGrids, HugeDimsOverTheMemoryLimit) {
     EXPECT_NE(std::string(e.what()).find("huge.vdb"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("65536 x 65536 x 65536"), std::string::npos) << e.what();
   }
+}
+
+// A map with a zero scale (only a damaged file holds one: OpenVDB's
+// constructors refuse it) cannot become an affine map; that must be bad
+// input, not OpenVDB's ArithmeticError (found by fuzz_vdb).
+TEST_F(VdbErrors, ZeroScaleTransformIsBadInput) {
+  openvdb::FloatGrid::Ptr sphere =
+      openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(1.0f, openvdb::Vec3f(2.0f, 2.0f, 2.0f), 0.125f, 3.0f);
+  sphere->setName("ls");
+  write_grids(dir_ / "zero.vdb", {sphere});
+  std::string bytes = read_bytes(dir_ / "zero.vdb");
+  const std::size_t map = bytes.find("UniformScaleMap");
+  ASSERT_NE(map, std::string::npos);
+  const double zero = 0.0;
+  for (int i = 0; i < 3; ++i)  // the map's scale values, first of what it stores
+    std::memcpy(bytes.data() + map + 15 + 8 * i, &zero, 8);
+  write_bytes(dir_ / "zero.vdb", bytes);
+  expect_input_error(dir_ / "zero.vdb", "grid \"ls\": voxel size 0");
 }
 
 // OpenVDB 10 reads a chunk marked raw (a negative size) into its buffer
