@@ -105,6 +105,13 @@ class ProgressLine {
 
 void set_quiet(bool quiet) { g_quiet = quiet; }
 
+void print_written_volume(const volume::Volume& volume, const std::string& path) {
+  const volume::VolumeStats stats = volume::volume_stats(volume);
+  const Dims d = volume.dims();
+  fmt::print("{}: {} x {} x {} voxels of {:.4g} mm, {} EMPTY, {} UNSEEN, {} SEEN\n", path, d.x, d.y, d.z,
+             volume.voxel_size_m() * 1000, stats.empty, stats.unseen, stats.seen);
+}
+
 ProgressFn terminal_progress() {
   if (g_quiet) return {};
   auto line = std::make_shared<ProgressLine>(::isatty(STDERR_FILENO) != 0);

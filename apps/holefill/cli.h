@@ -53,6 +53,10 @@ const std::vector<Command>& commands();
 ProgressFn terminal_progress();
 void set_quiet(bool quiet);
 
+// The line the importers print for the volume they wrote to `path`:
+// "PATH: X x Y x Z voxels of V mm, N EMPTY, N UNSEEN, N SEEN".
+void print_written_volume(const volume::Volume& volume, const std::string& path);
+
 // Parses "x0:x1,y0:y1,z0:z1" (inclusive voxel bounds); InputError naming
 // `option` otherwise.
 Box parse_box(const std::string& text, const std::string& option);

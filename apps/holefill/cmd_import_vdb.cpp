@@ -1,7 +1,5 @@
 // holefill import-vdb: an OpenVDB file (.vdb) as a holefill volume (.hfv):
 // the grids export-vdb writes, or another tool's level set (src/vdb/vdb.h).
-#include <fmt/format.h>
-
 #include <memory>
 #include <string>
 
@@ -29,10 +27,7 @@ const bool kRegistered = cli::register_command(
          cli::check_output_path(args->output, "-o", {".hfv"}, false);
          const volume::Volume vol = vdb::read_vdb(args->input, {.max_memory_bytes = args->memory.bytes()});
          volume::write_volume(vol, args->output);
-         const volume::VolumeStats stats = volume::volume_stats(vol);
-         const Dims d = vol.dims();
-         fmt::print("{}: {} x {} x {} voxels of {:.4g} mm, {} EMPTY, {} UNSEEN, {} SEEN\n", args->output, d.x, d.y, d.z,
-                    vol.voxel_size_m() * 1000, stats.empty, stats.unseen, stats.seen);
+         cli::print_written_volume(vol, args->output);
          return 0;
        };
      }});

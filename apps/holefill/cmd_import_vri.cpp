@@ -1,7 +1,5 @@
 // holefill import-vri: VRIP's run-length volume (.vri) as a holefill volume
 // (.hfv); the mapping of VRIP's value and weight is in docs/formats.md.
-#include <fmt/format.h>
-
 #include <memory>
 #include <optional>
 #include <string>
@@ -31,10 +29,7 @@ const bool kRegistered = cli::register_command(
          cli::check_output_path(args->output, "-o", {".hfv"}, false);
          const volume::Volume vol = volume::read_vri(args->input, opts);
          volume::write_volume(vol, args->output);
-         const volume::VolumeStats stats = volume::volume_stats(vol);
-         const Dims d = vol.dims();
-         fmt::print("{}: {} x {} x {} voxels of {:.4g} mm, {} EMPTY, {} UNSEEN, {} SEEN\n", args->output, d.x, d.y, d.z,
-                    vol.voxel_size_m() * 1000, stats.empty, stats.unseen, stats.seen);
+         cli::print_written_volume(vol, args->output);
          return 0;
        };
      }});

@@ -22,6 +22,7 @@
 
 #include "align_report.h"
 #include "cli.h"
+#include "core/stopwatch.h"
 #include "handles_report.h"
 #include "io/io.h"
 #include "merge_flags.h"
@@ -289,13 +290,7 @@ const bool kRegistered = cli::register_command(
          // The picture is rendered and the folders made before any file is
          // written.
          OutputTimings out_timings;
-         auto started = std::chrono::steady_clock::now();
-         auto lap = [&started] {
-           const auto now = std::chrono::steady_clock::now();
-           const double s = std::chrono::duration<double>(now - started).count();
-           started = now;
-           return s;
-         };
+         Stopwatch clock;
          std::optional<render::Image> picture;
          if (!args->picture.empty()) {
            if (opts.progress) opts.progress("picture", 0.0);
@@ -307,7 +302,7 @@ const bool kRegistered = cli::register_command(
            picture = render::render_mesh(result.mesh, ro);
            out_timings.picture_pixels = static_cast<std::uint64_t>(ro.width) * static_cast<std::uint64_t>(ro.height);
          }
-         out_timings.picture_s = lap();
+         out_timings.picture_s = clock.lap();
          if (opts.progress) opts.progress("write", 0.0);
          create_parent(args->output, "-o");
          if (result.volume && !args->keep_volume.empty()) create_parent(args->keep_volume, "--keep-volume");
@@ -322,7 +317,7 @@ const bool kRegistered = cli::register_command(
          if (result.volume && !args->keep_volume.empty()) volume::write_volume(*result.volume, args->keep_volume);
          if (picture) render::write_png(*picture, args->picture);
          outputs.commit();
-         out_timings.write_s = lap();
+         out_timings.write_s = clock.lap();
          std::error_code size_error;
          out_timings.written_bytes = std::filesystem::file_size(args->output, size_error);
          if (args->json) {

@@ -514,8 +514,6 @@ class Aligner {
   int unknowns_ = 0;
 };
 
-int thread_count(int threads) { return arena_threads(threads); }
-
 }  // namespace
 
 AlignResult measure_alignment(std::span<const scan::AlignedScan> scans, std::span<const scan::RigidTransform> poses,
@@ -525,7 +523,7 @@ AlignResult measure_alignment(std::span<const scan::AlignedScan> scans, std::spa
     throw InputError(fmt::format("align: {} poses for {} scans", poses.size(), scans.size()));
   const auto start = std::chrono::steady_clock::now();
   AlignResult result;
-  tbb::task_arena(thread_count(opts.threads)).execute([&] {
+  tbb::task_arena(arena_threads(opts.threads)).execute([&] {
     Aligner aligner(scans, poses, opts);
     const std::vector<PairStats> at_initial = aligner.measure(opts.initial_distance_m);
     aligner.build_graph(at_initial, result);
@@ -542,7 +540,7 @@ AlignResult align_scans(std::span<const scan::AlignedScan> scans, const AlignOpt
   std::vector<scan::RigidTransform> initial;
   for (const scan::AlignedScan& s : scans) initial.push_back(s.to_world);
   AlignResult result;
-  tbb::task_arena(thread_count(opts.threads)).execute([&] {
+  tbb::task_arena(arena_threads(opts.threads)).execute([&] {
     Aligner aligner(scans, initial, opts);
     if (opts.progress) opts.progress("align", 0.0);
     const std::vector<PairStats> at_initial = aligner.measure(opts.initial_distance_m);

@@ -192,16 +192,6 @@ class FlowGrid {
   static int local_of(int x, int y, int z) {
     return ((z & (kTile - 1)) << (2 * kTileShift)) | ((y & (kTile - 1)) << kTileShift) | (x & (kTile - 1));
   }
-  void coords_of(std::int32_t slot, int& x, int& y, int& z) const {
-    const std::int64_t tile = tiles_[slot >> kSlotShift];
-    const int local = slot & (kSlotsPerTile - 1);
-    const int tx = static_cast<int>(tile % tdims_.x);
-    const int ty = static_cast<int>((tile / tdims_.x) % tdims_.y);
-    const int tz = static_cast<int>(tile / (std::int64_t{tdims_.x} * tdims_.y));
-    x = (tx << kTileShift) | (local & (kTile - 1));
-    y = (ty << kTileShift) | ((local >> kTileShift) & (kTile - 1));
-    z = (tz << kTileShift) | (local >> (2 * kTileShift));
-  }
   // The neighbour of node `slot` in direction d; only called where
   // node_mask_ says that neighbour is a node. Crossing into the next tile
   // flips the coordinate between 0 and kTile - 1 (an XOR) and takes that

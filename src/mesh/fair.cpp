@@ -11,8 +11,8 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <thread>
 
+#include "core/parallel.h"
 #include "mesh/mesh.h"
 
 namespace holefill::mesh {
@@ -532,8 +532,7 @@ FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, c
 
   enum : std::uint8_t { kUnanchored = 0, kOnGrid = 1, kOnMesh = 2 };
   std::vector<std::uint8_t> how(regions.size(), kUnanchored);
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  tbb::task_arena arena(opts.threads > 0 ? std::min(opts.threads, cores) : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_threads(opts.threads));
   // Largest regions first, one per task, so that the big solves start
   // together and the small ones fill in round them.
   std::vector<std::size_t> order(regions.size());

@@ -17,7 +17,6 @@
 // 5 triangles a cube), but the fallback stays so that the guarantee does not
 // hang on that observation. Cubes next to the grid's border see one padding
 // layer of outside samples; crossings to it lie halfway out.
-#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -30,6 +29,7 @@
 #include <string>
 #include <thread>
 
+#include "core/parallel.h"
 #include "mesh/detail/mc_table.h"
 #include "mesh/mesh.h"
 
@@ -490,9 +490,7 @@ Mesh marching_cubes(const ScalarSampler& field, const MarchingCubesOptions& opts
   if (d.count() == 0) return {};
   (void)detail::cube_cases();  // build the table outside the parallel region
 
-  // More threads than cores would only make TBB print a warning.
-  const int cores = tbb::info::default_concurrency();
-  tbb::task_arena arena(opts.threads > 0 ? std::min(opts.threads, cores) : tbb::task_arena::automatic);
+  tbb::task_arena arena(arena_threads(opts.threads));
   const int layers = d.z + 1;
   const int workers = arena.max_concurrency();
   // A few slabs per worker for balance; each slab re-reads one slice, so
