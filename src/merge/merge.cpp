@@ -54,6 +54,26 @@ struct DepthImage {
   // Voxel index (i, j, k) to image coordinates: (fu, fv, z) =
   // to_image[row] . (i, j, k, 1), fu and fv in pixels, z in voxels.
   std::array<std::array<double, 4>, 3> to_image{};
+
+  // Per block of pixels: whether every pixel may carve (and so has a
+  // surface), the largest depth, and the smallest depth of a surface pixel
+  // (+inf if none). A run of voxels whose nearest pixels all lie in blocks
+  // that put it far in front of (or far behind) the surface is carved (or
+  // skipped) whole, without its per-voxel lookups. Two levels: blocks of
+  // 2^kBlockShift[l] pixels on a side.
+  struct Block {
+    float max_depth = kNoSurface;
+    float min_depth = std::numeric_limits<float>::infinity();
+    bool all_carvable = true;
+    void add(const Block& b) {
+      max_depth = std::max(max_depth, b.max_depth);
+      min_depth = std::min(min_depth, b.min_depth);
+      all_carvable = all_carvable && b.all_carvable;
+    }
+  };
+  static constexpr std::array<int, 2> kBlockShift = {3, 6};
+  std::array<int, 2> blocks_x{};
+  std::array<std::vector<Block>, 2> blocks;
   bool is_empty() const { return width == 0; }
 };
 
@@ -187,6 +207,30 @@ void mark_carvable(DepthImage& img, int r) {
   }
 }
 
+void summarize_blocks(DepthImage& img) {
+  for (int level = 0; level < 2; ++level) {
+    const int shift = DepthImage::kBlockShift[level];
+    img.blocks_x[level] = ((img.width - 1) >> shift) + 1;
+    img.blocks[level].assign(std::size_t(img.blocks_x[level]) * (((img.height - 1) >> shift) + 1), {});
+  }
+  // Pixels into fine blocks, fine blocks into coarse ones.
+  const int fine = DepthImage::kBlockShift[0], up = DepthImage::kBlockShift[1] - fine;
+  for (int r = 0; r < img.height; ++r)
+    for (int c = 0; c < img.width; ++c) {
+      const std::size_t at = std::size_t(r) * img.width + c;
+      const float d = img.samples[at].depth_vox;
+      img.blocks[0][std::size_t(r >> fine) * img.blocks_x[0] + (c >> fine)].add(
+          {.max_depth = d,
+           .min_depth = d != kNoSurface ? d : std::numeric_limits<float>::infinity(),
+           .all_carvable = img.normal_q[at][3] != 0});
+    }
+  const int fine_rows = static_cast<int>(img.blocks[0].size()) / img.blocks_x[0];
+  for (int by = 0; by < fine_rows; ++by)
+    for (int bx = 0; bx < img.blocks_x[0]; ++bx)
+      img.blocks[1][std::size_t(by >> up) * img.blocks_x[1] + (bx >> up)].add(
+          img.blocks[0][std::size_t(by) * img.blocks_x[0] + bx]);
+}
+
 // Renders the scan's triangles at pixel centres, keeping the front-most
 // (largest z) surface. Triangles are visited in order and a tie keeps the
 // first, so the image is deterministic.
@@ -283,6 +327,7 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
     }
   if (!(img.min_depth_vox <= img.max_depth_vox)) return {};  // no pixel centre covered
   mark_carvable(img, static_cast<int>(std::ceil(carve_margin_voxels * voxel_m / pixel)));
+  summarize_blocks(img);
 
   // Voxel index -> world -> scan frame -> image, composed once into one
   // affine map; lines then step it in x.
@@ -348,6 +393,50 @@ struct LineAccumulator {
   }
 };
 
+// A line's affine map to one image in float, as the voxel loop steps it:
+// (fu, fv, z) = (au + bu i, av + bv i, az + bz i).
+struct LineMap {
+  float au, bu, av, bv, az, bz;
+};
+
+enum class SegmentKind { kMixed, kFarInFront, kFarBehind };
+
+// Voxels per segment of a line that classify_segment decides at once: a
+// coarse segment against the coarse blocks, and if that is mixed, each of
+// its fine segments against the fine blocks.
+constexpr int kCoarseSegmentVoxels = 64, kFineSegmentVoxels = 8;
+
+// kFarInFront: every voxel of [i0, i1] is more than `far` in front of its
+// nearest pixel's depth and that pixel may carve, so the voxel loop would
+// carve each (not near); kFarBehind: every voxel has no surface at its
+// nearest pixel or is more than `far` behind it, so the loop would skip
+// each. Decided from the blocks under the pixels the segment can take as
+// nearest, with a pixel and a thousandth of a voxel of slack: the bounds are
+// conservative whatever the rounding of the per-voxel arithmetic.
+SegmentKind classify_segment(const DepthImage& img, int level, const LineMap& m, int i0, int i1, float far) {
+  const float f0 = static_cast<float>(i0), f1 = static_cast<float>(i1);
+  const float u0 = m.au + m.bu * f0, u1 = m.au + m.bu * f1;
+  const float v0 = m.av + m.bv * f0, v1 = m.av + m.bv * f1;
+  const float u_lo = std::min(u0, u1), u_hi = std::max(u0, u1);
+  const float v_lo = std::min(v0, v1), v_hi = std::max(v0, v1);
+  // Every voxel's bilinear cell must lie inside the image, as the loop
+  // requires, or the loop skips some of them for another reason.
+  if (!(u_lo >= 0.01f && v_lo >= 0.01f && u_hi < img.width - 1.01f && v_hi < img.height - 1.01f))
+    return SegmentKind::kMixed;
+  const int c_lo = std::max(0, static_cast<int>(u_lo) - 1), c_hi = std::min(img.width - 1, static_cast<int>(u_hi) + 2);
+  const int r_lo = std::max(0, static_cast<int>(v_lo) - 1), r_hi = std::min(img.height - 1, static_cast<int>(v_hi) + 2);
+  const int shift = DepthImage::kBlockShift[level], blocks_x = img.blocks_x[level];
+  DepthImage::Block under;
+  for (int by = r_lo >> shift; by <= r_hi >> shift; ++by)
+    for (int bx = c_lo >> shift; bx <= c_hi >> shift; ++bx)
+      under.add(img.blocks[level][std::size_t(by) * blocks_x + bx]);
+  const float z0 = m.az + m.bz * f0, z1 = m.az + m.bz * f1;
+  const float z_lo = std::min(z0, z1) - 1e-3f, z_hi = std::max(z0, z1) + 1e-3f;
+  if (under.all_carvable && z_lo - under.max_depth > far + 1e-3f) return SegmentKind::kFarInFront;
+  if (z_hi - under.min_depth < -far - 1e-3f) return SegmentKind::kFarBehind;
+  return SegmentKind::kMixed;
+}
+
 class Merger {
  public:
   Merger(const std::vector<DepthImage>& images, Dims dims, const MergeOptions& opts)
@@ -357,7 +446,8 @@ class Merger {
         weak_(opts.weak_carve_voxels),
         disagreement_(opts.disagreement_ratio),
         carve_(opts.carve),
-        taper_(opts.taper_back) {}
+        taper_(opts.taper_back),
+        skip_far_runs_(opts.skip_far_runs) {}
 
   // Accumulates every scan along line (j, k); returns false when no scan
   // reached it (the line stays UNSEEN).
@@ -417,66 +507,88 @@ class Merger {
     // four pixels, which the nearest is one of.
     const float far = ramp + kMaxBilinearSpreadVoxels;
     int first = hi + 1, last = lo - 1;
-    for (int i = lo; i <= hi; ++i) {
-      const float fi = static_cast<float>(i);
-      const float fu = fau + fbu * fi, fv = fav + fbv * fi;
-      if (!(fu >= 0.0f && fv >= 0.0f)) continue;
-      const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
-      if (c0 > w - 2 || r0 > img.height - 2) continue;
-      const float tu = fu - c0, tv = fv - r0;
-      const std::size_t p00 = std::size_t(r0) * w + c0;
-      const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
-      const float d_nearest = px[nearest].depth_vox;
-      if (d_nearest == kNoSurface) continue;  // then bilinear is out too
-      const float z = faz + fbz * fi;
-      if (z - d_nearest > far) {
-        if (carve_ && img.normal_q[nearest][3]) {
-          acc.carve(i, false);  // farther than the weak distance can reach
+    const LineMap map{fau, fbu, fav, fbv, faz, fbz};
+    // What the voxel loop below would do for a segment that is far in
+    // front, or far behind; false if it is mixed.
+    auto decided = [&](int level, int seg_lo, int seg_hi) {
+      if (!skip_far_runs_) return false;
+      const SegmentKind kind = classify_segment(img, level, map, seg_lo, seg_hi, far);
+      if (kind == SegmentKind::kMixed) return false;
+      if (kind == SegmentKind::kFarInFront && carve_) {
+        for (int i = seg_lo; i <= seg_hi; ++i) acc.carve(i, false);
+        first = std::min(first, seg_lo);
+        last = seg_hi;
+      }
+      return true;
+    };
+    for (int coarse_lo = lo; coarse_lo <= hi; coarse_lo += kCoarseSegmentVoxels) {
+      const int coarse_hi = std::min(hi, coarse_lo + kCoarseSegmentVoxels - 1);
+      if (decided(1, coarse_lo, coarse_hi)) continue;
+      for (int seg_lo = coarse_lo; seg_lo <= coarse_hi; seg_lo += kFineSegmentVoxels) {
+        const int seg_hi = std::min(coarse_hi, seg_lo + kFineSegmentVoxels - 1);
+        if (decided(0, seg_lo, seg_hi)) continue;
+        for (int i = seg_lo; i <= seg_hi; ++i) {
+          const float fi = static_cast<float>(i);
+          const float fu = fau + fbu * fi, fv = fav + fbv * fi;
+          if (!(fu >= 0.0f && fv >= 0.0f)) continue;
+          const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
+          if (c0 > w - 2 || r0 > img.height - 2) continue;
+          const float tu = fu - c0, tv = fv - r0;
+          const std::size_t p00 = std::size_t(r0) * w + c0;
+          const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
+          const float d_nearest = px[nearest].depth_vox;
+          if (d_nearest == kNoSurface) continue;  // then bilinear is out too
+          const float z = faz + fbz * fi;
+          if (z - d_nearest > far) {
+            if (carve_ && img.normal_q[nearest][3]) {
+              acc.carve(i, false);  // farther than the weak distance can reach
+              first = std::min(first, i);
+              last = i;
+            }
+            continue;
+          }
+          if (z - d_nearest < -far) continue;
+          const float d00 = px[p00].depth_vox, d10 = px[p00 + 1].depth_vox, d01 = px[p00 + w].depth_vox,
+                      d11 = px[p00 + w + 1].depth_vox;
+          float surface, c;
+          const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
+          const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
+          if (d_lo != kNoSurface && d_hi - d_lo <= kMaxBilinearSpreadVoxels) {
+            const float w00 = (1 - tu) * (1 - tv), w10 = tu * (1 - tv), w01 = (1 - tu) * tv, w11 = tu * tv;
+            surface = w00 * d00 + w10 * d10 + w01 * d01 + w11 * d11;
+            c = w00 * px[p00].confidence + w10 * px[p00 + 1].confidence + w01 * px[p00 + w].confidence +
+                w11 * px[p00 + w + 1].confidence;
+          } else {
+            // The nearest pixel gives everything where bilinear interpolation
+            // does not apply (and the normal always).
+            surface = d_nearest;
+            c = px[nearest].confidence;
+          }
+          const float d = z - surface;
+          if (d > ramp) {
+            if (carve_ && img.normal_q[nearest][3]) {
+              acc.carve(i, d <= ramp + weak_);
+              first = std::min(first, i);
+              last = i;
+            }
+            continue;
+          }
+          if (!(d > -ramp)) continue;
+          float weight = c;
+          if (taper_ && d < taper_start) weight *= (d + ramp) * inv_taper_len;
+          if (!(weight > 0)) continue;
+          const auto& n = img.normal_q[nearest];
+          acc.weight[i] += weight;
+          acc.weighted_distance[i] += weight * d;
+          acc.weighted_abs_distance[i] += weight * std::fabs(d);
+          const float wn = weight / volume::kNormalUnits;
+          acc.nx[i] += wn * n[0];
+          acc.ny[i] += wn * n[1];
+          acc.nz[i] += wn * n[2];
           first = std::min(first, i);
           last = i;
         }
-        continue;
       }
-      if (z - d_nearest < -far) continue;
-      const float d00 = px[p00].depth_vox, d10 = px[p00 + 1].depth_vox, d01 = px[p00 + w].depth_vox,
-                  d11 = px[p00 + w + 1].depth_vox;
-      float surface, c;
-      const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
-      const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
-      if (d_lo != kNoSurface && d_hi - d_lo <= kMaxBilinearSpreadVoxels) {
-        const float w00 = (1 - tu) * (1 - tv), w10 = tu * (1 - tv), w01 = (1 - tu) * tv, w11 = tu * tv;
-        surface = w00 * d00 + w10 * d10 + w01 * d01 + w11 * d11;
-        c = w00 * px[p00].confidence + w10 * px[p00 + 1].confidence + w01 * px[p00 + w].confidence +
-            w11 * px[p00 + w + 1].confidence;
-      } else {
-        // The nearest pixel gives everything where bilinear interpolation
-        // does not apply (and the normal always).
-        surface = d_nearest;
-        c = px[nearest].confidence;
-      }
-      const float d = z - surface;
-      if (d > ramp) {
-        if (carve_ && img.normal_q[nearest][3]) {
-          acc.carve(i, d <= ramp + weak_);
-          first = std::min(first, i);
-          last = i;
-        }
-        continue;
-      }
-      if (!(d > -ramp)) continue;
-      float weight = c;
-      if (taper_ && d < taper_start) weight *= (d + ramp) * inv_taper_len;
-      if (!(weight > 0)) continue;
-      const auto& n = img.normal_q[nearest];
-      acc.weight[i] += weight;
-      acc.weighted_distance[i] += weight * d;
-      acc.weighted_abs_distance[i] += weight * std::fabs(d);
-      const float wn = weight / volume::kNormalUnits;
-      acc.nx[i] += wn * n[0];
-      acc.ny[i] += wn * n[1];
-      acc.nz[i] += wn * n[2];
-      first = std::min(first, i);
-      last = i;
     }
     if (first <= last) acc.touch(first, last);
   }
@@ -488,6 +600,7 @@ class Merger {
   float disagreement_;
   bool carve_;
   bool taper_;
+  bool skip_far_runs_;
 };
 
 // Bytes a SEEN voxel takes in a line's encoding (7-byte body, and headers).

@@ -37,6 +37,11 @@ struct MergeOptions {
   // the voxel on another side). [0, 1]; 0 = never.
   float disagreement_ratio = 0.5f;
   int threads = 0;  // 0 = all cores
+  // Carve or skip whole runs of voxels that every scan's depth image puts
+  // far in front of or far behind its surface, instead of voxel by voxel.
+  // The result is the same either way (a test checks it); false is the
+  // plain voxel-by-voxel reference, for tests and benchmarks.
+  bool skip_far_runs = true;
   // Refused up front (ResourceError, before anything large is allocated)
   // when estimate_merge_memory's bytes exceed this; 0 = no limit.
   std::uint64_t max_memory_bytes = 0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -227,6 +228,41 @@ TEST(MergeSphere, SameResultForOneAndTwoThreads) {
   for (int k = 0; k < a.dims().z; ++k)
     for (int j = 0; j < a.dims().y; ++j) ASSERT_EQ(line(a, j, k), line(b, j, k)) << "line " << j << ", " << k;
   EXPECT_GT(volume::volume_stats(a).seen, 0);
+}
+
+// Skipping the runs far from every surface must change nothing: the
+// sphere seen from random directions at random voxel sizes, with and
+// without carving and its margin, merged both ways, voxel for voxel, the
+// weak evidence included.
+TEST(MergeSkipFarRuns, SameVolumeAsVoxelByVoxelFromRandomViews) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  std::uniform_real_distribution<double> voxel(0.0004, 0.0012);
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<scan::AlignedScan> scans;
+    for (int s = 0; s < 3; ++s) {
+      std::array<float, 4> q{unit(rng), unit(rng), unit(rng), unit(rng)};
+      const float n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+      for (float& c : q) c /= n;
+      scans.push_back(hemisphere_scan(kSphereR, 0.0005f, {{0.002f * unit(rng), 0.002f * unit(rng), 0}, q}));
+    }
+    MergeOptions opts{.voxel_size_m = voxel(rng), .carve = trial % 3 != 2, .carve_margin_voxels = float(trial % 2)};
+    const MergeResult fast = merge_scans_with_evidence(scans, opts);
+    opts.skip_far_runs = false;
+    const MergeResult reference = merge_scans_with_evidence(scans, opts);
+    for (const auto& [a, b] :
+         {std::pair{&fast.volume, &reference.volume}, std::pair{&fast.weak_evidence, &reference.weak_evidence}}) {
+      ASSERT_EQ(a->dims(), b->dims());
+      for (int k = 0; k < a->dims().z; ++k)
+        for (int j = 0; j < a->dims().y; ++j)
+          ASSERT_EQ(line(*a, j, k), line(*b, j, k)) << "trial " << trial << ", line " << j << ", " << k;
+    }
+    const volume::VolumeStats stats = volume::volume_stats(fast.volume);
+    EXPECT_GT(stats.seen, 0);
+    if (opts.carve) {
+      EXPECT_GT(stats.empty, stats.seen);
+    }
+  }
 }
 
 TEST(MergeGrid, DefaultGridIsTheScanBoxGrownByTheMargin) {
