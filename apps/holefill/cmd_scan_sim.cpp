@@ -12,6 +12,7 @@
 
 #include "cli.h"
 #include "io/io.h"
+#include "mesh/mesh.h"
 #include "scan/scan.h"
 
 namespace holefill {
@@ -92,6 +93,15 @@ const bool kRegistered = cli::register_command(
            const double radius = mesh.positions.empty() ? 0.0 : norm(hi - lo) / 2;
            opts.misalign_rotation_rad = radius > 0 ? static_cast<float>(m / radius) : 0.0f;
          }
+         // A mesh with holes lets the views look through them at its inside:
+         // the scans then hold surfaces the object does not have (inward
+         // walls, carved interiors), which merge into spurious handles.
+         const mesh::TopologyReport topology = mesh::topology_report(mesh);
+         if (topology.boundary_loops > 0)
+           fmt::print(stderr,
+                      "note: {} is open ({} boundary loops): views that look through its holes see its inside; "
+                      "close it first for a scan of a solid (holefill fill-fan)\n",
+                      args->mesh, topology.boundary_loops);
          const auto scans = scan::simulate(mesh, opts);
          scan::write_scans(args->output, scans, args->ascii ? scan::ScanFormat::kAscii : scan::ScanFormat::kBinary);
          std::size_t points = 0;

@@ -1300,6 +1300,18 @@ TEST_F(CliScans, ScanSimMergeExtractOfASphereIsClosedGenusZero) {
   EXPECT_EQ(written.largest_component_genus.value_or(-1), 0);
 }
 
+// The zippered bunny is open at its base: scan-sim says so, naming the
+// file and the loops; a closed mesh gets no note.
+TEST_F(CliScans, ScanSimNotesAnOpenMesh) {
+  const RunResult open =
+      run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("open"), "--views", "1", "--spacing", "4mm"});
+  EXPECT_NE(open.err.find("bun_zipper.ply is open (5 boundary loops)"), std::string::npos) << open.err;
+  run_ok({"fill-fan", kBunnyMesh.string(), "-o", arg("closed.ply")});
+  const RunResult closed =
+      run_ok({"scan-sim", arg("closed.ply"), "-o", arg("closed"), "--views", "1", "--spacing", "4mm"});
+  EXPECT_EQ(closed.err, "");
+}
+
 // reconstruct on the bundled bunny at a coarse voxel, run once for the
 // suite: the tests read what it wrote.
 class CliReconstruct : public ::testing::Test {
