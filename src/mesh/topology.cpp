@@ -189,6 +189,42 @@ BoundaryLoops trace_boundary_loops(std::span<const Triangle> tris, const EdgeTab
 
 }  // namespace detail
 
+namespace {
+
+// Faces with the same three vertices as an earlier face, in any order, in
+// O(F): two such faces share every edge, so each group is found at the edge
+// between its two lowest vertices, among that edge's (usually two)
+// occurrences. Faces that repeat a vertex have no such edge and are sorted
+// apart (there are few).
+std::size_t count_duplicate_faces(std::span<const detail::Triangle> tris, const detail::EdgeTable& edges) {
+  using detail::Triangle;
+  auto sorted = [](Triangle t) {
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  std::size_t duplicates = 0;
+  std::vector<std::uint32_t> thirds;
+  for (std::size_t e = 0; e < edges.edge_count(); ++e) {
+    if (edges.occurrences(e) < 2) continue;
+    thirds.clear();
+    for (std::uint32_t i = edges.first[e]; i < edges.first[e + 1]; ++i) {
+      const Triangle t = sorted(tris[edges.occ[i] / 3]);
+      if (t[0] == edges.lo[e] && t[1] == edges.hi[e] && t[1] != t[2]) thirds.push_back(t[2]);
+    }
+    // A face lists this edge once: its occurrences are distinct faces.
+    std::sort(thirds.begin(), thirds.end());
+    for (std::size_t k = 1; k < thirds.size(); ++k) duplicates += thirds[k] == thirds[k - 1];
+  }
+  std::vector<Triangle> repeated;
+  for (const Triangle& t : tris)
+    if (detail::has_repeated_index(t)) repeated.push_back(sorted(t));
+  std::sort(repeated.begin(), repeated.end());
+  for (std::size_t k = 1; k < repeated.size(); ++k) duplicates += repeated[k] == repeated[k - 1];
+  return duplicates;
+}
+
+}  // namespace
+
 TopologyReport topology_report(const Mesh& mesh) {
   using detail::Triangle;
   const std::span<const Triangle> tris(mesh.triangles);
@@ -217,15 +253,8 @@ TopologyReport topology_report(const Mesh& mesh) {
   for (std::size_t v = 0; v < nv; ++v) report.vertices += referenced[v];
   report.isolated_vertices = nv - report.vertices;
 
-  {
-    std::vector<Triangle> sorted(tris.begin(), tris.end());
-    for (Triangle& t : sorted) std::sort(t.begin(), t.end());
-    std::sort(sorted.begin(), sorted.end());
-    for (std::size_t f = 1; f < sorted.size(); ++f)
-      if (sorted[f] == sorted[f - 1]) ++report.duplicate_faces;
-  }
-
   const detail::EdgeTable edges = detail::build_edge_table(tris, nv);
+  report.duplicate_faces = count_duplicate_faces(tris, edges);
   report.edges = edges.edge_count();
   for (std::size_t e = 0; e < edges.edge_count(); ++e) {
     const std::uint32_t n = edges.occurrences(e);

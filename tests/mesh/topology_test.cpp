@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <random>
 #include <set>
@@ -211,7 +212,7 @@ TEST(TopologyReport, OutOfRangeIndexThrowsNamingFace) {
 // around each vertex, union-find by relabelling for components.
 struct Reference {
   std::size_t edges = 0, boundary_edges = 0, nonmanifold_edges = 0, nonmanifold_vertices = 0, components = 0,
-              vertices = 0;
+              vertices = 0, duplicate_faces = 0;
 };
 
 Reference reference_report(const Mesh& m) {
@@ -271,6 +272,11 @@ Reference reference_report(const Mesh& m) {
   std::set<std::uint32_t> comps;
   for (std::uint32_t v : used) comps.insert(label[v]);
   ref.components = comps.size();
+  std::set<std::array<std::uint32_t, 3>> distinct;
+  for (auto t : m.triangles) {
+    std::sort(t.begin(), t.end());
+    if (!distinct.insert(t).second) ++ref.duplicate_faces;
+  }
   return ref;
 }
 
@@ -282,6 +288,7 @@ TEST(TopologyReport, MatchesSlowReferenceOnRandomSoups) {
     for (int v = 0; v < nv; ++v) m.positions.push_back({float(v), float(v * v % 7), float(v % 3)});
     std::uniform_int_distribution<std::uint32_t> pick(0, nv - 1);
     const int nf = 1 + trial % 17;
+    // Few vertices and up to 16 faces: repeated faces, in any order, are common.
     for (int f = 0; f < nf; ++f) m.triangles.push_back({pick(rng), pick(rng), pick(rng)});
     const TopologyReport r = topology_report(m);
     const Reference ref = reference_report(m);
@@ -292,6 +299,7 @@ TEST(TopologyReport, MatchesSlowReferenceOnRandomSoups) {
     EXPECT_EQ(r.nonmanifold_edges, ref.nonmanifold_edges);
     EXPECT_EQ(r.nonmanifold_vertices, ref.nonmanifold_vertices);
     EXPECT_EQ(r.components, ref.components);
+    EXPECT_EQ(r.duplicate_faces, ref.duplicate_faces);
   }
 }
 
