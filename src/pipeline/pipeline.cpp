@@ -135,12 +135,17 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
                                                .threads = opts.threads,
                                                .progress = opts.progress});
   result.timings.extract_s = clock.lap();
-  if (before_cut && opts.smooth_caps)
+  if (before_cut && opts.smooth_caps) {
+    // The kept volume holds the caps too; only then are the cut's positions kept.
+    const std::vector<Vec3f> cut_positions = opts.keep_volume ? result.mesh.positions : std::vector<Vec3f>{};
     result.caps = fill::smooth_caps(result.mesh, volume, *before_cut,
                                     {.continuity = opts.cap_continuity,
                                      .grid_is_bound = opts.bounds_m.has_value(),
                                      .threads = opts.threads,
                                      .progress = opts.progress});
+    if (opts.keep_volume)
+      result.caps_volume = fill::write_caps_to_volume(volume, result.mesh, cut_positions, *before_cut);
+  }
   before_cut.reset();
   result.timings.caps_s = clock.lap();
 

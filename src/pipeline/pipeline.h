@@ -76,7 +76,11 @@ struct ReconstructOptions {
   // struct's). Off by default: docs/pipeline.md, "Alignment", for why.
   bool align = false;
   align::AlignOptions alignment{};
-  bool keep_volume = false;  // return the volume after operators and filling
+  // Return the volume after operators and filling; with smooth_caps, the
+  // caps' shape is written into its fill voxels (fill::write_caps_to_volume),
+  // so extracting it gives the caps again. That costs time in the caps'
+  // boxes only when this is set.
+  bool keep_volume = false;
   // Measure fidelity against the scan points (eval.h): scan point to mesh
   // distances, and the area farther than invented_threshold_m from any point.
   bool evaluate = false;
@@ -109,6 +113,7 @@ struct ReconstructResult {
   std::optional<handles::HandleRemovalStats> handles;  // kCut with remove_handles
   std::optional<align::AlignResult> alignment;         // with align
   std::optional<fill::SmoothCapsStats> caps;           // kCut with smooth_caps
+  std::optional<fill::CapsVolumeStats> caps_volume;    // kCut with smooth_caps and keep_volume
   std::size_t scans = 0;
   std::size_t scan_points = 0;
   float ramp_voxels = 0;                          // the ramp the merge used

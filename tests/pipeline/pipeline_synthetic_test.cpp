@@ -18,6 +18,8 @@
 namespace holefill::pipeline {
 namespace {
 
+using testing::cap_error;
+using testing::CapError;
 using testing::ScanSetup;
 using testing::Scene;
 
@@ -283,28 +285,6 @@ namespace {
 // at 1 mm with every default. The cut's lids are flat; the default caps are
 // faired against the surface around each hole and must lie on the true one,
 // while every vertex the scans saw stays exactly where it was.
-
-struct CapError {
-  double mean_m = 0, max_m = 0;
-  std::size_t vertices = 0;
-};
-
-// Distances to the true surface of the mesh's vertices in a cone about
-// `direction` from the shape's centre.
-CapError cap_error(const Mesh& mesh, const shapes::Shape& shape, Vec3f direction, float half_angle_deg) {
-  CapError e;
-  const float cos_angle = std::cos(half_angle_deg * 3.14159265f / 180);
-  double sum = 0;
-  for (const Vec3f& p : mesh.positions) {
-    if (dot(normalized(p - shape.center), normalized(direction)) < cos_angle) continue;
-    const double d = std::abs(static_cast<double>(shape.value(p)));
-    sum += d;
-    e.max_m = std::max(e.max_m, d);
-    ++e.vertices;
-  }
-  if (e.vertices > 0) e.mean_m = sum / static_cast<double>(e.vertices);
-  return e;
-}
 
 struct CapRun {
   ReconstructResult flat, smooth;

@@ -196,4 +196,28 @@ inline std::array<float, 4> axis_angle(Vec3f axis, float angle_rad) {
   return {a.x, a.y, a.z, std::cos(angle_rad / 2)};
 }
 
+// Mean and largest distance to the true surface (metres) of the vertices
+// of a cap: those in a cone about a direction from the shape's centre.
+struct CapError {
+  double mean_m = 0, max_m = 0;
+  std::size_t vertices = 0;
+};
+
+// Distances to the true surface of the mesh's vertices in a cone about
+// `direction` from the shape's centre.
+inline CapError cap_error(const Mesh& mesh, const shapes::Shape& shape, Vec3f direction, float half_angle_deg) {
+  CapError e;
+  const float cos_angle = std::cos(half_angle_deg * 3.14159265f / 180);
+  double sum = 0;
+  for (const Vec3f& p : mesh.positions) {
+    if (dot(normalized(p - shape.center), normalized(direction)) < cos_angle) continue;
+    const double d = std::abs(static_cast<double>(shape.value(p)));
+    sum += d;
+    e.max_m = std::max(e.max_m, d);
+    ++e.vertices;
+  }
+  if (e.vertices > 0) e.mean_m = sum / static_cast<double>(e.vertices);
+  return e;
+}
+
 }  // namespace holefill::pipeline::testing

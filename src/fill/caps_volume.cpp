@@ -1,0 +1,387 @@
+// Writing the shaped caps back into the filled volume (fill.h).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <unordered_map>
+#include <vector>
+
+#include "fill/fill.h"
+
+namespace holefill::fill {
+namespace {
+
+using volume::Element;
+using volume::State;
+
+using Point = std::array<double, 3>;  // voxel coordinates: voxel centres at integers
+
+Point to_grid(const Vec3f& p, const volume::Volume& volume) {
+  const auto origin = volume.origin_m();
+  const double h = volume.voxel_size_m();
+  return {(p.x - origin[0]) / h, (p.y - origin[1]) / h, (p.z - origin[2]) / h};
+}
+
+Point minus(const Point& a, const Point& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+double dot3(const Point& a, const Point& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// Squared distance from p to triangle abc (Ericson, Real-Time Collision
+// Detection, 5.1.5: the closest point by its Voronoi region).
+double squared_distance_to_triangle(const Point& p, const Point& a, const Point& b, const Point& c) {
+  const Point ab = minus(b, a), ac = minus(c, a), ap = minus(p, a);
+  const auto at = [&](double v, double w) {
+    const Point q{a[0] + ab[0] * v + ac[0] * w, a[1] + ab[1] * v + ac[1] * w, a[2] + ab[2] * v + ac[2] * w};
+    const Point d = minus(p, q);
+    return dot3(d, d);
+  };
+  const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return at(0, 0);
+  const Point bp = minus(p, b);
+  const double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return at(1, 0);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return at(d1 / (d1 - d3), 0);
+  const Point cp = minus(p, c);
+  const double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return at(0, 1);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return at(0, d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return at(1 - w, w);
+  }
+  const double denom = 1 / (va + vb + vc);
+  return at(vb * denom, vc * denom);
+}
+
+// The lines along x are moved off the grid by these fractions of a voxel in
+// y and z, so that no line runs through a vertex or along an edge of the
+// cut's mesh, whose vertices all lie on grid edges: a crossing is then
+// counted once, and on the correct side.
+constexpr double kLineOffsetY = 1.234567e-4, kLineOffsetZ = 2.718281e-4;
+
+// Where the line (y, z) (offset as above) crosses triangle abc, by edge
+// functions in the yz plane; those of a shared edge are exact negatives of
+// each other, so a line crosses a closed surface's neighbouring triangles
+// once in all. Returns the sign of the triangle's normal along x (+1: the
+// line leaves the inside there) or 0 for no crossing, and the crossing's x.
+int crossing(const Point& a, const Point& b, const Point& c, double y, double z, double& x) {
+  const auto edge = [&](const Point& u, const Point& v) { return (u[1] - y) * (v[2] - z) - (u[2] - z) * (v[1] - y); };
+  const double ea = edge(b, c), eb = edge(c, a), ec = edge(a, b);
+  const bool positive = ea > 0 && eb > 0 && ec > 0, negative = ea < 0 && eb < 0 && ec < 0;
+  if (!positive && !negative) return 0;
+  const double sum = ea + eb + ec;
+  x = (ea * a[0] + eb * b[0] + ec * c[0]) / sum;
+  return positive ? 1 : -1;
+}
+
+bool is_inside(const Element& e) {
+  return e.state == State::kUnseen || (e.state == State::kSeen && e.distance_q < 0);  // extraction's sign (kVrip)
+}
+
+struct Cap {
+  std::vector<std::uint32_t> triangles;  // those with a moved vertex
+  Box box;                               // their voxels, old and new positions, grown by the margin
+  std::vector<std::uint32_t> nearby;     // every triangle whose box meets `box` (for distances)
+};
+
+// A voxel's distance is derived where it lies within the band; the
+// margin round a cap's box holds the band and one voxel more, so that the
+// voxels at the box's faces keep their side (the moved triangles are
+// farther away).
+int margin_voxels(float band_voxels) { return static_cast<int>(std::ceil(band_voxels)) + 1; }
+
+// `volume` with `low` and `high` voxels of EMPTY added before and after
+// its grid along each axis, the origin moved so that every voxel keeps its
+// world position.
+volume::Volume grown_grid(const volume::Volume& volume, std::array<int, 3> low, std::array<int, 3> high) {
+  const Dims d = volume.dims();
+  const Dims grown{d.x + low[0] + high[0], d.y + low[1] + high[1], d.z + low[2] + high[2]};
+  const double h = volume.voxel_size_m();
+  const auto origin = volume.origin_m();
+  volume::Volume out(grown, h, {origin[0] - low[0] * h, origin[1] - low[1] * h, origin[2] - low[2] * h},
+                     Element::empty());
+  std::vector<Element> old_line(static_cast<std::size_t>(d.x)),
+      line(static_cast<std::size_t>(grown.x), Element::empty());
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      if (low[0] == 0 && high[0] == 0) {
+        volume::EncodedLine copy = volume.encoded_line(y, z);
+        out.exchange_line(y + low[1], z + low[2], copy);
+        continue;
+      }
+      volume.read_line(y, z, old_line);
+      std::copy(old_line.begin(), old_line.end(), line.begin() + low[0]);
+      out.write_line(y + low[1], z + low[2], line);
+    }
+  return out;
+}
+
+}  // namespace
+
+CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped, std::span<const Vec3f> cut_positions,
+                                     const volume::Volume& before_cut, const CapsVolumeOptions& opts) {
+  if (filled.dims() != before_cut.dims() || filled.voxel_size_m() != before_cut.voxel_size_m() ||
+      filled.origin_m() != before_cut.origin_m())
+    throw InputError("write_caps_to_volume: the volume before the cut has another shape or frame");
+  if (cut_positions.size() != capped.positions.size())
+    throw InputError("write_caps_to_volume: " + std::to_string(cut_positions.size()) + " cut positions for " +
+                     std::to_string(capped.positions.size()) + " vertices");
+  if (!(opts.band_voxels >= 1 && opts.band_voxels <= 4))
+    throw InputError("write_caps_to_volume: band_voxels " + std::to_string(opts.band_voxels) + " not in [1, 4]");
+  const std::size_t n = capped.positions.size();
+  for (const auto& t : capped.triangles)
+    for (const std::uint32_t v : t)
+      if (v >= n) throw InputError("write_caps_to_volume: triangle vertex " + std::to_string(v) + " out of range");
+
+  // The caps: triangles with a moved vertex, joined through moved vertices.
+  // A cap's border edges join unmoved vertices only, so the cap as cut and
+  // the cap as shaped share their border: together (one reversed) they
+  // close, and the space between them is what changes side.
+  CapsVolumeStats stats;
+  std::vector<std::uint8_t> moved(n, 0);
+  for (std::size_t v = 0; v < n; ++v) moved[v] = capped.positions[v] != cut_positions[v];
+  DisjointSets sets(n);
+  std::vector<std::uint32_t> moving;
+  for (std::uint32_t f = 0; f < capped.triangles.size(); ++f) {
+    const auto& t = capped.triangles[f];
+    std::uint32_t first = UINT32_MAX;
+    for (const std::uint32_t v : t)
+      if (moved[v]) {
+        if (first == UINT32_MAX) first = v;
+        sets.unite(first, v);
+      }
+    if (first != UINT32_MAX) moving.push_back(f);
+  }
+  std::unordered_map<std::uint32_t, std::size_t> cap_of_root;
+  std::vector<Cap> caps;
+  Dims d = filled.dims();
+  const int margin = margin_voxels(opts.band_voxels);
+  constexpr int kHuge = std::numeric_limits<int>::max();
+  for (const std::uint32_t f : moving) {
+    const auto& t = capped.triangles[f];
+    std::uint32_t root = UINT32_MAX;
+    for (const std::uint32_t v : t)
+      if (moved[v]) root = sets.find(v);
+    const auto [it, is_new] = cap_of_root.try_emplace(root, caps.size());
+    if (is_new) caps.push_back({{}, {kHuge, -kHuge, kHuge, -kHuge, kHuge, -kHuge}, {}});
+    Cap& cap = caps[it->second];
+    cap.triangles.push_back(f);
+    for (const std::uint32_t v : t)
+      for (const Vec3f& p : {capped.positions[v], cut_positions[v]}) {
+        const Point g = to_grid(p, filled);
+        cap.box.x0 = std::min(cap.box.x0, static_cast<int>(std::floor(g[0])) - margin);
+        cap.box.x1 = std::max(cap.box.x1, static_cast<int>(std::ceil(g[0])) + margin);
+        cap.box.y0 = std::min(cap.box.y0, static_cast<int>(std::floor(g[1])) - margin);
+        cap.box.y1 = std::max(cap.box.y1, static_cast<int>(std::ceil(g[1])) + margin);
+        cap.box.z0 = std::min(cap.box.z0, static_cast<int>(std::floor(g[2])) - margin);
+        cap.box.z1 = std::max(cap.box.z1, static_cast<int>(std::ceil(g[2])) + margin);
+      }
+  }
+  // Caps that leave the grid (a sphere's top above the scans' box: the grid
+  // is not a bound, SmoothCapsOptions::grid_is_bound) grow it, by EMPTY
+  // voxels: outside, as the space beyond the border was to the cut and to
+  // extraction, so the volume means what it meant before.
+  std::array<int, 3> pad_low{0, 0, 0};
+  if (opts.grow_grid && !caps.empty()) {
+    Box all = caps.front().box;
+    for (const Cap& cap : caps)
+      all = {std::min(all.x0, cap.box.x0), std::max(all.x1, cap.box.x1), std::min(all.y0, cap.box.y0),
+             std::max(all.y1, cap.box.y1), std::min(all.z0, cap.box.z0), std::max(all.z1, cap.box.z1)};
+    pad_low = {std::max(0, -all.x0), std::max(0, -all.y0), std::max(0, -all.z0)};
+    const std::array<int, 3> pad_high{std::max(0, all.x1 - (d.x - 1)), std::max(0, all.y1 - (d.y - 1)),
+                                      std::max(0, all.z1 - (d.z - 1))};
+    stats.grown = {pad_low[0], pad_high[0], pad_low[1], pad_high[1], pad_low[2], pad_high[2]};
+    if (std::any_of(stats.grown.begin(), stats.grown.end(), [](int p) { return p > 0; })) {
+      filled = grown_grid(filled, pad_low, pad_high);
+      for (Cap& cap : caps)
+        cap.box = {cap.box.x0 + pad_low[0], cap.box.x1 + pad_low[0], cap.box.y0 + pad_low[1],
+                   cap.box.y1 + pad_low[1], cap.box.z0 + pad_low[2], cap.box.z1 + pad_low[2]};
+      d = filled.dims();
+    }
+  }
+  for (Cap& cap : caps) cap.box = intersect(cap.box, Box::of(d));
+  std::erase_if(caps, [](const Cap& cap) { return cap.box.is_empty(); });
+  stats.caps = caps.size();
+  if (caps.empty()) return stats;
+
+  // The triangles near each cap (the shaped cap and the observed surface
+  // round it), found through a hash of coarse cells so that the cost is one
+  // pass over the mesh whatever the number of caps.
+  constexpr int kCell = 16;
+  const auto cell_key = [](int cx, int cy, int cz) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(cx)) << 42) ^
+           (static_cast<std::uint64_t>(static_cast<std::uint32_t>(cy)) << 21) ^ static_cast<std::uint32_t>(cz);
+  };
+  const auto cell_of = [](int v) { return v >= 0 ? v / kCell : -((-v + kCell - 1) / kCell); };
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> caps_of_cell;
+  for (std::uint32_t c = 0; c < caps.size(); ++c) {
+    const Box& b = caps[c].box;
+    for (int cz = cell_of(b.z0); cz <= cell_of(b.z1); ++cz)
+      for (int cy = cell_of(b.y0); cy <= cell_of(b.y1); ++cy)
+        for (int cx = cell_of(b.x0); cx <= cell_of(b.x1); ++cx) caps_of_cell[cell_key(cx, cy, cz)].push_back(c);
+  }
+  const double band = opts.band_voxels;
+  std::vector<std::uint32_t> last_added(caps.size(), UINT32_MAX);
+  for (std::uint32_t f = 0; f < capped.triangles.size(); ++f) {
+    std::array<double, 3> lo{}, hi{};
+    for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<double>::max(), hi[a] = -lo[a];
+    for (const std::uint32_t v : capped.triangles[f]) {
+      const Point g = to_grid(capped.positions[v], filled);
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], g[a] - band), hi[a] = std::max(hi[a], g[a] + band);
+    }
+    const int x0 = static_cast<int>(std::floor(lo[0])), x1 = static_cast<int>(std::ceil(hi[0]));
+    const int y0 = static_cast<int>(std::floor(lo[1])), y1 = static_cast<int>(std::ceil(hi[1]));
+    const int z0 = static_cast<int>(std::floor(lo[2])), z1 = static_cast<int>(std::ceil(hi[2]));
+    for (int cz = cell_of(z0); cz <= cell_of(z1); ++cz)
+      for (int cy = cell_of(y0); cy <= cell_of(y1); ++cy)
+        for (int cx = cell_of(x0); cx <= cell_of(x1); ++cx) {
+          const auto it = caps_of_cell.find(cell_key(cx, cy, cz));
+          if (it == caps_of_cell.end()) continue;
+          for (const std::uint32_t c : it->second) {
+            const Box& b = caps[c].box;
+            if (last_added[c] == f || x1 < b.x0 || x0 > b.x1 || y1 < b.y0 || y0 > b.y1 || z1 < b.z0 || z0 > b.z1)
+              continue;
+            last_added[c] = f;
+            caps[c].nearby.push_back(f);
+          }
+        }
+  }
+
+  // One cap after the other: a later cap reads what an earlier one wrote,
+  // and its distances see the earlier cap's shaped triangles, so caps whose
+  // boxes overlap agree.
+  std::vector<Element> line(static_cast<std::size_t>(d.x));
+  std::vector<State> was(static_cast<std::size_t>(d.x));
+  for (const Cap& cap : caps) {
+    const Box& b = cap.box;
+    const int nx = b.x1 - b.x0 + 1, ny = b.y1 - b.y0 + 1, nz = b.z1 - b.z0 + 1;
+    const auto index = [&](int x, int y, int z) {
+      return static_cast<std::size_t>(x - b.x0) +
+             static_cast<std::size_t>(nx) *
+                 (static_cast<std::size_t>(y - b.y0) + static_cast<std::size_t>(ny) * (z - b.z0));
+    };
+    const std::size_t count = static_cast<std::size_t>(nx) * ny * nz;
+
+    // The change of side: along each line, the crossings of the shaped cap
+    // count +-1 and those of the cut's cap the opposite. Their sum from
+    // -infinity is the difference of the two caps' winding numbers, which
+    // is the change of the closed mesh's inside, since the rest of the mesh
+    // is common to both.
+    std::vector<std::int8_t> change(count, 0);
+    std::vector<int> step(static_cast<std::size_t>(nx) + 1);
+    std::vector<std::array<double, 2>> hits;  // x, signed step of the inside
+    for (int z = b.z0; z <= b.z1; ++z)
+      for (int y = b.y0; y <= b.y1; ++y) {
+        hits.clear();
+        const double ly = y + kLineOffsetY, lz = z + kLineOffsetZ;
+        for (const std::uint32_t f : cap.triangles) {
+          const auto& t = capped.triangles[f];
+          for (int version = 0; version < 2; ++version) {
+            const Point p0 = to_grid(version == 0 ? capped.positions[t[0]] : cut_positions[t[0]], filled);
+            const Point p1 = to_grid(version == 0 ? capped.positions[t[1]] : cut_positions[t[1]], filled);
+            const Point p2 = to_grid(version == 0 ? capped.positions[t[2]] : cut_positions[t[2]], filled);
+            if (std::max({p0[1], p1[1], p2[1]}) < ly || std::min({p0[1], p1[1], p2[1]}) > ly ||
+                std::max({p0[2], p1[2], p2[2]}) < lz || std::min({p0[2], p1[2], p2[2]}) > lz)
+              continue;
+            double x = 0;
+            const int sign = crossing(p0, p1, p2, ly, lz, x);
+            // Leaving the shaped mesh's inside lowers it; the cut's cap counts reversed.
+            if (sign != 0) hits.push_back({x, static_cast<double>(version == 0 ? -sign : sign)});
+          }
+        }
+        if (hits.empty()) continue;
+        std::fill(step.begin(), step.end(), 0);
+        for (const auto& [x, s] : hits) {
+          const double first = std::ceil(x);  // voxels beyond the crossing
+          const int k = first <= b.x0 ? 0 : first > b.x1 ? nx : static_cast<int>(first) - b.x0;
+          step[static_cast<std::size_t>(k)] += static_cast<int>(s);
+        }
+        int sum = 0;
+        for (int k = 0; k < nx; ++k) {
+          sum += step[static_cast<std::size_t>(k)];
+          change[index(b.x0 + k, y, z)] = static_cast<std::int8_t>(std::clamp(sum, -2, 2));
+        }
+      }
+
+    // Distances to the shaped surface within the band, triangle by triangle
+    // over the voxels of its grown box.
+    constexpr float kFar = std::numeric_limits<float>::max();
+    std::vector<float> distance2(count, kFar);
+    std::vector<std::uint32_t> nearest(count, UINT32_MAX);
+    for (const std::uint32_t f : cap.nearby) {
+      const auto& t = capped.triangles[f];
+      const Point p0 = to_grid(capped.positions[t[0]], filled), p1 = to_grid(capped.positions[t[1]], filled),
+                  p2 = to_grid(capped.positions[t[2]], filled);
+      const auto lo = [&](int a) {
+        return std::max(static_cast<int>(std::ceil(std::min({p0[a], p1[a], p2[a]}) - band)),
+                        std::array{b.x0, b.y0, b.z0}[a]);
+      };
+      const auto hi = [&](int a) {
+        return std::min(static_cast<int>(std::floor(std::max({p0[a], p1[a], p2[a]}) + band)),
+                        std::array{b.x1, b.y1, b.z1}[a]);
+      };
+      for (int z = lo(2); z <= hi(2); ++z)
+        for (int y = lo(1); y <= hi(1); ++y)
+          for (int x = lo(0); x <= hi(0); ++x) {
+            const auto k = index(x, y, z);
+            const double dist2 = squared_distance_to_triangle({double(x), double(y), double(z)}, p0, p1, p2);
+            if (dist2 < distance2[k]) distance2[k] = static_cast<float>(dist2), nearest[k] = f;
+          }
+    }
+
+    // Only voxels the fill decided change: those UNSEEN before the cut and
+    // derived ones (SEEN of weight 0). Observed SEEN voxels and carved ones
+    // are the evidence, and keep their values whatever the caps say.
+    for (int z = b.z0; z <= b.z1; ++z)
+      for (int y = b.y0; y <= b.y1; ++y) {
+        filled.read_line(y, z, line);
+        // Voxels of the grown part were never observed: UNSEEN before the cut.
+        const int old_y = y - pad_low[1], old_z = z - pad_low[2];
+        const Dims old_d = before_cut.dims();
+        std::fill(was.begin(), was.end(), State::kUnseen);
+        if (old_y >= 0 && old_z >= 0 && old_y < old_d.y && old_z < old_d.z)
+          before_cut.encoded_line(old_y, old_z)
+              .decode_states(std::span(was).subspan(static_cast<std::size_t>(pad_low[0])));
+        bool changed = false;
+        for (int x = b.x0; x <= b.x1; ++x) {
+          Element& e = line[static_cast<std::size_t>(x)];
+          const bool is_fill =
+              was[static_cast<std::size_t>(x)] == State::kUnseen || (e.state == State::kSeen && e.weight_q == 0);
+          if (!is_fill) continue;
+          const auto k = index(x, y, z);
+          const int inside = (is_inside(e) ? 1 : 0) + change[k];
+          if (inside < 0 || inside > 1) {
+            ++stats.inconsistent_voxels;  // the caps cross each other or the mesh: keep the cut's side
+            continue;
+          }
+          Element next;
+          if (distance2[k] < band * band) {
+            const double dist = std::sqrt(static_cast<double>(distance2[k]));
+            const auto& t = capped.triangles[nearest[k]];
+            const Vec3f normal = normalized(cross(capped.positions[t[1]] - capped.positions[t[0]],
+                                                  capped.positions[t[2]] - capped.positions[t[0]]));
+            next = Element::seen(static_cast<float>(inside ? -dist : dist), 0.0f, normal);
+            // Extraction's side is the sign (inside below 0): a distance
+            // that rounds to 0 must not move an inside voxel out.
+            if (inside && next.distance_q >= 0) next.distance_q = -1;
+          } else if (e.state == State::kSeen && is_inside(e) == static_cast<bool>(inside)) {
+            continue;  // a derived distance beyond the band, on its side: an earlier fill's (ops::diffuse), kept
+          } else {
+            next = inside ? Element::unseen() : Element::empty();
+          }
+          if (next == e) continue;
+          if (is_inside(e) != static_cast<bool>(inside)) ++(inside ? stats.made_inside : stats.made_outside);
+          if (next.state == State::kSeen) ++stats.derived_voxels;
+          e = next;
+          changed = true;
+        }
+        if (changed) filled.write_line(y, z, line);
+      }
+  }
+  return stats;
+}
+
+}  // namespace holefill::fill
