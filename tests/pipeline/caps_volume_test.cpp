@@ -4,6 +4,7 @@
 // observed voxel and every carved one is as the cut left it.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <vector>
 
@@ -45,31 +46,38 @@ KeptVolumes reconstruct_keeping_volumes(const Scene& scene, Vec3f no_data_direct
 bool is_inside(const volume::Element& e) { return extract::sample_value(e, extract::Fill::kVrip) < 0; }
 
 // Observed SEEN voxels (weight > 0) are bit for bit those of the volume
-// without caps; voxels carved before the cut are too, and stay outside.
-// Returns how many voxels differ at all.
+// without caps; voxels carved before the cut are too, and stay outside. The
+// kept volume's grid may have grown where a cap left it (CapsVolumeStats::
+// grown): its voxels are compared by world position, and the grown part
+// holds no evidence. Returns how many voxels of the old grid differ at all.
 std::int64_t expect_evidence_kept(const KeptVolumes& kept) {
   const volume::Volume& with_caps = *kept.smooth.volume;
   const volume::Volume& without = *kept.flat.volume;
   const volume::Volume& before = *kept.unfilled.volume;
-  EXPECT_EQ(with_caps.dims(), without.dims());
-  EXPECT_EQ(with_caps.dims(), before.dims());
-  const Dims d = with_caps.dims();
-  std::vector<volume::Element> a(static_cast<std::size_t>(d.x)), b(a.size()), c(a.size());
+  const std::array<int, 6> grown = kept.smooth.caps_volume->grown;
+  const Dims d = without.dims();
+  EXPECT_EQ(before.dims(), d);
+  EXPECT_EQ(with_caps.dims(), (Dims{d.x + grown[0] + grown[1], d.y + grown[2] + grown[3], d.z + grown[4] + grown[5]}));
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(with_caps.origin_m()[a] + grown[2 * a] * with_caps.voxel_size_m(), without.origin_m()[a], 1e-12);
+  std::vector<volume::Element> a(static_cast<std::size_t>(with_caps.dims().x)), b(static_cast<std::size_t>(d.x)),
+      c(b.size());
   std::int64_t differ = 0, observed = 0, carved = 0, bad_observed = 0, bad_carved = 0;
   for (int z = 0; z < d.z; ++z)
     for (int y = 0; y < d.y; ++y) {
-      with_caps.read_line(y, z, a);
+      with_caps.read_line(y + grown[2], z + grown[4], a);
       without.read_line(y, z, b);
       before.read_line(y, z, c);
-      for (std::size_t x = 0; x < a.size(); ++x) {
-        differ += a[x] != b[x];
+      for (std::size_t x = 0; x < b.size(); ++x) {
+        const volume::Element& now = a[x + static_cast<std::size_t>(grown[0])];
+        differ += now != b[x];
         if (b[x].state == volume::State::kSeen && b[x].weight_q > 0) {
           ++observed;
-          bad_observed += a[x] != b[x];
+          bad_observed += now != b[x];
         }
         if (c[x].state == volume::State::kEmpty) {
           ++carved;
-          bad_carved += a[x] != b[x] || is_inside(a[x]);
+          bad_carved += now != b[x] || is_inside(now);
         }
       }
     }
