@@ -262,14 +262,15 @@ PYBIND11_MODULE(holefill, m) {
       [](volume::Volume& vol, const std::string& op, int sweeps, const std::optional<std::array<int, 6>>& box) {
         const ops::Operator which = operator_of(op);
         py::gil_scoped_release release;
-        if (which == ops::Operator::kDiffuse)
-          return ops::diffuse(vol, {.reach = sweeps, .box = box_of(box)}).voxels_changed;
+        if (ops::is_diffusion(which))
+          return ops::diffuse(vol, ops::diffuse_options({which, sweeps}, box_of(box))).voxels_changed;
         std::int64_t changed = 0;
         for (int i = 0; i < sweeps; ++i) changed += ops::sweep(vol, which, {.box = box_of(box)}).voxels_changed;
         return changed;
       },
       py::arg("volume"), py::arg("op"), py::arg("sweeps") = 1, py::arg("box") = py::none(),
-      "Applies an operator (erode, dilate, expand, erode-all, dilate-all, diffuse) in place, optionally in a box "
+      "Applies an operator (erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal) in place, "
+      "optionally in a box "
       "(x0, x1, y0, y1, z0, z1, inclusive); returns the voxels changed.");
   m.def(
       "fill",

@@ -139,10 +139,12 @@ std::optional<Box> box_field(const json& body) {
 }
 
 ops::Operator parse_operator(const std::string& name) {
-  for (ops::Operator op : {ops::Operator::kErode, ops::Operator::kDilate, ops::Operator::kExpand,
-                           ops::Operator::kErodeAll, ops::Operator::kDilateAll, ops::Operator::kDiffuse})
+  for (ops::Operator op :
+       {ops::Operator::kErode, ops::Operator::kDilate, ops::Operator::kExpand, ops::Operator::kErodeAll,
+        ops::Operator::kDilateAll, ops::Operator::kDiffuse, ops::Operator::kDiffuseNormal})
     if (ops::operator_name(op) == name) return op;
-  throw HttpError(400, "unknown operator '" + name + "' (erode, dilate, expand, erode-all, dilate-all, diffuse)");
+  throw HttpError(
+      400, "unknown operator '" + name + "' (erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal)");
 }
 
 json box_json(const std::optional<Box>& box) {

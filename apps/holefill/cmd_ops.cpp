@@ -62,7 +62,8 @@ const bool kRegistered = cli::register_command(
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        app.add_option(
            "--ops", args->recipe,
-           "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space");
+           "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space, "
+           "diffuse-normal:N likewise along the tangent planes of the seen normals");
        app.add_option("--recipe", args->recipe_file,
                       "recipe file: one step a line, OP:N [box=x0:x1,y0:y1,z0:z1] (what `holefill view` exports)");
        app.add_option("--box", args->box, "x0:x1,y0:y1,z0:z1: only these voxels may change (inclusive)");
@@ -139,8 +140,7 @@ const bool kRegistered = cli::register_command(
            return 0;
          }
          // Diffusion holds its box dense, about 10 bytes a voxel (ops.h).
-         if (std::any_of(steps.begin(), steps.end(),
-                         [](const ops::Step& s) { return s.op == ops::Operator::kDiffuse; })) {
+         if (std::any_of(steps.begin(), steps.end(), [](const ops::Step& s) { return ops::is_diffusion(s.op); })) {
            const Box b = opts.box ? intersect(*opts.box, Box::of(vol.dims())) : Box::of(vol.dims());
            const auto voxels = static_cast<std::uint64_t>(b.x1 - b.x0 + 1) *
                                static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
@@ -154,8 +154,8 @@ const bool kRegistered = cli::register_command(
            const auto t0 = std::chrono::steady_clock::now();
            std::int64_t changed = 0;
            std::string detail;
-           if (step.op == ops::Operator::kDiffuse) {
-             const ops::DiffuseResult r = ops::diffuse(vol, {.reach = step.sweeps, .box = opts.box});
+           if (ops::is_diffusion(step.op)) {
+             const ops::DiffuseResult r = ops::diffuse(vol, ops::diffuse_options(step, opts.box));
              changed = r.voxels_changed;
              detail = fmt::format("  ({} iterations, residual {:.1e}{})", r.iterations, r.residual,
                                   r.converged ? "" : ", not converged");

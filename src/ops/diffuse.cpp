@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ops/ops.h"
@@ -23,13 +24,14 @@ struct Region {
   int nx = 0, ny = 0, nz = 0;
   std::vector<State> states;
   std::vector<float> distance;
+  std::vector<Vec3f> normal;  // unit or zero (none); read only for normal-guided diffusion
 
   std::int64_t index(int x, int y, int z) const {
     return (x - box.x0) + std::int64_t{nx} * ((y - box.y0) + std::int64_t{ny} * (z - box.z0));
   }
 };
 
-Region read_region(const volume::Volume& volume, const Box& box) {
+Region read_region(const volume::Volume& volume, const Box& box, bool with_normals) {
   const Dims d = volume.dims();
   Region r;
   r.box = intersect(Box{box.x0 - 1, box.x1 + 1, box.y0 - 1, box.y1 + 1, box.z0 - 1, box.z1 + 1}, Box::of(d));
@@ -39,6 +41,7 @@ Region read_region(const volume::Volume& volume, const Box& box) {
   const std::size_t count = static_cast<std::size_t>(r.nx) * r.ny * r.nz;
   r.states.resize(count);
   r.distance.resize(count, 0.0f);
+  if (with_normals) r.normal.resize(count);
   std::vector<Element> line(static_cast<std::size_t>(d.x));
   for (int z = r.box.z0; z <= r.box.z1; ++z)
     for (int y = r.box.y0; y <= r.box.y1; ++y) {
@@ -47,14 +50,41 @@ Region read_region(const volume::Volume& volume, const Box& box) {
         const auto k = static_cast<std::size_t>(r.index(x, y, z));
         r.states[k] = line[static_cast<std::size_t>(x)].state;
         r.distance[k] = line[static_cast<std::size_t>(x)].distance_voxels();
+        if (with_normals) r.normal[k] = normalized(line[static_cast<std::size_t>(x)].normal());
       }
     }
   return r;
 }
 
 constexpr int kOffsets[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+// Normal-guided diffusion also couples the twelve edge neighbours: with the
+// faces alone a conductance per axis is a diagonal tensor, which cannot
+// tell a normal at +45 degrees between two axes from one at -45.
+constexpr int kEdgeOffsets[12][3] = {{-1, -1, 0}, {1, -1, 0}, {-1, 1, 0},  {1, 1, 0},  {-1, 0, -1}, {1, 0, -1},
+                                     {-1, 0, 1},  {1, 0, 1},  {0, -1, -1}, {0, 1, -1}, {0, -1, 1},  {0, 1, 1}};
+
+// The conductance of the link from a voxel along lattice offset `o` (length
+// squared `length2`, 1 or 2) where the surface's normal is `normal`:
+// kappa(u) / |o|^2 with kappa(u) = 1 - (1 - c) (n . u)^2 for the link's unit
+// direction u, the directional diffusivity of the tensor I - (1 - c) n n^T,
+// which diffuses along the tangent plane and holds back (by c) across it.
+// With faces at 1 and edges at 1/2 the isotropic stencil's second moment is
+// the identity's (6 in each axis). Without a normal: the plain Laplacian's
+// face link (1) and no edge link, so that normal-guided diffusion without
+// normals is plain diffusion to the bit.
+float conductance(const int o[3], int length2, Vec3f normal, float normal_conductance) {
+  if (normal.x == 0 && normal.y == 0 && normal.z == 0) return length2 == 1 ? 1.0f : 0.0f;
+  const float along =
+      (normal.x * static_cast<float>(o[0]) + normal.y * static_cast<float>(o[1]) + normal.z * static_cast<float>(o[2]));
+  const float kappa = 1.0f - (1.0f - normal_conductance) * along * along / static_cast<float>(length2);
+  return kappa / static_cast<float>(length2);
+}
 
 }  // namespace
+
+DiffuseOptions diffuse_options(const Step& step, std::optional<Box> box) {
+  return {.reach = step.sweeps, .box = box, .normal_guided = step.op == Operator::kDiffuseNormal};
+}
 
 DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   if (opts.reach < 1 || opts.reach > kMaxDiffuseReach)
@@ -62,6 +92,8 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
                      std::to_string(kMaxDiffuseReach) + "]");
   if (!(opts.tolerance > 0 && opts.tolerance < 1))
     throw InputError("diffuse: tolerance " + std::to_string(opts.tolerance) + " not in (0, 1)");
+  if (!(opts.normal_conductance > 0 && opts.normal_conductance <= 1))
+    throw InputError("diffuse: normal_conductance " + std::to_string(opts.normal_conductance) + " not in (0, 1]");
   const auto report = [&](double fraction) {
     if (opts.progress) opts.progress("diffuse", fraction);
   };
@@ -71,7 +103,8 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   DiffuseResult result;
   if (box.is_empty()) return result;
   report(0);
-  const Region region = read_region(volume, box);
+  const bool guided = opts.normal_guided;
+  Region region = read_region(volume, box, guided);
   const auto in_box = [&](int x, int y, int z) {
     return x >= box.x0 && x <= box.x1 && y >= box.y0 && y <= box.y1 && z >= box.z0 && z <= box.z1;
   };
@@ -104,11 +137,29 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
         const std::int64_t n = region.index(nx, ny, nz);
         if (region.states[static_cast<std::size_t>(n)] != State::kUnseen || reached[static_cast<std::size_t>(n)])
           continue;
-        reached[static_cast<std::size_t>(n)] = 1;
+        reached[static_cast<std::size_t>(n)] = static_cast<std::uint8_t>(step);
         next.push_back(n);
         band.push_back(n);
       }
     }
+    // The normals carried into the hole from its rim: each voxel of this
+    // step takes the mean of its face neighbours' normals from the steps
+    // before (SEEN voxels at step 0), so the result does not depend on the
+    // search's order.
+    if (guided)
+      for (const std::int64_t k : next) {
+        const auto [x, y, z] = coordinates(k);
+        Vec3f sum{};
+        for (const auto& o : kOffsets) {
+          const int nx = x + o[0], ny = y + o[1], nz = z + o[2];
+          if (!region.box.contains(nx, ny, nz)) continue;
+          const auto n = static_cast<std::size_t>(region.index(nx, ny, nz));
+          const bool earlier = region.states[n] == State::kSeen ||
+                               (region.states[n] == State::kUnseen && reached[n] > 0 && reached[n] < step);
+          if (earlier) sum += region.normal[n];
+        }
+        region.normal[static_cast<std::size_t>(k)] = normalized(sum);
+      }
     frontier.swap(next);
   }
   std::sort(band.begin(), band.end());  // unknowns in scan order: the result does not depend on the search
@@ -128,47 +179,46 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   using Matrix = Eigen::SparseMatrix<float, Eigen::RowMajor>;
   const auto n = static_cast<Eigen::Index>(band.size());
   Matrix laplacian(n, n);
-  laplacian.reserve(Eigen::VectorXi::Constant(n, 7));
+  laplacian.reserve(Eigen::VectorXi::Constant(n, guided ? 19 : 7));
   Eigen::VectorXf rhs = Eigen::VectorXf::Zero(n);
+  std::array<std::pair<int, float>, 19> entries{};  // up to 18 unknown neighbours and the diagonal
   for (Eigen::Index i = 0; i < n; ++i) {
+    const auto k_self = static_cast<std::size_t>(band[static_cast<std::size_t>(i)]);
     const auto [x, y, z] = coordinates(band[static_cast<std::size_t>(i)]);
-    int degree = 0;
-    std::array<int, 7> columns{};  // up to six unknown neighbours and the diagonal
+    float degree = 0;
     int count = 0;
-    for (const auto& o : kOffsets) {
+    const auto link = [&](const int o[3], int length2) {
       const int nx = x + o[0], ny = y + o[1], nz = z + o[2];
-      if (nx < 0 || ny < 0 || nz < 0 || nx >= d.x || ny >= d.y || nz >= d.z) {
-        rhs[i] += 1.0f;
-        ++degree;
-        continue;
+      const bool beyond = nx < 0 || ny < 0 || nz < 0 || nx >= d.x || ny >= d.y || nz >= d.z;
+      const std::size_t k = beyond ? 0 : static_cast<std::size_t>(region.index(nx, ny, nz));
+      if (!beyond && region.states[k] == State::kUnseen && unknown[k] < 0) return;  // no flux
+      // The link's normal: the mean of both ends' where the other end has one.
+      Vec3f normal{};
+      if (guided) {
+        normal = region.normal[k_self];
+        if (!beyond && region.states[k] != State::kEmpty) normal = normalized(normal + region.normal[k]);
       }
-      const auto k = static_cast<std::size_t>(region.index(nx, ny, nz));
-      switch (region.states[k]) {
-        case State::kSeen:
-          rhs[i] += region.distance[k];
-          ++degree;
-          break;
-        case State::kEmpty:
-          rhs[i] += 1.0f;
-          ++degree;
-          break;
-        case State::kUnseen:
-          if (unknown[k] >= 0) {
-            columns[static_cast<std::size_t>(count++)] = unknown[k];
-            ++degree;
-          }
-          break;
-      }
-    }
-    columns[static_cast<std::size_t>(count)] = static_cast<int>(i);
-    // Columns in order for the row-major inserts (seven at most: insertion).
+      const float c = conductance(o, length2, normal, opts.normal_conductance);
+      if (c == 0) return;
+      degree += c;
+      if (beyond || region.states[k] == State::kEmpty)
+        rhs[i] += c;
+      else if (region.states[k] == State::kSeen)
+        rhs[i] += c * region.distance[k];
+      else
+        entries[static_cast<std::size_t>(count++)] = {unknown[k], -c};
+    };
+    for (const auto& o : kOffsets) link(o, 1);
+    if (guided)
+      for (const auto& o : kEdgeOffsets) link(o, 2);
+    entries[static_cast<std::size_t>(count)] = {static_cast<int>(i), degree};
+    // Columns in order for the row-major inserts (19 at most: insertion).
     for (int a = 1; a <= count; ++a)
-      for (int b = a; b > 0 && columns[static_cast<std::size_t>(b - 1)] > columns[static_cast<std::size_t>(b)]; --b)
-        std::swap(columns[static_cast<std::size_t>(b - 1)], columns[static_cast<std::size_t>(b)]);
-    for (int c = 0; c <= count; ++c) {
-      const int column = columns[static_cast<std::size_t>(c)];
-      laplacian.insert(i, column) = column == i ? static_cast<float>(degree) : -1.0f;
-    }
+      for (int b = a;
+           b > 0 && entries[static_cast<std::size_t>(b - 1)].first > entries[static_cast<std::size_t>(b)].first; --b)
+        std::swap(entries[static_cast<std::size_t>(b - 1)], entries[static_cast<std::size_t>(b)]);
+    for (int c = 0; c <= count; ++c)
+      laplacian.insert(i, entries[static_cast<std::size_t>(c)].first) = entries[static_cast<std::size_t>(c)].second;
   }
   laplacian.makeCompressed();
   std::vector<std::int32_t>().swap(unknown);
@@ -188,7 +238,8 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   report(0.8);
 
   // Every unknown becomes SEEN with weight 0 (a distance the fill derived,
-  // not observed) and no normal; the lines that change are replaced whole.
+  // not observed), with no normal, or with the normal carried in from the
+  // rim when guided; the lines that change are replaced whole.
   std::vector<Element> line(static_cast<std::size_t>(d.x));
   std::size_t next = 0;
   while (next < band.size()) {
@@ -197,7 +248,9 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
     for (; next < band.size(); ++next) {
       const auto [x, ny, nz] = coordinates(band[next]);
       if (ny != y || nz != z) break;
-      line[static_cast<std::size_t>(x)] = Element::seen(solved[static_cast<Eigen::Index>(next)], 0.0f, {});
+      line[static_cast<std::size_t>(x)] =
+          Element::seen(solved[static_cast<Eigen::Index>(next)], 0.0f,
+                        guided ? region.normal[static_cast<std::size_t>(band[next])] : Vec3f{});
       ++result.voxels_changed;
     }
     volume::EncodedLine encoded = volume::EncodedLine::encode(line);

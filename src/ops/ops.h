@@ -14,16 +14,20 @@
 namespace holefill::ops {
 
 enum class Operator {
-  kErode,      // UNSEEN with an EMPTY 6-neighbour becomes EMPTY
-  kDilate,     // EMPTY with an UNSEEN 6-neighbour becomes UNSEEN
-  kExpand,     // normal-guided isosurface expansion (26-neighbourhood)
-  kErodeAll,   // SEEN or UNSEEN with an EMPTY 6-neighbour becomes EMPTY
-  kDilateAll,  // EMPTY with a SEEN or UNSEEN 6-neighbour becomes UNSEEN
-  kDiffuse,    // volumetric diffusion of the distance (diffuse(); not a sweep)
+  kErode,          // UNSEEN with an EMPTY 6-neighbour becomes EMPTY
+  kDilate,         // EMPTY with an UNSEEN 6-neighbour becomes UNSEEN
+  kExpand,         // normal-guided isosurface expansion (26-neighbourhood)
+  kErodeAll,       // SEEN or UNSEEN with an EMPTY 6-neighbour becomes EMPTY
+  kDilateAll,      // EMPTY with a SEEN or UNSEEN 6-neighbour becomes UNSEEN
+  kDiffuse,        // volumetric diffusion of the distance (diffuse(); not a sweep)
+  kDiffuseNormal,  // the same, guided by the SEEN normals (DiffuseOptions::normal_guided)
 };
 
+// Whether the operator is a diffusion (a solve by diffuse(), not a sweep).
+constexpr bool is_diffusion(Operator op) { return op == Operator::kDiffuse || op == Operator::kDiffuseNormal; }
+
 // One step of a recipe: an operator and how many sweeps of it (for
-// diffuse: its reach in voxels, DiffuseOptions::reach).
+// diffuse and diffuse-normal: its reach in voxels, DiffuseOptions::reach).
 struct Step {
   Operator op = Operator::kErode;
   int sweeps = 1;  // >= 1
@@ -31,14 +35,14 @@ struct Step {
 };
 
 // Parses "erode:2,dilate:2,expand:1" (names erode, dilate, expand,
-// erode-all, dilate-all, diffuse; ":N" optional, default 1, for diffuse at
-// most kMaxDiffuseReach); "" or "none" is the empty recipe. InputError
+// erode-all, dilate-all, diffuse, diffuse-normal; ":N" optional, default 1,
+// for the diffusions at most kMaxDiffuseReach); "" or "none" is the empty recipe. InputError
 // naming the token otherwise.
 std::vector<Step> parse_recipe(std::string_view text);
 std::string format_recipe(std::span<const Step> steps);
 
 // The recipe name of an operator ("erode", "dilate", "expand", "erode-all",
-// "dilate-all", "diffuse").
+// "dilate-all", "diffuse", "diffuse-normal").
 std::string_view operator_name(Operator op);
 
 struct SweepOptions {
@@ -93,7 +97,7 @@ struct SweepResult {
 // Runs over z slabs on opts.threads threads; the result does not depend on
 // the thread count. Cost: O(runs) per line of the box for lines skipped,
 // O(dims.x) for the others. InputError for a tolerance outside (0, 90],
-// negative threads, or kDiffuse (a solve, not a sweep: diffuse()).
+// negative threads, or a diffusion (a solve, not a sweep: diffuse()).
 SweepResult sweep(volume::Volume& volume, Operator op, const SweepOptions& opts = {});
 
 // ---------------------------------------------------------------------------
@@ -120,8 +124,22 @@ struct DiffuseOptions {
   std::optional<Box> box = {};  // only voxels in the box may change (less the volume's border); none = all
   double tolerance = 1e-6;      // conjugate gradients (single precision) stop at this relative residual, (0, 1)
   bool keep_undo = false;       // return the replaced lines in DiffuseResult::undo
-  ProgressFn progress = {};     // stage "diffuse"
+  // Normal-guided (recipe step diffuse-normal:N): the normals of the SEEN
+  // voxels are carried into the band step by step (each voxel the mean of
+  // its neighbours' from the step before), and each link between voxels,
+  // the six faces and the twelve edges, conducts by how far it runs along
+  // the tangent plane of the normal there: 1 along it, normal_conductance
+  // across it (the tensor I - (1 - c) n n^T). The system stays symmetric
+  // and definite. Where no normal reaches, the link is the plain one (faces
+  // only), so without normals it is plain diffusion exactly. The new voxels
+  // keep the carried normals. docs/pipeline.md, "Diffusion", measures it.
+  bool normal_guided = false;
+  float normal_conductance = 0.1f;  // across the tangent plane, relative to along it, (0, 1]
+  ProgressFn progress = {};         // stage "diffuse"
 };
+
+// The options a recipe's diffusion step runs with, limited to `box`.
+DiffuseOptions diffuse_options(const Step& step, std::optional<Box> box);
 
 struct DiffuseResult {
   std::int64_t voxels_changed = 0;  // UNSEEN voxels given a distance
@@ -144,8 +162,8 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts = {});
 void undo(volume::Volume& volume, UndoRecord record);
 
 // Applies the steps in order to `volume`, each sweep reading the volume as
-// it was before the sweep; a diffuse:N step is one diffuse() of reach N in
-// the same box. Voxels on the volume's outer one-voxel border
+// it was before the sweep; a diffuse:N (diffuse-normal:N) step is one
+// diffuse() of reach N (normal-guided) in the same box. Voxels on the volume's outer one-voxel border
 // never change. Returns the number of voxels changed in all. InputError for
 // a step with sweeps < 1 and as sweep().
 std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps, const SweepOptions& opts = {});

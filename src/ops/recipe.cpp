@@ -11,8 +11,9 @@ namespace holefill::ops {
 
 namespace {
 
-constexpr Operator kOperators[] = {Operator::kErode,    Operator::kDilate,    Operator::kExpand,
-                                   Operator::kErodeAll, Operator::kDilateAll, Operator::kDiffuse};
+constexpr Operator kOperators[] = {Operator::kErode,        Operator::kDilate,    Operator::kExpand,
+                                   Operator::kErodeAll,     Operator::kDilateAll, Operator::kDiffuse,
+                                   Operator::kDiffuseNormal};
 // More sweeps than this move a boundary farther than any volume is wide.
 constexpr int kMaxSweeps = 1 << 16;
 
@@ -44,7 +45,7 @@ std::vector<Step> parse_recipe(std::string_view text) {
         step.op = op;
         known = true;
       }
-    if (!known) fail("unknown operator (erode, dilate, expand, erode-all, dilate-all, diffuse)");
+    if (!known) fail("unknown operator (erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal)");
     if (colon != std::string_view::npos) {
       const std::string_view count = trim(token.substr(colon + 1));
       const auto [ptr, ec] = std::from_chars(count.data(), count.data() + count.size(), step.sweeps);
@@ -52,7 +53,7 @@ std::vector<Step> parse_recipe(std::string_view text) {
         fail("sweep count is not an integer");
       if (step.sweeps < 1 || step.sweeps > kMaxSweeps)
         fail("sweep count " + std::to_string(step.sweeps) + " not in [1, " + std::to_string(kMaxSweeps) + "]");
-      if (step.op == Operator::kDiffuse && step.sweeps > kMaxDiffuseReach)
+      if (is_diffusion(step.op) && step.sweeps > kMaxDiffuseReach)
         fail("reach " + std::to_string(step.sweeps) + " not in [1, " + std::to_string(kMaxDiffuseReach) + "]");
     }
     steps.push_back(step);

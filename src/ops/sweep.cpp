@@ -60,7 +60,8 @@ MorphRule morph_rule(Operator op) {
     case Operator::kErodeAll: return {u, s, e, e, Element::empty()};
     case Operator::kDilateAll: return {e, e, u, s, Element::unseen()};
     case Operator::kExpand:
-    case Operator::kDiffuse: break;
+    case Operator::kDiffuse:
+    case Operator::kDiffuseNormal: break;
   }
   return {};
 }
@@ -290,6 +291,7 @@ std::string_view operator_name(Operator op) {
     case Operator::kErodeAll: return "erode-all";
     case Operator::kDilateAll: return "dilate-all";
     case Operator::kDiffuse: return "diffuse";
+    case Operator::kDiffuseNormal: return "diffuse-normal";
   }
   return "?";
 }
@@ -304,7 +306,8 @@ SweepResult sweep(Volume& volume, Operator op, const SweepOptions& opts) {
   if (!(opts.expand_tolerance_deg > 0.0f && opts.expand_tolerance_deg <= 90.0f))
     throw InputError("expand tolerance " + std::to_string(opts.expand_tolerance_deg) + " degrees: not in (0, 90]");
   if (opts.threads < 0) throw InputError("threads " + std::to_string(opts.threads) + ": must be >= 0");
-  if (op == Operator::kDiffuse) throw InputError("diffuse is a solve, not a sweep: use ops::diffuse or a recipe");
+  if (is_diffusion(op))
+    throw InputError(std::string(operator_name(op)) + " is a solve, not a sweep: use ops::diffuse or a recipe");
   const Dims d = volume.dims();
   const Box interior{1, d.x - 2, 1, d.y - 2, 1, d.z - 2};
   const Box box = intersect(opts.box.value_or(Box::of(d)), interior);
@@ -368,15 +371,15 @@ std::int64_t apply_recipe(Volume& volume, std::span<const Step> steps, const Swe
       throw InputError("recipe step " + std::string(operator_name(step.op)) + ":" + std::to_string(step.sweeps) +
                        ": sweeps must be >= 1");
   int total = 0;
-  for (const Step& step : steps) total += step.op == Operator::kDiffuse ? 1 : step.sweeps;
+  for (const Step& step : steps) total += is_diffusion(step.op) ? 1 : step.sweeps;
   SweepOptions one = opts;
   one.keep_undo = false;
   one.progress = {};
   std::int64_t changed = 0;
   int done = 0;
   for (const Step& step : steps) {
-    if (step.op == Operator::kDiffuse) {
-      changed += diffuse(volume, {.reach = step.sweeps, .box = opts.box}).voxels_changed;
+    if (is_diffusion(step.op)) {
+      changed += diffuse(volume, diffuse_options(step, opts.box)).voxels_changed;
       ++done;
       if (opts.progress) opts.progress(operator_name(step.op), static_cast<double>(done) / total);
       continue;

@@ -132,9 +132,9 @@ void Session::count_lines_locked(const ops::UndoRecord& record, int sign) {
 
 LogEntry Session::apply(const ops::BoxedStep& step) {
   const std::string name(ops::operator_name(step.step.op));
-  const int limit = step.step.op == ops::Operator::kDiffuse ? ops::kMaxDiffuseReach : kMaxSweepsPerApply;
+  const int limit = ops::is_diffusion(step.step.op) ? ops::kMaxDiffuseReach : kMaxSweepsPerApply;
   if (step.step.sweeps < 1 || step.step.sweeps > limit)
-    throw InputError(name + ": " + (step.step.op == ops::Operator::kDiffuse ? "reach " : "sweeps ") +
+    throw InputError(name + ": " + (ops::is_diffusion(step.step.op) ? "reach " : "sweeps ") +
                      std::to_string(step.step.sweeps) + " not in [1, " + std::to_string(limit) + "]");
   LogEntry entry{step, 0};
   if (step.box) {
@@ -147,8 +147,10 @@ LogEntry Session::apply(const ops::BoxedStep& step) {
 
   std::unique_lock lock(mutex_);
   ops::UndoRecord record;
-  if (step.step.op == ops::Operator::kDiffuse) {
-    ops::DiffuseResult r = ops::diffuse(volume_, {.reach = step.step.sweeps, .box = entry.step.box, .keep_undo = true});
+  if (ops::is_diffusion(step.step.op)) {
+    ops::DiffuseOptions diffuse_opts = ops::diffuse_options(step.step, entry.step.box);
+    diffuse_opts.keep_undo = true;
+    ops::DiffuseResult r = ops::diffuse(volume_, diffuse_opts);
     entry.voxels_changed = r.voxels_changed;
     record = std::move(r.undo);
   } else {

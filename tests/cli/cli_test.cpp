@@ -374,7 +374,7 @@ INSTANTIATE_TEST_SUITE_P(
         HelpCase{"view", {"VOLUME", "--port", "--open", "--voxel", "--threads"}},
         HelpCase{"ops",
                  {"IN", "--output", "--ops", "--recipe", "--box", "--tolerance", "--threads", "--per-hole", "--hole",
-                  "--min-area", "--margin"}},
+                  "--min-area", "--margin", "diffuse-normal:N"}},
         HelpCase{"extract", {"VOL", "--output", "--fill", "--threads", "--json"}},
         HelpCase{"slice", {"VOL", "--axis", "--index", "--view", "--output", "--all", "--scale", "--no-legend"}},
         HelpCase{
@@ -1754,6 +1754,33 @@ TEST_F(CliHoles, ReconstructShapesTheCapsUnlessAskedForFlatOnes) {
   expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("bad.ply"), "--cap-continuity", "3"}), 2,
                {"--cap-continuity"});
   EXPECT_FALSE(fs::exists(at("bad.ply")));
+}
+
+// The kept volume holds the round caps: extracted again it is closed, of
+// genus 0, and its cap is within the goal of docs/pipeline.md like the
+// pipeline's own mesh; with --caps flat the kept volume's lid stays flat.
+TEST_F(CliHoles, KeptVolumeHoldsTheRoundCaps) {
+  run_ok({"synth", "sphere", "-o", arg("s.hfv"), "--voxel", "0.0007", "--scale", "0.035"});
+  run_ok({"extract", arg("s.hfv"), "-o", arg("s.ply")});
+  run_ok({"scan-sim", arg("s.ply"), "-o", arg("scans"), "--views", "16", "--spacing", "0.5mm", "--no-data-cap",
+          "0,1,0,40"});
+  run_ok(
+      {"reconstruct", arg("scans/scans.conf"), "-o", arg("r.ply"), "--voxel", "1mm", "--keep-volume", arg("kept.hfv")});
+  run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("f.ply"), "--voxel", "1mm", "--caps", "flat",
+          "--keep-volume", arg("flat.hfv")});
+  run_ok({"extract", arg("kept.hfv"), "-o", arg("again.ply")});
+  run_ok({"extract", arg("flat.hfv"), "-o", arg("flat_again.ply")});
+  const json report = parse_json(run_ok({"stats", arg("again.ply"), "--json"}));
+  EXPECT_TRUE(report.at("closed").get<bool>()) << report.dump();
+  EXPECT_EQ(report.at("genus"), 0);
+  EXPECT_EQ(report.at("components"), 1);
+  const json cap = parse_json(run_ok({"compare", arg("again.ply"), arg("s.ply"), "--cone", "0,1,0,40", "--json"}));
+  const json flat =
+      parse_json(run_ok({"compare", arg("flat_again.ply"), arg("s.ply"), "--cone", "0,1,0,40", "--json"}));
+  EXPECT_GT(cap.at("vertices").get<int>(), 1000);
+  EXPECT_LT(cap.at("mean_m").get<double>(), 0.0005);
+  EXPECT_LT(cap.at("max_m").get<double>(), 0.0015);
+  EXPECT_GT(flat.at("max_m").get<double>(), 0.006);
 }
 
 // The voxels whose state differs between two volumes of the same grid.
