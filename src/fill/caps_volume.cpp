@@ -270,41 +270,46 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
     // -infinity is the difference of the two caps' winding numbers, which
     // is the change of the closed mesh's inside, since the rest of the mesh
     // is common to both.
+    // Each triangle adds its crossing to the lines its yz extent covers;
+    // crossings before the box count at its first voxel.
     std::vector<std::int8_t> change(count, 0);
-    std::vector<int> step(static_cast<std::size_t>(nx) + 1);
-    std::vector<std::array<double, 2>> hits;  // x, signed step of the inside
+    const auto stride = static_cast<std::size_t>(nx) + 1;
+    std::vector<std::int32_t> steps(stride * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz), 0);
+    for (const std::uint32_t f : cap.triangles) {
+      const auto& t = capped.triangles[f];
+      for (int version = 0; version < 2; ++version) {
+        const Point p0 = to_grid(version == 0 ? capped.positions[t[0]] : cut_positions[t[0]], filled);
+        const Point p1 = to_grid(version == 0 ? capped.positions[t[1]] : cut_positions[t[1]], filled);
+        const Point p2 = to_grid(version == 0 ? capped.positions[t[2]] : cut_positions[t[2]], filled);
+        const int y0 = std::max(b.y0, static_cast<int>(std::ceil(std::min({p0[1], p1[1], p2[1]}) - kLineOffsetY)));
+        const int y1 = std::min(b.y1, static_cast<int>(std::floor(std::max({p0[1], p1[1], p2[1]}) - kLineOffsetY)));
+        const int z0 = std::max(b.z0, static_cast<int>(std::ceil(std::min({p0[2], p1[2], p2[2]}) - kLineOffsetZ)));
+        const int z1 = std::min(b.z1, static_cast<int>(std::floor(std::max({p0[2], p1[2], p2[2]}) - kLineOffsetZ)));
+        for (int z = z0; z <= z1; ++z)
+          for (int y = y0; y <= y1; ++y) {
+            double x = 0;
+            const int sign = crossing(p0, p1, p2, y + kLineOffsetY, z + kLineOffsetZ, x);
+            if (sign == 0) continue;
+            const double first = std::ceil(x);  // voxels beyond the crossing
+            const int k = first <= b.x0 ? 0 : first > b.x1 ? nx : static_cast<int>(first) - b.x0;
+            const std::size_t line_at = stride * (static_cast<std::size_t>(y - b.y0) +
+                                                  static_cast<std::size_t>(ny) * static_cast<std::size_t>(z - b.z0));
+            // Leaving the shaped mesh's inside lowers it; the cut's cap counts reversed.
+            steps[line_at + static_cast<std::size_t>(k)] += version == 0 ? -sign : sign;
+          }
+      }
+    }
     for (int z = b.z0; z <= b.z1; ++z)
       for (int y = b.y0; y <= b.y1; ++y) {
-        hits.clear();
-        const double ly = y + kLineOffsetY, lz = z + kLineOffsetZ;
-        for (const std::uint32_t f : cap.triangles) {
-          const auto& t = capped.triangles[f];
-          for (int version = 0; version < 2; ++version) {
-            const Point p0 = to_grid(version == 0 ? capped.positions[t[0]] : cut_positions[t[0]], filled);
-            const Point p1 = to_grid(version == 0 ? capped.positions[t[1]] : cut_positions[t[1]], filled);
-            const Point p2 = to_grid(version == 0 ? capped.positions[t[2]] : cut_positions[t[2]], filled);
-            if (std::max({p0[1], p1[1], p2[1]}) < ly || std::min({p0[1], p1[1], p2[1]}) > ly ||
-                std::max({p0[2], p1[2], p2[2]}) < lz || std::min({p0[2], p1[2], p2[2]}) > lz)
-              continue;
-            double x = 0;
-            const int sign = crossing(p0, p1, p2, ly, lz, x);
-            // Leaving the shaped mesh's inside lowers it; the cut's cap counts reversed.
-            if (sign != 0) hits.push_back({x, static_cast<double>(version == 0 ? -sign : sign)});
-          }
-        }
-        if (hits.empty()) continue;
-        std::fill(step.begin(), step.end(), 0);
-        for (const auto& [x, s] : hits) {
-          const double first = std::ceil(x);  // voxels beyond the crossing
-          const int k = first <= b.x0 ? 0 : first > b.x1 ? nx : static_cast<int>(first) - b.x0;
-          step[static_cast<std::size_t>(k)] += static_cast<int>(s);
-        }
+        const std::size_t line_at = stride * (static_cast<std::size_t>(y - b.y0) +
+                                              static_cast<std::size_t>(ny) * static_cast<std::size_t>(z - b.z0));
         int sum = 0;
         for (int k = 0; k < nx; ++k) {
-          sum += step[static_cast<std::size_t>(k)];
+          sum += steps[line_at + static_cast<std::size_t>(k)];
           change[index(b.x0 + k, y, z)] = static_cast<std::int8_t>(std::clamp(sum, -2, 2));
         }
       }
+    std::vector<std::int32_t>().swap(steps);
 
     // Distances to the shaped surface within the band, triangle by triangle
     // over the voxels of its grown box.
@@ -335,6 +340,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
     // Only voxels the fill decided change: those UNSEEN before the cut and
     // derived ones (SEEN of weight 0). Observed SEEN voxels and carved ones
     // are the evidence, and keep their values whatever the caps say.
+    std::vector<Element> old_elements(count), new_elements(count);
     for (int z = b.z0; z <= b.z1; ++z)
       for (int y = b.y0; y <= b.y1; ++y) {
         filled.read_line(y, z, line);
@@ -345,38 +351,153 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
         if (old_y >= 0 && old_z >= 0 && old_y < old_d.y && old_z < old_d.z)
           before_cut.encoded_line(old_y, old_z)
               .decode_states(std::span(was).subspan(static_cast<std::size_t>(pad_low[0])));
-        bool changed = false;
         for (int x = b.x0; x <= b.x1; ++x) {
-          Element& e = line[static_cast<std::size_t>(x)];
+          const Element& e = line[static_cast<std::size_t>(x)];
+          const auto k = index(x, y, z);
+          old_elements[k] = new_elements[k] = e;
           const bool is_fill =
               was[static_cast<std::size_t>(x)] == State::kUnseen || (e.state == State::kSeen && e.weight_q == 0);
           if (!is_fill) continue;
-          const auto k = index(x, y, z);
           const int inside = (is_inside(e) ? 1 : 0) + change[k];
           if (inside < 0 || inside > 1) {
             ++stats.inconsistent_voxels;  // the caps cross each other or the mesh: keep the cut's side
             continue;
           }
-          Element next;
           if (distance2[k] < band * band) {
             const double dist = std::sqrt(static_cast<double>(distance2[k]));
             const auto& t = capped.triangles[nearest[k]];
             const Vec3f normal = normalized(cross(capped.positions[t[1]] - capped.positions[t[0]],
                                                   capped.positions[t[2]] - capped.positions[t[0]]));
-            next = Element::seen(static_cast<float>(inside ? -dist : dist), 0.0f, normal);
+            Element next = Element::seen(static_cast<float>(inside ? -dist : dist), 0.0f, normal);
             // Extraction's side is the sign (inside below 0): a distance
             // that rounds to 0 must not move an inside voxel out.
             if (inside && next.distance_q >= 0) next.distance_q = -1;
-          } else if (e.state == State::kSeen && is_inside(e) == static_cast<bool>(inside)) {
-            continue;  // a derived distance beyond the band, on its side: an earlier fill's (ops::diffuse), kept
-          } else {
-            next = inside ? Element::unseen() : Element::empty();
+            new_elements[k] = next;
+          } else if (e.state != State::kSeen || is_inside(e) != static_cast<bool>(inside)) {
+            // (A derived distance beyond the band on its side, an earlier
+            // fill's such as ops::diffuse, is kept.)
+            new_elements[k] = inside ? Element::unseen() : Element::empty();
           }
+        }
+      }
+
+    // No new piece and no new cavity: a connected set of voxels that changed
+    // side and touches no voxel that was on that side already (nor the
+    // box's faces, beyond which nothing changed) is put back. Where two
+    // sheets of a faired cap come within a voxel of each other, or of the
+    // observed surface, the band's signs can otherwise leave a speck
+    // (found on the bunny: two, of 8 and 20 faces). Inside is 6-connected
+    // and outside 26-connected, as marching cubes separates them.
+    std::vector<std::uint8_t> flipped(count, 0), seen_flip(count, 0);
+    for (std::size_t k = 0; k < count; ++k) flipped[k] = is_inside(old_elements[k]) != is_inside(new_elements[k]);
+    std::vector<std::size_t> component, queue;
+    for (std::size_t start = 0; start < count; ++start) {
+      if (!flipped[start] || seen_flip[start]) continue;
+      const bool made_inside = is_inside(new_elements[start]);
+      component.clear();
+      queue.assign(1, start);
+      seen_flip[start] = 1;
+      bool anchored = false;
+      while (!queue.empty()) {
+        const std::size_t k = queue.back();
+        queue.pop_back();
+        component.push_back(k);
+        const int x = static_cast<int>(k % static_cast<std::size_t>(nx)) + b.x0;
+        const int y = static_cast<int>(k / static_cast<std::size_t>(nx) % static_cast<std::size_t>(ny)) + b.y0;
+        const int z = static_cast<int>(k / (static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))) + b.z0;
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
+              if (steps_away == 0 || (made_inside && steps_away > 1)) continue;
+              const int qx = x + dx, qy = y + dy, qz = z + dz;
+              if (!b.contains(qx, qy, qz)) {
+                anchored = true;
+                continue;
+              }
+              const std::size_t q = index(qx, qy, qz);
+              if (is_inside(new_elements[q]) != made_inside) continue;
+              if (!flipped[q]) {
+                anchored = true;
+              } else if (!seen_flip[q]) {
+                seen_flip[q] = 1;
+                queue.push_back(q);
+              }
+            }
+      }
+      if (anchored) continue;
+      for (const std::size_t k : component) new_elements[k] = old_elements[k];
+      stats.reverted_voxels += static_cast<std::int64_t>(component.size());
+    }
+
+    // Nor a piece cut off: a part of one side, enclosed in the box by the
+    // other, that holds a voxel which did not change (the observed or
+    // carved voxel a moved cap passed by) and meets a changed voxel, was
+    // joined to the rest through that one before; those changed voxels go
+    // back, until none is left (a few rounds).
+    for (int round = 0; round < 8; ++round) {
+      std::vector<std::uint8_t> labelled(count, 0);
+      std::vector<std::size_t> to_revert;
+      for (std::size_t start = 0; start < count; ++start) {
+        if (labelled[start]) continue;
+        const bool inside_part = is_inside(new_elements[start]);
+        component.clear();
+        queue.assign(1, start);
+        labelled[start] = 1;
+        bool reaches_face = false, holds_unchanged = false;
+        std::vector<std::size_t> changed_neighbours;
+        while (!queue.empty()) {
+          const std::size_t k = queue.back();
+          queue.pop_back();
+          component.push_back(k);
+          holds_unchanged |= !flipped[k];
+          const int x = static_cast<int>(k % static_cast<std::size_t>(nx)) + b.x0;
+          const int y = static_cast<int>(k / static_cast<std::size_t>(nx) % static_cast<std::size_t>(ny)) + b.y0;
+          const int z = static_cast<int>(k / (static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))) + b.z0;
+          for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
+                if (steps_away == 0 || (inside_part && steps_away > 1)) continue;
+                const int qx = x + dx, qy = y + dy, qz = z + dz;
+                if (!b.contains(qx, qy, qz)) {
+                  reaches_face = true;
+                  continue;
+                }
+                const std::size_t q = index(qx, qy, qz);
+                if (is_inside(new_elements[q]) != inside_part) {
+                  if (flipped[q]) changed_neighbours.push_back(q);
+                } else if (!labelled[q]) {
+                  labelled[q] = 1;
+                  queue.push_back(q);
+                }
+              }
+        }
+        if (!reaches_face && holds_unchanged)
+          to_revert.insert(to_revert.end(), changed_neighbours.begin(), changed_neighbours.end());
+      }
+      if (to_revert.empty()) break;
+      for (const std::size_t k : to_revert) {
+        if (!flipped[k]) continue;
+        new_elements[k] = old_elements[k];
+        flipped[k] = 0;
+        ++stats.reverted_voxels;
+      }
+    }
+
+    for (int z = b.z0; z <= b.z1; ++z)
+      for (int y = b.y0; y <= b.y1; ++y) {
+        bool changed = false;
+        for (int x = b.x0; x <= b.x1; ++x) {
+          const auto k = index(x, y, z);
+          const Element& e = old_elements[k];
+          const Element& next = new_elements[k];
           if (next == e) continue;
-          if (is_inside(e) != static_cast<bool>(inside)) ++(inside ? stats.made_inside : stats.made_outside);
-          if (next.state == State::kSeen) ++stats.derived_voxels;
-          e = next;
+          if (!changed) filled.read_line(y, z, line);
           changed = true;
+          if (is_inside(e) != is_inside(next)) ++(is_inside(next) ? stats.made_inside : stats.made_outside);
+          if (next.state == State::kSeen) ++stats.derived_voxels;
+          line[static_cast<std::size_t>(x)] = next;
         }
         if (changed) filled.write_line(y, z, line);
       }

@@ -166,7 +166,9 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
 // voxel takes its signed distance to that surface as a derived distance (a
 // SEEN voxel of weight 0, volume.h), with the nearest triangle's normal;
 // farther, it takes its side alone (UNSEEN inside, EMPTY outside), as the
-// cut's labels are.
+// cut's labels are. A connected set of voxels that would change side
+// without touching a voxel already on that side (a new speck or cavity,
+// where two sheets of a cap come within a voxel) is put back.
 //
 // Only voxels the fill decided change: those UNSEEN in `before_cut` (as
 // smooth_caps takes it: the volume before the cut, or its
@@ -202,7 +204,10 @@ struct CapsVolumeStats {
   std::int64_t made_outside = 0;    // ... inside and are now outside
   // Voxels added to the grid before and after it along x, y and z (grow_grid).
   std::array<int, 6> grown{0, 0, 0, 0, 0, 0};
-  std::int64_t inconsistent_voxels = 0;  // where the crossings disagree with the voxel's side (caps that cross): kept
+  std::int64_t inconsistent_voxels = 0;
+  // Voxels put back because, changed, they would have made a new piece or
+  // cavity (touching no voxel already on their new side).
+  std::int64_t reverted_voxels = 0;  // where the crossings disagree with the voxel's side (caps that cross): kept
 };
 
 CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped, std::span<const Vec3f> cut_positions,

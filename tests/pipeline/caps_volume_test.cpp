@@ -149,5 +149,24 @@ TEST(PipelineCapsVolume, KeptVolumeOfTheTorusSeenFromAboveStaysATorus) {
   EXPECT_GT(expect_evidence_kept(kept), 100);
 }
 
+// The bunny's kept volume, extracted again, is one closed piece of genus 0
+// like the pipeline's mesh. Its caps pass within a voxel of observed voxels
+// and of each other; before the write-back refused new pieces, the band's
+// signs left two specks (8 and 20 faces) there.
+TEST(PipelineCapsVolume, KeptVolumeOfTheBunnyIsOnePieceOfGenusZero) {
+  ReconstructOptions opts;
+  opts.voxel_size_m = 0.0005;
+  opts.keep_volume = true;
+  const ReconstructResult r = reconstruct(HOLEFILL_DATA_DIR "/bunny/scans/bun.conf", opts);
+  ASSERT_TRUE(r.volume && r.caps_volume);
+  EXPECT_GT(r.caps_volume->caps, 10u);
+  const mesh::TopologyReport report =
+      mesh::topology_report(extract::extract_mesh(*r.volume, {.fill = extract::Fill::kVrip}));
+  EXPECT_TRUE(report.is_closed);
+  EXPECT_EQ(report.genus.value_or(-1), 0);
+  EXPECT_EQ(report.components, 1u);
+  EXPECT_EQ(r.report.components, 1u);
+}
+
 }  // namespace
 }  // namespace holefill::pipeline
