@@ -1698,9 +1698,11 @@ TEST_F(CliHoles, HolesListsTheCapsOfAScanWithNoDataThere) {
   EXPECT_GE(j.at("all").get<std::size_t>(), 1u);
   const RunResult table = run_ok({"holes", arg("m.hfv"), "--min-area", "10"});
   EXPECT_NE(table.out.find("of at least 10 mm^2"), std::string::npos) << table.out;
-  // Already filled: the same holes.
+  // Already filled: the same holes. (With flat caps: a kept volume with the
+  // default smooth caps holds them as derived distances, not as the cut's
+  // UNSEEN-EMPTY lids that --filled lists.)
   run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("r.ply"), "--voxel", "1mm", "--ops", "none",
-          "--no-handle-removal", "--keep-volume", arg("filled.hfv")});
+          "--no-handle-removal", "--caps", "flat", "--keep-volume", arg("filled.hfv")});
   const json f = parse_json(run_ok({"holes", arg("filled.hfv"), "--filled", "--min-area", "10", "--json"}));
   EXPECT_EQ(f.at("holes").size(), 1u) << f.dump();
   expect_error(run({"holes", arg("m.hfv"), "--min-area", "-1"}), 2, {"--min-area"});
