@@ -82,17 +82,20 @@ MinCutStats fill_mincut(volume::Volume& volume, const MinCutOptions& opts = {});
 // ---------------------------------------------------------------------------
 // The holes a fill closed: in a filled volume (UNSEEN = inside, EMPTY =
 // outside, as fill_mincut leaves it), the surface the fill made runs between
-// UNSEEN voxels and EMPTY ones (or the grid's border). A hole is a connected
-// part of it: the UNSEEN voxels with an EMPTY face neighbour, joined by
-// 26-adjacency. Its rim is where it meets the observed surface: its voxels
-// with a SEEN voxel among their 26 neighbours.
+// UNSEEN voxels and EMPTY ones (or the grid's border). Derived distances
+// (SEEN of weight 0: diffusion, or the shaped caps of a kept volume) are
+// fill too, inside where the distance is <= 0 and outside where it is > 0.
+// A hole is a connected part of that surface: the inside fill voxels with an
+// outside face neighbour, joined by 26-adjacency. Its rim is where it meets
+// the observed surface: its voxels with an observed SEEN voxel (weight > 0)
+// among their 26 neighbours.
 struct Hole {
   int id = 0;                    // 0 = the largest (by area), then by area down
   Box box{};                     // voxel bounds of its surface voxels, inclusive
   std::array<Vec3f, 2> box_m{};  // the same in world metres (voxel centres)
   Vec3f center_m{};              // mean of its surface voxels' centres, metres
-  std::int64_t voxels = 0;       // its surface voxels (UNSEEN with an EMPTY face neighbour)
-  std::int64_t faces = 0;        // UNSEEN-EMPTY voxel faces: its area in voxel faces
+  std::int64_t voxels = 0;       // its surface voxels (inside fill with an outside face neighbour)
+  std::int64_t faces = 0;        // inside-outside voxel faces: its area in voxel faces
   double area_m2 = 0;            // faces * voxel^2 (the staircase's area: up to sqrt 3 times the smooth one)
   // Its voxels next to SEEN (the band where the fill meets the observed
   // surface, a few voxels wide: a count, not a length); 0 = a surface

@@ -11,14 +11,33 @@ namespace {
 
 using volume::State;
 
-// The states of slice z (x fastest, then y), or all EMPTY beyond the grid:
+// What a voxel is to the fill's surface: inside or outside of it (UNSEEN
+// or EMPTY, or a derived distance, SEEN of weight 0, by its sign: the shaped
+// caps of a kept volume and diffusion write those), or observed.
+enum class Side : std::uint8_t { kInside, kOutside, kObserved };
+
+// The sides of slice z (x fastest, then y), or all outside beyond the grid:
 // the space past the border counts as outside, as it does for the cut.
-void read_slice(const volume::Volume& v, int z, std::vector<State>& out) {
+void read_slice(const volume::Volume& v, int z, std::vector<Side>& out, std::vector<volume::Element>& line) {
   const Dims d = v.dims();
-  out.assign(static_cast<std::size_t>(d.x) * d.y, State::kEmpty);
+  out.assign(static_cast<std::size_t>(d.x) * d.y, Side::kOutside);
   if (z < 0 || z >= d.z) return;
-  for (int y = 0; y < d.y; ++y)
-    v.encoded_line(y, z).decode_states(std::span<State>(out).subspan(static_cast<std::size_t>(y) * d.x, d.x));
+  line.resize(static_cast<std::size_t>(d.x));
+  for (int y = 0; y < d.y; ++y) {
+    v.read_line(y, z, line);
+    Side* row = out.data() + static_cast<std::size_t>(y) * d.x;
+    for (int x = 0; x < d.x; ++x) {
+      const volume::Element& e = line[static_cast<std::size_t>(x)];
+      if (e.state == State::kUnseen)
+        row[x] = Side::kInside;
+      else if (e.state == State::kEmpty)
+        row[x] = Side::kOutside;
+      else if (e.weight_q == 0)
+        row[x] = e.distance_q <= 0 ? Side::kInside : Side::kOutside;
+      else
+        row[x] = Side::kObserved;
+    }
+  }
 }
 
 // A surface voxel: where it is, its UNSEEN-EMPTY faces, and whether it
@@ -42,31 +61,32 @@ std::vector<Hole> find_holes(const volume::Volume& filled) {
   const Dims d = filled.dims();
   const std::size_t plane = static_cast<std::size_t>(d.x) * d.y;
   // Rolling window of states (z - 1, z, z + 1) and of node labels (z - 1, z).
-  std::array<std::vector<State>, 3> states;
-  read_slice(filled, -1, states[0]);
-  read_slice(filled, 0, states[1]);
+  std::array<std::vector<Side>, 3> states;
+  std::vector<volume::Element> line;
+  read_slice(filled, -1, states[0], line);
+  read_slice(filled, 0, states[1], line);
   constexpr std::uint32_t kNone = ~std::uint32_t{0};
   std::vector<std::uint32_t> labels_below(plane, kNone), labels(plane, kNone);
   DisjointSets sets;
   std::vector<SurfaceVoxel> voxels;
   for (int z = 0; z < d.z; ++z) {
-    read_slice(filled, z + 1, states[2]);
+    read_slice(filled, z + 1, states[2], line);
     std::fill(labels.begin(), labels.end(), kNone);
     const auto state = [&](int dz, int x, int y) {
-      if (x < 0 || y < 0 || x >= d.x || y >= d.y) return State::kEmpty;
+      if (x < 0 || y < 0 || x >= d.x || y >= d.y) return Side::kOutside;
       return states[1 + dz][static_cast<std::size_t>(y) * d.x + x];
     };
     for (int y = 0; y < d.y; ++y)
       for (int x = 0; x < d.x; ++x) {
-        if (state(0, x, y) != State::kUnseen) continue;
-        const int faces = (state(0, x - 1, y) == State::kEmpty) + (state(0, x + 1, y) == State::kEmpty) +
-                          (state(0, x, y - 1) == State::kEmpty) + (state(0, x, y + 1) == State::kEmpty) +
-                          (state(-1, x, y) == State::kEmpty) + (state(1, x, y) == State::kEmpty);
+        if (state(0, x, y) != Side::kInside) continue;
+        const int faces = (state(0, x - 1, y) == Side::kOutside) + (state(0, x + 1, y) == Side::kOutside) +
+                          (state(0, x, y - 1) == Side::kOutside) + (state(0, x, y + 1) == Side::kOutside) +
+                          (state(-1, x, y) == Side::kOutside) + (state(1, x, y) == Side::kOutside);
         if (faces == 0) continue;
         bool rim = false;
         for (int dz = -1; dz <= 1 && !rim; ++dz)
           for (int dy = -1; dy <= 1 && !rim; ++dy)
-            for (int dx = -1; dx <= 1 && !rim; ++dx) rim = state(dz, x + dx, y + dy) == State::kSeen;
+            for (int dx = -1; dx <= 1 && !rim; ++dx) rim = state(dz, x + dx, y + dy) == Side::kObserved;
         const std::uint32_t id = sets.add();
         voxels.push_back({{x, y, z}, static_cast<std::uint8_t>(faces), rim});
         const std::size_t at = static_cast<std::size_t>(y) * d.x + x;

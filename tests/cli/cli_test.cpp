@@ -1710,13 +1710,22 @@ TEST_F(CliHoles, HolesListsTheCapsOfAScanWithNoDataThere) {
   EXPECT_GE(j.at("all").get<std::size_t>(), 1u);
   const RunResult table = run_ok({"holes", arg("m.hfv"), "--min-area", "10"});
   EXPECT_NE(table.out.find("of at least 10 mm^2"), std::string::npos) << table.out;
-  // Already filled: the same holes. (With flat caps: a kept volume with the
-  // default smooth caps holds them as derived distances, not as the cut's
-  // UNSEEN-EMPTY lids that --filled lists.)
-  run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("r.ply"), "--voxel", "1mm", "--ops", "none",
-          "--no-handle-removal", "--caps", "flat", "--keep-volume", arg("filled.hfv")});
-  const json f = parse_json(run_ok({"holes", arg("filled.hfv"), "--filled", "--min-area", "10", "--json"}));
-  EXPECT_EQ(f.at("holes").size(), 1u) << f.dump();
+  // Already filled: the same hole, with flat caps (the cut's UNSEEN-EMPTY
+  // lid) and with the default smooth caps (which a kept volume holds as
+  // derived distances): the round cap's surface voxels lie higher, nearer
+  // the sphere's top (35 mm) than the lid's plane.
+  double centre_y[2] = {0, 0};
+  for (int smooth = 0; smooth < 2; ++smooth) {
+    const std::string kept = smooth ? "smooth.hfv" : "flat.hfv";
+    run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("r.ply"), "--voxel", "1mm", "--ops", "none",
+            "--no-handle-removal", "--caps", smooth ? "smooth" : "flat", "--keep-volume", arg(kept)});
+    const json f = parse_json(run_ok({"holes", arg(kept), "--filled", "--min-area", "10", "--json"}));
+    ASSERT_EQ(f.at("holes").size(), 1u) << kept << ": " << f.dump();
+    centre_y[smooth] = f.at("holes")[0].at("center_mm")[1].get<double>();
+    EXPECT_GT(f.at("holes")[0].at("rim_voxels").get<int>(), 0) << kept;
+  }
+  EXPECT_NEAR(centre_y[0], 26.8, 2.0);
+  EXPECT_GT(centre_y[1], centre_y[0] + 2.0);
   expect_error(run({"holes", arg("m.hfv"), "--min-area", "-1"}), 2, {"--min-area"});
   expect_error(run({"holes", arg("missing.hfv")}), 3, {"missing.hfv"});
 }
