@@ -13,7 +13,10 @@ cd "$(dirname "$0")/.."
 targets=(core_test io_ply_test io_ply_errors_test io_mesh_test io_mesh_formats_test volume_test scan_conf_test
   ops_test ops_recipe_file_test mesh_topology_test vdb_test)
 flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
+# -O0 -g1 (line tables only): nothing is optimised away, so the sanitizers
+# see every access, and this build (OpenVDB's templates above all) compiles
+# in well under half the time of -O2 -g.
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O0 -g1" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DHOLEFILL_BUILD_BENCH=OFF -DHOLEFILL_BUILD_PYTHON=OFF \
   ${HOLEFILL_CMAKE_ARGS:-} >/dev/null
 cmake --build build-asan -j "$(nproc)" --target "${targets[@]}"

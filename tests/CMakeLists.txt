@@ -6,6 +6,9 @@ function(holefill_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest_main holefill_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # A test's own code is glue and small references; the libraries it tests
+  # keep the build type's flags. -O1 compiles it in about 60 % of -O3's time.
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
   target_compile_definitions(${name} PRIVATE
     HOLEFILL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
     HOLEFILL_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
