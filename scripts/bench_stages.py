@@ -6,8 +6,13 @@ on this kind of machine, 2 cores: `vripnew -carve_conservative` +
 --baseline OLD_BINARY, the same runs of another build (e.g. the previous
 commit's, built in a worktree) side by side: seconds old -> new per stage.
 
+With --scale VOXEL [VOXEL ...], also the synthetic scale case at those voxel
+sizes: the zippered bunny closed by `fill-fan`, scanned by `scan-sim` from
+16 views at 0.125 mm (13.5 M points, 230 MB of scans in a temporary folder).
+
 Usage: scripts/bench_stages.py [--runs 3] [--binary build/holefill]
                                 [--baseline OLD/holefill] [--threads N]
+                                [--scale 0.25mm 0.17mm]
 """
 import argparse
 import json
@@ -47,12 +52,23 @@ def main():
     p.add_argument("--binary", default=os.path.join(ROOT, "build", "holefill"))
     p.add_argument("--baseline")
     p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--scale", nargs="*", default=[], metavar="VOXEL")
     a = p.parse_args()
+    cases = list(CASES)
+    scale_dir = tempfile.TemporaryDirectory() if a.scale else None
+    if scale_dir:
+        closed = os.path.join(scale_dir.name, "closed.ply")
+        subprocess.run([a.binary, "-q", "fill-fan", os.path.join(ROOT, "data/bunny/reconstruction/bun_zipper.ply"),
+                        "-o", closed], check=True, capture_output=True)
+        subprocess.run([a.binary, "-q", "scan-sim", closed, "--views", "16", "--spacing", "0.125mm", "-o",
+                        os.path.join(scale_dir.name, "scans")], check=True, capture_output=True)
+        for voxel in a.scale:
+            cases.append((f"synthetic {voxel}", os.path.join(scale_dir.name, "scans", "scans.conf"), voxel, None))
     print(f"Best of {a.runs} runs, {os.cpu_count()} cores; seconds.\n")
     head = "| model | VRIP | holefill | ratio | " + " | ".join(STAGES) + " | peak MB | genus | pieces |"
     print(head)
     print("|---|" + "--:|" * (head.count("|") - 2))
-    for name, conf, voxel, vrip in CASES:
+    for name, conf, voxel, vrip in cases:
         if not os.path.exists(conf):
             print(f"| {name} | {vrip} | (scans not found) |", file=sys.stdout)
             continue
@@ -67,7 +83,8 @@ def main():
 
         wall = s["wall"]
         total = f"{old['seconds']['wall']:.2f} → {wall:.2f}" if old else f"{wall:.2f}"
-        print(f"| {name} | {vrip} | {total} | {vrip / wall:.1f}× | " + " | ".join(cell(t) for t in STAGES) +
+        ratio = f"{vrip / wall:.1f}×" if vrip else "–"
+        print(f"| {name} | {vrip or '–'} | {total} | {ratio} | " + " | ".join(cell(t) for t in STAGES) +
               f" | {new['peak_rss_mb']:.0f} | {new['topology']['genus']} | {new['topology']['components']} |")
 
 
