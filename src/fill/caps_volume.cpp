@@ -391,6 +391,23 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
     std::vector<std::uint8_t> flipped(count, 0), seen_flip(count, 0);
     for (std::size_t k = 0; k < count; ++k) flipped[k] = is_inside(old_elements[k]) != is_inside(new_elements[k]);
     std::vector<std::size_t> component, queue;
+    // Calls f(q) for each neighbour q of box voxel k that its side connects
+    // to (inside: the 6 face neighbours; outside: all 26), and f(kBeyondBox)
+    // for each that lies beyond the box.
+    constexpr std::size_t kBeyondBox = ~std::size_t{0};
+    auto for_each_neighbour = [&](std::size_t k, bool inside, auto&& f) {
+      const int x = static_cast<int>(k % static_cast<std::size_t>(nx)) + b.x0;
+      const int y = static_cast<int>(k / static_cast<std::size_t>(nx) % static_cast<std::size_t>(ny)) + b.y0;
+      const int z = static_cast<int>(k / (static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))) + b.z0;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
+            if (steps_away == 0 || (inside && steps_away > 1)) continue;
+            const int qx = x + dx, qy = y + dy, qz = z + dz;
+            f(b.contains(qx, qy, qz) ? index(qx, qy, qz) : kBeyondBox);
+          }
+    };
     for (std::size_t start = 0; start < count; ++start) {
       if (!flipped[start] || seen_flip[start]) continue;
       const bool made_inside = is_inside(new_elements[start]);
@@ -402,28 +419,15 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
         const std::size_t k = queue.back();
         queue.pop_back();
         component.push_back(k);
-        const int x = static_cast<int>(k % static_cast<std::size_t>(nx)) + b.x0;
-        const int y = static_cast<int>(k / static_cast<std::size_t>(nx) % static_cast<std::size_t>(ny)) + b.y0;
-        const int z = static_cast<int>(k / (static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))) + b.z0;
-        for (int dz = -1; dz <= 1; ++dz)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
-              if (steps_away == 0 || (made_inside && steps_away > 1)) continue;
-              const int qx = x + dx, qy = y + dy, qz = z + dz;
-              if (!b.contains(qx, qy, qz)) {
-                anchored = true;
-                continue;
-              }
-              const std::size_t q = index(qx, qy, qz);
-              if (is_inside(new_elements[q]) != made_inside) continue;
-              if (!flipped[q]) {
-                anchored = true;
-              } else if (!seen_flip[q]) {
-                seen_flip[q] = 1;
-                queue.push_back(q);
-              }
-            }
+        for_each_neighbour(k, made_inside, [&](std::size_t q) {
+          if (q != kBeyondBox && is_inside(new_elements[q]) != made_inside) return;  // the other side
+          if (q == kBeyondBox || !flipped[q]) {
+            anchored = true;
+          } else if (!seen_flip[q]) {
+            seen_flip[q] = 1;
+            queue.push_back(q);
+          }
+        });
       }
       if (anchored) continue;
       for (const std::size_t k : component) new_elements[k] = old_elements[k];
@@ -451,27 +455,16 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
           queue.pop_back();
           component.push_back(k);
           holds_unchanged |= !flipped[k];
-          const int x = static_cast<int>(k % static_cast<std::size_t>(nx)) + b.x0;
-          const int y = static_cast<int>(k / static_cast<std::size_t>(nx) % static_cast<std::size_t>(ny)) + b.y0;
-          const int z = static_cast<int>(k / (static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))) + b.z0;
-          for (int dz = -1; dz <= 1; ++dz)
-            for (int dy = -1; dy <= 1; ++dy)
-              for (int dx = -1; dx <= 1; ++dx) {
-                const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
-                if (steps_away == 0 || (inside_part && steps_away > 1)) continue;
-                const int qx = x + dx, qy = y + dy, qz = z + dz;
-                if (!b.contains(qx, qy, qz)) {
-                  reaches_face = true;
-                  continue;
-                }
-                const std::size_t q = index(qx, qy, qz);
-                if (is_inside(new_elements[q]) != inside_part) {
-                  if (flipped[q]) changed_neighbours.push_back(q);
-                } else if (!labelled[q]) {
-                  labelled[q] = 1;
-                  queue.push_back(q);
-                }
-              }
+          for_each_neighbour(k, inside_part, [&](std::size_t q) {
+            if (q == kBeyondBox) {
+              reaches_face = true;
+            } else if (is_inside(new_elements[q]) != inside_part) {
+              if (flipped[q]) changed_neighbours.push_back(q);
+            } else if (!labelled[q]) {
+              labelled[q] = 1;
+              queue.push_back(q);
+            }
+          });
         }
         if (!reaches_face && holds_unchanged)
           to_revert.insert(to_revert.end(), changed_neighbours.begin(), changed_neighbours.end());
