@@ -207,10 +207,12 @@ struct CapsVolumeStats {
   std::int64_t made_outside = 0;    // ... inside and are now outside
   // Voxels added to the grid before and after it along x, y and z (grow_grid).
   std::array<int, 6> grown{0, 0, 0, 0, 0, 0};
+  // Voxels where the crossings disagree with the voxel's side (caps that
+  // cross each other): kept as they were.
   std::int64_t inconsistent_voxels = 0;
   // Voxels put back because, changed, they would have made a new piece or
   // cavity (touching no voxel already on their new side).
-  std::int64_t reverted_voxels = 0;  // where the crossings disagree with the voxel's side (caps that cross): kept
+  std::int64_t reverted_voxels = 0;
 };
 
 CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped, std::span<const Vec3f> cut_positions,
