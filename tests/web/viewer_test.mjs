@@ -267,6 +267,22 @@ async function main() {
     const want = pageHoles[0].map((v, i) => Math.max(0, Math.min(dims[i >> 1] - 1, v + (i & 1 ? 1 : -1))));
     check(JSON.stringify(holeSel) === JSON.stringify(want), `a click selects the hole box and its rim: ${holeSel}`);
 
+    // Normal-guided diffusion (reach 4, the page's default) in that box:
+    // counts as the CLI's in the same box; then undone.
+    const holeBox = `${holeSel[0]}:${holeSel[1]},${holeSel[2]}:${holeSel[3]},${holeSel[4]}:${holeSel[5]}`;
+    holefill('ops', 'edited.hfv', '-o', 'cli_diffused.hfv', '--ops', 'diffuse-normal:4', '--box', holeBox);
+    const diffused = counts('cli_diffused.hfv');
+    const undiffused = await pageCounts(page);
+    n = await drawn();
+    await page.click('#op-diffuse-normal');
+    await waitDrawn(n);
+    check(diffused.seen > undiffused[2] &&
+          JSON.stringify(await pageCounts(page)) === JSON.stringify([diffused.empty, diffused.unseen, diffused.seen]),
+          `diffuse-normal:4 in the hole's box: ${diffused.seen - undiffused[2]} voxels given a distance, as the CLI's`);
+    await page.click('#undo');
+    await waitFor(page, (u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u,
+                  undiffused[1]);
+
     // The 3D view.
     await page.click('#extract');
     await waitFor(page, () => window.viewer.meshDrawn || document.getElementById('status').classList.contains('error'),

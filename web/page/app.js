@@ -323,7 +323,8 @@ async function run(label, fn) {
 function applyOp(op) {
   return run(op, async () => {
     const t0 = performance.now();
-    const sweeps = op === 'diffuse' ? parseInt($('diffuse-reach').value, 10) || 1 : 1;
+    const diffusion = op === 'diffuse' || op === 'diffuse-normal';
+    const sweeps = diffusion ? parseInt($('diffuse-reach').value, 10) || 1 : 1;
     const box = S.sel ? [S.sel.lo[0], S.sel.hi[0], S.sel.lo[1], S.sel.hi[1], S.sel.lo[2], S.sel.hi[2]] : null;
     const r = await api('/api/apply', { method: 'POST', body: { op, sweeps, box } });
     showSummary(r.summary);
