@@ -207,6 +207,7 @@ void mark_carvable(DepthImage& img, int r) {
   }
 }
 
+// Fills img.blocks, both levels, from its depths and carvable flags.
 void summarize_blocks(DepthImage& img) {
   for (int level = 0; level < 2; ++level) {
     const int shift = DepthImage::kBlockShift[level];
@@ -617,6 +618,10 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
     const ImageFrame f = image_frame(s, opts.voxel_size_m);
     e.image_bytes += std::uint64_t(f.width) * std::uint64_t(f.height) *
                      (sizeof(DepthImage::Sample) + sizeof(std::array<std::int8_t, 4>));
+    if (f.width > 0)
+      for (const int shift : DepthImage::kBlockShift)
+        e.image_bytes += std::uint64_t(((f.width - 1) >> shift) + 1) * std::uint64_t(((f.height - 1) >> shift) + 1) *
+                         sizeof(DepthImage::Block);
     spacing = std::max(spacing, double{s.mesh.grid_spacing_m});
   }
   // The scanned area, from the cells the points fall in: a surface of area
