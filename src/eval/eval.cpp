@@ -1,4 +1,5 @@
 #include "eval/eval.h"
+#include "core/geometry.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -59,29 +60,6 @@ class CellGrid {
   std::vector<std::uint32_t> entries_;
 };
 
-// Squared distance from p to triangle abc (Ericson, Real-Time Collision
-// Detection, 5.1.5: closest point by Voronoi regions).
-float distance2_to_triangle(Vec3f p, Vec3f a, Vec3f b, Vec3f c) {
-  const Vec3f ab = b - a, ac = c - a, ap = p - a;
-  const float d1 = dot(ab, ap), d2 = dot(ac, ap);
-  auto d2_to = [&](Vec3f q) { return dot(p - q, p - q); };
-  if (d1 <= 0 && d2 <= 0) return d2_to(a);
-  const Vec3f bp = p - b;
-  const float d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return d2_to(b);
-  const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return d2_to(a + ab * (d1 / (d1 - d3)));
-  const Vec3f cp = p - c;
-  const float d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return d2_to(c);
-  const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return d2_to(a + ac * (d2 / (d2 - d6)));
-  const float va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return d2_to(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
-  const float denom = 1.0f / (va + vb + vc);
-  return d2_to(a + ab * (vb * denom) + ac * (vc * denom));
-}
-
 double triangle_area(Vec3f a, Vec3f b, Vec3f c) { return 0.5 * norm(cross(b - a, c - a)); }
 
 }  // namespace
@@ -129,8 +107,9 @@ PointToMesh point_to_mesh(std::span<const Vec3f> points, const Mesh& mesh, doubl
                 if (x >= 0 && x < grid.dim(0))
                   for (const std::uint32_t t : grid.items(grid.index(x, y, z))) {
                     const auto& tri = mesh.triangles[t];
-                    best2 = std::min(best2, distance2_to_triangle(p, mesh.positions[tri[0]], mesh.positions[tri[1]],
-                                                                  mesh.positions[tri[2]]));
+                    best2 =
+                        std::min(best2, squared_distance_to_triangle(p, mesh.positions[tri[0]], mesh.positions[tri[1]],
+                                                                     mesh.positions[tri[2]]));
                   }
                 if (k == 0) break;
               }

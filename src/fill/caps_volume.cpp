@@ -7,6 +7,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/geometry.h"
 #include "fill/fill.h"
 
 namespace holefill::fill {
@@ -21,39 +22,6 @@ Point to_grid(const Vec3f& p, const volume::Volume& volume) {
   const auto origin = volume.origin_m();
   const double h = volume.voxel_size_m();
   return {(p.x - origin[0]) / h, (p.y - origin[1]) / h, (p.z - origin[2]) / h};
-}
-
-Point minus(const Point& a, const Point& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot3(const Point& a, const Point& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-// Squared distance from p to triangle abc (Ericson, Real-Time Collision
-// Detection, 5.1.5: the closest point by its Voronoi region).
-double squared_distance_to_triangle(const Point& p, const Point& a, const Point& b, const Point& c) {
-  const Point ab = minus(b, a), ac = minus(c, a), ap = minus(p, a);
-  const auto at = [&](double v, double w) {
-    const Point q{a[0] + ab[0] * v + ac[0] * w, a[1] + ab[1] * v + ac[1] * w, a[2] + ab[2] * v + ac[2] * w};
-    const Point d = minus(p, q);
-    return dot3(d, d);
-  };
-  const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return at(0, 0);
-  const Point bp = minus(p, b);
-  const double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return at(1, 0);
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return at(d1 / (d1 - d3), 0);
-  const Point cp = minus(p, c);
-  const double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return at(0, 1);
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return at(0, d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return at(1 - w, w);
-  }
-  const double denom = 1 / (va + vb + vc);
-  return at(vb * denom, vc * denom);
 }
 
 // The lines along x are moved off the grid by these fractions of a voxel in
@@ -75,10 +43,6 @@ int crossing(const Point& a, const Point& b, const Point& c, double y, double z,
   const double sum = ea + eb + ec;
   x = (ea * a[0] + eb * b[0] + ec * c[0]) / sum;
   return positive ? 1 : -1;
-}
-
-bool is_inside(const Element& e) {
-  return e.state == State::kUnseen || (e.state == State::kSeen && e.distance_q < 0);  // extraction's sign (kVrip)
 }
 
 struct Cap {
@@ -332,7 +296,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
         for (int y = lo(1); y <= hi(1); ++y)
           for (int x = lo(0); x <= hi(0); ++x) {
             const auto k = index(x, y, z);
-            const double dist2 = squared_distance_to_triangle({double(x), double(y), double(z)}, p0, p1, p2);
+            const double dist2 = squared_distance_to_triangle(Point{double(x), double(y), double(z)}, p0, p1, p2);
             if (dist2 < distance2[k]) distance2[k] = static_cast<float>(dist2), nearest[k] = f;
           }
     }
@@ -358,7 +322,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
           const bool is_fill =
               was[static_cast<std::size_t>(x)] == State::kUnseen || (e.state == State::kSeen && e.weight_q == 0);
           if (!is_fill) continue;
-          const int inside = (is_inside(e) ? 1 : 0) + change[k];
+          const int inside = (volume::inside_when_filled(e) ? 1 : 0) + change[k];
           if (inside < 0 || inside > 1) {
             ++stats.inconsistent_voxels;  // the caps cross each other or the mesh: keep the cut's side
             continue;
@@ -373,7 +337,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
             // that rounds to 0 must not move an inside voxel out.
             if (inside && next.distance_q >= 0) next.distance_q = -1;
             new_elements[k] = next;
-          } else if (e.state != State::kSeen || is_inside(e) != static_cast<bool>(inside)) {
+          } else if (e.state != State::kSeen || volume::inside_when_filled(e) != static_cast<bool>(inside)) {
             // (A derived distance beyond the band on its side, an earlier
             // fill's such as ops::diffuse, is kept.)
             new_elements[k] = inside ? Element::unseen() : Element::empty();
@@ -389,7 +353,8 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
     // (found on the bunny: two, of 8 and 20 faces). Inside is 6-connected
     // and outside 26-connected, as marching cubes separates them.
     std::vector<std::uint8_t> flipped(count, 0), seen_flip(count, 0);
-    for (std::size_t k = 0; k < count; ++k) flipped[k] = is_inside(old_elements[k]) != is_inside(new_elements[k]);
+    for (std::size_t k = 0; k < count; ++k)
+      flipped[k] = volume::inside_when_filled(old_elements[k]) != volume::inside_when_filled(new_elements[k]);
     std::vector<std::size_t> component, queue;
     // Calls f(q) for each neighbour q of box voxel k that its side connects
     // to (inside: the 6 face neighbours; outside: all 26), and f(kBeyondBox)
@@ -410,7 +375,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
     };
     for (std::size_t start = 0; start < count; ++start) {
       if (!flipped[start] || seen_flip[start]) continue;
-      const bool made_inside = is_inside(new_elements[start]);
+      const bool made_inside = volume::inside_when_filled(new_elements[start]);
       component.clear();
       queue.assign(1, start);
       seen_flip[start] = 1;
@@ -420,7 +385,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
         queue.pop_back();
         component.push_back(k);
         for_each_neighbour(k, made_inside, [&](std::size_t q) {
-          if (q != kBeyondBox && is_inside(new_elements[q]) != made_inside) return;  // the other side
+          if (q != kBeyondBox && volume::inside_when_filled(new_elements[q]) != made_inside) return;  // the other side
           if (q == kBeyondBox || !flipped[q]) {
             anchored = true;
           } else if (!seen_flip[q]) {
@@ -444,7 +409,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
       std::vector<std::size_t> to_revert;
       for (std::size_t start = 0; start < count; ++start) {
         if (labelled[start]) continue;
-        const bool inside_part = is_inside(new_elements[start]);
+        const bool inside_part = volume::inside_when_filled(new_elements[start]);
         component.clear();
         queue.assign(1, start);
         labelled[start] = 1;
@@ -458,7 +423,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
           for_each_neighbour(k, inside_part, [&](std::size_t q) {
             if (q == kBeyondBox) {
               reaches_face = true;
-            } else if (is_inside(new_elements[q]) != inside_part) {
+            } else if (volume::inside_when_filled(new_elements[q]) != inside_part) {
               if (flipped[q]) changed_neighbours.push_back(q);
             } else if (!labelled[q]) {
               labelled[q] = 1;
@@ -488,7 +453,8 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
           if (next == e) continue;
           if (!changed) filled.read_line(y, z, line);
           changed = true;
-          if (is_inside(e) != is_inside(next)) ++(is_inside(next) ? stats.made_inside : stats.made_outside);
+          if (volume::inside_when_filled(e) != volume::inside_when_filled(next))
+            ++(volume::inside_when_filled(next) ? stats.made_inside : stats.made_outside);
           if (next.state == State::kSeen) ++stats.derived_voxels;
           line[static_cast<std::size_t>(x)] = next;
         }

@@ -84,7 +84,8 @@ MinCutStats fill_mincut(volume::Volume& volume, const MinCutOptions& opts = {});
 // outside, as fill_mincut leaves it), the surface the fill made runs between
 // UNSEEN voxels and EMPTY ones (or the grid's border). Derived distances
 // (SEEN of weight 0: diffusion, or the shaped caps of a kept volume) are
-// fill too, inside where the distance is <= 0 and outside where it is > 0.
+// fill too, inside where the distance is < 0 and outside where it is >= 0,
+// as extraction sees them (volume::inside_when_filled).
 // A hole is a connected part of that surface: the inside fill voxels with an
 // outside face neighbour, joined by 26-adjacency. Its rim is where it meets
 // the observed surface: its voxels with an observed SEEN voxel (weight > 0)

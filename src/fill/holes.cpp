@@ -28,14 +28,8 @@ void read_slice(const volume::Volume& v, int z, std::vector<Side>& out, std::vec
     Side* row = out.data() + static_cast<std::size_t>(y) * d.x;
     for (int x = 0; x < d.x; ++x) {
       const volume::Element& e = line[static_cast<std::size_t>(x)];
-      if (e.state == State::kUnseen)
-        row[x] = Side::kInside;
-      else if (e.state == State::kEmpty)
-        row[x] = Side::kOutside;
-      else if (e.weight_q == 0)
-        row[x] = e.distance_q <= 0 ? Side::kInside : Side::kOutside;
-      else
-        row[x] = Side::kObserved;
+      const bool observed = e.state == State::kSeen && e.weight_q > 0;
+      row[x] = observed ? Side::kObserved : volume::inside_when_filled(e) ? Side::kInside : Side::kOutside;
     }
   }
 }

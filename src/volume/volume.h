@@ -59,6 +59,14 @@ struct Element {
 };
 static_assert(sizeof(Element) == 8);
 
+// Whether the voxel is inside the surface that extraction with the VRIP
+// rule contours (extract::Fill::kVrip: UNSEEN inside, EMPTY outside, SEEN by
+// the sign of its distance, 0 being outside): the side of a filled volume's
+// voxels for every stage that must agree with the extracted mesh.
+inline bool inside_when_filled(const Element& e) {
+  return e.state == State::kUnseen || (e.state == State::kSeen && e.distance_q < 0);
+}
+
 // Where a voxel lies relative to the observed surface, as the minimum cut
 // sees it: carved, never observed, SEEN in front of the surface (distance
 // > 0), or SEEN on or behind it.

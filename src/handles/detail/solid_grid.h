@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <vector>
 
-#include "extract/extract.h"
 #include "handles/handles.h"
 
 namespace holefill::handles::detail {
@@ -26,7 +25,7 @@ inline constexpr std::uint64_t kInsideBits = 0x0101010101010101ull * kInside;
 
 // Inside is what extraction puts inside (a negative sample under VRIP's
 // rule), so the grid's topology is the mesh's.
-inline bool element_is_inside(const volume::Element& e) { return extract::sample_value(e, extract::Fill::kVrip) < 0; }
+inline bool element_is_inside(const volume::Element& e) { return volume::inside_when_filled(e); }
 
 // The evidence rule's verdict on one voxel: `now` as filled, `was` its state
 // before the cut, `weak` whether the merge marked its evidence weak.
