@@ -138,6 +138,28 @@ std::vector<cli::StageProfile> stage_profile(const pipeline::ReconstructResult& 
   return rows;
 }
 
+// Every cap as smooth_caps shaped it, largest first.
+nlohmann::json caps_json(const std::vector<fill::CapReport>& caps) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const fill::CapReport& c : caps) {
+    const char* shape = c.shape == fill::CapShape::kPlanar   ? "planar"
+                        : c.shape == fill::CapShape::kCurved ? "curved"
+                                                             : "flat fallback";
+    list.push_back({{"id", c.id},
+                    {"shape", shape},
+                    {"reason", c.reason},
+                    {"center_m", {c.center_m.x, c.center_m.y, c.center_m.z}},
+                    {"area_m2", c.area_m2},
+                    {"vertices", c.vertices},
+                    {"rim_radius_m", c.rim_radius_m},
+                    {"rim_rms_m", c.rim_rms_m},
+                    {"rim_angle_deg", c.rim_angle_deg},
+                    {"turn", c.turn},
+                    {"max_move_m", c.max_move_m}});
+  }
+  return list;
+}
+
 nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& args, double voxel_m,
                            const OutputTimings& out) {
   nlohmann::json j;
@@ -194,7 +216,10 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
                  {"cap_vertices", r.caps->cap_vertices},
                  {"pinned_vertices", r.caps->pinned_vertices},
                  {"kept_caps", r.caps->kept_caps},
-                 {"max_move_m", r.caps->max_move_m}};
+                 {"planar_caps", r.caps->planar_caps},
+                 {"curved_caps", r.caps->curved_caps},
+                 {"max_move_m", r.caps->max_move_m},
+                 {"list", caps_json(r.caps->list)}};
   if (r.caps_volume)
     j["kept_volume_caps"] = {{"caps", r.caps_volume->caps},
                              {"derived_voxels", r.caps_volume->derived_voxels},
@@ -246,7 +271,9 @@ const bool kRegistered = cli::register_command(
               "(cross-sections spanned by short non-separating loops on the mesh, Guskov and Wood 2001) or all")
            ->capture_default_str();
        app.add_option("--caps", args->caps,
-                      "shape of the caps the cut makes: smooth (faired against the surface around them) or flat")
+                      "shape of the caps the cut makes: smooth (each as its rim implies: planar where a creased, "
+                      "planar rim says the object stood on something, else curved to continue the surface), curved "
+                      "(every cap faired against the surface around it) or flat (the cut's lids)")
            ->capture_default_str();
        app.add_option("--cap-continuity", args->cap_continuity,
                       "smooth caps continue the surface's tangent plane (1) or its curvature too (2)")
@@ -294,9 +321,10 @@ const bool kRegistered = cli::register_command(
          opts.handle_fill = args->handle_repair != "cut";
          opts.handle_cut = args->handle_repair != "fill";
          opts.handle_method = parse_handle_method(args->handle_method);
-         if (args->caps != "smooth" && args->caps != "flat")
-           throw InputError("--caps: '" + args->caps + "' is not one of smooth, flat");
-         opts.smooth_caps = args->caps == "smooth";
+         if (args->caps != "smooth" && args->caps != "curved" && args->caps != "flat")
+           throw InputError("--caps: '" + args->caps + "' is not one of smooth, curved, flat");
+         opts.smooth_caps = args->caps != "flat";
+         opts.cap_rule = args->caps == "curved" ? fill::CapRule::kCurved : fill::CapRule::kAuto;
          opts.cap_continuity = args->cap_continuity;  // the pipeline checks it
          opts.align = args->align;
          if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");

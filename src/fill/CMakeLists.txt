@@ -1,1 +1,1 @@
-holefill_module(fill SOURCES fill_mincut.cpp holes.cpp smooth_caps.cpp caps_volume.cpp DEPS holefill::volume holefill::mesh TBB::tbb)
+holefill_module(fill SOURCES fill_mincut.cpp holes.cpp smooth_caps.cpp cap_shape.cpp caps_volume.cpp DEPS holefill::volume holefill::mesh TBB::tbb Eigen3::Eigen)

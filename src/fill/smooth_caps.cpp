@@ -5,6 +5,9 @@
 #include <cmath>
 #include <string>
 
+#include <fmt/format.h>
+
+#include "fill/detail/cap_shape.h"
 #include "fill/fill.h"
 
 namespace holefill::fill {
@@ -156,61 +159,64 @@ std::vector<std::uint8_t> in_carved_space(const Mesh& mesh, std::span<const std:
 constexpr int kBlendRings = 4;
 constexpr int kBlendRounds = 16;
 
-}  // namespace
-
-SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volume::Volume& before_cut,
-                            const SmoothCapsOptions& opts) {
-  if (filled.dims() != before_cut.dims() || filled.voxel_size_m() != before_cut.voxel_size_m() ||
-      filled.origin_m() != before_cut.origin_m())
-    throw InputError("smooth_caps: the volume before the cut has another shape or frame");
-  const auto report = [&](double fraction) {
-    if (opts.progress) opts.progress("caps", fraction);
-  };
-  report(0);
+// Moves the vertices of the caps marked in `shaping` from the cut's
+// positions to `target`, holding where the cut put them the vertices that
+// would enter carved space and the free corners of triangles that would
+// fold (detail::folded_triangles; a fold the lid already had is its own),
+// and blending the displacement round them (see kBlendRings). Returns, per
+// cap, whether it still did either after the last round (its vertices are
+// then back at the cut's positions); adds the held vertices to `pinned`.
+std::vector<std::uint8_t> settle(Mesh& mesh, std::span<const Vec3f> target, std::span<const Vec3f> cut_positions,
+                                 const detail::CapRegions& caps, std::span<const std::uint8_t> shaping,
+                                 const volume::Volume& filled, const volume::Volume& before_cut, bool grid_is_bound,
+                                 std::size_t& pinned) {
   const std::size_t n = mesh.positions.size();
-  const std::vector<std::uint8_t> observed = observed_vertices(mesh, filled);
-  std::vector<std::uint8_t> free(n);
-  for (std::size_t v = 0; v < n; ++v) free[v] = !observed[v];
-  report(0.2);
-
-  const mesh::FairResult faired =
-      mesh::fair_vertices(mesh, free, {.continuity = opts.continuity, .threads = opts.threads});
-  SmoothCapsStats stats;
-  stats.caps = faired.regions;
-  stats.kept_caps = faired.unanchored_regions;
-  const std::vector<Vec3f> cut_positions = mesh.positions;
-  mesh.positions = faired.positions;
-  report(0.7);
-
-  // Hold the vertices that entered carved space where the cut put them and
-  // blend the displacement of the cap around them down to zero: weight
-  // min(1, rings / kBlendRings) by the number of edges to the nearest held
-  // vertex. Only vertices the blend moved need checking again.
+  const auto moving = [&](std::uint32_t v) {
+    return caps.region[v] >= 0 && shaping[static_cast<std::size_t>(caps.region[v])];
+  };
+  const std::size_t count = caps.vertices.size();
+  std::vector<detail::TrianglePairs> pairs(count);
+  std::vector<std::vector<std::uint32_t>> lid_folds(count);
+  double bend = 0;
+  for (std::size_t r = 0; r < count; ++r) {
+    if (!shaping[r]) continue;
+    pairs[r] = detail::triangle_pairs(mesh, caps, r);
+    lid_folds[r] = detail::folded_triangles(mesh, cut_positions, caps, r, pairs[r], bend);
+  }
+  std::vector<std::uint8_t> failed(count, 0);
   constexpr std::uint8_t kFar = 255;
-  std::vector<std::uint8_t> rings(n, kFar);                 // edges to the nearest held vertex, kFar beyond kBlendRings
-  std::vector<std::array<std::uint32_t, 3>> cap_triangles;  // those with a free vertex: all the blend walks
-  for (const auto& t : mesh.triangles)
-    if (free[t[0]] || free[t[1]] || free[t[2]]) cap_triangles.push_back(t);
+  std::vector<std::uint8_t> rings(n, kFar);  // edges to the nearest held vertex, kFar beyond kBlendRings
   std::vector<std::uint32_t> to_check;
-  for (std::uint32_t v = 0; v < n; ++v)
-    if (free[v]) to_check.push_back(v), ++stats.cap_vertices;
-  for (int round = 0; !to_check.empty(); ++round) {
-    const std::vector<std::uint8_t> carved = in_carved_space(mesh, to_check, filled, before_cut, opts.grid_is_bound);
+  std::vector<std::array<std::uint32_t, 3>> cap_triangles;  // all the blend walks
+  for (std::size_t r = 0; r < count; ++r) {
+    if (!shaping[r]) continue;
+    for (const std::uint32_t v : caps.vertices[r]) mesh.positions[v] = target[v], to_check.push_back(v);
+    for (const std::uint32_t t : caps.triangles[r]) cap_triangles.push_back(mesh.triangles[t]);
+  }
+  for (int round = 0;; ++round) {
+    const std::vector<std::uint8_t> carved = in_carved_space(mesh, to_check, filled, before_cut, grid_is_bound);
     std::vector<std::uint32_t> held;
     for (std::size_t i = 0; i < to_check.size(); ++i)
       if (carved[i]) held.push_back(to_check[i]);
+    for (std::size_t r = 0; r < count; ++r) {
+      if (!shaping[r]) continue;
+      for (const std::uint32_t t : detail::folded_triangles(mesh, mesh.positions, caps, r, pairs[r], bend)) {
+        if (std::binary_search(lid_folds[r].begin(), lid_folds[r].end(), t)) continue;
+        for (const std::uint32_t v : mesh.triangles[t])
+          if (caps.region[v] == static_cast<std::int32_t>(r) && rings[v] != 0) held.push_back(v);
+      }
+    }
     if (held.empty()) break;
     if (round == kBlendRounds) {
-      // Still in carved space: those caps go back to the cut's lids.
-      std::vector<std::uint8_t> revert(faired.regions, 0);
-      for (const std::uint32_t v : held) revert[static_cast<std::size_t>(faired.region[v])] = 1;
-      for (std::uint32_t v = 0; v < n; ++v)
-        if (faired.region[v] >= 0 && revert[static_cast<std::size_t>(faired.region[v])])
-          mesh.positions[v] = cut_positions[v];
-      for (const std::uint8_t r : revert) stats.kept_caps += r;
+      for (const std::uint32_t v : held) failed[static_cast<std::size_t>(caps.region[v])] = 1;
+      for (std::size_t r = 0; r < count; ++r)
+        if (failed[r])
+          for (const std::uint32_t v : caps.vertices[r]) mesh.positions[v] = cut_positions[v];
       break;
     }
-    stats.pinned_vertices += held.size();
+    std::sort(held.begin(), held.end());
+    held.erase(std::unique(held.begin(), held.end()), held.end());
+    pinned += held.size();
     for (const std::uint32_t v : held) rings[v] = 0;
     for (int ring = 1; ring <= kBlendRings; ++ring)
       for (const auto& t : cap_triangles)
@@ -218,20 +224,151 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
           if (rings[t[k]] == ring - 1)
             for (int m = 1; m < 3; ++m) {
               const std::uint32_t w = t[(k + m) % 3];
-              if (free[w] && rings[w] > ring) rings[w] = static_cast<std::uint8_t>(ring);
+              if (moving(w) && rings[w] > ring) rings[w] = static_cast<std::uint8_t>(ring);
             }
     to_check.clear();
     for (std::uint32_t v = 0; v < n; ++v) {
-      if (!free[v] || rings[v] == kFar) continue;
+      if (!moving(v) || rings[v] == kFar) continue;
       const float weight = static_cast<float>(rings[v]) / kBlendRings;
-      mesh.positions[v] = cut_positions[v] + (faired.positions[v] - cut_positions[v]) * weight;
+      mesh.positions[v] = cut_positions[v] + (target[v] - cut_positions[v]) * weight;
       if (rings[v] > 0) to_check.push_back(v);
     }
   }
-  for (std::size_t v = 0; v < n; ++v) {
-    const Vec3f d = mesh.positions[v] - cut_positions[v];
-    stats.max_move_m = std::max(stats.max_move_m, static_cast<double>(norm(d)));
+  return failed;
+}
+
+void validate(const volume::Volume& filled, const volume::Volume& before_cut, const SmoothCapsOptions& opts) {
+  if (filled.dims() != before_cut.dims() || filled.voxel_size_m() != before_cut.voxel_size_m() ||
+      filled.origin_m() != before_cut.origin_m())
+    throw InputError("smooth_caps: the volume before the cut has another shape or frame");
+  if (!(opts.planar_rim_rms_voxels >= 0 && opts.planar_rim_rms_voxels <= 4))
+    throw InputError(fmt::format("smooth_caps: planar_rim_rms_voxels {} not in [0, 4]", opts.planar_rim_rms_voxels));
+  if (!(opts.planar_min_rim_angle_deg >= 0 && opts.planar_min_rim_angle_deg <= 90))
+    throw InputError(
+        fmt::format("smooth_caps: planar_min_rim_angle_deg {} not in [0, 90]", opts.planar_min_rim_angle_deg));
+  if (!(opts.planar_max_turn >= 0) || !std::isfinite(opts.planar_max_turn))
+    throw InputError(fmt::format("smooth_caps: planar_max_turn {} not >= 0", opts.planar_max_turn));
+}
+
+}  // namespace
+
+SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volume::Volume& before_cut,
+                            const SmoothCapsOptions& opts) {
+  validate(filled, before_cut, opts);
+  const auto report = [&](double fraction) {
+    if (opts.progress) opts.progress("caps", fraction);
+  };
+  report(0);
+  const std::size_t n = mesh.positions.size();
+  const double h = filled.voxel_size_m();
+  const std::vector<std::uint8_t> observed = observed_vertices(mesh, filled);
+  std::vector<std::uint8_t> free(n);
+  for (std::size_t v = 0; v < n; ++v) free[v] = !observed[v];
+  const detail::CapRegions caps = detail::cap_regions(mesh, free);
+  const std::vector<detail::RimGeometry> rims = detail::measure_rims(mesh, caps, h);
+  const std::size_t count = caps.vertices.size();
+  report(0.2);
+
+  // Each cap's first choice, and the planar shape wherever the rim is
+  // planar (the first choice, or the fallback of a curved cap).
+  const std::vector<Vec3f> cut_positions = mesh.positions;
+  std::vector<Vec3f> planar = cut_positions;
+  std::vector<CapShape> shape(count, CapShape::kCurved);
+  std::vector<std::string> reason(count);
+  std::vector<std::uint8_t> has_planar(count, 0);
+  for (std::size_t r = 0; r < count; ++r) {
+    const detail::RimGeometry& rim = rims[r];
+    if (rim.rim_vertices < 3) {
+      shape[r] = CapShape::kLid, reason[r] = "no rim to shape it from";
+      continue;
+    }
+    const bool planar_rim = rim.rms_m <= opts.planar_rim_rms_voxels * h + 0.02 * rim.radius_m;
+    if (planar_rim) has_planar[r] = detail::place_planar(mesh, caps, r, rim, planar);
+    if (opts.rule == CapRule::kCurved) {
+      reason[r] = "curved caps asked for";
+    } else if (!planar_rim) {
+      reason[r] = "rim not planar";
+    } else if (rim.rim_angle_deg < opts.planar_min_rim_angle_deg) {
+      reason[r] = "surface meets the rim's plane at a shallow angle";
+    } else if (std::abs(rim.turn) > opts.planar_max_turn) {
+      reason[r] = "surface curves toward the rim";
+    } else if (!has_planar[r]) {
+      shape[r] = CapShape::kLid, reason[r] = "crease at a planar rim, but no planar cap fits it";
+    } else {
+      shape[r] = CapShape::kPlanar, reason[r] = "crease at a planar rim";
+    }
   }
+
+  // Curved caps: faired, then checked against the bounds.
+  std::vector<std::uint8_t> fair_free(n, 0);
+  for (std::size_t r = 0; r < count; ++r)
+    if (shape[r] == CapShape::kCurved)
+      for (const std::uint32_t v : caps.vertices[r]) fair_free[v] = 1;
+  const mesh::FairResult faired =
+      mesh::fair_vertices(mesh, fair_free, {.continuity = opts.continuity, .threads = opts.threads});
+  report(0.6);
+  std::vector<Vec3f> target = cut_positions;
+  for (std::size_t r = 0; r < count; ++r) {
+    if (shape[r] == CapShape::kPlanar) {
+      for (const std::uint32_t v : caps.vertices[r]) target[v] = planar[v];
+      continue;
+    }
+    if (shape[r] != CapShape::kCurved) continue;
+    bool moved = false;
+    for (const std::uint32_t v : caps.vertices[r])
+      target[v] = faired.positions[v], moved |= target[v] != cut_positions[v];
+    const char* fault = nullptr;
+    if (!moved) {
+      fault = "nothing observed anchors a curved cap";
+    } else if (detail::out_of_reach(target, cut_positions, caps, r, rims[r], h) > 0) {
+      fault = "a curved cap would reach farther than the hole's size warrants";
+    }
+    if (!fault) continue;
+    for (const std::uint32_t v : caps.vertices[r]) target[v] = has_planar[r] ? planar[v] : cut_positions[v];
+    shape[r] = has_planar[r] ? CapShape::kPlanar : CapShape::kLid;
+    reason[r] = std::string(fault) + (has_planar[r] ? "; planar instead" : "; the cut's lid instead");
+  }
+
+  // Carved space, the grid and folds: vertices that would enter the first
+  // two or fold are held and blended round; a cap that still does goes
+  // back to its lid.
+  SmoothCapsStats stats;
+  std::vector<std::uint8_t> shaping(count, 0);
+  for (std::size_t r = 0; r < count; ++r) shaping[r] = shape[r] != CapShape::kLid;
+  const std::vector<std::uint8_t> failed =
+      settle(mesh, target, cut_positions, caps, shaping, filled, before_cut, opts.grid_is_bound, stats.pinned_vertices);
+  for (std::size_t r = 0; r < count; ++r)
+    if (failed[r]) shape[r] = CapShape::kLid, reason[r] += "; but it enters carved space or folds, so the cut's lid";
+  report(0.9);
+
+  stats.caps = count;
+  for (std::size_t r = 0; r < count; ++r) {
+    const detail::RimGeometry& rim = rims[r];
+    CapReport c{.shape = shape[r],
+                .reason = reason[r],
+                .center_m = rim.center,
+                .rim_radius_m = rim.radius_m,
+                .rim_rms_m = rim.rms_m,
+                .rim_angle_deg = rim.rim_angle_deg,
+                .turn = rim.turn,
+                .vertices = caps.vertices[r].size()};
+    for (const std::uint32_t t : caps.triangles[r]) {
+      const auto& tri = mesh.triangles[t];
+      c.area_m2 += 0.5 * norm(cross(mesh.positions[tri[1]] - mesh.positions[tri[0]],
+                                    mesh.positions[tri[2]] - mesh.positions[tri[0]]));
+    }
+    for (const std::uint32_t v : caps.vertices[r])
+      c.max_move_m = std::max(c.max_move_m, static_cast<double>(norm(mesh.positions[v] - cut_positions[v])));
+    stats.cap_vertices += c.vertices;
+    stats.max_move_m = std::max(stats.max_move_m, c.max_move_m);
+    stats.kept_caps += shape[r] == CapShape::kLid;
+    stats.planar_caps += shape[r] == CapShape::kPlanar;
+    stats.curved_caps += shape[r] == CapShape::kCurved;
+    stats.list.push_back(std::move(c));
+  }
+  std::stable_sort(stats.list.begin(), stats.list.end(),
+                   [](const CapReport& a, const CapReport& b) { return a.area_m2 > b.area_m2; });
+  for (std::size_t i = 0; i < stats.list.size(); ++i) stats.list[i].id = static_cast<int>(i);
   report(1);
   return stats;
 }

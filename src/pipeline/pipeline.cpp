@@ -151,7 +151,8 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
     // The kept volume holds the caps too; only then are the cut's positions kept.
     const std::vector<Vec3f> cut_positions = opts.keep_volume ? result.mesh.positions : std::vector<Vec3f>{};
     result.caps = fill::smooth_caps(result.mesh, volume, *before_cut,
-                                    {.continuity = opts.cap_continuity,
+                                    {.rule = opts.cap_rule,
+                                     .continuity = opts.cap_continuity,
                                      .grid_is_bound = opts.bounds_m.has_value(),
                                      .threads = opts.threads,
                                      .progress = opts.progress});

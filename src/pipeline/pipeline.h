@@ -70,12 +70,15 @@ struct ReconstructOptions {
   bool keep_components = false;                // keep every piece (no speck removal)
   bool handle_fill = true, handle_cut = true;  // repairs the handle stage may use
   handles::HandleMethod handle_method = handles::HandleMethod::kThinning;  // how it finds them
-  // After extraction (kCut only): fair each cap the cut made against the
-  // observed surface around it, so that it continues the surface's tangent
-  // plane (cap_continuity 1) and curvature (2) instead of lying flat, never
-  // entering carved space (fill::smooth_caps; docs/pipeline.md, "Shaping
-  // the caps", for the measurements behind the default).
+  // After extraction (kCut only): shape each cap the cut made as its rim
+  // and the observed surface round it imply: planar where a creased,
+  // planar rim says the object stood on something, else faired to continue
+  // the surface's tangent plane (cap_continuity 1) and curvature (2), never
+  // entering carved space nor reaching farther than the hole's size
+  // warrants (fill::smooth_caps; docs/pipeline.md, "Shaping the caps", for
+  // the measurements behind the defaults). false: the cut's flat lids.
   bool smooth_caps = true;
+  fill::CapRule cap_rule = fill::CapRule::kAuto;
   int cap_continuity = 2;
   // Refine the scans' poses against each other before merging (align.h);
   // `alignment` holds its options (its threads and progress are this
