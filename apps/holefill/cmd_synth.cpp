@@ -29,7 +29,10 @@ const bool kRegistered = cli::register_command(
     {"synth", "Synthetic volume of a shape seen from N views (sphere, torus, double-torus, ...)",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<SynthArgs>();
-       app.add_option("SHAPE", args->shape, "sphere, torus, double-torus, triple-torus or pocket-sphere")->required();
+       app.add_option("SHAPE", args->shape,
+                      "sphere, torus, double-torus, triple-torus, pocket-sphere, cylinder, box or statue (the last "
+                      "three stand upright on a flat bottom, world +y up)")
+           ->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        app.add_option("--voxel", args->voxel, "voxel size in metres, the shape being of unit scale (default 0.05)");
        app.add_option("--views", args->views, "views spread evenly on a sphere, [1, 1000] (default 26)");

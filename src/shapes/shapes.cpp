@@ -1,7 +1,7 @@
-// Implicit shapes of known genus. Distances are exact for the sphere and
-// the torus; unions of tori use a polynomial smooth minimum (blend radius
-// kBlend), which keeps |gradient| near 1 away from the blend and adds at most
-// kBlend / 4 to the shape there.
+// Implicit shapes of known genus. Distances are exact for the sphere, the
+// torus, the cylinder and the box; unions of tori and the statue's parts use
+// a polynomial smooth minimum (blend radius kBlend), which keeps |gradient|
+// near 1 away from the blend and adds at most kBlend / 4 to the shape there.
 #include "shapes/shapes.h"
 
 #include <tbb/parallel_for.h>
@@ -33,6 +33,20 @@ constexpr float kMouthTop = 1.3f;
 constexpr float kMouthBottom = 0.1f;
 constexpr float kChamberRadius = 0.45f;
 constexpr float kChamberZ = -0.1f;
+// Upright cylinder (axis y) and box.
+constexpr float kCylinderRadius = 0.6f;
+constexpr float kCylinderHalfHeight = 0.8f;
+constexpr Vec3f kBoxHalf{0.7f, 0.5f, 0.6f};
+// Statue: plinth, body (a vertical capsule whose lower end sinks into the
+// plinth) and head. The body's lowest point stays 0.22 above the plinth's
+// bottom, more than kBlend, so the blend leaves the bottom face exactly flat.
+constexpr Vec3f kPlinthHalf{0.6f, 0.2f, 0.6f};
+constexpr float kPlinthCenterY = -0.75f;  // bottom face at -0.95
+constexpr float kBodyRadius = 0.38f;
+constexpr float kBodyLowY = -0.35f;  // the capsule's axis segment
+constexpr float kBodyHighY = 0.15f;
+constexpr float kHeadRadius = 0.28f;
+constexpr float kHeadCenterY = 0.67f;  // top at 0.95
 
 float smooth_min(float a, float b, float k) {
   const float h = std::clamp(0.5f + 0.5f * (b - a) / k, 0.0f, 1.0f);
@@ -61,6 +75,31 @@ float pocket_sphere(Vec3f q) {
   return std::max(sphere, -std::min(channel, chamber));
 }
 
+// Exact signed distance of an axis-aligned box of half extents `half` about
+// the origin.
+float box(Vec3f q, Vec3f half) {
+  const Vec3f d{std::abs(q.x) - half.x, std::abs(q.y) - half.y, std::abs(q.z) - half.z};
+  const Vec3f out{std::max(d.x, 0.0f), std::max(d.y, 0.0f), std::max(d.z, 0.0f)};
+  return norm(out) + std::min(std::max({d.x, d.y, d.z}), 0.0f);
+}
+
+// Exact signed distance of a capped cylinder about the y axis, centred at
+// the origin.
+float cylinder(Vec3f q, float radius, float half_height) {
+  const float dr = std::sqrt(q.x * q.x + q.z * q.z) - radius;
+  const float dy = std::abs(q.y) - half_height;
+  const float outside = std::hypot(std::max(dr, 0.0f), std::max(dy, 0.0f));
+  return outside + std::min(std::max(dr, dy), 0.0f);
+}
+
+float statue(Vec3f q) {
+  const float plinth = box(q - Vec3f{0, kPlinthCenterY, 0}, kPlinthHalf);
+  const float along = std::clamp(q.y, kBodyLowY, kBodyHighY);
+  const float body = norm(q - Vec3f{0, along, 0}) - kBodyRadius;
+  const float head = norm(q - Vec3f{0, kHeadCenterY, 0}) - kHeadRadius;
+  return smooth_min(smooth_min(plinth, body, kBlend), head, kBlend);
+}
+
 // Half extents of the unit shape's bounds around its centre.
 Vec3f unit_half_extent(Kind kind) {
   const float ring = kTorusMajor + kTorusMinor;
@@ -71,6 +110,11 @@ Vec3f unit_half_extent(Kind kind) {
     case Kind::kDoubleTorus:
       return Vec3f{0.5f * kTorusSpacing + ring, ring, kTorusMinor} + Vec3f{1, 1, 1} * (kBlend / 4);
     case Kind::kTripleTorus: return Vec3f{kTorusSpacing + ring, ring, kTorusMinor} + Vec3f{1, 1, 1} * (kBlend / 4);
+    case Kind::kCylinder: return {kCylinderRadius, kCylinderHalfHeight, kCylinderRadius};
+    case Kind::kBox: return kBoxHalf;
+    // The blends lie well inside the plinth's sides and away from the top of
+    // the head and the bottom of the plinth, so they do not widen the bounds.
+    case Kind::kStatue: return {kPlinthHalf.x, kHeadCenterY + kHeadRadius, kPlinthHalf.z};
   }
   return {};
 }
@@ -104,11 +148,12 @@ void check_voxel(float voxel, const char* where) {
 }  // namespace
 
 Kind parse_kind(std::string_view text) {
-  for (Kind k : {Kind::kSphere, Kind::kTorus, Kind::kDoubleTorus, Kind::kTripleTorus, Kind::kPocketSphere}) {
+  for (Kind k : {Kind::kSphere, Kind::kTorus, Kind::kDoubleTorus, Kind::kTripleTorus, Kind::kPocketSphere,
+                 Kind::kCylinder, Kind::kBox, Kind::kStatue}) {
     if (name(k) == text) return k;
   }
   throw InputError("shape '" + std::string(text) +
-                   "': expected sphere, torus, double-torus, triple-torus or pocket-sphere");
+                   "': expected sphere, torus, double-torus, triple-torus, pocket-sphere, cylinder, box or statue");
 }
 
 std::string_view name(Kind kind) {
@@ -118,6 +163,9 @@ std::string_view name(Kind kind) {
     case Kind::kDoubleTorus: return "double-torus";
     case Kind::kTripleTorus: return "triple-torus";
     case Kind::kPocketSphere: return "pocket-sphere";
+    case Kind::kCylinder: return "cylinder";
+    case Kind::kBox: return "box";
+    case Kind::kStatue: return "statue";
   }
   return "unknown";
 }
@@ -131,6 +179,9 @@ float Shape::value(Vec3f p) const {
     case Kind::kDoubleTorus: d = tori_row(q, 2); break;
     case Kind::kTripleTorus: d = tori_row(q, 3); break;
     case Kind::kPocketSphere: d = pocket_sphere(q); break;
+    case Kind::kCylinder: d = cylinder(q, kCylinderRadius, kCylinderHalfHeight); break;
+    case Kind::kBox: d = box(q, kBoxHalf); break;
+    case Kind::kStatue: d = statue(q); break;
   }
   return d * scale;
 }
@@ -152,7 +203,10 @@ int Shape::genus() const {
     case Kind::kTorus: return 1;
     case Kind::kDoubleTorus: return 2;
     case Kind::kTripleTorus: return 3;
-    case Kind::kPocketSphere: return 0;
+    case Kind::kPocketSphere:
+    case Kind::kCylinder:
+    case Kind::kBox:
+    case Kind::kStatue: return 0;
   }
   return 0;
 }

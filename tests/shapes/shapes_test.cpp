@@ -15,7 +15,13 @@ namespace {
 
 using test::check_closed_manifold;
 
-constexpr Kind kAllKinds[] = {Kind::kSphere, Kind::kTorus, Kind::kDoubleTorus, Kind::kTripleTorus, Kind::kPocketSphere};
+constexpr Kind kAllKinds[] = {Kind::kSphere,       Kind::kTorus,    Kind::kDoubleTorus, Kind::kTripleTorus,
+                              Kind::kPocketSphere, Kind::kCylinder, Kind::kBox,         Kind::kStatue};
+// The shapes without creases: their gradient is continuous near the surface.
+constexpr Kind kSmoothKinds[] = {Kind::kSphere, Kind::kTorus, Kind::kDoubleTorus, Kind::kTripleTorus,
+                                 Kind::kPocketSphere};
+// The shapes with flat faces and sharp edges, that stand on a turntable.
+constexpr Kind kCreasedKinds[] = {Kind::kCylinder, Kind::kBox, Kind::kStatue};
 
 // Contours the shape on a grid fitted to it and then shifted by `shift`
 // voxels, so the surface meets the grid at other places.
@@ -30,6 +36,9 @@ Mesh mesh_on_shifted_grid(const Shape& shape, float voxel, Vec3f shift) {
 TEST(Shapes, NamesRoundTrip) {
   for (const Kind k : kAllKinds) EXPECT_EQ(parse_kind(name(k)), k);
   EXPECT_EQ(parse_kind("double-torus"), Kind::kDoubleTorus);
+  EXPECT_EQ(parse_kind("cylinder"), Kind::kCylinder);
+  EXPECT_EQ(parse_kind("box"), Kind::kBox);
+  EXPECT_EQ(parse_kind("statue"), Kind::kStatue);
 }
 
 TEST(Shapes, UnknownNameThrowsInputErrorNamingIt) {
@@ -47,6 +56,9 @@ TEST(Shapes, GenusIsDeclared) {
   EXPECT_EQ((Shape{.kind = Kind::kDoubleTorus}).genus(), 2);
   EXPECT_EQ((Shape{.kind = Kind::kTripleTorus}).genus(), 3);
   EXPECT_EQ((Shape{.kind = Kind::kPocketSphere}).genus(), 0);
+  EXPECT_EQ((Shape{.kind = Kind::kCylinder}).genus(), 0);
+  EXPECT_EQ((Shape{.kind = Kind::kBox}).genus(), 0);
+  EXPECT_EQ((Shape{.kind = Kind::kStatue}).genus(), 0);
 }
 
 TEST(Shapes, MeshHasTheShapesGenusAtSeveralResolutionsAndOffsets) {
@@ -90,7 +102,7 @@ TEST(Shapes, MeshVerticesLieOnTheSurfaceWithinAFractionOfAVoxel) {
 
 TEST(Shapes, ValueIsNearlyASignedDistanceNearTheSurface) {
   std::mt19937 rng(3);
-  for (const Kind k : kAllKinds) {
+  for (const Kind k : kSmoothKinds) {
     SCOPED_TRACE(name(k));
     const Shape shape{.kind = k, .center = {0.1f, 0.2f, 0.3f}, .scale = 3.0f};
     const Vec3f lo = shape.bounds_min(), hi = shape.bounds_max();
@@ -110,6 +122,108 @@ TEST(Shapes, ValueIsNearlyASignedDistanceNearTheSurface) {
       ++tested;
     }
     EXPECT_GT(tested, 100);
+  }
+}
+
+// Across a crease the gradient jumps: central differences there average the
+// two sides' unit gradients, about cos 45 degrees = 0.71 long at the
+// right-angled edges of the cylinder and the box; the statue's blends mix its
+// parts' gradients (h ga + (1 - h) gb; at the body's foot on the plinth the
+// two meet at about 120 degrees, cos 60 degrees = 0.5). Elsewhere |gradient|
+// is 1, and it is never above 1 (a distance is 1-Lipschitz). Measured with
+// this seed: 99.9 %, 99.5 % and 86 % of the samples near 1; shortest 0.70,
+// 0.77 and 0.46.
+TEST(Shapes, CreasedShapesValueIsASignedDistanceAwayFromCreases) {
+  std::mt19937 rng(5);
+  for (const Kind k : kCreasedKinds) {
+    SCOPED_TRACE(name(k));
+    const bool is_blended = k == Kind::kStatue;
+    const Shape shape{.kind = k, .center = {0.1f, 0.2f, 0.3f}, .scale = 3.0f};
+    const Vec3f lo = shape.bounds_min(), hi = shape.bounds_max();
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int tested = 0, unit = 0;
+    float shortest = 1;
+    for (int i = 0; i < 40000 && tested < 1000; ++i) {
+      const Vec3f p{lo.x + (hi.x - lo.x) * u(rng), lo.y + (hi.y - lo.y) * u(rng), lo.z + (hi.z - lo.z) * u(rng)};
+      if (std::abs(shape.value(p)) > 0.05f * shape.scale) continue;
+      const float h = 1e-3f * shape.scale;
+      const Vec3f g = Vec3f{shape.value(p + Vec3f{h, 0, 0}) - shape.value(p - Vec3f{h, 0, 0}),
+                            shape.value(p + Vec3f{0, h, 0}) - shape.value(p - Vec3f{0, h, 0}),
+                            shape.value(p + Vec3f{0, 0, h}) - shape.value(p - Vec3f{0, 0, h})} /
+                      (2 * h);
+      EXPECT_LT(norm(g), 1.02f);
+      shortest = std::min(shortest, norm(g));
+      unit += norm(g) > 0.99f;
+      ++tested;
+    }
+    EXPECT_GT(tested, 500);
+    EXPECT_GT(unit, (is_blended ? 0.8 : 0.98) * tested);
+    EXPECT_GT(shortest, is_blended ? 0.4f : 0.65f);
+  }
+}
+
+TEST(Shapes, CylinderAndBoxValuesAreTheExactDistances) {
+  const Vec3f c{1, 2, 3};
+  const Shape cyl{.kind = Kind::kCylinder, .center = c, .scale = 2.0f};  // radius 1.2, half height 1.6
+  EXPECT_NEAR(cyl.value(c), -1.2f, 1e-5f);                               // nearest: the side
+  EXPECT_NEAR(cyl.value(c + Vec3f{0, 1.5f, 0}), -0.1f, 1e-5f);           // nearest: the top
+  EXPECT_NEAR(cyl.value(c + Vec3f{2.2f, 0, 0}), 1.0f, 1e-5f);
+  EXPECT_NEAR(cyl.value(c + Vec3f{0, -2.0f, 0.5f}), 0.4f, 1e-5f);   // under the bottom face
+  EXPECT_NEAR(cyl.value(c + Vec3f{0, 2.0f, 1.5f}), 0.5f, 1e-5f);    // off the rim: hypot(0.3, 0.4)
+  EXPECT_LT(cyl.value(c + Vec3f{0.8f, -1.55f, 0.8f}), 0.0f);        // just inside the bottom rim
+  EXPECT_GT(cyl.value(c + Vec3f{0.9f, 0, 0.9f}), 0.0f);             // beside the side, off axis
+  const Shape box{.kind = Kind::kBox, .center = c, .scale = 1.0f};  // half extents 0.7 x 0.5 x 0.6
+  EXPECT_NEAR(box.value(c), -0.5f, 1e-5f);
+  EXPECT_NEAR(box.value(c + Vec3f{0.6f, 0, 0}), -0.1f, 1e-5f);
+  EXPECT_NEAR(box.value(c + Vec3f{0, -0.8f, 0}), 0.3f, 1e-5f);
+  EXPECT_NEAR(box.value(c + Vec3f{1.0f, 0.9f, 0}), 0.5f, 1e-5f);                 // off an edge: hypot(0.3, 0.4)
+  EXPECT_NEAR(box.value(c + Vec3f{0.9f, 0.7f, 0.8f}), std::sqrt(0.12f), 1e-5f);  // off a corner
+}
+
+TEST(Shapes, StatueIsAPlinthABodyAndAHead) {
+  const Shape s{.kind = Kind::kStatue};
+  EXPECT_LT(s.value({0.55f, -0.9f, 0.55f}), 0.0f);           // the plinth's corner
+  EXPECT_GT(s.value({0.55f, -0.4f, 0.55f}), 0.0f);           // above the plinth's corner: air
+  EXPECT_LT(s.value({0, 0, 0}), 0.0f);                       // the body
+  EXPECT_LT(s.value({0, 0.85f, 0}), 0.0f);                   // the head
+  EXPECT_GT(s.value({0.3f, 0.6f, 0}), 0.0f);                 // beside the head
+  EXPECT_GT(s.value({0, 1.0f, 0}), 0.0f);                    // above the head
+  EXPECT_NEAR(s.value({0.1f, -1.05f, -0.2f}), 0.1f, 1e-5f);  // under the plinth, its exact distance
+  EXPECT_NEAR(s.value({0.2f, -0.9f, 0.1f}), -0.05f, 1e-5f);  // just above the bottom face, inside
+}
+
+// The turntable shapes stand on a flat, horizontal face: the mesh's lowest
+// vertices fill the footprint in one plane, the shape's lowest bound.
+TEST(Shapes, TurntableShapesHaveAFlatBottom) {
+  for (const Kind k : kCreasedKinds) {
+    SCOPED_TRACE(name(k));
+    const Shape shape{.kind = k, .center = {0.2f, -0.3f, 0.1f}, .scale = 0.03f};
+    const float voxel = 0.0005f;
+    const Mesh m = shape_mesh(shape, voxel);
+    ASSERT_FALSE(m.positions.empty());
+    float lowest = m.positions.front().y;
+    for (const Vec3f p : m.positions) lowest = std::min(lowest, p.y);
+    EXPECT_NEAR(lowest, shape.bounds_min().y, 0.01f * voxel);
+    // Within a voxel of the lowest: only the plane, and the chamfer of its rim.
+    float lo_x = 1e9f, hi_x = -1e9f, lo_z = 1e9f, hi_z = -1e9f;
+    std::size_t in_plane = 0, near_plane = 0;
+    for (const Vec3f p : m.positions) {
+      if (p.y > lowest + voxel) continue;
+      ++near_plane;
+      if (p.y > lowest + 0.01f * voxel) continue;
+      ++in_plane;
+      lo_x = std::min(lo_x, p.x);
+      hi_x = std::max(hi_x, p.x);
+      lo_z = std::min(lo_z, p.z);
+      hi_z = std::max(hi_z, p.z);
+    }
+    EXPECT_GT(in_plane, 0.8 * near_plane);
+    // The plane spans the footprint to within about a voxel of its rim.
+    const Vec3f lo = shape.bounds_min(), hi = shape.bounds_max();
+    EXPECT_LT(lo_x, lo.x + 2 * voxel);
+    EXPECT_GT(hi_x, hi.x - 2 * voxel);
+    EXPECT_LT(lo_z, lo.z + 2 * voxel);
+    EXPECT_GT(hi_z, hi.z - 2 * voxel);
   }
 }
 
