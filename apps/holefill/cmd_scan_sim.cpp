@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -29,6 +30,8 @@ struct ScanSimArgs {
   std::uint64_t seed = 1;
   bool ascii = false;
   std::vector<std::string> no_data_caps;
+  std::string turntable;
+  std::string elevation;
 };
 
 // Parses "x,y,z,deg": a no-data cap (direction from the object's centre,
@@ -46,6 +49,26 @@ double parse_length_or_zero(const std::string& text, const std::string& option) 
   return cli::parse_length_m(text, option);
 }
 
+// A signed length: "0", "2mm", "-1mm", "0.002"; InputError naming `option`
+// otherwise (not a number, not finite, a unit other than mm, cm or m).
+double parse_signed_length_m(const std::string& text, const std::string& option) {
+  double scale = 1.0;
+  std::string number = text;
+  for (const auto& [suffix, factor] : {std::pair{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}}) {
+    const std::string s = suffix;
+    if (number.size() > s.size() && number.compare(number.size() - s.size(), s.size(), s) == 0) {
+      number.resize(number.size() - s.size());
+      scale = factor;
+      break;
+    }
+  }
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(number.data(), number.data() + number.size(), value);
+  if (number.empty() || ec != std::errc{} || ptr != number.data() + number.size() || !std::isfinite(value))
+    throw InputError(option + ": '" + text + "' is not a finite length (e.g. 0, 2mm or -1mm)");
+  return value * scale;
+}
+
 const bool kRegistered = cli::register_command(
     {"scan-sim", "Virtual range scanner: Stanford-format scans + .conf of a mesh", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ScanSimArgs>();
@@ -54,7 +77,13 @@ const bool kRegistered = cli::register_command(
        app.add_option("--views", args->views, "number of scans, [1, 1000] (default 8)");
        app.add_option("--layout", args->layout,
                       "fibonacci (even on the sphere, default) or turntable (ring about +y, "
-                      "plus top and bottom)");
+                      "plus top and bottom; with --turntable no bottom)");
+       app.add_option("--turntable", args->turntable,
+                      "HEIGHT: the object stands on a table whose top is at its lowest y + HEIGHT (world +y up; "
+                      "0, 2mm, -1mm); the table blocks lines of sight and returns no points (default: no table)");
+       app.add_option("--elevation", args->elevation,
+                      "DEG: --layout turntable's ring views sit DEG above the horizontal (below if negative), "
+                      "looking toward the centre, [-89, 89] (default 0)");
        app.add_option("--spacing", args->spacing,
                       "grid spacing, e.g. 0.0005 or 0.5mm (default: bounding box diagonal / 200)");
        app.add_option("--noise", args->noise, "Gaussian range noise sigma, e.g. 0.1mm (default 0)");
@@ -77,6 +106,18 @@ const bool kRegistered = cli::register_command(
            opts.layout = scan::ViewLayout::kTurntable;
          } else {
            throw InputError("--layout: '" + args->layout + "' is not fibonacci or turntable");
+         }
+         if (!args->turntable.empty())
+           opts.turntable_height_m = static_cast<float>(parse_signed_length_m(args->turntable, "--turntable"));
+         if (!args->elevation.empty()) {
+           if (opts.layout != scan::ViewLayout::kTurntable)
+             throw InputError("--elevation: applies to --layout turntable only");
+           double deg = 0;
+           const std::string& e = args->elevation;
+           const auto [ptr, ec] = std::from_chars(e.data(), e.data() + e.size(), deg);
+           if (ec != std::errc{} || ptr != e.data() + e.size() || !(deg >= -89 && deg <= 89))
+             throw InputError("--elevation: '" + e + "' is not a number of degrees in [-89, 89]");
+           opts.elevation_deg = static_cast<float>(deg);
          }
          if (!args->spacing.empty())
            opts.spacing_m = static_cast<float>(cli::parse_length_m(args->spacing, "--spacing"));

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <random>
 #include <span>
 #include <string>
@@ -149,8 +150,11 @@ std::vector<ConfEntry> files_relative_to(std::span<const ConfEntry> entries, con
 
 enum class ViewLayout {
   kFibonacci,  // view directions evenly spread on the sphere (Fibonacci spiral)
-  kTurntable,  // a ring around world +y (the turntable axis), plus top and bottom
-               // views when there are at least 4 views
+  kTurntable,  // a ring around world +y (the turntable axis), raised by
+               // SimOptions::elevation_deg, plus top and bottom views when
+               // there are at least 4 views; with a turntable (SimOptions::
+               // turntable_height_m) no bottom view, as it would look up from
+               // under the table: the ring takes its place
 };
 
 struct SimOptions {
@@ -182,6 +186,21 @@ struct SimOptions {
     float half_angle_deg = 30;  // (0, 180]
   };
   std::vector<NoDataCap> no_data_caps{};
+  // A turntable the object stands on, as statues are scanned: the solid
+  // half-space of world points with y < (the mesh's lowest vertex y) +
+  // turntable_height_m (metres, finite; 0 = the object stands on it, > 0
+  // sinks its bottom into the table, < 0 lifts it off). The table blocks
+  // lines of sight and returns no points: a line of sight whose first hit
+  // is the table returns nothing, so do hits on the object below its top
+  // plane, and every line of sight of a view that looks up from below the
+  // horizontal (it comes from under the table, the scanner being far away).
+  // A hit exactly on the plane is kept; range noise is added after this
+  // test. Empty = no table.
+  std::optional<float> turntable_height_m{};
+  // Turntable layout only: the ring views sit this many degrees above the
+  // horizontal, looking down toward the centre; [-89, 89]. With a table a
+  // negative elevation sees nothing (see above).
+  float elevation_deg = 0;
 };
 
 struct SimulatedScan {
@@ -194,10 +213,12 @@ struct SimulatedScan {
 // around the centre of its bounding box. Each grid sample is a line of sight
 // parallel to the view direction; the first surface hit along it (the
 // nearest to the scanner, whatever its orientation) gives the point.
+// A turntable (opts.turntable_height_m) hides what lies under its plane; the
+// grids still cover the whole mesh's silhouette.
 // Cost: O(triangles + covered samples) per view (a depth buffer, exact for
 // parallel lines of sight). InputError for an empty mesh, an index out of
-// range, non-finite positions, an option out of range, or a grid that would
-// exceed 64M cells.
+// range, non-finite positions, an option out of range (a turntable height
+// that is not finite included), or a grid that would exceed 64M cells.
 std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts = {});
 
 // Writes DIR/scan_<i>.ply for every scan and DIR/scans.conf (bmesh lines

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <system_error>
 
@@ -43,6 +44,10 @@ void validate(const Mesh& mesh, const SimOptions& opts) {
     throw InputError(fmt::format("simulate: max_incidence_deg {} not in (0, 90]", opts.max_incidence_deg));
   if (opts.margin_cells < 0 || opts.margin_cells > 1000)
     throw InputError(fmt::format("simulate: margin_cells {} not in [0, 1000]", opts.margin_cells));
+  if (opts.turntable_height_m && !std::isfinite(*opts.turntable_height_m))
+    throw InputError(fmt::format("simulate: turntable_height_m {} is not finite", *opts.turntable_height_m));
+  if (!(opts.elevation_deg >= -89 && opts.elevation_deg <= 89))
+    throw InputError(fmt::format("simulate: elevation_deg {} not in [-89, 89]", opts.elevation_deg));
   for (const SimOptions::NoDataCap& cap : opts.no_data_caps) {
     if (!(norm(cap.direction) > 0) || !std::isfinite(norm(cap.direction)))
       throw InputError("simulate: a no-data cap's direction is zero or not finite");
@@ -52,7 +57,7 @@ void validate(const Mesh& mesh, const SimOptions& opts) {
 }
 
 // Unit directions from the object's centre towards each scanner.
-std::vector<Vec3f> view_directions(int views, ViewLayout layout) {
+std::vector<Vec3f> view_directions(int views, ViewLayout layout, bool has_table, float elevation_deg) {
   std::vector<Vec3f> dirs;
   if (layout == ViewLayout::kFibonacci) {
     const double golden = std::numbers::pi * (3 - std::sqrt(5.0));
@@ -65,15 +70,19 @@ std::vector<Vec3f> view_directions(int views, ViewLayout layout) {
     }
     return dirs;
   }
-  const int ring = views >= 4 ? views - 2 : views;
+  const int poles = views >= 4 ? (has_table ? 1 : 2) : 0;
+  const int ring = views - poles;
+  // At elevation 0 the ring's y is exactly 0: with a table, a horizontal
+  // view must not come out looking up by round-off.
+  const double e = elevation_deg * std::numbers::pi / 180;
+  const float ring_y = elevation_deg == 0 ? 0.0f : static_cast<float>(std::sin(e));
   for (int i = 0; i < ring; ++i) {
     const double a = 2 * std::numbers::pi * i / ring;
-    dirs.push_back({static_cast<float>(std::sin(a)), 0, static_cast<float>(std::cos(a))});
+    dirs.push_back(
+        {static_cast<float>(std::sin(a) * std::cos(e)), ring_y, static_cast<float>(std::cos(a) * std::cos(e))});
   }
-  if (views >= 4) {
-    dirs.push_back({0, 1, 0});
-    dirs.push_back({0, -1, 0});
-  }
+  if (poles >= 1) dirs.push_back({0, 1, 0});
+  if (poles == 2) dirs.push_back({0, -1, 0});
   return dirs;
 }
 
@@ -106,8 +115,43 @@ bool in_no_data_cap(Vec3f world, Vec3f center, const SimOptions& opts) {
   return false;
 }
 
+// The turntable seen along one view's lines of sight. The line through
+// sample (px, py) of the scan frame is the points (px, py, z), z growing
+// toward the scanner; its world height is y(z) = y0 + px * dy_dx + py *
+// dy_dy + z * dy_dz. A view looking down (dy_dz > 0) meets the table where
+// y(z) falls below its top, and stays in it beyond: the depth buffer's hit
+// (the largest z on the object) is the first thing the line meets iff
+// y(z_hit) >= top. A horizontal view's lines are blocked or not as a whole,
+// by the same test; a view looking up comes from under the table.
+struct TableView {
+  bool is_present = false;
+  bool blocks_all = false;
+  double top_y = 0, y0 = 0, dy_dx = 0, dy_dy = 0, dy_dz = 0;
+
+  TableView(const RigidTransform& frame, Vec3f dir, const std::optional<double>& top) {
+    if (!top) return;
+    is_present = true;
+    top_y = *top;
+    blocks_all = dir.y < 0;
+    y0 = frame.to_world({0, 0, 0}).y;
+    dy_dx = frame.direction_to_world({1, 0, 0}).y;
+    dy_dy = frame.direction_to_world({0, 1, 0}).y;
+    dy_dz = dir.y;
+  }
+  bool hides(double px, double py, double z) const {
+    return is_present && (blocks_all || y0 + px * dy_dx + py * dy_dy + z * dy_dz < top_y);
+  }
+};
+
 RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGrid& g, Vec3f center,
-                    const SimOptions& opts, std::mt19937_64& rng) {
+                    const TableView& table, const SimOptions& opts, std::mt19937_64& rng) {
+  if (table.blocks_all) {
+    RangeScan scan;
+    scan.cols = g.cols;
+    scan.rows = g.rows;
+    scan.grid.assign(static_cast<std::size_t>(g.cols) * g.rows, -1);
+    return scan;
+  }
   std::vector<Vec3f> p(mesh.positions.size());
   for (std::size_t i = 0; i < p.size(); ++i) p[i] = frame.to_scan(mesh.positions[i]);
 
@@ -157,6 +201,7 @@ RangeScan scan_view(const Mesh& mesh, const RigidTransform& frame, const ViewGri
     const Vec3f n = normalized(cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]));
     if (std::abs(n.z) < min_cos) continue;
     const int r = static_cast<int>(cell / g.cols), col = static_cast<int>(cell % g.cols);
+    if (table.hides(g.x0 + col * g.spacing, g.y0 + r * g.spacing, depth[cell])) continue;
     const Vec3f hit{static_cast<float>(g.x0 + col * g.spacing), static_cast<float>(g.y0 + r * g.spacing), depth[cell]};
     if (!opts.no_data_caps.empty() && in_no_data_cap(frame.to_world(hit), center, opts)) continue;
     float z = depth[cell];
@@ -191,7 +236,10 @@ std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
   const double spacing = opts.spacing_m > 0 ? opts.spacing_m : diagonal / 200.0;
   if (!(spacing > 0)) throw InputError("simulate: the mesh is a single point");
 
-  const std::vector<Vec3f> dirs = view_directions(opts.views, opts.layout);
+  const std::optional<double> table_top =
+      opts.turntable_height_m ? std::optional<double>(double{lo.y} + *opts.turntable_height_m) : std::nullopt;
+  const std::vector<Vec3f> dirs =
+      view_directions(opts.views, opts.layout, opts.turntable_height_m.has_value(), opts.elevation_deg);
   std::vector<SimulatedScan> out(dirs.size());
   std::vector<ViewGrid> grids(dirs.size());
   for (std::size_t v = 0; v < dirs.size(); ++v) {
@@ -224,7 +272,8 @@ std::vector<SimulatedScan> simulate(const Mesh& mesh, const SimOptions& opts) {
 
   tbb::parallel_for(std::size_t{0}, dirs.size(), [&](std::size_t v) {
     std::mt19937_64 rng(mix(opts.seed * 1000003ULL + v));
-    out[v].scan = scan_view(mesh, out[v].true_to_world, grids[v], center, opts, rng);
+    const TableView table(out[v].true_to_world, dirs[v], table_top);
+    out[v].scan = scan_view(mesh, out[v].true_to_world, grids[v], center, table, opts, rng);
     out[v].scan.name = fmt::format("scan_{}.ply", v);
     out[v].to_world = out[v].true_to_world;
     if (opts.misalign_translation_m > 0 || opts.misalign_rotation_rad > 0)

@@ -2,5 +2,5 @@
 # binary (${HOLEFILL_BINARY_DIR}/holefill) in a fresh temporary folder and
 # reads what it wrote back with the library.
 holefill_test(cli_test SOURCES cli_test.cpp
-  DEPS holefill::core holefill::io holefill::mesh holefill::volume nlohmann_json::nlohmann_json)
+  DEPS holefill::core holefill::io holefill::mesh holefill::scan holefill::volume nlohmann_json::nlohmann_json)
 add_dependencies(cli_test holefill)

@@ -38,6 +38,7 @@
 #include "core/core.h"
 #include "io/io.h"
 #include "mesh/mesh.h"
+#include "scan/scan.h"
 #include "volume/volume.h"
 
 extern char** environ;
@@ -1308,6 +1309,42 @@ TEST_F(CliScans, ScanSimMergeExtractOfASphereIsClosedGenusZero) {
   ASSERT_TRUE(written.genus.has_value());
   EXPECT_EQ(*written.genus, 0);
   EXPECT_EQ(written.largest_component_genus.value_or(-1), 0);
+}
+
+// A statue's case: a cylinder standing on a turntable. No scan holds a
+// point below the table's top (the cylinder's lowest y), the bottom face
+// returns nothing, and the turntable layout has no bottom view.
+TEST_F(CliScans, ScanSimOnATurntableSeesNothingBelowTheTable) {
+  run_ok({"synth", "cylinder", "-o", arg("cyl.hfv"), "--voxel", "0.001", "--scale", "0.02"});
+  run_ok({"extract", arg("cyl.hfv"), "-o", arg("cyl.ply")});
+  const Mesh cylinder = io::read_mesh(at("cyl.ply"));
+  const auto [lo, hi] = bounding_box(cylinder.positions);
+  run_ok({"scan-sim", arg("cyl.ply"), "-o", arg("scans"), "--views", "8", "--layout", "turntable", "--turntable", "0",
+          "--spacing", "0.5mm"});
+  const std::vector<scan::ConfEntry> entries = scan::read_conf(at("scans/scans.conf"));
+  ASSERT_EQ(entries.size(), 8u);
+  std::size_t points = 0, bottom = 0;
+  for (const scan::ConfEntry& e : entries) {
+    EXPECT_GT(e.to_world.direction_to_world({0, 0, 1}).y, -1e-3f) << e.file << " looks up";
+    for (const Vec3f& p : scan::read_range_scan(e.file).points) {
+      const Vec3f w = e.to_world.to_world(p);
+      ASSERT_GE(w.y, lo.y - 1e-6f) << e.file;
+      bottom += w.y < lo.y + 1e-5f && std::hypot(w.x, w.z) < 0.5f * (hi.x - lo.x) - 2e-3f;
+      ++points;
+    }
+  }
+  EXPECT_GT(points, 10000u);
+  EXPECT_EQ(bottom, 0u);
+  for (const char* bad :
+       {"--turntable=nan", "--turntable=inf", "--turntable=-inf", "--turntable=2mmm", "--turntable=abc"})
+    expect_error(run({"scan-sim", arg("cyl.ply"), "-o", arg("bad"), bad}), 2, {"--turntable"});
+  expect_error(run({"scan-sim", arg("cyl.ply"), "-o", arg("bad"), "--layout", "turntable", "--elevation", "90"}), 2,
+               {"--elevation"});
+  expect_error(run({"scan-sim", arg("cyl.ply"), "-o", arg("bad"), "--elevation", "10"}), 2, {"--elevation"});
+  EXPECT_FALSE(fs::exists(at("bad")));
+  // A raised table and ring views looking down are accepted.
+  run_ok({"scan-sim", arg("cyl.ply"), "-o", arg("raised"), "--views", "6", "--layout", "turntable", "--turntable=-1mm",
+          "--elevation", "15", "--spacing", "1mm"});
 }
 
 // The zippered bunny is open at its base: scan-sim says so, naming the

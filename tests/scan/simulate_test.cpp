@@ -1,7 +1,10 @@
-// The virtual scanner on known shapes: a sphere and two parallel squares.
+// The virtual scanner on known shapes: a sphere, two parallel squares, and an
+// upright cylinder and a box standing on a turntable.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <numbers>
 
 #include "scan/scan.h"
 #include "scan_test_util.h"
@@ -223,6 +226,157 @@ TEST(ScanSimulate, NoDataCapLeavesAHoleWhereAskedAndOnlyThere) {
   EXPECT_LT(lost, 0.17);
   EXPECT_THROW(simulate(sphere(), {.no_data_caps = {{.direction = {}, .half_angle_deg = 10}}}), InputError);
   EXPECT_THROW(simulate(sphere(), {.no_data_caps = {{.direction = up, .half_angle_deg = 0}}}), InputError);
+}
+
+// ---------------------------------------------------------------------------
+// The turntable: a solid half-space under the object that blocks lines of
+// sight and returns nothing.
+
+constexpr float kCylRadius = 0.03f;
+constexpr float kCylHalfHeight = 0.025f;
+const Vec3f kCylCenter{0.01f, 0.02f, -0.03f};
+constexpr float kTableSpacing = 0.0005f;
+// Float round-off of the world positions of points, metres.
+constexpr float kRoundOff = 1e-6f;
+
+// An upright cylinder (axis y, 256 sides, outward CCW): flat ends whose rims
+// are sharp edges.
+Mesh cylinder(float radius, float half_height, Vec3f c, int sides = 256) {
+  Mesh m;
+  for (float y : {-half_height, half_height})
+    for (int i = 0; i < sides; ++i) {
+      const double a = 2 * std::numbers::pi * i / sides;
+      m.positions.push_back(
+          c + Vec3f{radius * static_cast<float>(std::cos(a)), y, radius * static_cast<float>(std::sin(a))});
+    }
+  const auto n = static_cast<uint32_t>(sides);
+  const uint32_t bottom = 2 * n, top = 2 * n + 1;
+  m.positions.push_back(c + Vec3f{0, -half_height, 0});
+  m.positions.push_back(c + Vec3f{0, half_height, 0});
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t j = (i + 1) % n;
+    m.triangles.push_back({i, n + j, j});  // side, outward
+    m.triangles.push_back({i, n + i, n + j});
+    m.triangles.push_back({bottom, i, j});  // facing -y
+    m.triangles.push_back({top, n + j, n + i});
+  }
+  return m;
+}
+
+// An axis-aligned box about c, half extents h, outward CCW.
+Mesh box(Vec3f h, Vec3f c) {
+  Mesh m;
+  for (int i = 0; i < 8; ++i)
+    m.positions.push_back(c + Vec3f{(i & 1) ? h.x : -h.x, (i & 2) ? h.y : -h.y, (i & 4) ? h.z : -h.z});
+  const std::array<std::array<uint32_t, 4>, 6> quads = {
+      {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}}};
+  for (const auto& q : quads) {
+    m.triangles.push_back({q[0], q[1], q[2]});
+    m.triangles.push_back({q[0], q[2], q[3]});
+  }
+  return m;
+}
+
+struct WorldPoint {
+  Vec3f p;
+  std::size_t view;
+};
+
+std::vector<WorldPoint> world_points(const std::vector<SimulatedScan>& scans) {
+  std::vector<WorldPoint> out;
+  for (std::size_t v = 0; v < scans.size(); ++v)
+    for (const Vec3f& p : scans[v].scan.points) out.push_back({scans[v].to_world.to_world(p), v});
+  return out;
+}
+
+// Points of the cylinder's bottom face, away from its rim.
+std::size_t bottom_face_points(const std::vector<WorldPoint>& points) {
+  const float bottom = kCylCenter.y - kCylHalfHeight;
+  std::size_t n = 0;
+  for (const WorldPoint& w : points) {
+    const float r = std::hypot(w.p.x - kCylCenter.x, w.p.z - kCylCenter.z);
+    n += std::abs(w.p.y - bottom) < 1e-5f && r < kCylRadius - 4 * kTableSpacing;
+  }
+  return n;
+}
+
+TEST(ScanTurntable, NothingBelowTheTableAndNoBottomFaceInAnyView) {
+  const Mesh mesh = cylinder(kCylRadius, kCylHalfHeight, kCylCenter);
+  const float table = kCylCenter.y - kCylHalfHeight;  // --turntable 0
+  for (const ViewLayout layout : {ViewLayout::kFibonacci, ViewLayout::kTurntable}) {
+    SCOPED_TRACE(layout == ViewLayout::kFibonacci ? "fibonacci" : "turntable");
+    const SimOptions free{.views = 12, .layout = layout, .spacing_m = kTableSpacing};
+    SimOptions on_table = free;
+    on_table.turntable_height_m = 0.0f;
+    // Without the table some view sees the bottom face: the check below can fail.
+    EXPECT_GT(bottom_face_points(world_points(simulate(mesh, free))), 1000u);
+    const auto scans = simulate(mesh, on_table);
+    ASSERT_EQ(scans.size(), 12u);
+    const std::vector<WorldPoint> points = world_points(scans);
+    EXPECT_EQ(bottom_face_points(points), 0u);
+    float lowest_side = std::numeric_limits<float>::max();
+    for (const WorldPoint& w : points) {
+      ASSERT_GE(w.p.y, table - kRoundOff) << "view " << w.view;
+      const float r = std::hypot(w.p.x - kCylCenter.x, w.p.z - kCylCenter.z);
+      if (std::abs(r - kCylRadius) < 1e-4f) lowest_side = std::min(lowest_side, w.p.y);
+    }
+    // The sides are still seen down to the table: the lowest row of samples
+    // above it in the horizontal views (Fibonacci: within a few samples).
+    EXPECT_LT(lowest_side, table + (layout == ViewLayout::kTurntable ? 1.01f : 4.0f) * kTableSpacing);
+    // Views that look up from below the horizontal come from under the table.
+    for (const SimulatedScan& s : scans) {
+      if (s.true_to_world.direction_to_world({0, 0, 1}).y < -1e-3f) {
+        EXPECT_TRUE(s.scan.points.empty());
+      }
+    }
+  }
+}
+
+TEST(ScanTurntable, ARaisedTableHidesTheBottomOfTheSidesAndKeepsTheRest) {
+  const Vec3f half{0.02f, 0.015f, 0.025f};
+  const Vec3f c{-0.01f, 0.03f, 0.005f};
+  const float height = 0.004f;  // the table's top 4 mm above the box's bottom
+  const float table = c.y - half.y + height;
+  const auto scans = simulate(box(half, c), {.views = 10,
+                                             .layout = ViewLayout::kTurntable,
+                                             .spacing_m = kTableSpacing,
+                                             .turntable_height_m = height,
+                                             .elevation_deg = 20});
+  std::size_t just_above = 0, top = 0;
+  for (const WorldPoint& w : world_points(scans)) {
+    ASSERT_GE(w.p.y, table - kRoundOff) << "view " << w.view;
+    just_above += w.p.y < table + 2 * kTableSpacing;
+    top += std::abs(w.p.y - (c.y + half.y)) < 1e-5f;
+  }
+  EXPECT_GT(just_above, 100u);  // the sides right above the table are seen
+  EXPECT_GT(top, 1000u);
+}
+
+TEST(ScanTurntable, TurntableLayoutWithATableHasNoBottomView) {
+  const Mesh mesh = cylinder(kCylRadius, kCylHalfHeight, kCylCenter, 32);
+  for (const float elevation : {0.0f, 25.0f}) {
+    const auto scans = simulate(mesh, {.views = 6,
+                                       .layout = ViewLayout::kTurntable,
+                                       .spacing_m = 0.002f,
+                                       .turntable_height_m = 0.0f,
+                                       .elevation_deg = elevation});
+    ASSERT_EQ(scans.size(), 6u);
+    const float ring_y = std::sin(elevation * std::numbers::pi_v<float> / 180);
+    for (std::size_t v = 0; v < 5; ++v) {
+      EXPECT_NEAR(scans[v].true_to_world.direction_to_world({0, 0, 1}).y, ring_y, 1e-6f) << v;
+      EXPECT_FALSE(scans[v].scan.points.empty()) << v;
+    }
+    EXPECT_NEAR(scans[5].true_to_world.direction_to_world({0, 0, 1}).y, 1, 1e-6f);
+  }
+}
+
+TEST(ScanTurntable, BadHeightOrElevationIsAnInputError) {
+  const Mesh mesh = cylinder(kCylRadius, kCylHalfHeight, kCylCenter, 16);
+  for (const float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
+                          -std::numeric_limits<float>::infinity()})
+    EXPECT_THROW(simulate(mesh, {.turntable_height_m = bad}), InputError);
+  EXPECT_THROW(simulate(mesh, {.layout = ViewLayout::kTurntable, .elevation_deg = 90}), InputError);
+  EXPECT_THROW(simulate(mesh, {.layout = ViewLayout::kTurntable, .elevation_deg = std::nanf("")}), InputError);
 }
 
 }  // namespace
