@@ -87,13 +87,18 @@ std::array<double, 3> grid_coordinates(const Vec3f& p, const volume::Volume& vol
 // outside the grid (where the grid's border closed the surface: the edge of
 // a box the user chose, not a hole). A vertex lies on one grid edge: along
 // one axis between two voxel centres, on integer coordinates along the
-// others (or on a voxel centre itself, where the sample was exactly 0).
+// others. One that marching cubes held mesh::kMinCrossingFraction off an
+// end (its crossing was that close to the voxel centre there, or on it,
+// where the sample was 0) was placed by that voxel's sample alone, so only
+// that voxel is asked, as when such a vertex sat on the centre itself.
 std::vector<std::uint8_t> observed_vertices(const Mesh& mesh, const volume::Volume& filled) {
+  constexpr double kRounding = 1e-3;  // fractions below this are rounding of a grid coordinate
+  constexpr double kAtEnd = mesh::kMinCrossingFraction + kRounding;
   StateBatch batch(filled, true);
   for (const Vec3f& p : mesh.positions) {
     const auto g = grid_coordinates(p, filled);
     int axis = -1;
-    double largest = 1e-3;  // fractions below this are rounding of a voxel centre
+    double largest = kRounding;
     for (int a = 0; a < 3; ++a) {
       const double f = std::abs(g[a] - std::round(g[a]));
       if (f > largest) largest = f, axis = a;
@@ -101,7 +106,14 @@ std::vector<std::uint8_t> observed_vertices(const Mesh& mesh, const volume::Volu
     std::array<int, 3> lo{};
     for (int a = 0; a < 3; ++a) lo[a] = static_cast<int>(a == axis ? std::floor(g[a]) : std::round(g[a]));
     std::array<int, 3> hi = lo;
-    if (axis >= 0) ++hi[axis];
+    if (axis >= 0) {
+      const double f = g[axis] - lo[axis];
+      if (f > 1 - kAtEnd) {
+        hi[axis] = ++lo[axis];
+      } else if (f >= kAtEnd) {
+        hi[axis] = lo[axis] + 1;
+      }
+    }
     batch.ask(lo[0], lo[1], lo[2]);
     batch.ask(hi[0], hi[1], hi[2]);
   }

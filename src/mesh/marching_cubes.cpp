@@ -280,11 +280,28 @@ class SlabContourer {
   }
 
   // Where the iso level crosses an edge from a (value v0) to b (v1), as a
-  // fraction from a. Edges to the padding (infinite values) cross halfway.
+  // fraction from a, kept kMinCrossingFraction (1/256) off both ends. Edges to
+  // the padding (infinite values) cross halfway.
+  //
+  // Why the clamp: a sample exactly at the iso level (common: the volume
+  // stores quantized distances) is outside, so the interpolated crossing of
+  // each crossed edge at it is t = 0 or 1, at that grid point; the vertices
+  // of several grid edges then coincide, and a triangle over two of them
+  // has zero area (700 on the bunny at 0.5 mm). Three points strictly inside
+  // three distinct edges of a cube are never collinear (a line meets a
+  // convex body's boundary in two points unless it lies in a face, and in a
+  // face a line holds points of one edge only, besides corners), so with t
+  // kept off the ends no triangle is degenerate. The bound is a power of two
+  // so that i + t is exact in float for grid indices below 2^16; it moves a
+  // vertex by at most 1/256 voxel (four steps of the stored distances'
+  // quantization, 1/1024 voxel: volume.h), and the smallest triangle it
+  // allows (three crossings 1/256 from one corner) has an area near 1e-5
+  // voxel^2, far above float rounding at the coordinates mesh.h names. The
+  // connectivity depends on the sample states only: topology is untouched.
   float crossing(float v0, float v1) const {
     if (std::isinf(v0) || std::isinf(v1)) return 0.5f;
     const float t = (opts_.iso - v0) / (v1 - v0);
-    return t >= 0.0f && t <= 1.0f ? t : 0.5f;
+    return t >= 0.0f && t <= 1.0f ? std::clamp(t, kMinCrossingFraction, 1.0f - kMinCrossingFraction) : 0.5f;
   }
 
   std::uint32_t add_vertex(Vec3f p) {

@@ -50,6 +50,11 @@ struct MarchingCubesOptions {
   ProgressFn progress{};    // optional, stage "extract"
 };
 
+// Marching cubes puts each vertex at least this fraction of the edge from
+// both ends of its grid edge (a power of two: exact in float next to a grid
+// index below 2^16).
+inline constexpr float kMinCrossingFraction = 1.0f / 256.0f;
+
 // Contours the field at opts.iso into an indexed mesh without duplicate
 // vertices (one vertex per crossed grid edge). Samples outside the grid
 // count as outside, so with no NaN samples the result is always a closed
@@ -58,9 +63,15 @@ struct MarchingCubesOptions {
 // (a surface cut by the grid border is closed half a voxel outside the grid):
 // ambiguous faces are resolved by one fixed rule that depends only on the
 // face's four corners (inside corners are kept apart), so neighbouring cubes
-// always agree. Triangles face outward (toward larger values). The result
-// is the same for any number of threads. Throws InputError if the options
-// are invalid.
+// always agree. Each vertex lies strictly inside its grid edge: at the
+// linear-interpolation crossing, kept kMinCrossingFraction off both ends
+// (a sample exactly at the iso level would otherwise put the vertices of
+// several edges on one grid point), so no two vertices coincide and no face
+// has zero area, as long as float resolves 1/256 voxel at the output
+// coordinates (fewer than 2^16 samples per axis and coordinates within 2^12
+// voxels of zero). Triangles face outward (toward larger values). The
+// result is the same for any number of threads. Throws InputError if the
+// options are invalid.
 Mesh marching_cubes(const ScalarSampler& field, const MarchingCubesOptions& opts = {});
 
 // The Euler characteristic of marching cubes' output, cube by cube: entry m

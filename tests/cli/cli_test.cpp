@@ -1348,12 +1348,15 @@ class CliReconstruct : public ::testing::Test {
 TempFolder* CliReconstruct::folder_ = nullptr;
 RunResult* CliReconstruct::result_ = nullptr;
 
-TEST_F(CliReconstruct, BunnyAtThreeMillimetresWritesAClosedMesh) {
+TEST_F(CliReconstruct, BunnyAtThreeMillimetresWritesAClosedMeshWithoutDegenerateFaces) {
   const mesh::TopologyReport report = mesh::topology_report(io::read_mesh(at("out/bunny.ply")));
   EXPECT_TRUE(report.is_closed);
   EXPECT_TRUE(report.is_manifold);
   EXPECT_EQ(report.boundary_loops, 0u);
   EXPECT_GT(report.faces, 1000u);
+  // Samples exactly at the iso level do not make zero-area faces (24 here
+  // before marching cubes kept its vertices inside their grid edges).
+  EXPECT_EQ(report.degenerate_faces, 0u);
 }
 
 TEST_F(CliReconstruct, JsonReportsClosedTopologyOfTheWrittenMesh) {

@@ -5,6 +5,7 @@
 // default member initializer.
 #pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -137,13 +138,8 @@ TEST(MarchingCubes, CubicRandomFieldsOfEverySizeAreClosedManifolds) {
   }
 }
 
-// Each vertex that lies on a grid edge (two integral coordinates) is that
-// edge's linear-interpolation crossing, one per crossed edge; edges to the
-// outside padding cross halfway; the other vertices are cube centres.
-TEST(MarchingCubes, OneVertexPerCrossedEdgeAtTheInterpolatedPoint) {
-  std::mt19937 rng(99);
-  const Dims dims{7, 5, 6};
-  const Field f = random_field(dims, Values::kContinuous, rng);
+void expect_one_vertex_per_crossed_edge(const Field& f) {
+  const Dims dims = f.dims;
   const Mesh m = contour(f);
   const auto value = [&](int x, int y, int z) {
     if (x < 0 || y < 0 || z < 0 || x >= dims.x || y >= dims.y || z >= dims.z)
@@ -159,7 +155,9 @@ TEST(MarchingCubes, OneVertexPerCrossedEdgeAtTheInterpolatedPoint) {
           const float v0 = value(x, y, z);
           const float v1 = value(p[0], p[1], p[2]);
           if ((v0 < 0) == (v1 < 0)) continue;
-          const float t = (std::isinf(v0) || std::isinf(v1)) ? 0.5f : (0 - v0) / (v1 - v0);
+          const float t = (std::isinf(v0) || std::isinf(v1))
+                              ? 0.5f
+                              : std::clamp((0 - v0) / (v1 - v0), kMinCrossingFraction, 1 - kMinCrossingFraction);
           Vec3f q{float(x), float(y), float(z)};
           q[a] += t;
           expected[{a, x, y, z}] = q;
@@ -182,6 +180,94 @@ TEST(MarchingCubes, OneVertexPerCrossedEdgeAtTheInterpolatedPoint) {
     EXPECT_NEAR(norm(p - expected[key]), 0.0f, 1e-5f);
   }
   EXPECT_EQ(seen.size(), expected.size());
+}
+
+// Each vertex that lies on a grid edge (two integral coordinates) is that
+// edge's linear-interpolation crossing, kept kMinCrossingFraction off both
+// ends, one per crossed edge; edges to the outside padding cross halfway;
+// the other vertices are cube centres. No vertex is on a grid point, even
+// where samples are exactly at the iso level (the ternary field).
+TEST(MarchingCubes, OneVertexPerCrossedEdgeAtTheInterpolatedPoint) {
+  for (const Values kind : {Values::kContinuous, Values::kTernary}) {
+    SCOPED_TRACE(static_cast<int>(kind));
+    std::mt19937 rng(99);
+    const Dims dims{7, 5, 6};
+    expect_one_vertex_per_crossed_edge(random_field(dims, kind, rng));
+  }
+}
+
+// Sum of cube_euler_x4 over the cubes of the padded grid: four times the
+// Euler characteristic that the sample states alone give the surface.
+std::int64_t euler_x4_of_states(const Field& f, float iso) {
+  const auto inside = [&](int x, int y, int z) {
+    if (x < 0 || y < 0 || z < 0 || x >= f.dims.x || y >= f.dims.y || z >= f.dims.z) return false;
+    return f.values[(static_cast<std::size_t>(z) * f.dims.y + y) * f.dims.x + x] < iso;
+  };
+  std::int64_t sum = 0;
+  for (int z = -1; z < f.dims.z; ++z)
+    for (int y = -1; y < f.dims.y; ++y)
+      for (int x = -1; x < f.dims.x; ++x) {
+        int mask = 0;
+        for (int c = 0; c < 8; ++c)
+          if (inside(x + (c & 1), y + ((c >> 1) & 1), z + ((c >> 2) & 1))) mask |= 1 << c;
+        sum += cube_euler_x4()[mask];
+      }
+  return sum;
+}
+
+// Samples exactly at the iso level (a fifth of an integer field, a third
+// of a ternary one, the quantized distances of a volume) would put the
+// crossings of several edges on one grid point; the vertices stay apart
+// and inside their edges, so no face has zero area, and the surface is the
+// closed manifold its states give.
+TEST(MarchingCubes, SamplesAtTheIsoLevelMakeNoDegenerateFaces) {
+  std::mt19937 rng(20250101);
+  std::uniform_int_distribution<int> size(2, 10);
+  std::uniform_int_distribution<int> integer(-2, 2);
+  int fields = 0;
+  for (const float iso : {0.0f, 1.0f}) {
+    for (int i = 0; i < 300; ++i, ++fields) {
+      const Dims dims{size(rng), size(rng), size(rng)};
+      Field f = random_field(dims, i % 3 == 0 ? Values::kTernary : Values::kQuantised, rng);
+      if (i % 3 == 2)
+        for (float& v : f.values) v = static_cast<float>(integer(rng));
+      const Mesh m = contour(f, {.iso = iso, .threads = 1});
+      SCOPED_TRACE(testing::Message() << "field " << fields << " (" << dims.x << "x" << dims.y << "x" << dims.z
+                                      << ", iso " << iso << ")");
+      const TopologyReport report = topology_report(m);
+      ASSERT_EQ(report.degenerate_faces, 0u);
+      const auto check = check_closed_manifold(m);
+      ASSERT_TRUE(check.is_closed_manifold) << check.problem;
+      EXPECT_EQ(4 * check.euler, euler_x4_of_states(f, iso));
+      std::set<std::tuple<float, float, float>> distinct;
+      for (const Vec3f p : m.positions) distinct.insert({p.x, p.y, p.z});
+      EXPECT_EQ(distinct.size(), m.positions.size()) << "two vertices coincide";
+    }
+  }
+}
+
+// A sphere whose distances are rounded to a quarter voxel has many samples
+// exactly on it: still one closed genus-0 surface of the right volume,
+// without zero-area faces.
+TEST(MarchingCubes, QuantizedSphereIsOneGenusZeroSurfaceWithoutDegenerateFaces) {
+  const float r = 8.6f;
+  Field f = sphere_field({22, 22, 22}, {10.5f, 10.0f, 10.25f}, r);
+  std::size_t on_surface = 0;
+  for (float& v : f.values) {
+    v = std::round(v * 4.0f) / 4.0f;
+    on_surface += v == 0.0f;
+  }
+  ASSERT_GT(on_surface, 100u);
+  const Mesh m = contour(f);
+  const TopologyReport report = topology_report(m);
+  EXPECT_EQ(report.degenerate_faces, 0u);
+  EXPECT_TRUE(report.is_closed);
+  EXPECT_EQ(report.components, 1u);
+  EXPECT_EQ(report.genus, 0);
+  const auto check = check_closed_manifold(m);
+  ASSERT_TRUE(check.is_closed_manifold) << check.problem;
+  const double volume = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  EXPECT_NEAR(check.signed_volume, volume, 0.03 * volume);
 }
 
 TEST(MarchingCubes, SphereFacesOutwardWithTheRightVolume) {
