@@ -20,9 +20,12 @@
 //  5. now every edge is in exactly two faces; a vertex whose faces still form
 //     several fans (bowties, pieces touching at a point) is split into one
 //     copy per fan, which makes every vertex link a single cycle.
-// Zero-area faces with three distinct vertices are kept: they are
-// topologically sound, and dropping one would only open a hole whose fan is
-// just as flat.
+// Zero-area faces with three distinct vertices of the input are kept: they
+// are topologically sound. The fans add none where they can help it: a
+// centroid on the line of one of its loop's edges (a loop that is not
+// convex, or not planar) would make that fan triangle flat, so the centre is
+// then lifted off it (fan_centre); only an edge of zero length, whose every
+// triangle is flat, still makes one.
 #include <algorithm>
 #include <string>
 
@@ -114,6 +117,39 @@ std::vector<Triangle> without_nonmanifold_edges(std::span<const Triangle> tris, 
   return keep_faces(tris, alive);
 }
 
+// The centre of the fan over one loop, given the loop's centroid and the
+// first two corners of each fan triangle (the third is the centre): the
+// centroid, unless a fan triangle over it would have zero area (it lies on
+// the line of a loop edge). Then it is lifted along the fan's normal
+// (toward the side the fan faces, so a flat hole gets a shallow cone), or
+// failing that along an axis, by 1/16 of the loop's mean edge length, and
+// the first of these that leaves no flat triangle is taken: an edge's line
+// through the centroid blocks only the offset parallel to it, one that
+// misses it a single point. The centroid stays where all four are blocked
+// (a contrived loop) or an edge has zero length (no centre helps).
+Vec3f fan_centre(Vec3f centroid, std::span<const std::array<Vec3f, 2>> rim) {
+  const auto is_sound = [&](const Vec3f& c) {
+    for (const auto& r : rim)
+      if (detail::has_zero_area(r[0], r[1], c)) return false;
+    return true;
+  };
+  if (is_sound(centroid)) return centroid;
+  Vec3f normal{};  // twice the fan's vector area
+  double length = 0;
+  for (const auto& r : rim) {
+    normal += cross(r[1] - r[0], centroid - r[0]);
+    length += norm(r[1] - r[0]);
+  }
+  const float step = static_cast<float>(length / static_cast<double>(rim.size()) / 16.0);
+  std::array<Vec3f, 4> directions{Vec3f{}, Vec3f{1, 0, 0}, Vec3f{0, 1, 0}, Vec3f{0, 0, 1}};
+  if (norm(normal) > 0) directions[0] = normal / norm(normal);
+  for (const Vec3f& d : directions) {
+    const Vec3f c = centroid + d * step;
+    if (norm(d) > 0 && is_sound(c)) return c;
+  }
+  return centroid;
+}
+
 }  // namespace
 
 FanFillResult fill_fan(const Mesh& mesh, const FanFillOptions& opts) {
@@ -140,10 +176,21 @@ FanFillResult fill_fan(const Mesh& mesh, const FanFillOptions& opts) {
     const EdgeTable edges = detail::build_edge_table(tris, nv);
     const std::vector<std::uint32_t> fan = detail::corner_fans(tris, edges);
     const detail::BoundaryLoops loops = detail::trace_boundary_loops(tris, edges, fan, nv);
+    std::vector<std::array<Vec3f, 2>> rim;
     for (std::size_t l = 0; l < loops.count(); ++l) {
       // Every edge is in at most two faces now, so every fan has two
       // boundary ends or none and every chain closes.
       const std::uint32_t begin = loops.first[l], end = loops.first[l + 1];
+      rim.clear();
+      const auto centre = static_cast<std::uint32_t>(positions.size());
+      for (std::uint32_t s = begin; s < end; ++s) {
+        // Against the direction of the boundary edge in its face, so the fan
+        // is oriented like its neighbours.
+        const std::uint32_t o = edges.occ[edges.first[loops.edges[s]]];
+        const Triangle t = tris[o / 3];
+        tris.push_back({t[(o % 3 + 1) % 3], t[o % 3], centre});
+        rim.push_back({positions[t[(o % 3 + 1) % 3]], positions[t[o % 3]]});
+      }
       double sx = 0, sy = 0, sz = 0;
       for (std::uint32_t s = begin; s < end; ++s) {
         const Vec3f p = positions[loops.vertices[s]];
@@ -152,15 +199,8 @@ FanFillResult fill_fan(const Mesh& mesh, const FanFillOptions& opts) {
         sz += p.z;
       }
       const double n = end - begin;
-      const auto centre = static_cast<std::uint32_t>(positions.size());
-      positions.push_back({static_cast<float>(sx / n), static_cast<float>(sy / n), static_cast<float>(sz / n)});
-      for (std::uint32_t s = begin; s < end; ++s) {
-        // Against the direction of the boundary edge in its face, so the fan
-        // is oriented like its neighbours.
-        const std::uint32_t o = edges.occ[edges.first[loops.edges[s]]];
-        const Triangle& t = tris[o / 3];
-        tris.push_back({t[(o % 3 + 1) % 3], t[o % 3], centre});
-      }
+      const Vec3f centroid{static_cast<float>(sx / n), static_cast<float>(sy / n), static_cast<float>(sz / n)};
+      positions.push_back(fan_centre(centroid, rim));
     }
     stats.filled_holes = loops.count();
     stats.added_vertices = loops.count();

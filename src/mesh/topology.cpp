@@ -244,11 +244,8 @@ TopologyReport topology_report(const Mesh& mesh) {
       for (std::uint32_t v : t) nonmanifold[v] = 1;
       continue;
     }
-    const Vec3f p0 = mesh.positions[t[0]], p1 = mesh.positions[t[1]], p2 = mesh.positions[t[2]];
-    // In double, so that only truly collinear corners count as zero area.
-    const double ax = double{p1.x} - p0.x, ay = double{p1.y} - p0.y, az = double{p1.z} - p0.z;
-    const double bx = double{p2.x} - p0.x, by = double{p2.y} - p0.y, bz = double{p2.z} - p0.z;
-    if (ay * bz - az * by == 0 && az * bx - ax * bz == 0 && ax * by - ay * bx == 0) ++report.degenerate_faces;
+    if (detail::has_zero_area(mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]))
+      ++report.degenerate_faces;
   }
   for (std::size_t v = 0; v < nv; ++v) report.vertices += referenced[v];
   report.isolated_vertices = nv - report.vertices;

@@ -218,6 +218,29 @@ TEST(FillFan, DegenerateAndDuplicateFacesAreDropped) {
   EXPECT_EQ(r.mesh.face_count(), 120u);
 }
 
+// A cone over a planar, non-convex loop whose centroid, (1/3, 0, 0), lies
+// on the line of its first edge: a fan around the centroid would have a
+// flat triangle there. The fan's centre leaves the loop's plane instead, on
+// the side the fan faces (away from the apex), and no face is flat.
+TEST(FillFan, HoleWhoseCentroidIsOnAnEdgeLineGetsNoFlatTriangle) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {2, 0, 0}, {2, 1, 0}, {-1, 1, 0}, {-1, -1, 0}, {0, -1, 0}, {0.5f, 0.25f, 1}};
+  for (std::uint32_t i = 0; i < 6; ++i) m.triangles.push_back({i, (i + 1) % 6, 6});
+  ASSERT_EQ(topology_report(m).degenerate_faces, 0u);
+  ASSERT_EQ(topology_report(m).boundary_loops, 1u);
+  const FanFillResult r = fill_fan(m, {.min_component_faces = 1});
+  expect_closed_manifold(r.mesh);
+  const TopologyReport report = topology_report(r.mesh);
+  EXPECT_EQ(report.degenerate_faces, 0u);
+  EXPECT_EQ(report.genus, 0);
+  EXPECT_EQ(r.stats.added_vertices, 1u);
+  EXPECT_TRUE(is_consistently_oriented(r.mesh));
+  ASSERT_EQ(r.mesh.positions.size(), 8u);
+  const auto below =
+      std::count_if(r.mesh.positions.begin(), r.mesh.positions.end(), [](const Vec3f& p) { return p.z < 0; });
+  EXPECT_EQ(below, 1);
+}
+
 TEST(FillFan, RandomSoupsBecomeClosedManifolds) {
   std::mt19937 rng(99);
   for (int trial = 0; trial < 300; ++trial) {
@@ -262,6 +285,7 @@ TEST(FillFan, BunnyBecomesClosedManifold) {
   EXPECT_EQ(r.mesh.face_count(), 69451u + 223u);
   EXPECT_EQ(after.components, 1u);
   EXPECT_EQ(after.genus, 0);
+  EXPECT_EQ(after.degenerate_faces, 0u);
 }
 
 }  // namespace

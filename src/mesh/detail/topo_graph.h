@@ -23,6 +23,16 @@ void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count, 
 // True when two indices of the face are equal.
 inline bool has_repeated_index(const Triangle& t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }
 
+// True when the face has zero area: the cross product of two of its edges
+// is exactly zero, computed in double so that only truly collinear corners
+// count (what TopologyReport::degenerate_faces counts besides repeated
+// indices).
+inline bool has_zero_area(const Vec3f& p0, const Vec3f& p1, const Vec3f& p2) {
+  const double ax = double{p1.x} - p0.x, ay = double{p1.y} - p0.y, az = double{p1.z} - p0.z;
+  const double bx = double{p2.x} - p0.x, by = double{p2.y} - p0.y, bz = double{p2.z} - p0.z;
+  return ay * bz - az * by == 0 && az * bx - ax * bz == 0 && ax * by - ay * bx == 0;
+}
+
 // Occurrence o = 3 * face + k stands for the face's directed edge
 // tris[face][k] -> tris[face][(k + 1) % 3]. Self-loop edges (a face with a
 // repeated index) have no occurrence.
