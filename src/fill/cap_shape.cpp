@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 namespace holefill::fill::detail {
 namespace {
@@ -70,6 +71,9 @@ Vec3f to_vec(const Eigen::Vector3d& v) {
 // at least kMinRings rings (a fit needs a few).
 constexpr double kBandVoxels = 8;
 constexpr int kMinRings = 3, kMaxRings = 16;
+
+// Rounds of pinning the corners a planar embedding folds (place_planar).
+constexpr int kPlanarAttempts = 6;
 
 }  // namespace
 
@@ -188,6 +192,7 @@ std::vector<RimGeometry> measure_rims(const Mesh& mesh, const CapRegions& caps, 
 bool place_planar(const Mesh& mesh, const CapRegions& caps, std::size_t cap, const RimGeometry& rim,
                   std::vector<Vec3f>& positions) {
   using SparseMatrix = Eigen::SparseMatrix<double>;
+  const auto own = static_cast<std::int32_t>(cap);
   const std::vector<std::uint32_t>& free = caps.vertices[cap];
   const auto nf = static_cast<Eigen::Index>(free.size());
   const auto local = [&](std::uint32_t v) {
@@ -198,50 +203,106 @@ bool place_planar(const Mesh& mesh, const CapRegions& caps, std::size_t cap, con
   for (const std::uint32_t t : caps.triangles[cap]) {
     const auto& tri = mesh.triangles[t];
     for (int k = 0; k < 3; ++k) {
-      if (caps.region[tri[k]] != static_cast<std::int32_t>(cap)) continue;
+      if (caps.region[tri[k]] != own) continue;
       auto& row = neighbours[static_cast<std::size_t>(local(tri[k]))];
       row.push_back(tri[(k + 1) % 3]);
       row.push_back(tri[(k + 2) % 3]);
     }
   }
+  for (auto& row : neighbours) {
+    std::sort(row.begin(), row.end());
+    row.erase(std::unique(row.begin(), row.end()), row.end());
+  }
   const auto in_plane = [&](const Vec3f& q) {
     const Vec3f d = q - rim.center;
     return Eigen::Vector2d(dot(d, rim.axis_u), dot(d, rim.axis_v));
   };
-  std::vector<Eigen::Triplet<double>> triplets;
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(nf, 2);
-  for (Eigen::Index i = 0; i < nf; ++i) {
-    auto& row = neighbours[static_cast<std::size_t>(i)];
-    std::sort(row.begin(), row.end());
-    row.erase(std::unique(row.begin(), row.end()), row.end());
-    triplets.emplace_back(i, i, static_cast<double>(row.size()));
-    for (const std::uint32_t w : row) {
-      if (caps.region[w] == static_cast<std::int32_t>(cap))
-        triplets.emplace_back(i, local(w), -1.0);
-      else
-        rhs.row(i) += in_plane(mesh.positions[w]).transpose();
-    }
-  }
-  SparseMatrix system(nf, nf);
-  system.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SimplicialLDLT<SparseMatrix> solver(system);
-  if (solver.info() != Eigen::Success) return false;
-  const Eigen::MatrixXd uv = solver.solve(rhs);
-  if (solver.info() != Eigen::Success || !uv.allFinite()) return false;
-
-  std::vector<Vec3f> placed = positions;
-  for (Eigen::Index i = 0; i < nf; ++i)
-    placed[free[static_cast<std::size_t>(i)]] =
-        rim.center + rim.axis_u * static_cast<float>(uv(i, 0)) + rim.axis_v * static_cast<float>(uv(i, 1));
-  // Every triangle of the cap must face the plane's outside with some area:
-  // a Tutte embedding of a rim that is not convex can fold.
+  // The plane: the rim's orientation, at the lid's height (the median of
+  // its vertices' heights over the rim's plane). Where the observed surface
+  // stops short of what stood under it, the cut's lid lies where the
+  // carving ends, at the table.
+  std::vector<float> heights;
+  heights.reserve(free.size());
+  for (const std::uint32_t v : free) heights.push_back(dot(positions[v] - rim.center, rim.normal));
+  std::nth_element(heights.begin(), heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2), heights.end());
+  const Vec3f origin = rim.center + rim.normal * heights[heights.size() / 2];
+  const auto at = [&](const Eigen::Vector2d& uv) {
+    return origin + rim.axis_u * static_cast<float>(uv.x()) + rim.axis_v * static_cast<float>(uv.y());
+  };
   double area = 0;
-  for (const std::uint32_t t : caps.triangles[cap]) area += norm(area_normal(placed, mesh.triangles[t]));
+  for (const std::uint32_t t : caps.triangles[cap]) area += norm(area_normal(positions, mesh.triangles[t]));
   const double min_area = 1e-6 * area / static_cast<double>(caps.triangles[cap].size());
-  for (const std::uint32_t t : caps.triangles[cap])
-    if (!(dot(area_normal(placed, mesh.triangles[t]), rim.normal) > min_area)) return false;
-  for (const std::uint32_t v : free) positions[v] = placed[v];
-  return true;
+
+  // Free vertices pinned in the plane: where a rim edge is locally concave
+  // the embedding puts the free corner of its triangle beyond it; that
+  // corner is then pinned inside the edge and the rest solved again.
+  std::vector<std::optional<Eigen::Vector2d>> pinned(free.size());
+  std::vector<Vec3f> placed = positions;
+  for (int attempt = 0; attempt < kPlanarAttempts; ++attempt) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(nf, 2);
+    for (Eigen::Index i = 0; i < nf; ++i) {
+      if (const auto& p = pinned[static_cast<std::size_t>(i)]) {
+        triplets.emplace_back(i, i, 1.0);
+        rhs.row(i) = p->transpose();
+        continue;
+      }
+      const auto& row = neighbours[static_cast<std::size_t>(i)];
+      triplets.emplace_back(i, i, static_cast<double>(row.size()));
+      for (const std::uint32_t w : row) {
+        if (caps.region[w] != own)
+          rhs.row(i) += in_plane(mesh.positions[w]).transpose();
+        else if (const auto& q = pinned[static_cast<std::size_t>(local(w))])
+          rhs.row(i) += q->transpose();
+        else
+          triplets.emplace_back(i, local(w), -1.0);
+      }
+    }
+    SparseMatrix system(nf, nf);
+    system.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::SimplicialLDLT<SparseMatrix> solver(system);
+    if (solver.info() != Eigen::Success) return false;
+    const Eigen::MatrixXd uv = solver.solve(rhs);
+    if (solver.info() != Eigen::Success || !uv.allFinite()) return false;
+    for (Eigen::Index i = 0; i < nf; ++i) placed[free[static_cast<std::size_t>(i)]] = at(uv.row(i).transpose());
+
+    // Every triangle of the cap has some area, and faces the plane's outside:
+    // exactly, with its three corners in the plane; not against it, with a
+    // corner on the rim (between a rim edge that runs across the plane and
+    // the plane, a triangle stands on edge at the cap's sharp rim).
+    bool fixable = true, flipped = false;
+    for (const std::uint32_t t : caps.triangles[cap]) {
+      const auto& tri = mesh.triangles[t];
+      const Vec3f normal = area_normal(placed, tri);
+      const bool in_plane_only = caps.region[tri[0]] == own && caps.region[tri[1]] == own && caps.region[tri[2]] == own;
+      if (in_plane_only ? dot(normal, rim.normal) > min_area
+                        : norm(normal) > min_area && dot(normal, rim.normal) > -0.5f * norm(normal))
+        continue;
+      flipped = true;
+      int k = 0;
+      while (k < 3 && caps.region[tri[k]] != own) ++k;
+      const std::uint32_t a = tri[(k + 1) % 3], b = tri[(k + 2) % 3];
+      if (caps.region[a] == own || caps.region[b] == own || pinned[static_cast<std::size_t>(local(tri[k]))]) {
+        fixable = false;
+        continue;
+      }
+      // Half the edge's length inside its midpoint, on the side that faces
+      // the plane's outside with (a, b).
+      const Eigen::Vector2d pa = in_plane(mesh.positions[a]), pb = in_plane(mesh.positions[b]);
+      const Eigen::Vector2d edge = pb - pa;
+      Eigen::Vector2d inward(-edge.y(), edge.x());
+      const Vec3f probe = at(0.5 * (pa + pb) + 0.5 * inward);
+      if (dot(cross(mesh.positions[b] - mesh.positions[a], probe - mesh.positions[a]), rim.normal) < 0)
+        inward = -inward;
+      pinned[static_cast<std::size_t>(local(tri[k]))] = 0.5 * (pa + pb) + 0.5 * inward;
+    }
+    if (!flipped) {
+      for (const std::uint32_t v : free) positions[v] = placed[v];
+      return true;
+    }
+    if (!fixable) return false;
+  }
+  return false;
 }
 
 TrianglePairs triangle_pairs(const Mesh& mesh, const CapRegions& caps, std::size_t cap) {

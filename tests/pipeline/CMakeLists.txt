@@ -1,6 +1,8 @@
 if(TARGET holefill_pipeline)
   holefill_test(pipeline_synthetic_test SOURCES pipeline_synthetic_test.cpp
     DEPS holefill::pipeline holefill::shapes holefill::scan)
+  holefill_test(pipeline_turntable_caps_test SOURCES turntable_caps_test.cpp
+    DEPS holefill::pipeline holefill::shapes holefill::scan)
   holefill_test(pipeline_caps_volume_test SOURCES caps_volume_test.cpp
     DEPS holefill::pipeline holefill::shapes holefill::scan holefill::extract)
   holefill_test(pipeline_bunny_test SOURCES pipeline_bunny_test.cpp

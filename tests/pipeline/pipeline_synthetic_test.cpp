@@ -343,6 +343,9 @@ TEST_P(PipelineCappedSphere, GetsARoundCapNotAFlatLid) {
   expect_same_mesh_off_the_cap(run, scene.shape, {0, 1, 0}, half_angle);
   ASSERT_TRUE(run.smooth.caps.has_value());
   EXPECT_EQ(run.smooth.caps->kept_caps, 0u);
+  // The sphere curves toward closing: its cap is curved, not the rim's plane.
+  ASSERT_FALSE(run.smooth.caps->list.empty());
+  EXPECT_EQ(run.smooth.caps->list.front().shape, fill::CapShape::kCurved) << run.smooth.caps->list.front().reason;
   if (half_angle == 40.0f) {
     // The flat lid is some 8 mm below the top (7 to 8, by where the grid
     // falls); the goal of docs/pipeline.md: mean below half a voxel,
@@ -371,6 +374,10 @@ TEST(PipelineCaps, TorusSeenFromAboveGetsARoundUnderside) {
       run.flat_error.mean_m * 1e3, run.flat_error.max_m * 1e3, run.smooth_error.mean_m * 1e3,
       run.smooth_error.max_m * 1e3);
   expect_same_mesh_off_the_cap(run, scene.shape, {0, 0, -1}, 80);
+  // The underside's rim is planar and steep, but the tube curves toward it.
+  ASSERT_TRUE(run.smooth.caps.has_value());
+  ASSERT_FALSE(run.smooth.caps->list.empty());
+  EXPECT_EQ(run.smooth.caps->list.front().shape, fill::CapShape::kCurved) << run.smooth.caps->list.front().reason;
   // The tube's underside is no height field (vertical at both equators),
   // so it is faired on the mesh: round, not a plate, though its worst
   // vertex (at the steep inner rim) gains little.

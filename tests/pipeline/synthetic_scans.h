@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <span>
 #include <string>
@@ -68,6 +69,10 @@ struct ScanSetup {
   float misalign_translation_m = 0;
   float misalign_rotation_rad = 0;  // the first scan's pose is always exact (alignment keeps it)
   std::vector<scan::SimOptions::NoDataCap> no_data_caps{};  // parts of the surface that return no data
+  // A turntable under the object (scan::SimOptions::turntable_height_m): the
+  // views then sit in a ring raised by elevation_deg, plus one from above.
+  std::optional<float> turntable_height_m{};
+  float elevation_deg = 0;
 };
 
 struct WrittenScans {
@@ -80,12 +85,15 @@ struct WrittenScans {
 inline WrittenScans write_scene_scans(const Scene& scene, const ScanSetup& setup, const std::filesystem::path& dir) {
   Mesh mesh = shapes::shape_mesh(scene.shape, setup.mesh_voxel_m);
   for (Vec3f& p : mesh.positions) p = scene.motion.to_world(p);
-  const auto scans = scan::simulate(mesh, {.views = setup.views,
-                                           .layout = scan::ViewLayout::kFibonacci,
-                                           .spacing_m = setup.spacing_m,
-                                           .misalign_translation_m = setup.misalign_translation_m,
-                                           .misalign_rotation_rad = setup.misalign_rotation_rad,
-                                           .no_data_caps = setup.no_data_caps});
+  const auto scans = scan::simulate(
+      mesh, {.views = setup.views,
+             .layout = setup.turntable_height_m ? scan::ViewLayout::kTurntable : scan::ViewLayout::kFibonacci,
+             .spacing_m = setup.spacing_m,
+             .misalign_translation_m = setup.misalign_translation_m,
+             .misalign_rotation_rad = setup.misalign_rotation_rad,
+             .no_data_caps = setup.no_data_caps,
+             .turntable_height_m = setup.turntable_height_m,
+             .elevation_deg = setup.elevation_deg});
   auto scans_written = scans;
   scans_written[0].to_world = scans_written[0].true_to_world;
   scan::write_scans(dir, scans_written);
