@@ -17,22 +17,36 @@ out=out/caps; pics=docs/results; mkdir -p "$out" "$pics"
 mean_max() { jq -r '"\(.mean_m * 100000 | round / 100) / \(.max_m * 100000 | round / 100)"' "$1"; }
 # The ways a hole may be closed, as reconstruct flags.
 declare -A way=([vrip]="--fill vrip --ops none" [flat]="--caps flat" [diffuse]="--ops dilate:1,erode:1,diffuse:8 --caps flat"
-  [smooth1]="--cap-continuity 1" [smooth]="")
-ways=(vrip flat diffuse smooth1 smooth)
+  [smooth1]="--caps curved --cap-continuity 1" [curved]="--caps curved" [smooth]="")
+ways=(vrip flat diffuse smooth1 curved smooth)
 declare -A way_name=([vrip]="VRIP's rule" [flat]="cut, flat caps" [diffuse]="diffuse:8, then the cut (flat caps)"
-  [smooth1]="cut, smooth caps, continuity 1" [smooth]="cut, smooth caps (default)")
+  [smooth1]="cut, every cap curved, continuity 1" [curved]="cut, every cap curved (continuity 2)"
+  [smooth]="cut, each cap planar or curved by its rim (default)")
 
 echo "== shapes" >&2
 $h synth sphere -o "$out/sphere.hfv" --voxel 0.0007 --scale 0.035 >/dev/null
 $h extract "$out/sphere.hfv" -o "$out/sphere.ply" >/dev/null
 $h synth torus -o "$out/torus.hfv" --voxel 0.0007 --scale 0.03 >/dev/null
 $h extract "$out/torus.hfv" -o "$out/torus.ply" >/dev/null
+for shape in cylinder box statue; do
+  $h synth "$shape" -o "$out/$shape.hfv" --voxel 0.0005 --scale 0.05 >/dev/null
+  $h extract "$out/$shape.hfv" -o "$out/$shape.ply" >/dev/null
+done
 shape_rows=""
-for case in "sphere 0,1,0,20" "sphere 0,1,0,40" "sphere 0,1,0,60" "torus 0,0,-1,80"; do
-  read -r shape cone <<<"$case"
+# "SHAPE CONE": no data in the cone; "SHAPE CONE table": standing on a
+# turntable (no data under it, no carving below it), the cone its bottom.
+for case in "sphere 0,1,0,20" "sphere 0,1,0,40" "sphere 0,1,0,60" "torus 0,0,-1,80" \
+  "cylinder 0,-1,0,30 table" "box 0,-1,0,30 table" "statue 0,-1,0,25 table"; do
+  read -r shape cone table <<<"$case"
   key="${shape}_${cone//[,-]/_}"
-  $h scan-sim "$out/$shape.ply" -o "$out/$key" --views 16 --spacing 0.5mm --no-data-cap "$cone" >/dev/null
-  row="| $shape, no data within ${cone##*,}° of (${cone%,*}) |"
+  if [ -n "$table" ]; then
+    $h scan-sim "$out/$shape.ply" -o "$out/$key" --views 10 --spacing 0.5mm --layout turntable --elevation 20 \
+      --turntable 0 >/dev/null
+    row="| $shape on a turntable, its bottom (within ${cone##*,}° of (${cone%,*})) |"
+  else
+    $h scan-sim "$out/$shape.ply" -o "$out/$key" --views 16 --spacing 0.5mm --no-data-cap "$cone" >/dev/null
+    row="| $shape, no data within ${cone##*,}° of (${cone%,*}) |"
+  fi
   for w in "${ways[@]}"; do
     # shellcheck disable=SC2086
     $h reconstruct "$out/$key/scans.conf" -o "$out/${key}_$w.ply" --voxel 1mm ${way[$w]} --json >"$out/${key}_$w.json"
@@ -46,16 +60,21 @@ for w in flat smooth; do
   $h render "$out/sphere_0_1_0_40_$w.ply" -o "$pics/caps_sphere_$w.png" --view 0,10 --size 360x360 \
     --caption "sphere, 40 deg cap: ${way_name[$w]}" >/dev/null
 done
+for w in curved smooth; do
+  $h render "$out/cylinder_0__1_0_30_$w.ply" -o "$pics/caps_cylinder_$w.png" --view 20,-30 --size 360x360 \
+    --caption "cylinder on a table, from below: ${w/smooth/default}" >/dev/null
+done
 
 models=("bunny data/bunny/scans/bun.conf 0.5mm 30,-60")
 dragon=../shared/data/stanford/dragon_stand/dragonStandRight.conf
 [ -f "$dragon" ] && models+=("dragon $dragon 0.35mm 60,-50")
 model_rows=""
+declare -A beyond=()
 for model in "${models[@]}"; do
   read -r name conf voxel view <<<"$model"
-  model_ways=(vrip flat smooth)
+  model_ways=(vrip flat curved smooth)
   # Diffusing a whole statue holds its volume dense (ops.h): the bunny only.
-  [ "$name" = bunny ] && model_ways=(vrip flat diffuse smooth)
+  [ "$name" = bunny ] && model_ways=(vrip flat diffuse curved smooth)
   for w in "${model_ways[@]}"; do
     echo "== $name $w" >&2
     j="$out/${name}_$w.json"
@@ -64,9 +83,12 @@ for model in "${models[@]}"; do
     model_rows+="| $name $voxel | ${way_name[$w]} |"
     model_rows+=" $(jq -r '"\(.topology.genus // "n/a") | \(.topology.components) | \(.topology.closed)"' "$j") |"
     model_rows+=" $(jq -r '"\(.scan_to_mesh_m.p90 * 1000000 | round / 1000) | \(.invented.invented_m2 * 1000000 | round) mm² (\(.invented.fraction * 1000 | round / 10) %) | \(.seconds.total * 10 | round / 10) | \(.seconds.caps * 100 | round / 100) | \(.peak_rss_mb | round)"' "$j") |"$'\n'
-    [ "$w" = flat ] || [ "$w" = smooth ] || continue
+    [ "$w" = flat ] || [ "$w" = curved ] || [ "$w" = smooth ] || continue
     $h render "$out/${name}_$w.ply" -o "$pics/caps_${name}_$w.png" --view "$view" --size 360x360 \
-      --caption "$name from below: ${way_name[$w]}" >/dev/null
+      --caption "$name from below: $w" >/dev/null
+    # The caps' vertices (those the flat run has elsewhere) beyond the box of
+    # the observed vertices grown by 2 mm.
+    [ "$w" = flat ] || beyond[$name.$w]=$(scripts/caps_beyond_box.py "$out/${name}_flat.ply" "$out/${name}_$w.ply" 0.002)
   done
 done
 
@@ -81,8 +103,8 @@ error is the distance of the mesh's vertices in that cone to the true surface (\
 (\`ops::diffuse\`, run to convergence, carving held outside) 8 voxels into the unseen space, before the
 cut, with flat caps: the diffusion alone.
 
-| shape | VRIP's rule | cut, flat caps | diffuse:8, then the cut | smooth, continuity 1 | smooth, continuity 2 (default) | genus/pieces |
-|---|--:|--:|--:|--:|--:|--:|
+| shape | VRIP's rule | cut, flat caps | diffuse:8, then the cut | all curved, continuity 1 | all curved, continuity 2 | planar or curved by the rim (default) | genus/pieces |
+|---|--:|--:|--:|--:|--:|--:|--:|
 ${shape_rows}
 The scans: scan-to-mesh p90 (mm), the area farther than 2 mm from every scan point (and its share of the mesh), the whole
 reconstruction's seconds (2 cores), of which the caps, and the peak memory (MB).
@@ -90,10 +112,18 @@ reconstruction's seconds (2 cores), of which the caps, and the peak memory (MB).
 | model | fill | genus | pieces | closed | scan to mesh p90 mm | invented | seconds | caps s | MB |
 |---|---|--:|--:|---|--:|--:|--:|--:|--:|
 ${model_rows}
-| the sphere's 40° cap | the bunny from below | the dragon from below |
-|---|---|---|
-| <img src=\"results/caps_sphere_flat.png\" width=\"240\"> | <img src=\"results/caps_bunny_flat.png\" width=\"240\"> | <img src=\"results/caps_dragon_flat.png\" width=\"240\"> |
-| <img src=\"results/caps_sphere_smooth.png\" width=\"240\"> | <img src=\"results/caps_bunny_smooth.png\" width=\"240\"> | <img src=\"results/caps_dragon_smooth.png\" width=\"240\"> |
+Cap vertices farther than 2 mm outside the box of the observed vertices: bunny ${beyond[bunny.curved]:-n/a}
+(all curved) and ${beyond[bunny.smooth]:-n/a} (default); dragon ${beyond[dragon.curved]:-n/a} and
+${beyond[dragon.smooth]:-n/a}. Each cap's shape and why is in \`reconstruct --json\`'s \`caps.list\`.
+
+From below: the flat lids, every cap curved, and the default (planar where a creased, planar rim says the
+object stood on something). The cylinder's rows are the flat-bottomed case; the sphere's 40° cap is round.
+
+| the sphere's 40° cap | the cylinder on a table | the bunny | the dragon |
+|---|---|---|---|
+| <img src=\"results/caps_sphere_flat.png\" width=\"200\"> | <img src=\"results/caps_cylinder_curved.png\" width=\"200\"> | <img src=\"results/caps_bunny_flat.png\" width=\"200\"> | <img src=\"results/caps_dragon_flat.png\" width=\"200\"> |
+| | | <img src=\"results/caps_bunny_curved.png\" width=\"200\"> | <img src=\"results/caps_dragon_curved.png\" width=\"200\"> |
+| <img src=\"results/caps_sphere_smooth.png\" width=\"200\"> | <img src=\"results/caps_cylinder_smooth.png\" width=\"200\"> | <img src=\"results/caps_bunny_smooth.png\" width=\"200\"> | <img src=\"results/caps_dragon_smooth.png\" width=\"200\"> |
 <!-- /caps -->"
 
 table=docs/results.md
