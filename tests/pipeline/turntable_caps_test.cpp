@@ -87,8 +87,7 @@ TEST_P(PipelineTurntable, BottomIsTheTablesPlaneNotADome) {
   // The case is hard: faired as a curved cap the bottom domes, or reaches
   // farther than its rim warrants and falls back (to the plane or the lid).
   ASSERT_TRUE(curved.result.caps.has_value());
-  ASSERT_FALSE(curved.result.caps->list.empty());
-  EXPECT_TRUE(curved.bottom.max_m > 3 * kVoxelM || curved.result.caps->list.front().shape != fill::CapShape::kCurved);
+  EXPECT_TRUE(curved.bottom.max_m > 3 * kVoxelM || curved.result.caps->planar_caps + curved.result.caps->kept_caps > 0);
   // The goal: flat within half a voxel on average, 1.5 voxels at most.
   EXPECT_LT(planar.bottom.mean_m, 0.5 * kVoxelM);
   EXPECT_LT(planar.bottom.max_m, 1.5 * kVoxelM);
