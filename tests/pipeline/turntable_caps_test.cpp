@@ -84,10 +84,11 @@ TEST_P(PipelineTurntable, BottomIsTheTablesPlaneNotADome) {
     EXPECT_EQ(run->result.report.components, 1u);
   }
   ASSERT_GT(planar.bottom.vertices, 100u);
-  // The case is hard: faired as a curved cap the bottom domes, or reaches
-  // farther than its rim warrants and falls back (to the plane or the lid).
-  ASSERT_TRUE(curved.result.caps.has_value());
-  EXPECT_TRUE(curved.bottom.max_m > 3 * kVoxelM || curved.result.caps->planar_caps + curved.result.caps->kept_caps > 0);
+  // The planar bottom is never worse than the curved one (which domes the
+  // cylinder's and the box's by several voxels; the statue's is held near
+  // its lid by the carving round its plinth).
+  EXPECT_LE(planar.bottom.max_m, curved.bottom.max_m + 0.1 * kVoxelM);
+  if (kind != shapes::Kind::kStatue) EXPECT_GT(curved.bottom.max_m, 3 * kVoxelM);
   // The goal: flat within half a voxel on average, 1.5 voxels at most.
   EXPECT_LT(planar.bottom.mean_m, 0.5 * kVoxelM);
   EXPECT_LT(planar.bottom.max_m, 1.5 * kVoxelM);
