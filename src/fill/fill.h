@@ -127,8 +127,9 @@ std::vector<Hole> find_holes(const volume::Volume& filled);
 // - planar, where the rim lies in a plane and the observed surface meets
 //   that plane at a crease (at planar_min_rim_angle_deg or more) running
 //   straight toward it (|turn| <= planar_max_turn): a base that stood on a
-//   table. The cap is that plane, a Tutte embedding of its vertices in it
-//   (or the lid projected onto it), with a sharp edge at the rim;
+//   table. The cap is that plane, at the lid's median height (where the
+//   carving ended), its vertices a Tutte embedding in it, with a sharp edge
+//   at the rim;
 // - curved elsewhere: faired against the observed surface round it
 //   (mesh::fair_vertices), so it leaves the rim with the rim's tangent plane
 //   and curvature (a sphere's cap, a torus seen from above);
@@ -142,15 +143,16 @@ std::vector<Hole> find_holes(const volume::Volume& filled);
 //   held where the cut put them and the cap's displacement is blended down
 //   to them over a few rings, in rounds until none is left (at most 16); a
 //   cap that still enters carved space falls back to its lid;
-// - no vertex farther from the rim's plane than the rim's radius plus a
+// - no vertex moved from the lid by more than the rim's radius plus a
 //   voxel, nor farther from the rim's centre than 1.25 times its largest
 //   radius plus a voxel (a hemisphere is the most a round rim warrants);
 // - no fold: no zero-area cap triangle, no two cap triangles sharing an edge
-//   bent by more than detail::kMaxBendDeg (100) in a curved cap; in a planar
-//   cap, every triangle facing the plane's outside. Curved caps move along
-//   one direction over a height field and planar ones are embeddings, so a
-//   cap that passes does not cross itself (crossings with the rest of the
-//   mesh are not tested).
+//   bent by more than 150 degrees (a flip) unless the lid already was; the
+//   free corners of a fold are held and blended round as carved space is;
+//   in a planar cap, every triangle faces the plane's outside. Curved caps
+//   move along one direction over a height field and planar ones are
+//   embeddings, so a cap that passes does not cross itself (crossings with
+//   the rest of the mesh are not tested).
 enum class CapRule {
   kAuto,    // per cap: planar, curved or the lid, as above
   kCurved,  // every cap curved (faired), with the same bounds
@@ -202,7 +204,7 @@ struct CapReport {
 struct SmoothCapsStats {
   std::size_t caps = 0;             // regions of cap vertices
   std::size_t cap_vertices = 0;     // vertices free to move
-  std::size_t pinned_vertices = 0;  // held where the cut put them, out of carved space
+  std::size_t pinned_vertices = 0;  // held where the cut put them, out of carved space or a fold
   std::size_t kept_caps = 0;        // caps left as the cut made them (CapShape::kLid)
   std::size_t planar_caps = 0, curved_caps = 0;
   double max_move_m = 0;        // largest distance a vertex moved

@@ -175,13 +175,16 @@ constexpr int kBlendRounds = 16;
 // positions to `target`, holding where the cut put them the vertices that
 // would enter carved space and the free corners of triangles that would
 // fold (detail::folded_triangles; a fold the lid already had is its own),
-// and blending the displacement round them (see kBlendRings). Returns, per
-// cap, whether it still did either after the last round (its vertices are
-// then back at the cut's positions); adds the held vertices to `pinned`.
-std::vector<std::uint8_t> settle(Mesh& mesh, std::span<const Vec3f> target, std::span<const Vec3f> cut_positions,
-                                 const detail::CapRegions& caps, std::span<const std::uint8_t> shaping,
-                                 const volume::Volume& filled, const volume::Volume& before_cut, bool grid_is_bound,
-                                 std::size_t& pinned) {
+// and blending the displacement round them (see kBlendRings).
+struct Settled {
+  // Per cap: whether it still entered carved space or folded after the last
+  // round (its vertices are then back at the cut's positions).
+  std::vector<std::uint8_t> failed;
+  std::size_t held = 0;  // vertices held, over all rounds
+};
+Settled settle(Mesh& mesh, std::span<const Vec3f> target, std::span<const Vec3f> cut_positions,
+               const detail::CapRegions& caps, std::span<const std::uint8_t> shaping, const volume::Volume& filled,
+               const volume::Volume& before_cut, bool grid_is_bound) {
   const std::size_t n = mesh.positions.size();
   const auto moving = [&](std::uint32_t v) {
     return caps.region[v] >= 0 && shaping[static_cast<std::size_t>(caps.region[v])];
@@ -195,7 +198,8 @@ std::vector<std::uint8_t> settle(Mesh& mesh, std::span<const Vec3f> target, std:
     pairs[r] = detail::triangle_pairs(mesh, caps, r);
     lid_folds[r] = detail::folded_triangles(mesh, cut_positions, caps, r, pairs[r], bend);
   }
-  std::vector<std::uint8_t> failed(count, 0);
+  Settled settled{.failed = std::vector<std::uint8_t>(count, 0)};
+  std::vector<std::uint8_t>& failed = settled.failed;
   constexpr std::uint8_t kFar = 255;
   std::vector<std::uint8_t> rings(n, kFar);  // edges to the nearest held vertex, kFar beyond kBlendRings
   std::vector<std::uint32_t> to_check;
@@ -228,7 +232,7 @@ std::vector<std::uint8_t> settle(Mesh& mesh, std::span<const Vec3f> target, std:
     }
     std::sort(held.begin(), held.end());
     held.erase(std::unique(held.begin(), held.end()), held.end());
-    pinned += held.size();
+    settled.held += held.size();
     for (const std::uint32_t v : held) rings[v] = 0;
     for (int ring = 1; ring <= kBlendRings; ++ring)
       for (const auto& t : cap_triangles)
@@ -246,7 +250,7 @@ std::vector<std::uint8_t> settle(Mesh& mesh, std::span<const Vec3f> target, std:
       if (rings[v] > 0) to_check.push_back(v);
     }
   }
-  return failed;
+  return settled;
 }
 
 void validate(const volume::Volume& filled, const volume::Volume& before_cut, const SmoothCapsOptions& opts) {
@@ -347,10 +351,11 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
   SmoothCapsStats stats;
   std::vector<std::uint8_t> shaping(count, 0);
   for (std::size_t r = 0; r < count; ++r) shaping[r] = shape[r] != CapShape::kLid;
-  const std::vector<std::uint8_t> failed =
-      settle(mesh, target, cut_positions, caps, shaping, filled, before_cut, opts.grid_is_bound, stats.pinned_vertices);
+  const Settled settled = settle(mesh, target, cut_positions, caps, shaping, filled, before_cut, opts.grid_is_bound);
+  stats.pinned_vertices = settled.held;
   for (std::size_t r = 0; r < count; ++r)
-    if (failed[r]) shape[r] = CapShape::kLid, reason[r] += "; but it enters carved space or folds, so the cut's lid";
+    if (settled.failed[r])
+      shape[r] = CapShape::kLid, reason[r] += "; but it enters carved space or folds, so the cut's lid";
   report(0.9);
 
   stats.caps = count;

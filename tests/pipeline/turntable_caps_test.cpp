@@ -88,7 +88,9 @@ TEST_P(PipelineTurntable, BottomIsTheTablesPlaneNotADome) {
   // cylinder's and the box's by several voxels; the statue's is held near
   // its lid by the carving round its plinth).
   EXPECT_LE(planar.bottom.max_m, curved.bottom.max_m + 0.1 * kVoxelM);
-  if (kind != shapes::Kind::kStatue) EXPECT_GT(curved.bottom.max_m, 3 * kVoxelM);
+  if (kind != shapes::Kind::kStatue) {
+    EXPECT_GT(curved.bottom.max_m, 3 * kVoxelM);
+  }
   // The goal: flat within half a voxel on average, 1.5 voxels at most.
   EXPECT_LT(planar.bottom.mean_m, 0.5 * kVoxelM);
   EXPECT_LT(planar.bottom.max_m, 1.5 * kVoxelM);
