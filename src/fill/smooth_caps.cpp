@@ -175,8 +175,7 @@ constexpr int kBlendRounds = 16;
 // positions to `target`, holding where the cut put them the vertices that
 // would enter carved space and the free corners of triangles that would
 // fold (detail::folded_triangles; a fold the lid already had is its own),
-// and, in the caps marked `boxed`, those that would leave `box`; and
-// blending the displacement round them (see kBlendRings).
+// and blending the displacement round them (see kBlendRings).
 struct Settled {
   // Per cap: whether it still entered carved space or folded after the last
   // round (its vertices are then back at the cut's positions).
@@ -185,8 +184,7 @@ struct Settled {
 };
 Settled settle(Mesh& mesh, std::span<const Vec3f> target, std::span<const Vec3f> cut_positions,
                const detail::CapRegions& caps, std::span<const std::uint8_t> shaping, const volume::Volume& filled,
-               const volume::Volume& before_cut, bool grid_is_bound, std::span<const std::uint8_t> boxed,
-               const std::array<Vec3f, 2>& box) {
+               const volume::Volume& before_cut, bool grid_is_bound) {
   const std::size_t n = mesh.positions.size();
   const auto moving = [&](std::uint32_t v) {
     return caps.region[v] >= 0 && shaping[static_cast<std::size_t>(caps.region[v])];
@@ -214,13 +212,8 @@ Settled settle(Mesh& mesh, std::span<const Vec3f> target, std::span<const Vec3f>
   for (int round = 0;; ++round) {
     const std::vector<std::uint8_t> carved = in_carved_space(mesh, to_check, filled, before_cut, grid_is_bound);
     std::vector<std::uint32_t> held;
-    for (std::size_t i = 0; i < to_check.size(); ++i) {
-      const Vec3f p = mesh.positions[to_check[i]];
-      const bool outside_box =
-          boxed[static_cast<std::size_t>(caps.region[to_check[i]])] &&
-          (p.x < box[0].x || p.y < box[0].y || p.z < box[0].z || p.x > box[1].x || p.y > box[1].y || p.z > box[1].z);
-      if (carved[i] || outside_box) held.push_back(to_check[i]);
-    }
+    for (std::size_t i = 0; i < to_check.size(); ++i)
+      if (carved[i]) held.push_back(to_check[i]);
     for (std::size_t r = 0; r < count; ++r) {
       if (!shaping[r]) continue;
       for (const std::uint32_t t : detail::folded_triangles(mesh, mesh.positions, caps, r, pairs[r], bend)) {
@@ -298,18 +291,18 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
   std::vector<Vec3f> planar = cut_positions;
   std::vector<CapShape> shape(count, CapShape::kCurved);
   std::vector<std::string> reason(count);
-  std::vector<std::uint8_t> has_planar(count, 0), planar_rim(count, 0);
+  std::vector<std::uint8_t> has_planar(count, 0);
   for (std::size_t r = 0; r < count; ++r) {
     const detail::RimGeometry& rim = rims[r];
     if (rim.rim_vertices < 3) {
       shape[r] = CapShape::kLid, reason[r] = "no rim to shape it from";
       continue;
     }
-    planar_rim[r] = rim.rms_m <= opts.planar_rim_rms_voxels * h + 0.02 * rim.radius_m;
-    if (planar_rim[r]) has_planar[r] = detail::place_planar(mesh, caps, r, rim, planar);
+    const bool planar_rim = rim.rms_m <= opts.planar_rim_rms_voxels * h + 0.02 * rim.radius_m;
+    if (planar_rim) has_planar[r] = detail::place_planar(mesh, caps, r, rim, planar);
     if (opts.rule == CapRule::kCurved) {
       reason[r] = "curved caps asked for";
-    } else if (!planar_rim[r]) {
+    } else if (!planar_rim) {
       reason[r] = "rim not planar";
     } else if (rim.rim_angle_deg < opts.planar_min_rim_angle_deg) {
       reason[r] = "surface meets the rim's plane at a shallow angle";
@@ -358,19 +351,7 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
   SmoothCapsStats stats;
   std::vector<std::uint8_t> shaping(count, 0);
   for (std::size_t r = 0; r < count; ++r) shaping[r] = shape[r] != CapShape::kLid;
-  // A cap whose rim is not planar has no direction it may rise in beyond
-  // what was seen: it stays within the box of the observed vertices grown
-  // by two voxels.
-  std::vector<std::uint8_t> boxed(count, 0);
-  std::vector<Vec3f> observed_points;
-  for (std::size_t v = 0; v < n; ++v)
-    if (!free[v]) observed_points.push_back(cut_positions[v]);
-  std::array<Vec3f, 2> box = bounding_box(observed_points);
-  const auto margin = static_cast<float>(2 * h);
-  box[0] -= Vec3f{margin, margin, margin}, box[1] += Vec3f{margin, margin, margin};
-  for (std::size_t r = 0; r < count; ++r) boxed[r] = !planar_rim[r];
-  const Settled settled =
-      settle(mesh, target, cut_positions, caps, shaping, filled, before_cut, opts.grid_is_bound, boxed, box);
+  const Settled settled = settle(mesh, target, cut_positions, caps, shaping, filled, before_cut, opts.grid_is_bound);
   stats.pinned_vertices = settled.held;
   for (std::size_t r = 0; r < count; ++r)
     if (settled.failed[r])
