@@ -167,7 +167,11 @@ std::array<Vec3f, 2> parse_bounds(const std::string& text, const std::string& op
   return {Vec3f{v[0], v[1], v[2]}, Vec3f{v[3], v[4], v[5]}};
 }
 
-double parse_length_m(const std::string& text, const std::string& option) {
+namespace {
+
+// "0.5mm", "2cm", "1m" or a bare number of metres, in metres; none if it is
+// not a finite number with one of those units.
+std::optional<double> length_m(const std::string& text) {
   double scale = 1.0;
   std::string number = text;
   for (const auto& [suffix, factor] : {std::pair{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}}) {
@@ -180,9 +184,24 @@ double parse_length_m(const std::string& text, const std::string& option) {
   }
   double value = 0;
   const auto [ptr, ec] = std::from_chars(number.data(), number.data() + number.size(), value);
-  if (ec != std::errc{} || ptr != number.data() + number.size() || !std::isfinite(value) || value <= 0)
-    throw InputError(option + ": '" + text + "' is not a positive length (e.g. 0.0005 or 0.5mm)");
+  if (number.empty() || ec != std::errc{} || ptr != number.data() + number.size() || !std::isfinite(value))
+    return std::nullopt;
   return value * scale;
+}
+
+}  // namespace
+
+double parse_length_m(const std::string& text, const std::string& option) {
+  const std::optional<double> value = length_m(text);
+  if (!value || !(*value > 0))
+    throw InputError(option + ": '" + text + "' is not a positive length (e.g. 0.0005 or 0.5mm)");
+  return *value;
+}
+
+double parse_signed_length_m(const std::string& text, const std::string& option) {
+  const std::optional<double> value = length_m(text);
+  if (!value) throw InputError(option + ": '" + text + "' is not a finite length (e.g. 0, 2mm or -1mm)");
+  return *value;
 }
 
 std::uint64_t parse_size_bytes(const std::string& text, const std::string& option) {

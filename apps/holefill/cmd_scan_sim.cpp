@@ -49,26 +49,6 @@ double parse_length_or_zero(const std::string& text, const std::string& option) 
   return cli::parse_length_m(text, option);
 }
 
-// A signed length: "0", "2mm", "-1mm", "0.002"; InputError naming `option`
-// otherwise (not a number, not finite, a unit other than mm, cm or m).
-double parse_signed_length_m(const std::string& text, const std::string& option) {
-  double scale = 1.0;
-  std::string number = text;
-  for (const auto& [suffix, factor] : {std::pair{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}}) {
-    const std::string s = suffix;
-    if (number.size() > s.size() && number.compare(number.size() - s.size(), s.size(), s) == 0) {
-      number.resize(number.size() - s.size());
-      scale = factor;
-      break;
-    }
-  }
-  double value = 0;
-  const auto [ptr, ec] = std::from_chars(number.data(), number.data() + number.size(), value);
-  if (number.empty() || ec != std::errc{} || ptr != number.data() + number.size() || !std::isfinite(value))
-    throw InputError(option + ": '" + text + "' is not a finite length (e.g. 0, 2mm or -1mm)");
-  return value * scale;
-}
-
 const bool kRegistered = cli::register_command(
     {"scan-sim", "Virtual range scanner: Stanford-format scans + .conf of a mesh", [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<ScanSimArgs>();
@@ -108,7 +88,7 @@ const bool kRegistered = cli::register_command(
            throw InputError("--layout: '" + args->layout + "' is not fibonacci or turntable");
          }
          if (!args->turntable.empty())
-           opts.turntable_height_m = static_cast<float>(parse_signed_length_m(args->turntable, "--turntable"));
+           opts.turntable_height_m = static_cast<float>(cli::parse_signed_length_m(args->turntable, "--turntable"));
          if (!args->elevation.empty()) {
            if (opts.layout != scan::ViewLayout::kTurntable)
              throw InputError("--elevation: applies to --layout turntable only");

@@ -100,6 +100,15 @@ TEST(Shapes, MeshVerticesLieOnTheSurfaceWithinAFractionOfAVoxel) {
   }
 }
 
+// The shape's gradient at p by central differences of 1/1000 of its scale.
+Vec3f central_gradient(const Shape& shape, Vec3f p) {
+  const float h = 1e-3f * shape.scale;
+  return Vec3f{shape.value(p + Vec3f{h, 0, 0}) - shape.value(p - Vec3f{h, 0, 0}),
+               shape.value(p + Vec3f{0, h, 0}) - shape.value(p - Vec3f{0, h, 0}),
+               shape.value(p + Vec3f{0, 0, h}) - shape.value(p - Vec3f{0, 0, h})} /
+         (2 * h);
+}
+
 TEST(Shapes, ValueIsNearlyASignedDistanceNearTheSurface) {
   std::mt19937 rng(3);
   for (const Kind k : kSmoothKinds) {
@@ -109,13 +118,9 @@ TEST(Shapes, ValueIsNearlyASignedDistanceNearTheSurface) {
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     int tested = 0;
     for (int i = 0; i < 20000 && tested < 500; ++i) {
-      const Vec3f p{lo.x + (hi.x - lo.x) * u(rng), lo.y + (hi.y - lo.y) * u(rng), lo.z + (hi.z - lo.z) * u(rng)};
+      const Vec3f p = lo + Vec3f{(hi.x - lo.x) * u(rng), (hi.y - lo.y) * u(rng), (hi.z - lo.z) * u(rng)};
       if (std::abs(shape.value(p)) > 0.05f * shape.scale) continue;
-      const float h = 1e-3f * shape.scale;
-      const Vec3f g = Vec3f{shape.value(p + Vec3f{h, 0, 0}) - shape.value(p - Vec3f{h, 0, 0}),
-                            shape.value(p + Vec3f{0, h, 0}) - shape.value(p - Vec3f{0, h, 0}),
-                            shape.value(p + Vec3f{0, 0, h}) - shape.value(p - Vec3f{0, 0, h})} /
-                      (2 * h);
+      const Vec3f g = central_gradient(shape, p);
       EXPECT_GT(norm(g), 0.75f);
       EXPECT_LT(norm(g), 1.05f);
       EXPECT_NEAR(norm(shape.normal(p)), 1.0f, 1e-4f);
@@ -144,13 +149,9 @@ TEST(Shapes, CreasedShapesValueIsASignedDistanceAwayFromCreases) {
     int tested = 0, unit = 0;
     float shortest = 1;
     for (int i = 0; i < 40000 && tested < 1000; ++i) {
-      const Vec3f p{lo.x + (hi.x - lo.x) * u(rng), lo.y + (hi.y - lo.y) * u(rng), lo.z + (hi.z - lo.z) * u(rng)};
+      const Vec3f p = lo + Vec3f{(hi.x - lo.x) * u(rng), (hi.y - lo.y) * u(rng), (hi.z - lo.z) * u(rng)};
       if (std::abs(shape.value(p)) > 0.05f * shape.scale) continue;
-      const float h = 1e-3f * shape.scale;
-      const Vec3f g = Vec3f{shape.value(p + Vec3f{h, 0, 0}) - shape.value(p - Vec3f{h, 0, 0}),
-                            shape.value(p + Vec3f{0, h, 0}) - shape.value(p - Vec3f{0, h, 0}),
-                            shape.value(p + Vec3f{0, 0, h}) - shape.value(p - Vec3f{0, 0, h})} /
-                      (2 * h);
+      const Vec3f g = central_gradient(shape, p);
       EXPECT_LT(norm(g), 1.02f);
       shortest = std::min(shortest, norm(g));
       unit += norm(g) > 0.99f;
