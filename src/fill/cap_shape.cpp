@@ -178,7 +178,6 @@ std::vector<RimGeometry> measure_rims(const Mesh& mesh, const CapRegions& caps, 
       }
       frontier.swap(next);
     }
-    rim.band_vertices = count;
     if (count < 2) continue;
     const auto c = static_cast<double>(count);
     const double var = skk - sk * sk / c;

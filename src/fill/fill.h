@@ -146,6 +146,8 @@ std::vector<Hole> find_holes(const volume::Volume& filled);
 // - no vertex moved from the lid by more than the rim's radius plus a
 //   voxel, nor farther from the rim's centre than 1.25 times its largest
 //   radius plus a voxel (a hemisphere is the most a round rim warrants);
+// - no vertex beyond the box of the observed vertices grown by two voxels,
+//   unless the surface curves toward closing over the hole (turn > 0);
 // - no fold: no zero-area cap triangle, no two cap triangles sharing an edge
 //   bent by more than 150 degrees (a flip) unless the lid already was; the
 //   free corners of a fold are held and blended round as carved space is;

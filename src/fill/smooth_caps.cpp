@@ -175,7 +175,8 @@ constexpr int kBlendRounds = 16;
 // positions to `target`, holding where the cut put them the vertices that
 // would enter carved space and the free corners of triangles that would
 // fold (detail::folded_triangles; a fold the lid already had is its own),
-// and blending the displacement round them (see kBlendRings).
+// and, in the caps marked `boxed`, those that would leave `box`; and
+// blending the displacement round them (see kBlendRings).
 struct Settled {
   // Per cap: whether it still entered carved space or folded after the last
   // round (its vertices are then back at the cut's positions).
@@ -184,7 +185,8 @@ struct Settled {
 };
 Settled settle(Mesh& mesh, std::span<const Vec3f> target, std::span<const Vec3f> cut_positions,
                const detail::CapRegions& caps, std::span<const std::uint8_t> shaping, const volume::Volume& filled,
-               const volume::Volume& before_cut, bool grid_is_bound) {
+               const volume::Volume& before_cut, bool grid_is_bound, std::span<const std::uint8_t> boxed,
+               const std::array<Vec3f, 2>& box) {
   const std::size_t n = mesh.positions.size();
   const auto moving = [&](std::uint32_t v) {
     return caps.region[v] >= 0 && shaping[static_cast<std::size_t>(caps.region[v])];
@@ -212,8 +214,13 @@ Settled settle(Mesh& mesh, std::span<const Vec3f> target, std::span<const Vec3f>
   for (int round = 0;; ++round) {
     const std::vector<std::uint8_t> carved = in_carved_space(mesh, to_check, filled, before_cut, grid_is_bound);
     std::vector<std::uint32_t> held;
-    for (std::size_t i = 0; i < to_check.size(); ++i)
-      if (carved[i]) held.push_back(to_check[i]);
+    for (std::size_t i = 0; i < to_check.size(); ++i) {
+      const Vec3f p = mesh.positions[to_check[i]];
+      const bool outside_box =
+          boxed[static_cast<std::size_t>(caps.region[to_check[i]])] &&
+          (p.x < box[0].x || p.y < box[0].y || p.z < box[0].z || p.x > box[1].x || p.y > box[1].y || p.z > box[1].z);
+      if (carved[i] || outside_box) held.push_back(to_check[i]);
+    }
     for (std::size_t r = 0; r < count; ++r) {
       if (!shaping[r]) continue;
       for (const std::uint32_t t : detail::folded_triangles(mesh, mesh.positions, caps, r, pairs[r], bend)) {
@@ -351,7 +358,20 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
   SmoothCapsStats stats;
   std::vector<std::uint8_t> shaping(count, 0);
   for (std::size_t r = 0; r < count; ++r) shaping[r] = shape[r] != CapShape::kLid;
-  const Settled settled = settle(mesh, target, cut_positions, caps, shaping, filled, before_cut, opts.grid_is_bound);
+  // Only a surface that curves toward closing over the hole (turn > 0: a
+  // sphere's, a torus's) says the cap may rise beyond what was seen; any
+  // other cap stays within the box of the observed vertices grown by two
+  // voxels (a base that wraps round a stand, a flange).
+  std::vector<Vec3f> observed_points;
+  for (std::size_t v = 0; v < n; ++v)
+    if (!free[v]) observed_points.push_back(cut_positions[v]);
+  std::array<Vec3f, 2> box = bounding_box(observed_points);
+  const Vec3f margin{static_cast<float>(2 * h), static_cast<float>(2 * h), static_cast<float>(2 * h)};
+  box[0] -= margin, box[1] += margin;
+  std::vector<std::uint8_t> boxed(count, 0);
+  for (std::size_t r = 0; r < count; ++r) boxed[r] = !(rims[r].turn > 0);
+  const Settled settled =
+      settle(mesh, target, cut_positions, caps, shaping, filled, before_cut, opts.grid_is_bound, boxed, box);
   stats.pinned_vertices = settled.held;
   for (std::size_t r = 0; r < count; ++r)
     if (settled.failed[r])

@@ -4,7 +4,7 @@
 // below their bottom and returns no points, as statue scans are cleaned.
 // The bottom is then a hole with a sharp, planar rim and no carving under
 // it; its true fill is the table's plane. Faired as a curved cap it comes
-// out domed, several millimetres below the plane.
+// out domed, several millimetres below the plane, unless the bounds hold it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -84,13 +84,11 @@ TEST_P(PipelineTurntable, BottomIsTheTablesPlaneNotADome) {
     EXPECT_EQ(run->result.report.components, 1u);
   }
   ASSERT_GT(planar.bottom.vertices, 100u);
-  // The planar bottom is never worse than the curved one (which domes the
-  // cylinder's and the box's by several voxels; the statue's is held near
-  // its lid by the carving round its plinth).
-  EXPECT_LE(planar.bottom.max_m, curved.bottom.max_m + 0.1 * kVoxelM);
-  if (kind != shapes::Kind::kStatue) {
-    EXPECT_GT(curved.bottom.max_m, 3 * kVoxelM);
-  }
+  // Faired as a curved cap the bottom would dome (7 to 11 mm below the table
+  // for the cylinder, before the bounds): the observed box holds even
+  // --caps curved within two voxels of what was seen, as the surface does
+  // not curve toward closing.
+  EXPECT_LT(curved.bottom.max_m, 2.5 * kVoxelM);
   // The goal: flat within half a voxel on average, 1.5 voxels at most.
   EXPECT_LT(planar.bottom.mean_m, 0.5 * kVoxelM);
   EXPECT_LT(planar.bottom.max_m, 1.5 * kVoxelM);

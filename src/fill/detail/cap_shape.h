@@ -39,7 +39,6 @@ struct RimGeometry {
   // for a sphere whose cap of half angle theta is missing.
   double turn = 0;
   std::size_t rim_vertices = 0;
-  std::size_t band_vertices = 0;  // observed vertices the angle was fitted on
 };
 
 // Measures every cap's rim. `voxel_m` sets how far into the observed
