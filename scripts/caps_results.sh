@@ -6,11 +6,15 @@
 # and the dragon (0.35 mm) reconstructed with VRIP's rule, the cut's flat
 # caps and the default smooth caps, with pictures. The dragon is read from
 # ../shared/data and skipped if missing. Usage: scripts/caps_results.sh
-# (about 5 minutes on 2 cores).
+# [PREVIOUS_HOLEFILL] (about 5 minutes on 2 cores): a previous build's
+# binary, if given, also reconstructs the turntable solids, the bunny and the
+# dragon with its defaults, for the "before" pictures and rows.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/holefill ] || scripts/setup.sh
 h=build/holefill
+before=${1:-}
+[ -z "$before" ] || [ -x "$before" ] || { echo "caps_results: $before is not an executable" >&2; exit 1; }
 out=out/caps; pics=docs/results; mkdir -p "$out" "$pics"
 
 # "mean / max" in mm of a `compare --json`.
@@ -21,7 +25,7 @@ declare -A way=([vrip]="--fill vrip --ops none" [flat]="--caps flat" [diffuse]="
 ways=(vrip flat diffuse smooth1 curved smooth)
 declare -A way_name=([vrip]="VRIP's rule" [flat]="cut, flat caps" [diffuse]="diffuse:8, then the cut (flat caps)"
   [smooth1]="cut, every cap curved, continuity 1" [curved]="cut, every cap curved (continuity 2)"
-  [smooth]="cut, each cap planar or curved by its rim (default)")
+  [smooth]="cut, each cap planar or curved by its rim (default)" [before]="the previous build's default")
 
 echo "== shapes" >&2
 $h synth sphere -o "$out/sphere.hfv" --voxel 0.0007 --scale 0.035 >/dev/null
@@ -60,7 +64,20 @@ for w in flat smooth; do
   $h render "$out/sphere_0_1_0_40_$w.ply" -o "$pics/caps_sphere_$w.png" --view 0,10 --size 360x360 \
     --caption "sphere, 40 deg cap: ${way_name[$w]}" >/dev/null
 done
-for w in curved smooth; do
+# "Before": the previous build's default where given, else every cap curved.
+was=curved; was_name="every cap curved"
+before_rows=""
+if [ -n "$before" ]; then
+  was=before; was_name="the previous build"
+  for shape in cylinder box statue; do
+    cone=0,-1,0,30; [ "$shape" = statue ] && cone=0,-1,0,25
+    key="${shape}_${cone//[,-]/_}"
+    "$before" reconstruct "$out/$key/scans.conf" -o "${out}/${key}_before.ply" --voxel 1mm >/dev/null
+    $h compare "$out/${key}_before.ply" "$out/$shape.ply" --cone "$cone" --json >"$out/${key}_before.cmp.json"
+    before_rows+="$shape $(mean_max "$out/${key}_before.cmp.json"), "
+  done
+fi
+for w in "$was" smooth; do
   $h render "$out/cylinder_0__1_0_30_$w.ply" -o "$pics/caps_cylinder_$w.png" --view 20,-30 --size 360x360 \
     --caption "cylinder on a table, from below: ${w/smooth/default}" >/dev/null
 done
@@ -75,15 +92,17 @@ for model in "${models[@]}"; do
   model_ways=(vrip flat curved smooth)
   # Diffusing a whole statue holds its volume dense (ops.h): the bunny only.
   [ "$name" = bunny ] && model_ways=(vrip flat diffuse curved smooth)
+  [ -n "$before" ] && model_ways+=(before)
   for w in "${model_ways[@]}"; do
     echo "== $name $w" >&2
     j="$out/${name}_$w.json"
+    run=$h; [ "$w" = before ] && run=$before
     # shellcheck disable=SC2086
-    $h reconstruct "$conf" -o "$out/${name}_$w.ply" --voxel "$voxel" ${way[$w]} --evaluate --json >"$j"
+    $run reconstruct "$conf" -o "$out/${name}_$w.ply" --voxel "$voxel" ${way[$w]:-} --evaluate --json >"$j"
     model_rows+="| $name $voxel | ${way_name[$w]} |"
     model_rows+=" $(jq -r '"\(.topology.genus // "n/a") | \(.topology.components) | \(.topology.closed)"' "$j") |"
     model_rows+=" $(jq -r '"\(.scan_to_mesh_m.p90 * 1000000 | round / 1000) | \(.invented.invented_m2 * 1000000 | round) mm² (\(.invented.fraction * 1000 | round / 10) %) | \(.seconds.total * 10 | round / 10) | \(.seconds.caps * 100 | round / 100) | \(.peak_rss_mb | round)"' "$j") |"$'\n'
-    [ "$w" = flat ] || [ "$w" = curved ] || [ "$w" = smooth ] || continue
+    [ "$w" = flat ] || [ "$w" = "$was" ] || [ "$w" = smooth ] || continue
     $h render "$out/${name}_$w.ply" -o "$pics/caps_${name}_$w.png" --view "$view" --size 360x360 \
       --caption "$name from below: $w" >/dev/null
     # The caps' vertices (those the flat run has elsewhere) beyond the box of
@@ -92,6 +111,9 @@ for model in "${models[@]}"; do
   done
 done
 
+before_note=""
+[ -z "$before" ] || before_note="; the previous build: bunny ${beyond[bunny.before]:-n/a}, dragon \
+${beyond[dragon.before]:-n/a}, and its bottoms on a turntable (mean / max mm) ${before_rows%, }"
 section="<!-- caps -->
 ## Shaping the caps (\`reconstruct --caps\`)
 
@@ -112,18 +134,19 @@ reconstruction's seconds (2 cores), of which the caps, and the peak memory (MB).
 | model | fill | genus | pieces | closed | scan to mesh p90 mm | invented | seconds | caps s | MB |
 |---|---|--:|--:|---|--:|--:|--:|--:|--:|
 ${model_rows}
-Cap vertices farther than 2 mm outside the box of the observed vertices: bunny ${beyond[bunny.curved]:-n/a}
-(all curved) and ${beyond[bunny.smooth]:-n/a} (default); dragon ${beyond[dragon.curved]:-n/a} and
-${beyond[dragon.smooth]:-n/a}. Each cap's shape and why is in \`reconstruct --json\`'s \`caps.list\`.
+Cap vertices farther than 2 mm outside the box of the observed vertices (the mesh's vertices on
+observed grid edges): bunny ${beyond[bunny.curved]:-n/a} (all curved) and ${beyond[bunny.smooth]:-n/a}
+(default); dragon ${beyond[dragon.curved]:-n/a} and ${beyond[dragon.smooth]:-n/a}${before_note}. Each cap's
+shape and why is in \`reconstruct --json\`'s \`caps.list\`.
 
-From below: the flat lids, every cap curved, and the default (planar where a creased, planar rim says the
-object stood on something). The cylinder's rows are the flat-bottomed case; the sphere's 40° cap is round.
+From below: the flat lids, ${was_name}, and the default (planar where a creased, planar rim says the
+object stood on something). The cylinder is the flat-bottomed case; the sphere's 40° cap is round.
 
-| the sphere's 40° cap | the cylinder on a table | the bunny | the dragon |
-|---|---|---|---|
-| <img src=\"results/caps_sphere_flat.png\" width=\"200\"> | <img src=\"results/caps_cylinder_curved.png\" width=\"200\"> | <img src=\"results/caps_bunny_flat.png\" width=\"200\"> | <img src=\"results/caps_dragon_flat.png\" width=\"200\"> |
-| | | <img src=\"results/caps_bunny_curved.png\" width=\"200\"> | <img src=\"results/caps_dragon_curved.png\" width=\"200\"> |
-| <img src=\"results/caps_sphere_smooth.png\" width=\"200\"> | <img src=\"results/caps_cylinder_smooth.png\" width=\"200\"> | <img src=\"results/caps_bunny_smooth.png\" width=\"200\"> | <img src=\"results/caps_dragon_smooth.png\" width=\"200\"> |
+| | the sphere's 40° cap | the cylinder on a table | the bunny | the dragon |
+|---|---|---|---|---|
+| flat lids | <img src=\"results/caps_sphere_flat.png\" width=\"180\"> | | <img src=\"results/caps_bunny_flat.png\" width=\"180\"> | <img src=\"results/caps_dragon_flat.png\" width=\"180\"> |
+| ${was_name} | | <img src=\"results/caps_cylinder_${was}.png\" width=\"180\"> | <img src=\"results/caps_bunny_${was}.png\" width=\"180\"> | <img src=\"results/caps_dragon_${was}.png\" width=\"180\"> |
+| default | <img src=\"results/caps_sphere_smooth.png\" width=\"180\"> | <img src=\"results/caps_cylinder_smooth.png\" width=\"180\"> | <img src=\"results/caps_bunny_smooth.png\" width=\"180\"> | <img src=\"results/caps_dragon_smooth.png\" width=\"180\"> |
 <!-- /caps -->"
 
 table=docs/results.md
