@@ -102,12 +102,14 @@ for model in "${models[@]}"; do
     model_rows+="| $name $voxel | ${way_name[$w]} |"
     model_rows+=" $(jq -r '"\(.topology.genus // "n/a") | \(.topology.components) | \(.topology.closed)"' "$j") |"
     model_rows+=" $(jq -r '"\(.scan_to_mesh_m.p90 * 1000000 | round / 1000) | \(.invented.invented_m2 * 1000000 | round) mm² (\(.invented.fraction * 1000 | round / 10) %) | \(.seconds.total * 10 | round / 10) | \(.seconds.caps * 100 | round / 100) | \(.peak_rss_mb | round)"' "$j") |"$'\n'
+    # The caps' vertices (those the flat run has elsewhere) beyond the box of
+    # the observed vertices grown by 2 mm.
+    case $w in curved | smooth | before)
+      beyond[$name.$w]=$(scripts/caps_beyond_box.py "$out/${name}_flat.ply" "$out/${name}_$w.ply" 0.002) ;;
+    esac
     [ "$w" = flat ] || [ "$w" = "$was" ] || [ "$w" = smooth ] || continue
     $h render "$out/${name}_$w.ply" -o "$pics/caps_${name}_$w.png" --view "$view" --size 360x360 \
       --caption "$name from below: $w" >/dev/null
-    # The caps' vertices (those the flat run has elsewhere) beyond the box of
-    # the observed vertices grown by 2 mm.
-    [ "$w" = flat ] || beyond[$name.$w]=$(scripts/caps_beyond_box.py "$out/${name}_flat.ply" "$out/${name}_$w.ply" 0.002)
   done
 done
 
