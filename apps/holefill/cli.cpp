@@ -34,7 +34,26 @@ bool parse_int(std::string_view s, int& value) {
 }
 }  // namespace
 
+namespace {
+// The memory limits added to the command being set up (MemoryLimit::add_to),
+// so that its run function can check them before anything else.
+std::vector<const MemoryLimit*>* g_setup_limits = nullptr;
+}  // namespace
+
 bool register_command(Command command) {
+  // Every --max-memory is parsed before the command starts: a bad size is
+  // refused even where the command would never have consulted it.
+  command.setup = [setup = std::move(command.setup)](CLI::App& app) -> RunFn {
+    auto limits = std::make_shared<std::vector<const MemoryLimit*>>();
+    g_setup_limits = limits.get();
+    RunFn run = setup(app);
+    g_setup_limits = nullptr;
+    if (limits->empty()) return run;
+    return [run = std::move(run), limits] {
+      for (const MemoryLimit* limit : *limits) (void)limit->bytes();
+      return run();
+    };
+  };
   registry().push_back(std::move(command));
   return true;
 }
@@ -230,23 +249,31 @@ std::uint64_t parse_size_bytes(const std::string& text, const std::string& optio
       break;
     }
   }
+  // A size is a whole, positive number of bytes or exactly 0 (no limit):
+  // a value that rounds to less than a byte ("0.4B", "1e-10GB") would
+  // silently mean no limit, so it is refused, as are signs, NaN and
+  // infinities.
   double value = -1;
   const auto [ptr, ec] = std::from_chars(lower.data(), lower.data() + lower.size(), value);
   const double bytes = value * scale;
-  if (lower.empty() || ec != std::errc{} || ptr != lower.data() + lower.size() || !(bytes >= 0) || !(bytes < 1.8e19))
+  const bool is_number = !lower.empty() && lower[0] != '-' && ec == std::errc{} && ptr == lower.data() + lower.size();
+  if (!is_number || !(bytes >= 0) || !(bytes < 1.8e19))
     throw InputError(option + ": '" + text + "' is not a size (e.g. 8GB, 512MB, or 0 for no limit)");
-  return static_cast<std::uint64_t>(bytes);
+  if (bytes > 0 && bytes < 1)
+    throw InputError(option + ": '" + text + "' is less than a byte (give at least 1B, or 0 for no limit)");
+  return static_cast<std::uint64_t>(std::round(bytes));
 }
 
 void MemoryLimit::add_to(CLI::App& app) {
+  if (g_setup_limits != nullptr) g_setup_limits->push_back(this);
   app.add_option("--max-memory", text,
                  "refuse work whose memory estimate exceeds this size (8GB, 512MB; 0 = no limit; "
                  "default: half of this machine's memory)");
 }
 
 std::uint64_t MemoryLimit::bytes() const {
-  if (text.empty()) return available_memory_bytes() / 2;  // 0 (no limit) where the machine's is unknown
-  return parse_size_bytes(text, "--max-memory");
+  if (!text) return available_memory_bytes() / 2;  // 0 (no limit) where the machine's is unknown
+  return parse_size_bytes(*text, "--max-memory");
 }
 
 void check_fill_memory(const volume::Volume& volume, const MemoryLimit& limit, std::string_view command) {

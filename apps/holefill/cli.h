@@ -115,9 +115,12 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
 // The memory limit every command that can allocate a lot takes:
 // --max-memory SIZE ("8GB", "512MB", "2.5GiB", a plain number of bytes, or
 // 0 for no limit); by default half of available_memory_bytes(). Work whose
-// estimate exceeds it is refused before it starts (exit 6).
+// estimate exceeds it is refused before it starts (exit 6). A limit added
+// while a command is set up is parsed before that command runs, so a bad
+// size is refused (exit 2) whatever the command would have done first. The
+// object must live as long as the command's run function (in its args).
 struct MemoryLimit {
-  std::string text;  // as given; empty = the default
+  std::optional<std::string> text;  // as given; none = the default ('' is not a size)
   void add_to(CLI::App& app);
   // The limit in bytes (0 = none); InputError naming --max-memory for a
   // value that is not a size.
@@ -128,7 +131,11 @@ struct MemoryLimit {
 // within `limit`.
 void check_fill_memory(const volume::Volume& volume, const MemoryLimit& limit, std::string_view command);
 // Parses a size in bytes with an optional unit (B, kB, MB, GB, TB and the
-// binary KiB, MiB, GiB, TiB; case-insensitive); InputError naming `option`.
+// binary KiB, MiB, GiB, TiB; case-insensitive): a positive number of at
+// least one byte (rounded to whole bytes), or exactly 0 (no limit). The one
+// size parser of the command line. InputError naming `option` for anything
+// else: empty, a sign, NaN, an infinity, an unknown unit, or less than a
+// byte ("0.4B", "1e-10GB").
 std::uint64_t parse_size_bytes(const std::string& text, const std::string& option);
 
 // `message` (a library error) with the names of option fields replaced by

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -20,6 +21,7 @@ struct ExportVdbArgs {
   std::string output;
   std::string compression = "blosc";
   bool half = false;
+  cli::MemoryLimit memory;  // --max-memory
 };
 
 vdb::Compression parse_compression(const std::string& text) {
@@ -39,10 +41,18 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--half", args->half,
                     "store distances as 16-bit floats too, as normals always are (distances then read back only to "
                     "within 1/64 voxel)");
+       args->memory.add_to(app);
        return [args] {
+         const std::uint64_t limit = args->memory.bytes();
          const vdb::VdbOptions opts{.compression = parse_compression(args->compression), .half_float = args->half};
          cli::check_output_path(args->output, "-o", {".vdb"}, false);
          const volume::Volume vol = volume::read_volume(args->volume);
+         {
+           const Dims d = vol.dims();
+           check_memory(vdb::estimate_write_memory(vol), limit, "export-vdb",
+                        fmt::format("OpenVDB trees of '{}', {} x {} x {} voxels, {} SEEN", args->volume, d.x, d.y, d.z,
+                                    volume::volume_stats(vol).seen));
+         }
          const auto start = std::chrono::steady_clock::now();
          vdb::write_vdb(vol, args->output, opts);
          const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -48,6 +48,7 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--json", args->json, "print the topology report as one JSON object");
        args->memory.add_to(app);
        return [args] {
+         const std::uint64_t limit = args->memory.bytes();
          extract::ExtractOptions opts;
          opts.fill = extract::parse_fill(args->fill, "--fill");
          if (args->threads < 0) throw InputError("--threads: " + std::to_string(args->threads) + " is negative");
@@ -55,16 +56,16 @@ const bool kRegistered = cli::register_command(
          opts.progress = cli::terminal_progress();
          cli::check_output_path(args->output, "-o", io::kMeshExtensions, false);
          const volume::Volume vol = volume::read_volume(args->volume);
-         {
-           // Marching cubes holds two slabs of the grid (about 24 bytes a
-           // cell) and a mesh that grows with the SEEN voxels.
-           const Dims d = vol.dims();
-           const auto slab_cells = static_cast<std::uint64_t>(d.x) * static_cast<std::uint64_t>(d.y);
-           const auto seen = static_cast<std::uint64_t>(volume::volume_stats(vol).seen);
-           check_memory(24 * slab_cells + 12 * seen, args->memory.bytes(), "extract",
-                        fmt::format("slabs of {} x {} voxels, {} SEEN voxels", d.x, d.y, seen));
-         }
-         const Mesh mesh = extract::extract_mesh(vol, opts);
+         const Dims d = vol.dims();
+         const extract::ExtractEstimate e = extract::estimate_extract_memory(vol, opts);
+         check_memory(e.bytes, limit, "extract",
+                      fmt::format("slabs of {} x {} voxels, a mesh of about {} vertices and {} faces", d.x, d.y,
+                                  e.crossed_edges, e.faces));
+         // No edge crosses the surface and no SEEN voxel could put a
+         // vertex on one: the mesh is empty, whatever the grid's size
+         // (marching cubes would still visit every cell).
+         const bool is_empty = e.crossed_edges == 0 && volume::volume_stats(vol).seen == 0;
+         const Mesh mesh = is_empty ? Mesh{} : extract::extract_mesh(vol, opts);
          io::write_mesh(mesh, args->output);
          cli::print_report(mesh::topology_report(mesh), args->json);
          return 0;

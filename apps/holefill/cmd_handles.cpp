@@ -13,6 +13,7 @@
 #include "handles/handles.h"
 #include "handles_report.h"
 #include "io/io.h"
+#include "pipeline/pipeline.h"
 #include "render/render.h"
 #include "volume/volume.h"
 
@@ -30,6 +31,20 @@ struct HandlesArgs {
 };
 
 bool is_mesh_path(const std::filesystem::path& p) { return io::mesh_format_of(p).has_value(); }
+
+// The memory estimate of `handles MESH`, before the mesh is voxelised: the
+// voxelisation, the all-UNSEEN evidence volume beside it (a line index) and
+// the handle search on the solid (pipeline::estimate_memory_bytes: about a
+// byte a voxel of the grid).
+void check_mesh_memory(const Mesh& mesh, double voxel_size_m, std::uint64_t limit) {
+  const handles::MeshSolidGrid grid = handles::solid_grid_of_mesh(mesh, voxel_size_m);
+  const Dims d = grid.dims;
+  const auto lines = static_cast<std::uint64_t>(d.y) * static_cast<std::uint64_t>(d.z);
+  const std::uint64_t bytes = handles::estimate_solid_of_mesh_bytes(mesh, voxel_size_m) +
+                              lines * sizeof(volume::EncodedLine) + pipeline::estimate_memory_bytes(d, 0);
+  check_memory(bytes, limit, "handles",
+               fmt::format("a {} x {} x {} grid for the mesh at --voxel {:g} mm", d.x, d.y, d.z, voxel_size_m * 1000));
+}
 
 const bool kRegistered = cli::register_command(
     {"handles", "Every handle of a volume or closed mesh: position, tunnel and handle loops, cheaper repair, evidence",
@@ -56,7 +71,9 @@ const bool kRegistered = cli::register_command(
          std::optional<volume::Volume> filled, before;
          if (is_mesh_path(args->input)) {
            const Mesh mesh = io::read_mesh(args->input);
-           filled.emplace(handles::solid_of_mesh(mesh, cli::parse_length_m(args->voxel, "--voxel")));
+           const double voxel_size_m = cli::parse_length_m(args->voxel, "--voxel");
+           check_mesh_memory(mesh, voxel_size_m, args->memory.bytes());
+           filled.emplace(handles::solid_of_mesh(mesh, voxel_size_m));
            before.emplace(handles::evidence_free_like(*filled));
          } else {
            filled.emplace(volume::read_volume(args->input));

@@ -5,7 +5,10 @@
 #include <chrono>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
+#include <thread>
 #include <vector>
 
 #include "cli.h"
@@ -30,6 +33,47 @@ struct OpsArgs {
   std::optional<int> margin;
   cli::MemoryLimit memory;  // --max-memory
 };
+
+// The one memory estimate of `ops`: what applying `steps` (each in its box,
+// none = the whole volume) to `vol` holds at its peak. A sweep keeps the
+// new lines of its box until it commits them (at most a second copy of the
+// volume's lines) and each thread a cache of decoded scanlines (about
+// twelve lines of 8-byte elements plus the per-voxel scratch of expand); a
+// diffusion holds its box (grown by a voxel) dense, about 10 bytes a voxel
+// (ops.h), one step at a time.
+std::uint64_t estimate_ops_bytes(const volume::Volume& vol, std::span<const ops::BoxedStep> steps, int threads) {
+  const Dims d = vol.dims();
+  const std::uint64_t workers = threads > 0 ? static_cast<std::uint64_t>(threads)
+                                            : std::max<std::uint64_t>(1, std::thread::hardware_concurrency());
+  std::uint64_t diffusion = 0;
+  for (const ops::BoxedStep& s : steps) {
+    if (!ops::is_diffusion(s.step.op)) continue;
+    const Box in = s.box ? intersect(*s.box, Box::of(d)) : Box::of(d);
+    if (in.is_empty()) continue;
+    // diffuse() holds its box grown by one voxel, clipped to the grid.
+    const Box b = intersect({in.x0 - 1, in.x1 + 1, in.y0 - 1, in.y1 + 1, in.z0 - 1, in.z1 + 1}, Box::of(d));
+    const auto voxels = static_cast<std::uint64_t>(b.x1 - b.x0 + 1) * static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
+                        static_cast<std::uint64_t>(b.z1 - b.z0 + 1);
+    diffusion = std::max(diffusion, 10 * voxels);
+  }
+  constexpr std::uint64_t kBytesPerCachedVoxel = 12 * sizeof(volume::Element) + 16;
+  return 2 * static_cast<std::uint64_t>(vol.memory_bytes()) +
+         workers * kBytesPerCachedVoxel * static_cast<std::uint64_t>(d.x) + diffusion;
+}
+
+void check_ops_memory(const volume::Volume& vol, std::span<const ops::BoxedStep> steps, int threads,
+                      std::uint64_t limit, std::string_view what) {
+  const Dims d = vol.dims();
+  check_memory(estimate_ops_bytes(vol, steps, threads), limit, what,
+               fmt::format("{} step(s) on a {} x {} x {} volume of {}", steps.size(), d.x, d.y, d.z,
+                           format_bytes(vol.memory_bytes())));
+}
+
+std::vector<ops::BoxedStep> boxed(std::span<const ops::Step> steps, std::optional<Box> box) {
+  std::vector<ops::BoxedStep> out;
+  for (const ops::Step& s : steps) out.push_back({s, box});
+  return out;
+}
 
 // The boxes of the holes the default cut would close (fill::find_holes on a
 // filled copy), each grown by `margin` voxels and clipped to the volume:
@@ -80,6 +124,7 @@ const bool kRegistered = cli::register_command(
                       "with --per-hole: voxels added round each hole's box (default: the recipe's sweeps)");
        args->memory.add_to(app);
        return [args] {
+         const std::uint64_t limit = args->memory.bytes();
          if (args->recipe_file.has_value() == !args->recipe.empty())
            throw InputError("ops: give either --ops RECIPE or --recipe FILE");
          if (args->recipe_file) {
@@ -92,6 +137,7 @@ const bool kRegistered = cli::register_command(
            const std::vector<ops::BoxedStep> steps =
                ops::parse_recipe_file({bytes.data(), bytes.size()}, *args->recipe_file);
            volume::Volume vol = volume::read_volume(args->input);
+           check_ops_memory(vol, steps, args->threads, limit, "ops");
            const std::int64_t changed =
                ops::apply_recipe(vol, steps, {.expand_tolerance_deg = args->tolerance_deg, .threads = args->threads});
            fmt::print("{} step(s), {} voxels changed\n", steps.size(), changed);
@@ -127,6 +173,8 @@ const bool kRegistered = cli::register_command(
            for (const ops::Step& step : steps) sweeps += step.sweeps;
            cli::check_fill_memory(vol, args->memory, "ops --per-hole");
            const auto boxes = hole_boxes(vol, args->min_area_mm2, args->hole, args->margin.value_or(sweeps));
+           for (const auto& [id, box] : boxes)
+             check_ops_memory(vol, boxed(steps, box), args->threads, limit, "ops --per-hole");
            std::int64_t total = 0;
            for (const auto& [id, box] : boxes) {
              opts.box = box;
@@ -139,15 +187,7 @@ const bool kRegistered = cli::register_command(
            volume::write_volume(vol, args->output);
            return 0;
          }
-         // Diffusion holds its box dense, about 10 bytes a voxel (ops.h).
-         if (std::any_of(steps.begin(), steps.end(), [](const ops::Step& s) { return ops::is_diffusion(s.op); })) {
-           const Box b = opts.box ? intersect(*opts.box, Box::of(vol.dims())) : Box::of(vol.dims());
-           const auto voxels = static_cast<std::uint64_t>(b.x1 - b.x0 + 1) *
-                               static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
-                               static_cast<std::uint64_t>(b.z1 - b.z0 + 1);
-           check_memory(10 * voxels, args->memory.bytes(), "ops diffuse",
-                        fmt::format("a box of {} voxels held dense", voxels));
-         }
+         check_ops_memory(vol, boxed(steps, opts.box), args->threads, limit, "ops");
          std::int64_t total = 0;
          const auto start = std::chrono::steady_clock::now();
          for (const ops::Step& step : steps) {

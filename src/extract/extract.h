@@ -22,6 +22,7 @@
 // voxel centre.
 // With Fill::kVrip no sample is NaN and samples outside the grid count as
 // outside, so the mesh is always a closed 2-manifold (see marching_cubes).
+#include <cstdint>
 #include <string_view>
 
 #include "core/core.h"
@@ -52,6 +53,24 @@ struct ExtractOptions {
 // positive distances). Every grid edge crossed gives one shared vertex.
 // Throws InputError if opts.threads < 0.
 Mesh extract_mesh(const volume::Volume& volume, const ExtractOptions& opts = {});
+
+// What extract_mesh is estimated to hold at its peak on `volume`, before it
+// allocates anything: the grid edges whose two samples lie on different
+// sides of the surface (each gives one vertex; with Fill::kVrip the
+// outside of the grid counts as outside, so an UNSEEN voxel on the grid's
+// faces gives vertices too, and with Fill::kNone only edges between two
+// SEEN voxels can), the faces they make (about two a vertex on a closed
+// surface), the mesh held twice while the slabs' pieces are joined (and a
+// topology report and a writer after, as `holefill extract` runs them), and
+// each worker's two padded slices of the grid. Counted from the runs of
+// each line and its neighbours: O(runs + SEEN voxels), nothing decoded.
+struct ExtractEstimate {
+  std::uint64_t crossed_edges = 0;  // the mesh's vertices, about
+  std::uint64_t faces = 0;          // about
+  std::uint64_t slice_bytes = 0;    // the workers' slices
+  std::uint64_t bytes = 0;          // in all
+};
+ExtractEstimate estimate_extract_memory(const volume::Volume& volume, const ExtractOptions& opts = {});
 
 // The sample extract_mesh contours for one element (see the table above);
 // NaN means no data.

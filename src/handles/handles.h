@@ -248,6 +248,19 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
 // a voxel that is not finite > 0, or more than kMaxDimension voxels a side.
 volume::Volume solid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_voxels = 2);
 
+// The grid solid_of_mesh makes for `mesh`, found from its vertices alone
+// (O(vertices), nothing large allocated); InputError as solid_of_mesh.
+struct MeshSolidGrid {
+  Dims dims;
+  std::array<double, 3> origin_m{};  // world metres of voxel (0, 0, 0)
+};
+MeshSolidGrid solid_grid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_voxels = 2);
+
+// The peak memory of solid_of_mesh on `mesh`, bytes: the volume's line
+// index and at most one crossing per lattice point of each face's (y, z)
+// box. O(faces); InputError as solid_of_mesh.
+std::uint64_t estimate_solid_of_mesh_bytes(const Mesh& mesh, double voxel_size_m, int margin_voxels = 2);
+
 // A volume of the shape of `volume`, every voxel UNSEEN: evidence that
 // allows every flip.
 volume::Volume evidence_free_like(const volume::Volume& volume);

@@ -11,7 +11,7 @@
 
 namespace holefill::handles {
 
-volume::Volume solid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_voxels) {
+MeshSolidGrid solid_grid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_voxels) {
   if (!(voxel_size_m > 0) || !std::isfinite(voxel_size_m))
     throw InputError("solid_of_mesh: voxel_size_m: " + std::to_string(voxel_size_m) + " is not a length > 0");
   if (mesh.triangles.empty()) throw InputError("solid_of_mesh: the mesh has no faces");
@@ -39,7 +39,36 @@ volume::Volume solid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_v
                        std::to_string(volume::kMaxDimension) + " voxels along axis " + std::to_string(a));
     n[a] = static_cast<int>(cells);
   }
-  const Dims dims{n[0], n[1], n[2]};
+  return {Dims{n[0], n[1], n[2]}, origin};
+}
+
+std::uint64_t estimate_solid_of_mesh_bytes(const Mesh& mesh, double voxel_size_m, int margin_voxels) {
+  const MeshSolidGrid grid = solid_grid_of_mesh(mesh, voxel_size_m, margin_voxels);
+  const Dims dims = grid.dims;
+  // The crossings: at most the lattice points of each face's (y, z) box.
+  double crossings = 0;
+  for (const auto& t : mesh.triangles) {
+    double y0 = std::numeric_limits<double>::infinity(), y1 = -y0, z0 = y0, z1 = -y0;
+    for (std::uint32_t v : t) {
+      y0 = std::min(y0, double{mesh.positions[v][1]});
+      y1 = std::max(y1, double{mesh.positions[v][1]});
+      z0 = std::min(z0, double{mesh.positions[v][2]});
+      z1 = std::max(z1, double{mesh.positions[v][2]});
+    }
+    crossings += (std::floor((y1 - y0) / voxel_size_m) + 1) * (std::floor((z1 - z0) / voxel_size_m) + 1);
+  }
+  const double lines = static_cast<double>(dims.y) * static_cast<double>(dims.z);
+  // The line index, each crossing (16 bytes in the sorted list, and a run
+  // of a few bytes in its line) and one decoded line.
+  const double bytes =
+      lines * sizeof(volume::EncodedLine) + crossings * 24 + static_cast<double>(dims.x) * sizeof(volume::Element);
+  return bytes < 1.8e19 ? static_cast<std::uint64_t>(bytes) : std::numeric_limits<std::uint64_t>::max();
+}
+
+volume::Volume solid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_voxels) {
+  const MeshSolidGrid grid = solid_grid_of_mesh(mesh, voxel_size_m, margin_voxels);
+  const Dims dims = grid.dims;
+  const std::array<double, 3> origin = grid.origin_m;
   // Lines sample at voxel centres nudged by an irrational fraction of a
   // voxel, so that no ray passes exactly through a vertex or an edge of a
   // mesh that lives on a grid (marching cubes output does).

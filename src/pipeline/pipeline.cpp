@@ -180,7 +180,11 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
 
 std::uint64_t estimate_memory_bytes(const volume::Volume& volume) {
   const volume::VolumeStats stats = volume::volume_stats(volume);
-  return kBaseBytes + after_merge_bytes(volume.dims(), static_cast<std::uint64_t>(stats.seen));
+  return estimate_memory_bytes(volume.dims(), static_cast<std::uint64_t>(stats.seen));
+}
+
+std::uint64_t estimate_memory_bytes(Dims dims, std::uint64_t seen_voxels) {
+  return kBaseBytes + after_merge_bytes(dims, seen_voxels);
 }
 
 ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {

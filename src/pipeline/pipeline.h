@@ -146,6 +146,9 @@ ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOpt
 // The peak memory reconstruct_volume is estimated to need on `volume`
 // (docs/pipeline.md, "Memory"). O(runs).
 std::uint64_t estimate_memory_bytes(const volume::Volume& volume);
+// The same for a grid of `dims` with `seen_voxels` SEEN voxels, before it
+// exists (a mesh to be voxelised, say). O(1).
+std::uint64_t estimate_memory_bytes(Dims dims, std::uint64_t seen_voxels);
 
 // The ramp half-width in voxels that `opts` asks for: ramp_voxels if set,
 // else ramp_m / voxel_size_m clamped to [kMinRampVoxels, 16]. Why a length:

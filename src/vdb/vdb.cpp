@@ -13,8 +13,11 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -25,6 +28,7 @@
 #include <streambuf>
 #include <string>
 #include <tuple>
+#include <unordered_set>
 #include <vector>
 
 #include "vdb/detail/scan.h"
@@ -92,13 +96,62 @@ struct Trees {
       : state(state_background), surface(surface_background), weight(0.0f), normal(openvdb::Vec3s(0.0f)) {}
 };
 
-// The grids of write_vdb, in the order written.
-openvdb::GridCPtrVec build_grids(const volume::Volume& vol, const VdbOptions& options) {
-  const Dims d = vol.dims();
-  const volume::VolumeStats stats = volume::volume_stats(vol);
+// The state of the common background of write_vdb's "state" grid.
+State common_state(const volume::VolumeStats& stats) {
   State common = State::kEmpty;
   if (stats.unseen > stats.empty) common = State::kUnseen;
   if (stats.seen > std::max(stats.empty, stats.unseen)) common = State::kSeen;
+  return common;
+}
+
+// Sets bits [b0, b1] of `bits`.
+void mark(std::vector<std::uint64_t>& bits, std::size_t b0, std::size_t b1) {
+  for (std::size_t b = b0; b <= b1;) {
+    if (b % 64 == 0 && b + 63 <= b1) {
+      bits[b / 64] = ~std::uint64_t{0};
+      b += 64;
+    } else {
+      bits[b / 64] |= std::uint64_t{1} << (b % 64);
+      ++b;
+    }
+  }
+}
+
+// The nodes of one tree: leaves (8^3 voxels), the internal nodes above them
+// (128^3) and those above those (4096^3).
+struct NodeCounts {
+  std::uint64_t leaves = 0, lower = 0, upper = 0;
+};
+
+// Counts the nodes of a tree active where `bits` (per 8 x-voxels of each 8 x
+// 8 group of lines) are set, group by group; the internal nodes are keyed
+// by their index.
+class NodeCounter {
+ public:
+  void add_group(const std::vector<std::uint64_t>& bits, int yg, int zg) {
+    for (std::size_t w = 0; w < bits.size(); ++w) {
+      if (bits[w] == 0) continue;
+      counts_.leaves += static_cast<std::uint64_t>(std::popcount(bits[w]));
+      // A lower node spans 16 leaves along x: a quarter of a word.
+      for (int q = 0; q < 4; ++q)
+        if ((bits[w] >> (16 * q)) & 0xffff) add_lower(4 * w + static_cast<std::size_t>(q), yg / 16, zg / 16);
+    }
+  }
+  NodeCounts counts() const { return {counts_.leaves, lower_.size(), upper_.size()}; }
+
+ private:
+  void add_lower(std::uint64_t x, std::uint64_t y, std::uint64_t z) {
+    lower_.insert(x | y << 21 | z << 42);
+    upper_.insert(x / 32 | (y / 32) << 21 | (z / 32) << 42);
+  }
+  NodeCounts counts_;
+  std::unordered_set<std::uint64_t> lower_, upper_;
+};
+
+// The grids of write_vdb, in the order written.
+openvdb::GridCPtrVec build_grids(const volume::Volume& vol, const VdbOptions& options) {
+  const Dims d = vol.dims();
+  const State common = common_state(volume::volume_stats(vol));
   const int state_background = static_cast<int>(common);
   const double voxel = vol.voxel_size_m();
 
@@ -544,6 +597,63 @@ volume::Volume from_level_set(const Named& grid, const VdbReadOptions& options, 
 }
 
 }  // namespace
+
+std::uint64_t estimate_write_memory(const volume::Volume& vol) {
+  const Dims d = vol.dims();
+  const State common = common_state(volume::volume_stats(vol));
+  const std::size_t blocks = static_cast<std::size_t>(d.x + kLeafDim - 1) / kLeafDim;
+  std::vector<std::uint64_t> seen_bits((blocks + 63) / 64), state_bits((blocks + 63) / 64);
+  std::vector<volume::SideRun> runs;
+  NodeCounter seen_nodes, state_nodes;
+  for (int zg = 0; zg * kLeafDim < d.z; ++zg)
+    for (int yg = 0; yg * kLeafDim < d.y; ++yg) {
+      std::fill(seen_bits.begin(), seen_bits.end(), 0);
+      std::fill(state_bits.begin(), state_bits.end(), 0);
+      for (int z = zg * kLeafDim; z < std::min(d.z, (zg + 1) * kLeafDim); ++z)
+        for (int y = yg * kLeafDim; y < std::min(d.y, (yg + 1) * kLeafDim); ++y) {
+          runs.clear();
+          vol.encoded_line(y, z).side_runs(runs);
+          for (std::size_t k = 0; k < runs.size(); ++k) {
+            const std::int32_t begin = runs[k].begin, end = k + 1 < runs.size() ? runs[k + 1].begin : d.x;
+            const volume::Side side = runs[k].side;
+            const State state = side == volume::Side::kEmpty    ? State::kEmpty
+                                : side == volume::Side::kUnseen ? State::kUnseen
+                                                                : State::kSeen;
+            const std::size_t b0 = static_cast<std::size_t>(begin) / kLeafDim,
+                              b1 = static_cast<std::size_t>(end - 1) / kLeafDim;
+            if (state == State::kSeen) mark(seen_bits, b0, b1);
+            if (state != common) mark(state_bits, b0, b1);
+          }
+        }
+      seen_nodes.add_group(seen_bits, yg, zg);
+      state_nodes.add_group(state_bits, yg, zg);
+    }
+  using FloatLeaf = openvdb::FloatTree::LeafNodeType;
+  using FloatLower = openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
+  using FloatUpper = openvdb::FloatTree::RootNodeType::ChildNodeType;
+  using IntLeaf = openvdb::Int32Tree::LeafNodeType;
+  using IntLower = openvdb::Int32Tree::RootNodeType::ChildNodeType::ChildNodeType;
+  using IntUpper = openvdb::Int32Tree::RootNodeType::ChildNodeType;
+  using VecLeaf = openvdb::Vec3STree::LeafNodeType;
+  using VecLower = openvdb::Vec3STree::RootNodeType::ChildNodeType::ChildNodeType;
+  using VecUpper = openvdb::Vec3STree::RootNodeType::ChildNodeType;
+  // Each thread builds its own trees over slabs of 8 z-planes, so until
+  // they are merged an internal node may exist once per thread (a lower
+  // node spans 16 slabs, an upper one 512).
+  const auto threads = static_cast<std::uint64_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::uint64_t lower_copies = std::min<std::uint64_t>(threads, 16),
+                      upper_copies = std::min<std::uint64_t>(threads, 512);
+  auto tree = [&](const NodeCounts& n, std::uint64_t leaf, std::uint64_t lower, std::uint64_t upper) {
+    return n.leaves * leaf + n.lower * lower_copies * lower + n.upper * upper_copies * upper;
+  };
+  constexpr std::uint64_t kVoxels = 512;  // a leaf's values are on the heap (its LeafBuffer)
+  const NodeCounts seen = seen_nodes.counts(), state = state_nodes.counts();
+  // "surface" and "weight" at the SEEN voxels, "normal" at most there too.
+  return 2 * tree(seen, sizeof(FloatLeaf) + kVoxels * sizeof(float), sizeof(FloatLower), sizeof(FloatUpper)) +
+         tree(seen, sizeof(VecLeaf) + kVoxels * sizeof(openvdb::Vec3s), sizeof(VecLower), sizeof(VecUpper)) +
+         tree(state, sizeof(IntLeaf) + kVoxels * sizeof(std::int32_t), sizeof(IntLower), sizeof(IntUpper)) +
+         threads * static_cast<std::uint64_t>(d.x) * sizeof(Element);
+}
 
 void write_vdb(const volume::Volume& vol, const std::filesystem::path& path, const VdbOptions& options) {
   initialize_openvdb();

@@ -70,6 +70,15 @@ inline constexpr double kMinVoxelSizeM = 1.4422495703074085e-5;  // cbrt(3e-15)
 // file cannot be written.
 void write_vdb(const volume::Volume& volume, const std::filesystem::path& path, const VdbOptions& options = {});
 
+// The peak memory write_vdb is estimated to need on `volume`, bytes, before
+// it allocates: the leaves of "surface", "weight" and "normal" (one per 8^3
+// block holding a SEEN voxel) and of "state" (one per block holding a
+// voxel not of the most common state), the internal nodes above them
+// (once per thread until the threads' trees are merged) and a decoded line
+// per thread. A 590 kB .hfv of 65536 x 256 x 256 SEEN voxels needs about
+// 90 GB. O(runs + SEEN voxels); nothing is decoded.
+std::uint64_t estimate_write_memory(const volume::Volume& volume);
+
 struct VdbReadOptions {
   // Refused (ResourceError) when the file (read into memory first) with the
   // OpenVDB trees it holds (counted by the scan before they are read), or

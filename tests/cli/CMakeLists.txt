@@ -4,3 +4,6 @@
 holefill_test(cli_test SOURCES cli_test.cpp
   DEPS holefill::core holefill::io holefill::mesh holefill::scan holefill::volume nlohmann_json::nlohmann_json)
 add_dependencies(cli_test holefill)
+holefill_test(cli_memory_test SOURCES memory_test.cpp
+  DEPS holefill::core holefill::io holefill::volume)
+add_dependencies(cli_memory_test holefill)
