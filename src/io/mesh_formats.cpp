@@ -132,11 +132,13 @@ class ObjParser {
            detail::quote_token(text) + "' is not a non-zero integer");
     }
     if (*v < 0) {
-      if (static_cast<std::uint64_t>(-*v) > count) {
+      // The magnitude in unsigned arithmetic: -*v overflows for -2^63.
+      const std::uint64_t back = std::uint64_t{0} - static_cast<std::uint64_t>(*v);
+      if (back > count) {
         fail("face corner '" + detail::quote_token(corner) + "': " + std::string(what) + " index " +
              std::to_string(*v) + " reaches before the first of " + std::to_string(count) + " so far");
       }
-      return count - static_cast<std::uint64_t>(-*v) + 1;
+      return count - back + 1;
     }
     return static_cast<std::uint64_t>(*v);
   }

@@ -207,6 +207,28 @@ TEST(IoObj, ErrorsNameTheFileLineAndWhat) {
   EXPECT_EQ(obj("v 0 0 0\nvv 1 2 3\n"), "m.obj:2: unknown keyword 'vv'");
 }
 
+// -2^63, whose negation overflows int64 (UBSan caught the reader doing
+// that), and its neighbour are refused like any index before the first.
+TEST(IoObj, MostNegativeIndicesAreRefusedWithoutOverflow) {
+  const auto obj = [](const std::string& text) { return error_of(MeshFormat::kObj, text, "m.obj"); };
+  EXPECT_EQ(obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -9223372036854775808\n"),
+            "m.obj:4: face corner '-9223372036854775808': vertex index -9223372036854775808 reaches before the "
+            "first of 3 so far");
+  EXPECT_EQ(obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -9223372036854775807\n"),
+            "m.obj:4: face corner '-9223372036854775807': vertex index -9223372036854775807 reaches before the "
+            "first of 3 so far");
+  EXPECT_EQ(obj("v 0 0 0\nvt 0 0\nf 1/-9223372036854775808 1/1 1/1\n"),
+            "m.obj:3: face corner '1/-9223372036854775808': texture index -9223372036854775808 reaches before the "
+            "first of 1 so far");
+  EXPECT_EQ(obj("v 0 0 0\nvn 0 0 1\nf 1//-9223372036854775808 1//1 1//1\n"),
+            "m.obj:3: face corner '1//-9223372036854775808': normal index -9223372036854775808 reaches before the "
+            "first of 1 so far");
+  // One past the int64 range is not an integer at all.
+  EXPECT_EQ(obj("v 0 0 0\nf 1 1 -9223372036854775809\n"),
+            "m.obj:2: face corner '-9223372036854775809': vertex index '-9223372036854775809' is not a non-zero "
+            "integer");
+}
+
 // ---------------------------------------------------------------- OFF
 
 TEST(IoOff, ReadsCommentsPolygonsColoursAndCountsOnTheHeaderLine) {
