@@ -147,8 +147,18 @@ std::filesystem::path output_target(const std::filesystem::path& path);
 // of the stream or the rename throw IoError naming the path; exceptions of
 // `write` propagate; output_target's InputError comes before anything is
 // written. Temporary files are listed for remove_temporary_files() while
-// they exist.
+// they exist. Within an OutputBatch, InputError (before anything is
+// written) for a path that is the same file as one the batch already
+// holds: the same path once links are followed and "." and ".." resolved,
+// or, for files that exist, the same inode.
 void write_file_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
+
+// True if writing `a` and writing `b` would write one file: their
+// output_targets are the same path once "." and ".." and the links of their
+// folders are resolved (std::filesystem::weakly_canonical), or both exist
+// and are one inode (std::filesystem::equivalent: a hard link).
+// output_target's InputError for either.
+bool is_same_output(const std::filesystem::path& a, const std::filesystem::path& b);
 
 // Makes the outputs of one piece of work appear together or not at all.
 // While a batch is open, write_file_atomically on this thread writes each

@@ -57,7 +57,25 @@ void remove_file(const std::filesystem::path& path, int slot) {
 
 thread_local OutputBatch* t_batch = nullptr;
 
+// The file `target` (an output_target) resolves to, for comparing outputs:
+// its absolute path with ".", ".." and links of the folders resolved.
+std::filesystem::path resolved(const std::filesystem::path& target) {
+  // Absolute first: weakly_canonical leaves a relative path none of whose
+  // parts exists ("a.raw") as it is.
+  std::error_code ec;
+  const std::filesystem::path absolute = std::filesystem::absolute(target, ec).lexically_normal();
+  std::filesystem::path p = std::filesystem::weakly_canonical(absolute, ec);
+  return ec ? absolute : p;
+}
+
 }  // namespace
+
+bool is_same_output(const std::filesystem::path& a, const std::filesystem::path& b) {
+  const std::filesystem::path ta = output_target(a), tb = output_target(b);
+  if (resolved(ta) == resolved(tb)) return true;
+  std::error_code ec;
+  return std::filesystem::equivalent(ta, tb, ec) && !ec;
+}
 
 void remove_temporary_files() noexcept {
   for (auto& slot : g_temporaries)
@@ -147,6 +165,13 @@ void write_file_atomically(const std::filesystem::path& requested, const std::fu
   // file system and is atomic; pid and a counter keep concurrent writers apart.
   static std::atomic<unsigned> counter{0};
   const std::filesystem::path path = output_target(requested);
+  // Two outputs of one batch on one file: the later rename would drop the
+  // earlier output without a word.
+  if (t_batch != nullptr)
+    for (const OutputBatch::Staged& s : t_batch->staged_)
+      if (is_same_output(s.target, path))
+        throw InputError(requested.string() + ": the same file as another output written with it (" +
+                         s.target.string() + "); each output needs a file of its own");
   std::filesystem::path tmp = path;
   tmp += ".tmp" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
   // Listed before it is created, so an interrupt at any point finds it.

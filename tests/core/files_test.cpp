@@ -4,6 +4,8 @@
 
 #include <fstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "core/core.h"
 
@@ -176,6 +178,40 @@ TEST(OutputBatch, AnInnerBatchJoinsTheOuterOne) {
     // The outer batch is destroyed without commit: nothing appears.
   }
   EXPECT_EQ(entries_in(dir), 0u);
+  std::filesystem::remove_all(dir);
+}
+
+// Two outputs of one batch on one file, by the same path spelt another way,
+// a symbolic link or a hard link: the later would replace the earlier at
+// commit, so it is refused before it is written and nothing appears.
+TEST(OutputBatch, RefusesTwoOutputsThatAreOneFile) {
+  const auto dir = temp_dir() / "batch_same";
+  std::filesystem::create_directories(dir);
+  write_file_atomically(dir / "old.txt", [](std::ostream& out) { out << "old"; });
+  std::filesystem::create_symlink("a.txt", dir / "link.txt");
+  std::filesystem::create_hard_link(dir / "old.txt", dir / "hard.txt");
+  const std::vector<std::pair<std::filesystem::path, std::filesystem::path>> pairs = {
+      {dir / "a.txt", dir / "a.txt"},
+      {dir / "a.txt", dir / "." / "sub" / ".." / "a.txt"},
+      {dir / "a.txt", dir / "link.txt"},
+      {dir / "old.txt", dir / "hard.txt"},
+      {std::filesystem::relative(dir / "a.txt"), dir / "a.txt"}};
+  std::filesystem::create_directories(dir / "sub");
+  for (const auto& [first, second] : pairs) {
+    try {
+      OutputBatch batch;
+      write_file_atomically(first, [](std::ostream& out) { out << "first"; });
+      write_file_atomically(second, [](std::ostream& out) { out << "second"; });
+      batch.commit();
+      ADD_FAILURE() << first << " and " << second << " are one file";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(second.string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("same file"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir / "a.txt")) << second;
+    EXPECT_EQ(content_of(dir / "old.txt"), "old") << second;
+    EXPECT_EQ(entries_in(dir), 4u) << second;  // old, link, hard, sub: no temporary left
+  }
   std::filesystem::remove_all(dir);
 }
 
