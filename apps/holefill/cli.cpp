@@ -204,6 +204,14 @@ double parse_signed_length_m(const std::string& text, const std::string& option)
   return *value;
 }
 
+float float_length_m(double value_m, const std::string& text, const std::string& option, double max_m) {
+  constexpr double kMinM = 1e-9;
+  if (std::abs(value_m) > max_m) throw InputError(fmt::format("{}: '{}' is more than {:g} m", option, text, max_m));
+  if (value_m != 0 && std::abs(value_m) < kMinM)
+    throw InputError(fmt::format("{}: '{}' is less than {:g} m", option, text, kMinM));
+  return static_cast<float>(value_m);
+}
+
 std::uint64_t parse_size_bytes(const std::string& text, const std::string& option) {
   std::string lower;
   for (unsigned char c : text)
@@ -294,6 +302,14 @@ std::pair<int, int> parse_image_size(const std::string& text, const std::string&
   if (!parse_pair(text, 'x', w, h) || w < 16 || w > 8192 || h < 16 || h > 8192)
     throw InputError(option + ": '" + text + "' is not WxH with each side in [16, 8192] pixels");
   return {w, h};
+}
+
+void check_distinct_outputs(std::initializer_list<std::pair<std::string_view, std::filesystem::path>> outputs) {
+  for (auto a = outputs.begin(); a != outputs.end(); ++a)
+    for (auto b = outputs.begin(); b != a; ++b)
+      if (!a->second.empty() && !b->second.empty() && is_same_output(b->second, a->second))
+        throw UsageError(fmt::format("{} '{}' and {} '{}' are the same file; each output needs a file of its own",
+                                     b->first, b->second.string(), a->first, a->second.string()));
 }
 
 void check_output_path(const std::filesystem::path& path, std::string_view option,

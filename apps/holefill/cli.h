@@ -20,6 +20,7 @@
 #include <functional>
 #include <initializer_list>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -86,6 +87,13 @@ double parse_length_m(const std::string& text, const std::string& option);
 // `option` if not a finite length.
 double parse_signed_length_m(const std::string& text, const std::string& option);
 
+// `value_m`, the length that `text` (the value of `option`) gave, as the
+// float the library takes, if it is 0 or its magnitude is in [1 nm,
+// `max_m`]: beyond, a float is infinite or the value is no sane length for
+// the option; below, it rounds to 0 or means nothing to a scanner.
+// InputError naming `option` and `text` otherwise.
+float float_length_m(double value_m, const std::string& text, const std::string& option, double max_m = 1e6);
+
 // Splits "A<sep>B" into two numbers; false if that is not what `text` is.
 template <typename T>
 bool parse_pair(std::string_view text, char sep, T& a, T& b) {
@@ -111,6 +119,18 @@ std::pair<int, int> parse_image_size(const std::string& text, const std::string&
 // IoError for the folder, both naming the option and the path.
 void check_output_path(const std::filesystem::path& path, std::string_view option,
                        std::initializer_list<std::string_view> extensions, bool may_create_folders);
+
+// A usage error found after parsing (two flags that contradict each
+// other): main() prints it as a parse error and exits 1.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Checks, before the work, that the outputs of one command are distinct
+// files (is_same_output): each pair is an option and its path; empty paths
+// are skipped. UsageError naming both options and paths otherwise.
+void check_distinct_outputs(std::initializer_list<std::pair<std::string_view, std::filesystem::path>> outputs);
 
 // The memory limit every command that can allocate a lot takes:
 // --max-memory SIZE ("8GB", "512MB", "2.5GiB", a plain number of bytes, or

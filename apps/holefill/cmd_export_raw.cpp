@@ -25,6 +25,10 @@ const bool kRegistered = cli::register_command(
        app.add_option("--weight", args->weight, "float32 per voxel (0 where not SEEN)");
        app.add_option("--normals", args->normals, "three float32 per voxel (0 where none)");
        return [args] {
+         cli::check_distinct_outputs({{"--states", args->states},
+                                      {"--distance", args->distance.value_or("")},
+                                      {"--weight", args->weight.value_or("")},
+                                      {"--normals", args->normals.value_or("")}});
          const volume::Volume vol = volume::read_volume(args->volume);
          volume::RawFiles files{.states = args->states};
          if (args->distance) files.distance = *args->distance;

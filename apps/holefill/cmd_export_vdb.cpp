@@ -43,6 +43,10 @@ const bool kRegistered = cli::register_command(
          const vdb::VdbOptions opts{.compression = parse_compression(args->compression), .half_float = args->half};
          cli::check_output_path(args->output, "-o", {".vdb"}, false);
          const volume::Volume vol = volume::read_volume(args->volume);
+         // write_vdb's message for this names its output; it is the input's.
+         if (!(vol.voxel_size_m() >= vdb::kMinVoxelSizeM))
+           throw InputError(fmt::format("{}: voxel size {:g} m is below OpenVDB's smallest, {:.6g} m", args->volume,
+                                        vol.voxel_size_m(), vdb::kMinVoxelSizeM));
          const auto start = std::chrono::steady_clock::now();
          vdb::write_vdb(vol, args->output, opts);
          const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -13,6 +13,7 @@
 #include "handles/handles.h"
 #include "handles_report.h"
 #include "io/io.h"
+#include "mesh/mesh.h"
 #include "render/render.h"
 #include "volume/volume.h"
 
@@ -55,8 +56,21 @@ const bool kRegistered = cli::register_command(
          const ProgressFn progress = cli::terminal_progress();
          std::optional<volume::Volume> filled, before;
          if (is_mesh_path(args->input)) {
+           const double voxel_m = cli::parse_length_m(args->voxel, "--voxel");
            const Mesh mesh = io::read_mesh(args->input);
-           filled.emplace(handles::solid_of_mesh(mesh, cli::parse_length_m(args->voxel, "--voxel")));
+           // Inside and outside are the parity of crossings: an open mesh
+           // has neither, and its solid is noise that takes minutes to search.
+           const mesh::TopologyReport topology = mesh::topology_report(mesh);
+           if (topology.boundary_edges > 0)
+             throw InputError(
+                 fmt::format("{}: the mesh is open ({} boundary loop(s), {} boundary edges); handles "
+                             "needs a closed mesh (close it first, e.g. with fill-fan)",
+                             args->input, topology.boundary_loops, topology.boundary_edges));
+           try {
+             filled.emplace(handles::solid_of_mesh(mesh, voxel_m));
+           } catch (const InputError& e) {
+             throw InputError(fmt::format("{}: {}", args->input, e.what()));
+           }
            before.emplace(handles::evidence_free_like(*filled));
          } else {
            filled.emplace(volume::read_volume(args->input));

@@ -18,6 +18,7 @@ namespace holefill {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kMaxTranslationM = 1.0;  // the largest --translation
 
 struct JitterArgs {
   std::string conf;
@@ -40,7 +41,10 @@ const bool kRegistered = cli::register_command(
            ->capture_default_str();
        app.add_option("--seed", args->seed, "random seed")->capture_default_str();
        return [args] {
-         const double translation = cli::parse_length_m(args->translation, "--translation");
+         // A jitter is a small motion: beyond a metre the poses are no
+         // longer the scans' poses at all (and beyond float's range, -inf).
+         const float translation = cli::float_length_m(cli::parse_length_m(args->translation, "--translation"),
+                                                       args->translation, "--translation", kMaxTranslationM);
          if (!(args->rotation_deg >= 0 && args->rotation_deg <= 180))
            throw InputError(fmt::format("--rotation-deg: {} not in [0, 180]", args->rotation_deg));
          cli::check_output_path(args->output, "-o", {".conf"}, false);
@@ -54,9 +58,17 @@ const bool kRegistered = cli::register_command(
          std::vector<scan::ConfEntry> entries = scan::files_relative_to(scan::read_conf(args->conf), args->output);
          std::mt19937_64 rng(args->seed);
          for (scan::ConfEntry& e : entries)
-           e.to_world =
-               scan::compose(e.to_world, scan::random_motion(center, static_cast<float>(translation),
-                                                             static_cast<float>(args->rotation_deg * kPi / 180), rng));
+           e.to_world = scan::compose(
+               e.to_world,
+               scan::random_motion(center, translation, static_cast<float>(args->rotation_deg * kPi / 180), rng));
+         // A pose near float's limits can still leave its range.
+         for (const scan::ConfEntry& e : entries) {
+           const scan::RigidTransform& t = e.to_world;
+           bool finite = std::isfinite(t.t.x) && std::isfinite(t.t.y) && std::isfinite(t.t.z);
+           for (float c : t.q) finite = finite && std::isfinite(c);
+           if (!finite)
+             throw InputError(fmt::format("{}:{}: the pose is not finite once jittered", args->conf, e.line));
+         }
          scan::write_conf(entries, args->output);
          std::printf("wrote %s: %zu poses jittered by %.4g mm and %.4g deg (standard deviations), seed %llu\n",
                      args->output.c_str(), entries.size(), translation * 1e3, args->rotation_deg,

@@ -345,6 +345,8 @@ const bool kRegistered = cli::register_command(
          if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, true);
          const std::pair<int, int> picture_size = cli::parse_image_size(args->picture_size, "--picture-size");
          if (!args->keep_volume.empty()) cli::check_output_path(args->keep_volume, "--keep-volume", {".hfv"}, true);
+         cli::check_distinct_outputs(
+             {{"-o", args->output}, {"--picture", args->picture}, {"--keep-volume", args->keep_volume}});
 
          if (args->view) cli::take_stop_signals();  // before the pipeline starts worker threads
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);

@@ -41,6 +41,11 @@ scan::SimOptions::NoDataCap parse_cap(const std::string& text) {
   return {.direction = cone.direction, .half_angle_deg = cone.half_angle_deg};
 }
 
+// Range noise and misalignment are small: beyond a metre they are no longer
+// a scan of the mesh.
+constexpr double kMaxNoiseM = 1.0;
+constexpr double kMaxMisalignM = 1.0;
+
 // A length that may also be zero ("0" turns noise or misalignment off).
 double parse_length_or_zero(const std::string& text, const std::string& option) {
   double value = 0;
@@ -88,7 +93,8 @@ const bool kRegistered = cli::register_command(
            throw InputError("--layout: '" + args->layout + "' is not fibonacci or turntable");
          }
          if (!args->turntable.empty())
-           opts.turntable_height_m = static_cast<float>(cli::parse_signed_length_m(args->turntable, "--turntable"));
+           opts.turntable_height_m = cli::float_length_m(cli::parse_signed_length_m(args->turntable, "--turntable"),
+                                                         args->turntable, "--turntable");
          if (!args->elevation.empty()) {
            if (opts.layout != scan::ViewLayout::kTurntable)
              throw InputError("--elevation: applies to --layout turntable only");
@@ -100,15 +106,18 @@ const bool kRegistered = cli::register_command(
            opts.elevation_deg = static_cast<float>(deg);
          }
          if (!args->spacing.empty())
-           opts.spacing_m = static_cast<float>(cli::parse_length_m(args->spacing, "--spacing"));
+           opts.spacing_m =
+               cli::float_length_m(cli::parse_length_m(args->spacing, "--spacing"), args->spacing, "--spacing");
          if (!args->noise.empty())
-           opts.noise_sigma_m = static_cast<float>(parse_length_or_zero(args->noise, "--noise"));
+           opts.noise_sigma_m =
+               cli::float_length_m(parse_length_or_zero(args->noise, "--noise"), args->noise, "--noise", kMaxNoiseM);
          opts.seed = args->seed;
          for (const std::string& cap : args->no_data_caps) opts.no_data_caps.push_back(parse_cap(cap));
          const Mesh mesh = io::read_mesh(args->mesh);
          if (!args->misalign.empty()) {
-           const double m = parse_length_or_zero(args->misalign, "--misalign");
-           opts.misalign_translation_m = static_cast<float>(m);
+           const float m = cli::float_length_m(parse_length_or_zero(args->misalign, "--misalign"), args->misalign,
+                                               "--misalign", kMaxMisalignM);
+           opts.misalign_translation_m = m;
            // A rotation that moves points at the object's half-diagonal by m.
            const auto [lo, hi] = bounding_box(mesh.positions);
            const double radius = mesh.positions.empty() ? 0.0 : norm(hi - lo) / 2;

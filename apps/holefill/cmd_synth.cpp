@@ -1,5 +1,6 @@
 // holefill synth: a synthetic volume of an implicit shape seen by a virtual
 // orthographic scanner (SEEN band, carved EMPTY, UNSEEN inside and in pockets).
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -50,11 +51,13 @@ const bool kRegistered = cli::register_command(
            throw InputError(fmt::format("--noise: {} not in [0, 1]", args->noise));
          if (args->margin < 1 || args->margin > 64)
            throw InputError(fmt::format("--margin: {} not in [1, 64]", args->margin));
+         if (!(args->scale > 0) || !std::isfinite(args->scale))
+           throw InputError(fmt::format("--scale: {} is not a finite length > 0 (metres)", args->scale));
          if (!(args->ramp_voxels >= 1 && args->ramp_voxels <= 16))
            throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", args->ramp_voxels));
          synth::SynthOptions opts;
          opts.shape = shapes::parse_kind(args->shape);
-         opts.voxel = static_cast<float>(cli::parse_length_m(args->voxel, "--voxel"));
+         opts.voxel = cli::float_length_m(cli::parse_length_m(args->voxel, "--voxel"), args->voxel, "--voxel");
          opts.views = args->views;
          opts.noise = args->noise;
          opts.seed = args->seed;

@@ -46,6 +46,9 @@ int main(int argc, char** argv) {
     for (auto& [sub, run] : runs)
       if (sub->parsed()) return run();
     return 1;
+  } catch (const cli::UsageError& e) {
+    std::fprintf(stderr, "holefill: %s\n", e.what());
+    return 1;
   } catch (const InputError& e) {
     std::fprintf(stderr, "holefill: %s\n", cli::with_flag_names(e.what()).c_str());
     return 2;

@@ -245,7 +245,8 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
 // UNSEEN, the rest EMPTY, with `margin_voxels` of outside all round. A mesh
 // carries no evidence, so find_handles should be given a volume of all
 // UNSEEN as before_cut (evidence_free_like). InputError for an empty mesh,
-// a voxel that is not finite > 0, or more than kMaxDimension voxels a side.
+// a voxel that is not finite > 0, or more than kMaxDimension voxels a side
+// (messages about the mesh, without its name: the caller adds it).
 volume::Volume solid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_voxels = 2);
 
 // A volume of the shape of `volume`, every voxel UNSEEN: evidence that

@@ -2,6 +2,7 @@
 // sorted list of crossings per (y, z) line.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -11,17 +12,27 @@
 
 namespace holefill::handles {
 
+namespace {
+// A number for a message, as %g writes it: 0.0005, 1e-300 (std::to_string
+// would write 0.000500 and 0.000000).
+std::string number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+}  // namespace
+
 volume::Volume solid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_voxels) {
   if (!(voxel_size_m > 0) || !std::isfinite(voxel_size_m))
-    throw InputError("solid_of_mesh: voxel_size_m: " + std::to_string(voxel_size_m) + " is not a length > 0");
-  if (mesh.triangles.empty()) throw InputError("solid_of_mesh: the mesh has no faces");
+    throw InputError("voxel_size_m: " + number(voxel_size_m) + " is not a length > 0");
+  if (mesh.triangles.empty()) throw InputError("the mesh has no faces");
   std::array<double, 3> lo, hi;
   lo.fill(std::numeric_limits<double>::infinity());
   hi.fill(-std::numeric_limits<double>::infinity());
   for (const auto& t : mesh.triangles)
     for (std::uint32_t v : t) {
       if (v >= mesh.positions.size())
-        throw InputError("solid_of_mesh: vertex index " + std::to_string(v) + " >= vertex count " +
+        throw InputError("vertex index " + std::to_string(v) + " >= vertex count " +
                          std::to_string(mesh.positions.size()));
       for (int a = 0; a < 3; ++a) {
         lo[a] = std::min(lo[a], double{mesh.positions[v][a]});
@@ -31,12 +42,13 @@ volume::Volume solid_of_mesh(const Mesh& mesh, double voxel_size_m, int margin_v
   std::array<double, 3> origin{};
   std::array<int, 3> n{};
   for (int a = 0; a < 3; ++a) {
-    if (!std::isfinite(lo[a]) || !std::isfinite(hi[a])) throw InputError("solid_of_mesh: a vertex is not finite");
+    if (!std::isfinite(lo[a]) || !std::isfinite(hi[a])) throw InputError("a vertex is not finite");
     origin[a] = lo[a] - margin_voxels * voxel_size_m;
     const double cells = std::ceil((hi[a] - lo[a]) / voxel_size_m) + 2.0 * margin_voxels + 1;
     if (!(cells <= volume::kMaxDimension))
-      throw InputError("solid_of_mesh: voxel " + std::to_string(voxel_size_m) + " m gives more than " +
-                       std::to_string(volume::kMaxDimension) + " voxels along axis " + std::to_string(a));
+      throw InputError("voxel_size_m: " + number(voxel_size_m) + " m gives more than " +
+                       std::to_string(volume::kMaxDimension) + " voxels along " + "xyz"[a] + " (" + number(cells) +
+                       ": the mesh spans " + number(hi[a] - lo[a]) + " m)");
     n[a] = static_cast<int>(cells);
   }
   const Dims dims{n[0], n[1], n[2]};

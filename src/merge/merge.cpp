@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
@@ -108,9 +109,17 @@ void validate_scan(const scan::AlignedScan& s, std::size_t index) {
     throw InputError(label + ": transform translation not finite");
 }
 
+// A number for a message, as %g writes it: 0.0005, 1e-300 (std::to_string
+// would write 0.000500 and 0.000000).
+std::string number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
 void validate_options(const MergeOptions& opts) {
   if (!(opts.voxel_size_m > 0) || !std::isfinite(opts.voxel_size_m))
-    throw InputError("merge: voxel_size_m: " + std::to_string(opts.voxel_size_m) + " is not a finite length > 0");
+    throw InputError("merge: voxel_size_m: " + number(opts.voxel_size_m) + " is not a finite length > 0");
   if (!(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
     throw InputError("merge: ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
   if (!(opts.carve_margin_voxels >= 0 && opts.carve_margin_voxels <= 8))
@@ -166,8 +175,9 @@ Grid make_grid(std::span<const scan::AlignedScan> scans, const MergeOptions& opt
     grid.origin_m[a] = lo[a] - margin_m;
     const double cells = std::ceil((hi[a] + margin_m - grid.origin_m[a]) / opts.voxel_size_m - 1e-4);
     if (!(cells + 1 <= kMaxDimVoxels))
-      throw InputError("merge: voxel_size_m: " + std::to_string(opts.voxel_size_m) + " gives more than " +
-                       std::to_string(kMaxDimVoxels) + " voxels along axis " + std::to_string(a));
+      throw InputError("merge: voxel_size_m: " + number(opts.voxel_size_m) + " m gives more than " +
+                       std::to_string(kMaxDimVoxels) + " voxels along " + "xyz"[a] + " (" + number(cells + 1) +
+                       ": the box spans " + number(hi[a] + margin_m - grid.origin_m[a]) + " m)");
     n[a] = static_cast<int>(cells) + 1;
   }
   grid.dims = {n[0], n[1], n[2]};

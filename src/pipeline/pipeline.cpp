@@ -94,7 +94,9 @@ float ramp_voxels_for(const ReconstructOptions& opts) {
 merge::MergeOptions merge_options_for(const ReconstructOptions& opts) {
   return {.voxel_size_m = opts.voxel_size_m,
           .ramp_voxels = ramp_voxels_for(opts),
-          .deep_back_voxels = static_cast<float>(opts.deep_back_m / opts.voxel_size_m),
+          // No scan reaches deeper than the largest grid: capped there, so
+          // that a tiny voxel does not make the count infinite in float.
+          .deep_back_voxels = static_cast<float>(std::min(opts.deep_back_m / opts.voxel_size_m, 1e7)),
           .carve = opts.carve,
           .carve_margin_voxels = opts.carve_margin_voxels,
           .bounds_m = opts.bounds_m,
