@@ -245,7 +245,7 @@ void MemoryLimit::add_to(CLI::App& app) {
 }
 
 std::uint64_t MemoryLimit::bytes() const {
-  if (text.empty()) return available_memory_bytes() / 2;  // 0 (no limit) where the machine's is unknown
+  if (text.empty()) return default_memory_limit_bytes();
   return parse_size_bytes(text, "--max-memory");
 }
 

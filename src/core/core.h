@@ -186,6 +186,10 @@ void remove_temporary_files() noexcept;
 // control group's limit (cgroup v2 memory.max) when that is lower. 0 if
 // neither can be read.
 std::uint64_t available_memory_bytes();
+// The memory limit used when none is given (the CLI's --max-memory, the
+// Python module's max_memory): half of available_memory_bytes(), 0 (no
+// limit) where that is unknown.
+std::uint64_t default_memory_limit_bytes();
 
 // "1.5 GB", "320 MB", "12 kB", "900 bytes" (decimal units), for messages.
 std::string format_bytes(std::uint64_t bytes);

@@ -102,6 +102,8 @@ std::uint64_t available_memory_bytes() {
   return bytes;
 }
 
+std::uint64_t default_memory_limit_bytes() { return available_memory_bytes() / 2; }
+
 std::string format_bytes(std::uint64_t bytes) {
   const char* units[] = {"bytes", "kB", "MB", "GB", "TB", "PB", "EB"};
   double value = static_cast<double>(bytes);

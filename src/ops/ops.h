@@ -33,6 +33,9 @@ struct Step {
   int sweeps = 1;  // >= 1
   friend bool operator==(const Step&, const Step&) = default;
 };
+// The most sweeps of a step: more move a boundary farther than any volume
+// is wide.
+inline constexpr int kMaxSweeps = 1 << 16;
 
 // Parses "erode:2,dilate:2,expand:1" (names erode, dilate, expand,
 // erode-all, dilate-all, diffuse, diffuse-normal; ":N" optional, default 1,

@@ -14,8 +14,6 @@ namespace {
 constexpr Operator kOperators[] = {Operator::kErode,        Operator::kDilate,    Operator::kExpand,
                                    Operator::kErodeAll,     Operator::kDilateAll, Operator::kDiffuse,
                                    Operator::kDiffuseNormal};
-// More sweeps than this move a boundary farther than any volume is wide.
-constexpr int kMaxSweeps = 1 << 16;
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
