@@ -4,6 +4,19 @@
 // Python exceptions with the same messages: InputError (a ValueError),
 // IoError (an OSError), NumericError (an ArithmeticError), ResourceError
 // (a MemoryError). Long work releases the GIL.
+//
+// Threads: each Volume holds a reader/writer lock. Reading it (counts,
+// to_numpy, copy, write, extract) shares the lock; changing it (apply,
+// fill) holds it alone, so one volume may be used from several Python
+// threads at once and each call sees the volume between whole calls. The
+// GIL is always released before the lock is taken and taken again only
+// after the lock is released: a thread holding the lock never waits for
+// the GIL, so the two cannot deadlock.
+//
+// Memory: max_memory (bytes; None = half this machine's memory, as the
+// command line's --max-memory; 0 = no limit) bounds every call that can
+// allocate a lot. Work whose estimate exceeds it is refused before it
+// starts with ResourceError, whose message gives the estimate.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -12,8 +25,12 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <shared_mutex>
 #include <string>
+#include <string_view>
+#include <utility>
 
 #include "extract/extract.h"
 #include "fill/fill.h"
@@ -29,6 +46,59 @@ namespace py = pybind11;
 using namespace holefill;
 
 namespace {
+
+// A volume and its lock (see the top of the file).
+struct SharedVolume {
+  explicit SharedVolume(volume::Volume v) : volume(std::move(v)) {}
+  volume::Volume volume;
+  std::shared_mutex mutex;
+};
+using VolumePtr = std::unique_ptr<SharedVolume>;
+
+VolumePtr shared(volume::Volume&& v) { return std::make_unique<SharedVolume>(std::move(v)); }
+
+// f(volume) with the GIL released and the lock shared (reading) or held
+// alone (writing). The lock is released before the GIL is taken again (the
+// members are destroyed in reverse order), so f must not touch Python.
+template <typename F>
+auto reading(SharedVolume& v, F&& f) {
+  py::gil_scoped_release release;
+  std::shared_lock lock(v.mutex);
+  return f(std::as_const(v.volume));
+}
+template <typename F>
+auto writing(SharedVolume& v, F&& f) {
+  py::gil_scoped_release release;
+  std::unique_lock lock(v.mutex);
+  return f(v.volume);
+}
+
+// max_memory as given (None = the command line's default).
+std::uint64_t memory_limit(std::optional<std::uint64_t> max_memory) {
+  return max_memory ? *max_memory : default_memory_limit_bytes();
+}
+
+// `message` (a library error) with the names of option fields replaced by
+// the Python arguments that set them ("max_memory_bytes" -> "max_memory"),
+// where a field stands as a word of its own (not inside a path).
+std::string with_argument_names(std::string message) {
+  static const std::pair<std::string_view, std::string_view> kFields[] = {
+      {"max_memory_bytes", "max_memory"},
+      {"voxel_size_m", "voxel_size"},
+      {"filler", "fill"},
+  };
+  auto starts = [&](std::size_t at) { return at == 0 || message[at - 1] == ' ' || message[at - 1] == '('; };
+  auto ends = [&](std::size_t end) {
+    return end == message.size() || std::string_view(":), ").find(message[end]) != std::string_view::npos;
+  };
+  for (const auto& [field, name] : kFields)
+    for (std::size_t at = message.find(field); at != std::string::npos;) {
+      const bool alone = starts(at) && ends(at + field.size());
+      if (alone) message.replace(at, field.size(), name);
+      at = message.find(field, alone ? at + name.size() : at + 1);
+    }
+  return message;
+}
 
 // Moves `values` to the heap and returns a numpy array over them, owned by
 // the array (no copy).
@@ -93,10 +163,20 @@ py::dict report_dict(const mesh::TopologyReport& r) {
   return d;
 }
 
-std::optional<Box> box_of(const std::optional<std::array<int, 6>>& box) {
+// The rules of the command line's --box: min <= max on every axis, and the
+// box meets the volume; InputError naming `box` otherwise.
+std::optional<Box> box_of(const std::optional<std::array<int, 6>>& box, Dims dims) {
   if (!box) return std::nullopt;
   const auto& b = *box;
-  return Box{b[0], b[1], b[2], b[3], b[4], b[5]};
+  const Box out{b[0], b[1], b[2], b[3], b[4], b[5]};
+  std::string text = "(";
+  for (int i = 0; i < 6; ++i) text += std::to_string(b[i]) + (i < 5 ? ", " : ")");
+  if (b[0] > b[1] || b[2] > b[3] || b[4] > b[5])
+    throw InputError("box: " + text + " is not a box (x0, x1, y0, y1, z0, z1) with x0 <= x1, y0 <= y1 and z0 <= z1");
+  if (intersect(out, Box::of(dims)).is_empty())
+    throw InputError("box: " + text + " does not meet the volume (dims " + std::to_string(dims.x) + "x" +
+                     std::to_string(dims.y) + "x" + std::to_string(dims.z) + ")");
+  return out;
 }
 
 ops::Operator operator_of(const std::string& name) {
@@ -104,9 +184,19 @@ ops::Operator operator_of(const std::string& name) {
   return steps.front().op;
 }
 
-py::dict volume_to_numpy(const volume::Volume& vol) {
-  volume::DenseArrays dense = volume::to_dense(vol);
-  const Dims d = vol.dims();
+py::dict volume_to_numpy(SharedVolume& v, std::optional<std::uint64_t> max_memory) {
+  const std::uint64_t limit = memory_limit(max_memory);
+  Dims d;
+  volume::DenseArrays dense = reading(v, [&](const volume::Volume& vol) {
+    d = vol.dims();
+    // states 1 byte a voxel, distance and weight 4, normals 12.
+    const std::uint64_t voxels =
+        static_cast<std::uint64_t>(d.x) * static_cast<std::uint64_t>(d.y) * static_cast<std::uint64_t>(d.z);
+    check_memory(21 * voxels, limit, "to_numpy",
+                 std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z) +
+                     " voxels as dense arrays, 21 bytes a voxel");
+    return volume::to_dense(vol);
+  });
   const std::vector<py::ssize_t> shape = {d.z, d.y, d.x};
   py::dict out;
   out["states"] = owning_array<std::uint8_t>(std::move(dense.states), shape);
@@ -118,10 +208,9 @@ py::dict volume_to_numpy(const volume::Volume& vol) {
 
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 
-volume::Volume volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& states,
-                                 const std::optional<FloatArray>& distance, const std::optional<FloatArray>& weight,
-                                 const std::optional<FloatArray>& normals, double voxel_size,
-                                 std::array<double, 3> origin) {
+VolumePtr volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& states,
+                            const std::optional<FloatArray>& distance, const std::optional<FloatArray>& weight,
+                            const std::optional<FloatArray>& normals, double voxel_size, std::array<double, 3> origin) {
   if (states.ndim() != 3) throw InputError("states: expected an array of shape (Z, Y, X)");
   const Dims d{static_cast<int>(states.shape(2)), static_cast<int>(states.shape(1)), static_cast<int>(states.shape(0))};
   auto check = [&](const std::optional<FloatArray>& a, const char* name, int components) {
@@ -159,7 +248,7 @@ volume::Volume volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_st
       }
       vol.write_line(y, z, line);
     }
-  return vol;
+  return shared(std::move(vol));
 }
 
 }  // namespace
@@ -174,13 +263,13 @@ PYBIND11_MODULE(holefill, m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
-      input_error(e.what());
+      input_error(with_argument_names(e.what()).c_str());
     } catch (const IoError& e) {
-      io_error(e.what());
+      io_error(with_argument_names(e.what()).c_str());
     } catch (const NumericError& e) {
-      numeric_error(e.what());
+      numeric_error(with_argument_names(e.what()).c_str());
     } catch (const ResourceError& e) {
-      resource_error(e.what());
+      resource_error(with_argument_names(e.what()).c_str());
     }
   });
 
@@ -213,17 +302,26 @@ PYBIND11_MODULE(holefill, m) {
       "The topology report: components, boundary loops, manifold, closed, genus.");
 
   // ---- volumes
-  py::class_<volume::Volume>(m, "Volume", "A three-state volume (EMPTY 0, UNSEEN 1, SEEN 2), run-length encoded.")
+  py::class_<SharedVolume, VolumePtr>(m, "Volume",
+                                      "A three-state volume (EMPTY 0, UNSEEN 1, SEEN 2), run-length encoded. Safe to "
+                                      "use from several threads: readers share its lock, apply and fill hold it alone.")
       .def_property_readonly("dims",
-                             [](const volume::Volume& v) {
-                               const Dims d = v.dims();
+                             [](SharedVolume& v) {
+                               const Dims d = reading(v, [](const volume::Volume& vol) { return vol.dims(); });
                                return py::make_tuple(d.x, d.y, d.z);
                              })
-      .def_property_readonly("voxel_size", &volume::Volume::voxel_size_m, "metres")
-      .def_property_readonly("origin", &volume::Volume::origin_m, "world position of voxel (0, 0, 0), metres")
+      .def_property_readonly(
+          "voxel_size",
+          [](SharedVolume& v) { return reading(v, [](const volume::Volume& vol) { return vol.voxel_size_m(); }); },
+          "metres")
+      .def_property_readonly(
+          "origin",
+          [](SharedVolume& v) { return reading(v, [](const volume::Volume& vol) { return vol.origin_m(); }); },
+          "world position of voxel (0, 0, 0), metres")
       .def("counts",
-           [](const volume::Volume& v) {
-             const volume::VolumeStats s = volume::volume_stats(v);
+           [](SharedVolume& v) {
+             const volume::VolumeStats s =
+                 reading(v, [](const volume::Volume& vol) { return volume::volume_stats(vol); });
              py::dict d;
              d["empty"] = s.empty;
              d["unseen"] = s.unseen;
@@ -231,19 +329,30 @@ PYBIND11_MODULE(holefill, m) {
              d["runs"] = s.runs;
              return d;
            })
-      .def("to_numpy", &volume_to_numpy,
+      .def("to_numpy", &volume_to_numpy, py::arg("max_memory") = py::none(),
            "Dense arrays indexed [z, y, x]: states uint8, distance float32 (voxel units, positive outside), "
-           "weight float32, normals float32 [..., 3]")
-      .def("copy", [](const volume::Volume& v) { return volume::Volume(v); })
+           "weight float32, normals float32 [..., 3]; 21 bytes a voxel, refused (ResourceError) beyond max_memory "
+           "(bytes; None = half this machine's memory, 0 = no limit).")
+      .def("copy",
+           [](SharedVolume& v) {
+             return shared(reading(v, [](const volume::Volume& vol) { return volume::Volume(vol); }));
+           })
       .def(
           "write",
-          [](const volume::Volume& v, const std::filesystem::path& path) {
-            py::gil_scoped_release release;
-            volume::write_volume(v, path);
+          [](SharedVolume& v, const std::filesystem::path& path) {
+            reading(v, [&](const volume::Volume& vol) { volume::write_volume(vol, path); });
           },
           py::arg("path"), "Writes the volume (.hfv), atomically.");
-  m.def("read_volume", &volume::read_volume, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
-        "Reads a volume (.hfv).");
+  m.def(
+      "read_volume",
+      [](const std::filesystem::path& path) {
+        volume::Volume vol = [&] {
+          py::gil_scoped_release release;
+          return volume::read_volume(path);
+        }();
+        return shared(std::move(vol));
+      },
+      py::arg("path"), "Reads a volume (.hfv).");
   m.def("volume_from_numpy", &volume_from_numpy, py::arg("states"), py::arg("distance") = py::none(),
         py::arg("weight") = py::none(), py::arg("normals") = py::none(), py::arg("voxel_size") = 0.001,
         py::arg("origin") = std::array<double, 3>{0, 0, 0},
@@ -252,55 +361,83 @@ PYBIND11_MODULE(holefill, m) {
   // ---- the pipeline's steps
   m.def(
       "merge",
-      [](const std::filesystem::path& conf, double voxel_size, std::uint64_t max_memory) {
-        py::gil_scoped_release release;
-        pipeline::ReconstructOptions defaults;
-        defaults.voxel_size_m = voxel_size;
-        merge::MergeOptions opts = pipeline::merge_options_for(defaults);
-        opts.max_memory_bytes = max_memory;
-        return merge::merge_scans(scan::load_scans(conf), opts);
+      [](const std::filesystem::path& conf, double voxel_size, std::optional<std::uint64_t> max_memory) {
+        const std::uint64_t limit = memory_limit(max_memory);
+        volume::Volume vol = [&] {
+          py::gil_scoped_release release;
+          pipeline::ReconstructOptions defaults;
+          defaults.voxel_size_m = voxel_size;
+          merge::MergeOptions opts = pipeline::merge_options_for(defaults);
+          opts.max_memory_bytes = limit;
+          return merge::merge_scans(scan::load_scans(conf), opts);
+        }();
+        return shared(std::move(vol));
       },
-      py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("max_memory") = 0,
+      py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("max_memory") = py::none(),
       "Merges the scans of a .conf into a volume, with reconstruct's defaults (2 mm ramp, conservative carving, 1 mm "
-      "deep-back rule).");
+      "deep-back rule). Refused (ResourceError) when its estimate exceeds max_memory (bytes; None = half this "
+      "machine's memory, as the command line; 0 = no limit).");
   m.def(
       "apply",
-      [](volume::Volume& vol, const std::string& op, int sweeps, const std::optional<std::array<int, 6>>& box) {
+      [](SharedVolume& v, const std::string& op, int sweeps, const std::optional<std::array<int, 6>>& box,
+         std::optional<std::uint64_t> max_memory) {
         const ops::Operator which = operator_of(op);
-        py::gil_scoped_release release;
-        if (ops::is_diffusion(which))
-          return ops::diffuse(vol, ops::diffuse_options({which, sweeps}, box_of(box))).voxels_changed;
-        std::int64_t changed = 0;
-        for (int i = 0; i < sweeps; ++i) changed += ops::sweep(vol, which, {.box = box_of(box)}).voxels_changed;
-        return changed;
+        const bool diffusion = ops::is_diffusion(which);
+        const int most = diffusion ? ops::kMaxDiffuseReach : ops::kMaxSweeps;
+        if (sweeps < 1 || sweeps > most)
+          throw InputError("sweeps: " + std::to_string(sweeps) + " not in [1, " + std::to_string(most) + "]" +
+                           (diffusion ? " (for " + op + ", the reach in voxels)" : ""));
+        const std::uint64_t limit = memory_limit(max_memory);
+        return writing(v, [&](volume::Volume& vol) {
+          const std::optional<Box> in = box_of(box, vol.dims());
+          if (diffusion) {
+            // Diffusion holds its box dense, about 10 bytes a voxel (ops.h).
+            const Box b = in ? intersect(*in, Box::of(vol.dims())) : Box::of(vol.dims());
+            const auto voxels = static_cast<std::uint64_t>(b.x1 - b.x0 + 1) *
+                                static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
+                                static_cast<std::uint64_t>(b.z1 - b.z0 + 1);
+            check_memory(10 * voxels, limit, op, "a box of " + std::to_string(voxels) + " voxels held dense");
+            return ops::diffuse(vol, ops::diffuse_options({which, sweeps}, in)).voxels_changed;
+          }
+          std::int64_t changed = 0;
+          for (int i = 0; i < sweeps; ++i) changed += ops::sweep(vol, which, {.box = in}).voxels_changed;
+          return changed;
+        });
       },
       py::arg("volume"), py::arg("op"), py::arg("sweeps") = 1, py::arg("box") = py::none(),
+      py::arg("max_memory") = py::none(),
       "Applies an operator (erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal) in place, "
-      "optionally in a box "
-      "(x0, x1, y0, y1, z0, z1, inclusive); returns the voxels changed.");
+      "optionally in a box (x0, x1, y0, y1, z0, z1, inclusive, x0 <= x1 etc., meeting the volume); returns the "
+      "voxels changed. sweeps: [1, 65536], for the diffusions their reach in [1, 64]. A diffusion is refused "
+      "(ResourceError) when its box held dense exceeds max_memory (bytes; None = half this machine's memory; 0 = no "
+      "limit).");
   m.def(
       "fill",
-      [](volume::Volume& vol) {
-        py::gil_scoped_release release;
-        return fill::fill_mincut(vol).outside;
+      [](SharedVolume& v, std::optional<std::uint64_t> max_memory) {
+        const std::uint64_t limit = memory_limit(max_memory);
+        return writing(v, [&](volume::Volume& vol) {
+          const Dims d = vol.dims();
+          check_memory(
+              pipeline::estimate_memory_bytes(vol), limit, "fill",
+              "a " + std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z) + " grid to fill");
+          return fill::fill_mincut(vol).outside;
+        });
       },
-      py::arg("volume"), "Fills by the minimum cut, in place; returns the UNSEEN voxels labelled outside.");
+      py::arg("volume"), py::arg("max_memory") = py::none(),
+      "Fills by the minimum cut, in place; returns the UNSEEN voxels labelled outside. Refused (ResourceError) when "
+      "its estimate exceeds max_memory (bytes; None = half this machine's memory; 0 = no limit).");
   m.def(
       "extract",
-      [](const volume::Volume& vol, const std::string& fill) {
+      [](SharedVolume& v, const std::string& fill) {
         const extract::Fill how = extract::parse_fill(fill, "fill");
-        Mesh mesh;
-        {
-          py::gil_scoped_release release;
-          mesh = extract::extract_mesh(vol, {.fill = how});
-        }
+        Mesh mesh = reading(v, [&](const volume::Volume& vol) { return extract::extract_mesh(vol, {.fill = how}); });
         return mesh_to_numpy(std::move(mesh));
       },
       py::arg("volume"), py::arg("fill") = "vrip", "Marching cubes: (vertices, faces) in world metres.");
   m.def(
       "reconstruct",
       [](const std::filesystem::path& conf, double voxel_size, const std::string& fill, const std::string& recipe,
-         bool smooth_caps, bool remove_handles, int threads, std::uint64_t max_memory) {
+         bool smooth_caps, bool remove_handles, int threads, std::optional<std::uint64_t> max_memory) {
         pipeline::ReconstructOptions opts;
         opts.voxel_size_m = voxel_size;
         opts.filler = pipeline::parse_filler(fill);
@@ -308,7 +445,7 @@ PYBIND11_MODULE(holefill, m) {
         opts.smooth_caps = smooth_caps;
         opts.remove_handles = remove_handles;
         opts.threads = threads;
-        opts.max_memory_bytes = max_memory;
+        opts.max_memory_bytes = memory_limit(max_memory);
         pipeline::ReconstructResult r;
         {
           py::gil_scoped_release release;
@@ -337,7 +474,8 @@ PYBIND11_MODULE(holefill, m) {
       },
       py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut",
       py::arg("recipe") = std::string(pipeline::kDefaultRecipe), py::arg("smooth_caps") = true,
-      py::arg("remove_handles") = true, py::arg("threads") = 0, py::arg("max_memory") = 0,
+      py::arg("remove_handles") = true, py::arg("threads") = 0, py::arg("max_memory") = py::none(),
       "The whole pipeline on a .conf of aligned scans: a dict with vertices, faces, report, seconds, and handles "
-      "(what the handle stage found and removed) unless remove_handles is false.");
+      "(what the handle stage found and removed) unless remove_handles is false. Refused (ResourceError) when its "
+      "estimate exceeds max_memory (bytes; None = half this machine's memory, as the command line; 0 = no limit).");
 }
