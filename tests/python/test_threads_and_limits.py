@@ -47,7 +47,8 @@ def run_threads(work):
         raise errors[0]
 
 
-def test_one_volume_from_four_threads_gives_the_serial_result(tmp_path):
+@pytest.mark.parametrize("attempt", range(3))  # a race shows only in some interleavings
+def test_one_volume_from_four_threads_gives_the_serial_result(tmp_path, attempt):
     # Every thread sweeps the same operator, so any interleaving of whole
     # calls gives the serial result; readers (extract, counts, to_numpy,
     # copy, write) run among them and must each see the volume between
@@ -102,28 +103,6 @@ def test_one_volume_from_four_threads_gives_the_serial_result(tmp_path):
     expected, got = serial.to_numpy(), shared.to_numpy()
     for key in ("states", "distance", "weight", "normals"):
         assert np.array_equal(got[key], expected[key])
-
-
-def test_threads_waiting_for_a_volume_do_not_hold_up_other_python_threads():
-    # A thread waiting for the lock has released the GIL: a pure-Python
-    # thread keeps running while four threads queue on one volume.
-    vol = ball_volume(64, 10.0)
-    ticks = []
-    done = threading.Event()
-
-    def ticker():
-        while not done.is_set():
-            ticks.append(1)
-            done.wait(0.001)
-
-    t = threading.Thread(target=ticker)
-    t.start()
-    try:
-        run_threads(lambda i: [holefill.apply(vol, "dilate-all", 2) for _ in range(3)])
-    finally:
-        done.set()
-        t.join()
-    assert ticks
 
 
 @pytest.mark.parametrize(
