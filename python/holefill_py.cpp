@@ -428,12 +428,21 @@ PYBIND11_MODULE(holefill, m) {
       "its estimate exceeds max_memory (bytes; None = half this machine's memory; 0 = no limit).");
   m.def(
       "extract",
-      [](SharedVolume& v, const std::string& fill) {
+      [](SharedVolume& v, const std::string& fill, std::optional<std::uint64_t> max_memory) {
         const extract::Fill how = extract::parse_fill(fill, "fill");
-        Mesh mesh = reading(v, [&](const volume::Volume& vol) { return extract::extract_mesh(vol, {.fill = how}); });
+        const std::uint64_t limit = memory_limit(max_memory);
+        Mesh mesh = reading(v, [&](const volume::Volume& vol) {
+          const extract::ExtractEstimate e = extract::estimate_extract_memory(vol, {.fill = how});
+          check_memory(e.bytes, limit, "extract",
+                       "a mesh of about " + std::to_string(e.crossed_edges) + " vertices and " +
+                           std::to_string(e.faces) + " faces");
+          return extract::extract_mesh(vol, {.fill = how});
+        });
         return mesh_to_numpy(std::move(mesh));
       },
-      py::arg("volume"), py::arg("fill") = "vrip", "Marching cubes: (vertices, faces) in world metres.");
+      py::arg("volume"), py::arg("fill") = "vrip", py::arg("max_memory") = py::none(),
+      "Marching cubes: (vertices, faces) in world metres. Refused (ResourceError) when its estimate (the grid "
+      "edges the surface crosses) exceeds max_memory (bytes; None = half this machine's memory; 0 = no limit).");
   m.def(
       "reconstruct",
       [](const std::filesystem::path& conf, double voxel_size, const std::string& fill, const std::string& recipe,

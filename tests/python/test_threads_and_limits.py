@@ -154,8 +154,9 @@ def test_an_explicit_limit_is_obeyed_and_zero_means_none():
         holefill.merge(BUNNY_CONF, voxel_size=0.004, max_memory=-1)
 
 
-def empty_hfv(path, dims):
-    """Writes an .hfv of `dims` voxels, all EMPTY: one constant run a line (docs/hfv-format.md)."""
+def empty_hfv(path, dims, kind=0):
+    """Writes an .hfv of `dims` voxels, all EMPTY (kind 0) or all UNSEEN (kind 1): one constant run a line
+    (docs/hfv-format.md)."""
     nx, ny, nz = dims
 
     def leb128(value):
@@ -166,7 +167,7 @@ def empty_hfv(path, dims):
             if not value:
                 return bytes(out)
 
-    run = bytes([nx - 1]) if nx <= 63 else bytes([63]) + leb128(nx - 64)
+    run = bytes([kind << 6 | (nx - 1)]) if nx <= 63 else bytes([kind << 6 | 63]) + leb128(nx - 64)
     line = leb128(len(run)) + run
     lines = line * (ny * nz)
     header = b"\x89HFV\r\n\x1a\n" + struct.pack("<II3id3dQ", 1, 3, nx, ny, nz, 0.001, 0, 0, 0, len(lines))
@@ -198,3 +199,17 @@ def test_fill_and_a_diffusion_are_refused_beyond_max_memory():
     with pytest.raises(holefill.ResourceError, match=r"diffuse needs about 41.0 kB \(a box of 4096 voxels"):
         holefill.apply(vol, "diffuse", 4, max_memory=1000)
     assert holefill.fill(vol, max_memory=0) == 0
+
+
+def test_extract_estimates_its_mesh_first_and_raises_resource_error(tmp_path):
+    vol = ball_volume(16, 3.0)
+    with pytest.raises(holefill.ResourceError, match=r"extract needs about .*a mesh of about \d+ vertices"):
+        holefill.extract(vol, max_memory=1000)
+    vertices, faces = holefill.extract(vol, max_memory=0)
+    assert len(vertices) > 0 and len(faces) > 0
+    # An all-UNSEEN volume of 17 G voxels read from a small file: with VRIP's
+    # rule its whole box is surface, refused by default before allocating.
+    path = str(tmp_path / "unseen.hfv")
+    empty_hfv(path, (65536, 1024, 256), kind=1)
+    with pytest.raises(holefill.ResourceError, match=r"extract needs about"):
+        holefill.extract(holefill.read_volume(path))
