@@ -255,6 +255,12 @@ VolumePtr volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_style |
 
 PYBIND11_MODULE(holefill, m) {
   m.doc() = "holefill: range scans to clean, watertight meshes (VRIP-style volumes, hole filling, topology repair)";
+  // pybind11 looks numpy's C API up once, in a function-local static whose
+  // first call imports numpy, and the import gives up the GIL while it reads
+  // files: a second thread reaching that static then holds the GIL while it
+  // waits for the first, which waits for the GIL. Looked up here, at import,
+  // by one thread, it never is again.
+  static_cast<void>(py::detail::npy_api::get());
   static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
   static py::exception<IoError> io_error(m, "IoError", PyExc_OSError);
   static py::exception<NumericError> numeric_error(m, "NumericError", PyExc_ArithmeticError);

@@ -1,6 +1,8 @@
 """One Volume from several threads, memory limits, and arguments checked in the user's words (issue 23)."""
 import os
 import struct
+import subprocess
+import sys
 import threading
 import zlib
 
@@ -213,3 +215,26 @@ def test_extract_estimates_its_mesh_first_and_raises_resource_error(tmp_path):
     empty_hfv(path, (65536, 1024, 256), kind=1)
     with pytest.raises(holefill.ResourceError, match=r"extract needs about"):
         holefill.extract(holefill.read_volume(path))
+
+
+def test_threads_whose_first_call_makes_numpy_arrays_do_not_deadlock(tmp_path):
+    # A fresh interpreter that makes no array before its threads do.
+    path = tmp_path / "ball.hfv"
+    ball_volume(12, 3.0).write(str(path))
+    script = tmp_path / "first_arrays.py"
+    script.write_text(
+        "import sys, threading, holefill\n"
+        "vol = holefill.read_volume(sys.argv[1])\n"
+        "def work():\n"
+        "    for _ in range(3):\n"
+        "        holefill.extract(vol)\n"
+        "        vol.to_numpy()\n"
+        "threads = [threading.Thread(target=work) for _ in range(4)]\n"
+        "[t.start() for t in threads]\n"
+        "[t.join() for t in threads]\n"
+        "print('done')\n"
+    )
+    for _ in range(3):
+        result = subprocess.run([sys.executable, str(script), str(path)], capture_output=True, text=True, timeout=60)
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.strip() == "done"
