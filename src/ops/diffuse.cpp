@@ -184,7 +184,10 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
   std::array<std::pair<int, float>, 19> entries{};  // up to 18 unknown neighbours and the diagonal
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto k_self = static_cast<std::size_t>(band[static_cast<std::size_t>(i)]);
-    const auto [x, y, z] = coordinates(band[static_cast<std::size_t>(i)]);
+    // Named ints, not a structured binding: the lambda below captures them,
+    // which clang before 16 refuses for bindings (the fuzzers build with it).
+    const std::array<int, 3> at = coordinates(band[static_cast<std::size_t>(i)]);
+    const int x = at[0], y = at[1], z = at[2];
     float degree = 0;
     int count = 0;
     const auto link = [&](const int o[3], int length2) {
