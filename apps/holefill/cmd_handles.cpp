@@ -56,7 +56,8 @@ const bool kRegistered = cli::register_command(
               "a merged volume (.hfv; the default cut fill runs first), or a closed mesh (.ply, .obj, .off, .stl)")
            ->required();
        app.add_flag("--filled", args->filled,
-                    "the volume is already filled (e.g. reconstruct --keep-volume): no cut, EMPTY counts as carved");
+                    "the volume is already filled: no cut, EMPTY counts as carved (implied, with the file's own "
+                    "evidence, for a volume that reconstruct --keep-volume wrote)");
        app.add_option("--voxel", args->voxel, "voxel size for a mesh input")->capture_default_str();
        app.add_option("--radius", args->radius,
                       "search radius, voxels [1, 64]: tunnels and tubes up to ~2x as wide are located")
@@ -90,15 +91,27 @@ const bool kRegistered = cli::register_command(
            before.emplace(handles::evidence_free_like(*filled));
          } else {
            filled.emplace(volume::read_volume(args->input));
-           if (!args->filled) {
+           // A volume that records what was UNSEEN before its fill (reconstruct
+           // --keep-volume) is filled, and that mask is its evidence.
+           const std::optional<volume::Volume>& before_fill = filled->evidence().unseen_before_fill;
+           if (before_fill) {
+             before.emplace(*before_fill);
+           } else if (!args->filled) {
              cli::check_fill_memory(*filled, args->memory, "handles");
              before.emplace(handles::unseen_mask(*filled));
              fill::fill_mincut(*filled, {.progress = progress});
            }
          }
          cli::check_fill_memory(*filled, args->memory, "handles");
-         const handles::HandleReport report = handles::find_handles(
-             *filled, before ? &*before : nullptr, {.radius_voxels = args->radius, .progress = progress});
+         // The merge's weak evidence, as the file keeps it: without it every
+         // carved voxel counts as strong evidence.
+         const std::optional<volume::Volume>& weak = filled->evidence().weak;
+         const handles::HandleReport report =
+             handles::find_handles(*filled, before ? &*before : nullptr,
+                                   {.radius_voxels = args->radius,
+                                    .removal_rule = handles::evidence_rule_for(*filled),
+                                    .weak_evidence = weak ? &*weak : nullptr,
+                                    .progress = progress});
          if (!args->picture.empty()) {
            const Mesh mesh = extract::extract_mesh(*filled, {.fill = extract::Fill::kVrip});
            render::RenderOptions ro;

@@ -28,7 +28,8 @@ const bool kRegistered = cli::register_command(
        auto args = std::make_shared<HolesArgs>();
        app.add_option("VOL", args->input, "a merged volume (.hfv or VRIP's .vri; the default cut fill runs first)")
            ->required();
-       app.add_flag("--filled", args->filled, "the volume is already filled (e.g. reconstruct --keep-volume)");
+       app.add_flag("--filled", args->filled,
+                    "the volume is already filled (implied for one that reconstruct --keep-volume wrote)");
        app.add_option("--min-area", args->min_area_mm2, "list only holes of at least this area, mm^2")
            ->capture_default_str();
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
@@ -36,8 +37,10 @@ const bool kRegistered = cli::register_command(
        return [args] {
          if (!(args->min_area_mm2 >= 0)) throw InputError(fmt::format("--min-area: {} < 0", args->min_area_mm2));
          volume::Volume vol = volume::read_volume(args->input);
-         if (!args->filled) cli::check_fill_memory(vol, args->memory, "holes");
-         if (!args->filled) fill::fill_mincut(vol, {.progress = cli::terminal_progress()});
+         // A volume that records what was UNSEEN before its fill is filled.
+         const bool filled = args->filled || vol.evidence().unseen_before_fill.has_value();
+         if (!filled) cli::check_fill_memory(vol, args->memory, "holes");
+         if (!filled) fill::fill_mincut(vol, {.progress = cli::terminal_progress()});
          const std::vector<fill::Hole> all = fill::find_holes(vol);
          std::vector<fill::Hole> holes;
          for (const fill::Hole& h : all)

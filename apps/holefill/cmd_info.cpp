@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "cli.h"
@@ -30,6 +31,14 @@ const bool kRegistered = cli::register_command(
          std::error_code ec;
          const auto file_bytes = std::filesystem::file_size(args->volume, ec);
          const double voxels = static_cast<double>(d.count());
+         // The evidence masks a version 2 file carries (volume::Evidence), by
+         // the voxels each marks.
+         auto marked = [](const std::optional<volume::Volume>& mask) -> std::optional<std::int64_t> {
+           if (!mask) return std::nullopt;
+           return volume::volume_stats(*mask).unseen;
+         };
+         const auto weak = marked(vol.evidence().weak);
+         const auto before_fill = marked(vol.evidence().unseen_before_fill);
          if (args->json) {
            const nlohmann::json j = {
                {"file", args->volume},
@@ -40,6 +49,11 @@ const bool kRegistered = cli::register_command(
                {"runs", stats.runs},
                {"memory_bytes", stats.memory_bytes},
                {"file_bytes", ec ? 0 : file_bytes},
+               {"evidence",
+                {{"weak_voxels", weak ? nlohmann::json(*weak) : nlohmann::json()},
+                 {"unseen_before_fill_voxels", before_fill ? nlohmann::json(*before_fill) : nlohmann::json()},
+                 {"scan_disagreement_m", vol.evidence().scan_disagreement_m},
+                 {"scan_spacing_m", vol.evidence().scan_spacing_m}}},
            };
            fmt::print("{}\n", j.dump(2));
            return 0;
@@ -57,6 +71,17 @@ const bool kRegistered = cli::register_command(
          fmt::print("  in memory   {} bytes ({:.3f} per voxel)\n", stats.memory_bytes,
                     static_cast<double>(stats.memory_bytes) / voxels);
          fmt::print("  on disk     {} bytes\n", ec ? 0 : file_bytes);
+         std::string masks;
+         if (weak) masks += fmt::format("weak-evidence mask ({} voxels)", *weak);
+         if (before_fill)
+           masks += fmt::format("{}unseen before the fill ({} voxels: a filled volume)", masks.empty() ? "" : ", ",
+                                *before_fill);
+         fmt::print("  evidence    {}\n",
+                    masks.empty() ? "no masks (every carved voxel counts as strong evidence)" : masks);
+         const volume::Evidence& e = vol.evidence();
+         if (e.scan_disagreement_m > 0 || e.scan_spacing_m > 0)
+           fmt::print("  scans       disagree by {:.4f} mm (median), sample spacing {:.4f} mm\n",
+                      e.scan_disagreement_m * 1e3, e.scan_spacing_m * 1e3);
          return 0;
        };
      }});

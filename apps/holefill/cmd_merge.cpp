@@ -11,6 +11,8 @@
 #include <memory>
 #include <string>
 
+#include "align/align.h"
+#include "align_report.h"
 #include "cli.h"
 #include "merge/merge.h"
 #include "merge_flags.h"
@@ -60,10 +62,17 @@ const bool kRegistered = cli::register_command(
          opts.max_memory_bytes = args->memory.bytes();
          opts.progress = cli::terminal_progress();
 
+         align::AlignOptions align_opts = flags.alignment;
+         align_opts.threads = args->threads;
+         align_opts.progress = opts.progress;
+
          const auto start = std::chrono::steady_clock::now();
-         const std::vector<scan::AlignedScan> scans = scan::load_scans(args->conf, {}, opts.progress);
+         std::vector<scan::AlignedScan> scans = scan::load_scans(args->conf, {}, opts.progress);
          const auto loaded = std::chrono::steady_clock::now();
-         const volume::Volume vol = merge::merge_scans(scans, opts);
+         // The volume carries the merge's weak-evidence mask, which the file keeps.
+         const pipeline::MergedScans merged_scans =
+             pipeline::align_and_merge(scans, flags.align ? &align_opts : nullptr, opts);
+         const volume::Volume& vol = merged_scans.volume;
          const auto merged = std::chrono::steady_clock::now();
          volume::write_volume(vol, args->output);
          const auto written = std::chrono::steady_clock::now();
@@ -79,8 +88,9 @@ const bool kRegistered = cli::register_command(
                      static_cast<long long>(stats.empty), 100.0 * stats.empty / total,
                      static_cast<long long>(stats.unseen), 100.0 * stats.unseen / total,
                      static_cast<long long>(stats.seen), 100.0 * stats.seen / total);
-         std::printf("time: load %.2f s, merge %.2f s, write %.2f s\n", seconds(start, loaded), seconds(loaded, merged),
-                     seconds(merged, written));
+         if (merged_scans.alignment) std::printf("%s\n", cli::align_summary(*merged_scans.alignment).c_str());
+         std::printf("time: load %.2f s, align %.2f s, merge %.2f s, write %.2f s\n", seconds(start, loaded),
+                     merged_scans.align_s, merged_scans.merge_s, seconds(merged, written));
          std::printf("%s: %.2f MB (%.2f MB in memory)\n", args->output.c_str(),
                      static_cast<double>(std::filesystem::file_size(args->output)) / 1e6,
                      static_cast<double>(stats.memory_bytes) / 1e6);

@@ -82,7 +82,6 @@ struct Args {
   std::string caps = "smooth";
   int cap_continuity = 2;
   bool evaluate = false;
-  bool align = false;
   std::string bounds;
   bool json = false;
   bool profile = false;
@@ -280,8 +279,6 @@ const bool kRegistered = cli::register_command(
            ->capture_default_str();
        app.add_option("--bounds", args->bounds,
                       "world box to merge, x0,y0,z0,x1,y1,z1 in metres (default: the scans' box plus a margin)");
-       app.add_flag("--align", args->align,
-                    "refine the scans' poses against each other first (as `holefill align` does)");
        app.add_option("--picture", args->picture, "also render the mesh to this PNG");
        app.add_option("--picture-size", args->picture_size, "size of the picture, WxH pixels")->capture_default_str();
        app.add_option("--keep-volume", args->keep_volume, "also write the repaired volume (.hfv)");
@@ -326,7 +323,6 @@ const bool kRegistered = cli::register_command(
          opts.smooth_caps = args->caps != "flat";
          opts.cap_rule = args->caps == "curved" ? fill::CapRule::kCurved : fill::CapRule::kAuto;
          opts.cap_continuity = args->cap_continuity;  // the pipeline checks it
-         opts.align = args->align;
          if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
          opts.keep_volume = !args->keep_volume.empty() || args->view;
          if (args->view_port < 0 || args->view_port > 65535)

@@ -5,10 +5,13 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "align/align.h"
 #include "cli.h"
 #include "merge/merge.h"
 #include "merge_flags.h"
+#include "pipeline/pipeline.h"
 #include "scan/scan.h"
 #include "serve_view.h"
 #include "volume/volume.h"
@@ -38,7 +41,11 @@ volume::Volume load(const ViewArgs& args) {
   merge::MergeOptions opts = pipeline::merge_options_for(flags);
   opts.threads = args.threads;
   opts.progress = cli::terminal_progress();
-  return merge::merge_scans(scan::load_scans(path, {}, opts.progress), opts);
+  align::AlignOptions align_opts = flags.alignment;
+  align_opts.threads = args.threads;
+  align_opts.progress = opts.progress;
+  std::vector<scan::AlignedScan> scans = scan::load_scans(path, {}, opts.progress);
+  return pipeline::align_and_merge(scans, flags.align ? &align_opts : nullptr, opts).volume;
 }
 
 const bool kRegistered = cli::register_command(

@@ -7,6 +7,9 @@
 namespace holefill::cli {
 
 void MergeFlags::add_to(CLI::App& app) {
+  app.add_flag("--no-align", no_align, "merge the scans at their poses as given, without refining them first");
+  app.add_flag("--align", align,
+               "refine the scans' poses against each other before merging (the default; as `holefill align` does)");
   app.add_option("--ramp", ramp,
                  "half-width of the SEEN band along each line of sight, a length "
                  "(converted to voxels, clamped to [3, 16])")
@@ -24,6 +27,8 @@ void MergeFlags::add_to(CLI::App& app) {
 
 void MergeFlags::apply(pipeline::ReconstructOptions& opts) const {
   // Every value given is checked, 0 included (it is not a way to say "unset").
+  if (align && no_align) throw InputError("--align and --no-align: give one of them");
+  opts.align = !no_align;
   if (ramp_voxels && !(*ramp_voxels >= 1 && *ramp_voxels <= 16))
     throw InputError(fmt::format("--ramp-voxels: {} not in [1, 16]", *ramp_voxels));
   if (!(carve_margin_voxels >= 0 && carve_margin_voxels <= 8))

@@ -1,7 +1,7 @@
 #pragma once
-// The merging flags that `merge` and `reconstruct` share, so that both
-// commands take the same options with the same defaults (reconstruct's:
-// a 2 mm ramp and VRIP's conservative carving).
+// The merging flags that `merge`, `reconstruct` and `view` share, so that
+// they take the same options with the same defaults (reconstruct's: the
+// poses aligned, a 2 mm ramp and VRIP's conservative carving).
 #include <CLI/CLI.hpp>
 
 #include <optional>
@@ -17,11 +17,13 @@ struct MergeFlags {
   bool no_carve = false;                                                           // --no-carve
   float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;  // --carve-margin
   std::string deep_back = "1mm";                                                   // --deep-back, a length
+  bool no_align = false;                                                           // --no-align
+  bool align = false;  // --align: the default, accepted so that older command lines still run
 
-  // Adds --ramp, --ramp-voxels, --no-carve, --carve-margin and --deep-back
-  // to `app`.
+  // Adds --no-align, --align, --ramp, --ramp-voxels, --no-carve,
+  // --carve-margin and --deep-back to `app`.
   void add_to(CLI::App& app);
-  // Sets opts.ramp_m, ramp_voxels, carve, carve_margin_voxels and
+  // Sets opts.align, ramp_m, ramp_voxels, carve, carve_margin_voxels and
   // deep_back_m; InputError naming the flag for a bad value.
   void apply(pipeline::ReconstructOptions& opts) const;
 };

@@ -59,32 +59,6 @@ struct Cap {
 // farther away).
 int margin_voxels(float band_voxels) { return static_cast<int>(std::ceil(band_voxels)) + 1; }
 
-// `volume` with `low` and `high` voxels of EMPTY added before and after
-// its grid along each axis, the origin moved so that every voxel keeps its
-// world position.
-volume::Volume grown_grid(const volume::Volume& volume, std::array<int, 3> low, std::array<int, 3> high) {
-  const Dims d = volume.dims();
-  const Dims grown{d.x + low[0] + high[0], d.y + low[1] + high[1], d.z + low[2] + high[2]};
-  const double h = volume.voxel_size_m();
-  const auto origin = volume.origin_m();
-  volume::Volume out(grown, h, {origin[0] - low[0] * h, origin[1] - low[1] * h, origin[2] - low[2] * h},
-                     Element::empty());
-  std::vector<Element> old_line(static_cast<std::size_t>(d.x)),
-      line(static_cast<std::size_t>(grown.x), Element::empty());
-  for (int z = 0; z < d.z; ++z)
-    for (int y = 0; y < d.y; ++y) {
-      if (low[0] == 0 && high[0] == 0) {
-        volume::EncodedLine copy = volume.encoded_line(y, z);
-        out.exchange_line(y + low[1], z + low[2], copy);
-        continue;
-      }
-      volume.read_line(y, z, old_line);
-      std::copy(old_line.begin(), old_line.end(), line.begin() + low[0]);
-      out.write_line(y + low[1], z + low[2], line);
-    }
-  return out;
-}
-
 // Voxel (x, y, z)'s place in box b held dense, x fastest.
 std::size_t box_index(const Box& b, int x, int y, int z) {
   const auto nx = static_cast<std::size_t>(b.x1 - b.x0 + 1), ny = static_cast<std::size_t>(b.y1 - b.y0 + 1);
@@ -222,7 +196,7 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
                                       std::max(0, all.z1 - (d.z - 1))};
     stats.grown = {pad_low[0], pad_high[0], pad_low[1], pad_high[1], pad_low[2], pad_high[2]};
     if (std::any_of(stats.grown.begin(), stats.grown.end(), [](int p) { return p > 0; })) {
-      filled = grown_grid(filled, pad_low, pad_high);
+      filled = volume::grown_grid(filled, pad_low, pad_high);
       for (Cap& cap : caps)
         cap.box = {cap.box.x0 + pad_low[0], cap.box.x1 + pad_low[0], cap.box.y0 + pad_low[1],
                    cap.box.y1 + pad_low[1], cap.box.z0 + pad_low[2], cap.box.z1 + pad_low[2]};

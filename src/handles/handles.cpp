@@ -498,7 +498,7 @@ RepairSite describe(const SolidGrid& grid, const Site& site, const volume::Volum
 // The evidence rule's verdict on each voxel of a site, read from the volumes
 // (each line once: grid order keeps a line's voxels together).
 bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume& filled, const EvidenceRule& rule,
-                  const volume::Volume* weak_evidence) {
+                  const volume::Volume* weak_evidence, bool unresolved = false) {
   const auto offset = grid.offset();
   std::vector<volume::Element> line(static_cast<std::size_t>(filled.dims().x));
   std::vector<volume::State> weak(static_cast<std::size_t>(filled.dims().x), volume::State::kEmpty);
@@ -514,6 +514,7 @@ bool site_allowed(const SolidGrid& grid, const Site& site, const volume::Volume&
       if (weak_evidence) weak_evidence->encoded_line(y, z).decode_states(weak);
       loaded = {y, z};
     }
+    if (unresolved && grid.evidence(i) == volume::State::kSeen) continue;
     if (!detail::evidence_allows(rule, line[x], grid.evidence(i), weak[x] == volume::State::kUnseen)) return false;
   }
   return true;
@@ -565,6 +566,14 @@ void write_back(const SolidGrid& grid, std::vector<std::size_t> changed, volume:
 
 }  // namespace
 
+EvidenceRule evidence_rule_for(const volume::Volume& volume, EvidenceRule base) {
+  const double disagreement_voxels = volume.evidence().scan_disagreement_m / volume.voxel_size_m();
+  base.ambiguous_seen_voxels = std::max(base.ambiguous_seen_voxels, static_cast<float>(disagreement_voxels));
+  // A loop round a tunnel one sample wide.
+  base.unresolved_loop_m = std::max(base.unresolved_loop_m, std::numbers::pi * volume.evidence().scan_spacing_m);
+  return base;
+}
+
 volume::Volume unseen_mask(const volume::Volume& v) {
   const Dims d = v.dims();
   volume::Volume mask(d, v.voxel_size_m(), v.origin_m(), volume::Element::empty());
@@ -605,7 +614,8 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
     revert(grid, site);
     RepairSite r = describe(grid, site, filled);
     r.genus_change = change;
-    r.allowed = site_allowed(grid, site, filled, opts.removal_rule, opts.weak_evidence);
+    r.allowed = site_allowed(grid, site, filled, opts.removal_rule, opts.weak_evidence,
+                             r.loop_m < opts.removal_rule.unresolved_loop_m);
     (site.repair == Repair::kFill ? fills : cuts).push_back(r);
   }
   // Pair each tunnel loop with the nearest handle loop whose site touches
@@ -717,7 +727,8 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   // if it removes handles (try_apply); with `judge`, only those whose every
   // voxel the evidence rule allows.
   std::vector<Box> failed;  // grid boxes of the sites that removed no handle
-  auto apply_sites = [&](const std::vector<Site>& sites, bool judge) {
+  // unresolved: only the sites whose loop is below opts.evidence.unresolved_loop_m, SEEN voxels free.
+  auto apply_sites = [&](const std::vector<Site>& sites, bool judge, bool unresolved = false) {
     struct Candidate {
       std::size_t site;
       RepairSite description;
@@ -726,6 +737,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
     for (std::size_t s = 0; s < sites.size(); ++s) {
       RepairSite r = describe(grid, sites[s], filled);
       if (!opts.genus_target && !(r.loop_m < opts.max_loop_m)) continue;
+      if (unresolved && !(r.loop_m < opts.evidence.unresolved_loop_m)) continue;
       candidates.push_back({s, r});
     }
     std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
@@ -734,7 +746,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
     stats.candidate_sites += static_cast<std::int64_t>(candidates.size());
     for (Candidate& c : candidates) {
       if (opts.genus_target && genus <= *opts.genus_target) break;
-      if (judge && !site_allowed(grid, sites[c.site], filled, opts.evidence, opts.weak_evidence)) continue;
+      if (judge && !site_allowed(grid, sites[c.site], filled, opts.evidence, opts.weak_evidence, unresolved)) continue;
       const int change = try_apply(grid, sites[c.site]);
       if (change == 0) {
         const auto o = grid.offset();
@@ -779,6 +791,29 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
             grid[base + x] |= kFlippable;
         }
     apply_sites(find_candidates(), true);
+  }
+  // Third search: handles narrower than the scans could resolve
+  // (EvidenceRule::unresolved_loop_m), among the voxels that were SEEN or
+  // UNSEEN before the cut. Both searches above grow only through flippable
+  // voxels (or near their failures), so a tunnel through a thin sheet of
+  // SEEN voxels that the rule holds, a loop of a voxel or two at fine voxels
+  // where the field is noisier than a quarter voxel, is never found by
+  // them. The growth reaches only as far as such a tunnel is wide, so this
+  // costs a fraction of the first search.
+  const double unresolved_m = opts.evidence.unresolved_loop_m;
+  if (unresolved_m > 0 && !(opts.genus_target && genus <= *opts.genus_target)) {
+    for (std::size_t i : changed)
+      grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
+    const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
+    for (std::size_t i = 0; i < n; ++i) {
+      const volume::State was = grid.evidence(i);
+      const bool free = was == volume::State::kSeen || was == volume::State::kUnseen;
+      grid[i] = static_cast<std::uint8_t>(free ? grid[i] | kFlippable : grid[i] & ~kFlippable);
+    }
+    const int small_radius =
+        std::clamp(static_cast<int>(std::ceil(unresolved_m / std::numbers::pi / 2 / h)) + 1, 2, radius);
+    std::vector<Site> sites = all_sites(grid, small_radius, opts.allow_fill, opts.allow_cut);
+    apply_sites(sites, true, true);
   }
   stats.after = detail::topology_of(grid);
   write_back(grid, std::move(changed), filled);

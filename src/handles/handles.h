@@ -107,7 +107,22 @@ struct EvidenceRule {
   // SEEN voxels whose scans disagree about their side (the weak-evidence
   // volume) may flip too.
   bool flip_disputed_seen = true;
+  // A repair whose loop is shorter than this (metres) may flip any SEEN
+  // voxel: a tunnel or a tube narrower than the scans' sample spacing was
+  // not resolved by them, whatever the field says (evidence_rule_for sets
+  // it from the volume's evidence). Strongly carved EMPTY voxels still
+  // hold. 0 = none.
+  double unresolved_loop_m = 0;
 };
+
+// The default rule for `volume`, from what its evidence records
+// (volume::Evidence): ambiguous_seen_voxels widened to the scans'
+// disagreement (in voxels) where that is larger, and unresolved_loop_m the
+// loop round a tunnel one sample spacing wide (pi times the spacing). At
+// fine voxels a quarter voxel is far below the scanner's noise, and the
+// observed surface then has tiny handles of SEEN voxels whose side the scans
+// do not agree on (docs/pipeline.md, "What may flip"). O(1).
+EvidenceRule evidence_rule_for(const volume::Volume& volume, EvidenceRule base = {});
 
 // An evidence rule that lets every voxel flip, for reporting every handle
 // whatever it crosses.
@@ -116,7 +131,8 @@ inline constexpr EvidenceRule kAnyEvidence{.flip_unseen = true,
                                            .ambiguous_seen_voxels = 1e9f,
                                            .flip_empty = true,
                                            .flip_weak_empty = true,
-                                           .flip_disputed_seen = true};
+                                           .flip_disputed_seen = true,
+                                           .unresolved_loop_m = 0};
 
 // Voxels by state before the cut, of a plug or membrane: the evidence its
 // repair would overrule.

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "core/stopwatch.h"
 #include "extract/extract.h"
@@ -111,11 +112,13 @@ double peak_rss_mb() {
 
 namespace {
 
-// The stages after the merge; weak_evidence is the merge's mask of weak
-// evidence, if known (merge.h, handles.h).
-ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume* weak_evidence,
-                                     const ReconstructOptions& opts) {
+// The stages after the merge. The volume's evidence (volume.h) is read by
+// the handle stage; the kept volume also gets the mask of what was UNSEEN
+// before the cut.
+ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOptions& opts) {
   validate(opts);
+  // The stages change the volume's voxels, never its evidence.
+  const volume::Volume* weak_evidence = volume.evidence().weak ? &*volume.evidence().weak : nullptr;
   const auto steps = ops::parse_recipe(opts.recipe);
   ReconstructResult result;
   Stopwatch clock;
@@ -124,7 +127,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
 
   std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
-    if (opts.remove_handles || opts.smooth_caps)
+    if (opts.remove_handles || opts.smooth_caps || opts.keep_volume)
       before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
     result.cut = fill::fill_mincut(volume, {.threads = opts.threads, .progress = opts.progress});
     result.cut_outside_voxels = result.cut->outside;
@@ -135,6 +138,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
         volume, &*before_cut,
         {.max_loop_m = opts.handle_max_loop_m,
          .genus_target = opts.genus_target,
+         .evidence = handles::evidence_rule_for(volume),
          .weak_evidence = weak_evidence,
          .allow_fill = opts.handle_fill,
          .allow_cut = opts.handle_cut,
@@ -158,10 +162,15 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
                                      .grid_is_bound = opts.bounds_m.has_value(),
                                      .threads = opts.threads,
                                      .progress = opts.progress});
-    if (opts.keep_volume)
+    if (opts.keep_volume) {
       result.caps_volume = fill::write_caps_to_volume(volume, result.mesh, cut_positions, *before_cut);
+      // Caps that left the grid grew it (by never-observed voxels).
+      const auto& g = result.caps_volume->grown;
+      if (volume.dims() != before_cut->dims())
+        before_cut = volume::grown_grid(*before_cut, {g[0], g[2], g[4]}, {g[1], g[3], g[5]}, volume::Element::unseen());
+    }
   }
-  before_cut.reset();
+  if (!opts.keep_volume) before_cut.reset();
   result.timings.caps_s = clock.lap();
 
   if (opts.filler == Filler::kFan) result.mesh = mesh::fill_fan(result.mesh).mesh;
@@ -174,7 +183,14 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const volume::Volume
   const Timings& t = result.timings;
   result.timings.total_s = t.ops_s + t.fill_s + t.handles_s + t.extract_s + t.caps_s + t.fan_s + t.report_s;
   result.timings.peak_rss_mb = peak_rss_mb();
-  if (opts.keep_volume) result.volume.emplace(std::move(volume));
+  if (opts.keep_volume) {
+    volume::Evidence kept{.weak = volume.evidence().weak,
+                          .unseen_before_fill = std::move(before_cut),
+                          .scan_disagreement_m = volume.evidence().scan_disagreement_m,
+                          .scan_spacing_m = volume.evidence().scan_spacing_m};
+    volume.set_evidence(std::move(kept));
+    result.volume.emplace(std::move(volume));
+  }
   return result;
 }
 
@@ -192,7 +208,29 @@ std::uint64_t estimate_memory_bytes(Dims dims, std::uint64_t seen_voxels) {
 ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {
   if (opts.max_memory_bytes != 0)
     check_memory(estimate_memory_bytes(volume), opts.max_memory_bytes, "reconstruct", grid_words(volume.dims()));
-  return reconstruct_merged(std::move(volume), nullptr, opts);
+  return reconstruct_merged(std::move(volume), opts);
+}
+
+MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const align::AlignOptions* alignment,
+                            const merge::MergeOptions& merge_opts) {
+  MergedScans out{.volume = volume::Volume({1, 1, 1}, 1.0, {0, 0, 0})};
+  Stopwatch clock;
+  if (alignment) {
+    out.alignment = align::align_scans(scans, *alignment);
+    for (std::size_t i = 0; i < scans.size(); ++i) scans[i].to_world = out.alignment->poses[i];
+  }
+  out.align_s = clock.lap();
+  merge::MergeResult merged = merge::merge_scans_with_evidence(scans, merge_opts);
+  std::vector<float> spacings;
+  for (const scan::AlignedScan& s : scans) spacings.push_back(s.mesh.grid_spacing_m);
+  std::nth_element(spacings.begin(), spacings.begin() + static_cast<std::ptrdiff_t>(spacings.size() / 2),
+                   spacings.end());
+  merged.volume.set_evidence({.weak = std::move(merged.weak_evidence),
+                              .scan_disagreement_m = out.alignment ? out.alignment->after.median_m : 0.0,
+                              .scan_spacing_m = spacings.empty() ? 0.0 : spacings[spacings.size() / 2]});
+  out.volume = std::move(merged.volume);
+  out.merge_s = clock.lap();
+  return out;
 }
 
 ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts) {
@@ -201,35 +239,31 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   Stopwatch clock, total;
   std::vector<scan::AlignedScan> scans = scan::load_scans(conf, {}, opts.progress);
   const double load_s = clock.lap();
-  std::optional<align::AlignResult> alignment;
-  if (opts.align) {
-    align::AlignOptions align_opts = opts.alignment;
-    align_opts.threads = opts.threads;
-    align_opts.progress = opts.progress;
-    alignment = align::align_scans(scans, align_opts);
-    for (std::size_t i = 0; i < scans.size(); ++i) scans[i].to_world = alignment->poses[i];
-  }
-  const double align_s = clock.lap();
+  align::AlignOptions align_opts = opts.alignment;
+  align_opts.threads = opts.threads;
+  align_opts.progress = opts.progress;
   merge::MergeOptions merge_opts = merge_options_for(opts);
   merge_opts.progress = opts.progress;
+  // The memory check runs on the given poses, before the alignment: the
+  // refined poses move the scans by a fraction of a voxel's worth of grid.
   if (opts.max_memory_bytes != 0) {
     const merge::MergeEstimate e = merge::estimate_merge_memory(scans, merge_opts, true);
     check_memory(kBaseBytes + e.bytes + after_merge_bytes(e.dims, e.seen_voxels), opts.max_memory_bytes, "reconstruct",
                  grid_words(e.dims) + ", about " + std::to_string(e.seen_voxels) + " SEEN voxels; the merge " +
                      format_bytes(e.bytes));
   }
-  merge::MergeResult merge_result = merge::merge_scans_with_evidence(scans, merge_opts);
-  const double merge_s = clock.lap();
-  const volume::VolumeStats merged_stats = volume::volume_stats(merge_result.volume);
+  MergedScans merged = align_and_merge(scans, opts.align ? &align_opts : nullptr, merge_opts);
+  clock.lap();
+  const volume::VolumeStats merged_stats = volume::volume_stats(merged.volume);
   std::size_t points = 0;
   for (const auto& s : scans) points += s.scan.points.size();
   const double stats_s = clock.lap();
 
-  ReconstructResult result = reconstruct_merged(std::move(merge_result.volume), &merge_result.weak_evidence, opts);
+  ReconstructResult result = reconstruct_merged(std::move(merged.volume), opts);
   result.timings.load_s = load_s;
-  result.timings.align_s = align_s;
-  result.alignment = std::move(alignment);
-  result.timings.merge_s = merge_s;
+  result.timings.align_s = merged.align_s;
+  result.alignment = std::move(merged.alignment);
+  result.timings.merge_s = merged.merge_s;
   result.timings.stats_s = stats_s;
   result.timings.total_s = total.lap();
   result.timings.peak_rss_mb = peak_rss_mb();

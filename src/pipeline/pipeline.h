@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "align/align.h"
 #include "core/core.h"
@@ -82,8 +83,8 @@ struct ReconstructOptions {
   int cap_continuity = 2;
   // Refine the scans' poses against each other before merging (align.h);
   // `alignment` holds its options (its threads and progress are this
-  // struct's). Off by default: docs/pipeline.md, "Alignment", for why.
-  bool align = false;
+  // struct's). docs/pipeline.md, "Alignment", for why it is the default.
+  bool align = true;
   align::AlignOptions alignment{};
   // Return the volume after operators and filling; with smooth_caps, the
   // caps' shape is written into its fill voxels (fill::write_caps_to_volume),
@@ -140,8 +141,22 @@ struct ReconstructResult {
 // InputError for bad input or options (naming the file, line or option).
 ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts = {});
 
-// The same from a volume that was already merged (e.g. a .hfv file).
+// The same from a volume that was already merged (e.g. a .hfv file): with
+// the volume's evidence (as `merge` saves it), the result is the one
+// reconstruct gives from the scans with the same options.
 ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts = {});
+
+// Scans merged as reconstruct merges them: aligned first when `alignment`
+// is given (the scans' poses are then replaced by the refined ones), then
+// merged with evidence, the weak-evidence mask set as the volume's evidence
+// (volume::Evidence), so that a saved volume carries it.
+struct MergedScans {
+  volume::Volume volume;
+  std::optional<align::AlignResult> alignment{};  // if aligned
+  double align_s = 0, merge_s = 0;
+};
+MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const align::AlignOptions* alignment,
+                            const merge::MergeOptions& merge_opts);
 
 // The peak memory reconstruct_volume is estimated to need on `volume`
 // (docs/pipeline.md, "Memory"). O(runs).

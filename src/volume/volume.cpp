@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -513,6 +514,61 @@ std::size_t Volume::memory_bytes() const {
   std::size_t bytes = sizeof(Volume) + (lines_.capacity() - lines_.size()) * sizeof(EncodedLine);
   for (const EncodedLine& line : lines_) bytes += line.memory_bytes();
   return bytes;
+}
+
+const Evidence& Volume::evidence() const {
+  static const Evidence kNone{};
+  return evidence_ ? *evidence_ : kNone;
+}
+
+void Volume::set_evidence(Evidence evidence) {
+  auto check = [&](const std::optional<Volume>& mask, const char* what) {
+    if (!mask) return;
+    if (mask->dims() != dims_)
+      throw InputError(std::string("evidence: the ") + what + " mask's dims differ from the volume's");
+    for (const EncodedLine& line : mask->lines_)
+      if (line.state_mask() & state_bit(State::kSeen))
+        throw InputError(std::string("evidence: the ") + what + " mask holds SEEN voxels");
+  };
+  check(evidence.weak, "weak-evidence");
+  check(evidence.unseen_before_fill, "unseen-before-fill");
+  for (const auto& [value, what] : {std::pair{evidence.scan_disagreement_m, "scan disagreement"},
+                                    std::pair{evidence.scan_spacing_m, "scan spacing"}})
+    if (!(value >= 0 && value < 1))
+      throw InputError(std::string("evidence: ") + what + " " + std::to_string(value) + " m not in [0, 1) m");
+  if (evidence.empty())
+    evidence_.reset();
+  else
+    evidence_ = std::make_shared<const Evidence>(std::move(evidence));
+}
+
+Volume grown_grid(const Volume& volume, std::array<int, 3> low, std::array<int, 3> high, Element pad) {
+  const Dims d = volume.dims();
+  const Dims grown{d.x + low[0] + high[0], d.y + low[1] + high[1], d.z + low[2] + high[2]};
+  const double h = volume.voxel_size_m();
+  const auto origin = volume.origin_m();
+  Volume out(grown, h, {origin[0] - low[0] * h, origin[1] - low[1] * h, origin[2] - low[2] * h}, pad);
+  std::vector<Element> old_line(static_cast<std::size_t>(d.x)), line(static_cast<std::size_t>(grown.x), pad);
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      if (low[0] == 0 && high[0] == 0) {
+        EncodedLine copy = volume.encoded_line(y, z);
+        out.exchange_line(y + low[1], z + low[2], copy);
+        continue;
+      }
+      volume.read_line(y, z, old_line);
+      std::copy(old_line.begin(), old_line.end(), line.begin() + low[0]);
+      out.write_line(y + low[1], z + low[2], line);
+    }
+  const Evidence& evidence = volume.evidence();
+  if (!evidence.empty()) {
+    Evidence padded{.scan_disagreement_m = evidence.scan_disagreement_m, .scan_spacing_m = evidence.scan_spacing_m};
+    if (evidence.weak) padded.weak = grown_grid(*evidence.weak, low, high, Element::empty());
+    if (evidence.unseen_before_fill)
+      padded.unseen_before_fill = grown_grid(*evidence.unseen_before_fill, low, high, Element::unseen());
+    out.set_evidence(std::move(padded));
+  }
+  return out;
 }
 
 VolumeStats volume_stats(const Volume& volume) {

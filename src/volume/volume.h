@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -180,6 +181,8 @@ inline constexpr double kMaxReachVoxels = 1 << 18;
 // kMaxReachVoxels from 0 (with the grid's extent). Readers prefix the file.
 std::string grid_problem(Dims dims, double voxel_size_m, std::array<double, 3> origin_m);
 
+struct Evidence;
+
 class Volume {
  public:
   // A volume of `dims` voxels, every voxel set to `fill`. InputError with
@@ -208,16 +211,61 @@ class Volume {
   // this is how sweeps commit their results and undo them.
   void exchange_line(int y, int z, EncodedLine& line);
 
-  // Bytes held in memory by the encoded lines and their index.
+  // Bytes held in memory by the encoded lines and their index (not the
+  // evidence).
   std::size_t memory_bytes() const;
+
+  // What the scans said of the voxels beyond their states (Evidence below),
+  // or an Evidence with no mask when that is not known (a volume not made by
+  // a merge, a version 1 file). Copies of a volume share it (it is
+  // immutable); operators and fills leave it as it is, since it records the
+  // observations, not the current states. O(1).
+  const Evidence& evidence() const;
+  // Replaces the evidence. InputError if a mask's dims differ from the
+  // volume's, a mask holds a SEEN voxel, or scan_disagreement_m or
+  // scan_spacing_m is not in [0, 1) m.
+  void set_evidence(Evidence evidence);
 
  private:
   std::size_t line_index(int y, int z) const;
   Dims dims_;
   double voxel_size_m_;
   std::array<double, 3> origin_m_;
-  std::vector<EncodedLine> lines_;  // one encoded line per (y, z), index y + dims_.y * z
+  std::vector<EncodedLine> lines_;            // one encoded line per (y, z), index y + dims_.y * z
+  std::shared_ptr<const Evidence> evidence_;  // null = no mask
 };
+
+// Masks of a volume's grid that the handle stage and the caps read, each
+// UNSEEN where its property holds and EMPTY elsewhere (a few bytes a line).
+// Saved in .hfv files from version 2 (docs/hfv-format.md).
+struct Evidence {
+  // Weak evidence (merge::MergeResult::weak_evidence): EMPTY voxels carved
+  // by one scan grazing its surface, SEEN voxels whose scans disagree about
+  // their side. The handle stage may flip these (handles::EvidenceRule).
+  std::optional<Volume> weak{};
+  // The voxels that were UNSEEN before the volume was filled
+  // (handles::unseen_mask of the volume before its cut): set on a filled
+  // volume, e.g. reconstruct's kept volume, whose UNSEEN voxels then say
+  // only "inside". A volume that has it is filled.
+  std::optional<Volume> unseen_before_fill{};
+  // How far apart the scans put one surface: the median point-to-plane
+  // residual between overlapping scans after alignment (align.h), metres;
+  // 0 = not measured. A SEEN voxel whose surface passes closer than this
+  // is on a side the scans do not agree on (handles::evidence_rule_for).
+  double scan_disagreement_m = 0;
+  // The scans' sample spacing (the median of their grid spacings), metres;
+  // 0 = not known. No scan resolves a tunnel narrower than this.
+  double scan_spacing_m = 0;
+  bool empty() const { return !weak && !unseen_before_fill && scan_disagreement_m == 0 && scan_spacing_m == 0; }
+};
+
+// `volume` with `low` and `high` voxels of `pad` added before and after its
+// grid along each axis, the origin moved so that every voxel keeps its world
+// position. Its evidence grows with it: the weak-evidence mask by EMPTY
+// (nothing weak), the unseen-before-fill mask by UNSEEN (never observed).
+// InputError if the grown grid is unfit (grid_problem). O(lines + runs).
+Volume grown_grid(const Volume& volume, std::array<int, 3> low, std::array<int, 3> high,
+                  Element pad = Element::empty());
 
 // Counts of a volume, for `holefill info` and tests.
 struct VolumeStats {
