@@ -30,19 +30,21 @@ nlohmann::json site_json(const handles::RepairSite& s) {
           {"genus_change", s.genus_change}};
 }
 
+nlohmann::json handle_json(const handles::Handle& h) {
+  nlohmann::json e;
+  e["position_mm"] = {h.position_m.x * 1e3, h.position_m.y * 1e3, h.position_m.z * 1e3};
+  e["fill"] = h.fill ? site_json(*h.fill) : nlohmann::json(nullptr);
+  e["cut"] = h.cut ? site_json(*h.cut) : nlohmann::json(nullptr);
+  e["cheaper"] = repair_name(h.cheaper().repair);
+  return e;
+}
+
 nlohmann::json handle_report_json(const handles::HandleReport& report) {
   nlohmann::json j;
   j["before"] = topology_json(report.before);
   j["voxel_m"] = report.voxel_size_m;
   j["handles"] = nlohmann::json::array();
-  for (const handles::Handle& h : report.handles) {
-    nlohmann::json e;
-    e["position_mm"] = {h.position_m.x * 1e3, h.position_m.y * 1e3, h.position_m.z * 1e3};
-    e["fill"] = h.fill ? site_json(*h.fill) : nlohmann::json(nullptr);
-    e["cut"] = h.cut ? site_json(*h.cut) : nlohmann::json(nullptr);
-    e["cheaper"] = repair_name(h.cheaper().repair);
-    j["handles"].push_back(e);
-  }
+  for (const handles::Handle& h : report.handles) j["handles"].push_back(handle_json(h));
   j["unlocated"] = report.unlocated;
   return j;
 }
@@ -81,6 +83,13 @@ nlohmann::json removal_json(const handles::HandleRemovalStats& s, double voxel_m
   j["voxel_m"] = voxel_m;
   j["applied"] = nlohmann::json::array();
   for (const auto& site : s.applied) j["applied"].push_back(site_json(site));
+  j["kept"] = nlohmann::json::array();
+  for (const handles::KeptHandle& k : s.kept) {
+    nlohmann::json e = handle_json(k.handle);
+    e["reason"] = std::string(handles::name(k.reason));
+    j["kept"].push_back(e);
+  }
+  j["kept_unlocated"] = s.kept_unlocated;
   return j;
 }
 
@@ -102,6 +111,15 @@ std::string applied_repairs(const handles::HandleRemovalStats& s) {
                        r.loop_m * 1e3, r.voxels, evidence_text(r.evidence));
   }
   if (s.applied.size() > kMaxLines) out += fmt::format("  ... and {} more\n", s.applied.size() - kMaxLines);
+  for (const handles::KeptHandle& k : s.kept) {
+    const handles::RepairSite& r = k.handle.cheaper();
+    out += fmt::format("  kept at ({:.2f}, {:.2f}, {:.2f}) mm: {}; cheaper repair {}, loop {:.2f} mm, {} voxels ({})\n",
+                       k.handle.position_m.x * 1e3, k.handle.position_m.y * 1e3, k.handle.position_m.z * 1e3,
+                       handles::name(k.reason), repair_name(r.repair), r.loop_m * 1e3, r.voxels,
+                       evidence_text(r.evidence));
+  }
+  if (s.kept_unlocated > 0)
+    out += fmt::format("  kept {} handle(s) wider than the search, not located\n", s.kept_unlocated);
   return out;
 }
 

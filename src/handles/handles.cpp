@@ -650,6 +650,34 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
   return report;
 }
 
+namespace {
+
+// Locates the handles left in `filled` after removal, and why each stayed.
+void explain_kept(const volume::Volume& filled, const volume::Volume* before_cut, const HandleRemovalOptions& opts,
+                  int radius, HandleRemovalStats& stats) {
+  const HandleReport left = find_handles(filled, before_cut,
+                                         {.radius_voxels = std::clamp(radius, 1, 64),
+                                          .evidence = kAnyEvidence,
+                                          .removal_rule = opts.evidence,
+                                          .weak_evidence = opts.weak_evidence});
+  const bool target_reached = opts.genus_target && stats.after.genus <= *opts.genus_target;
+  for (const Handle& h : left.handles) {
+    bool short_allowed = false, short_forbidden = false;
+    for (const std::optional<RepairSite>& site : {h.fill, h.cut}) {
+      if (!site || !(site->loop_m < opts.max_loop_m || opts.genus_target)) continue;
+      (site->allowed ? short_allowed : short_forbidden) = true;
+    }
+    const KeptReason reason = target_reached    ? KeptReason::kTargetReached
+                              : short_allowed   ? KeptReason::kNoRepair
+                              : short_forbidden ? KeptReason::kForbidden
+                                                : KeptReason::kLoopTooLong;
+    stats.kept.push_back({h, reason});
+  }
+  stats.kept_unlocated = left.unlocated;
+}
+
+}  // namespace
+
 HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* before_cut,
                                   const HandleRemovalOptions& opts) {
   if (!(opts.max_loop_m > 0) || !std::isfinite(opts.max_loop_m))
@@ -817,8 +845,19 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   }
   stats.after = detail::topology_of(grid);
   write_back(grid, std::move(changed), filled);
+  if (opts.explain_kept && stats.after.genus > 0) explain_kept(filled, before_cut, opts, radius, stats);
   if (opts.progress) opts.progress("handles", 1.0);
   return stats;
+}
+
+std::string_view name(KeptReason reason) {
+  switch (reason) {
+    case KeptReason::kForbidden: return "forbidden voxels";
+    case KeptReason::kLoopTooLong: return "loop too long";
+    case KeptReason::kTargetReached: return "target reached";
+    case KeptReason::kNoRepair: return "no repair alone";
+  }
+  return "?";
 }
 
 }  // namespace holefill::handles

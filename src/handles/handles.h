@@ -36,6 +36,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "core/core.h"
@@ -230,7 +231,25 @@ struct HandleRemovalOptions {
   // outside (specks); enclosed outside cavities are filled. 0 = keep every
   // piece and cavity.
   double min_piece_fraction = 0.01;
+  // When genus is left, locate the remaining handles and say why each was
+  // kept (HandleRemovalStats::kept): one more search of the result, as wide
+  // as the removal's.
+  bool explain_kept = true;
   ProgressFn progress{};
+};
+
+// Why remove_handles left a handle.
+enum class KeptReason {
+  kForbidden,      // a repair short enough exists, but it crosses voxels the evidence holds
+  kLoopTooLong,    // every repair's loop is at least max_loop_m: a handle of the object, by the rule
+  kTargetReached,  // genus_target was reached first
+  kNoRepair,       // the allowed repair, applied alone, would split a piece or make a cavity
+};
+std::string_view name(KeptReason reason);  // "forbidden voxels", "loop too long", ...
+
+struct KeptHandle {
+  Handle handle;  // as find_handles reports it on the result, judged by the removal's evidence rule
+  KeptReason reason = KeptReason::kForbidden;
 };
 
 struct HandleRemovalStats {
@@ -244,6 +263,12 @@ struct HandleRemovalStats {
   std::int64_t speck_voxels = 0;
   std::int64_t cavities_filled = 0;
   std::int64_t cavity_voxels = 0;
+  // With explain_kept and genus left: the handles of the result, each with
+  // why it was kept, smallest first; kept_unlocated counts the genus that
+  // the search (as wide as the removal's) did not locate: handles wider
+  // than it.
+  std::vector<KeptHandle> kept;
+  std::int64_t kept_unlocated = 0;
 };
 
 // Removes specks, cavities and the handles allowed by `opts` from `filled`
