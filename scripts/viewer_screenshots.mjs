@@ -1,9 +1,10 @@
 // The README's and docs' pictures of the viewer, on a real volume:
 //   build/holefill merge data/bunny/scans/bun.conf --voxel 0.5mm -o out/bunny.hfv
 //   node scripts/viewer_screenshots.mjs build/holefill out/bunny.hfv docs/images
-// writes viewer_bunny.png (the middle z slice, a selection over the whole z
-// depth, after one erode) and
-// viewer_bunny_3d.png (the mesh without fill: boundaries in red).
+// writes viewer_bunny.png (a z slice, a typed selection, after one erode) and
+// viewer_bunny_3d.png (the default mesh, what `holefill reconstruct` writes
+// from the volume, with the handles its handle stage removed), both in a
+// 1280 x 800 window.
 import { spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
 import path from 'node:path';
@@ -21,7 +22,7 @@ const url = await new Promise((resolve) => server.stdout.on('data', (d) => {
 }));
 const browser = await chromium.launch({ executablePath: process.env.HOLEFILL_CHROMIUM || '/usr/bin/chromium', headless: true,
                                         args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'] });
-const page = await browser.newPage({ viewport: { width: 1320, height: 860 }, bypassCSP: true });
+const page = await browser.newPage({ viewport: { width: 1280, height: 800 }, bypassCSP: true });
 await page.goto(url);
 await page.waitForFunction(() => window.viewer.ready);
 const waitDrawn = async (fn) => {
@@ -38,9 +39,10 @@ const mid = await page.locator('#slice').boundingBox();
 await page.mouse.move(mid.x + mid.width * 0.5, mid.y + mid.height * 0.6);
 await page.waitForTimeout(300);
 await page.screenshot({ path: path.join(outDir, 'viewer_bunny.png') });
-await page.selectOption('#mesh-fill', 'none');
+await page.selectOption('#mesh-fill', 'reconstruct');
 await page.click('#extract');
-await page.waitForFunction(() => window.viewer.meshDrawn, null, { timeout: 60000 });
+await page.waitForFunction(() => window.viewer.meshDrawn, null, { timeout: 600000 });
+await page.evaluate(() => document.getElementById('mesh-view').scrollIntoView());
 await page.screenshot({ path: path.join(outDir, 'viewer_bunny_3d.png') });
 await browser.close();
 server.kill('SIGINT');

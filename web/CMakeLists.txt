@@ -9,6 +9,9 @@ set(WEB_NODE_MODULES ${CMAKE_CURRENT_SOURCE_DIR}/node_modules)
 set(WEB_ASSETS
   "/|text/html|${CMAKE_CURRENT_SOURCE_DIR}/page/index.html"
   "/app.js|text/javascript|${CMAKE_CURRENT_SOURCE_DIR}/page/app.js"
+  "/api.js|text/javascript|${CMAKE_CURRENT_SOURCE_DIR}/page/api.js"
+  "/work.js|text/javascript|${CMAKE_CURRENT_SOURCE_DIR}/page/work.js"
+  "/slices.js|text/javascript|${CMAKE_CURRENT_SOURCE_DIR}/page/slices.js"
   "/mesh_view.js|text/javascript|${CMAKE_CURRENT_SOURCE_DIR}/page/mesh_view.js"
   "/style.css|text/css|${CMAKE_CURRENT_SOURCE_DIR}/page/style.css"
   "/three.module.min.js|text/javascript|${WEB_NODE_MODULES}/three/build/three.module.min.js"

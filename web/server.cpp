@@ -2,9 +2,12 @@
 
 #include <httplib.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <charconv>
 #include <cstring>
+#include <deque>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -119,6 +122,39 @@ int int_field(const json& body, const char* name, int fallback) {
   return static_cast<int>(value);
 }
 
+bool bool_field(const json& body, const char* name, bool fallback) {
+  if (!body.contains(name)) return fallback;
+  if (!body[name].is_boolean()) throw HttpError(400, std::string("field '") + name + "' must be true or false");
+  return body[name].get<bool>();
+}
+
+std::optional<std::uint64_t> revision_field(const json& body) {
+  if (!body.contains("revision") || body["revision"].is_null()) return std::nullopt;
+  if (!body["revision"].is_number_unsigned()) throw HttpError(400, "field 'revision' must be an integer >= 0");
+  return body["revision"].get<std::uint64_t>();
+}
+
+// A job's name, chosen by the page so that it can ask for the job's
+// progress and cancel it: 1 to 64 letters, digits, '-' or '_'.
+std::string job_name(std::string name) {
+  if (name.empty() || name.size() > 64 ||
+      !std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_'; }))
+    throw HttpError(400, "job: give 1 to 64 letters, digits, '-' or '_'");
+  return name;
+}
+
+// What a browser without the token sees: a page in words, not JSON.
+constexpr const char* kNoTokenPage = R"(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>holefill view: open the printed URL</title></head>
+<body style="font: 15px system-ui, sans-serif; margin: 3em; max-width: 40em">
+<h1>holefill view needs its token</h1>
+<p>This is the volume viewer of <code>holefill view</code>. It answers only the address it printed in its
+terminal when it started, which ends in <code>?token=</code> and 32 letters and digits.</p>
+<p>Open that address (copy it from the terminal). If the viewer was restarted, its old address no longer
+works: use the new one it printed.</p>
+</body></html>
+)";
+
 std::optional<Box> box_field(const json& body) {
   if (!body.contains("box") || body["box"].is_null()) return std::nullopt;
   const json& b = body["box"];
@@ -159,6 +195,15 @@ json entry_json(const view::LogEntry& e) {
           {"voxels_changed", e.voxels_changed}};
 }
 
+json site_json(const handles::RepairSite& site) {
+  const Box& b = site.box;
+  return {{"repair", site.repair == handles::Repair::kFill ? "fill" : "cut"},
+          {"box", {b.x0, b.x1, b.y0, b.y1, b.z0, b.z1}},
+          {"position_mm", {site.position_m.x * 1e3, site.position_m.y * 1e3, site.position_m.z * 1e3}},
+          {"loop_mm", site.loop_m * 1e3},
+          {"voxels", site.voxels}};
+}
+
 json summary_json(const view::Summary& s) {
   json log = json::array();
   for (const view::LogEntry& e : s.log) log.push_back(entry_json(e));
@@ -170,7 +215,9 @@ json summary_json(const view::Summary& s) {
           {"log", log},
           {"undo_depth", s.undo_depth},
           {"redo_depth", s.redo_depth},
-          {"revision", s.revision}};
+          {"redo_next", s.redo_next ? entry_json(*s.redo_next) : json(nullptr)},
+          {"revision", s.revision},
+          {"unsaved", s.unsaved}};
 }
 
 json report_json(const mesh::TopologyReport& r) {
@@ -211,6 +258,16 @@ std::vector<std::uint8_t> mesh_binary(const view::MeshResult& m) {
   return out;
 }
 
+// One piece of long work in flight, as /api/progress shows it.
+struct Job {
+  std::string name;
+  std::string what;  // "mesh", "holes", "diffuse", "slices"
+  std::atomic<bool> cancel{false};
+  std::mutex mutex;  // guards stage and fraction
+  std::string stage;
+  double fraction = 0;
+};
+
 }  // namespace
 
 struct Server::Impl {
@@ -225,9 +282,12 @@ struct Server::Impl {
   std::mutex mesh_mutex;  // one extraction at a time; guards mesh_bin
   std::shared_ptr<const std::vector<std::uint8_t>> mesh_bin;
 
-  std::mutex progress_mutex;
-  std::string progress_stage;
-  double progress_fraction = 0;
+  std::mutex jobs_mutex;  // guards jobs and the last report
+  std::vector<std::shared_ptr<Job>> jobs;
+  std::string last_stage;
+  double last_fraction = 0;
+  std::deque<std::string> cancelled;  // names cancelled, the newest kCancelledKept
+  static constexpr std::size_t kCancelledKept = 256;
 
   Impl(view::Session& s, ServerOptions o) : session(s), opts(std::move(o)) {}
 
@@ -255,6 +315,14 @@ struct Server::Impl {
         fn(req, res);
       } catch (const HttpError& e) {
         send_error(res, e.status, e.what());
+      } catch (const view::Cancelled& e) {
+        send_json(res, {{"error", e.what()}, {"cancelled", true}}, 409);
+      } catch (const view::Conflict& e) {
+        send_json(res, {{"error", e.what()}, {"conflict", true}}, 409);
+      } catch (const view::Exists& e) {
+        send_json(res, {{"error", e.what()}, {"exists", true}}, 409);
+      } catch (const ResourceError& e) {
+        send_error(res, 507, e.what());
       } catch (const InputError& e) {
         send_error(res, 400, e.what());
       } catch (const json::exception& e) {
@@ -267,6 +335,42 @@ struct Server::Impl {
     };
   }
 
+  // Registers a job for its lifetime, named by the request (field or
+  // parameter "job") or by the server.
+  struct JobScope {
+    Impl& impl;
+    std::shared_ptr<Job> job;
+    JobScope(Impl& i, std::string name, std::string what) : impl(i), job(std::make_shared<Job>()) {
+      static std::atomic<std::uint64_t> counter{0};
+      job->name = name.empty() ? "server-" + std::to_string(++counter) : job_name(std::move(name));
+      job->what = std::move(what);
+      std::lock_guard lock(impl.jobs_mutex);
+      if (std::find(impl.cancelled.begin(), impl.cancelled.end(), job->name) != impl.cancelled.end())
+        job->cancel = true;
+      impl.jobs.push_back(job);
+    }
+    ~JobScope() {
+      std::lock_guard lock(impl.jobs_mutex);
+      std::erase(impl.jobs, job);
+    }
+    JobScope(const JobScope&) = delete;
+    JobScope& operator=(const JobScope&) = delete;
+    view::Work work() const {
+      return {.progress =
+                  [&impl = impl, job = job](std::string_view stage, double fraction) {
+                    {
+                      std::lock_guard lock(job->mutex);
+                      job->stage = stage;
+                      job->fraction = fraction;
+                    }
+                    std::lock_guard lock(impl.jobs_mutex);
+                    impl.last_stage = stage;
+                    impl.last_fraction = fraction;
+                  },
+              .cancel = &job->cancel};
+    }
+  };
+
   void routes();
 };
 
@@ -277,10 +381,21 @@ void Server::Impl::routes() {
       return httplib::Server::HandlerResponse::Handled;
     }
     if (!has_token(req)) {
-      send_error(res, 403, "missing or wrong token: open the URL that `holefill view` printed");
+      if (req.path.starts_with("/api/")) {
+        send_error(res, 403, "missing or wrong token: open the URL that `holefill view` printed");
+      } else {
+        res.status = 403;
+        res.set_content(kNoTokenPage, "text/html; charset=utf-8");
+        res.set_header("Content-Security-Policy", "default-src 'none'; style-src 'unsafe-inline'");
+      }
       return httplib::Server::HandlerResponse::Handled;
     }
     return httplib::Server::HandlerResponse::Unhandled;
+  });
+  // Every answer says which version of the volume it saw, so that a page
+  // can tell when another tab changed it.
+  http.set_post_routing_handler([this](const httplib::Request&, httplib::Response& res) {
+    res.set_header("X-Holefill-Version", std::to_string(session.revision()));
   });
   http.set_error_handler([](const httplib::Request&, httplib::Response& res) {
     if (!res.body.empty()) return;
@@ -353,24 +468,31 @@ void Server::Impl::routes() {
               step.step.op = parse_operator(string_field(body, "op"));
               step.step.sweeps = int_field(body, "sweeps", 1);
               step.box = box_field(body);
-              const view::LogEntry entry = session.apply(step);
+              const JobScope job(*this, string_field(body, "job", ""), std::string(ops::operator_name(step.step.op)));
+              const view::LogEntry entry = session.apply(step, job.work());
               send_json(res, {{"applied", entry_json(entry)}, {"summary", summary_json(session.summary())}});
             }));
 
-  http.Post("/api/undo", guarded([this](const httplib::Request&, httplib::Response& res) {
-              const bool done = session.undo();
-              send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
-            }));
-  http.Post("/api/redo", guarded([this](const httplib::Request&, httplib::Response& res) {
-              const bool done = session.redo();
-              send_json(res, {{"done", done}, {"summary", summary_json(session.summary())}});
-            }));
+  for (const bool is_undo : {true, false}) {
+    http.Post(is_undo ? "/api/undo" : "/api/redo",
+              guarded([this, is_undo](const httplib::Request& req, httplib::Response& res) {
+                const std::optional<std::uint64_t> revision = revision_field(parse_body(req));
+                const std::optional<view::LogEntry> step = is_undo ? session.undo(revision) : session.redo(revision);
+                send_json(res, {{"done", step.has_value()},
+                                {"step", step ? entry_json(*step) : json(nullptr)},
+                                {"summary", summary_json(session.summary())}});
+              }));
+  }
 
   // The holes the cut closes, largest first: the page offers each box as
   // the selection (per-hole work, as `holefill ops --per-hole`).
-  http.Get("/api/holes", guarded([this](const httplib::Request&, httplib::Response& res) {
+  http.Get("/api/holes", guarded([this](const httplib::Request& req, httplib::Response& res) {
+             const int limit = req.has_param("limit") ? int_param(req, "limit") : 100;
+             if (limit < 1 || limit > 100000) throw HttpError(400, "limit: " + std::to_string(limit) + " not in [1, 100000]");
+             const JobScope job(*this, string_param(req, "job", ""), "holes");
+             const view::HoleList found = session.holes(static_cast<std::size_t>(limit), job.work());
              json list = json::array();
-             for (const fill::Hole& h : session.holes(100)) {
+             for (const fill::Hole& h : found.holes) {
                const Box& b = h.box;
                list.push_back({{"id", h.id},
                                {"box", {b.x0, b.x1, b.y0, b.y1, b.z0, b.z1}},
@@ -378,7 +500,7 @@ void Server::Impl::routes() {
                                {"area_mm2", h.area_m2 * 1e6},
                                {"rim_voxels", h.rim_voxels}});
              }
-             send_json(res, {{"holes", list}});
+             send_json(res, {{"holes", list}, {"total", found.total}, {"revision", found.revision}});
            }));
 
   http.Get("/api/recipe", guarded([this](const httplib::Request&, httplib::Response& res) {
@@ -388,7 +510,8 @@ void Server::Impl::routes() {
 
   http.Post("/api/save", guarded([this](const httplib::Request& req, httplib::Response& res) {
               const json body = parse_body(req);
-              const std::filesystem::path path = session.save_volume(string_field(body, "path"));
+              const std::filesystem::path path =
+                  session.save_volume(string_field(body, "path"), bool_field(body, "overwrite", false));
               send_json(res, {{"saved", path.filename().string()}});
             }));
 
@@ -397,26 +520,55 @@ void Server::Impl::routes() {
               const std::string path = string_field(body, "path");
               const slice::Axis axis = slice::parse_axis(string_field(body, "axis", "z"), "axis");
               const slice::SliceView view = slice::parse_view(string_field(body, "view", "types"), "view");
-              const int files = session.save_slices(path, axis, view, [this](std::string_view stage, double fraction) {
-                std::lock_guard lock(progress_mutex);
-                progress_stage = stage;
-                progress_fraction = fraction;
-              });
+              const JobScope job(*this, string_field(body, "job", ""), "slices");
+              const int files =
+                  session.save_slices(path, axis, view, job.work().progress, bool_field(body, "overwrite", false));
               send_json(res, {{"files", files}, {"folder", path}});
             }));
 
   http.Get("/api/progress", guarded([this](const httplib::Request&, httplib::Response& res) {
-             std::lock_guard lock(progress_mutex);
-             send_json(res, {{"stage", progress_stage}, {"fraction", progress_fraction}});
+             std::lock_guard lock(jobs_mutex);
+             json list = json::array();
+             for (const auto& job : jobs) {
+               std::lock_guard job_lock(job->mutex);
+               list.push_back({{"job", job->name}, {"what", job->what}, {"stage", job->stage},
+                               {"fraction", job->fraction}, {"cancelling", job->cancel.load()}});
+             }
+             send_json(res, {{"jobs", list}, {"stage", last_stage}, {"fraction", last_fraction}});
            }));
+
+  // Cancels the named job (cooperatively: it stops at its next progress
+  // report, and its own request answers 409 {"cancelled": true}). The name
+  // is kept: the page's cancel may arrive before the job's own request.
+  http.Post("/api/cancel", guarded([this](const httplib::Request& req, httplib::Response& res) {
+              const std::string name = job_name(string_field(parse_body(req), "job"));
+              bool found = false;
+              std::lock_guard lock(jobs_mutex);
+              cancelled.push_back(name);
+              if (cancelled.size() > kCancelledKept) cancelled.pop_front();
+              for (const auto& job : jobs)
+                if (job->name == name) {
+                  job->cancel = true;
+                  found = true;
+                }
+              send_json(res, {{"cancelling", found}});
+            }));
 
   http.Post("/api/mesh", guarded([this](const httplib::Request& req, httplib::Response& res) {
               const json body = parse_body(req);
-              const view::MeshFill fill = view::parse_mesh_fill(string_field(body, "fill", "vrip"), "fill");
+              const std::string fill_name = string_field(body, "fill", "reconstruct");
+              const view::MeshFill fill = view::parse_mesh_fill(fill_name, "fill");
+              const JobScope job(*this, string_field(body, "job", ""), "mesh");
               std::lock_guard lock(mesh_mutex);
-              const view::MeshResult m = session.extract(fill);
+              const view::MeshResult m = session.extract(fill, job.work());
               mesh_bin = std::make_shared<const std::vector<std::uint8_t>>(mesh_binary(m));
-              send_json(res, {{"report", report_json(m.report)}, {"seconds", m.seconds}});
+              json sites = json::array();
+              for (const handles::RepairSite& site : m.handles_removed) sites.push_back(site_json(site));
+              send_json(res, {{"report", report_json(m.report)},
+                              {"seconds", m.seconds},
+                              {"fill", fill_name},
+                              {"handles_removed", sites},
+                              {"revision", m.revision}});
             }));
 
   http.Get("/api/mesh.bin", guarded([this](const httplib::Request&, httplib::Response& res) {

@@ -8,23 +8,44 @@
 //     `token`, the header `X-Holefill-Token`, or the cookie the page gets
 //     when it is opened with the token (HttpOnly, SameSite=Strict, so a
 //     page of another site cannot use it);
-// everything else gets 403. Static files come only from the embedded table
-// (web/assets.h). The JSON API (all answers JSON unless said; errors are
-// {"error": MESSAGE} with 400 for bad input, 404 unknown path, 413 a body
-// over ServerOptions::max_body_bytes, 500 a failed write):
-//   GET  /api/info                          Summary: dims, voxel size, counts, log, undo/redo depth
+// everything else gets 403 (an HTML page saying to open the printed URL for
+// a path outside /api/, JSON for the API). Static files come only from the
+// embedded table (web/assets.h). Every answer carries the header
+// X-Holefill-Version: the session's revision (view::Session::revision) as it
+// answered, so that a page can see when another client changed the volume.
+// The JSON API (all answers JSON unless said; errors are {"error": MESSAGE}
+// with 400 for bad input, 404 unknown path, 409 for work cancelled
+// ({"cancelled": true}), an undo or redo whose revision is not the
+// session's ({"conflict": true}) or a save onto existing files without
+// "overwrite" ({"exists": true}), 413 a body over
+// ServerOptions::max_body_bytes, 500 a failed write, 507 work whose memory
+// estimate exceeds the machine's default limit):
+//   GET  /api/info                          Summary: dims, voxel size, counts, log, undo/redo depth, revision, unsaved
 //   GET  /api/slice?axis=x|y|z&index=N&view=types|normals|weights|distance   image/png, 1 px a voxel
 //   GET  /api/voxel?x=&y=&z=                the voxel: state, distance, weight, normal, world mm
-//   POST /api/apply {"op": NAME, "sweeps": N, "box": [x0,x1,y0,y1,z0,z1] | null}
-//   POST /api/undo, /api/redo               {"done": bool, "summary": ...}
-//   GET  /api/holes                         {"holes": [{id, box, center_mm, area_mm2, rim_voxels}]}: the holes
-//                                           a min-cut of the volume closes, largest first (at most 100)
+//   POST /api/apply {"op": NAME, "sweeps": N, "box": [x0,x1,y0,y1,z0,z1] | null, "job": NAME?}
+//                                           {"applied", "summary"}; a box not wholly inside the volume gets
+//                                           400 (refused, never clipped); a step that changed nothing is
+//                                           not logged (applied.voxels_changed 0)
+//   POST /api/undo, /api/redo {"revision": N?}  {"done": bool, "step": the step undone/redone | null, "summary"};
+//                                           with "revision", 409 unless the session is at that revision
+//   GET  /api/holes?limit=N&job=NAME        {"holes": [{id, box, center_mm, area_mm2, rim_voxels}], "total",
+//                                           "revision"}: the holes a min-cut of the volume closes, largest
+//                                           first, the first N (default 100) of "total"
 //   GET  /api/recipe                        text/plain: the log as a recipe file (holefill ops --recipe)
-//   POST /api/save {"path": "rel/out.hfv"}  the volume, atomically, below the start folder
-//   POST /api/save-slices {"path": "rel/folder", "axis": "z", "view": "types"}
-//   GET  /api/progress                      {"stage", "fraction"} of a save-slices in flight
-//   POST /api/mesh {"fill": "none"|"vrip"|"cut"}  extracts; topology report and counts
+//   POST /api/save {"path": "rel/out.hfv", "overwrite": bool}  the volume, atomically, below the start folder
+//   POST /api/save-slices {"path": "rel/folder", "axis": "z", "view": "types", "overwrite": bool, "job": NAME?}
+//   GET  /api/progress                      {"jobs": [{job, what, stage, fraction, cancelling}], "stage",
+//                                           "fraction"}: the work in flight, and the last report of any
+//   POST /api/cancel {"job": NAME}          {"cancelling": bool}: stops that job at its next progress report
+//   POST /api/mesh {"fill": "reconstruct"|"cut"|"vrip"|"none", "job": NAME?}  extracts (default reconstruct:
+//                                           the default pipeline's mesh); {"report", "seconds", "fill",
+//                                           "handles_removed": [{repair, box, position_mm, loop_mm, voxels}],
+//                                           "revision"}
 //   GET  /api/mesh.bin                      the last mesh: u32 V, F, B, then V*3 f32 (mm), F*3 u32, B*2 u32
+// Long work (POST /api/mesh, GET /api/holes, diffusion in /api/apply,
+// save-slices) is named by the client's "job" so that /api/progress and
+// /api/cancel can refer to it.
 #include <memory>
 #include <string>
 

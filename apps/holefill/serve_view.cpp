@@ -92,6 +92,12 @@ int serve_view(volume::Volume volume, const std::string& name, const ServeOption
   // run() returns only after stop(), which only the watcher calls; wait
   // until that call has returned before the server goes.
   done.get_future().wait();
+  const view::Summary last = session.summary();
+  if (last.unsaved)
+    std::fprintf(stderr,
+                 "holefill view: the volume's edits since it was last saved (%zu step(s) in the log) are discarded; "
+                 "nothing was written\n",
+                 last.log.size());
   std::printf("holefill view: stopped\n");
   return 0;
 }

@@ -9,6 +9,7 @@
 
 #include "extract/extract.h"
 #include "fill/fill.h"
+#include "pipeline/pipeline.h"
 #include "render/render.h"
 
 namespace holefill::view {
@@ -57,13 +58,45 @@ std::string in_quotes(std::string_view text) {
   return quoted;
 }
 
+// The library's progress reports, forwarded, are the cancellation points:
+// an exception thrown from a report stops the library's work there (TBB
+// carries it out of its tasks). A report of 1 is not one: a library may
+// report 1 after it has written its result (ops::diffuse does).
+ProgressFn checked(const Work& work) {
+  if (!work.progress && !work.cancel) return {};
+  return [work](std::string_view stage, double fraction) {
+    if (work.progress) work.progress(stage, fraction);
+    if (work.cancel && work.cancel->load() && fraction < 1)
+      throw Cancelled("cancelled during " + std::string(stage));
+  };
+}
+
+void throw_if_cancelled(const Work& work) {
+  if (work.cancel && work.cancel->load()) throw Cancelled("cancelled before it started");
+}
+
+// Each box bound names its axis and the volume's range: "x1 70 is outside
+// the volume's x 0..63".
+void check_box_inside(const Box& box, Dims d) {
+  const int lo[3] = {box.x0, box.y0, box.z0}, hi[3] = {box.x1, box.y1, box.z1}, n[3] = {d.x, d.y, d.z};
+  for (int a = 0; a < 3; ++a) {
+    const char axis = "xyz"[a];
+    for (const auto& [name, value] : {std::pair{'0', lo[a]}, std::pair{'1', hi[a]}})
+      if (value < 0 || value >= n[a])
+        throw InputError(std::string("box: ") + axis + name + " " + std::to_string(value) +
+                         " is outside the volume's " + axis + " 0.." + std::to_string(n[a] - 1) +
+                         " (boxes are refused, not clipped)");
+  }
+}
+
 }  // namespace
 
 MeshFill parse_mesh_fill(std::string_view text, std::string_view what) {
   if (text == "none") return MeshFill::kNone;
   if (text == "vrip") return MeshFill::kVrip;
   if (text == "cut") return MeshFill::kCut;
-  throw InputError(std::string(what) + ": " + in_quotes(text) + " is not one of none, vrip, cut");
+  if (text == "reconstruct") return MeshFill::kReconstruct;
+  throw InputError(std::string(what) + ": " + in_quotes(text) + " is not one of none, vrip, cut, reconstruct");
 }
 
 Session::Session(volume::Volume volume, SessionOptions opts)
@@ -95,7 +128,9 @@ Summary Session::summary() const {
   for (const Applied& a : done_) s.log.push_back(a.entry);
   s.undo_depth = static_cast<int>(done_.size());
   s.redo_depth = static_cast<int>(undone_.size());
+  if (!undone_.empty()) s.redo_next = undone_.back().entry;
   s.revision = revision_;
+  s.unsaved = state_locked() != saved_state_;
   return s;
 }
 
@@ -130,7 +165,15 @@ void Session::count_lines_locked(const ops::UndoRecord& record, int sign) {
   }
 }
 
-LogEntry Session::apply(const ops::BoxedStep& step) {
+std::uint64_t Session::state_locked() const { return done_.empty() ? committed_state_ : done_.back().state; }
+
+void Session::check_revision_locked(std::optional<std::uint64_t> expected, const char* what) const {
+  if (expected && *expected != revision_)
+    throw Conflict(std::string(what) + " refused: the volume is at version " + std::to_string(revision_) +
+                   ", not " + std::to_string(*expected) + " (another tab changed it); look again, then " + what);
+}
+
+LogEntry Session::apply(const ops::BoxedStep& step, const Work& work) {
   const std::string name(ops::operator_name(step.step.op));
   const int limit = ops::is_diffusion(step.step.op) ? ops::kMaxDiffuseReach : kMaxSweepsPerApply;
   if (step.step.sweeps < 1 || step.step.sweeps > limit)
@@ -138,18 +181,19 @@ LogEntry Session::apply(const ops::BoxedStep& step) {
                      std::to_string(step.step.sweeps) + " not in [1, " + std::to_string(limit) + "]");
   LogEntry entry{step, 0};
   if (step.box) {
-    const Box clipped = intersect(*step.box, Box::of(dims_));
-    if (clipped.is_empty())
-      throw InputError("box does not meet the volume (" + std::to_string(dims_.x) + "x" + std::to_string(dims_.y) +
-                       "x" + std::to_string(dims_.z) + ")");
-    entry.step.box = clipped;
+    if (step.box->is_empty()) throw InputError("box: a lower bound is above its upper bound");
+    check_box_inside(*step.box, dims_);
   }
 
   std::unique_lock lock(mutex_);
+  throw_if_cancelled(work);
   ops::UndoRecord record;
   if (ops::is_diffusion(step.step.op)) {
     ops::DiffuseOptions diffuse_opts = ops::diffuse_options(step.step, entry.step.box);
     diffuse_opts.keep_undo = true;
+    // ops::diffuse writes the volume only after its last report below 1,
+    // so a cancellation leaves it untouched.
+    diffuse_opts.progress = checked(work);
     ops::DiffuseResult r = ops::diffuse(volume_, diffuse_opts);
     entry.voxels_changed = r.voxels_changed;
     record = std::move(r.undo);
@@ -164,6 +208,7 @@ LogEntry Session::apply(const ops::BoxedStep& step) {
       for (auto& line : r.undo.lines) record.lines.push_back(std::move(line));
     }
   }
+  if (entry.voxels_changed == 0) return entry;  // nothing to undo: no level, the redo history stays
   // The counts change by (new lines - old lines): the old ones are in the
   // record, the new ones in the volume.
   std::vector<volume::Element> buffer;
@@ -173,10 +218,11 @@ LogEntry Session::apply(const ops::BoxedStep& step) {
   }
   count_lines_locked(record, +1);
 
-  done_.push_back({entry, std::move(record)});
+  done_.push_back({entry, std::move(record), next_state_++});
   undone_.clear();
   if (static_cast<int>(done_.size()) > opts_.max_history) {
     committed_.push_back(done_.front().entry);
+    committed_state_ = done_.front().state;
     done_.erase(done_.begin());
   }
   ++revision_;
@@ -186,31 +232,35 @@ LogEntry Session::apply(const ops::BoxedStep& step) {
 // Exchanging a record's lines with the volume's swaps "before" and "after":
 // undone newest entry first, the record then holds what redo needs, and
 // redone oldest first it holds what undo needs again.
-bool Session::undo() {
+std::optional<LogEntry> Session::undo(std::optional<std::uint64_t> expected_revision) {
   std::unique_lock lock(mutex_);
-  if (done_.empty()) return false;
+  check_revision_locked(expected_revision, "undo");
+  if (done_.empty()) return std::nullopt;
   Applied applied = std::move(done_.back());
   done_.pop_back();
   count_lines_locked(applied.record, -1);
   for (auto it = applied.record.lines.rbegin(); it != applied.record.lines.rend(); ++it)
     volume_.exchange_line(it->y, it->z, it->old_line);
   count_lines_locked(applied.record, +1);
+  const LogEntry entry = applied.entry;
   undone_.push_back(std::move(applied));
   ++revision_;
-  return true;
+  return entry;
 }
 
-bool Session::redo() {
+std::optional<LogEntry> Session::redo(std::optional<std::uint64_t> expected_revision) {
   std::unique_lock lock(mutex_);
-  if (undone_.empty()) return false;
+  check_revision_locked(expected_revision, "redo");
+  if (undone_.empty()) return std::nullopt;
   Applied applied = std::move(undone_.back());
   undone_.pop_back();
   count_lines_locked(applied.record, -1);
   for (auto& line : applied.record.lines) volume_.exchange_line(line.y, line.z, line.old_line);
   count_lines_locked(applied.record, +1);
+  const LogEntry entry = applied.entry;
   done_.push_back(std::move(applied));
   ++revision_;
-  return true;
+  return entry;
 }
 
 std::string Session::recipe() const {
@@ -240,18 +290,27 @@ fs::path Session::resolve_below_root(std::string_view relative) const {
   return resolved;
 }
 
-fs::path Session::save_volume(std::string_view relative) const {
+fs::path Session::save_volume(std::string_view relative, bool overwrite) {
   const fs::path target = resolve_below_root(relative);
   if (target.extension() != ".hfv") throw InputError("path " + in_quotes(relative) + " does not end in .hfv");
-  std::shared_lock lock(mutex_);
+  if (!overwrite && fs::exists(target)) throw Exists(in_quotes(relative) + " exists");
+  // Exclusive: the saved state must be the one written.
+  std::unique_lock lock(mutex_);
   volume::write_volume(volume_, target);
+  saved_state_ = state_locked();
   return target;
 }
 
 int Session::save_slices(std::string_view relative, slice::Axis axis, slice::SliceView view,
-                         const ProgressFn& progress) const {
+                         const ProgressFn& progress, bool overwrite) const {
   const fs::path folder = resolve_below_root(relative);
   std::error_code ec;
+  if (!overwrite && fs::is_directory(folder, ec)) {
+    const std::string prefix = std::string("slice_") + slice::axis_name(axis) + "_";
+    for (const fs::directory_entry& e : fs::directory_iterator(folder, ec))
+      if (e.path().filename().string().starts_with(prefix))
+        throw Exists(in_quotes(relative) + " holds slices along " + slice::axis_name(axis) + " already");
+  }
   fs::create_directories(folder, ec);
   if (ec || !fs::is_directory(folder))
     throw IoError("folder " + in_quotes(relative) + " cannot be created: " + (ec ? ec.message() : "not a folder"));
@@ -267,32 +326,57 @@ int Session::save_slices(std::string_view relative, slice::Axis axis, slice::Sli
   return count;
 }
 
-std::vector<fill::Hole> Session::holes(std::size_t limit) const {
+HoleList Session::holes(std::size_t limit, const Work& work) const {
   std::shared_lock lock(mutex_);
   volume::Volume copy = volume_;
+  HoleList list{.revision = revision_};
   lock.unlock();
-  fill::fill_mincut(copy, {.threads = opts_.threads});
-  std::vector<fill::Hole> found = fill::find_holes(copy);
-  if (found.size() > limit) found.resize(limit);
-  return found;
+  throw_if_cancelled(work);
+  fill::fill_mincut(copy, {.threads = opts_.threads, .progress = checked(work)});
+  list.holes = fill::find_holes(copy);
+  list.total = list.holes.size();
+  if (list.holes.size() > limit) list.holes.resize(limit);
+  return list;
 }
 
-MeshResult Session::extract(MeshFill rule) const {
+MeshResult Session::extract(MeshFill rule, const Work& work) const {
   const auto start = std::chrono::steady_clock::now();
   MeshResult result;
-  if (rule == MeshFill::kCut) {
+  const ProgressFn progress = checked(work);
+  throw_if_cancelled(work);
+  if (rule == MeshFill::kCut || rule == MeshFill::kReconstruct) {
     std::shared_lock lock(mutex_);
     volume::Volume copy = volume_;
+    result.revision = revision_;
     lock.unlock();
-    fill::fill_mincut(copy, {.threads = opts_.threads});
-    result.mesh = extract::extract_mesh(copy, {.fill = extract::Fill::kVrip, .threads = opts_.threads});
+    if (rule == MeshFill::kCut) {
+      fill::fill_mincut(copy, {.threads = opts_.threads, .progress = progress});
+      result.mesh =
+          extract::extract_mesh(copy, {.fill = extract::Fill::kVrip, .threads = opts_.threads, .progress = progress});
+      result.report = mesh::topology_report(result.mesh);
+    } else {
+      // Named, not a temporary: GCC 12 warns (wrongly) of an uninitialised
+      // std::function in a designated-initialiser temporary here.
+      pipeline::ReconstructOptions options;
+      options.voxel_size_m = copy.voxel_size_m();
+      options.threads = opts_.threads;
+      options.max_memory_bytes = default_memory_limit_bytes();
+      options.progress = progress;
+      pipeline::ReconstructResult r = pipeline::reconstruct_volume(std::move(copy), options);
+      result.mesh = std::move(r.mesh);
+      result.report = r.report;
+      if (r.handles) result.handles_removed = r.handles->applied;
+    }
   } else {
     std::shared_lock lock(mutex_);
+    result.revision = revision_;
     result.mesh = extract::extract_mesh(
-        volume_,
-        {.fill = rule == MeshFill::kNone ? extract::Fill::kNone : extract::Fill::kVrip, .threads = opts_.threads});
+        volume_, {.fill = rule == MeshFill::kNone ? extract::Fill::kNone : extract::Fill::kVrip,
+                  .threads = opts_.threads,
+                  .progress = progress});
+    lock.unlock();
+    result.report = mesh::topology_report(result.mesh);
   }
-  result.report = mesh::topology_report(result.mesh);
   // Boundary edges: undirected edges used by exactly one face.
   std::vector<std::array<std::uint32_t, 2>> edges;
   edges.reserve(result.mesh.triangles.size() * 3);

@@ -9,7 +9,14 @@
 // Thread safety: every member function may be called from any thread at
 // once. Reads (slices, probes, info) share a lock; anything that changes the
 // volume or the history takes it exclusively, so operations from two
-// clients are serialised and the history stays consistent.
+// clients are serialised and the history stays consistent. revision() takes
+// no lock, so it answers while a long change runs.
+//
+// Long work (extraction, the holes' minimum cut, diffusion) reports progress
+// and can be cancelled through a Work: cancellation is cooperative, the
+// session checks the flag at each progress report of the library and then
+// throws Cancelled, leaving the volume and the history as they were.
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -21,6 +28,7 @@
 
 #include "core/core.h"
 #include "fill/fill.h"
+#include "handles/handles.h"
 #include "mesh/mesh.h"
 #include "ops/ops.h"
 #include "slice/slice.h"
@@ -52,7 +60,35 @@ struct Summary {
   std::vector<LogEntry> log{};                   // applied and not undone, oldest first
   int undo_depth = 0;                            // newest log entries that undo() can take back
   int redo_depth = 0;                            // undone steps that redo() can reapply
-  std::uint64_t revision = 0;                    // changes by every apply, undo and redo
+  std::optional<LogEntry> redo_next{};           // the step redo() would reapply
+  std::uint64_t revision = 0;                    // changes by every apply, undo and redo that changed voxels
+  bool unsaved = false;                          // the volume differs from the last save (or the start)
+};
+
+// Long work was cancelled through its Work; nothing was changed.
+class Cancelled : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+// The caller's view of the session is out of date (undo/redo with an
+// expected revision that is not the current one); nothing was changed.
+class Conflict : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+// A save would replace existing files and the caller did not allow it.
+class Exists : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Progress and cancellation of one piece of long work. `progress` (may be
+// empty) gets the library's stage names and fractions, from the library's
+// threads (it must be thread-safe). Once `*cancel` is true the work stops at
+// the next report with Cancelled.
+struct Work {
+  ProgressFn progress{};
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // The voxel under the mouse.
@@ -66,9 +102,15 @@ struct Probe {
 enum class MeshFill {
   kNone,  // SEEN distances only: open where the scans had holes
   kVrip,  // UNSEEN inside, EMPTY outside: closed
-  kCut,   // fill::fill_mincut on a copy, then as kVrip (holefill's default filler)
+  kCut,   // fill::fill_mincut on a copy, then as kVrip (the cut alone)
+  // pipeline::reconstruct_volume on a copy with the default options (the
+  // volume's voxel size): the default recipe, the cut, handle removal,
+  // specks and shaped caps, i.e. the mesh `holefill reconstruct` writes from
+  // this volume as its merge (without the merge's weak-evidence mask, which
+  // a volume file does not hold).
+  kReconstruct,
 };
-// Parses "none", "vrip", "cut"; InputError naming `what` otherwise.
+// Parses "none", "vrip", "cut", "reconstruct"; InputError naming `what` otherwise.
 MeshFill parse_mesh_fill(std::string_view text, std::string_view what);
 
 struct MeshResult {
@@ -76,6 +118,15 @@ struct MeshResult {
   holefill::mesh::TopologyReport report{};
   std::vector<std::array<std::uint32_t, 2>> boundary_edges{};  // edges in exactly one face (vertex pairs)
   double seconds = 0;                                          // extraction time
+  std::vector<handles::RepairSite> handles_removed{};          // kReconstruct: the repairs applied, in order
+  std::uint64_t revision = 0;                                  // of the volume the mesh was made from
+};
+
+// The holes of the current volume (Session::holes).
+struct HoleList {
+  std::vector<fill::Hole> holes{};  // largest first, at most the limit asked for
+  std::size_t total = 0;            // how many there are in all
+  std::uint64_t revision = 0;       // of the volume they were found in
 };
 
 class Session {
@@ -94,40 +145,51 @@ class Session {
   // InputError unless the voxel lies in the volume.
   Probe probe(int x, int y, int z) const;
 
+  // The number revision in summary() has now; no lock.
+  std::uint64_t revision() const { return revision_.load(); }
+
   // Applies `step` (sweeps of a sweep operator, or one diffuse() of reach
-  // step.sweeps) to its box clipped to the volume (no box = whole volume),
-  // keeping the undo record; clears the redo history. InputError for a box
-  // that does not meet the volume or a step out of range (as ops).
-  LogEntry apply(const ops::BoxedStep& step);
-  // Undo the newest applied step / redo the newest undone one; false if
-  // there is none.
-  bool undo();
-  bool redo();
+  // step.sweeps) to its box (no box = whole volume), keeping the undo
+  // record, and clears the redo history. A step that changes no voxel is
+  // neither logged nor given an undo level (voxels_changed 0 says so; the
+  // redo history stays). InputError for a box that is not wholly inside the
+  // volume (it is refused, not clipped) or a step out of range (as ops).
+  // Diffusion reports through `work` and may be cancelled (Cancelled).
+  LogEntry apply(const ops::BoxedStep& step, const Work& work = {});
+  // Undo the newest applied step / redo the newest undone one, returning
+  // that step; nothing if there is none. With `expected_revision`: Conflict
+  // unless the session's revision is that one (another client changed it).
+  std::optional<LogEntry> undo(std::optional<std::uint64_t> expected_revision = {});
+  std::optional<LogEntry> redo(std::optional<std::uint64_t> expected_revision = {});
 
   // The log as a recipe file (ops::format_recipe_file).
   std::string recipe() const;
 
-  // Writes the volume (.hfv, atomically) to `relative` below the root. A
-  // failed save leaves any old file intact. InputError for a path that is
+  // Writes the volume (.hfv, atomically) to `relative` below the root and
+  // marks it saved. A failed save leaves any old file intact. Exists if
+  // the file exists and !overwrite; InputError for a path that is
   // absolute, has a '..' part, does not end in .hfv, or resolves (through
   // symbolic links) outside the root; IoError if it cannot be written.
-  std::filesystem::path save_volume(std::string_view relative) const;
+  std::filesystem::path save_volume(std::string_view relative, bool overwrite = true);
   // Writes a PNG of every slice along `axis` in `view` (legend included,
   // as `holefill slice --all`) into folder `relative` below the root
   // (created if missing; same path rules, no extension required), named
-  // slice_<axis>_<index>.png. `progress` (may be empty) gets the fraction
+  // slice_<axis>_<index>.png. Exists if the folder holds such a file for
+  // this axis and !overwrite. `progress` (may be empty) gets the fraction
   // done. Returns the number of files written.
-  int save_slices(std::string_view relative, slice::Axis axis, slice::SliceView view,
-                  const ProgressFn& progress = {}) const;
+  int save_slices(std::string_view relative, slice::Axis axis, slice::SliceView view, const ProgressFn& progress = {},
+                  bool overwrite = true) const;
 
   // The mesh of the current volume. Cost: one extraction (plus a min-cut
-  // for kCut) of the whole volume.
-  MeshResult extract(MeshFill rule) const;
+  // for kCut, the whole pipeline after the merge for kReconstruct) of the
+  // whole volume, on a copy for kCut and kReconstruct.
+  MeshResult extract(MeshFill rule, const Work& work = {}) const;
 
   // The holes a minimum cut of the current volume closes (fill::find_holes
   // on a cut copy; a volume that is already filled gives its own), largest
-  // first, at most `limit`. Cost: one min-cut of the whole volume.
-  std::vector<fill::Hole> holes(std::size_t limit) const;
+  // first, at most `limit`, and how many in all. Cost: one min-cut of the
+  // whole volume.
+  HoleList holes(std::size_t limit, const Work& work = {}) const;
 
   // The path a save of `relative` would go to, checked as save_volume does
   // (no extension rule). For the server and tests.
@@ -137,8 +199,11 @@ class Session {
   struct Applied {
     LogEntry entry;
     ops::UndoRecord record;  // lines as before the step (after undo: as after it)
+    std::uint64_t state = 0;  // names the volume this step leaves (unique per applied step)
   };
   void count_lines_locked(const ops::UndoRecord& record, int sign);
+  void check_revision_locked(std::optional<std::uint64_t> expected, const char* what) const;
+  std::uint64_t state_locked() const;
 
   mutable std::shared_mutex mutex_;
   volume::Volume volume_;
@@ -150,7 +215,10 @@ class Session {
   std::vector<Applied> undone_;      // newest undone last
   std::int64_t counts_[3] = {0, 0, 0};
   float max_weight_ = 0;
-  std::uint64_t revision_ = 0;
+  std::atomic<std::uint64_t> revision_{0};
+  std::uint64_t committed_state_ = 0;  // the state the committed_ steps leave
+  std::uint64_t next_state_ = 1;
+  std::uint64_t saved_state_ = 0;  // the state last saved (0: the volume as opened)
 };
 
 }  // namespace holefill::view

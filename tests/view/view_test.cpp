@@ -10,6 +10,7 @@
 #include <iterator>
 #include <thread>
 
+#include "pipeline/pipeline.h"
 #include "synth/synth.h"
 #include "volume/temp_dir.h"
 
@@ -87,7 +88,7 @@ TEST(ViewSession, ExportedRecipeReplaysToByteIdenticalVolume) {
   const volume::Volume original = torus();
   Session session(original, {.root = root.path()});
   session.apply({{ops::Operator::kErode, 1}, kBox});
-  session.apply({{ops::Operator::kDilate, 1}, Box{-10, 100, 3, 20, 2, 9}});  // clipped to the volume
+  session.apply({{ops::Operator::kDilate, 1}, Box{0, 42, 3, 20, 2, 9}});
   session.apply({{ops::Operator::kErodeAll, 1}, std::nullopt});
   session.apply({{ops::Operator::kDiffuse, 2}, kBox});
   session.undo();  // the diffuse step is not in the log any more
@@ -136,6 +137,17 @@ TEST(ViewSession, BadStepsAreRefusedAndChangeNothing) {
   Root root;
   Session session(torus(), {.root = root.path()});
   EXPECT_THROW(session.apply({{ops::Operator::kErode, 1}, Box{100, 200, 0, 1, 0, 1}}), InputError);
+  // Partly outside: refused too, not clipped, and the message names the bound.
+  const Dims d = session.dims();
+  try {
+    session.apply({{ops::Operator::kErode, 1}, Box{0, d.x, 0, 1, 0, 1}});
+    ADD_FAILURE() << "a box past the volume's last x was applied";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("x1 " + std::to_string(d.x) + " is outside the volume's x 0.."),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(session.apply({{ops::Operator::kErode, 1}, Box{-1, 3, 0, 1, 0, 1}}), InputError);
   EXPECT_THROW(session.apply({{ops::Operator::kErode, 0}, std::nullopt}), InputError);
   EXPECT_THROW(session.apply({{ops::Operator::kErode, 65}, std::nullopt}), InputError);
   EXPECT_THROW(session.apply({{ops::Operator::kDiffuse, ops::kMaxDiffuseReach + 1}, std::nullopt}), InputError);
@@ -276,6 +288,134 @@ TEST(ViewSession, RootMustBeAFolder) {
   Root root;
   EXPECT_THROW(Session(torus(), {.root = root.dir / "missing"}), InputError);
   EXPECT_THROW(Session(torus(), {.root = root.path(), .max_history = 0}), InputError);
+}
+
+TEST(ViewSession, StepsThatChangeNothingTakeNoUndoLevel) {
+  Root root;
+  Session session(torus(), {.root = root.path()});
+  // Erode to a fixed point: a sweep then changes nothing.
+  session.apply({{ops::Operator::kErode, 1}, kBox});
+  session.undo();
+  const Summary before = session.summary();
+  ASSERT_EQ(before.redo_depth, 1);
+  const Box empty_space{0, 0, 0, 0, 0, 0};  // a corner: all EMPTY, nothing to erode
+  const LogEntry e = session.apply({{ops::Operator::kErode, 1}, empty_space});
+  EXPECT_EQ(e.voxels_changed, 0);
+  const Summary after = session.summary();
+  EXPECT_EQ(after.revision, before.revision);
+  EXPECT_EQ(after.undo_depth, 0);
+  EXPECT_TRUE(after.log.empty());
+  EXPECT_EQ(after.redo_depth, 1);  // the redo history stays
+}
+
+TEST(ViewSession, UndoAndRedoNameTheirStepAndRefuseAStaleRevision) {
+  Root root;
+  Session session(torus(), {.root = root.path()});
+  session.apply({{ops::Operator::kErode, 1}, kBox});
+  session.apply({{ops::Operator::kDilate, 1}, std::nullopt});
+  const std::uint64_t seen = session.revision();
+  EXPECT_THROW(session.undo(seen - 1), Conflict);  // a client that has not seen the dilate
+  EXPECT_EQ(session.summary().undo_depth, 2);
+  const std::optional<LogEntry> undone = session.undo(seen);
+  ASSERT_TRUE(undone);
+  EXPECT_EQ(undone->step.step.op, ops::Operator::kDilate);
+  ASSERT_TRUE(session.summary().redo_next);
+  EXPECT_EQ(session.summary().redo_next->step.step.op, ops::Operator::kDilate);
+  const std::optional<LogEntry> redone = session.redo();
+  ASSERT_TRUE(redone);
+  EXPECT_EQ(redone->step.step.op, ops::Operator::kDilate);
+  EXPECT_FALSE(session.redo());
+}
+
+TEST(ViewSession, UnsavedFollowsTheHistoryAndSavesAskBeforeReplacing) {
+  Root root;
+  Session session(torus(), {.root = root.path()});
+  EXPECT_FALSE(session.summary().unsaved);
+  session.apply({{ops::Operator::kErode, 1}, kBox});
+  EXPECT_TRUE(session.summary().unsaved);
+  session.undo();
+  EXPECT_FALSE(session.summary().unsaved);  // back to the volume as opened
+  session.redo();
+  session.save_volume("a.hfv", false);
+  EXPECT_FALSE(session.summary().unsaved);
+  const std::string saved = read_bytes(root.dir / "a.hfv");
+  session.apply({{ops::Operator::kDilate, 1}, std::nullopt});
+  EXPECT_TRUE(session.summary().unsaved);
+  EXPECT_THROW(session.save_volume("a.hfv", false), Exists);
+  EXPECT_EQ(read_bytes(root.dir / "a.hfv"), saved);
+  EXPECT_TRUE(session.summary().unsaved);
+  session.save_volume("a.hfv", true);
+  EXPECT_NE(read_bytes(root.dir / "a.hfv"), saved);
+  session.save_slices("s", slice::Axis::kZ, slice::SliceView::kTypes, {}, false);
+  EXPECT_THROW(session.save_slices("s", slice::Axis::kZ, slice::SliceView::kTypes, {}, false), Exists);
+  EXPECT_NO_THROW(session.save_slices("s", slice::Axis::kX, slice::SliceView::kTypes, {}, false));  // other names
+}
+
+// The flag is raised from inside the work (at its first report at or past
+// `at` of `stage`), so each case stops in the middle, not before it starts.
+struct CancelAt {
+  std::string stage;
+  double at = 0;
+  std::atomic<bool> flag{false};
+  int reports_after = 0;
+  Work work() {
+    return {.progress =
+                [this](std::string_view s, double f) {
+                  if (flag) ++reports_after;
+                  if (s == stage && f >= at) flag = true;
+                },
+            .cancel = &flag};
+  }
+};
+
+TEST(ViewSession, LongWorkIsCancelledInTheMiddleAndChangesNothing) {
+  Root root;
+  const volume::Volume original = torus();
+  Session session(original, {.root = root.path()});
+  {
+    CancelAt c{"diffuse", 0.2};
+    EXPECT_THROW(session.apply({{ops::Operator::kDiffuse, 4}, std::nullopt}, c.work()), Cancelled);
+    EXPECT_EQ(c.reports_after, 0);
+  }
+  {
+    CancelAt c{"min-cut", 0.05};
+    EXPECT_THROW(session.holes(100, c.work()), Cancelled);
+  }
+  for (MeshFill fill : {MeshFill::kCut, MeshFill::kReconstruct}) {
+    CancelAt c{"min-cut", 0};
+    EXPECT_THROW(session.extract(fill, c.work()), Cancelled);
+  }
+  // Marching cubes reports only as slabs finish (maybe only at the end, on
+  // a small volume): a flag raised before is honoured at the start.
+  const std::atomic<bool> raised{true};
+  EXPECT_THROW(session.extract(MeshFill::kVrip, {.cancel = &raised}), Cancelled);
+  const Summary s = session.summary();
+  EXPECT_EQ(s.revision, 0u);
+  EXPECT_TRUE(s.log.empty());
+  EXPECT_FALSE(s.unsaved);
+  session.save_volume("after.hfv");
+  volume::write_volume(original, root.dir / "original.hfv");
+  EXPECT_EQ(read_bytes(root.dir / "after.hfv"), read_bytes(root.dir / "original.hfv"));
+  // Uncancelled, the same work runs.
+  std::atomic<bool> never{false};
+  EXPECT_GT(session.apply({{ops::Operator::kDiffuse, 4}, std::nullopt}, {.cancel = &never}).voxels_changed, 0);
+}
+
+TEST(ViewSession, ReconstructMeshIsThePipelinesOnTheCurrentVolume) {
+  Root root;
+  volume::Volume v = torus();
+  Session session(v, {.root = root.path()});
+  session.apply({{ops::Operator::kErode, 1}, kBox});
+  ops::sweep(v, ops::Operator::kErode, {.box = kBox});
+  const MeshResult m = session.extract(MeshFill::kReconstruct);
+  const pipeline::ReconstructResult r = pipeline::reconstruct_volume(v, {.voxel_size_m = v.voxel_size_m()});
+  EXPECT_EQ(m.report.genus, r.report.genus);
+  EXPECT_EQ(m.report.components, r.report.components);
+  EXPECT_EQ(m.mesh.positions.size(), r.mesh.positions.size());
+  EXPECT_EQ(m.mesh.triangles, r.mesh.triangles);
+  ASSERT_TRUE(r.handles);
+  EXPECT_EQ(m.handles_removed.size(), r.handles->applied.size());
+  EXPECT_EQ(m.revision, session.revision());
 }
 
 }  // namespace

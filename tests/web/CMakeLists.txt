@@ -11,5 +11,10 @@ endif()
 add_test(NAME web_viewer_browser
   COMMAND ${HOLEFILL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.mjs $<TARGET_FILE:holefill>
           ${PROJECT_BINARY_DIR}/viewer-screenshots)
+add_test(NAME web_viewer_desk
+  COMMAND ${HOLEFILL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_desk_test.mjs $<TARGET_FILE:holefill>
+          ${PROJECT_BINARY_DIR}/viewer-screenshots)
 set_tests_properties(web_viewer_browser PROPERTIES TIMEOUT 180
+  ENVIRONMENT "HOLEFILL_CHROMIUM=${HOLEFILL_CHROMIUM}")
+set_tests_properties(web_viewer_desk PROPERTIES TIMEOUT 300
   ENVIRONMENT "HOLEFILL_CHROMIUM=${HOLEFILL_CHROMIUM}")

@@ -19,6 +19,7 @@
 #include <random>
 #include <thread>
 
+#include "pipeline/pipeline.h"
 #include "synth/synth.h"
 #include "volume/temp_dir.h"
 
@@ -79,11 +80,20 @@ class ServerTest : public ::testing::Test {
 };
 
 TEST_F(ServerTest, RefusesRequestsWithoutTheToken) {
-  for (const char* path : {"/", "/app.js", "/api/info", "/api/slice?axis=z&index=0", "/nonexistent"}) {
+  for (const char* path : {"/api/info", "/api/slice?axis=z&index=0", "/api/nonexistent"}) {
     const auto r = client_.Get(path);
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 403) << path;
     EXPECT_NE(error_of(r).find("token"), std::string::npos) << path;
+  }
+  // A browser opening the page without the token gets a page in words.
+  for (const char* path : {"/", "/app.js", "/nonexistent"}) {
+    const auto r = client_.Get(path);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 403) << path;
+    EXPECT_EQ(r->get_header_value("Content-Type").rfind("text/html", 0), 0u) << path;
+    EXPECT_NE(r->body.find("Open that address"), std::string::npos) << path;
+    EXPECT_EQ(r->body.find("testtoken"), std::string::npos) << path;
   }
   EXPECT_EQ(client_.Get("/api/info?token=testtoke")->status, 403);
   EXPECT_EQ(client_.Get("/api/info?token=testtokenx")->status, 403);
@@ -405,6 +415,114 @@ TEST(Server, RefusesNonLoopbackHostsAndBadOptions) {
   Server b(session, {});
   EXPECT_NE(a.token(), b.token());
   EXPECT_THROW(Server(session, {.port = a.port()}), IoError);  // in use
+}
+
+TEST_F(ServerTest, EveryAnswerCarriesTheVolumesVersion) {
+  for (const char* path : {"/api/info", "/api/slice?axis=z&index=0", "/app.js", "/api/recipe", "/api/nonexistent"}) {
+    const auto r = get(path);
+    ASSERT_TRUE(r) << path;
+    EXPECT_EQ(r->get_header_value("X-Holefill-Version"), "0") << path;
+  }
+  const auto r = post("/api/apply", R"({"op": "erode", "box": [5, 30, 4, 36, 0, 17]})");
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(r->get_header_value("X-Holefill-Version"), "1");
+  EXPECT_EQ(get("/api/info")->get_header_value("X-Holefill-Version"), "1");
+  EXPECT_EQ(post("/api/apply", R"({"op": "erode", "box": [5, 30, 4, 36, 0, 17, 3]})")->get_header_value("X-Holefill-Version"),
+            "1");  // refused
+}
+
+TEST_F(ServerTest, UndoNamesItsStepAndRefusesAStaleRevision) {
+  ASSERT_EQ(post("/api/apply", R"({"op": "erode", "box": [5, 30, 4, 36, 0, 17]})")->status, 200);
+  auto r = post("/api/undo", R"({"revision": 0})");
+  ASSERT_EQ(r->status, 409) << r->body;
+  EXPECT_TRUE(json::parse(r->body)["conflict"]);
+  EXPECT_NE(error_of(r).find("another tab"), std::string::npos) << r->body;
+  EXPECT_EQ(session_.summary().undo_depth, 1);
+  r = post("/api/undo", R"({"revision": 1})");
+  ASSERT_EQ(r->status, 200) << r->body;
+  json j = json::parse(r->body);
+  EXPECT_EQ(j["step"]["op"], "erode");
+  EXPECT_EQ(j["step"]["box"], json::array({5, 30, 4, 36, 0, 17}));
+  EXPECT_EQ(j["summary"]["redo_next"]["op"], "erode");
+  expect_4xx_with_message(post("/api/undo", R"({"revision": -1})"), "negative revision");
+  // A step that changes nothing: not logged.
+  r = post("/api/apply", R"({"op": "erode", "box": [0, 0, 0, 0, 0, 0]})");
+  ASSERT_EQ(r->status, 200) << r->body;
+  j = json::parse(r->body);
+  EXPECT_EQ(j["applied"]["voxels_changed"], 0);
+  EXPECT_TRUE(j["summary"]["log"].empty());
+  EXPECT_EQ(j["summary"]["redo_depth"], 1);
+}
+
+TEST_F(ServerTest, BoxesOutsideTheVolumeAreRefusedNotClipped) {
+  const Dims d = original_.dims();
+  const std::string past = "[0, " + std::to_string(d.x) + ", 0, 5, 0, 5]";
+  const auto r = post("/api/apply", R"({"op": "erode", "box": )" + past + "}");
+  ASSERT_EQ(r->status, 400) << r->body;
+  EXPECT_NE(error_of(r).find("x1 " + std::to_string(d.x) + " is outside"), std::string::npos) << r->body;
+  EXPECT_EQ(session_.summary().revision, 0u);
+}
+
+TEST_F(ServerTest, SavesAskBeforeReplacing) {
+  ASSERT_EQ(post("/api/save", R"({"path": "a.hfv"})")->status, 200);
+  ASSERT_EQ(post("/api/apply", R"({"op": "erode", "box": [5, 30, 4, 36, 0, 17]})")->status, 200);
+  EXPECT_TRUE(json::parse(get("/api/info")->body)["unsaved"]);
+  const std::string before = read_bytes(dir_ / "a.hfv");
+  auto r = post("/api/save", R"({"path": "a.hfv"})");
+  ASSERT_EQ(r->status, 409) << r->body;
+  EXPECT_TRUE(json::parse(r->body)["exists"]);
+  EXPECT_EQ(read_bytes(dir_ / "a.hfv"), before);
+  ASSERT_EQ(post("/api/save", R"({"path": "a.hfv", "overwrite": true})")->status, 200);
+  EXPECT_NE(read_bytes(dir_ / "a.hfv"), before);
+  EXPECT_FALSE(json::parse(get("/api/info")->body)["unsaved"]);
+  ASSERT_EQ(post("/api/save-slices", R"({"path": "s", "axis": "z"})")->status, 200);
+  r = post("/api/save-slices", R"({"path": "s", "axis": "z"})");
+  EXPECT_EQ(r->status, 409) << r->body;
+  EXPECT_EQ(post("/api/save-slices", R"({"path": "s", "axis": "z", "overwrite": true})")->status, 200);
+  expect_4xx_with_message(post("/api/save", R"({"path": "b.hfv", "overwrite": 1})"), "overwrite not a bool");
+}
+
+TEST_F(ServerTest, HolesSayHowManyInAllAndTheMeshIsReconstructsByDefault) {
+  auto r = get("/api/holes?limit=1&job=h1");
+  ASSERT_EQ(r->status, 200) << r->body;
+  json j = json::parse(r->body);
+  EXPECT_EQ(j["holes"].size(), 1u);
+  EXPECT_GE(j["total"].get<int>(), 1);
+  EXPECT_EQ(j["revision"], 0);
+  expect_4xx_with_message(get("/api/holes?limit=0"), "limit 0");
+  expect_4xx_with_message(get("/api/holes?job=no%20spaces"), "bad job name");
+
+  r = post("/api/mesh", "{}");
+  ASSERT_EQ(r->status, 200) << r->body;
+  j = json::parse(r->body);
+  EXPECT_EQ(j["fill"], "reconstruct");
+  const pipeline::ReconstructResult expected =
+      pipeline::reconstruct_volume(original_, {.voxel_size_m = original_.voxel_size_m()});
+  EXPECT_EQ(j["report"]["genus"], *expected.report.genus);
+  EXPECT_EQ(j["report"]["components"], expected.report.components);
+  EXPECT_EQ(j["handles_removed"].size(), expected.handles->applied.size());
+}
+
+TEST_F(ServerTest, JobsReportProgressAndAreCancelledEvenBeforeTheyArrive) {
+  // The page's cancel may overtake its request (two connections): a name
+  // cancelled first is cancelled on arrival.
+  auto r = post("/api/cancel", R"({"job": "m1"})");
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_FALSE(json::parse(r->body)["cancelling"]);  // nothing of that name runs
+  r = post("/api/mesh", R"({"fill": "reconstruct", "job": "m1"})");
+  ASSERT_EQ(r->status, 409) << r->body;
+  EXPECT_TRUE(json::parse(r->body)["cancelled"]);
+  r = get("/api/holes?job=m1");
+  EXPECT_EQ(r->status, 409) << r->body;
+  EXPECT_TRUE(json::parse(get("/api/progress")->body)["jobs"].empty());
+  // Another name runs, and its reports are the last the progress shows.
+  r = post("/api/mesh", R"({"fill": "cut", "job": "m2"})");
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json p = json::parse(get("/api/progress")->body);
+  EXPECT_EQ(p["stage"], "extract");
+  EXPECT_EQ(p["fraction"], 1.0);
+  EXPECT_EQ(session_.summary().revision, 0u);
+  expect_4xx_with_message(post("/api/cancel", R"({"job": ""})"), "empty job name");
 }
 
 }  // namespace

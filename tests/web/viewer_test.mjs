@@ -5,59 +5,14 @@
 // checks the counts against the CLI, undoes and redoes, exports the recipe
 // and replays it with `holefill ops --recipe` (byte-identical to the saved
 // volume), saves every slice, opens the 3D view, and takes screenshots.
+// The desk-tool behaviours (issue 26) are in viewer_desk_test.mjs.
 //
 // Usage: node viewer_test.mjs BINARY [SCREENSHOT_DIR]
 // Exits 0 when every check passed; prints each check.
-import { spawn, execFileSync } from 'node:child_process';
-import { createRequire } from 'node:module';
 import fs from 'node:fs';
 import http from 'node:http';
-import os from 'node:os';
 import path from 'node:path';
-
-const require = createRequire(new URL('../../web/package.json', import.meta.url));
-const { chromium } = require('playwright-core');
-
-const binary = path.resolve(process.argv[2] || 'build/holefill');
-const shots = process.argv[3] ? path.resolve(process.argv[3]) : null;
-const chromiumPath = process.env.HOLEFILL_CHROMIUM || '/usr/bin/chromium';
-const work = fs.mkdtempSync(path.join(os.tmpdir(), 'holefill-viewer-'));
-
-let failures = 0;
-function check(ok, what) {
-  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
-  if (!ok) failures++;
-  return ok;
-}
-function holefill(...args) {
-  return execFileSync(binary, args, { cwd: work, encoding: 'utf8' });
-}
-function counts(file) {
-  const info = holefill('info', file);
-  const n = (name) => Number(info.match(new RegExp(`^\\s*${name}\\s+(\\d+)`, 'm'))[1]);
-  return { empty: n('EMPTY'), unseen: n('UNSEEN'), seen: n('SEEN') };
-}
-function pageCounts(page) {
-  return page.evaluate(() => ['empty', 'unseen', 'seen'].map(
-    (k) => Number(document.getElementById(`count-${k}`).textContent.replaceAll(',', ''))));
-}
-// Polls fn(arg) in the page until it is true. (Playwright's waitForFunction
-// compiles its predicate in the page, which the page's strict CSP forbids;
-// the test keeps the CSP, so that the page is checked as users get it.)
-async function waitFor(page, fn, arg = undefined, { timeout = 30000 } = {}) {
-  const end = Date.now() + timeout;
-  while (!(await page.evaluate(fn, arg))) {
-    if (Date.now() > end) throw new Error(`timed out waiting for ${fn}`);
-    await new Promise((r) => setTimeout(r, 25));
-  }
-}
-
-// The page drops clicks while an operator or undo/redo runs, and those
-// still load their slice after the counts change: wait for it before the
-// next click.
-function idle(page) {
-  return waitFor(page, () => !document.body.classList.contains('busy'));
-}
+import { check, holefill, counts, pageCounts, waitFor, idle, startServer, launch, run, work, shots } from './harness.mjs';
 
 function get(port, pathAndQuery, headers = {}) {
   return new Promise((resolve, reject) => {
@@ -70,27 +25,13 @@ function get(port, pathAndQuery, headers = {}) {
   });
 }
 
-let server = null;  // the holefill view process, killed on any failure
-
 async function main() {
   // A torus seen from 4 views: it has UNSEEN pockets for erode to act on.
   holefill('synth', 'torus', '--views', '4', '--voxel', '0.05', '-o', 'vol.hfv');
   const before = counts('vol.hfv');
 
-  server = spawn(binary, ['view', 'vol.hfv', '--port', '0'], { cwd: work });
-  let out = '';
-  server.stdout.on('data', (d) => { out += d; });
-  server.stderr.on('data', (d) => { process.stderr.write(d); });
-  const exited = new Promise((resolve) => server.on('exit', (code, signal) => resolve({ code, signal })));
-  const url = await new Promise((resolve, reject) => {
-    const timer = setTimeout(() => reject(new Error(`no URL printed: ${out}`)), 20000);
-    server.stdout.on('data', () => {
-      const m = out.match(/http:\/\/127\.0\.0\.1:\d+\/\?token=[0-9a-f]+/);
-      if (m) { clearTimeout(timer); resolve(m[0]); }
-    });
-  });
-  const port = Number(new URL(url).port);
-  const token = new URL(url).searchParams.get('token');
+  const server = await startServer(['vol.hfv', '--port', '0']);
+  const { url, port, token } = server;
   check(true, `server printed ${url.replace(token, '<token>')}`);
 
   // The door: no token, a wrong token, a foreign Host header.
@@ -100,10 +41,7 @@ async function main() {
         'foreign Host header (DNS rebinding): 403');
   check(await get(port, `/api/info?token=${token}`) === 200, 'with token: 200');
 
-  const browser = await chromium.launch({
-    executablePath: chromiumPath, headless: true,
-    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-  });
+  const browser = await launch();
   try {
     const page = await browser.newPage({ viewport: { width: 1320, height: 860 }, acceptDownloads: true });
     const errors = [];
@@ -269,7 +207,7 @@ async function main() {
     // volume (the page's is the one just saved); a click selects one's box.
     const cliHoles = JSON.parse(holefill('holes', 'edited.hfv', '--json', '-q')).holes.slice(0, 100);
     await page.click('#find-holes');
-    await waitFor(page, () => /^\d+ hole\(s\)$/.test(document.getElementById('status').textContent));
+    await waitFor(page, () => /^\d+ hole\(s\), largest first$/.test(document.getElementById('status').textContent));
     const pageHoles = await page.$$eval('#holes li', (lis) => lis.map((li) => JSON.parse(li.dataset.box)));
     check(cliHoles.length > 0 && JSON.stringify(pageHoles) === JSON.stringify(cliHoles.map((h) => h.box_voxels)),
           `the page lists the ${pageHoles.length} hole(s) holefill holes finds, in the same order`);
@@ -297,7 +235,9 @@ async function main() {
     await waitFor(page, (u) => Number(document.getElementById('count-unseen').textContent.replaceAll(',', '')) === u,
                   undiffused[1]);
 
-    // The 3D view.
+    // The 3D view (VRIP's rule here; the default, reconstruct's mesh, is
+    // checked in viewer_desk_test.mjs).
+    await page.selectOption('#mesh-fill', 'vrip');
     await idle(page);
     await page.click('#extract');
     await waitFor(page, () => window.viewer.meshDrawn || document.getElementById('status').classList.contains('error'),
@@ -326,20 +266,9 @@ async function main() {
     await browser.close();
   }
 
-  server.kill('SIGINT');
-  const { code } = await exited;
-  check(code === 0 && out.includes('stopped'), `Ctrl-C stops the server cleanly (exit ${code})`);
+  server.proc.kill('SIGINT');
+  const { code } = await server.exited;
+  check(code === 0 && server.out.includes('stopped'), `Ctrl-C stops the server cleanly (exit ${code})`);
 }
 
-function fail(message) {
-  console.log(`FAIL ${message}`);
-  if (server && server.exitCode === null) server.kill('SIGKILL');
-  process.exit(1);
-}
-const timeout = setTimeout(() => fail('timed out'), 150000);
-main().then(() => {
-  clearTimeout(timeout);
-  fs.rmSync(work, { recursive: true, force: true });
-  console.log(failures ? `${failures} check(s) failed` : 'all checks passed');
-  process.exit(failures ? 1 : 0);
-}, (e) => fail(e.stack || e));
+run(main, 170);

@@ -1,64 +1,51 @@
-// holefill view: the page. Plain ES module; talks to the JSON API of
-// web/server.h. State lives in `S`; window.viewer exposes a little of it
-// for the browser tests (tests/web/viewer_test.mjs).
+// holefill view: the page. Plain ES modules; talks to the JSON API of
+// web/server.h through api.js, queues work through work.js, draws slices
+// with slices.js. It follows the session: every answer's version is
+// compared with the one shown, and a change made elsewhere (another tab)
+// reloads the counts, the log and the slice. The selection, the slice of
+// each axis and the zoom of each axis live in the address's #fragment, so a
+// reload keeps them. window.viewer exposes a little state for the browser
+// tests (tests/web/viewer_test.mjs).
+import { api, listenToVersions } from './api.js';
+import { enqueue, cancel, sayWith, ran, isBusy } from './work.js';
+import * as slices from './slices.js';
+
 const $ = (id) => document.getElementById(id);
-const token = new URLSearchParams(location.search).get('token') || '';
 const AXES = ['x', 'y', 'z'];
-// In-plane axes of a slice along each axis (slice.h: u to the right, v up).
-const PLANE = { x: [1, 2], y: [0, 2], z: [0, 1] };
+const BOUNDS = ['x0', 'x1', 'y0', 'y1', 'z0', 'z1'];
+// A sweep of the whole volume is asked about first past this many voxels.
+const CONFIRM_WHOLE_VOXELS = 4e6;
 
-const S = {
-  info: null,          // the last summary from the server
-  axis: 'z',
-  view: 'types',
-  index: 0,
-  bitmap: null,        // the slice image, one pixel a voxel
-  zoom: 1,             // canvas pixels per voxel
-  pan: [0, 0],         // canvas position of the slice's top-left corner
-  sel: null,           // {lo: [x0, y0, z0], hi: [x1, y1, z1]} or null
-  drag: null,          // {kind: 'select'|'pan', ...}
-  request: 0,          // slice requests sent; older answers are dropped
-  busy: false,
-};
+const S = slices.S;  // the shown state: info, axis, view, indices, selection
+S.holesRevision = null;  // version the holes list was found at
+S.meshRevision = null;   // version the mesh was made from
 window.viewer = {
-  ready: false, firstSliceMs: null, slicesDrawn: 0, lastApplyMs: null, meshDrawn: false,
-  view: () => ({ zoom: S.zoom, pan: [...S.pan], axis: S.axis, index: S.index }),
+  ready: false, firstSliceMs: null, lastApplyMs: null, meshDrawn: false, poll: true, ran,
+  get slicesDrawn() { return slices.stats.drawn; },
+  get lastSliceMs() { return slices.stats.lastMs; },
+  get selectionRect() { return slices.stats.selectionRect; },
+  view: () => ({ zoom: S.zoom[S.axis].zoom, pan: [...S.zoom[S.axis].pan], axis: S.axis, index: S.index[S.axis] }),
+  revision: () => S.info?.revision,
 };
-
-async function api(path, { method = 'GET', body, as = 'json' } = {}) {
-  const res = await fetch(path, {
-    method,
-    headers: { 'X-Holefill-Token': token, ...(body ? { 'Content-Type': 'application/json' } : {}) },
-    body: body ? JSON.stringify(body) : undefined,
-  });
-  if (!res.ok) {
-    let message = `HTTP ${res.status}`;
-    try { message = (await res.json()).error || message; } catch { /* not JSON */ }
-    throw new Error(message);
-  }
-  return as === 'json' ? res.json() : as === 'blob' ? res.blob() : as === 'text' ? res.text() : res.arrayBuffer();
-}
 
 function status(text, isError = false) {
   const el = $('status');
   el.textContent = text;
+  el.title = text;
   el.classList.toggle('error', isError);
 }
+sayWith(status);
 
-function dims() { return S.info.dims; }
-function axisIndex() { return AXES.indexOf(S.axis); }
-function sliceSize() {
-  const [u, v] = PLANE[S.axis];
-  return [dims()[u], dims()[v]];
-}
+const boxText = (b) => (b ? ` box=${b[0]}:${b[1]},${b[2]}:${b[3]},${b[4]}:${b[5]}` : ' (whole volume)');
+const stepText = (e) => `${e.op}:${e.sweeps}${boxText(e.box)}`;
 
 // ---------------------------------------------------------------- summary
 function showSummary(info) {
+  const moved = S.info && S.info.revision !== info.revision;
   S.info = info;
-  const c = info.counts;
   for (const k of ['empty', 'unseen', 'seen']) {
     const el = $(`count-${k}`);
-    const text = c[k].toLocaleString('en');
+    const text = info.counts[k].toLocaleString('en');
     // A count that changed flashes, so a sweep's effect shows at a glance.
     if (el.textContent !== '-' && el.textContent !== text) {
       el.classList.remove('changed');
@@ -67,386 +54,331 @@ function showSummary(info) {
     }
     el.textContent = text;
   }
-  $('undo').disabled = info.undo_depth === 0;
-  $('redo').disabled = info.redo_depth === 0;
+  $('version').textContent = `version ${info.revision}${info.unsaved ? ' · unsaved edits' : ''}`;
+  const last = info.undo_depth > 0 ? info.log[info.log.length - 1] : null;
+  $('undo').disabled = !last;
+  $('undo').textContent = last ? `undo ${last.op}` : 'undo';
+  $('undo').title = last ? `undo ${stepText(last)} (Ctrl-Z)` : 'nothing to undo';
+  $('redo').disabled = !info.redo_next;
+  $('redo').textContent = info.redo_next ? `redo ${info.redo_next.op}` : 'redo';
+  $('redo').title = info.redo_next ? `redo ${stepText(info.redo_next)} (Ctrl-Y)` : 'nothing to redo';
   const log = $('log');
   log.replaceChildren(...info.log.map((e) => {
     const li = document.createElement('li');
-    const box = e.box ? ` box=${e.box[0]}:${e.box[1]},${e.box[2]}:${e.box[3]},${e.box[4]}:${e.box[5]}` : '';
-    li.textContent = `${e.op}:${e.sweeps}${box}  (${e.voxels_changed} changed)`;
+    li.textContent = `${stepText(e)}  (${e.voxels_changed} changed)`;
     return li;
   }));
   log.scrollTop = log.scrollHeight;
-  showLegend();
+  markStale();
+  slices.showLegend();
+  return moved;
 }
 
-function showLegend() {
-  const el = $('legend');
-  if (!S.info) return;
-  const html = {
-    types: '<span class="swatch empty"></span>EMPTY <span class="swatch unseen"></span>UNSEEN <span class="swatch seen"></span>SEEN',
-    normals: 'SEEN: normal as colour (n+1)/2, grey without a normal; others as types',
-    weights: `weight 0 <span class="bar heat"></span> ${S.info.max_weight.toPrecision(3)} (the volume's largest)`,
-    distance: 'inside &minus;4 <span class="bar distance"></span> +4 outside (voxels)',
-  }[S.view];
-  el.innerHTML = html;
+// Lists made from an older version say so.
+function markStale() {
+  const v = S.info.revision;
+  const holesStale = S.holesRevision !== null && S.holesRevision !== v;
+  $('holes').classList.toggle('stale', holesStale);
+  $('holes-head').classList.toggle('stale', holesStale);
+  if (holesStale) $('holes-head').dataset.stale = `found at version ${S.holesRevision}; the volume changed since: find again`;
+  else delete $('holes-head').dataset.stale;
+  const meshStale = S.meshRevision !== null && S.meshRevision !== v;
+  $('mesh-report').classList.toggle('stale', meshStale);
+  if (meshStale) $('mesh-report').dataset.stale = `made at version ${S.meshRevision}; the volume changed since: extract again`;
+  else delete $('mesh-report').dataset.stale;
 }
 
-// ---------------------------------------------------------------- slices
-function setAxis(axis) {
-  S.axis = axis;
-  const n = dims()[axisIndex()];
-  $('index').max = n - 1;
-  $('index-value').max = n - 1;
-  $('index-max').textContent = `/ ${n - 1}`;
-  setIndex(Math.min(S.index, n - 1), false);
-  fit();
-  loadSlice();
-}
-
-function setIndex(i, load = true) {
-  const n = dims()[axisIndex()];
-  S.index = Math.max(0, Math.min(n - 1, i | 0));
-  $('index').value = S.index;
-  $('index-value').value = S.index;
-  if (load) loadSlice();
-}
-
-async function loadSlice() {
-  const id = ++S.request;
-  const t0 = performance.now();
-  try {
-    const blob = await api(`/api/slice?axis=${S.axis}&index=${S.index}&view=${S.view}`, { as: 'blob' });
-    const bitmap = await createImageBitmap(blob);
-    if (id !== S.request) return;  // a newer slice was asked for
-    S.bitmap = bitmap;
-    draw();
-    window.viewer.slicesDrawn++;
-    window.viewer.lastSliceMs = performance.now() - t0;
-    if (!window.viewer.ready) {
-      window.viewer.ready = true;
-      window.viewer.firstSliceMs = performance.now();
+// Another client changed the volume: show what the server has now.
+let refreshing = null;
+async function refresh() {
+  if (refreshing) return refreshing;
+  refreshing = (async () => {
+    try {
+      const info = await api('/api/info');
+      if (showSummary(info)) await slices.load();
+    } finally {
+      refreshing = null;
     }
-  } catch (e) {
-    status(`slice: ${e.message}`, true);
+  })();
+  return refreshing;
+}
+listenToVersions((v) => {
+  // Deferred: an answer that carries its own summary shows it first.
+  setTimeout(() => { if (S.info && v !== S.info.revision) refresh().catch(() => {}); }, 0);
+});
+
+// ---------------------------------------------------------------- address
+// #axis=z&view=types&i=X,Y,Z&sel=x0,x1,y0,y1,z0,z1&zx=ZOOM,PANX,PANY&...
+function saveAddress() {
+  const p = new URLSearchParams();
+  p.set('axis', S.axis);
+  p.set('view', S.view);
+  p.set('i', AXES.map((a) => S.index[a]).join(','));
+  if (S.sel) p.set('sel', selBox(S.sel).join(','));
+  for (const a of AXES) {
+    const z = S.zoom[a];
+    if (z && !z.fitted) p.set(`z${a}`, [z.zoom, ...z.pan].map((v) => +v.toFixed(3)).join(','));
   }
+  history.replaceState(null, '', `${location.pathname}${location.search}#${p}`);
 }
+slices.onChange(saveAddress);
 
-function fit() {
-  const canvas = $('slice');
-  const [w, h] = sliceSize();
-  S.zoom = Math.max(0.05, Math.min(canvas.width / w, canvas.height / h));
-  S.pan = [(canvas.width - w * S.zoom) / 2, (canvas.height - h * S.zoom) / 2];
-  draw();
-}
-
-function zoomAt(factor, cx, cy) {
-  const z = Math.max(0.05, Math.min(256, S.zoom * factor));
-  const f = z / S.zoom;
-  S.pan = [cx - (cx - S.pan[0]) * f, cy - (cy - S.pan[1]) * f];
-  S.zoom = z;
-  draw();
-}
-
-// Canvas point to voxel (u, v) of the slice (v up), fractional.
-function toVoxel(px, py) {
-  const [, h] = sliceSize();
-  const u = (px - S.pan[0]) / S.zoom;
-  const row = (py - S.pan[1]) / S.zoom;
-  return [u, h - row];
-}
-
-// Voxel (u, v) corner to canvas.
-function toCanvas(u, v) {
-  const [, h] = sliceSize();
-  return [S.pan[0] + u * S.zoom, S.pan[1] + (h - v) * S.zoom];
-}
-
-function draw() {
-  const canvas = $('slice');
-  const ctx = canvas.getContext('2d');
-  ctx.fillStyle = '#111';
-  ctx.fillRect(0, 0, canvas.width, canvas.height);
-  if (!S.bitmap) return;
-  ctx.imageSmoothingEnabled = false;
-  const [w, h] = sliceSize();
-  ctx.drawImage(S.bitmap, S.pan[0], S.pan[1], w * S.zoom, h * S.zoom);
-  if (S.sel) {
-    // The selection's bounds on the two in-plane axes; solid if this slice
-    // lies within its depth along the view axis, dashed if not.
-    const [a, b] = PLANE[S.axis];
-    const [x0, y0] = toCanvas(S.sel.lo[a], S.sel.hi[b] + 1);
-    const [x1, y1] = toCanvas(S.sel.hi[a] + 1, S.sel.lo[b]);
-    const k = axisIndex();
-    const inside = S.index >= S.sel.lo[k] && S.index <= S.sel.hi[k];
-    ctx.save();
-    ctx.strokeStyle = '#ffd400';
-    ctx.lineWidth = 2;
-    if (!inside) ctx.setLineDash([6, 4]);
-    ctx.fillStyle = inside ? 'rgba(255, 212, 0, 0.15)' : 'rgba(255, 212, 0, 0.05)';
-    ctx.fillRect(x0, y0, x1 - x0, y1 - y0);
-    ctx.strokeRect(x0, y0, x1 - x0, y1 - y0);
-    ctx.restore();
-    window.viewer.selectionRect = { x0, y0, x1, y1, zoom: S.zoom, inside };
-  } else {
-    window.viewer.selectionRect = null;
+function readAddress() {
+  const p = new URLSearchParams(location.hash.slice(1));
+  const d = S.info.dims;
+  const restored = [];
+  const ints = (text) => (text || '').split(',').map(Number);
+  if (AXES.includes(p.get('axis'))) S.axis = p.get('axis');
+  if (['types', 'normals', 'weights', 'distance'].includes(p.get('view'))) S.view = p.get('view');
+  const i = ints(p.get('i'));
+  if (i.length === 3 && i.every((v, k) => Number.isInteger(v) && v >= 0 && v < d[k])) {
+    AXES.forEach((a, k) => { S.index[a] = i[k]; });
+    restored.push(`slice ${S.axis} ${S.index[S.axis]}`);
   }
-  if (S.drag && S.drag.kind === 'select' && S.drag.moved) {
-    ctx.save();
-    ctx.strokeStyle = '#6aa0ff';
-    ctx.setLineDash([4, 3]);
-    const [sx, sy] = S.drag.start;
-    ctx.strokeRect(sx, sy, S.drag.at[0] - sx, S.drag.at[1] - sy);
-    ctx.restore();
+  const b = ints(p.get('sel'));
+  if (b.length === 6 && !checkBox(b)) {
+    S.sel = { lo: [b[0], b[2], b[4]], hi: [b[1], b[3], b[5]] };
+    restored.push(`selection ${selText()}`);
   }
+  for (const a of AXES) {
+    const z = ints(p.get(`z${a}`));
+    if (z.length === 3 && z.every(Number.isFinite) && z[0] > 0) S.zoom[a] = { zoom: z[0], pan: [z[1], z[2]], fitted: false };
+  }
+  return restored;
 }
 
 // ---------------------------------------------------------------- selection
-function showSelection() {
-  const names = ['x0', 'x1', 'y0', 'y1', 'z0', 'z1'];
-  for (const [i, n] of names.entries()) {
-    const axis = i >> 1;
-    $(`sel-${n}`).value = S.sel ? (i & 1 ? S.sel.hi[axis] : S.sel.lo[axis]) : '';
+const selBox = (sel) => [sel.lo[0], sel.hi[0], sel.lo[1], sel.hi[1], sel.lo[2], sel.hi[2]];
+const selText = () => AXES.map((a, i) => `${a} ${S.sel.lo[i]}..${S.sel.hi[i]}`).join(', ');
+
+// Why six numbers are not a box inside the volume, or null.
+function checkBox(b) {
+  const d = S.info.dims;
+  for (let k = 0; k < 6; k++) {
+    const n = d[k >> 1];
+    if (!Number.isInteger(b[k])) return `${BOUNDS[k]} is not a whole number`;
+    if (b[k] < 0 || b[k] >= n) return `${BOUNDS[k]} ${b[k]} is outside the volume's ${AXES[k >> 1]} 0..${n - 1}`;
   }
-  $('sel-text').textContent = S.sel
-    ? `${AXES.map((a, i) => `${a} ${S.sel.lo[i]}..${S.sel.hi[i]}`).join(', ')}`
-    : 'none: operators act on the whole volume';
-  draw();
+  for (let a = 0; a < 3; a++)
+    if (b[2 * a] > b[2 * a + 1]) return `${BOUNDS[2 * a]} ${b[2 * a]} is above ${BOUNDS[2 * a + 1]} ${b[2 * a + 1]}`;
+  return null;
 }
 
-function clampSelection(lo, hi) {
-  const d = dims();
-  const l = lo.map((v, i) => Math.max(0, Math.min(d[i] - 1, Math.min(v, hi[i]))));
-  const h = hi.map((v, i) => Math.max(0, Math.min(d[i] - 1, Math.max(v, lo[i]))));
-  return { lo: l, hi: h };
+function showSelection() {
+  for (const [k, n] of BOUNDS.entries()) {
+    $(`sel-${n}`).value = S.sel ? selBox(S.sel)[k] : '';
+    $(`sel-${n}`).classList.remove('invalid');
+  }
+  S.selError = null;
+  $('sel-text').classList.remove('error');
+  $('sel-text').textContent = S.sel ? selText() : 'none: operators act on the whole volume';
+  slices.draw();
+  saveAddress();
 }
 
+// The six fields are taken exactly as typed: never reordered nor clipped
+// (an empty one stands for the volume's own bound). Until they make a box
+// inside the volume the operators refuse to run.
 function selectionFromFields() {
-  const read = (n) => $(`sel-${n}`).value;
-  const values = ['x0', 'x1', 'y0', 'y1', 'z0', 'z1'].map(read);
+  const values = BOUNDS.map((n) => $(`sel-${n}`).value.trim());
   if (values.every((v) => v === '')) { S.sel = null; showSelection(); return; }
-  const d = dims();
-  const num = values.map((v, i) => (v === '' ? (i & 1 ? d[i >> 1] - 1 : 0) : parseInt(v, 10)));
-  S.sel = clampSelection([num[0], num[2], num[4]], [num[1], num[3], num[5]]);
+  const d = S.info.dims;
+  const b = values.map((v, k) => (v === '' ? (k & 1 ? d[k >> 1] - 1 : 0) : Number(v)));
+  const problem = checkBox(b);
+  for (const n of BOUNDS) $(`sel-${n}`).classList.toggle('invalid', !!problem && problem.includes(n));
+  if (problem) {
+    S.selError = problem;
+    $('sel-text').textContent = `not a box: ${problem}`;
+    $('sel-text').classList.add('error');
+    return;
+  }
+  S.sel = { lo: [b[0], b[2], b[4]], hi: [b[1], b[3], b[5]] };
   showSelection();
 }
+slices.onSelect((lo, hi) => { S.sel = { lo, hi }; showSelection(); });
 
-// The thesis's rule (3.4): a rectangle sets the two in-plane axes; the
-// selection spans the whole depth of the view axis.
-function selectRectangle(p, q) {
-  const [a, b] = PLANE[S.axis];
-  const [u0, v0] = toVoxel(...p).map(Math.floor);
-  const [u1, v1] = toVoxel(...q).map(Math.floor);
-  const lo = [0, 0, 0];
-  const hi = dims().map((n) => n - 1);
-  lo[a] = Math.min(u0, u1); hi[a] = Math.max(u0, u1);
-  lo[b] = Math.min(v0, v1); hi[b] = Math.max(v0, v1);
-  const [w, h] = sliceSize();
-  if (hi[a] < 0 || lo[a] >= w || hi[b] < 0 || lo[b] >= h) return;  // wholly outside the slice
-  S.sel = clampSelection(lo, hi);
+// Selects `box` grown by `grow` voxels (clamped to the volume) and shows
+// the slice through its middle.
+function selectBox(box, grow, what) {
+  const d = S.info.dims;
+  const c = (v, k) => Math.max(0, Math.min(d[k >> 1] - 1, v + (k & 1 ? grow : -grow)));
+  const b = box.map(c);
+  S.sel = { lo: [b[0], b[2], b[4]], hi: [b[1], b[3], b[5]] };
   showSelection();
+  const a = AXES.indexOf(S.axis);
+  slices.setIndex(Math.round((box[2 * a] + box[2 * a + 1]) / 2));
+  status(`${what} selected: ${selText()}`);
 }
 
 // ---------------------------------------------------------------- holes
-// The holes a minimum cut of the volume closes, largest first; a click
-// selects a hole's box (one voxel more all round, so its rim is in) and
-// shows the slice through its centre.
-async function findHoles() {
-  status('finding holes (one minimum cut)...');
-  const r = await api('/api/holes');
-  const list = $('holes');
-  list.replaceChildren();
-  for (const h of r.holes) {
-    const li = document.createElement('li');
-    const [x0, x1, y0, y1, z0, z1] = h.box;
-    li.textContent = `#${h.id}: ${h.area_mm2.toFixed(1)} mm², box ${x0}:${x1},${y0}:${y1},${z0}:${z1}`;
-    li.dataset.box = JSON.stringify(h.box);
-    li.tabIndex = 0;
-    li.addEventListener('click', () => {
-      S.sel = clampSelection([x0 - 1, y0 - 1, z0 - 1], [x1 + 1, y1 + 1, z1 + 1]);
-      showSelection();
-      const a = axisIndex();
-      setIndex(Math.round((h.box[2 * a] + h.box[2 * a + 1]) / 2));
-      status(`hole #${h.id} selected`);
-    });
-    list.append(li);
-  }
-  status(`${r.holes.length} hole(s)`);
-}
-
-// ---------------------------------------------------------------- readout
-let probeAt = '';
-let probeBusy = false;
-async function probe(px, py) {
-  const [fu, fv] = toVoxel(px, py);
-  const [u, v] = [Math.floor(fu), Math.floor(fv)];
-  const [w, h] = sliceSize();
-  if (u < 0 || v < 0 || u >= w || v >= h) { $('readout').textContent = 'voxel: -'; probeAt = ''; return; }
-  const idx = [0, 0, 0];
-  const [a, b] = PLANE[S.axis];
-  idx[a] = u; idx[b] = v; idx[axisIndex()] = S.index;
-  const key = idx.join(',');
-  if (key === probeAt || probeBusy) return;
-  probeAt = key;
-  probeBusy = true;
-  try {
-    const p = await api(`/api/voxel?x=${idx[0]}&y=${idx[1]}&z=${idx[2]}`);
-    const mm = p.world_mm.map((c) => c.toFixed(2)).join(', ');
-    let text = `voxel (${p.index.join(', ')})  world (${mm}) mm  ${p.state}`;
-    if (p.state === 'SEEN') {
-      const n = p.normal ? `(${p.normal.map((c) => c.toFixed(2)).join(', ')})` : 'none';
-      text += `\ndistance ${p.distance_voxels.toFixed(3)} voxels  weight ${p.weight.toFixed(3)}  normal ${n}`;
-    }
-    $('readout').textContent = text;
-  } catch (e) {
-    $('readout').textContent = `voxel: ${e.message}`;
-  } finally {
-    probeBusy = false;
-  }
+function findHoles() {
+  enqueue('find holes', async (task) => {
+    const r = await api(`/api/holes?limit=100&job=${task.job}`);
+    S.holesRevision = r.revision;
+    $('holes').replaceChildren(...r.holes.map((h) => {
+      const li = document.createElement('li');
+      const [x0, x1, y0, y1, z0, z1] = h.box;
+      li.textContent = `#${h.id}: ${h.area_mm2.toFixed(1)} mm², box ${x0}:${x1},${y0}:${y1},${z0}:${z1}`;
+      li.dataset.box = JSON.stringify(h.box);
+      li.tabIndex = 0;
+      li.addEventListener('click', () => selectBox(h.box, 1, `hole #${h.id} and its rim`));
+      return li;
+    }));
+    const head = r.total > r.holes.length ? `the first ${r.holes.length} of ${r.total} holes, largest first`
+      : `${r.total} hole(s), largest first`;
+    $('holes-head').textContent = `${head} (version ${r.revision})`;
+    markStale();
+    status(head);
+  }, { key: 'holes', long: true });
 }
 
 // ---------------------------------------------------------------- operators
-async function run(label, fn) {
-  if (S.busy) return;
-  S.busy = true;
-  document.body.classList.add('busy');
-  try {
-    await fn();
-  } catch (e) {
-    status(`${label}: ${e.message}`, true);
-  } finally {
-    S.busy = false;
-    document.body.classList.remove('busy');
-  }
-}
-
 function applyOp(op) {
-  return run(op, async () => {
+  const diffusion = op === 'diffuse' || op === 'diffuse-normal';
+  const sweeps = diffusion ? parseInt($('diffuse-reach').value, 10) || 1 : 1;
+  if (S.selError) { status(`${op} refused: the selection fields are not a box (${S.selError})`, true); return; }
+  // The box of the click, not of the moment the task runs.
+  const box = S.sel ? selBox(S.sel) : null;
+  const d = S.info.dims;
+  const voxels = d[0] * d[1] * d[2];
+  if (!box && voxels > CONFIRM_WHOLE_VOXELS &&
+      !confirm(`No selection: ${op} would sweep the whole volume (${voxels.toLocaleString('en')} voxels). Go on?`)) {
+    status(`${op} not applied (the whole volume was not confirmed); select a box first`);
+    return;
+  }
+  enqueue(`${op}${box ? '' : ' (whole volume)'}`, async (task) => {
     const t0 = performance.now();
-    const diffusion = op === 'diffuse' || op === 'diffuse-normal';
-    const sweeps = diffusion ? parseInt($('diffuse-reach').value, 10) || 1 : 1;
-    const box = S.sel ? [S.sel.lo[0], S.sel.hi[0], S.sel.lo[1], S.sel.hi[1], S.sel.lo[2], S.sel.hi[2]] : null;
-    const r = await api('/api/apply', { method: 'POST', body: { op, sweeps, box } });
+    const r = await api('/api/apply', { method: 'POST', body: { op, sweeps, box, ...(diffusion ? { job: task.job } : {}) } });
     showSummary(r.summary);
-    await loadSlice();
+    await slices.load();
     window.viewer.lastApplyMs = performance.now() - t0;
-    status(`${op}: ${r.applied.voxels_changed} voxels changed${box ? ' in the selection' : ''}`);
-  });
+    const changed = r.applied.voxels_changed;
+    status(changed ? `${stepText(r.applied)}: ${changed} voxels changed` :
+      `${stepText(r.applied)} changed nothing; not added to the log or the undo history`);
+  }, { long: diffusion });
 }
 
 function history(which) {
-  return run(which, async () => {
-    const r = await api(`/api/${which}`, { method: 'POST' });
-    showSummary(r.summary);
-    await loadSlice();
-    status(r.done ? `${which} done` : `nothing to ${which}`);
-  });
-}
-
-async function saveVolume() {
-  await run('save', async () => {
-    const r = await api('/api/save', { method: 'POST', body: { path: $('save-path').value } });
-    status(`saved ${$('save-path').value} (${r.saved})`);
-  });
-}
-
-async function saveSlices() {
-  await run('save slices', async () => {
-    const bar = $('slices-progress');
-    bar.hidden = false;
-    bar.value = 0;
-    const timer = setInterval(async () => {
-      try { bar.value = (await api('/api/progress')).fraction; } catch { /* keep the last value */ }
-    }, 250);
+  enqueue(which, async () => {
+    const shown = S.info.revision;
+    let r;
     try {
-      const r = await api('/api/save-slices', {
-        method: 'POST', body: { path: $('slices-path').value, axis: S.axis, view: S.view },
-      });
-      bar.value = 1;
-      status(`saved ${r.files} slices along ${S.axis} in ${r.folder}/`);
-    } finally {
-      clearInterval(timer);
+      r = await api(`/api/${which}`, { method: 'POST', body: { revision: shown } });
+    } catch (e) {
+      if (!e.body?.conflict) throw e;
+      await refresh();
+      status(`${which} refused: another tab changed the volume (version ${shown} → ${S.info.revision}); ` +
+             `this page shows it now, ${which} again to ${which} ${which === 'undo' ? S.info.log.at(-1)?.op || 'nothing' : S.info.redo_next?.op || 'nothing'}`, true);
+      return;
+    }
+    showSummary(r.summary);
+    await slices.load();
+    status(r.step ? `${which === 'undo' ? 'undid' : 'redid'} ${stepText(r.step)}` : `nothing to ${which}`);
+  });
+}
+
+// ---------------------------------------------------------------- saves
+// Asks before replacing: the server refuses an existing target (409
+// exists) unless the second request says overwrite.
+async function withOverwrite(what, send) {
+  try {
+    return await send(false);
+  } catch (e) {
+    if (!e.body?.exists) throw e;
+    if (!confirm(`${e.message} below the folder the viewer was started in. Replace it?`)) return null;
+    return send(true);
+  }
+}
+
+function saveStatus(text, isError = false) {
+  $('save-status').textContent = text;
+  $('save-status').classList.toggle('error', isError);
+  status(text, isError);
+}
+
+function saveVolume() {
+  const path = $('save-path').value;
+  enqueue(`save ${path}`, async () => {
+    try {
+      const r = await withOverwrite(path, (overwrite) => api('/api/save', { method: 'POST', body: { path, overwrite } }));
+      saveStatus(r ? `saved ${path}` : `not saved: ${path} was kept`);
+      await refresh();
+    } catch (e) {
+      saveStatus(`save: ${e.message}`, true);
     }
   });
 }
 
-async function extractMesh() {
-  await run('extract', async () => {
-    status('extracting...');
-    const fill = $('mesh-fill').value;
-    const r = await api('/api/mesh', { method: 'POST', body: { fill } });
+function saveSlices() {
+  const path = $('slices-path').value;
+  const { axis, view } = S;
+  enqueue(`save slices in ${path}`, async (task) => {
+    try {
+      const r = await withOverwrite(path, (overwrite) => api('/api/save-slices', {
+        method: 'POST', body: { path, axis, view, overwrite, job: task.job },
+      }));
+      saveStatus(r ? `saved ${r.files} slices along ${axis} in ${r.folder}/` : `not saved: the slices in ${path} were kept`);
+    } catch (e) {
+      saveStatus(`save slices: ${e.message}`, true);
+    }
+  }, { long: true });
+}
+
+// ---------------------------------------------------------------- 3D mesh
+function extractMesh() {
+  const fill = $('mesh-fill').value;
+  enqueue(`extract ${fill}`, async (task) => {
+    const r = await api('/api/mesh', { method: 'POST', body: { fill, job: task.job } });
     const rep = r.report;
     const genus = rep.genus === null ? 'n/a (not a manifold)' : rep.genus;
+    S.meshRevision = r.revision;
     $('mesh-report').innerHTML =
-      `genus <b id="mesh-genus">${genus}</b>, components <b id="mesh-components">${rep.components}</b>, ` +
+      `${fill}: genus <b id="mesh-genus">${genus}</b>, components <b id="mesh-components">${rep.components}</b>, ` +
       `<b id="mesh-closed" class="${rep.is_closed ? '' : 'bad'}">${rep.is_closed ? 'closed' : 'open'}</b>` +
       `, ${rep.faces} faces, ${rep.boundary_edges} boundary edges (red), ${rep.boundary_loops} loops` +
-      ` &middot; ${r.seconds.toFixed(2)} s`;
+      ` &middot; ${r.seconds.toFixed(2)} s, version ${r.revision}`;
+    showHandles(fill, r.handles_removed);
+    markStale();
     const bin = await api('/api/mesh.bin', { as: 'buffer' });
     const { showMesh } = await import('./mesh_view.js');
     try {
       showMesh($('mesh-view'), bin);
       window.viewer.meshDrawn = true;
-      status(`mesh: ${rep.faces} faces`);
+      status(`mesh (${fill}): ${rep.faces} faces`);
     } catch (e) {
       status(`3D view: ${e.message}`, true);
     }
-  });
+  }, { key: `mesh:${fill}`, long: true });
+}
+
+function showHandles(fill, sites) {
+  $('handles-head').textContent = fill !== 'reconstruct' ? ''
+    : sites.length ? `the handle stage removed ${sites.length} handle(s); click one to select its box`
+      : 'the handle stage removed no handle';
+  $('handles').replaceChildren(...sites.map((h, i) => {
+    const li = document.createElement('li');
+    const [x0, x1, y0, y1, z0, z1] = h.box;
+    li.textContent = `${h.repair}: loop ${h.loop_mm.toFixed(2)} mm, ${h.voxels} voxel(s), box ${x0}:${x1},${y0}:${y1},${z0}:${z1}`;
+    li.dataset.box = JSON.stringify(h.box);
+    li.tabIndex = 0;
+    li.addEventListener('click', () => selectBox(h.box, 2, `handle ${i + 1} (${h.repair})`));
+    return li;
+  }));
 }
 
 // ---------------------------------------------------------------- events
 function wire() {
   const canvas = $('slice');
-  $('axis').addEventListener('change', (e) => setAxis(e.target.value));
-  $('view').addEventListener('change', (e) => { S.view = e.target.value; showLegend(); loadSlice(); });
-  $('index').addEventListener('input', (e) => setIndex(parseInt(e.target.value, 10)));
-  $('index-value').addEventListener('change', (e) => setIndex(parseInt(e.target.value, 10) || 0));
-  $('zoom-in').addEventListener('click', () => zoomAt(1.25, canvas.width / 2, canvas.height / 2));
-  $('zoom-out').addEventListener('click', () => zoomAt(0.8, canvas.width / 2, canvas.height / 2));
-  $('zoom-fit').addEventListener('click', fit);
-  canvas.addEventListener('wheel', (e) => {
-    e.preventDefault();
-    const r = canvas.getBoundingClientRect();
-    zoomAt(e.deltaY < 0 ? 1.15 : 1 / 1.15, e.clientX - r.left, e.clientY - r.top);
-  }, { passive: false });
-  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
-  canvas.addEventListener('mousedown', (e) => {
-    canvas.focus();
-    const r = canvas.getBoundingClientRect();
-    const p = [e.clientX - r.left, e.clientY - r.top];
-    if (e.button === 2 || e.button === 1 || e.shiftKey) {
-      S.drag = { kind: 'pan', last: p };
-    } else if (e.button === 0) {
-      S.drag = { kind: 'select', start: p, at: p, moved: false };
-    }
-    e.preventDefault();
-  });
-  window.addEventListener('mousemove', (e) => {
-    const r = canvas.getBoundingClientRect();
-    const p = [e.clientX - r.left, e.clientY - r.top];
-    if (S.drag?.kind === 'pan') {
-      S.pan = [S.pan[0] + p[0] - S.drag.last[0], S.pan[1] + p[1] - S.drag.last[1]];
-      S.drag.last = p;
-      draw();
-    } else if (S.drag?.kind === 'select') {
-      S.drag.at = p;
-      S.drag.moved ||= Math.hypot(p[0] - S.drag.start[0], p[1] - S.drag.start[1]) > 3;
-      draw();
-    }
-    if (e.target === canvas) probe(...p);
-  });
-  window.addEventListener('mouseup', () => {
-    const d = S.drag;
-    S.drag = null;
-    if (d?.kind === 'select' && d.moved) selectRectangle(d.start, d.at);
-    else draw();
-  });
+  // After a choice in a dropdown the keys go back to the slice.
+  $('axis').addEventListener('change', (e) => { slices.setAxis(e.target.value); canvas.focus(); });
+  $('view').addEventListener('change', (e) => { slices.setView(e.target.value); canvas.focus(); });
+  slices.wire();
   document.addEventListener('keydown', (e) => {
     if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement) return;
     const step = { ArrowUp: 1, ArrowRight: 1, ArrowDown: -1, ArrowLeft: -1, PageUp: 10, PageDown: -10 }[e.key];
     if (step !== undefined) {
       e.preventDefault();
-      setIndex(S.index + step);
+      slices.setIndex(S.index[S.axis] + step);
     } else if ((e.ctrlKey || e.metaKey) && e.key === 'z') {
       e.preventDefault();
       history('undo');
@@ -455,7 +387,7 @@ function wire() {
       history('redo');
     }
   });
-  for (const n of ['x0', 'x1', 'y0', 'y1', 'z0', 'z1']) $(`sel-${n}`).addEventListener('change', selectionFromFields);
+  for (const n of BOUNDS) $(`sel-${n}`).addEventListener('change', selectionFromFields);
   $('sel-clear').addEventListener('click', () => { S.sel = null; showSelection(); });
   for (const b of document.querySelectorAll('#ops button')) b.addEventListener('click', () => applyOp(b.dataset.op));
   $('undo').addEventListener('click', () => history('undo'));
@@ -463,7 +395,14 @@ function wire() {
   $('save').addEventListener('click', saveVolume);
   $('save-slices').addEventListener('click', saveSlices);
   $('extract').addEventListener('click', extractMesh);
-  $('find-holes').addEventListener('click', () => findHoles().catch((e) => status(e.message, true)));
+  $('find-holes').addEventListener('click', findHoles);
+  $('cancel').addEventListener('click', cancel);
+  // Leaving with edits that were never saved: the browser asks.
+  window.addEventListener('beforeunload', (e) => {
+    if (S.info?.unsaved) { e.preventDefault(); e.returnValue = ''; }
+  });
+  // Follows changes made elsewhere while idle; notices a stopped server.
+  setInterval(() => { if (window.viewer.poll && !isBusy() && !document.hidden) refresh().catch(() => {}); }, 2000);
 }
 
 async function main() {
@@ -473,9 +412,16 @@ async function main() {
     showSummary(info);
     const d = info.dims;
     $('volume-name').textContent = `${d[0]} × ${d[1]} × ${d[2]} voxels of ${info.voxel_size_mm.toPrecision(3)} mm`;
-    S.index = Math.floor(d[2] / 2);
-    setAxis('z');
-    status('ready');
+    for (const [k, a] of AXES.entries()) S.index[a] = Math.floor(d[k] / 2);
+    const restored = readAddress();
+    $('axis').value = S.axis;
+    $('view').value = S.view;
+    showSelection();
+    slices.setAxis(S.axis);
+    await slices.ready();
+    window.viewer.ready = true;
+    window.viewer.firstSliceMs = performance.now();
+    status(restored.length ? `ready; kept from the address: ${restored.join('; ')}` : 'ready');
   } catch (e) {
     status(`cannot load the volume: ${e.message}`, true);
   }
