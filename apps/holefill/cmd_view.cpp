@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "cli.h"
@@ -25,11 +26,18 @@ struct ViewArgs {
   int threads = 0;
 };
 
-volume::Volume load(const ViewArgs& args) {
+struct Loaded {
+  volume::Volume volume;
+  std::optional<volume::Volume> weak_evidence;  // scans only: the merge's mask
+};
+
+// A volume file as it is, or scans merged with their weak-evidence mask
+// (for the 3D view's default mesh, as reconstruct's handle stage uses it).
+Loaded load(const ViewArgs& args) {
   const std::filesystem::path path = args.input;
   if (path.extension() != ".conf") {
     if (!args.voxel.empty()) throw InputError("--voxel: only for a .conf of scans, not a volume");
-    return volume::read_volume(path);
+    return {volume::read_volume(path), std::nullopt};
   }
   if (args.voxel.empty()) throw InputError("--voxel: a .conf of scans needs a voxel size (e.g. --voxel 0.5mm)");
   pipeline::ReconstructOptions flags;
@@ -38,7 +46,8 @@ volume::Volume load(const ViewArgs& args) {
   merge::MergeOptions opts = pipeline::merge_options_for(flags);
   opts.threads = args.threads;
   opts.progress = cli::terminal_progress();
-  return merge::merge_scans(scan::load_scans(path, {}, opts.progress), opts);
+  merge::MergeResult merged = merge::merge_scans_with_evidence(scan::load_scans(path, {}, opts.progress), opts);
+  return {std::move(merged.volume), std::move(merged.weak_evidence)};
 }
 
 const bool kRegistered = cli::register_command(
@@ -57,8 +66,12 @@ const bool kRegistered = cli::register_command(
            throw InputError(fmt::format("--port: {} not in [0, 65535]", args->port));
          if (args->threads < 0) throw InputError(fmt::format("--threads: {} < 0", args->threads));
          cli::take_stop_signals();  // before a merge starts worker threads
-         return cli::serve_view(load(*args), args->input,
-                                {.port = args->port, .open = args->open, .threads = args->threads});
+         Loaded loaded = load(*args);
+         return cli::serve_view(std::move(loaded.volume), args->input,
+                                {.port = args->port,
+                                 .open = args->open,
+                                 .threads = args->threads,
+                                 .weak_evidence = std::move(loaded.weak_evidence)});
        };
      }});
 

@@ -1,6 +1,7 @@
 #pragma once
 // Serving a volume in the browser viewer until Ctrl-C: shared by
 // `holefill view` and `holefill reconstruct --view`.
+#include <optional>
 #include <string>
 
 #include "volume/volume.h"
@@ -11,6 +12,9 @@ struct ServeOptions {
   int port = 0;       // [0, 65535], 0 = a free port
   bool open = false;  // run xdg-open on the URL
   int threads = 0;    // sweeps' worker threads, 0 = all cores
+  // The merge's weak-evidence mask when the volume was just merged: the 3D
+  // view's default mesh is then reconstruct's (view::SessionOptions).
+  std::optional<volume::Volume> weak_evidence{};
 };
 
 // Takes SIGINT and SIGTERM for the rest of the process: blocks them here

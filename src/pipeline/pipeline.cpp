@@ -189,10 +189,11 @@ std::uint64_t estimate_memory_bytes(Dims dims, std::uint64_t seen_voxels) {
   return kBaseBytes + after_merge_bytes(dims, seen_voxels);
 }
 
-ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {
+ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts,
+                                     const volume::Volume* weak_evidence) {
   if (opts.max_memory_bytes != 0)
     check_memory(estimate_memory_bytes(volume), opts.max_memory_bytes, "reconstruct", grid_words(volume.dims()));
-  return reconstruct_merged(std::move(volume), nullptr, opts);
+  return reconstruct_merged(std::move(volume), weak_evidence, opts);
 }
 
 ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts) {

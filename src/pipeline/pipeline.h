@@ -141,7 +141,11 @@ struct ReconstructResult {
 ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts = {});
 
 // The same from a volume that was already merged (e.g. a .hfv file).
-ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts = {});
+// `weak_evidence` (may be null) is the merge's mask of weak evidence
+// (merge::MergeResult::weak_evidence) for the handle stage, as reconstruct
+// passes it: with it, the result is reconstruct's on the same scans.
+ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts = {},
+                                     const volume::Volume* weak_evidence = nullptr);
 
 // The peak memory reconstruct_volume is estimated to need on `volume`
 // (docs/pipeline.md, "Memory"). O(runs).

@@ -103,6 +103,8 @@ Session::Session(volume::Volume volume, SessionOptions opts)
     : volume_(std::move(volume)), dims_(volume_.dims()), opts_(std::move(opts)) {
   if (opts_.max_history < 1)
     throw InputError("view: max_history " + std::to_string(opts_.max_history) + " is not >= 1");
+  if (opts_.weak_evidence && opts_.weak_evidence->dims() != dims_)
+    throw InputError("view: the weak-evidence mask's grid is not the volume's");
   std::error_code ec;
   root_ = fs::canonical(opts_.root, ec);
   if (ec || !fs::is_directory(root_))
@@ -362,7 +364,8 @@ MeshResult Session::extract(MeshFill rule, const Work& work) const {
       options.threads = opts_.threads;
       options.max_memory_bytes = default_memory_limit_bytes();
       options.progress = progress;
-      pipeline::ReconstructResult r = pipeline::reconstruct_volume(std::move(copy), options);
+      pipeline::ReconstructResult r = pipeline::reconstruct_volume(
+          std::move(copy), options, opts_.weak_evidence ? &*opts_.weak_evidence : nullptr);
       result.mesh = std::move(r.mesh);
       result.report = r.report;
       if (r.handles) result.handles_removed = r.handles->applied;

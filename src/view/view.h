@@ -42,6 +42,10 @@ struct SessionOptions {
   float expand_tolerance_deg = 22.5f;  // expand: as ops::SweepOptions (and `holefill ops`' default)
   int threads = 0;                     // sweeps: 0 = all cores; results do not depend on it
   int max_history = 256;               // undo levels kept, >= 1; older steps stay in the log but cannot be undone
+  // The merge's weak-evidence mask (merge::MergeResult::weak_evidence, same
+  // grid) when the volume comes straight from a merge: the handle stage of
+  // MeshFill::kReconstruct uses it as `holefill reconstruct` does.
+  std::optional<volume::Volume> weak_evidence{};
 };
 
 // One applied operation, as logged and exported.
@@ -104,10 +108,11 @@ enum class MeshFill {
   kVrip,  // UNSEEN inside, EMPTY outside: closed
   kCut,   // fill::fill_mincut on a copy, then as kVrip (the cut alone)
   // pipeline::reconstruct_volume on a copy with the default options (the
-  // volume's voxel size): the default recipe, the cut, handle removal,
-  // specks and shaped caps, i.e. the mesh `holefill reconstruct` writes from
-  // this volume as its merge (without the merge's weak-evidence mask, which
-  // a volume file does not hold).
+  // volume's voxel size) and SessionOptions::weak_evidence: the default
+  // recipe, the cut, handle removal, specks and shaped caps, i.e. the mesh
+  // `holefill reconstruct` writes when this volume is its merge. (A volume
+  // file holds no weak-evidence mask: without one the handle stage may
+  // remove fewer handles than reconstruct does from the scans.)
   kReconstruct,
 };
 // Parses "none", "vrip", "cut", "reconstruct"; InputError naming `what` otherwise.

@@ -354,9 +354,11 @@ async function largeDesk(browser) {
   check((await statusOf(page)).includes('cancelled') && !(await page.evaluate(() => window.viewer.meshDrawn)),
         `extraction shows "${progress}" and is cancelled: ${await statusOf(page)}`);
   asked.answers.push(true);
-  await page.click('#op-erode');
+  await page.click('#op-erode-all');
   await idle(page);
-  check((await serverInfo(page)).log.length === 1, 'yes: the whole volume is swept');
+  const swept = (await serverInfo(page)).log;
+  check(asked.seen.at(-1)?.message.includes('erode-all') && swept.length === 1 && swept[0].box === null,
+        `yes: the whole volume is swept (${swept[0]?.voxels_changed} voxels changed)`);
   server.proc.kill('SIGINT');
   await server.exited;
   await context.close();

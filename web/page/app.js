@@ -258,7 +258,7 @@ function applyOp(op) {
   }, { long: diffusion });
 }
 
-function history(which) {
+function undoRedo(which) {
   enqueue(which, async () => {
     const shown = S.info.revision;
     let r;
@@ -381,17 +381,17 @@ function wire() {
       slices.setIndex(S.index[S.axis] + step);
     } else if ((e.ctrlKey || e.metaKey) && e.key === 'z') {
       e.preventDefault();
-      history('undo');
+      undoRedo('undo');
     } else if ((e.ctrlKey || e.metaKey) && (e.key === 'y' || e.key === 'Z')) {
       e.preventDefault();
-      history('redo');
+      undoRedo('redo');
     }
   });
   for (const n of BOUNDS) $(`sel-${n}`).addEventListener('change', selectionFromFields);
   $('sel-clear').addEventListener('click', () => { S.sel = null; showSelection(); });
   for (const b of document.querySelectorAll('#ops button')) b.addEventListener('click', () => applyOp(b.dataset.op));
-  $('undo').addEventListener('click', () => history('undo'));
-  $('redo').addEventListener('click', () => history('redo'));
+  $('undo').addEventListener('click', () => undoRedo('undo'));
+  $('redo').addEventListener('click', () => undoRedo('redo'));
   $('save').addEventListener('click', saveVolume);
   $('save-slices').addEventListener('click', saveSlices);
   $('extract').addEventListener('click', extractMesh);
