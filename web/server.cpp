@@ -137,8 +137,9 @@ std::optional<std::uint64_t> revision_field(const json& body) {
 // A job's name, chosen by the page so that it can ask for the job's
 // progress and cancel it: 1 to 64 letters, digits, '-' or '_'.
 std::string job_name(std::string name) {
-  if (name.empty() || name.size() > 64 ||
-      !std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_'; }))
+  if (name.empty() || name.size() > 64 || !std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_';
+      }))
     throw HttpError(400, "job: give 1 to 64 letters, digits, '-' or '_'");
   return name;
 }
@@ -406,7 +407,7 @@ void Server::Impl::routes() {
     else
       send_error(res, res.status, "request refused (HTTP " + std::to_string(res.status) + ")");
   });
-  http.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+  http.set_exception_handler([](const httplib::Request&, httplib::Response& res, const std::exception_ptr&) {
     send_error(res, 500, "internal error");
   });
 
@@ -488,7 +489,8 @@ void Server::Impl::routes() {
   // the selection (per-hole work, as `holefill ops --per-hole`).
   http.Get("/api/holes", guarded([this](const httplib::Request& req, httplib::Response& res) {
              const int limit = req.has_param("limit") ? int_param(req, "limit") : 100;
-             if (limit < 1 || limit > 100000) throw HttpError(400, "limit: " + std::to_string(limit) + " not in [1, 100000]");
+             if (limit < 1 || limit > 100000)
+               throw HttpError(400, "limit: " + std::to_string(limit) + " not in [1, 100000]");
              const JobScope job(*this, string_param(req, "job", ""), "holes");
              const view::HoleList found = session.holes(static_cast<std::size_t>(limit), job.work());
              json list = json::array();
@@ -531,8 +533,11 @@ void Server::Impl::routes() {
              json list = json::array();
              for (const auto& job : jobs) {
                std::lock_guard job_lock(job->mutex);
-               list.push_back({{"job", job->name}, {"what", job->what}, {"stage", job->stage},
-                               {"fraction", job->fraction}, {"cancelling", job->cancel.load()}});
+               list.push_back({{"job", job->name},
+                               {"what", job->what},
+                               {"stage", job->stage},
+                               {"fraction", job->fraction},
+                               {"cancelling", job->cancel.load()}});
              }
              send_json(res, {{"jobs", list}, {"stage", last_stage}, {"fraction", last_fraction}});
            }));

@@ -73,7 +73,8 @@ int serve_view(volume::Volume volume, const std::string& name, const ServeOption
   // sigwait and stops the server.
   take_stop_signals();
   const std::filesystem::path root = std::filesystem::current_path();
-  view::Session session(std::move(volume), {.root = root, .threads = opts.threads, .weak_evidence = opts.weak_evidence});
+  view::Session session(std::move(volume),
+                        {.root = root, .threads = opts.threads, .weak_evidence = opts.weak_evidence});
   web::Server server(session, {.port = opts.port});
   const Dims d = session.dims();
   std::printf("holefill view: %s (%d x %d x %d voxels)\n", name.c_str(), d.x, d.y, d.z);

@@ -20,7 +20,7 @@ const url = await new Promise((resolve) => server.stdout.on('data', (d) => {
 }));
 const browser = await chromium.launch({ executablePath: process.env.HOLEFILL_CHROMIUM || '/usr/bin/chromium', headless: true,
                                         args: ['--no-sandbox'] });
-const page = await browser.newPage({ viewport: { width: 1320, height: 860 }, bypassCSP: true });
+const page = await browser.newPage({ viewport: { width: 1280, height: 800 }, bypassCSP: true });
 const first = [];
 for (let i = 0; i < 3; i++) {
   await page.goto(url);

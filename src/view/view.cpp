@@ -66,8 +66,7 @@ ProgressFn checked(const Work& work) {
   if (!work.progress && !work.cancel) return {};
   return [work](std::string_view stage, double fraction) {
     if (work.progress) work.progress(stage, fraction);
-    if (work.cancel && work.cancel->load() && fraction < 1)
-      throw Cancelled("cancelled during " + std::string(stage));
+    if (work.cancel && work.cancel->load() && fraction < 1) throw Cancelled("cancelled during " + std::string(stage));
   };
 }
 
@@ -171,8 +170,8 @@ std::uint64_t Session::state_locked() const { return done_.empty() ? committed_s
 
 void Session::check_revision_locked(std::optional<std::uint64_t> expected, const char* what) const {
   if (expected && *expected != revision_)
-    throw Conflict(std::string(what) + " refused: the volume is at version " + std::to_string(revision_) +
-                   ", not " + std::to_string(*expected) + " (another tab changed it); look again, then " + what);
+    throw Conflict(std::string(what) + " refused: the volume is at version " + std::to_string(revision_) + ", not " +
+                   std::to_string(*expected) + " (another tab changed it); look again, then " + what);
 }
 
 LogEntry Session::apply(const ops::BoxedStep& step, const Work& work) {
@@ -282,7 +281,7 @@ fs::path Session::resolve_below_root(std::string_view relative) const {
   for (const fs::path& part : rel)
     if (part == "..") throw InputError("path " + shown + " has a '..' part; give a path below the start folder");
   std::error_code ec;
-  const fs::path resolved = fs::weakly_canonical(root_ / rel, ec);
+  fs::path resolved = fs::weakly_canonical(root_ / rel, ec);
   if (ec) throw IoError("path " + shown + ": " + ec.message());
   // Compare part by part: "/a/bc" is not below "/a/b".
   const auto [r, p] = std::mismatch(root_.begin(), root_.end(), resolved.begin(), resolved.end());
@@ -293,7 +292,7 @@ fs::path Session::resolve_below_root(std::string_view relative) const {
 }
 
 fs::path Session::save_volume(std::string_view relative, bool overwrite) {
-  const fs::path target = resolve_below_root(relative);
+  fs::path target = resolve_below_root(relative);
   if (target.extension() != ".hfv") throw InputError("path " + in_quotes(relative) + " does not end in .hfv");
   if (!overwrite && fs::exists(target)) throw Exists(in_quotes(relative) + " exists");
   // Exclusive: the saved state must be the one written.
@@ -303,8 +302,8 @@ fs::path Session::save_volume(std::string_view relative, bool overwrite) {
   return target;
 }
 
-int Session::save_slices(std::string_view relative, slice::Axis axis, slice::SliceView view,
-                         const ProgressFn& progress, bool overwrite) const {
+int Session::save_slices(std::string_view relative, slice::Axis axis, slice::SliceView view, const ProgressFn& progress,
+                         bool overwrite) const {
   const fs::path folder = resolve_below_root(relative);
   std::error_code ec;
   if (!overwrite && fs::is_directory(folder, ec)) {
@@ -364,8 +363,8 @@ MeshResult Session::extract(MeshFill rule, const Work& work) const {
       options.threads = opts_.threads;
       options.max_memory_bytes = default_memory_limit_bytes();
       options.progress = progress;
-      pipeline::ReconstructResult r = pipeline::reconstruct_volume(
-          std::move(copy), options, opts_.weak_evidence ? &*opts_.weak_evidence : nullptr);
+      pipeline::ReconstructResult r =
+          pipeline::reconstruct_volume(std::move(copy), options, opts_.weak_evidence ? &*opts_.weak_evidence : nullptr);
       result.mesh = std::move(r.mesh);
       result.report = r.report;
       if (r.handles) result.handles_removed = r.handles->applied;
@@ -373,10 +372,10 @@ MeshResult Session::extract(MeshFill rule, const Work& work) const {
   } else {
     std::shared_lock lock(mutex_);
     result.revision = revision_;
-    result.mesh = extract::extract_mesh(
-        volume_, {.fill = rule == MeshFill::kNone ? extract::Fill::kNone : extract::Fill::kVrip,
-                  .threads = opts_.threads,
-                  .progress = progress});
+    result.mesh =
+        extract::extract_mesh(volume_, {.fill = rule == MeshFill::kNone ? extract::Fill::kNone : extract::Fill::kVrip,
+                                        .threads = opts_.threads,
+                                        .progress = progress});
     lock.unlock();
     result.report = mesh::topology_report(result.mesh);
   }

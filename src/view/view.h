@@ -203,7 +203,7 @@ class Session {
  private:
   struct Applied {
     LogEntry entry;
-    ops::UndoRecord record;  // lines as before the step (after undo: as after it)
+    ops::UndoRecord record;   // lines as before the step (after undo: as after it)
     std::uint64_t state = 0;  // names the volume this step leaves (unique per applied step)
   };
   void count_lines_locked(const ops::UndoRecord& record, int sign);

@@ -427,8 +427,9 @@ TEST_F(ServerTest, EveryAnswerCarriesTheVolumesVersion) {
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_EQ(r->get_header_value("X-Holefill-Version"), "1");
   EXPECT_EQ(get("/api/info")->get_header_value("X-Holefill-Version"), "1");
-  EXPECT_EQ(post("/api/apply", R"({"op": "erode", "box": [5, 30, 4, 36, 0, 17, 3]})")->get_header_value("X-Holefill-Version"),
-            "1");  // refused
+  EXPECT_EQ(
+      post("/api/apply", R"({"op": "erode", "box": [5, 30, 4, 36, 0, 17, 3]})")->get_header_value("X-Holefill-Version"),
+      "1");  // refused
 }
 
 TEST_F(ServerTest, UndoNamesItsStepAndRefusesAStaleRevision) {

@@ -332,7 +332,8 @@ async function reconstructDesk(browser) {
 }
 
 async function largeDesk(browser) {
-  holefill('synth', 'sphere', '--views', '6', '--voxel', '0.0125', '-o', 'large.hfv');
+  // 12 M voxels: reconstruct takes seconds, time enough to click cancel.
+  holefill('synth', 'sphere', '--views', '6', '--voxel', '0.009', '-o', 'large.hfv');
   const server = await startServer(['large.hfv', '--port', '0']);
   const context = await browser.newContext({ viewport: { width: W, height: H } });
   const page = await openPage(context, server.url);

@@ -43,7 +43,7 @@ async function main() {
 
   const browser = await launch();
   try {
-    const page = await browser.newPage({ viewport: { width: 1320, height: 860 }, acceptDownloads: true });
+    const page = await browser.newPage({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
     const errors = [];
     page.on('pageerror', (e) => errors.push(e.message));
     // CSP violations and failed loads show as console errors.

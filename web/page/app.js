@@ -109,7 +109,17 @@ listenToVersions((v) => {
 
 // ---------------------------------------------------------------- address
 // #axis=z&view=types&i=X,Y,Z&sel=x0,x1,y0,y1,z0,z1&zx=ZOOM,PANX,PANY&...
+// Written 100 ms after the last change (and when the page is left): a
+// history entry per arrow key would cost time, and Chromium throttles more
+// than 100 of them in 10 s.
+let addressTimer = null;
+function saveAddressSoon() {
+  clearTimeout(addressTimer);
+  addressTimer = setTimeout(saveAddress, 100);
+}
+
 function saveAddress() {
+  clearTimeout(addressTimer);
   const p = new URLSearchParams();
   p.set('axis', S.axis);
   p.set('view', S.view);
@@ -121,7 +131,7 @@ function saveAddress() {
   }
   history.replaceState(null, '', `${location.pathname}${location.search}#${p}`);
 }
-slices.onChange(saveAddress);
+slices.onChange(saveAddressSoon);
 
 function readAddress() {
   const p = new URLSearchParams(location.hash.slice(1));
@@ -399,6 +409,7 @@ function wire() {
   $('cancel').addEventListener('click', cancel);
   // Leaving with edits that were never saved: the browser asks.
   window.addEventListener('beforeunload', (e) => {
+    saveAddress();
     if (S.info?.unsaved) { e.preventDefault(); e.returnValue = ''; }
   });
   // Follows changes made elsewhere while idle; notices a stopped server.

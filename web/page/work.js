@@ -18,15 +18,14 @@ export function sayWith(fn) { say = fn; }
 export const ran = [];
 
 function show() {
-  const el = $('work');
-  el.hidden = !Q.running;
+  $('work').classList.toggle('idle', !Q.running);
   document.body.classList.toggle('busy', !!Q.running);
-  if (!Q.running) return;
+  if (!Q.running) { $('work-text').textContent = 'idle'; return; }
   const waiting = Q.waiting.map((t) => t.label);
   $('work-text').textContent = `running: ${Q.running.label}` +
     (waiting.length ? ` · waiting (${waiting.length}): ${waiting.join(', ')}` : '');
-  $('work-progress').hidden = !Q.running.job;
-  $('cancel').hidden = !Q.running.job && waiting.length === 0;
+  $('work-progress').classList.toggle('unused', !Q.running.job);
+  $('cancel').classList.toggle('unused', !Q.running.job && waiting.length === 0);
 }
 
 // A name for one piece of long work (the server's "job").
