@@ -332,8 +332,8 @@ async function reconstructDesk(browser) {
 }
 
 async function largeDesk(browser) {
-  // 12 M voxels: reconstruct takes seconds, time enough to click cancel.
-  holefill('synth', 'sphere', '--views', '6', '--voxel', '0.009', '-o', 'large.hfv');
+  // 17 M voxels: reconstruct takes a second or more, time to click cancel.
+  holefill('synth', 'sphere', '--views', '6', '--voxel', '0.008', '-o', 'large.hfv');
   const server = await startServer(['large.hfv', '--port', '0']);
   const context = await browser.newContext({ viewport: { width: W, height: H } });
   const page = await openPage(context, server.url);
@@ -350,7 +350,9 @@ async function largeDesk(browser) {
   await page.click('#extract');
   await waitFor(page, () => /%/.test(document.getElementById('work-text').textContent), null, { timeout: 20000 });
   const progress = await page.textContent('#work-text');
-  await page.click('#cancel');
+  // A real click where the button is, without Playwright's wait for a
+  // stable page (over a second on a loaded machine, longer than the job).
+  await page.click('#cancel', { force: true });
   await idle(page);
   check((await statusOf(page)).includes('cancelled') && !(await page.evaluate(() => window.viewer.meshDrawn)),
         `extraction shows "${progress}" and is cancelled: ${await statusOf(page)}`);
