@@ -28,6 +28,8 @@ struct ViewArgs {
   int threads = 0;
 };
 
+// A volume file as it is, or scans aligned and merged as reconstruct does,
+// the volume carrying the merge's evidence (for the 3D view's default mesh).
 volume::Volume load(const ViewArgs& args) {
   const std::filesystem::path path = args.input;
   if (path.extension() != ".conf") {

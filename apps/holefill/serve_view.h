@@ -1,6 +1,7 @@
 #pragma once
 // Serving a volume in the browser viewer until Ctrl-C: shared by
 // `holefill view` and `holefill reconstruct --view`.
+#include <optional>
 #include <string>
 
 #include "volume/volume.h"
