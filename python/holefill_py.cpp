@@ -452,8 +452,9 @@ PYBIND11_MODULE(holefill, m) {
   m.def(
       "reconstruct",
       [](const std::filesystem::path& conf, double voxel_size, const std::string& fill, const std::string& recipe,
-         bool smooth_caps, bool remove_handles, int threads, std::optional<std::uint64_t> max_memory) {
+         bool smooth_caps, bool remove_handles, bool align, int threads, std::optional<std::uint64_t> max_memory) {
         pipeline::ReconstructOptions opts;
+        opts.align = align;
         opts.voxel_size_m = voxel_size;
         opts.filler = pipeline::parse_filler(fill);
         opts.recipe = recipe;
@@ -478,6 +479,17 @@ PYBIND11_MODULE(holefill, m) {
           h["removed_by_fill"] = r.handles->removed_by_fill;
           h["removed_by_cut"] = r.handles->removed_by_cut;
           h["flipped_voxels"] = r.handles->flipped_voxels;
+          py::list kept;  // the handles left, each with why (handles::KeptReason)
+          for (const handles::KeptHandle& k : r.handles->kept) {
+            const Vec3f p = k.handle.position_m;
+            py::dict d;
+            d["position"] = py::make_tuple(p.x, p.y, p.z);
+            d["reason"] = std::string(handles::name(k.reason));
+            d["loop"] = k.handle.cheaper().loop_m;
+            kept.append(d);
+          }
+          h["kept"] = kept;
+          h["kept_unlocated"] = r.handles->kept_unlocated;
           h["specks_removed"] = r.handles->specks_removed;
           h["cavities_filled"] = r.handles->cavities_filled;
           out["handles"] = h;
@@ -489,8 +501,10 @@ PYBIND11_MODULE(holefill, m) {
       },
       py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut",
       py::arg("recipe") = std::string(pipeline::kDefaultRecipe), py::arg("smooth_caps") = true,
-      py::arg("remove_handles") = true, py::arg("threads") = 0, py::arg("max_memory") = py::none(),
-      "The whole pipeline on a .conf of aligned scans: a dict with vertices, faces, report, seconds, and handles "
-      "(what the handle stage found and removed) unless remove_handles is false. Refused (ResourceError) when its "
+      py::arg("remove_handles") = true, py::arg("align") = true, py::arg("threads") = 0,
+      py::arg("max_memory") = py::none(),
+      "The whole pipeline on a .conf of scans (their poses refined first unless align is false): a dict with "
+      "vertices, faces, report, seconds, and handles (what the handle stage found, removed and kept, with why: "
+      "positions and loops in metres) unless remove_handles is false. Refused (ResourceError) when its "
       "estimate exceeds max_memory (bytes; None = half this machine's memory, as the command line; 0 = no limit).");
 }

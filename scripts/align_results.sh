@@ -2,10 +2,10 @@
 # Writes the alignment section of docs/results.md (between the markers
 # <!-- align --> and <!-- /align -->): for the bunny (0.5 and 0.25 mm) and the
 # dragon (0.35 mm), the residuals before and after `holefill align`, and the
-# genus of the open surface (--fill none) and of the default reconstruction
-# with the poses as given and as refined, each also under 3 random pose
-# jitters of 0.02 mm / 0.01 deg (`holefill jitter`), to show how sensitive
-# the genus is. The dragon is read from ../shared/data and skipped if
+# genus of the open surface (--fill none) and of the reconstruction, by
+# default (aligned) and with --no-align, each also under 3 random jitters of
+# the given poses of 0.02 mm / 0.01 deg (`holefill jitter`), with the
+# alignment's share of the run and the reasons the handles left were kept. The dragon is read from ../shared/data and skipped if
 # missing. Usage: scripts/align_results.sh (about 20 minutes on 2 cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,7 +31,6 @@ for model in "${models[@]}"; do
     build/holefill align "$conf" -o "$out/${name}_aligned.conf" --json >"$out/${name}_align.json"
     for s in "${seeds[@]}"; do
       build/holefill jitter "$conf" -o "$out/${name}_given_j$s.conf" --seed "$s" >/dev/null
-      build/holefill jitter "$out/${name}_aligned.conf" -o "$out/${name}_aligned_j$s.conf" --seed "$s" >/dev/null
     done
     a="$out/${name}_align.json"
     residual_rows+="| $name | $(jq '.scans | length' "$a") | $(jq '.edges' "$a") |"
@@ -41,25 +40,32 @@ for model in "${models[@]}"; do
     residual_rows+=" $(jq -r '[.scans[].rotated_deg] | max * 1000 | round / 1000' "$a") |"
     residual_rows+=" $(jq -r '.seconds * 100 | round / 100' "$a") |"$'\n'
   fi
-  for poses in given aligned; do
-    base="$conf"; [ $poses = aligned ] && base="$out/${name}_aligned.conf"
-    open=(); closed=(); fid=""
+  # The default aligns; --no-align merges the poses as given. Each also on
+  # three jitters of the given poses, which the default must not notice.
+  for mode in no-align default; do
+    flags=(); [ $mode = no-align ] && flags=(--no-align)
+    open=(); closed=(); fid=""; share=""
     for s in 0 "${seeds[@]}"; do
-      c="$base"; [ "$s" != 0 ] && c="$out/${name}_${poses}_j$s.conf"
-      echo "== $key $poses jitter $s" >&2
-      build/holefill reconstruct "$c" -o "$out/tmp.ply" --voxel "$voxel" --fill none --json >"$out/open.json"
-      build/holefill reconstruct "$c" -o "$out/tmp.ply" --voxel "$voxel" --evaluate --json >"$out/closed.json"
+      c="$conf"; [ "$s" != 0 ] && c="$out/${name}_given_j$s.conf"
+      echo "== $key $mode jitter $s" >&2
+      build/holefill reconstruct "$c" -o "$out/tmp.ply" --voxel "$voxel" "${flags[@]}" --fill none --json >"$out/open.json"
+      build/holefill reconstruct "$c" -o "$out/tmp.ply" --voxel "$voxel" "${flags[@]}" --evaluate --json >"$out/closed.json"
       open+=("$(jq -r '.topology.genus // "n/a"' "$out/open.json")")
       closed+=("$(shape "$out/closed.json")")
-      [ "$s" = 0 ] && fid="$(fidelity "$out/closed.json")"
+      if [ "$s" = 0 ]; then
+        fid="$(fidelity "$out/closed.json")"
+        share="$(jq -r '"\(.seconds.align * 100 | round / 100) s of \(.seconds.total * 10 | round / 10) s (\(.seconds.align / .seconds.total * 1000 | round / 10) %)"' "$out/closed.json")"
+        kept="$(jq -r '[.handles.kept[]?.reason] + (if .handles.kept_unlocated > 0 then ["\(.handles.kept_unlocated) unlocated"] else [] end) | join(", ")' "$out/closed.json")"
+      fi
     done
-    genus_rows+="| $name $voxel | $poses | ${open[0]} | ${open[*]:1} | ${closed[0]} | ${closed[*]:1} | $fid |"$'\n'
+    [ $mode = no-align ] && share="–"
+    genus_rows+="| $name $voxel | $mode | ${open[0]} | ${open[*]:1} | ${closed[0]} | ${closed[*]:1} | $fid | $share | ${kept:-–} |"$'\n'
   done
 done
 rm -f "$out/tmp.ply" "$out/open.json" "$out/closed.json"
 
 section="<!-- align -->
-## Alignment (\`holefill align\`, \`reconstruct --align\`)
+## Alignment (\`holefill align\`, on by default in \`reconstruct\`)
 
 Written by \`scripts/align_results.sh\`. Residuals are point-to-plane, over the matches closer than 2 mm
 (both ways, every pair of scans), in mm; the largest change of a scan's pose is its samples' centroid
@@ -68,13 +74,14 @@ Written by \`scripts/align_results.sh\`. Residuals are point-to-plane, over the 
 | model | scans | pose-graph edges | residual before (median / p90) | after | largest move mm | largest rotation deg | seconds |
 |---|--:|--:|--:|--:|--:|--:|--:|
 ${residual_rows}
-Genus of the open surface (\`--fill none\`, pinched vertices split) and genus/pieces of the default
-reconstruction, with the poses as given and as refined; the jitter columns are the same after a random
-jitter of the poses of 0.02 mm and 0.01 degrees (standard deviations; \`holefill jitter --seed 1..3\`).
-Scan-to-mesh distances (mean / p90, mm) are of the unjittered default.
+Genus of the open surface (\`--fill none\`, pinched vertices split) and genus/pieces of the
+reconstruction, by default (the poses aligned first) and with \`--no-align\` (the poses as given); the
+jitter columns are the same on the given poses after a random jitter of 0.02 mm and 0.01 degrees
+(standard deviations; \`holefill jitter --seed 1..3\`). Scan-to-mesh distances (mean / p90, mm), the
+alignment's share of the run and why the handles left were kept are of the unjittered run.
 
-| model | poses | open genus | open, jittered | default genus/pieces | default, jittered | scan to mesh mm |
-|---|---|--:|--:|--:|--:|--:|
+| model | poses | open genus | open, jittered | genus/pieces | jittered | scan to mesh mm | alignment | handles kept |
+|---|---|--:|--:|--:|--:|--:|--:|---|
 ${genus_rows}<!-- /align -->"
 
 table=docs/results.md

@@ -41,6 +41,7 @@ nlohmann::json align_json(const align::AlignResult& r, std::span<const std::stri
   if (refined) {
     out["after"] = residuals_json(r.after);
     out["iterations"] = r.iterations;
+    out["kept_given"] = r.kept_given;
   }
   return out;
 }
@@ -55,9 +56,10 @@ std::string align_summary(const align::AlignResult& r) {
   }
   return fmt::format(
       "align: {} scans, {} pose-graph edges, residual median {:.3f} -> {:.3f} mm, p90 {:.3f} -> {:.3f} mm, "
-      "largest change {:.3f} mm / {:.3f} deg, {} isolated, {:.2f} s",
+      "largest change {:.3f} mm / {:.3f} deg, {} isolated, {:.2f} s{}",
       r.scans.size(), r.edges, r.before.median_m * 1e3, r.after.median_m * 1e3, r.before.p90_m * 1e3,
-      r.after.p90_m * 1e3, moved * 1e3, rotated, isolated, r.seconds);
+      r.after.p90_m * 1e3, moved * 1e3, rotated, isolated, r.seconds,
+      r.kept_given ? " (the given poses kept: refining them lowered no residual)" : "");
 }
 
 }  // namespace holefill::cli

@@ -25,7 +25,7 @@ struct HandlesArgs {
   std::string input;
   bool filled = false;
   std::string voxel = "0.5mm";
-  int radius = 8;
+  int radius = 0;  // 0 = as reconstruct's handle stage searches a volume, 8 for a mesh
   std::string picture;
   bool json = false;
   cli::MemoryLimit memory;  // --max-memory
@@ -60,13 +60,14 @@ const bool kRegistered = cli::register_command(
                     "evidence, for a volume that reconstruct --keep-volume wrote)");
        app.add_option("--voxel", args->voxel, "voxel size for a mesh input")->capture_default_str();
        app.add_option("--radius", args->radius,
-                      "search radius, voxels [1, 64]: tunnels and tubes up to ~2x as wide are located")
-           ->capture_default_str();
+                      "search radius, voxels [1, 64]: tunnels and tubes up to ~2x as wide are located (default: for a "
+                      "volume the radius of reconstruct's handle stage at its voxel and the default --handle-loop, "
+                      "so that the same handles are found; 8 for a mesh)");
        app.add_option("--picture", args->picture, "render the mesh with each handle marked to this PNG");
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
        args->memory.add_to(app);
        return [args] {
-         if (args->radius < 1 || args->radius > 64)
+         if (args->radius != 0 && (args->radius < 1 || args->radius > 64))
            throw InputError(fmt::format("--radius: {} not in [1, 64]", args->radius));
          if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, false);
          const ProgressFn progress = cli::terminal_progress();
@@ -106,12 +107,16 @@ const bool kRegistered = cli::register_command(
          // The merge's weak evidence, as the file keeps it: without it every
          // carved voxel counts as strong evidence.
          const std::optional<volume::Volume>& weak = filled->evidence().weak;
-         const handles::HandleReport report =
-             handles::find_handles(*filled, before ? &*before : nullptr,
-                                   {.radius_voxels = args->radius,
-                                    .removal_rule = handles::evidence_rule_for(*filled),
-                                    .weak_evidence = weak ? &*weak : nullptr,
-                                    .progress = progress});
+         const handles::HandleReport report = handles::find_handles(
+             *filled, before ? &*before : nullptr,
+             {.radius_voxels =
+                  args->radius != 0 ? args->radius
+                  : is_mesh_path(args->input)
+                      ? 8
+                      : handles::search_radius_for(handles::HandleRemovalOptions{}.max_loop_m, filled->voxel_size_m()),
+              .removal_rule = handles::evidence_rule_for(*filled),
+              .weak_evidence = weak ? &*weak : nullptr,
+              .progress = progress});
          if (!args->picture.empty()) {
            const Mesh mesh = extract::extract_mesh(*filled, {.fill = extract::Fill::kVrip});
            render::RenderOptions ro;

@@ -116,6 +116,10 @@ class NearestWithin {
   using DistanceType = float;
   using IndexType = std::uint32_t;
   explicit NearestWithin(float radius_sq) : best_(radius_sq) {}
+  // Starts from a known point at d2 (< the radius squared): the search then
+  // prunes every branch farther than it, and finds a strictly nearer point
+  // if there is one.
+  NearestWithin(float d2, std::uint32_t index) : best_(d2), index_(index), found_(true) {}
   void init() {}
   std::size_t size() const { return found_ ? 1 : 0; }
   bool full() const { return true; }
@@ -169,11 +173,20 @@ struct Match {
   double residual;  // n . (p - q)
 };
 
+// No nearest point known for a sample.
+constexpr std::uint32_t kNoHint = UINT32_MAX;
+
 // Calls visit(match) for every sample of `from` that matches a point of
-// `to` within `distance` at the given poses, in sample order.
+// `to` within `distance` at the given poses, in sample order. `hints` holds,
+// per sample, the nearest point of `to` found last time (or kNoHint); it is
+// updated. The search starts from that point when it is still within the
+// distance, which finds the same nearest point with far fewer tree nodes,
+// as the poses move by a fraction of the distance between iterations.
 template <class Visit>
 void for_each_match(const ScanData& from, const ScanData& to, const Pose& pose_from, const Pose& pose_to,
-                    double distance, double cos_normal, float min_confidence, Visit&& visit) {
+                    double distance, double cos_normal, float min_confidence, std::vector<std::uint32_t>& hints,
+                    Visit&& visit) {
+  if (hints.size() != from.samples.size()) hints.assign(from.samples.size(), kNoHint);
   // from's frame -> to's frame, for the query; the match is then read in world.
   const Mat3 r = pose_to.rotation.transpose() * pose_from.rotation;
   const Vec3 t = pose_to.rotation.transpose() * (pose_from.translation - pose_to.translation);
@@ -184,7 +197,8 @@ void for_each_match(const ScanData& from, const ScanData& to, const Pose& pose_f
   const auto& to_confidence = to.scan->mesh.confidence;
   const auto& from_confidence = from.scan->mesh.confidence;
   const float max_d2 = static_cast<float>(distance * distance);
-  for (const std::uint32_t i : from.samples) {
+  for (std::size_t k = 0; k < from.samples.size(); ++k) {
+    const std::uint32_t i = from.samples[k];
     const Vec3 p_local = to_eigen(from_points[i]);
     const Vec3 p_to = r * p_local + t;
     // Cheap rejection: outside to's bounds (grown by the distance) there is no match.
@@ -193,7 +207,14 @@ void for_each_match(const ScanData& from, const ScanData& to, const Pose& pose_f
     if (outside) continue;
     const float query[3] = {static_cast<float>(p_to.x()), static_cast<float>(p_to.y()), static_cast<float>(p_to.z())};
     NearestWithin nearest(max_d2);
+    if (hints[k] != kNoHint) {
+      const Vec3f& h = to_points[hints[k]];
+      const float dx = query[0] - h.x, dy = query[1] - h.y, dz = query[2] - h.z;
+      const float d2 = dx * dx + dy * dy + dz * dz;  // as nanoflann's L2_Simple_Adaptor sums it
+      if (d2 < max_d2) nearest = NearestWithin(d2, hints[k]);
+    }
     to.tree->findNeighbors(nearest, query, nanoflann::SearchParams());
+    hints[k] = nearest.found() ? nearest.index() : kNoHint;
     if (!nearest.found()) continue;
     const std::uint32_t j = nearest.index();
     if (to_confidence[j] < min_confidence) continue;
@@ -297,6 +318,7 @@ class Aligner {
     for (std::size_t a = 0; a < data_.size(); ++a)
       for (std::size_t b = a + 1; b < data_.size(); ++b)
         candidates_.push_back({static_cast<int>(a), static_cast<int>(b)});
+    hints_.resize(candidates_.size());
   }
 
   // Matches and residuals of every candidate pair at `distance`.
@@ -309,8 +331,10 @@ class Aligner {
         ++s.matches;
         s.residuals.push_back(static_cast<float>(std::abs(m.residual)));
       };
-      for_each_match(data_[a], data_[b], poses_[a], poses_[b], distance, cos_normal_, opts_.min_confidence, add);
-      for_each_match(data_[b], data_[a], poses_[b], poses_[a], distance, cos_normal_, opts_.min_confidence, add);
+      for_each_match(data_[a], data_[b], poses_[a], poses_[b], distance, cos_normal_, opts_.min_confidence,
+                     hints_[k][0], add);
+      for_each_match(data_[b], data_[a], poses_[b], poses_[a], distance, cos_normal_, opts_.min_confidence,
+                     hints_[k][1], add);
     });
     return stats;
   }
@@ -397,9 +421,10 @@ class Aligner {
         block.lever[from_offset / 6] += m.weight * (m.p - center_).squaredNorm();
         block.lever[to_offset / 6] += m.weight * (m.q - center_).squaredNorm();
       };
-      for_each_match(data_[a], data_[b], poses_[a], poses_[b], distance, cos_normal_, opts_.min_confidence,
+      auto& hints = hints_[edges_[e]];
+      for_each_match(data_[a], data_[b], poses_[a], poses_[b], distance, cos_normal_, opts_.min_confidence, hints[0],
                      [&](const Match& m) { add(m, 0, 6); });
-      for_each_match(data_[b], data_[a], poses_[b], poses_[a], distance, cos_normal_, opts_.min_confidence,
+      for_each_match(data_[b], data_[a], poses_[b], poses_[a], distance, cos_normal_, opts_.min_confidence, hints[1],
                      [&](const Match& m) { add(m, 6, 0); });
     });
     // Assembled in edge order: the same sums for any thread count.
@@ -508,7 +533,9 @@ class Aligner {
   std::vector<Pose> poses_;
   Vec3 center_ = Vec3::Zero();
   std::vector<std::array<int, 2>> candidates_;  // every pair (a < b)
-  std::vector<std::size_t> edges_;              // indices into candidates_
+  // Per candidate pair and direction (a to b, b to a): each sample's last nearest point.
+  mutable std::vector<std::array<std::vector<std::uint32_t>, 2>> hints_;
+  std::vector<std::size_t> edges_;  // indices into candidates_
   std::vector<bool> fixed_;
   std::vector<int> unknown_;  // first unknown of each scan, -1 if fixed
   int unknowns_ = 0;
@@ -574,9 +601,18 @@ AlignResult align_scans(std::span<const scan::AlignedScan> scans, const AlignOpt
     const std::vector<PairStats> after = aligner.measure(opts.residual_distance_m);
     aligner.report_pairs(before, &after, at_initial, result);
 
+    // The refined poses are kept only if they bring the scans closer
+    // together: on exact poses (synthetic scans) the residual is at the
+    // floor already, and the steps only slide scans along flat or symmetric
+    // surfaces, which no residual sees but the caps and the planes do.
+    result.kept_given = !(result.after.median_m < result.before.median_m);
+    if (result.kept_given) {
+      result.after = result.before;
+      for (PairReport& pair : result.pairs) pair.after = pair.before;
+    }
     for (std::size_t i = 0; i < scans.size(); ++i) {
       const Pose old_pose = pose_of(initial[i]);
-      const Pose& new_pose = aligner.poses()[i];
+      const Pose& new_pose = result.kept_given ? old_pose : aligner.poses()[i];
       ScanReport& s = result.scans[i];
       s.moved_m = (new_pose.apply(aligner.data(i).centroid) - old_pose.apply(aligner.data(i).centroid)).norm();
       const Eigen::AngleAxisd change(new_pose.rotation * old_pose.rotation.transpose());

@@ -92,7 +92,10 @@ struct AlignResult {
   std::vector<scan::RigidTransform> poses;  // refined to_world, one per scan
   std::vector<ScanReport> scans;
   std::vector<PairReport> pairs;  // every pair with any match at the residual distance, by (a, b)
-  Residuals before, after;        // over all pairs
+  Residuals before, after;        // over all pairs; after = of the poses returned
+  // The refined poses did not lower the median residual (exact poses, as
+  // synthetic scans have): the given ones are returned, unchanged.
+  bool kept_given = false;
   int edges = 0;                  // pairs used by the pose graph
   int parts = 0;                  // connected parts of the pose graph (isolated scans included)
   int iterations = 0;             // linear solves, all stages

@@ -687,12 +687,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   if (opts.genus_target && *opts.genus_target < 0)
     throw InputError("handles: genus_target: " + std::to_string(*opts.genus_target) + " is negative");
   const double h = filled.voxel_size_m();
-  // A plug of loop length L spans a tunnel about L / pi wide: the growth
-  // must reach half of that from either wall.
-  const int radius =
-      opts.genus_target
-          ? 16
-          : std::clamp(static_cast<int>(std::ceil(opts.max_loop_m / std::numbers::pi / 2 / h)) + 1, 2, 32);
+  const int radius = opts.genus_target ? 16 : search_radius_for(opts.max_loop_m, h);
   if (opts.progress) opts.progress("handles", 0.0);
   SolidGrid grid(filled, before_cut, opts.evidence, radius + 2, opts.weak_evidence);
   HandleRemovalStats stats;
@@ -845,9 +840,16 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   }
   stats.after = detail::topology_of(grid);
   write_back(grid, std::move(changed), filled);
+  stats.search_radius_voxels = radius;
   if (opts.explain_kept && stats.after.genus > 0) explain_kept(filled, before_cut, opts, radius, stats);
   if (opts.progress) opts.progress("handles", 1.0);
   return stats;
+}
+
+int search_radius_for(double max_loop_m, double voxel_size_m) {
+  // A plug of loop length L spans a tunnel about L / pi wide: the growth
+  // must reach half of that from either wall.
+  return std::clamp(static_cast<int>(std::ceil(max_loop_m / std::numbers::pi / 2 / voxel_size_m)) + 1, 2, 32);
 }
 
 std::string_view name(KeptReason reason) {

@@ -269,7 +269,13 @@ struct HandleRemovalStats {
   // than it.
   std::vector<KeptHandle> kept;
   std::int64_t kept_unlocated = 0;
+  int search_radius_voxels = 0;  // the searches' radius (16 with a genus target, else search_radius_for)
 };
+
+// The search radius, voxels, that locates every tunnel and tube whose loop
+// is shorter than max_loop_m (about max_loop_m / pi wide), in [2, 32]: the
+// one remove_handles uses, and `holefill handles` by default.
+int search_radius_for(double max_loop_m, double voxel_size_m);
 
 // Removes specks, cavities and the handles allowed by `opts` from `filled`
 // in place, flipping only voxels the evidence rule allows (see

@@ -252,8 +252,9 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
                  grid_words(e.dims) + ", about " + std::to_string(e.seen_voxels) + " SEEN voxels; the merge " +
                      format_bytes(e.bytes));
   }
+  const double check_s = clock.lap();  // the memory estimate, counted with the merge
   MergedScans merged = align_and_merge(scans, opts.align ? &align_opts : nullptr, merge_opts);
-  clock.lap();
+  merged.merge_s += clock.lap() - merged.align_s - merged.merge_s + check_s;
   const volume::VolumeStats merged_stats = volume::volume_stats(merged.volume);
   std::size_t points = 0;
   for (const auto& s : scans) points += s.scan.points.size();

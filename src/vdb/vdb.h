@@ -24,6 +24,10 @@
 //              written only if some voxel has a normal, as half floats
 //              (holefill's 1/127 steps survive them exactly).
 //
+// The volume's evidence masks (volume::Evidence) are holefill's own and are
+// not written: a volume read back from .vdb has none, and the handle stage
+// then counts every carved voxel as strong evidence.
+//
 // docs/formats.md describes the grids, how to open them in Blender and
 // Houdini, and the measured sizes and times against .hfv.
 #include <cstdint>

@@ -906,11 +906,16 @@ TEST_F(CliVolume, ExportVdbThenImportVdbGivesTheSameVolume) {
   const RunResult imported = run_ok({"import-vdb", arg("bunny.vdb"), "-o", arg("back.hfv")});
   EXPECT_NE(imported.out.find("back.hfv: "), std::string::npos) << imported.out;
 
+  // The voxels round-trip; the merge's evidence masks are holefill's own
+  // and stay behind (vdb.h).
   json original = parse_json(run_ok({"info", arg("bunny.hfv"), "--json"}));
   json back = parse_json(run_ok({"info", arg("back.hfv"), "--json"}));
+  EXPECT_GT(original["evidence"].value("weak_voxels", 0), 0);
+  EXPECT_TRUE(back["evidence"]["weak_voxels"].is_null());
   for (json* j : {&original, &back}) {
     j->erase("file");
     j->erase("file_bytes");
+    j->erase("evidence");
   }
   EXPECT_EQ(back, original);
   EXPECT_GT(original["voxels"].value("seen", 0), 0);
@@ -929,7 +934,10 @@ TEST_F(CliVolume, ExportVdbThenImportVdbGivesTheSameVolume) {
   for (int z = 0; z < a.dims().z; ++z)
     for (int y = 0; y < a.dims().y; ++y) differing_lines += !(a.encoded_line(y, z) == b.encoded_line(y, z));
   EXPECT_EQ(differing_lines, 0);
-  EXPECT_TRUE(read_text(at("back.hfv")) == read_text(at("bunny.hfv"))) << "the .hfv files differ";
+  volume::Volume without_evidence = a;
+  without_evidence.set_evidence({});
+  volume::write_volume(without_evidence, at("plain.hfv"));
+  EXPECT_TRUE(read_text(at("back.hfv")) == read_text(at("plain.hfv"))) << "the .hfv files differ";
 
   // zlib and half floats: the states still come back exactly.
   run_ok({"export-vdb", arg("bunny.hfv"), "-o", arg("half.vdb"), "--compression", "zip", "--half"});
@@ -1454,8 +1462,10 @@ TEST_F(CliAlign, RefinesMisalignedScansAndWritesAConfTheOtherCommandsRead) {
 TEST_F(CliAlign, ReconstructAlignsFirstAndReportsIt) {
   run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "6", "--spacing", "1mm", "--misalign",
           "0.5mm", "--seed", "3"});
+  // By default; --align says the same.
   const json j = parse_json(
-      run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("bunny.ply"), "--voxel", "2mm", "--align", "--json"}));
+      run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("bunny.ply"), "--voxel", "2mm", "--json"}));
+  EXPECT_FALSE(j.at("align").at("kept_given").get<bool>());
   ASSERT_TRUE(j.contains("align")) << j.dump();
   EXPECT_LT(j.at("align").at("after").at("median_mm").get<double>(),
             j.at("align").at("before").at("median_mm").get<double>());
@@ -1464,9 +1474,13 @@ TEST_F(CliAlign, ReconstructAlignsFirstAndReportsIt) {
   const RunResult table =
       run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b2.ply"), "--voxel", "2mm", "--align"});
   EXPECT_NE(table.out.find("align: 6 scans"), std::string::npos) << table.out;
-  const json plain =
-      parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b3.ply"), "--voxel", "2mm", "--json"}));
+  const json plain = parse_json(run_ok(
+      {"reconstruct", arg("scans/scans.conf"), "-o", arg("b3.ply"), "--voxel", "2mm", "--no-align", "--json"}));
   EXPECT_FALSE(plain.contains("align"));
+  EXPECT_LT(plain.at("seconds").at("align").get<double>(), 1e-3);
+  expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("b4.ply"), "--align", "--no-align"}), 2,
+               {"--no-align"});
+  EXPECT_FALSE(std::filesystem::exists(at("b4.ply")));
 }
 
 TEST_F(CliAlign, JitterMovesEveryPoseAndKeepsTheFiles) {

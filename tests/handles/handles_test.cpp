@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -714,6 +715,80 @@ TEST(RemoveHandles, SecondSearchRemovesMoreAndFlipsNoAnchor) {
   }
   EXPECT_GT(anchored_trials, 10);  // the anchors left work for a second search
   EXPECT_GT(helped, 40);           // and it did much of it (77 of 80 when written)
+}
+
+// A slab of SEEN voxels inside (distance -1 voxel, weight 1) pierced by a
+// column one voxel wide of SEEN voxels outside (+1 voxel, weight 1): a
+// tunnel that the evidence rule holds voxel by voxel, found only by the
+// third search, which lets it go when the scans' sample spacing says no scan
+// could resolve a tunnel that narrow.
+Volume pierced_slab(double spacing_m) {
+  const Dims d{16, 16, 6};
+  Volume v(d, 0.001, {0, 0, 0}, Element::empty());
+  std::vector<Element> line(static_cast<std::size_t>(d.x));
+  for (int z = 1; z <= 4; ++z)
+    for (int y = 2; y <= 13; ++y) {
+      for (int x = 0; x < d.x; ++x) {
+        const bool slab = x >= 2 && x <= 13;
+        const bool hole = x == 8 && y == 8;
+        line[x] = !slab ? Element::empty() : Element::seen(hole ? 1.0f : -1.0f, 1.0f, {0, 0, 1});
+      }
+      v.write_line(y, z, line);
+    }
+  v.set_evidence({.scan_spacing_m = spacing_m});
+  return v;
+}
+
+TEST(RemoveHandles, TunnelNarrowerThanTheScansResolveGoesAndWiderStays) {
+  {
+    Volume v = pierced_slab(0.002);  // a tunnel one 1 mm voxel wide, samples 2 mm apart
+    ASSERT_EQ(solid_topology(v).genus, 1);
+    const HandleRemovalStats s = remove_handles(v, nullptr, {.evidence = evidence_rule_for(v)});
+    EXPECT_EQ(s.after.genus, 0);
+    ASSERT_EQ(s.applied.size(), 1u);
+    EXPECT_EQ(s.applied[0].evidence.seen, s.applied[0].voxels);
+    EXPECT_TRUE(s.kept.empty());
+    EXPECT_EQ(*mesh_report(v).genus, 0);
+  }
+  for (const double spacing : {0.0, 0.0005}) {  // unknown, or samples finer than the tunnel
+    Volume v = pierced_slab(spacing);
+    const HandleRemovalStats s = remove_handles(v, nullptr, {.evidence = evidence_rule_for(v)});
+    EXPECT_EQ(s.after.genus, 1) << spacing;
+    EXPECT_TRUE(s.applied.empty());
+    // The handle left is located, with its reason: its repairs are short
+    // but cross SEEN voxels the rule holds.
+    ASSERT_EQ(s.kept.size(), 1u);
+    EXPECT_EQ(s.kept[0].reason, KeptReason::kForbidden);
+    EXPECT_GT(s.kept[0].handle.cheaper().evidence.seen, 0);
+    EXPECT_NEAR(s.kept[0].handle.position_m.x, 0.008, 0.0015);
+    EXPECT_NEAR(s.kept[0].handle.position_m.y, 0.008, 0.0015);
+    EXPECT_EQ(s.kept_unlocated, 0);
+  }
+  {  // a loop threshold below the tunnel's loop: kept for its length
+    Volume v = pierced_slab(0.002);
+    const HandleRemovalStats s = remove_handles(v, nullptr, {.max_loop_m = 0.001, .evidence = evidence_rule_for(v)});
+    EXPECT_EQ(s.after.genus, 1);
+    ASSERT_EQ(s.kept.size(), 1u);
+    EXPECT_EQ(s.kept[0].reason, KeptReason::kLoopTooLong);
+  }
+  {  // a genus target reached first
+    Volume v = pierced_slab(0.0);
+    const HandleRemovalStats s = remove_handles(v, nullptr, {.genus_target = 1, .evidence = evidence_rule_for(v)});
+    ASSERT_EQ(s.kept.size(), 1u);
+    EXPECT_EQ(s.kept[0].reason, KeptReason::kTargetReached);
+  }
+}
+
+TEST(EvidenceRuleFor, WidensTheAmbiguityToTheScansDisagreement) {
+  Volume v({4, 4, 4}, 0.0001, {0, 0, 0});
+  EXPECT_FLOAT_EQ(evidence_rule_for(v).ambiguous_seen_voxels, EvidenceRule{}.ambiguous_seen_voxels);
+  EXPECT_EQ(evidence_rule_for(v).unresolved_loop_m, 0);
+  v.set_evidence({.scan_disagreement_m = 0.0001, .scan_spacing_m = 0.0005});
+  EXPECT_FLOAT_EQ(evidence_rule_for(v).ambiguous_seen_voxels, 1.0f);  // 0.1 mm at 0.1 mm voxels
+  EXPECT_NEAR(evidence_rule_for(v).unresolved_loop_m, std::numbers::pi * 0.0005, 1e-12);
+  Volume coarse({4, 4, 4}, 0.001, {0, 0, 0});
+  coarse.set_evidence({.scan_disagreement_m = 0.0001});
+  EXPECT_FLOAT_EQ(evidence_rule_for(coarse).ambiguous_seen_voxels, 0.25f);  // never below the default
 }
 
 TEST(HandleOptions, OutOfRangeThrowsInputError) {

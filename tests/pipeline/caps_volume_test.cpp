@@ -153,9 +153,10 @@ TEST(PipelineCapsVolume, KeptVolumeOfTheTorusSeenFromAboveStaysATorus) {
 // like the pipeline's mesh. Its caps pass within a voxel of observed voxels
 // and of each other; before the write-back refused new pieces, the band's
 // signs left two specks (8 and 20 faces) there.
-ReconstructResult kept_bunny(double voxel_size_m) {
+ReconstructResult kept_bunny(double voxel_size_m, bool align = true) {
   ReconstructOptions opts;
   opts.voxel_size_m = voxel_size_m;
+  opts.align = align;
   opts.keep_volume = true;
   return reconstruct(HOLEFILL_DATA_DIR "/bunny/scans/bun.conf", opts);
 }
@@ -172,12 +173,13 @@ TEST(PipelineCapsVolume, KeptVolumeOfTheBunnyIsOnePieceOfGenusZero) {
   EXPECT_EQ(r.report.components, 1u);
 }
 
-// At 0.25 mm one of the bunny's faired caps passes within a voxel of the
-// observed surface and, written back, would join the two by a voxel: the
-// kept volume extracted at genus 1 beside a mesh of genus 0. The write-back
-// keeps that cap as the cut made it, so the two agree.
+// At 0.25 mm, with the poses as given, one of the bunny's faired caps
+// passes within a voxel of the observed surface and, written back, would
+// join the two by a voxel: the kept volume extracted at genus 1 beside a
+// mesh of genus 0. The write-back keeps that cap as the cut made it, so the
+// two agree. (With the aligned poses no cap comes that close.)
 TEST(PipelineCapsVolume, AFineBunnysKeptVolumeHasNoHandleTheMeshHasNot) {
-  const ReconstructResult r = kept_bunny(0.00025);
+  const ReconstructResult r = kept_bunny(0.00025, false);
   ASSERT_TRUE(r.volume && r.caps_volume);
   EXPECT_GE(r.caps_volume->caps_kept_flat, 1u);
   EXPECT_LT(r.caps_volume->caps_kept_flat, r.caps_volume->caps / 10);

@@ -253,6 +253,7 @@ TEST(PipelineAlign, MisalignedScansGetTheirTopologyAndAccuracyBack) {
   ReconstructOptions opts;
   opts.voxel_size_m = voxel;
   opts.remove_handles = false;
+  opts.align = false;
   const auto given = scan_and_reconstruct(scene, setup, opts);
   opts.align = true;
   const auto aligned = scan_and_reconstruct(scene, setup, opts);
@@ -271,6 +272,71 @@ TEST(PipelineAlign, MisalignedScansGetTheirTopologyAndAccuracyBack) {
   EXPECT_LE(aligned.error.max_voxels, kMaxObservedErrorVoxels);
   ASSERT_TRUE(aligned.result.alignment.has_value());
   EXPECT_LT(aligned.result.alignment->after.median_m, 0.2 * aligned.result.alignment->before.median_m);
+}
+
+// The evidence travels with a saved volume: `merge` then reconstruct of the
+// file gives the mesh and the handle stage's figures that reconstruct gives
+// from the scans, and the handles reported on the kept volume are the ones
+// the run said it kept, with the same verdicts.
+TEST(PipelineEvidence, SavedVolumesGiveWhatTheInMemoryRunGave) {
+  const float voxel = 0.001f;
+  const Scene scene = scene_of(shapes::Kind::kDoubleTorus, 60 * voxel);
+  ScanSetup setup = setup_for(voxel);
+  setup.misalign_translation_m = 0.5f * voxel;  // something for the alignment and the weak evidence
+  setup.misalign_rotation_rad = 0.5f * 3.14159265f / 180;
+  const testing::TempDir dir;
+  const testing::WrittenScans scans = testing::write_scene_scans(scene, setup, dir.path());
+  ReconstructOptions opts;
+  opts.voxel_size_m = voxel;
+  opts.handle_max_loop_m = 0.004;  // so that handles are kept, some located
+  opts.keep_volume = true;
+  const ReconstructResult direct = reconstruct(scans.conf, opts);
+  ASSERT_TRUE(direct.handles && direct.volume);
+
+  // As `holefill merge` writes it.
+  std::vector<scan::AlignedScan> loaded = scan::load_scans(scans.conf);
+  align::AlignOptions align_opts = opts.alignment;
+  MergedScans merged = align_and_merge(loaded, &align_opts, merge_options_for(opts));
+  ASSERT_TRUE(merged.volume.evidence().weak.has_value());
+  EXPECT_GT(merged.volume.evidence().scan_disagreement_m, 0);
+  EXPECT_GT(merged.volume.evidence().scan_spacing_m, 0);
+  volume::write_volume(merged.volume, dir.path() / "merged.hfv");
+  opts.keep_volume = false;
+  const ReconstructResult from_file = reconstruct_volume(volume::read_volume(dir.path() / "merged.hfv"), opts);
+  EXPECT_EQ(from_file.mesh.positions, direct.mesh.positions);
+  EXPECT_EQ(from_file.mesh.triangles, direct.mesh.triangles);
+  ASSERT_TRUE(from_file.handles.has_value());
+  EXPECT_EQ(from_file.handles->after.genus, direct.handles->after.genus);
+  EXPECT_EQ(from_file.handles->applied.size(), direct.handles->applied.size());
+  EXPECT_EQ(from_file.handles->flipped_voxels, direct.handles->flipped_voxels);
+  const volume::Volume read = volume::read_volume(dir.path() / "merged.hfv");
+  ASSERT_TRUE(read.evidence().weak.has_value());
+  EXPECT_EQ(volume::volume_stats(*read.evidence().weak).unseen,
+            volume::volume_stats(*merged.volume.evidence().weak).unseen);
+  EXPECT_EQ(read.evidence().scan_spacing_m, merged.volume.evidence().scan_spacing_m);
+
+  // The kept volume: filled, with its own evidence; its handles are the kept ones.
+  volume::write_volume(*direct.volume, dir.path() / "kept.hfv");
+  const volume::Volume kept = volume::read_volume(dir.path() / "kept.hfv");
+  ASSERT_TRUE(kept.evidence().unseen_before_fill.has_value());
+  const volume::Volume* weak = kept.evidence().weak ? &*kept.evidence().weak : nullptr;
+  const handles::HandleReport report = handles::find_handles(kept, &*kept.evidence().unseen_before_fill,
+                                                             {.radius_voxels = direct.handles->search_radius_voxels,
+                                                              .removal_rule = handles::evidence_rule_for(kept),
+                                                              .weak_evidence = weak});
+  EXPECT_EQ(static_cast<std::int64_t>(direct.handles->kept.size()) + direct.handles->kept_unlocated,
+            direct.handles->after.genus);
+  EXPECT_EQ(report.before.genus, direct.handles->after.genus);
+  EXPECT_EQ(report.unlocated, direct.handles->kept_unlocated);
+  ASSERT_EQ(report.handles.size(), direct.handles->kept.size());
+  for (std::size_t k = 0; k < report.handles.size(); ++k) {
+    const handles::RepairSite& a = report.handles[k].cheaper();
+    const handles::RepairSite& b = direct.handles->kept[k].handle.cheaper();
+    EXPECT_EQ(a.repair, b.repair) << k;
+    EXPECT_EQ(a.voxels, b.voxels) << k;
+    EXPECT_EQ(a.allowed, b.allowed) << k;
+    EXPECT_NEAR(a.position_m.x, b.position_m.x, voxel) << k;
+  }
 }
 
 }  // namespace

@@ -184,6 +184,133 @@ TEST(VolumeHfv, UnknownVersionAndLayoutAreInputErrors) {
   expect_input_error(dir / "a.hfv", {"element layout"});
 }
 
+// A mask of `d`: UNSEEN where (x + 2y + 3z) % period == 0.
+Volume striped_mask(Dims d, int period) {
+  Volume m(d, 0.001, {0, 0, 0}, Element::empty());
+  std::vector<Element> line(static_cast<std::size_t>(d.x));
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y) {
+      for (int x = 0; x < d.x; ++x) line[x] = (x + 2 * y + 3 * z) % period == 0 ? Element::unseen() : Element::empty();
+      m.write_line(y, z, line);
+    }
+  return m;
+}
+
+void expect_same_evidence(const Evidence& a, const Evidence& b) {
+  ASSERT_EQ(a.weak.has_value(), b.weak.has_value());
+  ASSERT_EQ(a.unseen_before_fill.has_value(), b.unseen_before_fill.has_value());
+  if (a.weak) expect_same(*a.weak, *b.weak);
+  if (a.unseen_before_fill) expect_same(*a.unseen_before_fill, *b.unseen_before_fill);
+  EXPECT_EQ(a.scan_disagreement_m, b.scan_disagreement_m);
+  EXPECT_EQ(a.scan_spacing_m, b.scan_spacing_m);
+}
+
+TEST(VolumeHfv, EvidenceRoundTripsExactlyInVersionTwo) {
+  test::TempDir dir;
+  Volume vol = test::random_volume({50, 33, 21}, 29);
+  const Dims d = vol.dims();
+  auto with_origin = [&](const Volume& m) {  // masks share the volume's grid
+    Volume out(d, vol.voxel_size_m(), vol.origin_m(), Element::empty());
+    for (int z = 0; z < d.z; ++z)
+      for (int y = 0; y < d.y; ++y) {
+        EncodedLine line = m.encoded_line(y, z);
+        out.exchange_line(y, z, line);
+      }
+    return out;
+  };
+  for (int masks = 0; masks < 4; ++masks) {
+    Evidence e{.scan_disagreement_m = 9.6e-5, .scan_spacing_m = 7.5e-4};
+    if (masks & 1) e.weak = with_origin(striped_mask(d, 7));
+    if (masks & 2) e.unseen_before_fill = with_origin(striped_mask(d, 3));
+    Volume v = vol;
+    v.set_evidence(e);
+    write_volume(v, dir / "e.hfv");
+    EXPECT_EQ(slurp(dir / "e.hfv")[8], 2) << masks;
+    const Volume back = read_volume(dir / "e.hfv");
+    expect_same(back, v);
+    expect_same_evidence(back.evidence(), v.evidence());
+  }
+}
+
+TEST(VolumeHfv, VolumeWithoutEvidenceIsVersionOneAndReadsWithNone) {
+  test::TempDir dir;
+  const Volume vol = test::random_volume({20, 10, 6}, 5);
+  write_volume(vol, dir / "a.hfv");
+  EXPECT_EQ(slurp(dir / "a.hfv")[8], 1);  // readable by older holefill
+  EXPECT_TRUE(read_volume(dir / "a.hfv").evidence().empty());
+}
+
+// tiny_file's volume with a weak-evidence mask of its grid: 68 bytes of
+// header, 4 of scanlines, the mask count at 72, disagreement at 76, spacing
+// at 84, the mask's kind at 92, its size at 96 and its two lines at 104.
+std::vector<std::uint8_t> tiny_file_with_mask(const test::TempDir& dir) {
+  Volume v({4, 2, 1}, 0.001, {0, 0, 0}, Element::empty());
+  v.set_evidence({.weak = Volume({4, 2, 1}, 0.001, {0, 0, 0}, Element::empty()), .scan_disagreement_m = 1e-4});
+  write_volume(v, dir / "tiny2.hfv");
+  std::vector<std::uint8_t> bytes = slurp(dir / "tiny2.hfv");
+  EXPECT_EQ(bytes.size(), 68u + 4 + 20 + 12 + 4 + 4);
+  return bytes;
+}
+
+TEST(VolumeHfv, DamagedEvidenceIsAnInputErrorNamingThePlace) {
+  test::TempDir dir;
+  const std::vector<std::uint8_t> good = tiny_file_with_mask(dir);
+  ASSERT_EQ(good[104], 1);     // the mask's first line: one byte of runs,
+  ASSERT_EQ(good[105], 0x03);  // a constant EMPTY run of 4
+  auto expect = [&](std::vector<std::uint8_t> bytes, std::initializer_list<std::string> parts) {
+    fix_checksum(bytes);
+    spit(dir / "bad.hfv", bytes);
+    expect_input_error(dir / "bad.hfv", parts);
+  };
+  std::vector<std::uint8_t> b = good;
+  b[72] = 3;
+  expect(b, {"byte 72", "mask count 3"});
+  b = good;
+  b[92] = 7;
+  expect(b, {"byte 92", "unknown mask kind 7"});
+  b = good;
+  b[83] = 0x7F;  // the disagreement's top byte: NaN
+  b[82] = 0xF8;
+  expect(b, {"scan disagreement"});
+  b = good;
+  b[105] = 0x83;  // a constant SEEN run
+  expect(b, {"weak-evidence mask: line y=0 z=0", "a SEEN run in a mask"});
+  b = good;
+  b.insert(b.end() - 4, 0);
+  expect(b, {"1 bytes after the last mask"});
+  for (std::size_t n = 69; n < good.size(); ++n) {
+    spit(dir / "t.hfv", {good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n)});
+    EXPECT_THROW((void)read_volume(dir / "t.hfv"), InputError) << n;
+  }
+}
+
+TEST(VolumeEvidence, MasksMustShareTheGridAndHoldNoSeenVoxel) {
+  Volume v({4, 3, 2}, 0.001, {0, 0, 0});
+  EXPECT_THROW(v.set_evidence({.weak = Volume({4, 3, 3}, 0.001, {0, 0, 0})}), InputError);
+  EXPECT_THROW(v.set_evidence({.unseen_before_fill = Volume({4, 3, 2}, 0.001, {0, 0, 0}, Element::seen(1, 1, {}))}),
+               InputError);
+  EXPECT_THROW(v.set_evidence({.scan_spacing_m = -1}), InputError);
+  EXPECT_TRUE(v.evidence().empty());
+  v.set_evidence({.scan_spacing_m = 1e-3});
+  const Volume copy = v;  // copies share it
+  EXPECT_EQ(&copy.evidence(), &v.evidence());
+}
+
+TEST(VolumeEvidence, GrownGridPadsTheMasksAsNeverObserved) {
+  Volume v({4, 3, 2}, 0.001, {0, 0, 0}, Element::empty());
+  v.set_evidence({.weak = Volume({4, 3, 2}, 0.001, {0, 0, 0}, Element::unseen()),
+                  .unseen_before_fill = Volume({4, 3, 2}, 0.001, {0, 0, 0}, Element::empty()),
+                  .scan_spacing_m = 1e-3});
+  const Volume g = grown_grid(v, {1, 0, 2}, {0, 1, 0});
+  ASSERT_EQ(g.dims(), (Dims{5, 4, 4}));
+  EXPECT_EQ(g.origin_m()[0], -0.001);
+  EXPECT_EQ(g.evidence().scan_spacing_m, 1e-3);
+  const VolumeStats weak = volume_stats(*g.evidence().weak), before = volume_stats(*g.evidence().unseen_before_fill);
+  EXPECT_EQ(weak.unseen, 4 * 3 * 2);                // the old grid's, nothing weak added
+  EXPECT_EQ(before.unseen, 5 * 4 * 4 - 4 * 3 * 2);  // the added voxels were never observed
+  EXPECT_EQ(g.encoded_line(0, 2).at(1).state, State::kEmpty);
+}
+
 TEST(VolumeHfv, FailedWriteLeavesTheOldFile) {
   test::TempDir dir;
   write_volume(Volume({4, 2, 1}, 0.001, {0, 0, 0}), dir / "a.hfv");
