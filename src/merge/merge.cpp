@@ -56,25 +56,29 @@ struct DepthImage {
   // to_image[row] . (i, j, k, 1), fu and fv in pixels, z in voxels.
   std::array<std::array<double, 4>, 3> to_image{};
 
-  // Per block of pixels: whether every pixel may carve (and so has a
-  // surface), the largest depth, and the smallest depth of a surface pixel
-  // (+inf if none). A run of voxels whose nearest pixels all lie in blocks
-  // that put it far in front of (or far behind) the surface is carved (or
-  // skipped) whole, without its per-voxel lookups. Two levels: blocks of
-  // 2^kBlockShift[l] pixels on a side.
+  // A min-max pyramid of the image: level l holds, per block of
+  // 2^(kFinestBlockShift + l) pixels on a side, the bounds below, up to the
+  // level of one block. A run of voxels whose nearest pixels all lie in
+  // blocks that put it far in front of (or far behind) the surface is carved
+  // (or skipped) whole, without its per-voxel lookups.
   struct Block {
-    float max_depth = kNoSurface;
+    // The largest depth of the block's pixels if every one may carve (and
+    // so has a surface), else +inf: a voxel farther in front than this may
+    // be carved by any of them.
+    float carve_depth = -std::numeric_limits<float>::infinity();
+    // The smallest depth of a surface pixel (+inf if none).
     float min_depth = std::numeric_limits<float>::infinity();
-    bool all_carvable = true;
     void add(const Block& b) {
-      max_depth = std::max(max_depth, b.max_depth);
+      carve_depth = std::max(carve_depth, b.carve_depth);
       min_depth = std::min(min_depth, b.min_depth);
-      all_carvable = all_carvable && b.all_carvable;
     }
   };
-  static constexpr std::array<int, 2> kBlockShift = {3, 6};
-  std::array<int, 2> blocks_x{};
-  std::array<std::vector<Block>, 2> blocks;
+  struct Level {
+    int blocks_x = 0, blocks_y = 0;
+    std::vector<Block> blocks;  // row-major
+  };
+  static constexpr int kFinestBlockShift = 2;
+  std::vector<Level> pyramid;
   bool is_empty() const { return width == 0; }
 };
 
@@ -219,29 +223,43 @@ void mark_carvable(DepthImage& img, int r) {
   }
 }
 
-// Fills img.blocks, both levels, from its depths and carvable flags.
-void summarize_blocks(DepthImage& img) {
-  for (int level = 0; level < 2; ++level) {
-    const int shift = DepthImage::kBlockShift[level];
-    img.blocks_x[level] = ((img.width - 1) >> shift) + 1;
-    img.blocks[level].assign(std::size_t(img.blocks_x[level]) * (((img.height - 1) >> shift) + 1), {});
+// The pyramid's level sizes for a width x height image: blocks of
+// 2^(kFinestBlockShift + l) pixels, down to a single block.
+std::vector<std::array<int, 2>> pyramid_shape(int width, int height) {
+  std::vector<std::array<int, 2>> shape;
+  for (int shift = DepthImage::kFinestBlockShift;; ++shift) {
+    shape.push_back({((width - 1) >> shift) + 1, ((height - 1) >> shift) + 1});
+    if (shape.back()[0] == 1 && shape.back()[1] == 1) return shape;
   }
-  // Pixels into fine blocks, fine blocks into coarse ones.
-  const int fine = DepthImage::kBlockShift[0], up = DepthImage::kBlockShift[1] - fine;
+}
+
+// Fills img.pyramid from its depths and carvable flags.
+void build_pyramid(DepthImage& img) {
+  const std::vector<std::array<int, 2>> shape = pyramid_shape(img.width, img.height);
+  img.pyramid.assign(shape.size(), {});
+  for (std::size_t l = 0; l < shape.size(); ++l) {
+    img.pyramid[l].blocks_x = shape[l][0];
+    img.pyramid[l].blocks_y = shape[l][1];
+    img.pyramid[l].blocks.assign(std::size_t(shape[l][0]) * shape[l][1], {});
+  }
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const int fine = DepthImage::kFinestBlockShift;
+  DepthImage::Level& finest = img.pyramid[0];
   for (int r = 0; r < img.height; ++r)
     for (int c = 0; c < img.width; ++c) {
       const std::size_t at = std::size_t(r) * img.width + c;
       const float d = img.samples[at].depth_vox;
-      img.blocks[0][std::size_t(r >> fine) * img.blocks_x[0] + (c >> fine)].add(
-          {.max_depth = d,
-           .min_depth = d != kNoSurface ? d : std::numeric_limits<float>::infinity(),
-           .all_carvable = img.normal_q[at][3] != 0});
+      finest.blocks[std::size_t(r >> fine) * finest.blocks_x + (c >> fine)].add(
+          {.carve_depth = img.normal_q[at][3] != 0 ? d : kInf, .min_depth = d != kNoSurface ? d : kInf});
     }
-  const int fine_rows = static_cast<int>(img.blocks[0].size()) / img.blocks_x[0];
-  for (int by = 0; by < fine_rows; ++by)
-    for (int bx = 0; bx < img.blocks_x[0]; ++bx)
-      img.blocks[1][std::size_t(by >> up) * img.blocks_x[1] + (bx >> up)].add(
-          img.blocks[0][std::size_t(by) * img.blocks_x[0] + bx]);
+  for (std::size_t l = 1; l < img.pyramid.size(); ++l) {
+    const DepthImage::Level& below = img.pyramid[l - 1];
+    DepthImage::Level& level = img.pyramid[l];
+    for (int by = 0; by < below.blocks_y; ++by)
+      for (int bx = 0; bx < below.blocks_x; ++bx)
+        level.blocks[std::size_t(by >> 1) * level.blocks_x + (bx >> 1)].add(
+            below.blocks[std::size_t(by) * below.blocks_x + bx]);
+  }
 }
 
 // Renders the scan's triangles at pixel centres, keeping the front-most
@@ -340,7 +358,7 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
     }
   if (!(img.min_depth_vox <= img.max_depth_vox)) return {};  // no pixel centre covered
   mark_carvable(img, static_cast<int>(std::ceil(carve_margin_voxels * voxel_m / pixel)));
-  summarize_blocks(img);
+  build_pyramid(img);
 
   // Voxel index -> world -> scan frame -> image, composed once into one
   // affine map; lines then step it in x.
@@ -373,10 +391,19 @@ void clip_affine(double a, double b, double min, double max, int& lo, int& hi) {
   hi = std::min(hi, static_cast<int>(std::min(double{kMaxDimVoxels}, std::ceil(t1) + 1)));
 }
 
-// Dense accumulators for one line; reused from line to line by one worker.
+// Voxels per chunk of a line: the unit in which a line's voxels are either
+// decided whole (carved or skipped) or visited one by one, and in which the
+// accumulators are cleared and encoded.
+constexpr int kChunkShift = 3, kChunkVoxels = 1 << kChunkShift;
+
+// The accumulators of one line; reused from line to line by one worker. A
+// line holds, per scan, runs of voxels carved whole (carve_runs) and chunks
+// visited voxel by voxel (dirty), whose sums sit in dense arrays; everything
+// else is zero, so clearing and encoding cost O(runs + dirty voxels), not
+// O(line length).
 struct LineAccumulator {
   std::vector<float> weight, weighted_distance, weighted_abs_distance, nx, ny, nz;
-  std::vector<std::uint8_t> carved;  // scans that carved the voxel, saturating at 255
+  std::vector<std::uint8_t> carved;  // scans that carved the voxel one by one, saturating at 255
   std::vector<std::uint8_t> near;    // some carving scan's surface was within the weak distance
   // The part of the sums above from deep behind a scan's surface
   // (MergeOptions::deep_back_voxels), and the normal sum of the scans that
@@ -384,7 +411,17 @@ struct LineAccumulator {
   // deep part is taken out again.
   std::vector<float> deep_weight, deep_weighted_distance, deep_weighted_abs_distance, deep_nx, deep_ny, deep_nz;
   std::vector<float> front_nx, front_ny, front_nz;
-  int touched_lo = 0, touched_hi = -1;
+  // Voxel ranges [first, last] that one scan carved whole (none near its
+  // surface); ranges of different scans may overlap, each counts once.
+  std::vector<std::array<int, 2>> carve_runs;
+  std::size_t scan_runs_begin = 0;  // where the current scan's carve_runs start
+  std::vector<int> dirty;  // chunks visited voxel by voxel, in no order
+  // Per chunk: kVisited if in `dirty`, | kHasSums if some voxel of it has
+  // sums (else only carved and near may be nonzero there).
+  static constexpr std::uint8_t kVisited = 1, kHasSums = 2;
+  std::vector<std::uint8_t> chunk_flags;
+  // Filled by prepare(): (voxel, +1 or -1) where a carve run starts or ends.
+  std::vector<std::array<int, 2>> carve_events;
 
   explicit LineAccumulator(int n)
       : weight(n),
@@ -403,22 +440,93 @@ struct LineAccumulator {
         deep_nz(n),
         front_nx(n),
         front_ny(n),
-        front_nz(n) {}
+        front_nz(n),
+        chunk_flags(((n - 1) >> kChunkShift) + 1) {}
+
   void carve(int i, bool is_near) {
     carved[i] = static_cast<std::uint8_t>(carved[i] + (carved[i] < 255));
     near[i] |= is_near;
   }
+  void begin_scan() { scan_runs_begin = carve_runs.size(); }
+  // The current scan carves [first, last], none of it near its surface.
+  void carve_run(int first, int last) {
+    if (carve_runs.size() > scan_runs_begin && carve_runs.back()[1] + 1 == first)
+      carve_runs.back()[1] = last;
+    else
+      carve_runs.push_back({first, last});
+  }
+  void mark_dirty(int chunk, bool has_sums) {
+    if (!chunk_flags[chunk]) dirty.push_back(chunk);
+    chunk_flags[chunk] |= kVisited | (has_sums ? kHasSums : 0);
+  }
+  bool is_reached() const { return !dirty.empty() || !carve_runs.empty(); }
 
   void clear() {
-    for (int i = touched_lo; i <= touched_hi; ++i) {
-      weight[i] = weighted_distance[i] = weighted_abs_distance[i] = nx[i] = ny[i] = nz[i] = 0;
-      deep_weight[i] = deep_weighted_distance[i] = deep_weighted_abs_distance[i] = deep_nx[i] = deep_ny[i] =
-          deep_nz[i] = front_nx[i] = front_ny[i] = front_nz[i] = 0;
-      carved[i] = near[i] = 0;
+    const int n = static_cast<int>(weight.size());
+    for (const int chunk : dirty) {
+      const int begin = chunk << kChunkShift, end = std::min(n, begin + kChunkVoxels);
+      if (chunk_flags[chunk] & kHasSums)
+        for (int i = begin; i < end; ++i) {
+          weight[i] = weighted_distance[i] = weighted_abs_distance[i] = nx[i] = ny[i] = nz[i] = 0;
+          deep_weight[i] = deep_weighted_distance[i] = deep_weighted_abs_distance[i] = deep_nx[i] = deep_ny[i] =
+              deep_nz[i] = front_nx[i] = front_ny[i] = front_nz[i] = 0;
+        }
+      for (int i = begin; i < end; ++i) carved[i] = near[i] = 0;
+      chunk_flags[chunk] = 0;
     }
-    touched_lo = 0;
-    touched_hi = -1;
+    dirty.clear();
+    carve_runs.clear();
+    scan_runs_begin = 0;
   }
+  // Sorts the dirty chunks and the carve runs' ends, for sweep().
+  void prepare() {
+    std::sort(dirty.begin(), dirty.end());
+    carve_events.clear();
+    for (const auto& [first, last] : carve_runs) {
+      carve_events.push_back({first, 1});
+      carve_events.push_back({last + 1, -1});
+    }
+    std::sort(carve_events.begin(), carve_events.end());
+  }
+  // Walks the line's n voxels in order after prepare(), appending to `runs`
+  // constant(carving scans) for each stretch outside the dirty chunks and
+  // voxel(i, carving scans, whether its chunk has sums) for each voxel in
+  // them.
+  template <class Constant, class Voxel>
+  void sweep(int n, std::vector<volume::EncodedLine::Run>& runs, Constant constant, Voxel voxel) const {
+    runs.clear();
+    // Joins constant EMPTY or UNSEEN runs (EncodedLine::encode would join
+    // them too, and equal SEEN voxels as well).
+    auto push = [&](const volume::Element& e, int count) {
+      if (!runs.empty() && e.state != volume::State::kSeen && runs.back().element.state == e.state)
+        runs.back().count += static_cast<std::uint32_t>(count);
+      else
+        runs.push_back({e, static_cast<std::uint32_t>(count)});
+    };
+    std::size_t event = 0, next_dirty = 0;
+    int carving = 0;
+    auto advance_to = [&](int x) {
+      for (; event < carve_events.size() && carve_events[event][0] <= x; ++event) carving += carve_events[event][1];
+    };
+    for (int x = 0; x < n;) {
+      advance_to(x);
+      const int dirty_at = next_dirty < dirty.size() ? dirty[next_dirty] << kChunkShift : n;
+      if (dirty_at == x) {
+        const bool has_sums = (chunk_flags[x >> kChunkShift] & kHasSums) != 0;
+        for (const int end = std::min(n, x + kChunkVoxels); x < end; ++x) {
+          advance_to(x);
+          push(voxel(x, carved[x] + carving, has_sums), 1);
+        }
+        ++next_dirty;
+        continue;
+      }
+      const int event_at = event < carve_events.size() ? carve_events[event][0] : n;
+      const int stop = std::min({event_at, dirty_at, n});
+      push(constant(carving), stop - x);
+      x = stop;
+    }
+  }
+
   // Whether voxel i's deep-back part goes: it is the back of a surface that
   // faces away from the surface the voxel lies in front of (the other side
   // of a thin wall), not a misregistered scan of the same side.
@@ -437,15 +545,6 @@ struct LineAccumulator {
             weighted_abs_distance[i] - deep_weighted_abs_distance[i],
             {nx[i] - deep_nx[i], ny[i] - deep_ny[i], nz[i] - deep_nz[i]}};
   }
-  void touch(int lo, int hi) {
-    if (touched_hi < touched_lo) {
-      touched_lo = lo;
-      touched_hi = hi;
-    } else {
-      touched_lo = std::min(touched_lo, lo);
-      touched_hi = std::max(touched_hi, hi);
-    }
-  }
 };
 
 // A line's affine map to one image in float, as the voxel loop steps it:
@@ -454,42 +553,38 @@ struct LineMap {
   float au, bu, av, bv, az, bz;
 };
 
-enum class SegmentKind { kMixed, kFarInFront, kFarBehind };
+// The most blocks blocks_under reads: it takes the finest level of the
+// pyramid where the segment's pixels span no more.
+constexpr int kMaxBlocksRead = 16;
 
-// Voxels per segment of a line that classify_segment decides at once: a
-// coarse segment against the coarse blocks, and if that is mixed, each of
-// its fine segments against the fine blocks.
-constexpr int kCoarseSegmentVoxels = 64, kFineSegmentVoxels = 8;
-
-// kFarInFront: every voxel of [i0, i1] is more than `far` in front of its
-// nearest pixel's depth and that pixel may carve, so the voxel loop would
-// carve each (not near); kFarBehind: every voxel has no surface at its
-// nearest pixel or is more than `far` behind it, so the loop would skip
-// each. Decided from the blocks under the pixels the segment can take as
-// nearest, with a pixel and a thousandth of a voxel of slack: the bounds are
-// conservative whatever the rounding of the per-voxel arithmetic.
-SegmentKind classify_segment(const DepthImage& img, int level, const LineMap& m, int i0, int i1, float far) {
+// The bounds of the pyramid's blocks under every pixel that a voxel of
+// [i0, i1] can take as nearest (its pixel box with a pixel of slack, so
+// that the rounding of the per-voxel arithmetic cannot leave it), at the
+// finest level where that box spans at most kMaxBlocksRead blocks; none
+// unless every voxel's bilinear cell lies inside the image, as the voxel
+// loop requires (or it skips some of them for another reason).
+std::optional<DepthImage::Block> blocks_under(const DepthImage& img, const LineMap& m, int i0, int i1) {
   const float f0 = static_cast<float>(i0), f1 = static_cast<float>(i1);
   const float u0 = m.au + m.bu * f0, u1 = m.au + m.bu * f1;
   const float v0 = m.av + m.bv * f0, v1 = m.av + m.bv * f1;
   const float u_lo = std::min(u0, u1), u_hi = std::max(u0, u1);
   const float v_lo = std::min(v0, v1), v_hi = std::max(v0, v1);
-  // Every voxel's bilinear cell must lie inside the image, as the loop
-  // requires, or the loop skips some of them for another reason.
-  if (!(u_lo >= 0.01f && v_lo >= 0.01f && u_hi < img.width - 1.01f && v_hi < img.height - 1.01f))
-    return SegmentKind::kMixed;
+  if (!(u_lo >= 0.01f && v_lo >= 0.01f && u_hi < img.width - 1.01f && v_hi < img.height - 1.01f)) return {};
   const int c_lo = std::max(0, static_cast<int>(u_lo) - 1), c_hi = std::min(img.width - 1, static_cast<int>(u_hi) + 2);
   const int r_lo = std::max(0, static_cast<int>(v_lo) - 1), r_hi = std::min(img.height - 1, static_cast<int>(v_hi) + 2);
-  const int shift = DepthImage::kBlockShift[level], blocks_x = img.blocks_x[level];
+  std::size_t level = 0;
+  int shift = DepthImage::kFinestBlockShift;
+  while (level + 1 < img.pyramid.size() &&
+         ((c_hi >> shift) - (c_lo >> shift) + 1) * ((r_hi >> shift) - (r_lo >> shift) + 1) > kMaxBlocksRead) {
+    ++level;
+    ++shift;
+  }
+  const DepthImage::Level& blocks = img.pyramid[level];
   DepthImage::Block under;
   for (int by = r_lo >> shift; by <= r_hi >> shift; ++by)
     for (int bx = c_lo >> shift; bx <= c_hi >> shift; ++bx)
-      under.add(img.blocks[level][std::size_t(by) * blocks_x + bx]);
-  const float z0 = m.az + m.bz * f0, z1 = m.az + m.bz * f1;
-  const float z_lo = std::min(z0, z1) - 1e-3f, z_hi = std::max(z0, z1) + 1e-3f;
-  if (under.all_carvable && z_lo - under.max_depth > far + 1e-3f) return SegmentKind::kFarInFront;
-  if (z_hi - under.min_depth < -far - 1e-3f) return SegmentKind::kFarBehind;
-  return SegmentKind::kMixed;
+      under.add(blocks.blocks[std::size_t(by) * blocks.blocks_x + bx]);
+  return under;
 }
 
 class Merger {
@@ -511,36 +606,77 @@ class Merger {
     acc.clear();
     for (const DepthImage& img : images_)
       if (!img.is_empty()) accumulate_scan(img, j, k, acc);
-    return acc.touched_lo <= acc.touched_hi;
+    acc.prepare();
+    return acc.is_reached();
   }
 
-  void encode(const LineAccumulator& acc, std::span<volume::Element> out) const {
-    std::fill(out.begin(), out.end(), volume::Element::unseen());
-    for (int i = acc.touched_lo; i <= acc.touched_hi; ++i) {
+  // The merged line, as runs. SEEN where the kept weight is positive, else
+  // EMPTY where some scan carved, else UNSEEN.
+  void encode(const LineAccumulator& acc, std::vector<volume::EncodedLine::Run>& runs) const {
+    acc.sweep(
+        dims_.x, runs, [](int carving) { return carving ? volume::Element::empty() : volume::Element::unseen(); },
+        [&](int i, int carving, bool has_sums) {
+          if (has_sums)
+            if (const LineAccumulator::Sums s = acc.kept(i); s.weight > 0)
+              return volume::Element::seen(s.weighted_distance / s.weight, std::max(s.weight, kMinStoredWeight),
+                                           s.normal);
+          return carving ? volume::Element::empty() : volume::Element::unseen();
+        });
+  }
+
+  // The weak-evidence line of MergeResult as runs; false if it has no weak
+  // voxel (only voxels of dirty chunks can be weak).
+  bool encode_weak(const LineAccumulator& acc, std::vector<volume::EncodedLine::Run>& runs) const {
+    bool any = false;
+    acc.sweep(
+        dims_.x, runs, [](int) { return volume::Element::empty(); },
+        [&](int i, int carving, bool has_sums) {
+          const LineAccumulator::Sums s = has_sums ? acc.kept(i) : LineAccumulator::Sums{0, 0, 0, {}};
+          const bool weak = s.weight > 0 ? std::fabs(s.weighted_distance) < disagreement_ * s.weighted_abs_distance
+                                         : carving == 1 && acc.near[i];
+          any = any || weak;
+          return weak ? volume::Element::unseen() : volume::Element::empty();
+        });
+    return any;
+  }
+
+  // The reference's encodings (skip_far_runs = false, where no carve runs
+  // exist): every voxel of the line from its dense sums, as write_line
+  // takes it. encode_dense_weak is false if the line has no weak voxel.
+  void encode_dense(const LineAccumulator& acc, std::span<volume::Element> out) const {
+    for (int i = 0; i < dims_.x; ++i) {
       const LineAccumulator::Sums s = acc.kept(i);
       if (s.weight > 0)
         out[i] = volume::Element::seen(s.weighted_distance / s.weight, std::max(s.weight, kMinStoredWeight), s.normal);
-      else if (acc.carved[i])
-        out[i] = volume::Element::empty();
+      else
+        out[i] = acc.carved[i] ? volume::Element::empty() : volume::Element::unseen();
     }
   }
-
-  // The weak-evidence line of MergeResult; false if it has no weak voxel.
-  bool encode_weak(const LineAccumulator& acc, std::span<volume::Element> out) const {
-    std::fill(out.begin(), out.end(), volume::Element::empty());
+  bool encode_dense_weak(const LineAccumulator& acc, std::span<volume::Element> out) const {
     bool any = false;
-    for (int i = acc.touched_lo; i <= acc.touched_hi; ++i) {
+    for (int i = 0; i < dims_.x; ++i) {
       const LineAccumulator::Sums s = acc.kept(i);
-      if (s.weight > 0 ? std::fabs(s.weighted_distance) < disagreement_ * s.weighted_abs_distance
-                       : acc.carved[i] == 1 && acc.near[i]) {
-        out[i] = volume::Element::unseen();
-        any = true;
-      }
+      const bool weak = s.weight > 0 ? std::fabs(s.weighted_distance) < disagreement_ * s.weighted_abs_distance
+                                     : acc.carved[i] == 1 && acc.near[i];
+      out[i] = weak ? volume::Element::unseen() : volume::Element::empty();
+      any = any || weak;
     }
     return any;
   }
 
  private:
+  // One scan's constants along one line, for the voxel loop.
+  struct ScanLine {
+    const DepthImage& img;
+    LineMap map;
+    float far;  // beyond this distance from the nearest pixel's depth, no bilinear depth reaches the ramp
+    float sx, sy, sz;
+    // A thousandth of a voxel, or more for depths so large that float's
+    // steps approach it: how far a voxel's z, as the voxel loop computes
+    // it, may stray from the range of the z of a segment's ends.
+    float slack;
+  };
+
   void accumulate_scan(const DepthImage& img, int j, int k, LineAccumulator& acc) const {
     const auto& m = img.to_image;
     const double au = m[0][1] * j + m[0][2] * k + m[0][3], bu = m[0][0];
@@ -553,120 +689,176 @@ class Merger {
     clip_affine(az, bz, img.min_depth_vox - ramp_ - 1.0, z_max, lo, hi);
     if (lo > hi) return;
 
+    // The line of sight (unit, world = voxel axes) over the normals' scale:
+    // depth times |view . normal_q| is the depth along the surface normal.
+    // Beyond `far` from the nearest pixel's depth the bilinear depth cannot
+    // bring a voxel into the ramp: it lies within the spread of the four
+    // pixels, which the nearest is one of.
+    const ScanLine line{img,
+                        {static_cast<float>(au), static_cast<float>(bu), static_cast<float>(av),
+                         static_cast<float>(bv), static_cast<float>(az), static_cast<float>(bz)},
+                        ramp_ + kMaxBilinearSpreadVoxels,
+                        static_cast<float>(m[2][0]) / 127.0f,
+                        static_cast<float>(m[2][1]) / 127.0f,
+                        static_cast<float>(m[2][2]) / 127.0f,
+                        1e-3f + 4.0f * std::numeric_limits<float>::epsilon() *
+                                    static_cast<float>(std::max(std::fabs(az + bz * lo), std::fabs(az + bz * hi)))};
+    acc.begin_scan();
+    if (skip_far_runs_) {
+      visit(line, lo, hi, acc);
+      return;
+    }
+    for (int chunk = lo >> kChunkShift; chunk <= hi >> kChunkShift; ++chunk)
+      voxel_loop(line, std::max(lo, chunk << kChunkShift), std::min(hi, (chunk << kChunkShift) + kChunkVoxels - 1),
+                 acc);
+  }
+
+  // Voxels [first, last] of the line: where the pyramid's bounds decide
+  // them, carved or skipped whole (a segment far in front of every pixel
+  // under it, or far behind), else trimmed of the ends that those bounds
+  // decide (z is affine along the line, so the voxels far in front form one
+  // end of the segment and those far behind the other) and halved at a
+  // chunk boundary, down to single chunks walked voxel by voxel. The result
+  // is what voxel_loop would give over the whole range.
+  void visit(const ScanLine& line, int first, int last, LineAccumulator& acc) const {
+    if (const std::optional<DepthImage::Block> under = blocks_under(line.img, line.map, first, last)) {
+      // Whether every voxel of [a, b] is more than `far` (with the slack)
+      // in front of every pixel under the segment that may carve (kInFront),
+      // or behind every surface pixel under it (kBehind): each voxel's z
+      // lies within the slack of the range of its ends' z.
+      const float in_front_of = under->carve_depth + line.far + 2 * line.slack;
+      const float behind = under->min_depth - line.far - 2 * line.slack;
+      auto z = [&](int i) { return line.map.az + line.map.bz * static_cast<float>(i); };
+      auto is_in_front = [&](int a, int b) { return std::min(z(a), z(b)) > in_front_of; };
+      auto is_behind = [&](int a, int b) { return std::max(z(a), z(b)) < behind; };
+      if (is_in_front(first, last)) {
+        if (carve_) acc.carve_run(first, last);
+        return;
+      }
+      if (is_behind(first, last)) return;
+      // The end where z is larger may be in front, the other behind.
+      const bool rising = z(last) > z(first);
+      const int ahead = trimmed_end(first, last, rising, is_in_front);
+      if (ahead != (rising ? last + 1 : first - 1)) {
+        if (carve_) acc.carve_run(std::min(ahead, rising ? last : first), std::max(ahead, rising ? last : first));
+        (rising ? last : first) = rising ? ahead - 1 : ahead + 1;
+      }
+      const int back = trimmed_end(first, last, !rising, is_behind);
+      (rising ? first : last) = rising ? back + 1 : back - 1;
+      if (first > last) return;
+    }
+    if (first >> kChunkShift == last >> kChunkShift) {
+      voxel_loop(line, first, last, acc);
+      return;
+    }
+    const int split = (((first >> kChunkShift) + (last >> kChunkShift)) / 2 + 1) << kChunkShift;
+    visit(line, first, split - 1, acc);
+    visit(line, split, last, acc);
+  }
+
+  // The voxel t nearest to the end of [first, last] that `at_last` names
+  // (last if true, first if not) such that `decided`(the range from t to
+  // that end) holds; that end plus one step outward (last + 1 or first - 1)
+  // if none.
+  template <class Decided>
+  static int trimmed_end(int first, int last, bool at_last, Decided decided) {
+    const int end = at_last ? last : first, none = at_last ? last + 1 : first - 1;
+    if (first > last || !decided(end, end)) return none;
+    // Binary search for the farthest t from the end with decided(t, end):
+    // decided is monotone in t up to the slack, and a wrong guess only
+    // costs a smaller trim.
+    int good = end, bad = at_last ? first - 1 : last + 1;
+    while (std::abs(bad - good) > 1) {
+      const int mid = good + (bad - good) / 2;
+      if (at_last ? decided(mid, end) : decided(end, mid))
+        good = mid;
+      else
+        bad = mid;
+    }
+    return good;
+  }
+
+  // Voxels [first, last] (within one chunk) against one scan, one by one:
+  // the reference that the pyramid's decisions must reproduce.
+  void voxel_loop(const ScanLine& line, int first, int last, LineAccumulator& acc) const {
+    const DepthImage& img = line.img;
     const int w = img.width;
-    const float fbu = static_cast<float>(bu), fbv = static_cast<float>(bv), fbz = static_cast<float>(bz);
-    const float fau = static_cast<float>(au), fav = static_cast<float>(av), faz = static_cast<float>(az);
+    const float fau = line.map.au, fbu = line.map.bu, fav = line.map.av, fbv = line.map.bv, faz = line.map.az,
+                fbz = line.map.bz;
     const float ramp = ramp_;
     const float taper_start = -0.5f * ramp, inv_taper_len = 2.0f / ramp;
     const float deep_back = deep_back_;
-    // The line of sight (unit, world = voxel axes) over the normals' scale:
-    // depth times |view . normal_q| is the depth along the surface normal.
-    const float sx = static_cast<float>(m[2][0]) / 127.0f, sy = static_cast<float>(m[2][1]) / 127.0f,
-                sz = static_cast<float>(m[2][2]) / 127.0f;
+    const float sx = line.sx, sy = line.sy, sz = line.sz;
+    const float far = line.far;
     const DepthImage::Sample* px = img.samples.data();
-    // Beyond this distance from the nearest pixel's depth the bilinear depth
-    // cannot bring a voxel into the ramp: it lies within the spread of the
-    // four pixels, which the nearest is one of.
-    const float far = ramp + kMaxBilinearSpreadVoxels;
-    int first = hi + 1, last = lo - 1;
-    const LineMap map{fau, fbu, fav, fbv, faz, fbz};
-    // What the voxel loop below would do for a segment that is far in
-    // front, or far behind; false if it is mixed.
-    auto decided = [&](int level, int seg_lo, int seg_hi) {
-      if (!skip_far_runs_) return false;
-      const SegmentKind kind = classify_segment(img, level, map, seg_lo, seg_hi, far);
-      if (kind == SegmentKind::kMixed) return false;
-      if (kind == SegmentKind::kFarInFront && carve_) {
-        for (int i = seg_lo; i <= seg_hi; ++i) acc.carve(i, false);
-        first = std::min(first, seg_lo);
-        last = seg_hi;
+    bool has_sums = false;
+    for (int i = first; i <= last; ++i) {
+      const float fi = static_cast<float>(i);
+      const float fu = fau + fbu * fi, fv = fav + fbv * fi;
+      if (!(fu >= 0.0f && fv >= 0.0f)) continue;
+      const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
+      if (c0 > w - 2 || r0 > img.height - 2) continue;
+      const float tu = fu - c0, tv = fv - r0;
+      const std::size_t p00 = std::size_t(r0) * w + c0;
+      const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
+      const float d_nearest = px[nearest].depth_vox;
+      if (d_nearest == kNoSurface) continue;  // then bilinear is out too
+      const float z = faz + fbz * fi;
+      if (z - d_nearest > far) {
+        if (carve_ && img.normal_q[nearest][3]) acc.carve(i, false);  // farther than the weak distance can reach
+        continue;
       }
-      return true;
-    };
-    for (int coarse_lo = lo; coarse_lo <= hi; coarse_lo += kCoarseSegmentVoxels) {
-      const int coarse_hi = std::min(hi, coarse_lo + kCoarseSegmentVoxels - 1);
-      if (decided(1, coarse_lo, coarse_hi)) continue;
-      for (int seg_lo = coarse_lo; seg_lo <= coarse_hi; seg_lo += kFineSegmentVoxels) {
-        const int seg_hi = std::min(coarse_hi, seg_lo + kFineSegmentVoxels - 1);
-        if (decided(0, seg_lo, seg_hi)) continue;
-        for (int i = seg_lo; i <= seg_hi; ++i) {
-          const float fi = static_cast<float>(i);
-          const float fu = fau + fbu * fi, fv = fav + fbv * fi;
-          if (!(fu >= 0.0f && fv >= 0.0f)) continue;
-          const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
-          if (c0 > w - 2 || r0 > img.height - 2) continue;
-          const float tu = fu - c0, tv = fv - r0;
-          const std::size_t p00 = std::size_t(r0) * w + c0;
-          const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
-          const float d_nearest = px[nearest].depth_vox;
-          if (d_nearest == kNoSurface) continue;  // then bilinear is out too
-          const float z = faz + fbz * fi;
-          if (z - d_nearest > far) {
-            if (carve_ && img.normal_q[nearest][3]) {
-              acc.carve(i, false);  // farther than the weak distance can reach
-              first = std::min(first, i);
-              last = i;
-            }
-            continue;
-          }
-          if (z - d_nearest < -far) continue;
-          const float d00 = px[p00].depth_vox, d10 = px[p00 + 1].depth_vox, d01 = px[p00 + w].depth_vox,
-                      d11 = px[p00 + w + 1].depth_vox;
-          float surface, c;
-          const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
-          const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
-          if (d_lo != kNoSurface && d_hi - d_lo <= kMaxBilinearSpreadVoxels) {
-            const float w00 = (1 - tu) * (1 - tv), w10 = tu * (1 - tv), w01 = (1 - tu) * tv, w11 = tu * tv;
-            surface = w00 * d00 + w10 * d10 + w01 * d01 + w11 * d11;
-            c = w00 * px[p00].confidence + w10 * px[p00 + 1].confidence + w01 * px[p00 + w].confidence +
-                w11 * px[p00 + w + 1].confidence;
-          } else {
-            // The nearest pixel gives everything where bilinear interpolation
-            // does not apply (and the normal always).
-            surface = d_nearest;
-            c = px[nearest].confidence;
-          }
-          const float d = z - surface;
-          if (d > ramp) {
-            if (carve_ && img.normal_q[nearest][3]) {
-              acc.carve(i, d <= ramp + weak_);
-              first = std::min(first, i);
-              last = i;
-            }
-            continue;
-          }
-          if (!(d > -ramp)) continue;
-          float weight = c;
-          if (taper_ && d < taper_start) weight *= (d + ramp) * inv_taper_len;
-          if (!(weight > 0)) continue;
-          const auto& n = img.normal_q[nearest];
-          acc.weight[i] += weight;
-          acc.weighted_distance[i] += weight * d;
-          acc.weighted_abs_distance[i] += weight * std::fabs(d);
-          const float wn = weight / volume::kNormalUnits;
-          acc.nx[i] += wn * n[0];
-          acc.ny[i] += wn * n[1];
-          acc.nz[i] += wn * n[2];
-          if (deep_back > 0) {
-            if (d > 0) {
-              acc.front_nx[i] += wn * n[0];
-              acc.front_ny[i] += wn * n[1];
-              acc.front_nz[i] += wn * n[2];
-            } else if (d * std::fabs(sx * n[0] + sy * n[1] + sz * n[2]) < -deep_back) {
-              acc.deep_weight[i] += weight;
-              acc.deep_weighted_distance[i] += weight * d;
-              acc.deep_weighted_abs_distance[i] += weight * std::fabs(d);
-              acc.deep_nx[i] += wn * n[0];
-              acc.deep_ny[i] += wn * n[1];
-              acc.deep_nz[i] += wn * n[2];
-            }
-          }
-          first = std::min(first, i);
-          last = i;
+      if (z - d_nearest < -far) continue;
+      const float d00 = px[p00].depth_vox, d10 = px[p00 + 1].depth_vox, d01 = px[p00 + w].depth_vox,
+                  d11 = px[p00 + w + 1].depth_vox;
+      float surface, c;
+      const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
+      const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
+      if (d_lo != kNoSurface && d_hi - d_lo <= kMaxBilinearSpreadVoxels) {
+        const float w00 = (1 - tu) * (1 - tv), w10 = tu * (1 - tv), w01 = (1 - tu) * tv, w11 = tu * tv;
+        surface = w00 * d00 + w10 * d10 + w01 * d01 + w11 * d11;
+        c = w00 * px[p00].confidence + w10 * px[p00 + 1].confidence + w01 * px[p00 + w].confidence +
+            w11 * px[p00 + w + 1].confidence;
+      } else {
+        // The nearest pixel gives everything where bilinear interpolation
+        // does not apply (and the normal always).
+        surface = d_nearest;
+        c = px[nearest].confidence;
+      }
+      const float d = z - surface;
+      if (d > ramp) {
+        if (carve_ && img.normal_q[nearest][3]) acc.carve(i, d <= ramp + weak_);
+        continue;
+      }
+      if (!(d > -ramp)) continue;
+      float weight = c;
+      if (taper_ && d < taper_start) weight *= (d + ramp) * inv_taper_len;
+      if (!(weight > 0)) continue;
+      const auto& n = img.normal_q[nearest];
+      has_sums = true;
+      acc.weight[i] += weight;
+      acc.weighted_distance[i] += weight * d;
+      acc.weighted_abs_distance[i] += weight * std::fabs(d);
+      const float wn = weight / volume::kNormalUnits;
+      acc.nx[i] += wn * n[0];
+      acc.ny[i] += wn * n[1];
+      acc.nz[i] += wn * n[2];
+      if (deep_back > 0) {
+        if (d > 0) {
+          acc.front_nx[i] += wn * n[0];
+          acc.front_ny[i] += wn * n[1];
+          acc.front_nz[i] += wn * n[2];
+        } else if (d * std::fabs(sx * n[0] + sy * n[1] + sz * n[2]) < -deep_back) {
+          acc.deep_weight[i] += weight;
+          acc.deep_weighted_distance[i] += weight * d;
+          acc.deep_weighted_abs_distance[i] += weight * std::fabs(d);
+          acc.deep_nx[i] += wn * n[0];
+          acc.deep_ny[i] += wn * n[1];
+          acc.deep_nz[i] += wn * n[2];
         }
       }
     }
-    if (first <= last) acc.touch(first, last);
+    acc.mark_dirty(first >> kChunkShift, has_sums);
   }
 
   const std::vector<DepthImage>& images_;
@@ -695,9 +887,8 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
     e.image_bytes += std::uint64_t(f.width) * std::uint64_t(f.height) *
                      (sizeof(DepthImage::Sample) + sizeof(std::array<std::int8_t, 4>));
     if (f.width > 0)
-      for (const int shift : DepthImage::kBlockShift)
-        e.image_bytes += std::uint64_t(((f.width - 1) >> shift) + 1) * std::uint64_t(((f.height - 1) >> shift) + 1) *
-                         sizeof(DepthImage::Block);
+      for (const auto& [bx, by] : pyramid_shape(f.width, f.height))
+        e.image_bytes += std::uint64_t(bx) * std::uint64_t(by) * sizeof(DepthImage::Block);
     spacing = std::max(spacing, double{s.mesh.grid_spacing_m});
   }
   // The scanned area, from the cells the points fall in: a surface of area
@@ -764,14 +955,25 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
       tbb::parallel_for(tbb::blocked_range<std::int64_t>(first_line, end_line, 16),
                         [&](const tbb::blocked_range<std::int64_t>& lines) {
                           LineAccumulator acc(d.x);
-                          std::vector<volume::Element> out(d.x);
+                          std::vector<volume::EncodedLine::Run> runs;
+                          std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
                           for (std::int64_t line = lines.begin(); line < lines.end(); ++line) {
                             const int j = static_cast<int>(line % d.y), k = static_cast<int>(line / d.y);
                             if (!merger.accumulate(j, k, acc)) continue;
-                            merger.encode(acc, out);
-                            vol.write_line(j, k, out);
-                            if (with_evidence && merger.encode_weak(acc, out))
-                              result.weak_evidence.write_line(j, k, out);
+                            if (!opts.skip_far_runs) {
+                              merger.encode_dense(acc, dense);
+                              vol.write_line(j, k, dense);
+                              if (with_evidence && merger.encode_dense_weak(acc, dense))
+                                result.weak_evidence.write_line(j, k, dense);
+                              continue;
+                            }
+                            merger.encode(acc, runs);
+                            volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
+                            vol.exchange_line(j, k, encoded);
+                            if (with_evidence && merger.encode_weak(acc, runs)) {
+                              encoded = volume::EncodedLine::encode(runs);
+                              result.weak_evidence.exchange_line(j, k, encoded);
+                            }
                           }
                         });
     });

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "merge/merge.h"
@@ -327,6 +329,89 @@ TEST(MergeSkipFarRuns, SameVolumeAsVoxelByVoxelFromRandomViews) {
     if (opts.carve) {
       EXPECT_GT(stats.empty, stats.seen);
     }
+  }
+}
+
+// Every voxel of two merges, and of their weak evidence, the same.
+void expect_same_merge(const MergeResult& a, const MergeResult& b, const std::string& what) {
+  for (const auto& [x, y] : {std::pair{&a.volume, &b.volume}, std::pair{&a.weak_evidence, &b.weak_evidence}}) {
+    ASSERT_EQ(x->dims(), y->dims()) << what;
+    for (int k = 0; k < x->dims().z; ++k)
+      for (int j = 0; j < x->dims().y; ++j)
+        ASSERT_EQ(line(*x, j, k), line(*y, j, k)) << what << ", line " << j << ", " << k;
+  }
+}
+
+// A bumpy height field with random holes (cells with no point, so that
+// the depth image has gaps and ragged silhouettes), `lift` metres up the
+// scanner's axis in its own frame, seen through `to_world`.
+scan::AlignedScan bumpy_scan(std::mt19937& rng, float lift, scan::RigidTransform to_world) {
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const float a = 0.002f + 0.004f * unit(rng), fx = 200.0f + 300.0f * unit(rng), fy = 200.0f + 300.0f * unit(rng);
+  const float hole_x = 0.02f * (unit(rng) - 0.5f), hole_y = 0.02f * (unit(rng) - 0.5f), hole_r = 0.004f * unit(rng);
+  const float drop = 0.2f * unit(rng);  // share of single points missing
+  const std::uint32_t seed = static_cast<std::uint32_t>(rng());
+  return testing::height_field_scan(
+      [=](float x, float y) -> std::optional<float> {
+        if (x * x + y * y > 0.015f * 0.015f) return std::nullopt;
+        if ((x - hole_x) * (x - hole_x) + (y - hole_y) * (y - hole_y) < hole_r * hole_r) return std::nullopt;
+        // A point drops by a hash of its grid cell, so the normals' central
+        // differences (a quarter cell off) see the same surface.
+        const auto c = static_cast<std::uint32_t>(std::lround((x + 0.016f) / 0.0005f));
+        const auto r = static_cast<std::uint32_t>(std::lround((y + 0.016f) / 0.0005f));
+        std::uint32_t h = (c * 73856093u) ^ (r * 19349663u) ^ seed;
+        h ^= h >> 13;
+        h *= 0x5bd1e995u;
+        h ^= h >> 15;
+        if (static_cast<float>(h & 0xffffu) / 65536.0f < drop) return std::nullopt;
+        return lift + a * std::sin(fx * x) * std::cos(fy * y);
+      },
+      -0.016f, -0.016f, 0.0005f, 65, 65, to_world);
+}
+
+scan::RigidTransform random_pose(std::mt19937& rng, float lift) {
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  std::array<float, 4> q{unit(rng), unit(rng), unit(rng), unit(rng)};
+  const float n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  for (float& c : q) c /= n;
+  // p_world = R(q)^T p + t: the lifted surface is brought back near the
+  // world's origin.
+  scan::RigidTransform pose{{0, 0, 0}, q};
+  const Vec3f back = pose.direction_to_world(Vec3f{0, 0, lift});
+  pose.t = Vec3f{0.002f * unit(rng) - back.x, 0.002f * unit(rng) - back.y, 0.002f * unit(rng) - back.z};
+  return pose;
+}
+
+// The pyramid's whole-run decisions against the dense reference (every
+// voxel against every scan, dense lines): bumpy scans with holes from
+// random views, with every option that changes what a voxel gets (carving
+// and its margin, deep back, the taper, ramp, weak distance), far from and
+// near the scanner (depths of thousands of voxels, where float's steps are
+// largest).
+TEST(MergeSkipFarRuns, SameAsDenseReferenceOnBumpyScansWithHoles) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::uniform_real_distribution<double> voxel(0.0003, 0.001);
+  for (int trial = 0; trial < 8; ++trial) {
+    const float lift = trial % 2 ? 1.5f : 0.0f;
+    std::vector<scan::AlignedScan> scans;
+    for (int s = 0; s < 4; ++s) scans.push_back(bumpy_scan(rng, lift, random_pose(rng, lift)));
+    MergeOptions opts{.voxel_size_m = voxel(rng),
+                      .ramp_voxels = 1.0f + 7.0f * unit(rng),
+                      .taper_back = trial % 4 != 3,
+                      .deep_back_voxels = trial % 3 == 0 ? 0.0f : 3.0f * unit(rng),
+                      .carve = trial != 5,
+                      .carve_margin_voxels = float(trial % 3),
+                      .margin_voxels = 24.0f,
+                      .weak_carve_voxels = 4.0f * unit(rng)};
+    const MergeResult fast = merge_scans_with_evidence(scans, opts);
+    opts.skip_far_runs = false;
+    const MergeResult reference = merge_scans_with_evidence(scans, opts);
+    expect_same_merge(fast, reference, "trial " + std::to_string(trial));
+    const volume::VolumeStats stats = volume::volume_stats(fast.volume);
+    EXPECT_GT(stats.seen, 1000) << "trial " << trial;
+    EXPECT_EQ(stats.empty > 1000, opts.carve) << "trial " << trial;
+    EXPECT_GT(volume::volume_stats(fast.weak_evidence).unseen, 0) << "trial " << trial;
   }
 }
 
