@@ -77,7 +77,7 @@ struct DepthImage {
     int blocks_x = 0, blocks_y = 0;
     std::vector<Block> blocks;  // row-major
   };
-  static constexpr int kFinestBlockShift = 2;
+  static constexpr int kFinestBlockShift = 3;
   std::vector<Level> pyramid;
   bool is_empty() const { return width == 0; }
 };
@@ -395,6 +395,9 @@ void clip_affine(double a, double b, double min, double max, int& lo, int& hi) {
 // decided whole (carved or skipped) or visited one by one, and in which the
 // accumulators are cleared and encoded.
 constexpr int kChunkShift = 3, kChunkVoxels = 1 << kChunkShift;
+// Voxels per segment: the pyramid is asked about a line's segments first,
+// then about the chunks of each segment it leaves mixed.
+constexpr int kSegmentVoxels = 64;
 
 // The accumulators of one line; reused from line to line by one worker. A
 // line holds, per scan, runs of voxels carved whole (carve_runs) and chunks
@@ -555,7 +558,7 @@ struct LineMap {
 
 // The most blocks blocks_under reads: it takes the finest level of the
 // pyramid where the segment's pixels span no more.
-constexpr int kMaxBlocksRead = 16;
+constexpr int kMaxBlocksRead = 9;
 
 // The bounds of the pyramid's blocks under every pixel that a voxel of
 // [i0, i1] can take as nearest (its pixel box with a pixel of slack, so
@@ -704,78 +707,66 @@ class Merger {
                         1e-3f + 4.0f * std::numeric_limits<float>::epsilon() *
                                     static_cast<float>(std::max(std::fabs(az + bz * lo), std::fabs(az + bz * hi)))};
     acc.begin_scan();
-    if (skip_far_runs_) {
-      visit(line, lo, hi, acc);
+    if (!skip_far_runs_) {
+      walk_voxels(line, lo, hi, acc);
       return;
     }
-    for (int chunk = lo >> kChunkShift; chunk <= hi >> kChunkShift; ++chunk)
-      voxel_loop(line, std::max(lo, chunk << kChunkShift), std::min(hi, (chunk << kChunkShift) + kChunkVoxels - 1),
-                 acc);
+    // The pyramid decides only where a segment's every bilinear cell lies
+    // inside the image; u and v are monotone along the line (float rounding
+    // is), so those voxels form one range, and the few at its ends (the clip
+    // keeps a voxel of slack) go one by one.
+    auto is_inside = [&](int i) {
+      const float u = line.map.au + line.map.bu * static_cast<float>(i);
+      const float v = line.map.av + line.map.bv * static_cast<float>(i);
+      return u >= 0.01f && v >= 0.01f && u < img.width - 1.01f && v < img.height - 1.01f;
+    };
+    int inner_lo = lo, inner_hi = hi;
+    while (inner_lo <= inner_hi && !is_inside(inner_lo)) ++inner_lo;
+    while (inner_hi >= inner_lo && !is_inside(inner_hi)) --inner_hi;
+    walk_voxels(line, lo, std::min(hi, inner_lo - 1), acc);
+    if (inner_lo > inner_hi) return;
+    // Segments of kSegmentVoxels, then the chunks of each segment the
+    // pyramid leaves mixed, then the voxels of each chunk it leaves mixed.
+    // (Measured on the bunny: a third level, or halving instead, reads more
+    // blocks than it saves voxels.)
+    for (int seg_lo = inner_lo; seg_lo <= inner_hi;) {
+      const int seg_hi = std::min(inner_hi, (seg_lo | (kSegmentVoxels - 1)));
+      if (!decide(line, seg_lo, seg_hi, acc))
+        for (int chunk_lo = seg_lo; chunk_lo <= seg_hi;) {
+          const int chunk_hi = std::min(seg_hi, chunk_lo | (kChunkVoxels - 1));
+          if (!decide(line, chunk_lo, chunk_hi, acc)) voxel_loop(line, chunk_lo, chunk_hi, acc);
+          chunk_lo = chunk_hi + 1;
+        }
+      seg_lo = seg_hi + 1;
+    }
+    walk_voxels(line, inner_hi + 1, hi, acc);
   }
 
-  // Voxels [first, last] of the line: where the pyramid's bounds decide
-  // them, carved or skipped whole (a segment far in front of every pixel
-  // under it, or far behind), else trimmed of the ends that those bounds
-  // decide (z is affine along the line, so the voxels far in front form one
-  // end of the segment and those far behind the other) and halved at a
-  // chunk boundary, down to single chunks walked voxel by voxel. The result
-  // is what voxel_loop would give over the whole range.
-  void visit(const ScanLine& line, int first, int last, LineAccumulator& acc) const {
-    if (const std::optional<DepthImage::Block> under = blocks_under(line.img, line.map, first, last)) {
-      // Whether every voxel of [a, b] is more than `far` (with the slack)
-      // in front of every pixel under the segment that may carve (kInFront),
-      // or behind every surface pixel under it (kBehind): each voxel's z
-      // lies within the slack of the range of its ends' z.
-      const float in_front_of = under->carve_depth + line.far + 2 * line.slack;
-      const float behind = under->min_depth - line.far - 2 * line.slack;
-      auto z = [&](int i) { return line.map.az + line.map.bz * static_cast<float>(i); };
-      auto is_in_front = [&](int a, int b) { return std::min(z(a), z(b)) > in_front_of; };
-      auto is_behind = [&](int a, int b) { return std::max(z(a), z(b)) < behind; };
-      if (is_in_front(first, last)) {
-        if (carve_) acc.carve_run(first, last);
-        return;
-      }
-      if (is_behind(first, last)) return;
-      // The end where z is larger may be in front, the other behind.
-      const bool rising = z(last) > z(first);
-      const int ahead = trimmed_end(first, last, rising, is_in_front);
-      if (ahead != (rising ? last + 1 : first - 1)) {
-        if (carve_) acc.carve_run(std::min(ahead, rising ? last : first), std::max(ahead, rising ? last : first));
-        (rising ? last : first) = rising ? ahead - 1 : ahead + 1;
-      }
-      const int back = trimmed_end(first, last, !rising, is_behind);
-      (rising ? first : last) = rising ? back + 1 : back - 1;
-      if (first > last) return;
+  // Voxels [first, last] one by one, a chunk at a time.
+  void walk_voxels(const ScanLine& line, int first, int last, LineAccumulator& acc) const {
+    while (first <= last) {
+      const int chunk_hi = std::min(last, first | (kChunkVoxels - 1));
+      voxel_loop(line, first, chunk_hi, acc);
+      first = chunk_hi + 1;
     }
-    if (first >> kChunkShift == last >> kChunkShift) {
-      voxel_loop(line, first, last, acc);
-      return;
-    }
-    const int split = (((first >> kChunkShift) + (last >> kChunkShift)) / 2 + 1) << kChunkShift;
-    visit(line, first, split - 1, acc);
-    visit(line, split, last, acc);
   }
 
-  // The voxel t nearest to the end of [first, last] that `at_last` names
-  // (last if true, first if not) such that `decided`(the range from t to
-  // that end) holds; that end plus one step outward (last + 1 or first - 1)
-  // if none.
-  template <class Decided>
-  static int trimmed_end(int first, int last, bool at_last, Decided decided) {
-    const int end = at_last ? last : first, none = at_last ? last + 1 : first - 1;
-    if (first > last || !decided(end, end)) return none;
-    // Binary search for the farthest t from the end with decided(t, end):
-    // decided is monotone in t up to the slack, and a wrong guess only
-    // costs a smaller trim.
-    int good = end, bad = at_last ? first - 1 : last + 1;
-    while (std::abs(bad - good) > 1) {
-      const int mid = good + (bad - good) / 2;
-      if (at_last ? decided(mid, end) : decided(end, mid))
-        good = mid;
-      else
-        bad = mid;
+  // Carves [first, last] whole (if carving) or skips it, and returns true,
+  // where the pyramid's bounds under it decide it as the voxel loop would:
+  // every voxel more than `far` (with the slack) in front of every pixel
+  // under the segment, all of which may carve, or behind every surface
+  // pixel under it (each voxel's z lies within the slack of the range of
+  // its ends' z). False where they do not (a mixed segment).
+  bool decide(const ScanLine& line, int first, int last, LineAccumulator& acc) const {
+    const std::optional<DepthImage::Block> under = blocks_under(line.img, line.map, first, last);
+    if (!under) return false;
+    const float z0 = line.map.az + line.map.bz * static_cast<float>(first);
+    const float z1 = line.map.az + line.map.bz * static_cast<float>(last);
+    if (std::min(z0, z1) > under->carve_depth + line.far + 2 * line.slack) {
+      if (carve_) acc.carve_run(first, last);
+      return true;
     }
-    return good;
+    return std::max(z0, z1) < under->min_depth - line.far - 2 * line.slack;
   }
 
   // Voxels [first, last] (within one chunk) against one scan, one by one:
