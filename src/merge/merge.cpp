@@ -418,7 +418,7 @@ struct LineAccumulator {
   // surface); ranges of different scans may overlap, each counts once.
   std::vector<std::array<int, 2>> carve_runs;
   std::size_t scan_runs_begin = 0;  // where the current scan's carve_runs start
-  std::vector<int> dirty;  // chunks visited voxel by voxel, in no order
+  std::vector<int> dirty;           // chunks visited voxel by voxel, in no order
   // Per chunk: kVisited if in `dirty`, | kHasSums if some voxel of it has
   // sums (else only carved and near may be nonzero there).
   static constexpr std::uint8_t kVisited = 1, kHasSums = 2;
@@ -698,8 +698,8 @@ class Merger {
     // bring a voxel into the ramp: it lies within the spread of the four
     // pixels, which the nearest is one of.
     const ScanLine line{img,
-                        {static_cast<float>(au), static_cast<float>(bu), static_cast<float>(av),
-                         static_cast<float>(bv), static_cast<float>(az), static_cast<float>(bz)},
+                        {static_cast<float>(au), static_cast<float>(bu), static_cast<float>(av), static_cast<float>(bv),
+                         static_cast<float>(az), static_cast<float>(bz)},
                         ramp_ + kMaxBilinearSpreadVoxels,
                         static_cast<float>(m[2][0]) / 127.0f,
                         static_cast<float>(m[2][1]) / 127.0f,
