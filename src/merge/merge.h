@@ -49,9 +49,11 @@ struct MergeOptions {
   float disagreement_ratio = 0.5f;
   int threads = 0;  // 0 = all cores
   // Carve or skip whole runs of voxels that every scan's depth image puts
-  // far in front of or far behind its surface, instead of voxel by voxel.
-  // The result is the same either way (a test checks it); false is the
-  // plain voxel-by-voxel reference, for tests and benchmarks.
+  // far in front of or far behind its surface (decided from a min-max
+  // pyramid of the image), instead of voxel by voxel, and build each line
+  // from those runs. The result is the same either way (tests check it);
+  // false is the plain reference: every voxel of the line against every
+  // scan, into dense lines, for tests and benchmarks.
   bool skip_far_runs = true;
   // Refused up front (ResourceError, before anything large is allocated)
   // when estimate_merge_memory's bytes exceed this; 0 = no limit.
@@ -102,9 +104,11 @@ MergeEstimate estimate_merge_memory(std::span<const scan::AlignedScan> scans, co
 // and dims the fewest voxels that cover it. With bounds_m set, that box is
 // used as is (no margin).
 //
-// Cost: one pass over the voxels each scan's image projects onto, work split
-// over (y, z) lines with TBB. Memory: the depth images (about 12 bytes per
-// pixel) plus the RLE result. InputError (naming the field or the scan) for
+// Cost: per (y, z) line and scan, a few lookups in the image's min-max
+// pyramid for the runs far in front of or behind the surface, and one
+// visit per voxel near the scan's surface and silhouette; work split over
+// lines with TBB. Memory: the depth images (about 12.2 bytes per pixel,
+// the pyramid included) plus the RLE result. InputError (naming the field or the scan) for
 // voxel_size_m not finite > 0, ramp_voxels not in [1, 16], margin_voxels
 // not finite >= 0, threads < 0, bounds_m not min < max, no scans without
 // bounds_m, a grid over volume::kMaxDimension voxels along an axis, or scan
