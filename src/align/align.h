@@ -96,9 +96,9 @@ struct AlignResult {
   // The refined poses did not lower the median residual (exact poses, as
   // synthetic scans have): the given ones are returned, unchanged.
   bool kept_given = false;
-  int edges = 0;                  // pairs used by the pose graph
-  int parts = 0;                  // connected parts of the pose graph (isolated scans included)
-  int iterations = 0;             // linear solves, all stages
+  int edges = 0;       // pairs used by the pose graph
+  int parts = 0;       // connected parts of the pose graph (isolated scans included)
+  int iterations = 0;  // linear solves, all stages
   double seconds = 0;
 };
 

@@ -1463,8 +1463,8 @@ TEST_F(CliAlign, ReconstructAlignsFirstAndReportsIt) {
   run_ok({"scan-sim", kBunnyMesh.string(), "-o", arg("scans"), "--views", "6", "--spacing", "1mm", "--misalign",
           "0.5mm", "--seed", "3"});
   // By default; --align says the same.
-  const json j = parse_json(
-      run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("bunny.ply"), "--voxel", "2mm", "--json"}));
+  const json j =
+      parse_json(run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("bunny.ply"), "--voxel", "2mm", "--json"}));
   EXPECT_FALSE(j.at("align").at("kept_given").get<bool>());
   ASSERT_TRUE(j.contains("align")) << j.dump();
   EXPECT_LT(j.at("align").at("after").at("median_mm").get<double>(),
@@ -1474,8 +1474,8 @@ TEST_F(CliAlign, ReconstructAlignsFirstAndReportsIt) {
   const RunResult table =
       run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b2.ply"), "--voxel", "2mm", "--align"});
   EXPECT_NE(table.out.find("align: 6 scans"), std::string::npos) << table.out;
-  const json plain = parse_json(run_ok(
-      {"reconstruct", arg("scans/scans.conf"), "-o", arg("b3.ply"), "--voxel", "2mm", "--no-align", "--json"}));
+  const json plain = parse_json(
+      run_ok({"reconstruct", arg("scans/scans.conf"), "-o", arg("b3.ply"), "--voxel", "2mm", "--no-align", "--json"}));
   EXPECT_FALSE(plain.contains("align"));
   EXPECT_LT(plain.at("seconds").at("align").get<double>(), 1e-3);
   expect_error(run({"reconstruct", arg("scans/scans.conf"), "-o", arg("b4.ply"), "--align", "--no-align"}), 2,
