@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <fmt/format.h>
@@ -25,7 +26,7 @@ struct HandlesArgs {
   std::string input;
   bool filled = false;
   std::string voxel = "0.5mm";
-  int radius = 0;  // 0 = as reconstruct's handle stage searches a volume, 8 for a mesh
+  std::optional<int> radius;  // none = as reconstruct's handle stage searches a volume, 8 for a mesh
   std::string picture;
   bool json = false;
   cli::MemoryLimit memory;  // --max-memory
@@ -67,8 +68,8 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--json", args->json, "print one JSON object instead of the table");
        args->memory.add_to(app);
        return [args] {
-         if (args->radius != 0 && (args->radius < 1 || args->radius > 64))
-           throw InputError(fmt::format("--radius: {} not in [1, 64]", args->radius));
+         if (args->radius && (*args->radius < 1 || *args->radius > 64))
+           throw InputError(fmt::format("--radius: {} not in [1, 64]", *args->radius));
          if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, false);
          const ProgressFn progress = cli::terminal_progress();
          std::optional<volume::Volume> filled, before;
@@ -110,7 +111,7 @@ const bool kRegistered = cli::register_command(
          const handles::HandleReport report = handles::find_handles(
              *filled, before ? &*before : nullptr,
              {.radius_voxels =
-                  args->radius != 0 ? args->radius
+                  args->radius ? *args->radius
                   : is_mesh_path(args->input)
                       ? 8
                       : handles::search_radius_for(handles::HandleRemovalOptions{}.max_loop_m, filled->voxel_size_m()),
