@@ -569,10 +569,17 @@ void Server::Impl::routes() {
               mesh_bin = std::make_shared<const std::vector<std::uint8_t>>(mesh_binary(m));
               json sites = json::array();
               for (const handles::RepairSite& site : m.handles_removed) sites.push_back(site_json(site));
+              json kept = json::array();
+              for (const handles::KeptHandle& k : m.handles_kept) {
+                json site = site_json(k.handle.cheaper());
+                site["reason"] = std::string(handles::name(k.reason));
+                kept.push_back(site);
+              }
               send_json(res, {{"report", report_json(m.report)},
                               {"seconds", m.seconds},
                               {"fill", fill_name},
                               {"handles_removed", sites},
+                              {"handles_kept", kept},
                               {"revision", m.revision}});
             }));
 

@@ -41,6 +41,8 @@
 //   POST /api/mesh {"fill": "reconstruct"|"cut"|"vrip"|"none", "job": NAME?}  extracts (default reconstruct:
 //                                           the default pipeline's mesh); {"report", "seconds", "fill",
 //                                           "handles_removed": [{repair, box, position_mm, loop_mm, voxels}],
+//                                           "handles_kept": [the same for each handle left (its cheaper repair),
+//                                                            with "reason": why it was kept],
 //                                           "revision"}
 //   GET  /api/mesh.bin                      the last mesh: u32 V, F, B, then V*3 f32 (mm), F*3 u32, B*2 u32
 // Long work (POST /api/mesh, GET /api/holes, diffusion in /api/apply,

@@ -364,7 +364,10 @@ MeshResult Session::extract(MeshFill rule, const Work& work) const {
       pipeline::ReconstructResult r = pipeline::reconstruct_volume(std::move(copy), options);
       result.mesh = std::move(r.mesh);
       result.report = r.report;
-      if (r.handles) result.handles_removed = r.handles->applied;
+      if (r.handles) {
+        result.handles_removed = r.handles->applied;
+        result.handles_kept = r.handles->kept;
+      }
     }
   } else {
     std::shared_lock lock(mutex_);

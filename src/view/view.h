@@ -119,6 +119,7 @@ struct MeshResult {
   std::vector<std::array<std::uint32_t, 2>> boundary_edges{};  // edges in exactly one face (vertex pairs)
   double seconds = 0;                                          // extraction time
   std::vector<handles::RepairSite> handles_removed{};          // kReconstruct: the repairs applied, in order
+  std::vector<handles::KeptHandle> handles_kept{};             // kReconstruct: the handles left, each with why
   std::uint64_t revision = 0;                                  // of the volume the mesh was made from
 };
 

@@ -415,6 +415,7 @@ TEST(ViewSession, ReconstructMeshIsThePipelinesOnTheCurrentVolume) {
   EXPECT_EQ(m.mesh.triangles, r.mesh.triangles);
   ASSERT_TRUE(r.handles);
   EXPECT_EQ(m.handles_removed.size(), r.handles->applied.size());
+  EXPECT_EQ(m.handles_kept.size(), r.handles->kept.size());
   EXPECT_EQ(m.revision, session.revision());
 }
 

@@ -502,6 +502,7 @@ TEST_F(ServerTest, HolesSayHowManyInAllAndTheMeshIsReconstructsByDefault) {
   EXPECT_EQ(j["report"]["genus"], *expected.report.genus);
   EXPECT_EQ(j["report"]["components"], expected.report.components);
   EXPECT_EQ(j["handles_removed"].size(), expected.handles->applied.size());
+  EXPECT_EQ(j["handles_kept"].size(), expected.handles->kept.size());
 }
 
 TEST_F(ServerTest, JobsReportProgressAndAreCancelledEvenBeforeTheyArrive) {

@@ -313,11 +313,11 @@ async function reconstructDesk(browser) {
   await idle(page);
   const genus = await page.textContent('#mesh-genus');
   const pieces = await page.textContent('#mesh-components');
-  const removed = cli.handles.applied.length;
+  const removed = cli.handles.applied.length, kept = cli.handles.kept.length;
   check(genus === String(cli.topology.genus) && pieces === String(cli.topology.components),
         `the default mesh: genus ${genus} in ${pieces} piece(s), as holefill reconstruct (${cli.topology.genus}, ${cli.topology.components})`);
-  check(removed > 0 && (await page.locator('#handles li').count()) === removed,
-        `the ${removed} handle(s) reconstruct removes are listed: ${await page.textContent('#handles-head')}`);
+  check(removed > 0 && (await page.locator('#handles li').count()) === removed + kept,
+        `the ${removed} handle(s) reconstruct removes and the ${kept} it keeps are listed: ${await page.textContent('#handles-head')}`);
   const box = JSON.parse(await page.getAttribute('#handles li:first-child', 'data-box'));
   await page.click('#handles li:first-child');
   const dims = (await serverInfo(page)).dims;

@@ -347,7 +347,7 @@ function extractMesh() {
       `<b id="mesh-closed" class="${rep.is_closed ? '' : 'bad'}">${rep.is_closed ? 'closed' : 'open'}</b>` +
       `, ${rep.faces} faces, ${rep.boundary_edges} boundary edges (red), ${rep.boundary_loops} loops` +
       ` &middot; ${r.seconds.toFixed(2)} s, version ${r.revision}`;
-    showHandles(fill, r.handles_removed);
+    showHandles(fill, r.handles_removed, r.handles_kept || []);
     markStale();
     const bin = await api('/api/mesh.bin', { as: 'buffer' });
     const { showMesh } = await import('./mesh_view.js');
@@ -361,19 +361,24 @@ function extractMesh() {
   }, { key: `mesh:${fill}`, long: true });
 }
 
-function showHandles(fill, sites) {
+// The handle stage's repairs, then the handles it left with why, each a
+// click away from its box in the slices.
+function showHandles(fill, sites, kept) {
   $('handles-head').textContent = fill !== 'reconstruct' ? ''
-    : sites.length ? `the handle stage removed ${sites.length} handle(s); click one to select its box`
-      : 'the handle stage removed no handle';
-  $('handles').replaceChildren(...sites.map((h, i) => {
+    : `the handle stage removed ${sites.length} handle(s) and kept ${kept.length} located one(s)` +
+      (sites.length + kept.length ? '; click one to select its box' : '');
+  const item = (h, label, text) => {
     const li = document.createElement('li');
     const [x0, x1, y0, y1, z0, z1] = h.box;
-    li.textContent = `${h.repair}: loop ${h.loop_mm.toFixed(2)} mm, ${h.voxels} voxel(s), box ${x0}:${x1},${y0}:${y1},${z0}:${z1}`;
+    li.textContent = `${text}: loop ${h.loop_mm.toFixed(2)} mm, ${h.voxels} voxel(s), box ${x0}:${x1},${y0}:${y1},${z0}:${z1}`;
     li.dataset.box = JSON.stringify(h.box);
     li.tabIndex = 0;
-    li.addEventListener('click', () => selectBox(h.box, 2, `handle ${i + 1} (${h.repair})`));
+    li.addEventListener('click', () => selectBox(h.box, 2, label));
     return li;
-  }));
+  };
+  $('handles').replaceChildren(
+    ...sites.map((h, i) => item(h, `handle ${i + 1} (${h.repair})`, `removed by ${h.repair}`)),
+    ...kept.map((h, i) => item(h, `kept handle ${i + 1} (${h.reason})`, `kept (${h.reason}), cheaper repair ${h.repair}`)));
 }
 
 // ---------------------------------------------------------------- events
