@@ -452,9 +452,11 @@ PYBIND11_MODULE(holefill, m) {
   m.def(
       "reconstruct",
       [](const std::filesystem::path& conf, double voxel_size, const std::string& fill, const std::string& recipe,
-         bool smooth_caps, bool remove_handles, bool align, int threads, std::optional<std::uint64_t> max_memory) {
+         bool smooth_caps, bool remove_handles, bool align, bool explain_handles, int threads,
+         std::optional<std::uint64_t> max_memory) {
         pipeline::ReconstructOptions opts;
         opts.align = align;
+        opts.explain_handles = explain_handles;
         opts.voxel_size_m = voxel_size;
         opts.filler = pipeline::parse_filler(fill);
         opts.recipe = recipe;
@@ -501,10 +503,11 @@ PYBIND11_MODULE(holefill, m) {
       },
       py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut",
       py::arg("recipe") = std::string(pipeline::kDefaultRecipe), py::arg("smooth_caps") = true,
-      py::arg("remove_handles") = true, py::arg("align") = true, py::arg("threads") = 0,
-      py::arg("max_memory") = py::none(),
+      py::arg("remove_handles") = true, py::arg("align") = true, py::arg("explain_handles") = false,
+      py::arg("threads") = 0, py::arg("max_memory") = py::none(),
       "The whole pipeline on a .conf of scans (their poses refined first unless align is false): a dict with "
-      "vertices, faces, report, seconds, and handles (what the handle stage found, removed and kept, with why: "
-      "positions and loops in metres) unless remove_handles is false. Refused (ResourceError) when its "
+      "vertices, faces, report, seconds, and handles (what the handle stage found and removed, and with "
+      "explain_handles the handles it kept, with why: positions and loops in metres) unless remove_handles is false. "
+      "Refused (ResourceError) when its "
       "estimate exceeds max_memory (bytes; None = half this machine's memory, as the command line; 0 = no limit).");
 }

@@ -49,7 +49,8 @@ for model in "${models[@]}"; do
       c="$conf"; [ "$s" != 0 ] && c="$out/${name}_given_j$s.conf"
       echo "== $key $mode jitter $s" >&2
       build/holefill reconstruct "$c" -o "$out/tmp.ply" --voxel "$voxel" "${flags[@]}" --fill none --json >"$out/open.json"
-      build/holefill reconstruct "$c" -o "$out/tmp.ply" --voxel "$voxel" "${flags[@]}" --evaluate --json >"$out/closed.json"
+      build/holefill reconstruct "$c" -o "$out/tmp.ply" --voxel "$voxel" "${flags[@]}" --evaluate --explain-handles \
+        --json >"$out/closed.json"
       open+=("$(jq -r '.topology.genus // "n/a"' "$out/open.json")")
       closed+=("$(shape "$out/closed.json")")
       if [ "$s" = 0 ]; then
@@ -78,7 +79,8 @@ Genus of the open surface (\`--fill none\`, pinched vertices split) and genus/pi
 reconstruction, by default (the poses aligned first) and with \`--no-align\` (the poses as given); the
 jitter columns are the same on the given poses after a random jitter of 0.02 mm and 0.01 degrees
 (standard deviations; \`holefill jitter --seed 1..3\`). Scan-to-mesh distances (mean / p90, mm), the
-alignment's share of the run and why the handles left were kept are of the unjittered run.
+alignment's share of the run and why the handles left were kept (\`--explain-handles\`, whose search
+is part of the run's time) are of the unjittered run.
 
 | model | poses | open genus | open, jittered | genus/pieces | jittered | scan to mesh mm | alignment | handles kept |
 |---|---|--:|--:|--:|--:|--:|--:|---|

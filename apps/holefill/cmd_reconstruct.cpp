@@ -75,6 +75,7 @@ struct Args {
   std::size_t min_component_faces = 0;
   std::string handle_loop = "10mm";
   bool no_handle_removal = false;
+  bool explain_handles = false;
   std::optional<std::int64_t> genus_target;
   bool keep_components = false;
   std::string handle_repair = "both";
@@ -257,6 +258,9 @@ const bool kRegistered = cli::register_command(
                       "remove handles whose shorter loop is below this length (cut fill only)")
            ->capture_default_str();
        app.add_flag("--no-handle-removal", args->no_handle_removal, "keep every handle, speck and cavity");
+       app.add_flag("--explain-handles", args->explain_handles,
+                    "locate the handles the stage leaves and say why each stayed (forbidden voxels, loop too long, "
+                    "target reached, no repair alone): one more search, about as long as the stage's first");
        app.add_option("--genus-target", args->genus_target,
                       "remove handles smallest first until the genus is N (whatever their size; N >= 0)");
        app.add_flag("--keep-components", args->keep_components, "keep every piece (no speck removal)");
@@ -311,6 +315,7 @@ const bool kRegistered = cli::register_command(
          opts.min_component_faces = args->min_component_faces;
          opts.handle_max_loop_m = cli::parse_length_m(args->handle_loop, "--handle-loop");
          opts.remove_handles = !args->no_handle_removal;
+         opts.explain_handles = args->explain_handles;
          opts.genus_target = args->genus_target;  // the pipeline checks it is >= 0
          opts.keep_components = args->keep_components;
          if (args->handle_repair != "both" && args->handle_repair != "fill" && args->handle_repair != "cut")

@@ -90,6 +90,7 @@ nlohmann::json removal_json(const handles::HandleRemovalStats& s, double voxel_m
     j["kept"].push_back(e);
   }
   j["kept_unlocated"] = s.kept_unlocated;
+  j["explained"] = s.after.genus == 0 || !s.kept.empty() || s.kept_unlocated > 0;
   return j;
 }
 
@@ -120,6 +121,9 @@ std::string applied_repairs(const handles::HandleRemovalStats& s) {
   }
   if (s.kept_unlocated > 0)
     out += fmt::format("  kept {} handle(s) wider than the search, not located\n", s.kept_unlocated);
+  const auto explained = static_cast<std::int64_t>(s.kept.size()) + s.kept_unlocated;
+  if (s.after.genus > 0 && explained == 0)
+    out += fmt::format("  kept {} handle(s); --explain-handles says where and why\n", s.after.genus);
   return out;
 }
 

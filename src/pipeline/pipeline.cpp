@@ -144,6 +144,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
          .allow_cut = opts.handle_cut,
          .method = opts.handle_method,
          .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
+         .explain_kept = opts.explain_handles,
          .progress = opts.progress});
   }
   result.timings.handles_s = clock.lap();

@@ -71,6 +71,10 @@ struct ReconstructOptions {
   bool keep_components = false;                // keep every piece (no speck removal)
   bool handle_fill = true, handle_cut = true;  // repairs the handle stage may use
   handles::HandleMethod handle_method = handles::HandleMethod::kThinning;  // how it finds them
+  // Locate the handles the stage leaves and say why each stayed
+  // (handles::HandleRemovalOptions::explain_kept): one more search, about as
+  // long as the stage's first, where genus is left.
+  bool explain_handles = false;
   // After extraction (kCut only): shape each cap the cut made as its rim
   // and the observed surface round it imply: planar where a creased,
   // planar rim says the object stood on something, else faired to continue

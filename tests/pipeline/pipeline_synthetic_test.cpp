@@ -290,6 +290,7 @@ TEST(PipelineEvidence, SavedVolumesGiveWhatTheInMemoryRunGave) {
   opts.voxel_size_m = voxel;
   opts.handle_max_loop_m = 0.004;  // so that handles are kept, some located
   opts.keep_volume = true;
+  opts.explain_handles = true;
   const ReconstructResult direct = reconstruct(scans.conf, opts);
   ASSERT_TRUE(direct.handles && direct.volume);
 

@@ -304,7 +304,8 @@ async function reconstructDesk(browser) {
   holefill('synth', 'torus', '--views', '26', '--voxel', '0.00012', '--scale', '0.003', '-o', 'small.hfv');
   holefill('extract', 'small.hfv', '-o', 'small.ply', '--fill', 'vrip');
   holefill('scan-sim', 'small.ply', '--views', '6', '-o', 'scans');
-  const cli = JSON.parse(holefill('reconstruct', 'scans/scans.conf', '--voxel', '0.12mm', '-o', 'r.ply', '--json'));
+  const cli = JSON.parse(holefill('reconstruct', 'scans/scans.conf', '--voxel', '0.12mm', '-o', 'r.ply',
+                                  '--explain-handles', '--json'));
   const server = await startServer(['scans/scans.conf', '--voxel', '0.12mm', '--port', '0']);
   const context = await browser.newContext({ viewport: { width: W, height: H } });
   const page = await openPage(context, server.url);
