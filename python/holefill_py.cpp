@@ -87,17 +87,7 @@ std::string with_argument_names(std::string message) {
       {"voxel_size_m", "voxel_size"},
       {"filler", "fill"},
   };
-  auto starts = [&](std::size_t at) { return at == 0 || message[at - 1] == ' ' || message[at - 1] == '('; };
-  auto ends = [&](std::size_t end) {
-    return end == message.size() || std::string_view(":), ").find(message[end]) != std::string_view::npos;
-  };
-  for (const auto& [field, name] : kFields)
-    for (std::size_t at = message.find(field); at != std::string::npos;) {
-      const bool alone = starts(at) && ends(at + field.size());
-      if (alone) message.replace(at, field.size(), name);
-      at = message.find(field, alone ? at + name.size() : at + 1);
-    }
-  return message;
+  return rename_fields(std::move(message), kFields);
 }
 
 // Moves `values` to the heap and returns a numpy array over them, owned by

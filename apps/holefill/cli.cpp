@@ -308,20 +308,7 @@ std::string with_flag_names(std::string message) {
       {"filler", "--fill"},
       {"threads", "--threads"},
   };
-  // A field stands as a word of its own: after the start, a space or '(',
-  // before ':', ')', ',', a space or the end. So "--threads" and a path
-  // such as "/data/threads/a.ply" are left as they are.
-  auto starts = [&](std::size_t at) { return at == 0 || message[at - 1] == ' ' || message[at - 1] == '('; };
-  auto ends = [&](std::size_t end) {
-    return end == message.size() || std::string_view(":), ").find(message[end]) != std::string_view::npos;
-  };
-  for (const auto& [field, flag] : kFields)
-    for (std::size_t at = message.find(field); at != std::string::npos;) {
-      const bool alone = starts(at) && ends(at + field.size());
-      if (alone) message.replace(at, field.size(), flag);
-      at = message.find(field, alone ? at + flag.size() : at + 1);
-    }
-  return message;
+  return rename_fields(std::move(message), kFields);
 }
 
 std::pair<int, int> parse_image_size(const std::string& text, const std::string& option) {

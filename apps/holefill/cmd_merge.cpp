@@ -62,16 +62,15 @@ const bool kRegistered = cli::register_command(
          opts.max_memory_bytes = args->memory.bytes();
          opts.progress = cli::terminal_progress();
 
-         align::AlignOptions align_opts = flags.alignment;
-         align_opts.threads = args->threads;
-         align_opts.progress = opts.progress;
+         flags.threads = args->threads;
+         flags.progress = opts.progress;
 
          const auto start = std::chrono::steady_clock::now();
          std::vector<scan::AlignedScan> scans = scan::load_scans(args->conf, {}, opts.progress);
          const auto loaded = std::chrono::steady_clock::now();
          // The volume carries the merge's weak-evidence mask, which the file keeps.
          const pipeline::MergedScans merged_scans =
-             pipeline::align_and_merge(scans, flags.align ? &align_opts : nullptr, opts);
+             pipeline::align_and_merge(scans, pipeline::align_options_for(flags), opts);
          const volume::Volume& vol = merged_scans.volume;
          const auto merged = std::chrono::steady_clock::now();
          volume::write_volume(vol, args->output);

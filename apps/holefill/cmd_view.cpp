@@ -7,7 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "align/align.h"
 #include "cli.h"
 #include "merge/merge.h"
 #include "merge_flags.h"
@@ -43,11 +42,10 @@ volume::Volume load(const ViewArgs& args) {
   merge::MergeOptions opts = pipeline::merge_options_for(flags);
   opts.threads = args.threads;
   opts.progress = cli::terminal_progress();
-  align::AlignOptions align_opts = flags.alignment;
-  align_opts.threads = args.threads;
-  align_opts.progress = opts.progress;
+  flags.threads = args.threads;
+  flags.progress = opts.progress;
   std::vector<scan::AlignedScan> scans = scan::load_scans(path, {}, opts.progress);
-  return pipeline::align_and_merge(scans, flags.align ? &align_opts : nullptr, opts).volume;
+  return pipeline::align_and_merge(scans, pipeline::align_options_for(flags), opts).volume;
 }
 
 const bool kRegistered = cli::register_command(

@@ -1,1 +1,1 @@
-holefill_module(core SOURCES files.cpp DEPS Threads::Threads TBB::tbb)
+holefill_module(core SOURCES errors.cpp files.cpp DEPS Threads::Threads TBB::tbb)

@@ -1,8 +1,11 @@
 #pragma once
 // The exceptions holefill throws. Each message says where (file, line,
 // element, field) and what is wrong, so the CLI can print it as one line.
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
 
 namespace holefill {
 
@@ -34,5 +37,12 @@ class ResourceError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// `message` (a library error) with each option field of `names` (first)
+// replaced by what the caller calls it (second: a flag, an argument), where
+// the field stands as a word of its own: after the start, a space or '(',
+// before ':', ')', ',', a space or the end. So "threads" in
+// "/data/threads/a.ply" is left as it is.
+std::string rename_fields(std::string message, std::span<const std::pair<std::string_view, std::string_view>> names);
 
 }  // namespace holefill

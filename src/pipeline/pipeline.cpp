@@ -212,7 +212,15 @@ ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOpt
   return reconstruct_merged(std::move(volume), opts);
 }
 
-MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const align::AlignOptions* alignment,
+std::optional<align::AlignOptions> align_options_for(const ReconstructOptions& opts) {
+  if (!opts.align) return std::nullopt;
+  align::AlignOptions out = opts.alignment;
+  out.threads = opts.threads;
+  out.progress = opts.progress;
+  return out;
+}
+
+MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const std::optional<align::AlignOptions>& alignment,
                             const merge::MergeOptions& merge_opts) {
   MergedScans out{.volume = volume::Volume({1, 1, 1}, 1.0, {0, 0, 0})};
   Stopwatch clock;
@@ -240,9 +248,6 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   Stopwatch clock, total;
   std::vector<scan::AlignedScan> scans = scan::load_scans(conf, {}, opts.progress);
   const double load_s = clock.lap();
-  align::AlignOptions align_opts = opts.alignment;
-  align_opts.threads = opts.threads;
-  align_opts.progress = opts.progress;
   merge::MergeOptions merge_opts = merge_options_for(opts);
   merge_opts.progress = opts.progress;
   // The memory check runs on the given poses, before the alignment: the
@@ -254,8 +259,9 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
                      format_bytes(e.bytes));
   }
   const double check_s = clock.lap();  // the memory estimate, counted with the merge
-  MergedScans merged = align_and_merge(scans, opts.align ? &align_opts : nullptr, merge_opts);
-  merged.merge_s += clock.lap() - merged.align_s - merged.merge_s + check_s;
+  MergedScans merged = align_and_merge(scans, align_options_for(opts), merge_opts);
+  clock.lap();
+  merged.merge_s += check_s;
   const volume::VolumeStats merged_stats = volume::volume_stats(merged.volume);
   std::size_t points = 0;
   for (const auto& s : scans) points += s.scan.points.size();

@@ -159,7 +159,7 @@ struct MergedScans {
   std::optional<align::AlignResult> alignment{};  // if aligned
   double align_s = 0, merge_s = 0;
 };
-MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const align::AlignOptions* alignment,
+MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const std::optional<align::AlignOptions>& alignment,
                             const merge::MergeOptions& merge_opts);
 
 // The peak memory reconstruct_volume is estimated to need on `volume`
@@ -177,6 +177,10 @@ std::uint64_t estimate_memory_bytes(Dims dims, std::uint64_t seen_voxels);
 // the object and the genus goes up (bunny at 0.25 mm: ramp 4 voxels genus
 // 74, 8 voxels genus 7; see docs/pipeline.md).
 float ramp_voxels_for(const ReconstructOptions& opts);
+
+// The alignment options that `opts` asks for (its `alignment`, with its
+// threads and progress), or none without opts.align.
+std::optional<align::AlignOptions> align_options_for(const ReconstructOptions& opts);
 
 // The merge options that `opts` asks for: voxel, ramp, carving, the
 // deep-back rule, bounds and threads (the rest at merge.h's defaults).

@@ -296,8 +296,7 @@ TEST(PipelineEvidence, SavedVolumesGiveWhatTheInMemoryRunGave) {
 
   // As `holefill merge` writes it.
   std::vector<scan::AlignedScan> loaded = scan::load_scans(scans.conf);
-  align::AlignOptions align_opts = opts.alignment;
-  MergedScans merged = align_and_merge(loaded, &align_opts, merge_options_for(opts));
+  MergedScans merged = align_and_merge(loaded, align_options_for(opts), merge_options_for(opts));
   ASSERT_TRUE(merged.volume.evidence().weak.has_value());
   EXPECT_GT(merged.volume.evidence().scan_disagreement_m, 0);
   EXPECT_GT(merged.volume.evidence().scan_spacing_m, 0);
