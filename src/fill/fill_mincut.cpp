@@ -149,7 +149,13 @@ class FlowGrid {
 
   // Step 4. Returns the value of the minimum cut. The connected components
   // of the graph are independent problems, solved on `threads` threads
-  // (0 = all cores); the result does not depend on the count.
+  // (0 = all cores); the result does not depend on the count. A component
+  // of more than kSplitNodes nodes is first solved in slabs of tiles along
+  // z, side by side, each slab's search confined to its own nodes (the flow
+  // it finds is a flow of the whole component), then once over the whole
+  // component from that flow. Any flow may start the search and the
+  // residual graph's source side at the end is the same, so the labelling
+  // and the flow's value equal those of one search.
   std::int64_t max_flow(int threads, const std::function<void(double)>& report) {
     active_flag_.assign(rcap_.size(), 0);
     std::vector<std::int32_t> order;
@@ -158,13 +164,21 @@ class FlowGrid {
     const std::size_t count = first.size() - 1;
     std::vector<std::int64_t> flows(count, 0);
     in_arena(threads, [&] {
+      const int slabs = tbb::this_task_arena::max_concurrency();
+      std::size_t large = 0;  // components are largest first
+      while (slabs > 1 && large < count && first[large + 1] - first[large] > kSplitNodes) ++large;
+      for (std::size_t c = 0; c < large; ++c) {
+        const std::function<void(double)> none;
+        flows[c] = max_flow_in_slabs(std::span(order).subspan(first[c], first[c + 1] - first[c]), slabs,
+                                     c == 0 ? report : none);
+      }
       tbb::parallel_for(
-          tbb::blocked_range<std::size_t>(0, count, 1),
+          tbb::blocked_range<std::size_t>(large, count, 1),
           [&](const tbb::blocked_range<std::size_t>& range) {
             for (std::size_t c = range.begin(); c != range.end(); ++c) {
               Search k;
               if (c == 0) k.report = report;  // the largest component stands for all
-              max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
+              max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]), AnyPart{});
               flows[c] = k.flow;
             }
           },
@@ -182,7 +196,8 @@ class FlowGrid {
   std::size_t bytes() const {
     auto held = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
     return held(tile_base_) + held(tiles_) + held(neighbour_tile_) + held(rcap_) + held(node_mask_) + held(tcap_) +
-           held(touches_) + held(tree_) + held(parent_) + held(is_node_) + held(active_flag_) + held(ts_) + held(dist_);
+           held(touches_) + held(tree_) + held(parent_) + held(is_node_) + held(active_flag_) + held(ts_) + held(dist_) +
+           held(part_of_tile_);
   }
 
  private:
@@ -214,6 +229,66 @@ class FlowGrid {
     std::int64_t flow = 0;
     std::function<void(double)> report;
   };
+
+  // Which neighbours a search may use: any (AnyPart), or only those in the
+  // same slab of tiles (SamePart, part_of_tile_ per allocated tile).
+  struct AnyPart {
+    bool operator()(std::int32_t, std::int32_t) const { return true; }
+  };
+  struct SamePart {
+    const std::uint16_t* part_of_tile;
+    bool operator()(std::int32_t p, std::int32_t q) const {
+      return part_of_tile[p >> kSlotShift] == part_of_tile[q >> kSlotShift];
+    }
+  };
+  // Above this many nodes, a component is solved in slabs first.
+  static constexpr std::size_t kSplitNodes = 200'000;
+
+  // The tile row (z) of a slot.
+  std::int64_t tile_z(std::int32_t s) const {
+    return tiles_[static_cast<std::size_t>(s >> kSlotShift)] / (std::int64_t{tdims_.x} * tdims_.y);
+  }
+
+  // One component (`nodes` in slot order, hence by tile row) in `slabs`
+  // slabs of whole tile rows with about as many nodes each, side by side,
+  // then whole (see max_flow). Returns the component's flow.
+  std::int64_t max_flow_in_slabs(std::span<const std::int32_t> nodes, int slabs,
+                                 const std::function<void(double)>& report) {
+    std::vector<std::size_t> bounds{0};
+    for (int j = 1; j < slabs; ++j) {
+      std::size_t b = std::max(bounds.back(), nodes.size() * static_cast<std::size_t>(j) / static_cast<std::size_t>(slabs));
+      while (b > 0 && b < nodes.size() && tile_z(nodes[b]) == tile_z(nodes[b - 1])) ++b;
+      bounds.push_back(b);
+    }
+    bounds.push_back(nodes.size());
+    part_of_tile_.resize(tiles_.size());
+    for (std::size_t j = 0; j + 1 < bounds.size(); ++j)
+      for (std::size_t i = bounds[j]; i < bounds[j + 1]; ++i)
+        part_of_tile_[static_cast<std::size_t>(nodes[i] >> kSlotShift)] = static_cast<std::uint16_t>(j);
+    std::vector<std::int64_t> flows(bounds.size() - 1, 0);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, flows.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+            Search k;
+            if (j == 0 && report) k.report = [&](double t) { report(0.5 * t); };
+            max_flow_bk(k, nodes.subspan(bounds[j], bounds[j + 1] - bounds[j]), SamePart{part_of_tile_.data()});
+            flows[j] = k.flow;
+          }
+        },
+        tbb::simple_partitioner());
+    for (const std::int32_t s : nodes) {
+      tree_[s] = kFree;
+      parent_[s] = kOrphan;
+      ts_[s] = dist_[s] = 0;
+    }
+    Search k;
+    if (report) k.report = [&](double t) { report(0.5 + 0.5 * t); };
+    max_flow_bk(k, nodes, AnyPart{});
+    std::int64_t flow = k.flow;
+    for (const std::int64_t f : flows) flow += f;
+    return flow;
+  }
 
   // The nodes grouped by connected component (each group in slot order),
   // largest component first; first[c] .. first[c + 1] is component c.
@@ -269,8 +344,10 @@ class FlowGrid {
     }
   }
 
-  // Solves the component whose nodes (in slot order) are `nodes`.
-  void max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
+  // Solves the component whose nodes (in slot order) are `nodes`, using
+  // only the edges between nodes that `same_part` joins.
+  template <class Part>
+  void max_flow_bk(Search& k, std::span<const std::int32_t> nodes, Part same_part) {
     // First the paths of two nodes, source -> s -> q -> sink, pushed
     // directly: most of the cut runs right along the terminals, and BK
     // would find each of these through its trees at far greater cost. Any
@@ -281,7 +358,7 @@ class FlowGrid {
       for (int d = 0; d < 6 && tcap_[s] > 0; ++d) {
         if (!(node_mask_[s] >> d & 1) || rcap_[s][d] == 0) continue;
         const std::int32_t q = neighbour(s, d);
-        if (tcap_[q] >= 0) continue;
+        if (tcap_[q] >= 0 || !same_part(s, q)) continue;
         const int f =
             std::min({static_cast<int>(tcap_[s]), -static_cast<int>(tcap_[q]), static_cast<int>(rcap_[s][d])});
         tcap_[s] = static_cast<std::int16_t>(tcap_[s] - f);
@@ -327,7 +404,7 @@ class FlowGrid {
       for (int d = 0; d < 6; ++d) {
         if (!(node_mask_[p] >> d & 1)) continue;
         const std::int32_t q = neighbour(p, d);
-        if (!tree_edge_open(p, d, q, tree)) continue;
+        if (!tree_edge_open(p, d, q, tree) || !same_part(p, q)) continue;
         if (tree_[q] == kFree) {
           tree_[q] = tree;
           parent_[q] = static_cast<std::uint8_t>(d ^ 1);
@@ -351,7 +428,7 @@ class FlowGrid {
       } else {
         augment(k, meet_q, meet_d ^ 1, p);
       }
-      adopt(k);
+      adopt(k, same_part);
       current = p;  // p may still have unexplored open edges
       if ((++iterations & 0xFFFF) == 0 && k.report) k.report(std::min(1.0, double(head) / double(k.active.size())));
     }
@@ -408,7 +485,8 @@ class FlowGrid {
 
   // Finds each orphan a new parent in its tree whose path to the terminal is
   // intact, or frees it (and orphans its children).
-  void adopt(Search& k) {
+  template <class Part>
+  void adopt(Search& k, Part same_part) {
     for (std::size_t i = 0; i < k.orphans.size(); ++i) {
       const std::int32_t p = k.orphans[i];
       const std::uint8_t tree = tree_[p];
@@ -417,7 +495,7 @@ class FlowGrid {
       for (int d = 0; d < 6; ++d) {
         if (!(node_mask_[p] >> d & 1)) continue;
         const std::int32_t q = neighbour(p, d);
-        if (tree_[q] != tree) continue;
+        if (tree_[q] != tree || !same_part(p, q)) continue;
         // The edge q -> p (tree S) or p -> q (tree T) must be open.
         if (tree == kTreeS ? rcap_[q][d ^ 1] == 0 : rcap_[p][d] == 0) continue;
         std::uint32_t depth = 0;
@@ -458,7 +536,7 @@ class FlowGrid {
       for (int d = 0; d < 6; ++d) {
         if (!(node_mask_[p] >> d & 1)) continue;
         const std::int32_t q = neighbour(p, d);
-        if (tree_[q] != tree) continue;
+        if (tree_[q] != tree || !same_part(p, q)) continue;
         if (tree == kTreeS ? rcap_[q][d ^ 1] > 0 : rcap_[p][d] > 0) activate(k, q);
         if (parent_[q] != kTerminal && parent_[q] != kOrphan && parent_[q] == (d ^ 1)) make_orphan(k, q);
       }
@@ -477,6 +555,7 @@ class FlowGrid {
   std::vector<std::uint8_t> touches_;              // bit 0: a face toward the source, bit 1: toward the sink
   std::vector<std::uint8_t> tree_, parent_, is_node_, active_flag_;
   std::vector<std::uint32_t> ts_, dist_;
+  std::vector<std::uint16_t> part_of_tile_;  // per allocated tile: its slab (max_flow_in_slabs)
   std::int64_t constant_flow_ = 0, nodes_ = 0;
 };
 
