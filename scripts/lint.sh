@@ -14,7 +14,7 @@ echo "lint: clang-format: ${#sources[@]} files clean"
 if [ "${1:-}" = "--all" ]; then
   mapfile -t tidy < <(git ls-files 'src/*.cpp' 'apps/*.cpp' 'python/*.cpp')
 else
-  mapfile -t tidy < <(git ls-files 'src/core/*.cpp' 'src/volume/*.cpp' 'src/io/*.cpp' 'src/fill/fill_mincut.cpp')
+  mapfile -t tidy < <(git ls-files 'src/core/*.cpp' 'src/volume/*.cpp' 'src/io/*.cpp' 'src/fill/fill_mincut.cpp' 'src/fill/flow_grid.cpp')
 fi
 printf '%s\n' "${tidy[@]}" | xargs -P "$(nproc)" -n 1 clang-tidy -p build --quiet
 echo "lint: clang-tidy: ${#tidy[@]} files clean"

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/geometry.h"
-#include "fill/fill.h"
+#include "fill/caps_volume.h"
 #include "mesh/mesh.h"
 
 namespace holefill::fill {

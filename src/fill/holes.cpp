@@ -4,7 +4,7 @@
 #include <span>
 #include <vector>
 
-#include "fill/fill.h"
+#include "fill/holes.h"
 
 namespace holefill::fill {
 namespace {

@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "fill/detail/cap_shape.h"
-#include "fill/fill.h"
+#include "fill/smooth_caps.h"
 
 namespace holefill::fill {
 namespace {

@@ -1,0 +1,393 @@
+// The Boykov-Kolmogorov solver of detail/flow_grid.h.
+#include "fill/detail/flow_grid.h"
+
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
+
+#include "core/parallel.h"
+
+namespace holefill::fill::detail {
+namespace {
+
+std::mutex work_mutex;  // FlowGrid::tally: searches of one max_flow finish side by side
+
+}  // namespace
+
+FlowGrid::FlowGrid(Dims dims) : dims_(dims) {
+  tdims_ = {(dims.x + kTile - 1) >> kTileShift, (dims.y + kTile - 1) >> kTileShift, (dims.z + kTile - 1) >> kTileShift};
+  tile_base_.assign(static_cast<std::size_t>(tdims_.count()), -1);
+}
+
+void FlowGrid::allocate() {
+  for (std::size_t t = 0; t < tile_base_.size(); ++t) {
+    if (tile_base_[t] < 0) continue;
+    if (tiles_.size() >= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() >> kSlotShift))
+      throw InputError("min-cut: graph too large; limit it with a box or a coarser factor");
+    tile_base_[t] = static_cast<std::int32_t>(tiles_.size() << kSlotShift);
+    tiles_.push_back(static_cast<std::int64_t>(t));
+  }
+  const std::size_t slots = tiles_.size() << kSlotShift;
+  neighbour_tile_.assign(tiles_.size() * 6, -1);
+  for (std::size_t t = 0; t < tiles_.size(); ++t) {
+    const std::int64_t tile = tiles_[t];
+    const int tx = static_cast<int>(tile % tdims_.x);
+    const int ty = static_cast<int>((tile / tdims_.x) % tdims_.y);
+    const int tz = static_cast<int>(tile / (std::int64_t{tdims_.x} * tdims_.y));
+    for (int d = 0; d < 6; ++d) {
+      const int nx = tx + kDx[d], ny = ty + kDy[d], nz = tz + kDz[d];
+      if (nx < 0 || ny < 0 || nz < 0 || nx >= tdims_.x || ny >= tdims_.y || nz >= tdims_.z) continue;
+      neighbour_tile_[t * 6 + static_cast<std::size_t>(d)] =
+          tile_base_[(std::int64_t{nz} * tdims_.y + ny) * tdims_.x + nx];
+    }
+  }
+  rcap_.assign(slots, {0, 0, 0, 0, 0, 0});
+  node_mask_.assign(slots, 0);
+  tcap_.assign(slots, 0);
+  touches_.assign(slots, 0);
+  tree_.assign(slots, kFree);
+  parent_.assign(slots, kOrphan);
+  ts_.assign(slots, 0);
+  dist_.assign(slots, 0);
+  is_node_.assign(slots, 0);
+}
+
+void FlowGrid::finalize_terminals() {
+  for (std::size_t s = 0; s < rcap_.size(); ++s)
+    for (int d = 0; d < 6; d += 2) {
+      if (!(node_mask_[s] >> d & 1)) continue;
+      const int both = rcap_[s][d] + rcap_[static_cast<std::size_t>(neighbour(static_cast<std::int32_t>(s), d))][d + 1];
+      if (both > kMaxFaceCapacity)  // add_capacity saturates at 255, one more: an overflow shows
+        throw std::length_error("min-cut: a face's capacities exceed " + std::to_string(kMaxFaceCapacity));
+    }
+  for (std::size_t s = 0; s < tcap_.size(); ++s) {
+    if (ts_[s] > kMaxTerminal || dist_[s] > kMaxTerminal)
+      throw std::length_error("min-cut: a node's terminal faces exceed " + std::to_string(kMaxTerminal));
+    const auto a = static_cast<std::int32_t>(ts_[s]), b = static_cast<std::int32_t>(dist_[s]);
+    constant_flow_ += std::min(a, b);
+    tcap_[s] = static_cast<std::int16_t>(a - b);
+    touches_[s] = static_cast<std::uint8_t>((a > 0 ? 1 : 0) | (b > 0 ? 2 : 0));
+    ts_[s] = dist_[s] = 0;
+  }
+}
+
+std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& report, std::size_t split_nodes) {
+  work_ = {};
+  active_flag_.assign(rcap_.size(), 0);
+  std::vector<std::int32_t> order;
+  std::vector<std::size_t> first;
+  components(order, first);
+  const std::size_t count = first.size() - 1;
+  std::vector<std::int64_t> flows(count, 0);
+  tbb::task_arena(arena_threads(threads)).execute([&] {
+    const int slabs = tbb::this_task_arena::max_concurrency();
+    std::size_t large = 0;  // components are largest first
+    while (slabs > 1 && large < count && first[large + 1] - first[large] > split_nodes) ++large;
+    work_.split_components = static_cast<std::int64_t>(large);
+    for (std::size_t c = 0; c < large; ++c) {
+      const std::function<void(double)> none;
+      flows[c] =
+          max_flow_in_slabs(std::span(order).subspan(first[c], first[c + 1] - first[c]), slabs, c == 0 ? report : none);
+    }
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(large, count, 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t c = range.begin(); c != range.end(); ++c) {
+            Search k;
+            if (c == 0) k.report = report;  // the largest component stands for all
+            max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]), AnyPart{});
+            flows[c] = k.flow;
+            tally(k);
+          }
+        },
+        tbb::simple_partitioner());
+  });
+  std::int64_t flow = constant_flow_;
+  for (const std::int64_t f : flows) flow += f;
+  return flow;
+}
+
+std::int64_t FlowGrid::max_flow_in_slabs(std::span<const std::int32_t> nodes, int slabs,
+                                         const std::function<void(double)>& report) {
+  std::vector<std::size_t> bounds{0};
+  for (int j = 1; j < slabs; ++j) {
+    std::size_t b =
+        std::max(bounds.back(), nodes.size() * static_cast<std::size_t>(j) / static_cast<std::size_t>(slabs));
+    while (b > 0 && b < nodes.size() && tile_z(nodes[b]) == tile_z(nodes[b - 1])) ++b;
+    bounds.push_back(b);
+  }
+  bounds.push_back(nodes.size());
+  part_of_tile_.resize(tiles_.size());
+  for (std::size_t j = 0; j + 1 < bounds.size(); ++j)
+    for (std::size_t i = bounds[j]; i < bounds[j + 1]; ++i)
+      part_of_tile_[static_cast<std::size_t>(nodes[i] >> kSlotShift)] = static_cast<std::uint16_t>(j);
+  std::vector<std::int64_t> flows(bounds.size() - 1, 0);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, flows.size(), 1),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t j = range.begin(); j != range.end(); ++j) {
+          Search k;
+          if (j == 0 && report) k.report = [&](double t) { report(0.5 * t); };
+          max_flow_bk(k, nodes.subspan(bounds[j], bounds[j + 1] - bounds[j]), SamePart{part_of_tile_.data()});
+          flows[j] = k.flow;
+          tally(k);
+        }
+      },
+      tbb::simple_partitioner());
+  for (const std::int32_t s : nodes) {
+    tree_[s] = kFree;
+    parent_[s] = kOrphan;
+    ts_[s] = dist_[s] = 0;
+  }
+  Search k;
+  if (report) k.report = [&](double t) { report(0.5 + 0.5 * t); };
+  max_flow_bk(k, nodes, AnyPart{});
+  tally(k);
+  std::int64_t flow = k.flow;
+  for (const std::int64_t f : flows) flow += f;
+  return flow;
+}
+
+void FlowGrid::components(std::vector<std::int32_t>& order, std::vector<std::size_t>& first) {
+  std::vector<std::int32_t> stack;
+  std::vector<std::pair<std::size_t, std::size_t>> spans;  // (size, begin) per component
+  order.clear();
+  order.reserve(static_cast<std::size_t>(nodes_));
+  for (std::int32_t s = 0; s < static_cast<std::int32_t>(rcap_.size()); ++s) {
+    if (!is_node_[s] || active_flag_[s]) continue;
+    const std::size_t begin = order.size();
+    active_flag_[s] = 1;  // visited
+    stack.push_back(s);
+    while (!stack.empty()) {
+      const std::int32_t u = stack.back();
+      stack.pop_back();
+      order.push_back(u);
+      for (int d = 0; d < 6; ++d) {
+        if (!(node_mask_[u] >> d & 1)) continue;
+        const std::int32_t q = neighbour(u, d);
+        if (!active_flag_[q]) {
+          active_flag_[q] = 1;
+          stack.push_back(q);
+        }
+      }
+    }
+    std::sort(order.begin() + static_cast<std::ptrdiff_t>(begin), order.end());
+    spans.emplace_back(order.size() - begin, begin);
+  }
+  for (const std::int32_t u : order) active_flag_[u] = 0;
+  std::stable_sort(spans.begin(), spans.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::int32_t> sorted;
+  sorted.reserve(order.size());
+  first.assign(1, 0);
+  for (const auto& [size, begin] : spans) {
+    sorted.insert(sorted.end(), order.begin() + static_cast<std::ptrdiff_t>(begin),
+                  order.begin() + static_cast<std::ptrdiff_t>(begin + size));
+    first.push_back(sorted.size());
+  }
+  order = std::move(sorted);
+}
+
+template <class Part>
+void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes, Part same_part) {
+  // First the paths of two nodes, source -> s -> q -> sink, pushed
+  // directly: most of the cut runs right along the terminals, and BK
+  // would find each of these through its trees at far greater cost. Any
+  // flow may start the search; the residual graph's source side at the
+  // end is the same.
+  for (const std::int32_t s : nodes) {
+    if (tcap_[s] <= 0) continue;
+    for (int d = 0; d < 6 && tcap_[s] > 0; ++d) {
+      if (!(node_mask_[s] >> d & 1) || rcap_[s][d] == 0) continue;
+      const std::int32_t q = neighbour(s, d);
+      if (tcap_[q] >= 0 || !same_part(s, q)) continue;
+      const int f = std::min({static_cast<int>(tcap_[s]), -static_cast<int>(tcap_[q]), static_cast<int>(rcap_[s][d])});
+      tcap_[s] = static_cast<std::int16_t>(tcap_[s] - f);
+      tcap_[q] = static_cast<std::int16_t>(tcap_[q] + f);
+      rcap_[s][d] = static_cast<std::uint8_t>(rcap_[s][d] - f);
+      rcap_[q][d ^ 1] = static_cast<std::uint8_t>(rcap_[q][d ^ 1] + f);
+      k.flow += f;
+    }
+  }
+  for (const std::int32_t s : nodes) {
+    if (tcap_[s] == 0) continue;
+    tree_[s] = tcap_[s] > 0 ? kTreeS : kTreeT;
+    parent_[s] = kTerminal;
+    dist_[s] = 1;
+    activate(k, s);
+  }
+  std::size_t head = 0;
+  std::int32_t current = -1;
+  std::int64_t iterations = 0;
+  while (true) {
+    std::int32_t p = current;
+    current = -1;
+    if (p < 0 || tree_[p] == kFree) {
+      p = -1;
+      while (head < k.active.size()) {
+        const std::int32_t s = k.active[head++];
+        active_flag_[s] = 0;
+        if (tree_[s] != kFree) {
+          p = s;
+          break;
+        }
+      }
+      if (head > (1u << 20) && head * 2 > k.active.size()) {
+        k.active.erase(k.active.begin(), k.active.begin() + static_cast<std::ptrdiff_t>(head));
+        head = 0;
+      }
+      if (p < 0) break;
+    }
+    // Growth.
+    const std::uint8_t tree = tree_[p];
+    int meet_d = -1;
+    std::int32_t meet_q = -1;
+    for (int d = 0; d < 6; ++d) {
+      if (!(node_mask_[p] >> d & 1)) continue;
+      const std::int32_t q = neighbour(p, d);
+      if (!tree_edge_open(p, d, q, tree) || !same_part(p, q)) continue;
+      if (tree_[q] == kFree) {
+        tree_[q] = tree;
+        parent_[q] = static_cast<std::uint8_t>(d ^ 1);
+        ts_[q] = ts_[p];
+        dist_[q] = dist_[p] + 1;
+        activate(k, q);
+      } else if (tree_[q] != tree) {
+        meet_d = d;
+        meet_q = q;
+        break;
+      } else if (ts_[q] <= ts_[p] && dist_[q] > dist_[p]) {
+        parent_[q] = static_cast<std::uint8_t>(d ^ 1);
+        ts_[q] = ts_[p];
+        dist_[q] = dist_[p] + 1;
+      }
+    }
+    if (meet_d < 0) continue;
+    ++k.time;
+    if (tree == kTreeS) {
+      augment(k, p, meet_d, meet_q);
+    } else {
+      augment(k, meet_q, meet_d ^ 1, p);
+    }
+    adopt(k, same_part);
+    current = p;  // p may still have unexplored open edges
+    if ((++iterations & 0xFFFF) == 0 && k.report) k.report(std::min(1.0, double(head) / double(k.active.size())));
+  }
+}
+
+void FlowGrid::augment(Search& k, std::int32_t a, int d, std::int32_t b) {
+  int f = rcap_[a][d];
+  std::int32_t u = a;
+  while (parent_[u] != kTerminal) {
+    const std::int32_t pu = neighbour(u, parent_[u]);
+    f = std::min<int>(f, rcap_[pu][parent_[u] ^ 1]);
+    u = pu;
+  }
+  f = std::min<int>(f, tcap_[u]);
+  u = b;
+  while (parent_[u] != kTerminal) {
+    f = std::min<int>(f, rcap_[u][parent_[u]]);
+    u = neighbour(u, parent_[u]);
+  }
+  f = std::min<int>(f, -tcap_[u]);
+
+  rcap_[a][d] = static_cast<std::uint8_t>(rcap_[a][d] - f);
+  rcap_[b][d ^ 1] = static_cast<std::uint8_t>(rcap_[b][d ^ 1] + f);
+  u = a;
+  while (parent_[u] != kTerminal) {
+    const int pd = parent_[u];
+    const std::int32_t pu = neighbour(u, pd);
+    rcap_[pu][pd ^ 1] = static_cast<std::uint8_t>(rcap_[pu][pd ^ 1] - f);
+    rcap_[u][pd] = static_cast<std::uint8_t>(rcap_[u][pd] + f);
+    if (rcap_[pu][pd ^ 1] == 0) make_orphan(k, u);
+    u = pu;
+  }
+  tcap_[u] = static_cast<std::int16_t>(tcap_[u] - f);
+  if (tcap_[u] == 0) make_orphan(k, u);
+  u = b;
+  while (parent_[u] != kTerminal) {
+    const int pd = parent_[u];
+    const std::int32_t pu = neighbour(u, pd);
+    rcap_[u][pd] = static_cast<std::uint8_t>(rcap_[u][pd] - f);
+    rcap_[pu][pd ^ 1] = static_cast<std::uint8_t>(rcap_[pu][pd ^ 1] + f);
+    if (rcap_[u][pd] == 0) make_orphan(k, u);
+    u = pu;
+  }
+  tcap_[u] = static_cast<std::int16_t>(tcap_[u] + f);
+  if (tcap_[u] == 0) make_orphan(k, u);
+  k.flow += f;
+  ++k.augmentations;
+}
+
+template <class Part>
+void FlowGrid::adopt(Search& k, Part same_part) {
+  for (std::size_t i = 0; i < k.orphans.size(); ++i) {
+    const std::int32_t p = k.orphans[i];
+    const std::uint8_t tree = tree_[p];
+    int best_d = -1;
+    std::uint32_t best_dist = std::numeric_limits<std::uint32_t>::max();
+    for (int d = 0; d < 6; ++d) {
+      if (!(node_mask_[p] >> d & 1)) continue;
+      const std::int32_t q = neighbour(p, d);
+      if (tree_[q] != tree || !same_part(p, q)) continue;
+      // The edge q -> p (tree S) or p -> q (tree T) must be open.
+      if (tree == kTreeS ? rcap_[q][d ^ 1] == 0 : rcap_[p][d] == 0) continue;
+      std::uint32_t depth = 0;
+      std::int32_t j = q;
+      bool rooted = false;
+      while (true) {
+        if (ts_[j] == k.time) {
+          depth += dist_[j];
+          rooted = true;
+          break;
+        }
+        ++depth;
+        if (parent_[j] == kTerminal) {
+          ts_[j] = k.time;
+          dist_[j] = 1;
+          rooted = true;
+          break;
+        }
+        if (parent_[j] == kOrphan) break;
+        j = neighbour(j, parent_[j]);
+      }
+      if (!rooted) continue;
+      if (depth < best_dist) {
+        best_dist = depth;
+        best_d = d;
+      }
+      for (j = q; ts_[j] != k.time; j = neighbour(j, parent_[j])) {
+        ts_[j] = k.time;
+        dist_[j] = depth--;
+      }
+    }
+    if (best_d >= 0) {
+      parent_[p] = static_cast<std::uint8_t>(best_d);
+      ts_[p] = k.time;
+      dist_[p] = best_dist + 1;
+      continue;
+    }
+    for (int d = 0; d < 6; ++d) {
+      if (!(node_mask_[p] >> d & 1)) continue;
+      const std::int32_t q = neighbour(p, d);
+      if (tree_[q] != tree || !same_part(p, q)) continue;
+      if (tree == kTreeS ? rcap_[q][d ^ 1] > 0 : rcap_[p][d] > 0) activate(k, q);
+      if (parent_[q] != kTerminal && parent_[q] != kOrphan && parent_[q] == (d ^ 1)) make_orphan(k, q);
+    }
+    tree_[p] = kFree;
+  }
+  k.orphans.clear();
+}
+
+void FlowGrid::tally(const Search& k) {
+  const std::scoped_lock lock(work_mutex);
+  work_.augmentations += k.augmentations;
+  work_.orphans += k.orphans_made;
+}
+
+}  // namespace holefill::fill::detail
