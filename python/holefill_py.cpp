@@ -129,27 +129,19 @@ Mesh mesh_from_numpy(const py::array_t<float, py::array::c_style | py::array::fo
   return mesh;
 }
 
+// The topology report with the command line's keys (mesh::report_fields).
 py::dict report_dict(const mesh::TopologyReport& r) {
   py::dict d;
-  d["vertices"] = r.vertices;
-  d["edges"] = r.edges;
-  d["faces"] = r.faces;
-  d["components"] = r.components;
-  d["boundary_loops"] = r.boundary_loops;
-  d["boundary_edges"] = r.boundary_edges;
-  d["nonmanifold_edges"] = r.nonmanifold_edges;
-  d["nonmanifold_vertices"] = r.nonmanifold_vertices;
-  d["euler"] = r.euler;
-  d["manifold"] = r.is_manifold;
-  d["closed"] = r.is_closed;
-  d["genus"] = r.genus ? py::cast(*r.genus) : py::none();
-  // The rest of what `holefill reconstruct --json` reports (cli/report.cpp).
-  d["isolated_vertices"] = r.isolated_vertices;
-  d["degenerate_faces"] = r.degenerate_faces;
-  d["duplicate_faces"] = r.duplicate_faces;
-  d["largest_component_genus"] = r.largest_component_genus ? py::cast(*r.largest_component_genus) : py::none();
-  d["largest_component_faces"] = r.largest_component_faces;
-  d["split_vertices"] = r.split_vertices;
+  for (const mesh::ReportField& f : mesh::report_fields(r))
+    d[py::str(std::string(f.key))] = std::visit(
+        [](const auto& v) -> py::object {
+          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::monostate>) {
+            return py::none();
+          } else {
+            return py::cast(v);
+          }
+        },
+        f.value);
   return d;
 }
 
@@ -167,6 +159,22 @@ std::optional<Box> box_of(const std::optional<std::array<int, 6>>& box, Dims dim
     throw InputError("box: " + text + " does not meet the volume (dims " + std::to_string(dims.x) + "x" +
                      std::to_string(dims.y) + "x" + std::to_string(dims.z) + ")");
   return out;
+}
+
+// apply()'s docstring, from the operator table.
+const std::string& apply_doc() {
+  static const std::string doc = [] {
+    std::string text =
+        "Applies an operator in place, optionally in a box (x0, x1, y0, y1, z0, z1, inclusive, x0 <= x1 etc., "
+        "meeting the volume); returns the voxels changed. sweeps: the number of sweeps, or for a diffusion its "
+        "reach in voxels. A diffusion is refused (ResourceError) when its box held dense exceeds max_memory (bytes; "
+        "None = half this machine's memory; 0 = no limit). The operators:\n";
+    for (const ops::OperatorInfo& row : ops::kOperatorTable)
+      text += "  " + std::string(row.name) + " (" + (row.kind == ops::OperatorKind::kDiffusion ? "reach" : "sweeps") +
+              " 1 to " + std::to_string(row.max_count) + "): " + std::string(row.help) + "\n";
+    return text;
+  }();
+  return doc;
 }
 
 ops::Operator operator_of(const std::string& name) {
@@ -377,11 +385,11 @@ PYBIND11_MODULE(holefill, m) {
       "apply",
       [](SharedVolume& v, const std::string& op, int sweeps, const std::optional<std::array<int, 6>>& box,
          std::optional<std::uint64_t> max_memory) {
-        const ops::Operator which = operator_of(op);
-        const bool diffusion = ops::is_diffusion(which);
-        const int most = diffusion ? ops::kMaxDiffuseReach : ops::kMaxSweeps;
-        if (sweeps < 1 || sweeps > most)
-          throw InputError("sweeps: " + std::to_string(sweeps) + " not in [1, " + std::to_string(most) + "]" +
+        const ops::Step step{operator_of(op), sweeps};
+        const ops::OperatorInfo& info = ops::operator_info(step.op);
+        const bool diffusion = info.kind == ops::OperatorKind::kDiffusion;
+        if (sweeps < 1 || sweeps > info.max_count)  // named as the argument, before the library's own check
+          throw InputError("sweeps: " + std::to_string(sweeps) + " not in [1, " + std::to_string(info.max_count) + "]" +
                            (diffusion ? " (for " + op + ", the reach in voxels)" : ""));
         const std::uint64_t limit = memory_limit(max_memory);
         return writing(v, [&](volume::Volume& vol) {
@@ -393,20 +401,12 @@ PYBIND11_MODULE(holefill, m) {
                                 static_cast<std::uint64_t>(b.y1 - b.y0 + 1) *
                                 static_cast<std::uint64_t>(b.z1 - b.z0 + 1);
             check_memory(10 * voxels, limit, op, "a box of " + std::to_string(voxels) + " voxels held dense");
-            return ops::diffuse(vol, ops::diffuse_options({which, sweeps}, in)).voxels_changed;
           }
-          std::int64_t changed = 0;
-          for (int i = 0; i < sweeps; ++i) changed += ops::sweep(vol, which, {.box = in}).voxels_changed;
-          return changed;
+          return ops::apply_step(vol, step, {.box = in}).voxels_changed;
         });
       },
       py::arg("volume"), py::arg("op"), py::arg("sweeps") = 1, py::arg("box") = py::none(),
-      py::arg("max_memory") = py::none(),
-      "Applies an operator (erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal) in place, "
-      "optionally in a box (x0, x1, y0, y1, z0, z1, inclusive, x0 <= x1 etc., meeting the volume); returns the "
-      "voxels changed. sweeps: [1, 65536], for the diffusions their reach in [1, 64]. A diffusion is refused "
-      "(ResourceError) when its box held dense exceeds max_memory (bytes; None = half this machine's memory; 0 = no "
-      "limit).");
+      py::arg("max_memory") = py::none(), apply_doc().c_str());
   m.def(
       "fill",
       [](SharedVolume& v, std::optional<std::uint64_t> max_memory) {

@@ -176,12 +176,19 @@ std::optional<Box> box_field(const json& body) {
 }
 
 ops::Operator parse_operator(const std::string& name) {
-  for (ops::Operator op :
-       {ops::Operator::kErode, ops::Operator::kDilate, ops::Operator::kExpand, ops::Operator::kErodeAll,
-        ops::Operator::kDilateAll, ops::Operator::kDiffuse, ops::Operator::kDiffuseNormal})
-    if (ops::operator_name(op) == name) return op;
-  throw HttpError(
-      400, "unknown operator '" + name + "' (erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal)");
+  if (const ops::OperatorInfo* info = ops::find_operator(name)) return info->op;
+  throw HttpError(400, "unknown operator '" + name + "' (" + ops::operator_names() + ")");
+}
+
+// The operator table (ops.h), which the page makes its buttons from.
+json operators_json() {
+  json rows = json::array();
+  for (const ops::OperatorInfo& row : ops::kOperatorTable)
+    rows.push_back({{"name", row.name},
+                    {"kind", row.kind == ops::OperatorKind::kDiffusion ? "diffusion" : "sweep"},
+                    {"max_count", row.max_count},
+                    {"help", row.help}});
+  return {{"operators", rows}};
 }
 
 json box_json(const std::optional<Box>& box) {
@@ -221,19 +228,19 @@ json summary_json(const view::Summary& s) {
           {"unsaved", s.unsaved}};
 }
 
+// The topology report with the command line's keys (mesh::report_fields).
 json report_json(const mesh::TopologyReport& r) {
-  json j = {{"vertices", r.vertices},
-            {"edges", r.edges},
-            {"faces", r.faces},
-            {"components", r.components},
-            {"boundary_loops", r.boundary_loops},
-            {"boundary_edges", r.boundary_edges},
-            {"nonmanifold_edges", r.nonmanifold_edges},
-            {"nonmanifold_vertices", r.nonmanifold_vertices},
-            {"euler", r.euler},
-            {"is_manifold", r.is_manifold},
-            {"is_closed", r.is_closed}};
-  j["genus"] = r.genus ? json(*r.genus) : json(nullptr);
+  json j = json::object();
+  for (const mesh::ReportField& f : mesh::report_fields(r))
+    std::visit(
+        [&](const auto& v) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::monostate>) {
+            j[std::string(f.key)] = nullptr;
+          } else {
+            j[std::string(f.key)] = v;
+          }
+        },
+        f.value);
   return j;
 }
 
@@ -438,6 +445,9 @@ void Server::Impl::routes() {
   http.Get("/api/info", guarded([this](const httplib::Request&, httplib::Response& res) {
              send_json(res, summary_json(session.summary()));
            }));
+
+  http.Get("/api/operators",
+           guarded([](const httplib::Request&, httplib::Response& res) { send_json(res, operators_json()); }));
 
   http.Get("/api/slice", guarded([this](const httplib::Request& req, httplib::Response& res) {
              const slice::Axis axis = slice::parse_axis(string_param(req, "axis", "z"), "axis");

@@ -21,6 +21,8 @@
 // ServerOptions::max_body_bytes, 500 a failed write, 507 work whose memory
 // estimate exceeds the machine's default limit):
 //   GET  /api/info                          Summary: dims, voxel size, counts, log, undo/redo depth, revision, unsaved
+//   GET  /api/operators                     {"operators": [{name, kind: "sweep" | "diffusion", max_count, help}]}:
+//                                           the operator table (ops.h), which the page's buttons come from
 //   GET  /api/slice?axis=x|y|z&index=N&view=types|normals|weights|distance   image/png, 1 px a voxel
 //   GET  /api/voxel?x=&y=&z=                the voxel: state, distance, weight, normal, world mm
 //   POST /api/apply {"op": NAME, "sweeps": N, "box": [x0,x1,y0,y1,z0,z1] | null, "job": NAME?}

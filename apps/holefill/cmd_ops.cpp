@@ -99,15 +99,16 @@ std::vector<std::pair<int, Box>> hole_boxes(const volume::Volume& vol, double mi
 }
 
 const bool kRegistered = cli::register_command(
-    {"ops", "Erode, dilate, expand, erode-all, dilate-all a volume (.hfv), optionally in a box",
+    {"ops", "Apply the operators (" + ops::operator_names() + ") to a volume (.hfv), optionally in a box",
      [](CLI::App& app) -> cli::RunFn {
        auto args = std::make_shared<OpsArgs>();
        app.add_option("IN", args->input, "input volume (.hfv, or VRIP's .vri)")->required();
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        app.add_option(
            "--ops", args->recipe,
-           "recipe, e.g. erode:2,dilate:2,expand:1; diffuse:N spreads the distance N voxels into the unseen space, "
-           "diffuse-normal:N likewise along the tangent planes of the seen normals");
+           "recipe of OP[:N] steps, e.g. erode:2,dilate:2,expand:1 (N: sweeps; for a diffusion its reach in voxels); "
+           "OP is one of " +
+               ops::operator_names());
        app.add_option("--recipe", args->recipe_file,
                       "recipe file: one step a line, OP:N [box=x0:x1,y0:y1,z0:z1] (what `holefill view` exports)");
        app.add_option("--box", args->box, "x0:x1,y0:y1,z0:z1: only these voxels may change (inclusive)");
@@ -192,16 +193,12 @@ const bool kRegistered = cli::register_command(
          const auto start = std::chrono::steady_clock::now();
          for (const ops::Step& step : steps) {
            const auto t0 = std::chrono::steady_clock::now();
-           std::int64_t changed = 0;
+           const ops::StepResult r = ops::apply_step(vol, step, opts);
+           const std::int64_t changed = r.voxels_changed;
            std::string detail;
-           if (ops::is_diffusion(step.op)) {
-             const ops::DiffuseResult r = ops::diffuse(vol, ops::diffuse_options(step, opts.box));
-             changed = r.voxels_changed;
-             detail = fmt::format("  ({} iterations, residual {:.1e}{})", r.iterations, r.residual,
-                                  r.converged ? "" : ", not converged");
-           } else {
-             for (int i = 0; i < step.sweeps; ++i) changed += ops::sweep(vol, step.op, opts).voxels_changed;
-           }
+           if (r.solve)
+             detail = fmt::format("  ({} iterations, residual {:.1e}{})", r.solve->iterations, r.solve->residual,
+                                  r.solve->converged ? "" : ", not converged");
            const std::chrono::duration<double> dt = std::chrono::steady_clock::now() - t0;
            fmt::print("{:<14} {:>12} voxels changed  {:8.3f} s{}\n", ops::format_recipe({&step, 1}), changed,
                       dt.count(), detail);

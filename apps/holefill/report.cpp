@@ -4,32 +4,25 @@
 
 #include <fmt/format.h>
 
+#include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 namespace holefill::cli {
 
 nlohmann::json report_json(const mesh::TopologyReport& r) {
-  nlohmann::json j;
-  j["vertices"] = r.vertices;
-  j["isolated_vertices"] = r.isolated_vertices;
-  j["edges"] = r.edges;
-  j["faces"] = r.faces;
-  j["components"] = r.components;
-  j["boundary_loops"] = r.boundary_loops;
-  j["boundary_edges"] = r.boundary_edges;
-  j["nonmanifold_edges"] = r.nonmanifold_edges;
-  j["nonmanifold_vertices"] = r.nonmanifold_vertices;
-  j["degenerate_faces"] = r.degenerate_faces;
-  j["duplicate_faces"] = r.duplicate_faces;
-  j["euler"] = r.euler;
-  j["manifold"] = r.is_manifold;
-  j["closed"] = r.is_closed;
-  j["genus"] = r.genus ? nlohmann::json(*r.genus) : nlohmann::json(nullptr);
-  j["largest_component_genus"] =
-      r.largest_component_genus ? nlohmann::json(*r.largest_component_genus) : nlohmann::json(nullptr);
-  j["largest_component_faces"] = r.largest_component_faces;
-  j["split_vertices"] = r.split_vertices;
+  nlohmann::json j = nlohmann::json::object();
+  for (const mesh::ReportField& f : mesh::report_fields(r))
+    std::visit(
+        [&](const auto& v) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::monostate>) {
+            j[std::string(f.key)] = nullptr;
+          } else {
+            j[std::string(f.key)] = v;
+          }
+        },
+        f.value);
   return j;
 }
 

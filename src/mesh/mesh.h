@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string_view>
+#include <variant>
 #include <vector>
 
 #include "core/core.h"
@@ -115,6 +117,15 @@ struct TopologyReport {
 // Computes the report in O(F log F). Indices must be < positions.size()
 // (InputError otherwise).
 TopologyReport topology_report(const Mesh& mesh);
+
+// The report as named fields: the one set of keys that the command line's
+// JSON, the viewer's API and Python's report dicts all use. A value is a
+// count, a flag, or nothing (a genus the report could not count).
+struct ReportField {
+  std::string_view key;
+  std::variant<std::int64_t, bool, std::monostate> value;
+};
+std::vector<ReportField> report_fields(const TopologyReport& report);
 
 // ---------------------------------------------------------------------------
 // Triangle-fan hole filling

@@ -337,4 +337,30 @@ TopologyReport topology_report(const Mesh& mesh) {
   return report;
 }
 
+std::vector<ReportField> report_fields(const TopologyReport& r) {
+  const auto count = [](std::size_t n) { return static_cast<std::int64_t>(n); };
+  const auto genus = [](const std::optional<std::int64_t>& g) -> std::variant<std::int64_t, bool, std::monostate> {
+    if (g) return *g;
+    return std::monostate{};
+  };
+  return {{"vertices", count(r.vertices)},
+          {"isolated_vertices", count(r.isolated_vertices)},
+          {"edges", count(r.edges)},
+          {"faces", count(r.faces)},
+          {"components", count(r.components)},
+          {"boundary_loops", count(r.boundary_loops)},
+          {"boundary_edges", count(r.boundary_edges)},
+          {"nonmanifold_edges", count(r.nonmanifold_edges)},
+          {"nonmanifold_vertices", count(r.nonmanifold_vertices)},
+          {"degenerate_faces", count(r.degenerate_faces)},
+          {"duplicate_faces", count(r.duplicate_faces)},
+          {"euler", r.euler},
+          {"manifold", r.is_manifold},
+          {"closed", r.is_closed},
+          {"genus", genus(r.genus)},
+          {"largest_component_genus", genus(r.largest_component_genus)},
+          {"largest_component_faces", count(r.largest_component_faces)},
+          {"split_vertices", count(r.split_vertices)}};
+}
+
 }  // namespace holefill::mesh

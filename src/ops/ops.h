@@ -23,8 +23,62 @@ enum class Operator {
   kDiffuseNormal,  // the same, guided by the SEEN normals (DiffuseOptions::normal_guided)
 };
 
+// The operator table: every operator's name, kind, limit and help. The
+// recipe parser, the commands' help and errors, the viewer's buttons (GET
+// /api/operators) and the Python docstring all read it. An operator is a
+// row here and its rule: a 6-neighbour morphology is a MorphRule in
+// sweep.cpp, a new kind of sweep a kernel beside expand's.
+enum class OperatorKind {
+  kSweep,      // double-buffered sweeps (sweep()); the count is the number of sweeps
+  kDiffusion,  // one solve (diffuse()); the count is its reach in voxels
+};
+
+// The most sweeps of a step: more move a boundary farther than any volume
+// is wide.
+inline constexpr int kMaxSweeps = 1 << 16;
+// The most reach of a diffusion step, voxels.
+inline constexpr int kMaxDiffuseReach = 64;
+
+struct OperatorInfo {
+  Operator op;
+  std::string_view name;  // the recipe name
+  OperatorKind kind;
+  int max_count;          // the most sweeps, or a diffusion's most reach
+  std::string_view help;  // one sentence: what changes
+};
+
+inline constexpr OperatorInfo kOperatorTable[] = {
+    {Operator::kErode, "erode", OperatorKind::kSweep, kMaxSweeps,
+     "an UNSEEN voxel with an EMPTY face neighbour becomes EMPTY (removes floating noise, opens pinholes)"},
+    {Operator::kDilate, "dilate", OperatorKind::kSweep, kMaxSweeps,
+     "an EMPTY voxel with an UNSEEN face neighbour becomes UNSEEN (closes pinholes and tunnels)"},
+    {Operator::kExpand, "expand", OperatorKind::kSweep, kMaxSweeps,
+     "a SEEN voxel's element is copied to its neighbours nearly perpendicular to its normal (isosurface "
+     "expansion into holes)"},
+    {Operator::kErodeAll, "erode-all", OperatorKind::kSweep, kMaxSweeps,
+     "a SEEN or UNSEEN voxel with an EMPTY face neighbour becomes EMPTY"},
+    {Operator::kDilateAll, "dilate-all", OperatorKind::kSweep, kMaxSweeps,
+     "an EMPTY voxel with a SEEN or UNSEEN face neighbour becomes UNSEEN"},
+    {Operator::kDiffuse, "diffuse", OperatorKind::kDiffusion, kMaxDiffuseReach,
+     "volumetric diffusion (Davis et al.) grows the signed distance into UNSEEN voxels up to its reach from the "
+     "surface"},
+    {Operator::kDiffuseNormal, "diffuse-normal", OperatorKind::kDiffusion, kMaxDiffuseReach,
+     "diffusion guided by the SEEN normals (along the surface, held back across it)"},
+};
+
+// The table's row of `op`.
+constexpr const OperatorInfo& operator_info(Operator op) {
+  for (const OperatorInfo& row : kOperatorTable)
+    if (row.op == op) return row;
+  return kOperatorTable[0];  // unreachable: every Operator has a row (ops_test checks)
+}
+// The row named `name`, or nullptr.
+const OperatorInfo* find_operator(std::string_view name);
+// "erode, dilate, ...": the names in table order, for help and errors.
+std::string operator_names();
+
 // Whether the operator is a diffusion (a solve by diffuse(), not a sweep).
-constexpr bool is_diffusion(Operator op) { return op == Operator::kDiffuse || op == Operator::kDiffuseNormal; }
+constexpr bool is_diffusion(Operator op) { return operator_info(op).kind == OperatorKind::kDiffusion; }
 
 // One step of a recipe: an operator and how many sweeps of it (for
 // diffuse and diffuse-normal: its reach in voxels, DiffuseOptions::reach).
@@ -33,10 +87,6 @@ struct Step {
   int sweeps = 1;  // >= 1
   friend bool operator==(const Step&, const Step&) = default;
 };
-// The most sweeps of a step: more move a boundary farther than any volume
-// is wide.
-inline constexpr int kMaxSweeps = 1 << 16;
-
 // Parses "erode:2,dilate:2,expand:1" (names erode, dilate, expand,
 // erode-all, dilate-all, diffuse, diffuse-normal; ":N" optional, default 1,
 // for the diffusions at most kMaxDiffuseReach); "" or "none" is the empty recipe. InputError
@@ -44,9 +94,8 @@ inline constexpr int kMaxSweeps = 1 << 16;
 std::vector<Step> parse_recipe(std::string_view text);
 std::string format_recipe(std::span<const Step> steps);
 
-// The recipe name of an operator ("erode", "dilate", "expand", "erode-all",
-// "dilate-all", "diffuse", "diffuse-normal").
-std::string_view operator_name(Operator op);
+// The recipe name of an operator (its row of kOperatorTable).
+constexpr std::string_view operator_name(Operator op) { return operator_info(op).name; }
 
 struct SweepOptions {
   std::optional<Box> box = {};         // only voxels in the box may change; none = whole volume
@@ -120,8 +169,6 @@ SweepResult sweep(volume::Volume& volume, Operator op, const SweepOptions& opts 
 // (docs/pipeline.md, "Shaping the caps"): the reach bounds how far it
 // spreads, not an iteration count to guess.
 
-inline constexpr int kMaxDiffuseReach = 64;
-
 struct DiffuseOptions {
   int reach = 8;                // voxels, [1, kMaxDiffuseReach]
   std::optional<Box> box = {};  // only voxels in the box may change (less the volume's border); none = all
@@ -163,6 +210,26 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts = {});
 // Restores the lines of `record` (of the last sweep(s) applied to `volume`,
 // undone newest first) so that the volume is as before those sweeps.
 void undo(volume::Volume& volume, UndoRecord record);
+
+// What apply_step did: the voxels changed, the replaced lines (with
+// keep_undo: every sweep's, oldest first, for undo()), and for a diffusion
+// the solve's figures (its undo moved into `undo`).
+struct StepResult {
+  std::int64_t voxels_changed = 0;
+  UndoRecord undo{};
+  std::optional<DiffuseResult> solve{};
+};
+
+// Applies one step in opts.box: its sweeps (sweep() with opts), or one
+// diffuse() of its reach (normal-guided for diffuse-normal) in the same box.
+// opts.progress is called with the operator's name after each sweep, or by
+// the solve (stage "diffuse"). If it throws (a cancellation), the step's
+// sweeps so far are undone and the exception passes on: the volume is as
+// before the step (a solve writes nothing before its last report). The one
+// path from a step to the volume: the recipes, `holefill ops`, the viewer
+// and Python all call it. InputError for a count outside [1, the table's
+// max_count] and as sweep() and diffuse().
+StepResult apply_step(volume::Volume& volume, const Step& step, const SweepOptions& opts = {});
 
 // Applies the steps in order to `volume`, each sweep reading the volume as
 // it was before the sweep; a diffuse:N (diffuse-normal:N) step is one

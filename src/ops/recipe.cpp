@@ -11,10 +11,6 @@ namespace holefill::ops {
 
 namespace {
 
-constexpr Operator kOperators[] = {Operator::kErode,        Operator::kDilate,    Operator::kExpand,
-                                   Operator::kErodeAll,     Operator::kDilateAll, Operator::kDiffuse,
-                                   Operator::kDiffuseNormal};
-
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
@@ -36,23 +32,17 @@ std::vector<Step> parse_recipe(std::string_view text) {
     };
     const std::size_t colon = token.find(':');
     const std::string_view name = trim(token.substr(0, colon));
-    Step step;
-    bool known = false;
-    for (Operator op : kOperators)
-      if (operator_name(op) == name) {
-        step.op = op;
-        known = true;
-      }
-    if (!known) fail("unknown operator (erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal)");
+    const OperatorInfo* info = find_operator(name);
+    if (!info) fail("unknown operator (" + operator_names() + ")");
+    Step step{.op = info->op};
     if (colon != std::string_view::npos) {
       const std::string_view count = trim(token.substr(colon + 1));
       const auto [ptr, ec] = std::from_chars(count.data(), count.data() + count.size(), step.sweeps);
       if (ec != std::errc{} || ptr != count.data() + count.size() || count.empty())
         fail("sweep count is not an integer");
-      if (step.sweeps < 1 || step.sweeps > kMaxSweeps)
-        fail("sweep count " + std::to_string(step.sweeps) + " not in [1, " + std::to_string(kMaxSweeps) + "]");
-      if (is_diffusion(step.op) && step.sweeps > kMaxDiffuseReach)
-        fail("reach " + std::to_string(step.sweeps) + " not in [1, " + std::to_string(kMaxDiffuseReach) + "]");
+      if (step.sweeps < 1 || step.sweeps > info->max_count)
+        fail((info->kind == OperatorKind::kDiffusion ? "reach " : "sweep count ") + std::to_string(step.sweeps) +
+             " not in [1, " + std::to_string(info->max_count) + "]");
     }
     steps.push_back(step);
     pos = comma + 1;

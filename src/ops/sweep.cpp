@@ -283,19 +283,6 @@ struct RowResult {
 
 }  // namespace
 
-std::string_view operator_name(Operator op) {
-  switch (op) {
-    case Operator::kErode: return "erode";
-    case Operator::kDilate: return "dilate";
-    case Operator::kExpand: return "expand";
-    case Operator::kErodeAll: return "erode-all";
-    case Operator::kDilateAll: return "dilate-all";
-    case Operator::kDiffuse: return "diffuse";
-    case Operator::kDiffuseNormal: return "diffuse-normal";
-  }
-  return "?";
-}
-
 std::size_t UndoRecord::memory_bytes() const {
   std::size_t bytes = sizeof(UndoRecord) + (lines.capacity() - lines.size()) * sizeof(Line);
   for (const Line& line : lines) bytes += sizeof(Line) - sizeof(EncodedLine) + line.old_line.memory_bytes();
@@ -363,34 +350,6 @@ SweepResult sweep(Volume& volume, Operator op, const SweepOptions& opts) {
 void undo(Volume& volume, UndoRecord record) {
   for (auto it = record.lines.rbegin(); it != record.lines.rend(); ++it)
     volume.exchange_line(it->y, it->z, it->old_line);
-}
-
-std::int64_t apply_recipe(Volume& volume, std::span<const Step> steps, const SweepOptions& opts) {
-  for (const Step& step : steps)
-    if (step.sweeps < 1)
-      throw InputError("recipe step " + std::string(operator_name(step.op)) + ":" + std::to_string(step.sweeps) +
-                       ": sweeps must be >= 1");
-  int total = 0;
-  for (const Step& step : steps) total += is_diffusion(step.op) ? 1 : step.sweeps;
-  SweepOptions one = opts;
-  one.keep_undo = false;
-  one.progress = {};
-  std::int64_t changed = 0;
-  int done = 0;
-  for (const Step& step : steps) {
-    if (is_diffusion(step.op)) {
-      changed += diffuse(volume, diffuse_options(step, opts.box)).voxels_changed;
-      ++done;
-      if (opts.progress) opts.progress(operator_name(step.op), static_cast<double>(done) / total);
-      continue;
-    }
-    for (int i = 0; i < step.sweeps; ++i) {
-      changed += sweep(volume, step.op, one).voxels_changed;
-      ++done;
-      if (opts.progress) opts.progress(operator_name(step.op), static_cast<double>(done) / total);
-    }
-  }
-  return changed;
 }
 
 }  // namespace holefill::ops

@@ -186,27 +186,17 @@ LogEntry Session::apply(const ops::BoxedStep& step, const Work& work) {
 
   std::unique_lock lock(mutex_);
   throw_if_cancelled(work);
-  ops::UndoRecord record;
-  if (ops::is_diffusion(step.step.op)) {
-    ops::DiffuseOptions diffuse_opts = ops::diffuse_options(step.step, entry.step.box);
-    diffuse_opts.keep_undo = true;
-    // ops::diffuse writes the volume only after its last report below 1,
-    // so a cancellation leaves it untouched.
-    diffuse_opts.progress = checked(work);
-    ops::DiffuseResult r = ops::diffuse(volume_, diffuse_opts);
-    entry.voxels_changed = r.voxels_changed;
-    record = std::move(r.undo);
-  } else {
-    for (int i = 0; i < step.step.sweeps; ++i) {
-      ops::SweepResult r = ops::sweep(volume_, step.step.op,
+  // A cancellation (checked(work) throwing) leaves the volume as it was:
+  // apply_step undoes the sweeps it made, and a solve writes only after its
+  // last report.
+  ops::StepResult r = ops::apply_step(volume_, step.step,
                                       {.box = entry.step.box,
                                        .expand_tolerance_deg = opts_.expand_tolerance_deg,
                                        .threads = opts_.threads,
+                                       .progress = checked(work),
                                        .keep_undo = true});
-      entry.voxels_changed += r.voxels_changed;
-      for (auto& line : r.undo.lines) record.lines.push_back(std::move(line));
-    }
-  }
+  entry.voxels_changed = r.voxels_changed;
+  ops::UndoRecord record = std::move(r.undo);
   if (entry.voxels_changed == 0) return entry;  // nothing to undo: no level, the redo history stays
   // The counts change by (new lines - old lines): the old ones are in the
   // record, the new ones in the volume.

@@ -253,7 +253,7 @@ TEST_F(ServerTest, SaveSlicesProgressAndMesh) {
   r = post("/api/mesh", R"({"fill": "none"})");
   ASSERT_EQ(r->status, 200) << r->body;
   const json rep = json::parse(r->body)["report"];
-  EXPECT_FALSE(rep["is_closed"]);
+  EXPECT_FALSE(rep["closed"]);
   const auto bin = get("/api/mesh.bin");
   ASSERT_EQ(bin->status, 200);
   std::uint32_t header[3];
@@ -265,7 +265,7 @@ TEST_F(ServerTest, SaveSlicesProgressAndMesh) {
   EXPECT_EQ(bin->body.size(), 12u + header[0] * 12u + header[1] * 12u + header[2] * 8u);
   r = post("/api/mesh", R"({"fill": "vrip"})");
   EXPECT_EQ(json::parse(r->body)["report"]["genus"], 1);
-  EXPECT_TRUE(json::parse(r->body)["report"]["is_closed"]);
+  EXPECT_TRUE(json::parse(r->body)["report"]["closed"]);
   expect_4xx_with_message(post("/api/mesh", R"({"fill": "fan"})"), "unknown fill");
 }
 

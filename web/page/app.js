@@ -243,8 +243,23 @@ function findHoles() {
 }
 
 // ---------------------------------------------------------------- operators
-function applyOp(op) {
-  const diffusion = op === 'diffuse' || op === 'diffuse-normal';
+// One button per row of the operator table (GET /api/operators), before
+// the reach field.
+async function makeOperatorButtons() {
+  const { operators } = await api('/api/operators');
+  const reach = $('diffuse-reach').closest('label');
+  for (const o of operators) {
+    const b = document.createElement('button');
+    b.id = `op-${o.name}`;
+    b.dataset.op = o.name;
+    b.title = `${o.name}: ${o.help}`;
+    b.textContent = o.name;
+    b.addEventListener('click', () => applyOp(o.name, o.kind === 'diffusion'));
+    $('ops').insertBefore(b, reach);
+  }
+}
+
+function applyOp(op, diffusion) {
   const sweeps = diffusion ? parseInt($('diffuse-reach').value, 10) || 1 : 1;
   if (S.selError) { status(`${op} refused: the selection fields are not a box (${S.selError})`, true); return; }
   // The box of the click, not of the moment the task runs.
@@ -344,7 +359,7 @@ function extractMesh() {
     S.meshRevision = r.revision;
     $('mesh-report').innerHTML =
       `${fill}: genus <b id="mesh-genus">${genus}</b>, components <b id="mesh-components">${rep.components}</b>, ` +
-      `<b id="mesh-closed" class="${rep.is_closed ? '' : 'bad'}">${rep.is_closed ? 'closed' : 'open'}</b>` +
+      `<b id="mesh-closed" class="${rep.closed ? '' : 'bad'}">${rep.closed ? 'closed' : 'open'}</b>` +
       `, ${rep.faces} faces, ${rep.boundary_edges} boundary edges (red), ${rep.boundary_loops} loops` +
       ` &middot; ${r.seconds.toFixed(2)} s, version ${r.revision}`;
     showHandles(fill, r.handles_removed, r.handles_kept || []);
@@ -404,7 +419,6 @@ function wire() {
   });
   for (const n of BOUNDS) $(`sel-${n}`).addEventListener('change', selectionFromFields);
   $('sel-clear').addEventListener('click', () => { S.sel = null; showSelection(); });
-  for (const b of document.querySelectorAll('#ops button')) b.addEventListener('click', () => applyOp(b.dataset.op));
   $('undo').addEventListener('click', () => undoRedo('undo'));
   $('redo').addEventListener('click', () => undoRedo('redo'));
   $('save').addEventListener('click', saveVolume);
@@ -424,6 +438,7 @@ function wire() {
 async function main() {
   wire();
   try {
+    await makeOperatorButtons();
     const info = await api('/api/info');
     showSummary(info);
     const d = info.dims;
