@@ -104,7 +104,7 @@ CapRegions cap_regions(const Mesh& mesh, std::span<const std::uint8_t> free) {
       if (r >= 0 && r != last) caps.triangles[static_cast<std::size_t>(r)].push_back(t), last = r;
     }
   }
-  // A triangle touching one cap twice (vertices 0 and 2) was listed twice.
+  // A triangle touching one cap twice (vertices 0 and 2) is listed twice above.
   for (auto& list : caps.triangles) list.erase(std::unique(list.begin(), list.end()), list.end());
   return caps;
 }

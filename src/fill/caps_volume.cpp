@@ -438,8 +438,8 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
     // box's faces, beyond which nothing changed) is put back. Where two
     // sheets of a faired cap come within a voxel of each other, or of the
     // observed surface, the band's signs can otherwise leave a speck
-    // (found on the bunny: two, of 8 and 20 faces). Inside is 6-connected
-    // and outside 26-connected, as marching cubes separates them.
+    // (docs/evidence/caps-volume.md). Inside is 6-connected and outside
+    // 26-connected, as marching cubes separates them.
     std::vector<std::size_t> component, queue;
     for (std::size_t start_k = 0; start_k < count; ++start_k) {
       const std::size_t start = padded(start_k);

@@ -24,8 +24,8 @@ namespace holefill::fill {
 // is the observed vertices next to it.
 //
 // Each cap takes the shape its rim and the observed surface round it imply
-// (CapRule::kAuto; docs/pipeline.md, "Shaping the caps", for how the rule
-// was chosen):
+// (CapRule::kAuto; docs/evidence/caps.md for the measurements behind the
+// rule):
 // - planar, where the rim lies in a plane and the observed surface meets
 //   that plane at a crease (at planar_min_rim_angle_deg or more) running
 //   straight toward it (|turn| <= planar_max_turn): a base that stood on a

@@ -795,11 +795,11 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   // there, keeping only the sites that the evidence allows. Thinning among
   // anchors (voxels that may not flip) can stop short of the narrowest
   // place and leave a site that removes nothing, where a free search finds a
-  // plug of a voxel or two: on the dragon with refined poses, two handles of
-  // one SEEN voxel each, beside such failures, survived the first search.
-  // Searching every voxel of the grid instead doubled the stage's time for
-  // no further handle (docs/pipeline.md). Every voxel in the boxes takes
-  // part, and only there: the rest was searched already.
+  // plug of a voxel or two (a handle of one SEEN voxel beside such a
+  // failure). Searching every voxel of the grid instead would double the
+  // stage's time and find no further handle (docs/evidence/handles.md).
+  // Every voxel in the boxes takes part, and only there: the rest was
+  // searched already.
   if (opts.second_search && !failed.empty() && !(opts.genus_target && genus <= *opts.genus_target)) {
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);

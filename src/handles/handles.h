@@ -97,7 +97,7 @@ struct EvidenceRule {
   // ... or when the surface passes closer to their centre than this (voxels):
   // their side is within the noise, and a flip moves the surface by less
   // than twice this. Tiny handles of the observed surface are made of such
-  // voxels (docs/pipeline.md). 0 = never.
+  // voxels (docs/evidence/handles.md). 0 = never.
   float ambiguous_seen_voxels = 0.25f;
   // EMPTY voxels (carved by a line of sight) may be filled. Off by default:
   // a carving is direct evidence of free space.
@@ -200,7 +200,7 @@ HandleReport find_handles(const volume::Volume& filled, const volume::Volume* be
 volume::Volume unseen_mask(const volume::Volume& volume);
 
 // How remove_handles finds its candidate repairs; each is then checked on
-// its own in the same way (docs/pipeline.md compares them).
+// its own in the same way (docs/evidence/handle-methods.md compares them).
 enum class HandleMethod {
   kThinning,   // plugs and membranes left by thinning (TopoMender), above
   kReebSweep,  // the smallest slice cross-section on each cycle of a sweep's Reeb graphs (Wood et al. 2004)
@@ -233,8 +233,8 @@ struct HandleRemovalOptions {
   double min_piece_fraction = 0.01;
   // When genus is left, locate the remaining handles and say why each was
   // kept (HandleRemovalStats::kept): one more search of the result, as wide
-  // as the removal's, which costs about as much as the first search (1.8 s
-  // of the dragon's 2.1 s stage at 0.35 mm).
+  // as the removal's, which costs about as much as the first search
+  // (docs/evidence/handles.md).
   bool explain_kept = true;
   ProgressFn progress{};
 };

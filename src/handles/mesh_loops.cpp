@@ -126,9 +126,9 @@ constexpr Cube kNeighbours18 =
 // of its radius seed no other. A loop round a tube of girth g is closed
 // from a seed d away when g / 2 + d is within the radius, but the loops
 // from seeds off the tightest loop are skewed and their planes cut worse:
-// a half reached the same genus on the bunny and the dragon in two thirds
-// of the time (docs/pipeline.md), but missed the plug of a small torus
-// under a generous threshold (MeshLoops.RemovesTheHandleOfATorusInEachPlane).
+// a half reaches the same genus on the bunny and the dragon in two thirds
+// of the time (docs/evidence/handle-methods.md), but misses the plug of a
+// small torus under a generous threshold (MeshLoops.RemovesTheHandleOfATorusInEachPlane).
 constexpr float kCoverFraction = 1.0f / 3;
 // Candidate loops tested per ball beyond those its Euler characteristic
 // asks for: the shortest are usually the bumps and pinholes of the front.
@@ -392,10 +392,10 @@ std::vector<std::size_t> cross_section(const SolidGrid& grid, const LoopMesh& m,
   return voxels;
 }
 
-// The loop's own voxels on one side, flippable ones only: the ring that
-// the brief of issue 7 suggests. Across a handle one or two voxels thick it
-// is the whole cross-section, and smaller than the plane's, which often
-// takes a second layer where the loop is bent.
+// The loop's own voxels on one side, flippable ones only: the ring. Across
+// a handle one or two voxels thick it is the whole cross-section, and
+// smaller than the plane's, which often takes a second layer where the loop
+// is bent.
 std::vector<std::size_t> loop_voxels(const SolidGrid& grid, const LoopMesh& m, const std::vector<std::uint32_t>& loop,
                                      Repair repair) {
   std::vector<std::size_t> voxels;

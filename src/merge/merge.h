@@ -72,8 +72,8 @@ struct MergeEstimate {
 };
 // InputError as merge_scans for bad options or scans. The SEEN count is
 // estimated from the number of cells (about 4 voxels or 2 point spacings
-// on a side) the scan points fall in; docs/pipeline.md, "Memory", gives
-// how it compares with measured merges.
+// on a side) the scan points fall in; docs/evidence/memory.md gives how
+// it compares with measured merges.
 MergeEstimate estimate_merge_memory(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {},
                                     bool with_evidence = false);
 

@@ -155,7 +155,7 @@ struct FairOptions {
   // part meets the fixed surface with the same tangent plane. 2: minimise
   // the variation of the Laplacian: with the same curvature too, which
   // continues a curved surface across a hole instead of flattening it (a
-  // sphere's cap: docs/pipeline.md, "Shaping the caps").
+  // sphere's cap: docs/evidence/caps.md).
   int continuity = 2;
   int threads = 0;  // regions are solved in parallel; 0 = all cores; the result does not depend on it
 };
@@ -183,7 +183,7 @@ struct FairResult {
 // heights around it, and the energy is that of a regular grid, so that it
 // measures the surface and not the mesh's irregular connectivity (the
 // combinatorial Laplacian of marching cubes' slivers drifts a faired cap
-// sideways and misjudges its curvature: docs/pipeline.md). Each region is
+// sideways and misjudges its curvature: docs/evidence/caps.md). Each region is
 // one sparse Cholesky solve (Eigen), its free vertices moving along its
 // normal only; the fixed heights next to it are held, those farther out
 // fitted (their noise smoothed). A region that folds over its plane, whose

@@ -117,8 +117,8 @@ SweepResult sweep(volume::Volume& volume, Operator op, const SweepOptions& opts 
 // SEEN with weight 0, a distance derived rather than observed (volume.h),
 // and no normal, so that extraction interpolates it like any distance and
 // a later cut takes its side. A harmonic fill is nearly flat across a hole
-// (docs/pipeline.md, "Shaping the caps"): the reach bounds how far it
-// spreads, not an iteration count to guess.
+// (docs/evidence/diffusion.md): the reach bounds how far it spreads, not an
+// iteration count to guess.
 
 inline constexpr int kMaxDiffuseReach = 64;
 
@@ -135,7 +135,7 @@ struct DiffuseOptions {
   // across it (the tensor I - (1 - c) n n^T). The system stays symmetric
   // and definite. Where no normal reaches, the link is the plain one (faces
   // only), so without normals it is plain diffusion exactly. The new voxels
-  // keep the carried normals. docs/pipeline.md, "Diffusion", measures it.
+  // keep the carried normals. docs/evidence/diffusion.md measures it.
   bool normal_guided = false;
   float normal_conductance = 0.1f;  // across the tangent plane, relative to along it, (0, 1]
   ProgressFn progress = {};         // stage "diffuse"

@@ -24,7 +24,7 @@ namespace {
 
 // Rows of lines prefetched ahead of the row that advance() brings in. A
 // line's bytes live in their own heap block, so the hardware cannot guess
-// them; decoding was bound by those misses.
+// them; without the prefetch, decoding is bound by those misses.
 constexpr int kPrefetchRows = 3;
 // At most this many bytes of a line are prefetched (band lines are short).
 constexpr std::size_t kPrefetchBytes = 256;

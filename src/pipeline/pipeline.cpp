@@ -50,7 +50,7 @@ void validate(const ReconstructOptions& opts) {
 }
 
 // What the stages after the merge add to it, per voxel of the grid and per
-// SEEN voxel (docs/pipeline.md, "Memory": measured on the bunny and the
+// SEEN voxel (docs/evidence/memory.md: measured on the bunny and the
 // dragon). The cut's graph and the handle stage's solid grid are dense
 // over the doubtful part of the box, about a byte a voxel; the mesh, the
 // caps and the topology report grow with the surface, i.e. with SEEN.

@@ -31,7 +31,7 @@ enum class Filler {
 Filler parse_filler(std::string_view text);  // "cut", "vrip", "fan", "none"; InputError otherwise
 std::string_view name(Filler filler);
 
-// The default recipe of `reconstruct` (see docs/pipeline.md for the
+// The default recipe of `reconstruct` (docs/evidence/recipe.md for the
 // evidence): applied to the merged volume before filling.
 inline constexpr std::string_view kDefaultRecipe = "dilate:1,erode:1";
 
@@ -48,7 +48,7 @@ struct ReconstructOptions {
   // Conservative carving (merge.h): carve only where a scan's surface
   // extends this many voxels all round, voxels [0, 8]. 1 reproduces VRIP's
   // -carve_conservative: the bunny at 0.5 mm with VRIP's rule has genus 198
-  // (VRIP: 188), against 2201 with full carving (0); see docs/pipeline.md.
+  // (VRIP: 188), against 2201 with full carving (0); see docs/evidence/carving.md.
   float carve_margin_voxels = 1.0f;
   // Deep-back rule of the merge (merge.h, deep_back_voxels), as a length,
   // converted to voxels; 0 = off (VRIP's plain average). See
@@ -80,8 +80,9 @@ struct ReconstructOptions {
   // planar rim says the object stood on something, else faired to continue
   // the surface's tangent plane (cap_continuity 1) and curvature (2), never
   // entering carved space nor reaching farther than the hole's size
-  // warrants (fill::smooth_caps; docs/pipeline.md, "Shaping the caps", for
-  // the measurements behind the defaults). false: the cut's flat lids.
+  // warrants (fill::smooth_caps; docs/pipeline.md, "Shaping the caps";
+  // docs/evidence/caps.md for the measurements behind the defaults).
+  // false: the cut's flat lids.
   bool smooth_caps = true;
   fill::CapRule cap_rule = fill::CapRule::kAuto;
   int cap_continuity = 2;
@@ -163,7 +164,7 @@ MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const std::op
                             const merge::MergeOptions& merge_opts);
 
 // The peak memory reconstruct_volume is estimated to need on `volume`
-// (docs/pipeline.md, "Memory"). O(runs).
+// (docs/evidence/memory.md). O(runs).
 std::uint64_t estimate_memory_bytes(const volume::Volume& volume);
 // The same for a grid of `dims` with `seen_voxels` SEEN voxels, before it
 // exists (a mesh to be voxelised, say). O(1).
@@ -175,7 +176,7 @@ std::uint64_t estimate_memory_bytes(Dims dims, std::uint64_t seen_voxels);
 // not shrink with the voxel; a band of a fixed number of voxels gets too
 // thin at fine voxels, grazing lines of sight then carve EMPTY tunnels into
 // the object and the genus goes up (bunny at 0.25 mm: ramp 4 voxels genus
-// 74, 8 voxels genus 7; see docs/pipeline.md).
+// 74, 8 voxels genus 7; see docs/evidence/ramp.md).
 float ramp_voxels_for(const ReconstructOptions& opts);
 
 // The alignment options that `opts` asks for (its `alignment`, with its

@@ -1,7 +1,7 @@
 // Fairing on known answers: a spherical cap sampled as a height field, its
 // middle flattened and set free, must come back round; the curvature-
 // continuous energy must do better than the tangent-continuous one, as the
-// analysis of radial solutions says (docs/pipeline.md, "Shaping the caps").
+// analysis of radial solutions says (docs/evidence/caps.md).
 #include <gtest/gtest.h>
 
 #include <cmath>
