@@ -446,7 +446,7 @@ PYBIND11_MODULE(holefill, m) {
          std::optional<std::uint64_t> max_memory) {
         pipeline::ReconstructOptions opts;
         opts.align = align;
-        opts.explain_handles = explain_handles;
+        opts.handles.explain_kept = explain_handles;
         opts.voxel_size_m = voxel_size;
         opts.filler = pipeline::parse_filler(fill);
         opts.recipe = recipe;

@@ -210,6 +210,8 @@ std::optional<double> length_m(const std::string& text) {
 
 }  // namespace
 
+std::string length_text(double metres) { return fmt::format("{:g}mm", metres * 1000); }
+
 double parse_length_m(const std::string& text, const std::string& option) {
   const std::optional<double> value = length_m(text);
   if (!value || !(*value > 0))
@@ -298,9 +300,9 @@ std::string with_flag_names(std::string message) {
       {"voxel_size_m", "--voxel"},
       {"ramp_voxels", "--ramp-voxels"},
       {"ramp_m", "--ramp"},
-      {"handle_max_loop_m", "--handle-loop"},
+      {"max_loop_m", "--handle-loop"},
       {"genus_target", "--genus-target"},
-      {"cap_continuity", "--cap-continuity"},
+      {"continuity", "--cap-continuity"},
       {"carve_margin_voxels", "--carve-margin"},
       {"deep_back_m", "--deep-back"},
       {"margin_voxels", "--margin-voxels"},

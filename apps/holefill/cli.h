@@ -83,6 +83,9 @@ std::array<Vec3f, 2> parse_bounds(const std::string& text, const std::string& op
 // Parses a length in metres: "0.0005", "0.5mm", "2cm", "1m"; InputError
 // naming `option` if not a positive finite length.
 double parse_length_m(const std::string& text, const std::string& option);
+// A length as the flags take it, in millimetres: 0.002 -> "2mm" (the
+// defaults the help prints, from the library's option structs).
+std::string length_text(double metres);
 // The same, of any sign or zero ("0", "2mm", "-1mm"); InputError naming
 // `option` if not a finite length.
 double parse_signed_length_m(const std::string& text, const std::string& option);

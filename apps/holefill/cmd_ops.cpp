@@ -106,8 +106,9 @@ const bool kRegistered = cli::register_command(
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        app.add_option(
            "--ops", args->recipe,
-           "recipe of OP[:N] steps, e.g. erode:2,dilate:2,expand:1 (N: sweeps; for a diffusion its reach in voxels); "
-           "OP is one of " +
+           "recipe of OP[:N] steps, e.g. erode:2,dilate:2,expand:1 (N sweeps); diffuse:N spreads the distance N "
+           "voxels into the unseen space, diffuse-normal:N likewise along the tangent planes of the seen normals; OP "
+           "is one of " +
                ops::operator_names());
        app.add_option("--recipe", args->recipe_file,
                       "recipe file: one step a line, OP:N [box=x0:x1,y0:y1,z0:z1] (what `holefill view` exports)");

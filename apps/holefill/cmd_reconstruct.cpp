@@ -51,6 +51,12 @@ constexpr std::pair<std::string_view, handles::HandleMethod> kHandleMethods[] = 
     {"mesh-loops", handles::HandleMethod::kMeshLoops},
     {"all", handles::HandleMethod::kAll}};
 
+std::string_view method_name(handles::HandleMethod method) {
+  for (const auto& [name, m] : kHandleMethods)
+    if (m == method) return name;
+  return "?";
+}
+
 handles::HandleMethod parse_handle_method(const std::string& text) {
   std::string names;
   for (const auto& [name, method] : kHandleMethods) {
@@ -73,15 +79,15 @@ struct Args {
   int view_port = 0;
   cli::MergeFlags merge;
   std::size_t min_component_faces = 0;
-  std::string handle_loop = "10mm";
+  std::string handle_loop = cli::length_text(pipeline::ReconstructOptions{}.handles.max_loop_m);
   bool no_handle_removal = false;
   bool explain_handles = false;
   std::optional<std::int64_t> genus_target;
   bool keep_components = false;
   std::string handle_repair = "both";
-  std::string handle_method = "thinning";
+  std::string handle_method{method_name(pipeline::ReconstructOptions{}.handles.method)};
   std::string caps = "smooth";
-  int cap_continuity = 2;
+  int cap_continuity = pipeline::ReconstructOptions{}.caps.continuity;
   bool evaluate = false;
   std::string bounds;
   bool json = false;
@@ -313,21 +319,21 @@ const bool kRegistered = cli::register_command(
          opts.recipe = args->recipe;
          opts.filler = pipeline::parse_filler(args->fill);
          opts.min_component_faces = args->min_component_faces;
-         opts.handle_max_loop_m = cli::parse_length_m(args->handle_loop, "--handle-loop");
+         opts.handles.max_loop_m = cli::parse_length_m(args->handle_loop, "--handle-loop");
          opts.remove_handles = !args->no_handle_removal;
-         opts.explain_handles = args->explain_handles;
-         opts.genus_target = args->genus_target;  // the pipeline checks it is >= 0
-         opts.keep_components = args->keep_components;
+         opts.handles.explain_kept = args->explain_handles;
+         opts.handles.genus_target = args->genus_target;  // the handle stage checks it is >= 0
+         if (args->keep_components) opts.handles.min_piece_fraction = 0;
          if (args->handle_repair != "both" && args->handle_repair != "fill" && args->handle_repair != "cut")
            throw InputError("--handle-repair: '" + args->handle_repair + "' is not one of both, fill, cut");
-         opts.handle_fill = args->handle_repair != "cut";
-         opts.handle_cut = args->handle_repair != "fill";
-         opts.handle_method = parse_handle_method(args->handle_method);
+         opts.handles.allow_fill = args->handle_repair != "cut";
+         opts.handles.allow_cut = args->handle_repair != "fill";
+         opts.handles.method = parse_handle_method(args->handle_method);
          if (args->caps != "smooth" && args->caps != "curved" && args->caps != "flat")
            throw InputError("--caps: '" + args->caps + "' is not one of smooth, curved, flat");
          opts.smooth_caps = args->caps != "flat";
-         opts.cap_rule = args->caps == "curved" ? fill::CapRule::kCurved : fill::CapRule::kAuto;
-         opts.cap_continuity = args->cap_continuity;  // the pipeline checks it
+         opts.caps.rule = args->caps == "curved" ? fill::CapRule::kCurved : fill::CapRule::kAuto;
+         opts.caps.continuity = args->cap_continuity;  // smooth_caps' options are checked before the merge
          if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
          opts.keep_volume = !args->keep_volume.empty() || args->view;
          if (args->view_port < 0 || args->view_port > 65535)

@@ -7,17 +7,18 @@
 #include <optional>
 #include <string>
 
+#include "cli.h"
 #include "pipeline/pipeline.h"
 
 namespace holefill::cli {
 
 struct MergeFlags {
-  std::string ramp = "2mm";                                                        // --ramp, a length
-  std::optional<float> ramp_voxels;                                                // --ramp-voxels; none = from --ramp
-  bool no_carve = false;                                                           // --no-carve
-  float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;  // --carve-margin
-  std::string deep_back = "1mm";                                                   // --deep-back, a length
-  bool no_align = false;                                                           // --no-align
+  std::string ramp = length_text(pipeline::ReconstructOptions{}.ramp_m);            // --ramp, a length
+  std::optional<float> ramp_voxels;                                                 // --ramp-voxels; none = from --ramp
+  bool no_carve = false;                                                            // --no-carve
+  float carve_margin_voxels = pipeline::ReconstructOptions{}.carve_margin_voxels;   // --carve-margin
+  std::string deep_back = length_text(pipeline::ReconstructOptions{}.deep_back_m);  // --deep-back, a length
+  bool no_align = false;                                                            // --no-align
   bool align = false;  // --align: the default, accepted so that older command lines still run
 
   // Adds --no-align, --align, --ramp, --ramp-voxels, --no-carve,

@@ -264,6 +264,14 @@ void validate(const volume::Volume& filled, const volume::Volume& before_cut, co
   if (filled.dims() != before_cut.dims() || filled.voxel_size_m() != before_cut.voxel_size_m() ||
       filled.origin_m() != before_cut.origin_m())
     throw InputError("smooth_caps: the volume before the cut has another shape or frame");
+  fill::validate(opts);
+}
+
+}  // namespace
+
+void validate(const SmoothCapsOptions& opts) {
+  if (opts.continuity != 1 && opts.continuity != 2)
+    throw InputError("smooth_caps: continuity " + std::to_string(opts.continuity) + " is not 1 or 2");
   if (!(opts.planar_rim_rms_voxels >= 0 && opts.planar_rim_rms_voxels <= 4))
     throw InputError(fmt::format("smooth_caps: planar_rim_rms_voxels {} not in [0, 4]", opts.planar_rim_rms_voxels));
   if (!(opts.planar_min_rim_angle_deg >= 0 && opts.planar_min_rim_angle_deg <= 90))
@@ -271,9 +279,8 @@ void validate(const volume::Volume& filled, const volume::Volume& before_cut, co
         fmt::format("smooth_caps: planar_min_rim_angle_deg {} not in [0, 90]", opts.planar_min_rim_angle_deg));
   if (!(opts.planar_max_turn >= 0) || !std::isfinite(opts.planar_max_turn))
     throw InputError(fmt::format("smooth_caps: planar_max_turn {} not >= 0", opts.planar_max_turn));
+  if (opts.threads < 0) throw InputError("smooth_caps: threads must be >= 0");
 }
-
-}  // namespace
 
 SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volume::Volume& before_cut,
                             const SmoothCapsOptions& opts) {

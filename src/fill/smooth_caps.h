@@ -90,6 +90,11 @@ struct SmoothCapsOptions {
   ProgressFn progress{};  // stage "caps"
 };
 
+// InputError naming the field for options smooth_caps refuses: a
+// continuity other than 1 or 2, thresholds outside the ranges above.
+// smooth_caps calls it; so does the pipeline, before it merges.
+void validate(const SmoothCapsOptions& opts);
+
 // One cap as smooth_caps shaped it.
 struct CapReport {
   int id = 0;  // caps numbered by area, 0 = the largest (as find_holes numbers holes)

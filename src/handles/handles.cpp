@@ -678,14 +678,18 @@ void explain_kept(const volume::Volume& filled, const volume::Volume* before_cut
 
 }  // namespace
 
-HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* before_cut,
-                                  const HandleRemovalOptions& opts) {
+void validate(const HandleRemovalOptions& opts) {
   if (!(opts.max_loop_m > 0) || !std::isfinite(opts.max_loop_m))
     throw InputError("handles: max_loop_m: " + std::to_string(opts.max_loop_m) + " is not a length > 0");
   if (!(opts.min_piece_fraction >= 0 && opts.min_piece_fraction <= 1))
     throw InputError("handles: min_piece_fraction: " + std::to_string(opts.min_piece_fraction) + " not in [0, 1]");
   if (opts.genus_target && *opts.genus_target < 0)
     throw InputError("handles: genus_target: " + std::to_string(*opts.genus_target) + " is negative");
+}
+
+HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* before_cut,
+                                  const HandleRemovalOptions& opts) {
+  validate(opts);
   const double h = filled.voxel_size_m();
   const int radius = opts.genus_target ? 16 : search_radius_for(opts.max_loop_m, h);
   if (opts.progress) opts.progress("handles", 0.0);

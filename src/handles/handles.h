@@ -239,6 +239,12 @@ struct HandleRemovalOptions {
   ProgressFn progress{};
 };
 
+// InputError naming the field for options remove_handles refuses: a
+// max_loop_m that is no length > 0, a min_piece_fraction outside [0, 1], a
+// negative genus_target. remove_handles calls it; so does the pipeline,
+// before it merges.
+void validate(const HandleRemovalOptions& opts);
+
 // Why remove_handles left a handle.
 enum class KeptReason {
   kForbidden,      // a repair short enough exists, but it crosses voxels the evidence holds

@@ -63,13 +63,22 @@ std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps, c
     if (step.sweeps < 1)
       throw InputError("recipe step " + std::string(operator_name(step.op)) + ":" + std::to_string(step.sweeps) +
                        ": sweeps must be >= 1");
+  // Progress after each sweep and each solve, as one fraction of the recipe.
+  int total = 0;
+  for (const Step& step : steps) total += is_diffusion(step.op) ? 1 : step.sweeps;
   SweepOptions one = opts;
   one.keep_undo = false;
   one.progress = {};
   std::int64_t changed = 0;
-  for (std::size_t i = 0; i < steps.size(); ++i) {
-    changed += apply_step(volume, steps[i], one).voxels_changed;
-    if (opts.progress) opts.progress(operator_name(steps[i].op), static_cast<double>(i + 1) / steps.size());
+  int done = 0;
+  for (const Step& step : steps) {
+    const int parts = is_diffusion(step.op) ? 1 : step.sweeps;
+    const Step part = is_diffusion(step.op) ? step : Step{step.op, 1};
+    for (int i = 0; i < parts; ++i) {
+      changed += apply_step(volume, part, one).voxels_changed;
+      ++done;
+      if (opts.progress) opts.progress(operator_name(step.op), static_cast<double>(done) / total);
+    }
   }
   return changed;
 }

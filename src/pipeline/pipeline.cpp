@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include <tbb/task_arena.h>
+
+#include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "extract/extract.h"
 #include "fill/fill.h"
@@ -42,11 +45,9 @@ void validate(const ReconstructOptions& opts) {
     fail("ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
   if (!(opts.ramp_m > 0) || !std::isfinite(opts.ramp_m)) fail("ramp_m: must be a positive length");
   if (!(opts.deep_back_m >= 0) || !std::isfinite(opts.deep_back_m)) fail("deep_back_m: must be a length >= 0");
-  if (!(opts.handle_max_loop_m > 0) || !std::isfinite(opts.handle_max_loop_m))
-    fail("handle_max_loop_m: must be a positive length");
-  if (opts.genus_target && *opts.genus_target < 0) fail("genus_target: must be >= 0");
-  if (opts.cap_continuity != 1 && opts.cap_continuity != 2)
-    fail("cap_continuity: " + std::to_string(opts.cap_continuity) + " is not 1 or 2");
+  // The stages' own options, checked by their modules before anything runs.
+  handles::validate(opts.handles);
+  fill::validate(opts.caps);
 }
 
 // What the stages after the merge add to it, per voxel of the grid and per
@@ -134,18 +135,11 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
   }
   result.timings.fill_s = clock.lap();
   if (before_cut && opts.remove_handles) {
-    result.handles = handles::remove_handles(
-        volume, &*before_cut,
-        {.max_loop_m = opts.handle_max_loop_m,
-         .genus_target = opts.genus_target,
-         .evidence = handles::evidence_rule_for(volume),
-         .weak_evidence = weak_evidence,
-         .allow_fill = opts.handle_fill,
-         .allow_cut = opts.handle_cut,
-         .method = opts.handle_method,
-         .min_piece_fraction = opts.keep_components ? 0.0 : handles::HandleRemovalOptions{}.min_piece_fraction,
-         .explain_kept = opts.explain_handles,
-         .progress = opts.progress});
+    handles::HandleRemovalOptions stage = opts.handles;
+    stage.evidence = handles::evidence_rule_for(volume, opts.handles.evidence);
+    stage.weak_evidence = weak_evidence;
+    stage.progress = opts.progress;
+    result.handles = handles::remove_handles(volume, &*before_cut, stage);
   }
   result.timings.handles_s = clock.lap();
 
@@ -157,12 +151,11 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
   if (before_cut && opts.smooth_caps) {
     // The kept volume holds the caps too; only then are the cut's positions kept.
     const std::vector<Vec3f> cut_positions = opts.keep_volume ? result.mesh.positions : std::vector<Vec3f>{};
-    result.caps = fill::smooth_caps(result.mesh, volume, *before_cut,
-                                    {.rule = opts.cap_rule,
-                                     .continuity = opts.cap_continuity,
-                                     .grid_is_bound = opts.bounds_m.has_value(),
-                                     .threads = opts.threads,
-                                     .progress = opts.progress});
+    fill::SmoothCapsOptions caps = opts.caps;
+    caps.grid_is_bound = opts.bounds_m.has_value();
+    caps.threads = opts.threads;
+    caps.progress = opts.progress;
+    result.caps = fill::smooth_caps(result.mesh, volume, *before_cut, caps);
     if (opts.keep_volume) {
       result.caps_volume = fill::write_caps_to_volume(volume, result.mesh, cut_positions, *before_cut);
       // Caps that left the grid grew it (by never-observed voxels).
@@ -246,7 +239,11 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   validate(opts);
   ops::parse_recipe(opts.recipe);  // fail on a bad recipe before the long work
   Stopwatch clock, total;
-  std::vector<scan::AlignedScan> scans = scan::load_scans(conf, {}, opts.progress);
+  // opts.threads bounds every stage: the stages with options of their own
+  // take it there; loading the scans and the evaluation run in this arena.
+  tbb::task_arena arena(arena_threads(opts.threads));
+  std::vector<scan::AlignedScan> scans;
+  arena.execute([&] { scans = scan::load_scans(conf, {}, opts.progress); });
   const double load_s = clock.lap();
   merge::MergeOptions merge_opts = merge_options_for(opts);
   merge_opts.progress = opts.progress;
@@ -284,9 +281,11 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
     world.reserve(points);
     for (const auto& s : scans)
       for (const Vec3f& p : s.scan.points) world.push_back(s.to_world.to_world(p));
-    result.scan_to_mesh = eval::point_to_mesh(world, result.mesh);
-    result.invented = eval::invented_surface(result.mesh, world, opts.invented_threshold_m);
-    result.vertex_distance_m = eval::vertex_distance_to_points(result.mesh, world, 2 * opts.invented_threshold_m);
+    arena.execute([&] {
+      result.scan_to_mesh = eval::point_to_mesh(world, result.mesh);
+      result.invented = eval::invented_surface(result.mesh, world, opts.invented_threshold_m);
+      result.vertex_distance_m = eval::vertex_distance_to_points(result.mesh, world, 2 * opts.invented_threshold_m);
+    });
     result.timings.eval_s = clock.lap();
   }
   return result;

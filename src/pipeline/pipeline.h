@@ -63,29 +63,26 @@ struct ReconstructOptions {
   // (specks of isolated SEEN voxels); 0 keeps everything.
   std::size_t min_component_faces = 0;
   // After the cut (kCut only): remove specks, cavities and the handles whose
-  // cheaper repair's loop is shorter than handle_max_loop_m, flipping only
-  // voxels the evidence allows (handles.h; docs/pipeline.md for the default).
+  // cheaper repair's loop is shorter than handles.max_loop_m, flipping only
+  // voxels the evidence allows (handles.h; docs/pipeline.md for the
+  // defaults). `handles` holds the stage's options as remove_handles takes
+  // them; its evidence rule, weak-evidence mask and progress are set from
+  // the volume and this struct. Locating the handles the stage leaves
+  // (explain_kept: one more search, about as long as the stage's first,
+  // where genus is left) is off here unless asked.
   bool remove_handles = true;
-  double handle_max_loop_m = 0.010;            // metres, > 0
-  std::optional<std::int64_t> genus_target{};  // remove handles smallest first until the genus is this
-  bool keep_components = false;                // keep every piece (no speck removal)
-  bool handle_fill = true, handle_cut = true;  // repairs the handle stage may use
-  handles::HandleMethod handle_method = handles::HandleMethod::kThinning;  // how it finds them
-  // Locate the handles the stage leaves and say why each stayed
-  // (handles::HandleRemovalOptions::explain_kept): one more search, about as
-  // long as the stage's first, where genus is left.
-  bool explain_handles = false;
+  handles::HandleRemovalOptions handles{.explain_kept = false};
   // After extraction (kCut only): shape each cap the cut made as its rim
   // and the observed surface round it imply: planar where a creased,
   // planar rim says the object stood on something, else faired to continue
-  // the surface's tangent plane (cap_continuity 1) and curvature (2), never
+  // the surface's tangent plane (continuity 1) and curvature (2), never
   // entering carved space nor reaching farther than the hole's size
   // warrants (fill::smooth_caps; docs/pipeline.md, "Shaping the caps";
   // docs/evidence/caps.md for the measurements behind the defaults).
-  // false: the cut's flat lids.
+  // false: the cut's flat lids. `caps` holds smooth_caps' options; its
+  // grid_is_bound, threads and progress are set from this struct.
   bool smooth_caps = true;
-  fill::CapRule cap_rule = fill::CapRule::kAuto;
-  int cap_continuity = 2;
+  fill::SmoothCapsOptions caps{};
   // Refine the scans' poses against each other before merging (align.h);
   // `alignment` holds its options (its threads and progress are this
   // struct's). docs/pipeline.md, "Alignment", for why it is the default.

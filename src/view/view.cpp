@@ -348,7 +348,7 @@ MeshResult Session::extract(MeshFill rule, const Work& work) const {
       // std::function in a designated-initialiser temporary here.
       pipeline::ReconstructOptions options;
       options.voxel_size_m = copy.voxel_size_m();
-      options.explain_handles = true;  // the page lists the handles kept, with why
+      options.handles.explain_kept = true;  // the page lists the handles kept, with why
       options.threads = opts_.threads;
       options.max_memory_bytes = default_memory_limit_bytes();
       options.progress = progress;

@@ -220,7 +220,7 @@ TEST(PipelineHandles, ThinTorusSeenAllRoundKeepsItsHandle) {
   ReconstructOptions opts;
   opts.voxel_size_m = 0.00035;
   for (const std::optional<std::int64_t> target : {std::optional<std::int64_t>{}, std::optional<std::int64_t>{0}}) {
-    opts.genus_target = target;
+    opts.handles.genus_target = target;
     const auto run = scan_and_reconstruct(scene, setup_for(0.00035f), opts);
     const ReconstructResult& r = run.result;
     EXPECT_TRUE(r.report.is_closed);
@@ -288,9 +288,9 @@ TEST(PipelineEvidence, SavedVolumesGiveWhatTheInMemoryRunGave) {
   const testing::WrittenScans scans = testing::write_scene_scans(scene, setup, dir.path());
   ReconstructOptions opts;
   opts.voxel_size_m = voxel;
-  opts.handle_max_loop_m = 0.004;  // so that handles are kept, some located
+  opts.handles.max_loop_m = 0.004;  // so that handles are kept, some located
   opts.keep_volume = true;
-  opts.explain_handles = true;
+  opts.handles.explain_kept = true;
   const ReconstructResult direct = reconstruct(scans.conf, opts);
   ASSERT_TRUE(direct.handles && direct.volume);
 

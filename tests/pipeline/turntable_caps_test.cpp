@@ -60,7 +60,7 @@ TableRun reconstruct_on_table(const Scene& scene, fill::CapRule rule) {
   const float table_y = bounding_box(truth.positions)[0].y;
   ReconstructOptions opts;
   opts.voxel_size_m = kVoxelM;
-  opts.cap_rule = rule;
+  opts.caps.rule = rule;
   TableRun run{.result = reconstruct(scans.conf, opts), .bottom = {}};
   run.bottom = bottom_error(run.result.mesh, scene.shape, table_y);
   return run;
