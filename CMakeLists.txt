@@ -26,17 +26,10 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-# OpenVDB (Debian's libopenvdb-dev, with libboost-iostreams-dev, which its
-# find module asks for) ships a find module rather than a package config.
-# Its folder also holds its own FindTBB and FindBlosc, so it is on the module
-# path only for this call.
-find_path(HOLEFILL_OPENVDB_MODULE_DIR FindOpenVDB.cmake
-  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB /usr/local/lib/cmake/OpenVDB /usr/lib/cmake/OpenVDB
-  DOC "folder of OpenVDB's FindOpenVDB.cmake")
-set(holefill_module_path ${CMAKE_MODULE_PATH})
-list(APPEND CMAKE_MODULE_PATH ${HOLEFILL_OPENVDB_MODULE_DIR})
-find_package(OpenVDB REQUIRED)
-set(CMAKE_MODULE_PATH ${holefill_module_path})
+# The optional parts, OpenVDB and the viewer: HOLEFILL_WITH_VDB and
+# HOLEFILL_WITH_VIEWER (cmake/features.cmake says how they are decided).
+include(cmake/features.cmake)
+message(STATUS "holefill: OpenVDB ${HOLEFILL_WITH_VDB}, viewer ${HOLEFILL_WITH_VIEWER}")
 
 # Warnings for every holefill target, applied through this interface target.
 add_library(holefill_warnings INTERFACE)
@@ -46,6 +39,9 @@ target_compile_options(holefill_warnings INTERFACE -Wall -Wextra -Wpedantic
 # The modules, in dependency order (each depends only on modules before it).
 set(HOLEFILL_MODULES core io mesh shapes render volume vdb ops fill extract handles slice synth scan align merge eval
   pipeline view)
+if(NOT HOLEFILL_WITH_VDB)
+  list(REMOVE_ITEM HOLEFILL_MODULES vdb)
+endif()
 
 # holefill_module(NAME SOURCES... DEPS ...): one static library per module,
 # holefill::NAME here and once installed, its public header at
@@ -61,7 +57,9 @@ function(holefill_module name)
 endfunction()
 
 add_subdirectory(src)
-add_subdirectory(web)
+if(HOLEFILL_WITH_VIEWER)
+  add_subdirectory(web)
+endif()
 add_subdirectory(apps/holefill)
 include(cmake/install.cmake)
 if(HOLEFILL_BUILD_PYTHON)

@@ -33,5 +33,8 @@ if [ ! -f web/node_modules/.package-lock.json ] || [ web/package-lock.json -nt w
   (cd web && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release ${HOLEFILL_CMAKE_ARGS:-} >/dev/null
+# Both optional parts, so that a missing dependency fails here rather than
+# leaving commands out (cmake/features.cmake).
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DHOLEFILL_WITH_VDB=ON -DHOLEFILL_WITH_VIEWER=ON \
+  ${HOLEFILL_CMAKE_ARGS:-} >/dev/null
 cmake --build build -j "$(nproc)"

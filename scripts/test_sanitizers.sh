@@ -22,7 +22,7 @@ flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-fr
 # in well under half the time of -O2 -g.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O0 -g1" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_MODULE_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DHOLEFILL_BUILD_BENCH=OFF -DHOLEFILL_BUILD_PYTHON=ON \
+  -DHOLEFILL_BUILD_BENCH=OFF -DHOLEFILL_BUILD_PYTHON=ON -DHOLEFILL_WITH_VDB=ON \
   ${HOLEFILL_CMAKE_ARGS:-} >/dev/null
 cmake --build build-asan -j "$(nproc)" --target "${targets[@]}" holefill_python
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1

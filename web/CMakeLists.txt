@@ -1,8 +1,8 @@
 # holefill::web: the viewer's HTTP layer (cpp-httplib) over holefill::view,
 # and the page's files, embedded in the binary at build time so that the
-# served set is exactly the fixed table of web_assets.cpp.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+# served set is exactly the fixed table of web_assets.cpp. Built only with
+# HOLEFILL_WITH_VIEWER (cmake/features.cmake found PkgConfig::HTTPLIB and
+# three.js).
 
 set(WEB_NODE_MODULES ${CMAKE_CURRENT_SOURCE_DIR}/node_modules)
 # Served path, content type, source file.

@@ -18,8 +18,15 @@ foreach(module ${HOLEFILL_MODULES})
     list(APPEND HOLEFILL_APP_MODULES holefill::${module})
   endif()
 endforeach()
-target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} holefill::web CLI11::CLI11
-  nlohmann_json::nlohmann_json fmt::fmt holefill_warnings)
+target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+  holefill_warnings)
+# The optional parts (cmake/features.cmake), 1 or 0: the commands that need
+# a part left out stay, and say so when run (cli::require).
+target_compile_definitions(holefill PRIVATE HOLEFILL_WITH_VDB=$<BOOL:${HOLEFILL_WITH_VDB}>
+  HOLEFILL_WITH_VIEWER=$<BOOL:${HOLEFILL_WITH_VIEWER}>)
+if(HOLEFILL_WITH_VIEWER)
+  target_link_libraries(holefill PRIVATE holefill::web)
+endif()
 # The binary lands at build/holefill, where the README and tests expect it.
 set_target_properties(holefill PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

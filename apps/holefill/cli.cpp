@@ -60,6 +60,37 @@ bool register_command(Command command) {
 
 const std::vector<Command>& commands() { return registry(); }
 
+bool built_with(Feature feature) {
+  switch (feature) {
+    case Feature::kVdb: return HOLEFILL_WITH_VDB != 0;
+    case Feature::kViewer: return HOLEFILL_WITH_VIEWER != 0;
+  }
+  return false;
+}
+
+int missing_feature(Feature feature, std::string_view what) {
+  if (feature == Feature::kVdb)
+    throw UsageError(
+        fmt::format("{}: this build has no OpenVDB support (configure with -DHOLEFILL_WITH_VDB=ON)", what));
+  throw UsageError(fmt::format("{}: this build has no viewer (configure with -DHOLEFILL_WITH_VIEWER=ON)", what));
+}
+
+void require(Feature feature, std::string_view what) {
+  if (!built_with(feature)) missing_feature(feature, what);
+}
+
+std::string features_text() {
+  std::vector<std::string_view> with, without;
+  for (const auto& [feature, name] : {std::pair{Feature::kVdb, "OpenVDB (export-vdb, import-vdb)"},
+                                      std::pair{Feature::kViewer, "the viewer (view, reconstruct --view)"}})
+    (built_with(feature) ? with : without).push_back(name);
+  std::string text;
+  if (!with.empty()) text = fmt::format("Built with {}", fmt::join(with, " and "));
+  if (!without.empty())
+    text += fmt::format("{} {}", text.empty() ? "Built without" : ", without", fmt::join(without, " and "));
+  return text + ".";
+}
+
 namespace {
 bool g_quiet = false;
 

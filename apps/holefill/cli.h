@@ -127,6 +127,23 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The optional parts of a build (cmake/features.cmake: HOLEFILL_WITH_VDB,
+// HOLEFILL_WITH_VIEWER). A build without one still lists the commands that
+// need it; run, they refuse with missing_feature, exit 1.
+enum class Feature { kVdb, kViewer };
+bool built_with(Feature feature);
+// Throws UsageError "WHAT: this build has no OpenVDB support (configure
+// with -DHOLEFILL_WITH_VDB=ON)", or "... has no viewer ...": `what` is the
+// command, or the command and the flag ("reconstruct --view"). Declared to
+// return the command's exit status so that a run function can return it.
+[[noreturn]] int missing_feature(Feature feature, std::string_view what);
+// Returns if this build has `feature`, else missing_feature; called before
+// any work.
+void require(Feature feature, std::string_view what);
+// The line `holefill --help` ends with: the optional parts this build has
+// and has not, with the commands that need them.
+std::string features_text();
+
 // Checks, before the work, that the outputs of one command are distinct
 // files (is_same_output): each pair is an option and its path; empty paths
 // are skipped. UsageError naming both options and paths otherwise.

@@ -1,6 +1,7 @@
 // holefill export-vdb: a volume as OpenVDB grids (.vdb) for Houdini, Blender
 // and other OpenVDB tools; the grids are described in src/vdb/vdb.h and
-// docs/formats.md.
+// docs/formats.md. A build without OpenVDB (HOLEFILL_WITH_VDB) keeps the
+// command and its options, and refuses to run it.
 #include <fmt/format.h>
 
 #include <chrono>
@@ -10,8 +11,10 @@
 #include <string>
 
 #include "cli.h"
-#include "vdb/vdb.h"
 #include "volume/volume.h"
+#if HOLEFILL_WITH_VDB
+#include "vdb/vdb.h"
+#endif
 
 namespace holefill {
 namespace {
@@ -24,12 +27,14 @@ struct ExportVdbArgs {
   cli::MemoryLimit memory;  // --max-memory
 };
 
+#if HOLEFILL_WITH_VDB
 vdb::Compression parse_compression(const std::string& text) {
   if (text == "blosc") return vdb::Compression::kBlosc;
   if (text == "zip") return vdb::Compression::kZip;
   if (text == "none") return vdb::Compression::kNone;
   throw InputError("--compression: '" + text + "' is not one of blosc, zip, none");
 }
+#endif
 
 const bool kRegistered = cli::register_command(
     {"export-vdb", "OpenVDB grids (.vdb) of a volume: level set \"surface\", \"state\", \"weight\", \"normal\"",
@@ -43,6 +48,9 @@ const bool kRegistered = cli::register_command(
                     "within 1/64 voxel)");
        args->memory.add_to(app);
        return [args] {
+#if !HOLEFILL_WITH_VDB
+         return cli::missing_feature(cli::Feature::kVdb, "export-vdb");
+#else
          const std::uint64_t limit = args->memory.bytes();
          const vdb::VdbOptions opts{.compression = parse_compression(args->compression), .half_float = args->half};
          cli::check_output_path(args->output, "-o", {".vdb"}, false);
@@ -65,6 +73,7 @@ const bool kRegistered = cli::register_command(
                     d.z, vol.voxel_size_m() * 1000, static_cast<double>(std::filesystem::file_size(args->output)) / 1e6,
                     seconds);
          return 0;
+#endif
        };
      }});
 

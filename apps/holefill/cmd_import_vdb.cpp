@@ -1,11 +1,15 @@
 // holefill import-vdb: an OpenVDB file (.vdb) as a holefill volume (.hfv):
 // the grids export-vdb writes, or another tool's level set (src/vdb/vdb.h).
+// A build without OpenVDB (HOLEFILL_WITH_VDB) keeps the command and its
+// options, and refuses to run it.
 #include <memory>
 #include <string>
 
 #include "cli.h"
-#include "vdb/vdb.h"
 #include "volume/volume.h"
+#if HOLEFILL_WITH_VDB
+#include "vdb/vdb.h"
+#endif
 
 namespace holefill {
 namespace {
@@ -24,11 +28,15 @@ const bool kRegistered = cli::register_command(
        app.add_option("-o,--output", args->output, "output volume (.hfv)")->required();
        args->memory.add_to(app);
        return [args] {
+#if !HOLEFILL_WITH_VDB
+         return cli::missing_feature(cli::Feature::kVdb, "import-vdb");
+#else
          cli::check_output_path(args->output, "-o", {".hfv"}, false);
          const volume::Volume vol = vdb::read_vdb(args->input, {.max_memory_bytes = args->memory.bytes()});
          volume::write_volume(vol, args->output);
          cli::print_written_volume(vol, args->output);
          return 0;
+#endif
        };
      }});
 

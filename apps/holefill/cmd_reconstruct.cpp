@@ -300,6 +300,7 @@ const bool kRegistered = cli::register_command(
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
        args->memory.add_to(app);
        return [args] {
+         if (args->view) cli::require(cli::Feature::kViewer, "reconstruct --view");
          if (args->conf.empty()) {
            args->conf = bundled_bunny().string();
            if (args->output.empty()) args->output = "out/bunny.ply";

@@ -59,6 +59,7 @@ const bool kRegistered = cli::register_command(
        app.add_flag("--open", args->open, "open the page in the default browser (xdg-open)");
        app.add_option("--threads", args->threads, "worker threads for sweeps, 0 = all cores (default 0)");
        return [args] {
+         cli::require(cli::Feature::kViewer, "view");
          // Checked before a merge that may take a while.
          if (args->port < 0 || args->port > 65535)
            throw InputError(fmt::format("--port: {} not in [0, 65535]", args->port));

@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(command.name, command.description);
     runs[sub] = command.setup(*sub);
   }
+  // After the subcommands, which would take it for their help too.
+  app.footer(cli::features_text());
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

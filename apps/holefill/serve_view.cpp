@@ -1,5 +1,6 @@
 #include "serve_view.h"
 
+#if HOLEFILL_WITH_VIEWER
 #include <fmt/format.h>
 #include <pthread.h>
 #include <signal.h>
@@ -103,3 +104,20 @@ int serve_view(volume::Volume volume, const std::string& name, const ServeOption
 }
 
 }  // namespace holefill::cli
+
+#else
+
+#include "cli.h"
+
+// A build without the viewer (HOLEFILL_WITH_VIEWER): the commands refuse
+// with cli::require before they get here.
+namespace holefill::cli {
+
+void take_stop_signals() { require(Feature::kViewer, "view"); }
+
+int serve_view(volume::Volume /*volume*/, const std::string& /*name*/, const ServeOptions& /*opts*/) {
+  return missing_feature(Feature::kViewer, "view");
+}
+
+}  // namespace holefill::cli
+#endif

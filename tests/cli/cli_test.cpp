@@ -557,11 +557,13 @@ TEST_F(CliOpsOptions, RecipeFileErrorsNameTheFileAndLine) {
   expect_no_output(at("out.hfv"));
 }
 
+#if HOLEFILL_WITH_VIEWER
 TEST_F(CliOpsOptions, ViewRefusesBadOptionsBeforeServing) {
   expect_error(run({"view", arg("v.hfv"), "--port", "70000"}), 2, {"--port", "70000"});
   expect_error(run({"view", arg("missing.hfv")}), 3, {"missing.hfv"});
   expect_error(run({"view", arg("v.hfv"), "--voxel", "1mm"}), 2, {"--voxel"});
 }
+#endif
 
 TEST_F(CliOpsOptions, ToleranceOutOfRangeExitsTwoNamingTheOption) {
   expect_error(run({"ops", arg("v.hfv"), "-o", arg("out.hfv"), "--ops", "expand:1", "--tolerance", "120"}), 2,
@@ -897,6 +899,7 @@ TEST_F(CliVolume, InfoTextNamesTheStates) {
     EXPECT_NE(r.out.find(word), std::string::npos) << word << " not in:\n" << r.out;
 }
 
+#if HOLEFILL_WITH_VDB
 // export-vdb then import-vdb: the bunny's volume comes back voxel for voxel,
 // and `info` says the same of both files but for their names and sizes.
 TEST_F(CliVolume, ExportVdbThenImportVdbGivesTheSameVolume) {
@@ -965,6 +968,7 @@ TEST_F(CliVolume, VdbErrorsNameTheFileAndTheOption) {
   expect_error(run({"import-vdb", arg("s.vdb"), "-o", arg("v.hfv"), "--max-memory", "1kB"}), 6,
                {"s.vdb", "--max-memory"});
 }
+#endif
 
 TEST_F(CliVolume, OpsInABoxChangesNoVoxelOutsideIt) {
   run_ok({"synth", "torus", "-o", arg("torus.hfv"), "--voxel", "0.1", "--views", "6", "--noise", "0.3"});
@@ -1927,6 +1931,7 @@ TEST_F(CliRanges, EveryRangeTheHelpGivesIsEnforced) {
     std::istringstream words(line);
     std::string command;
     if (!(words >> command)) continue;
+    if (command == "view" && !HOLEFILL_WITH_VIEWER) continue;  // refused whatever its options (features_test.cpp)
     const RunResult help = run_ok({command, "--help"});
     std::istringstream lines(help.out);
     std::string option, type;
@@ -1968,6 +1973,7 @@ TEST_F(CliRanges, EveryRangeTheHelpGivesIsEnforced) {
   EXPECT_GE(checked, 20);  // as many as the help stated when this test was written
 }
 
+#if HOLEFILL_WITH_VIEWER
 using CliReconstructView = Cli;
 
 TEST_F(CliReconstructView, ServesTheRepairedVolumeAndStopsCleanlyOnCtrlC) {
@@ -1991,6 +1997,7 @@ TEST_F(CliReconstructView, ServesTheRepairedVolumeAndStopsCleanlyOnCtrlC) {
   EXPECT_EQ(r.status, 0) << describe(r);
   EXPECT_NE(r.out.find("holefill view: stopped"), std::string::npos) << r.out;
 }
+#endif
 
 }  // namespace
 }  // namespace holefill::test

@@ -43,6 +43,7 @@ using CliMemory = Cli;
 
 constexpr auto kFast = std::chrono::seconds(20);  // a refusal must come long before the work would end
 
+#if HOLEFILL_WITH_VDB
 // A voxel of 1 mm, SEEN at distance -0.5 voxel with weight 1.
 volume::Element seen_element() { return volume::Element::seen(-0.5f, 1.0f, {0, 0, 1}); }
 
@@ -73,6 +74,7 @@ TEST_F(CliMemory, ExportVdbOfASmallVolumeFitsItsEstimate) {
                {"export-vdb needs about", "(--max-memory)"});
   expect_no_output(at("t.vdb"));
 }
+#endif
 
 // A closed tetrahedron `size_m` across.
 void write_tetrahedron(const fs::path& path, float size_m) {
@@ -154,8 +156,7 @@ TEST_F(CliMemory, OpsParsesAndEnforcesMaxMemory) {
 TEST_F(CliMemory, EveryCommandRefusesASizeThatIsNotOne) {
   volume::write_volume(volume::Volume({16, 16, 16}, 0.001, {0, 0, 0}, volume::Element::unseen()), at("v.hfv"));
   write_tetrahedron(at("tet.ply"), 0.01f);
-  run_ok({"export-vdb", arg("v.hfv"), "-o", arg("v.vdb")});
-  const std::vector<std::vector<std::string>> commands = {
+  std::vector<std::vector<std::string>> commands = {
       {"merge", kBunnyConf.string(), "--voxel", "2mm", "-o", arg("m.hfv")},
       {"reconstruct", kBunnyConf.string(), "--voxel", "2mm", "-o", arg("r.ply")},
       {"extract", arg("v.hfv"), "-o", arg("e.ply")},
@@ -163,9 +164,12 @@ TEST_F(CliMemory, EveryCommandRefusesASizeThatIsNotOne) {
       {"holes", arg("v.hfv"), "--filled"},
       {"ops", arg("v.hfv"), "-o", arg("o.hfv"), "--ops", "erode:1"},
       {"slice", arg("v.hfv"), "--axis", "z", "--index", "0", "-o", arg("s.png")},
-      {"import-vdb", arg("v.vdb"), "-o", arg("i.hfv")},
-      {"export-vdb", arg("v.hfv"), "-o", arg("x.vdb")},
   };
+  if (HOLEFILL_WITH_VDB) {
+    run_ok({"export-vdb", arg("v.hfv"), "-o", arg("v.vdb")});
+    commands.push_back({"import-vdb", arg("v.vdb"), "-o", arg("i.hfv")});
+    commands.push_back({"export-vdb", arg("v.hfv"), "-o", arg("x.vdb")});
+  }
   // Below a byte would round to 0, "no limit"; '' is no size at all.
   for (const std::string bad : {"", "0.4B", "1e-10GB", "-1", "-0", "nan", "inf", "12XB", "1e400"})
     for (std::vector<std::string> args : commands) {

@@ -105,6 +105,7 @@ TEST_F(CliMessages, MergeWithATinyVoxelNamesTheVoxelFlagNotTheDeepBackCount) {
   }
 }
 
+#if HOLEFILL_WITH_VDB
 TEST_F(CliMessages, ExportVdbOfAVolumeBelowOpenVdbsVoxelNamesTheInput) {
   volume::write_volume(volume::Volume({4, 4, 4}, 1e-5, {0, 0, 0}, volume::Element::empty()), at("tiny.hfv"));
   const RunResult r = run({"export-vdb", arg("tiny.hfv"), "-o", arg("out.vdb")});
@@ -112,6 +113,7 @@ TEST_F(CliMessages, ExportVdbOfAVolumeBelowOpenVdbsVoxelNamesTheInput) {
   EXPECT_EQ(r.err.find("out.vdb"), std::string::npos) << r.err;
   expect_no_output(at("out.vdb"));
 }
+#endif
 
 using CliJitter = Cli;
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the build into a temporary prefix, then builds the program in
 # consumer/ against it twice, as users would: with CMake (find_package) and
-# with pkg-config; each must build, run and print "genus 2 closed 1 vdb 1".
+# with pkg-config; each must build, run and print "genus 2 closed 1 vdb 1"
+# ("genus 2 closed 1" where holefill was built without OpenVDB).
 # Usage: tests/install/run.sh BUILD_DIR
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -33,12 +34,15 @@ complete_words() {  # complete_words WORD... : what TAB offers after them
 complete_words "$work/prefix/bin/holefill" reconstruct --vox | grep -qx -- "--voxel" || { echo "completion: no --voxel"; exit 1; }
 complete_words "$work/prefix/bin/holefill" merge --carve | grep -qx -- "--carve-margin" || { echo "completion: no --carve-margin"; exit 1; }
 
+expected="genus 2 closed 1 vdb 1"
+test -f "$work/prefix/include/holefill/vdb/vdb.h" || expected="genus 2 closed 1"
+
 cmake -S "$here/consumer" -B "$work/cmake-build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
   > "$work/configure.log"
 cmake --build "$work/cmake-build" -j 2 > "$work/build.log"
 out=$("$work/cmake-build/consumer")
 echo "find_package: $out"
-[ "$out" = "genus 2 closed 1 vdb 1" ]
+[ "$out" = "$expected" ]
 
 export PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig"
 libdir=$(pkg-config --variable=libdir holefill)
@@ -47,4 +51,4 @@ test -f "$libdir/libholefill_core.a"
 g++ -std=c++20 -O1 -o "$work/consumer-pc" "$here/consumer/main.cpp" $(pkg-config --cflags --libs --static holefill)
 out=$("$work/consumer-pc")
 echo "pkg-config: $out"
-[ "$out" = "genus 2 closed 1 vdb 1" ]
+[ "$out" = "$expected" ]
