@@ -9,8 +9,8 @@ holefill_test(web_server_test SOURCES server_test.cpp DEPS holefill::web holefil
 find_program(HOLEFILL_NODE NAMES node nodejs)
 find_program(HOLEFILL_CHROMIUM NAMES chromium chromium-browser)
 if(NOT HOLEFILL_NODE OR NOT HOLEFILL_CHROMIUM OR NOT EXISTS ${PROJECT_SOURCE_DIR}/web/node_modules/playwright-core)
-  set(browser_needs "node, chromium and web/node_modules/playwright-core (node: ${HOLEFILL_NODE}, chromium: "
-                    "${HOLEFILL_CHROMIUM})")
+  string(CONCAT browser_needs "node, chromium and web/node_modules/playwright-core (node: ${HOLEFILL_NODE}, "
+                              "chromium: ${HOLEFILL_CHROMIUM})")
   if(HOLEFILL_VIEWER_MODE STREQUAL "ON")
     message(FATAL_ERROR "tests/web needs ${browser_needs}: run scripts/setup.sh")
   endif()
