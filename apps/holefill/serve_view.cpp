@@ -115,6 +115,7 @@ namespace holefill::cli {
 
 void take_stop_signals() { require(Feature::kViewer, "view"); }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): serve_view.h's signature, which moves the volume in
 int serve_view(volume::Volume /*volume*/, const std::string& /*name*/, const ServeOptions& /*opts*/) {
   return missing_feature(Feature::kViewer, "view");
 }
