@@ -24,9 +24,9 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DRAGON = os.path.join(ROOT, "..", "shared", "data", "stanford", "dragon_stand", "dragonStandRight.conf")
 # (name, conf, voxel, VRIP's wall seconds)
-CASES = [("bunny 0.5 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.5mm", 10.2),
-         ("bunny 0.25 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.25mm", 31.8),
-         ("dragon 0.35 mm", DRAGON, "0.35mm", 48.3)]
+CASES = [("bunny 0.5 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.5mm", 7.3),
+         ("bunny 0.25 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.25mm", 27.7),
+         ("dragon 0.35 mm", DRAGON, "0.35mm", 35.0)]
 STAGES = ["load", "merge", "stats", "ops", "fill", "handles", "extract", "caps", "report", "write"]
 
 

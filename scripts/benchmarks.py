@@ -119,7 +119,8 @@ def main():
         "",
     ]
     if a.baseline:
-        lines.append(f"With a baseline: old → new, old = `{a.baseline}`.")
+        old_version = subprocess.run([a.baseline, "--version"], capture_output=True, text=True).stdout.strip()
+        lines.append(f"With a baseline: old → new, old = {old_version}.")
         lines.append("")
 
     def pair(new, old, fmt):

@@ -572,7 +572,7 @@ void Server::Impl::routes() {
   http.Post("/api/mesh", guarded([this](const httplib::Request& req, httplib::Response& res) {
               const json body = parse_body(req);
               const std::string fill_name = string_field(body, "fill", "reconstruct");
-              const view::MeshFill fill = view::parse_mesh_fill(fill_name, "fill");
+              const view::MeshChoice fill = view::parse_mesh_choice(fill_name, "fill");
               const JobScope job(*this, string_field(body, "job", ""), "mesh");
               std::lock_guard lock(mesh_mutex);
               const view::MeshResult m = session.extract(fill, job.work());

@@ -245,6 +245,125 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
   return j;
 }
 
+// The pipeline's options from the flags; InputError naming the flag.
+pipeline::ReconstructOptions options_from(const Args& a, double voxel_m) {
+  pipeline::ReconstructOptions opts;
+  opts.voxel_size_m = voxel_m;
+  a.merge.apply(opts);
+  opts.recipe = a.recipe;
+  opts.filler = pipeline::parse_filler(a.fill);
+  opts.min_component_faces = a.min_component_faces;
+  opts.handles.max_loop_m = cli::parse_length_m(a.handle_loop, "--handle-loop");
+  opts.remove_handles = !a.no_handle_removal;
+  opts.handles.explain_kept = a.explain_handles;
+  opts.handles.genus_target = a.genus_target;  // the handle stage checks it is >= 0
+  if (a.keep_components) opts.handles.min_piece_fraction = 0;
+  if (a.handle_repair != "both" && a.handle_repair != "fill" && a.handle_repair != "cut")
+    throw InputError("--handle-repair: '" + a.handle_repair + "' is not one of both, fill, cut");
+  opts.handles.allow_fill = a.handle_repair != "cut";
+  opts.handles.allow_cut = a.handle_repair != "fill";
+  opts.handles.method = parse_handle_method(a.handle_method);
+  if (a.caps != "smooth" && a.caps != "curved" && a.caps != "flat")
+    throw InputError("--caps: '" + a.caps + "' is not one of smooth, curved, flat");
+  opts.smooth_caps = a.caps != "flat";
+  opts.caps.rule = a.caps == "curved" ? fill::CapRule::kCurved : fill::CapRule::kAuto;
+  opts.caps.continuity = a.cap_continuity;  // smooth_caps' options are checked before the merge
+  if (!a.bounds.empty()) opts.bounds_m = cli::parse_bounds(a.bounds, "--bounds");
+  opts.keep_volume = !a.keep_volume.empty() || a.view;
+  if (a.view_port < 0 || a.view_port > 65535)
+    throw InputError(fmt::format("--view-port: {} not in [0, 65535]", a.view_port));
+  opts.evaluate = a.evaluate;
+  opts.threads = a.threads;
+  opts.max_memory_bytes = a.memory.bytes();
+  opts.progress = cli::terminal_progress();
+  return opts;
+}
+
+// Everything about the outputs that can be checked is checked before the
+// long work: the recipe, the paths and the picture's size (returned).
+std::pair<int, int> check_outputs(const Args& a) {
+  try {
+    ops::parse_recipe(a.recipe);
+  } catch (const InputError& e) {
+    throw InputError(std::string("--ops: ") + e.what());
+  }
+  cli::check_output_path(a.output, "-o", io::kMeshExtensions, true);
+  if (!a.picture.empty()) cli::check_output_path(a.picture, "--picture", {".png"}, true);
+  if (!a.keep_volume.empty()) cli::check_output_path(a.keep_volume, "--keep-volume", {".hfv"}, true);
+  cli::check_distinct_outputs({{"-o", a.output}, {"--picture", a.picture}, {"--keep-volume", a.keep_volume}});
+  return cli::parse_image_size(a.picture_size, "--picture-size");
+}
+
+// The picture, rendered, and the outputs, written: the folders are made
+// before any file is written, and the mesh, the volume and the picture
+// appear together or not at all.
+OutputTimings write_outputs(const pipeline::ReconstructResult& result, const Args& a, std::pair<int, int> picture_size,
+                            const ProgressFn& progress) {
+  OutputTimings out_timings;
+  Stopwatch clock;
+  std::optional<render::Image> picture;
+  if (!a.picture.empty()) {
+    if (progress) progress("picture", 0.0);
+    render::RenderOptions ro;
+    std::tie(ro.width, ro.height) = picture_size;
+    ro.caption = fmt::format("{} fill={} ops={} genus={}", std::filesystem::path(a.conf).filename().string(), a.fill,
+                             a.recipe, result.report.genus ? std::to_string(*result.report.genus) : "n/a");
+    picture = render::render_mesh(result.mesh, ro);
+    out_timings.picture_pixels = static_cast<std::uint64_t>(ro.width) * static_cast<std::uint64_t>(ro.height);
+  }
+  out_timings.picture_s = clock.lap();
+  if (progress) progress("write", 0.0);
+  create_parent(a.output, "-o");
+  if (result.volume && !a.keep_volume.empty()) create_parent(a.keep_volume, "--keep-volume");
+  if (picture) create_parent(a.picture, "--picture");
+  OutputBatch outputs;
+  // With --evaluate, a PLY carries each vertex's distance to the
+  // nearest scan point as `quality`, which MeshLab colours by.
+  io::write_mesh(result.mesh, a.output,
+                 {.vertex_quality = io::mesh_format_of(a.output) == io::MeshFormat::kPly
+                                        ? std::span<const float>(result.vertex_distance_m)
+                                        : std::span<const float>()});
+  if (result.volume && !a.keep_volume.empty()) volume::write_volume(*result.volume, a.keep_volume);
+  if (picture) render::write_png(*picture, a.picture);
+  outputs.commit();
+  out_timings.write_s = clock.lap();
+  std::error_code size_error;
+  out_timings.written_bytes = std::filesystem::file_size(a.output, size_error);
+  return out_timings;
+}
+
+// The text report of a run (without --json).
+void print_summary(const pipeline::ReconstructResult& result, const Args& a, double voxel_m,
+                   const OutputTimings& out_timings) {
+  const auto& t = result.timings;
+  std::cout << fmt::format("{} scans, {} points; voxel {:.3g} mm, ramp {:.3g} voxels; ops {}; fill {}\n", result.scans,
+                           result.scan_points, voxel_m * 1000, result.ramp_voxels, a.recipe, a.fill);
+  std::cout << fmt::format("merged: {} EMPTY, {} UNSEEN, {} SEEN voxels\n", result.merged.empty, result.merged.unseen,
+                           result.merged.seen);
+  if (result.alignment) std::cout << cli::align_summary(*result.alignment) << "\n";
+  std::cout << fmt::format(
+      "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, stats {:.2f} s, ops {:.2f} s, fill {:.2f} s, "
+      "handles {:.2f} s, "
+      "extract {:.2f} s, caps {:.2f} s, fan {:.2f} s, report {:.2f} s; total {:.2f} s; picture {:.2f} s, write "
+      "{:.2f} s; "
+      "peak memory {:.0f} MB\n",
+      t.load_s, t.align_s, t.merge_s, t.stats_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.caps_s, t.fan_s,
+      t.report_s, t.total_s, out_timings.picture_s, out_timings.write_s, t.peak_rss_mb);
+  if (result.handles)
+    std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
+  if (result.scan_to_mesh)
+    std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",
+                             result.scan_to_mesh->mean_m * 1e3, result.scan_to_mesh->p90_m * 1e3,
+                             result.scan_to_mesh->p99_m * 1e3);
+  if (result.invented)
+    std::cout << fmt::format("invented surface (> 2 mm from any scan point): {:.1f} % of {:.4f} m2\n",
+                             result.invented->fraction * 100, result.invented->area_m2);
+  std::cout << cli::report_table(result.report);
+  std::cout << "wrote " << a.output;
+  if (!a.picture.empty()) std::cout << " and " << a.picture;
+  std::cout << "\n";
+}
+
 const bool kRegistered = cli::register_command(
     {"reconstruct", "Range scans to a closed mesh: merge, operators, hole filling, extraction, topology report",
      [](CLI::App& app) -> cli::RunFn {
@@ -314,122 +433,18 @@ const bool kRegistered = cli::register_command(
          }
          if (args->output.empty()) throw InputError("reconstruct: -o/--output is required with SCANS");
          const double voxel_m = cli::parse_length_m(args->voxel, "--voxel");
-         pipeline::ReconstructOptions opts;
-         opts.voxel_size_m = voxel_m;
-         args->merge.apply(opts);
-         opts.recipe = args->recipe;
-         opts.filler = pipeline::parse_filler(args->fill);
-         opts.min_component_faces = args->min_component_faces;
-         opts.handles.max_loop_m = cli::parse_length_m(args->handle_loop, "--handle-loop");
-         opts.remove_handles = !args->no_handle_removal;
-         opts.handles.explain_kept = args->explain_handles;
-         opts.handles.genus_target = args->genus_target;  // the handle stage checks it is >= 0
-         if (args->keep_components) opts.handles.min_piece_fraction = 0;
-         if (args->handle_repair != "both" && args->handle_repair != "fill" && args->handle_repair != "cut")
-           throw InputError("--handle-repair: '" + args->handle_repair + "' is not one of both, fill, cut");
-         opts.handles.allow_fill = args->handle_repair != "cut";
-         opts.handles.allow_cut = args->handle_repair != "fill";
-         opts.handles.method = parse_handle_method(args->handle_method);
-         if (args->caps != "smooth" && args->caps != "curved" && args->caps != "flat")
-           throw InputError("--caps: '" + args->caps + "' is not one of smooth, curved, flat");
-         opts.smooth_caps = args->caps != "flat";
-         opts.caps.rule = args->caps == "curved" ? fill::CapRule::kCurved : fill::CapRule::kAuto;
-         opts.caps.continuity = args->cap_continuity;  // smooth_caps' options are checked before the merge
-         if (!args->bounds.empty()) opts.bounds_m = cli::parse_bounds(args->bounds, "--bounds");
-         opts.keep_volume = !args->keep_volume.empty() || args->view;
-         if (args->view_port < 0 || args->view_port > 65535)
-           throw InputError(fmt::format("--view-port: {} not in [0, 65535]", args->view_port));
-         opts.evaluate = args->evaluate;
-         opts.threads = args->threads;
-         opts.max_memory_bytes = args->memory.bytes();
-         opts.progress = cli::terminal_progress();
-         // Everything that can be checked is checked before the long work.
-         try {
-           ops::parse_recipe(args->recipe);
-         } catch (const InputError& e) {
-           throw InputError(std::string("--ops: ") + e.what());
-         }
-         cli::check_output_path(args->output, "-o", io::kMeshExtensions, true);
-         if (!args->picture.empty()) cli::check_output_path(args->picture, "--picture", {".png"}, true);
-         const std::pair<int, int> picture_size = cli::parse_image_size(args->picture_size, "--picture-size");
-         if (!args->keep_volume.empty()) cli::check_output_path(args->keep_volume, "--keep-volume", {".hfv"}, true);
-         cli::check_distinct_outputs(
-             {{"-o", args->output}, {"--picture", args->picture}, {"--keep-volume", args->keep_volume}});
-
+         const pipeline::ReconstructOptions opts = options_from(*args, voxel_m);
+         const std::pair<int, int> picture_size = check_outputs(*args);
          if (args->view) cli::take_stop_signals();  // before the pipeline starts worker threads
          const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
-         // The picture is rendered and the folders made before any file is
-         // written.
-         OutputTimings out_timings;
-         Stopwatch clock;
-         std::optional<render::Image> picture;
-         if (!args->picture.empty()) {
-           if (opts.progress) opts.progress("picture", 0.0);
-           render::RenderOptions ro;
-           std::tie(ro.width, ro.height) = picture_size;
-           ro.caption = fmt::format("{} fill={} ops={} genus={}", std::filesystem::path(args->conf).filename().string(),
-                                    args->fill, args->recipe,
-                                    result.report.genus ? std::to_string(*result.report.genus) : "n/a");
-           picture = render::render_mesh(result.mesh, ro);
-           out_timings.picture_pixels = static_cast<std::uint64_t>(ro.width) * static_cast<std::uint64_t>(ro.height);
-         }
-         out_timings.picture_s = clock.lap();
-         if (opts.progress) opts.progress("write", 0.0);
-         create_parent(args->output, "-o");
-         if (result.volume && !args->keep_volume.empty()) create_parent(args->keep_volume, "--keep-volume");
-         if (picture) create_parent(args->picture, "--picture");
-         OutputBatch outputs;  // the mesh, the volume and the picture appear together or not at all
-         // With --evaluate, a PLY carries each vertex's distance to the
-         // nearest scan point as `quality`, which MeshLab colours by.
-         io::write_mesh(result.mesh, args->output,
-                        {.vertex_quality = io::mesh_format_of(args->output) == io::MeshFormat::kPly
-                                               ? std::span<const float>(result.vertex_distance_m)
-                                               : std::span<const float>()});
-         if (result.volume && !args->keep_volume.empty()) volume::write_volume(*result.volume, args->keep_volume);
-         if (picture) render::write_png(*picture, args->picture);
-         outputs.commit();
-         out_timings.write_s = clock.lap();
-         std::error_code size_error;
-         out_timings.written_bytes = std::filesystem::file_size(args->output, size_error);
+         const OutputTimings out_timings = write_outputs(result, *args, picture_size, opts.progress);
          if (args->json) {
            if (args->profile) std::cerr << cli::profile_table(stage_profile(result, out_timings));
            std::cout << result_json(result, *args, voxel_m, out_timings).dump(2) << "\n";
-           if (args->view) {
-             std::cout.flush();
-             return cli::serve_view(*result.volume, args->conf + " (repaired)",
-                                    {.port = args->view_port, .threads = args->threads});
-           }
-           return 0;
+         } else {
+           print_summary(result, *args, voxel_m, out_timings);
+           if (args->profile) std::cout << cli::profile_table(stage_profile(result, out_timings));
          }
-         const auto& t = result.timings;
-         std::cout << fmt::format("{} scans, {} points; voxel {:.3g} mm, ramp {:.3g} voxels; ops {}; fill {}\n",
-                                  result.scans, result.scan_points, voxel_m * 1000, result.ramp_voxels, args->recipe,
-                                  args->fill);
-         std::cout << fmt::format("merged: {} EMPTY, {} UNSEEN, {} SEEN voxels\n", result.merged.empty,
-                                  result.merged.unseen, result.merged.seen);
-         if (result.alignment) std::cout << cli::align_summary(*result.alignment) << "\n";
-         std::cout << fmt::format(
-             "time: load {:.2f} s, align {:.2f} s, merge {:.2f} s, stats {:.2f} s, ops {:.2f} s, fill {:.2f} s, "
-             "handles {:.2f} s, "
-             "extract {:.2f} s, caps {:.2f} s, fan {:.2f} s, report {:.2f} s; total {:.2f} s; picture {:.2f} s, write "
-             "{:.2f} s; "
-             "peak memory {:.0f} MB\n",
-             t.load_s, t.align_s, t.merge_s, t.stats_s, t.ops_s, t.fill_s, t.handles_s, t.extract_s, t.caps_s, t.fan_s,
-             t.report_s, t.total_s, out_timings.picture_s, out_timings.write_s, t.peak_rss_mb);
-         if (result.handles)
-           std::cout << cli::removal_summary(*result.handles) << "\n" << cli::applied_repairs(*result.handles);
-         if (result.scan_to_mesh)
-           std::cout << fmt::format("scan points to mesh: mean {:.3f} mm, p90 {:.3f} mm, p99 {:.3f} mm\n",
-                                    result.scan_to_mesh->mean_m * 1e3, result.scan_to_mesh->p90_m * 1e3,
-                                    result.scan_to_mesh->p99_m * 1e3);
-         if (result.invented)
-           std::cout << fmt::format("invented surface (> 2 mm from any scan point): {:.1f} % of {:.4f} m2\n",
-                                    result.invented->fraction * 100, result.invented->area_m2);
-         std::cout << cli::report_table(result.report);
-         std::cout << "wrote " << args->output;
-         if (!args->picture.empty()) std::cout << " and " << args->picture;
-         std::cout << "\n";
-         if (args->profile) std::cout << cli::profile_table(stage_profile(result, out_timings));
          if (args->view) {
            std::cout.flush();
            return cli::serve_view(*result.volume, args->conf + " (repaired)",

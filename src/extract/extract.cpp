@@ -66,8 +66,8 @@ Class class_of(volume::Side side, Fill fill) {
   switch (side) {
     case volume::Side::kFront: return Class::kOut;
     case volume::Side::kBehind: return Class::kIn;
-    case volume::Side::kEmpty: return fill == Fill::kVrip ? Class::kOut : Class::kNone;
-    case volume::Side::kUnseen: return fill == Fill::kVrip ? Class::kIn : Class::kNone;
+    case volume::Side::kEmpty: return closes_volume(fill) ? Class::kOut : Class::kNone;
+    case volume::Side::kUnseen: return closes_volume(fill) ? Class::kIn : Class::kNone;
   }
   return Class::kNone;
 }
@@ -90,7 +90,7 @@ bool crosses(Class a, Class b) { return a != b && a != Class::kNone && b != Clas
 std::uint64_t crossings_along(const std::vector<ClassRun>& runs, Fill fill) {
   std::uint64_t n = 0;
   for (std::size_t k = 1; k < runs.size(); ++k) n += crosses(runs[k - 1].cls, runs[k].cls) ? 1 : 0;
-  if (fill == Fill::kVrip) n += (runs.front().cls == Class::kIn ? 1 : 0) + (runs.back().cls == Class::kIn ? 1 : 0);
+  if (closes_volume(fill)) n += (runs.front().cls == Class::kIn ? 1 : 0) + (runs.back().cls == Class::kIn ? 1 : 0);
   return n;
 }
 
@@ -136,7 +136,7 @@ ExtractEstimate estimate_extract_memory(const volume::Volume& volume, const Extr
       edges += crossings_along(runs, opts.fill);
       if (y > 0) edges += crossings_between(current[static_cast<std::size_t>(y) - 1], runs, d.x);
       if (z > 0) edges += crossings_between(previous[static_cast<std::size_t>(y)], runs, d.x);
-      if (opts.fill == Fill::kVrip) {
+      if (opts.closes_volume(fill)) {
         const int faces = (y == 0 ? 1 : 0) + (y == d.y - 1 ? 1 : 0) + (z == 0 ? 1 : 0) + (z == d.z - 1 ? 1 : 0);
         if (faces > 0) edges += static_cast<std::uint64_t>(faces) * inside_voxels(runs, d.x);
       }
@@ -156,7 +156,7 @@ ExtractEstimate estimate_extract_memory(const volume::Volume& volume, const Extr
   // A vertex is 12 bytes and a face 12; the slabs' pieces and the joined
   // mesh are held together, and the topology report and the writer that
   // follow hold more again.
-  e.bytes = e.slice_bytes + (opts.fill == Fill::kVrip ? kBytesPerCrossedEdgeClosed : kBytesPerCrossedEdgeOpen) * edges;
+  e.bytes = e.slice_bytes + (opts.closes_volume(fill) ? kBytesPerCrossedEdgeClosed : kBytesPerCrossedEdgeOpen) * edges;
   return e;
 }
 
@@ -166,11 +166,27 @@ Fill parse_fill(std::string_view text, std::string_view option) {
   throw InputError(std::string(option) + ": '" + std::string(text) + "' is not one of none, vrip");
 }
 
+std::string_view name(Fill fill) {
+  switch (fill) {
+    case Fill::kCut: return "cut";
+    case Fill::kVrip: return "vrip";
+    case Fill::kFan: return "fan";
+    case Fill::kNone: return "none";
+  }
+  return "?";
+}
+
+Fill parse_fill_rule(std::string_view text, std::string_view option) {
+  for (const Fill f : {Fill::kCut, Fill::kVrip, Fill::kFan, Fill::kNone})
+    if (text == name(f)) return f;
+  throw InputError(std::string(option) + ": '" + std::string(text) + "' is not one of cut, vrip, fan, none");
+}
+
 float sample_value(const volume::Element& element, Fill fill) {
   switch (element.state) {
     case volume::State::kSeen: return element.distance_voxels();
-    case volume::State::kEmpty: return fill == Fill::kVrip ? kHoleFillDistanceVoxels : kNoData;
-    case volume::State::kUnseen: return fill == Fill::kVrip ? -kHoleFillDistanceVoxels : kNoData;
+    case volume::State::kEmpty: return closes_volume(fill) ? kHoleFillDistanceVoxels : kNoData;
+    case volume::State::kUnseen: return closes_volume(fill) ? -kHoleFillDistanceVoxels : kNoData;
   }
   return kNoData;
 }

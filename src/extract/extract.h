@@ -30,20 +30,37 @@
 
 namespace holefill::extract {
 
+// How a volume's holes are closed: the one fill rule of the pipeline
+// (pipeline::Filler, reconstruct --fill), extraction (extract --fill), the
+// viewer's meshes and Python. Extraction itself closes the surface for
+// kVrip and kCut (a cut leaves the inside UNSEEN, which VRIP's rule then
+// closes) and leaves it open for kNone and kFan (whose fans close the mesh
+// afterwards).
 enum class Fill {
+  kCut,   // UNSEEN voxels labelled inside or outside by a minimum cut (fill.h), then VRIP's rule
+  kVrip,  // UNSEEN = inside, EMPTY = outside (VRIP's hole filler): always closed
+  kFan,   // no volume filling; the open mesh is closed by triangle fans (mesh.h)
   kNone,  // contour the SEEN distances only: boundaries where the scans had holes
-  kVrip,  // also UNSEEN = inside, EMPTY = outside: always closed
 };
+
+// Whether extraction closes the surface through UNSEEN voxels (kVrip, kCut).
+constexpr bool closes_volume(Fill fill) { return fill == Fill::kVrip || fill == Fill::kCut; }
+
+// "cut", "vrip", "fan", "none".
+std::string_view name(Fill fill);
 
 // The sample magnitude given to EMPTY (+) and UNSEEN (-) voxels by kVrip,
 // in voxel units.
 inline constexpr float kHoleFillDistanceVoxels = 1.0f;
 
-// Parses "none" or "vrip"; InputError naming `option` otherwise.
+// Parses the rules extraction applies on its own, "none" or "vrip";
+// InputError naming `option` otherwise.
 Fill parse_fill(std::string_view text, std::string_view option = "--fill");
+// Parses any rule's name (see name()); InputError naming `option` otherwise.
+Fill parse_fill_rule(std::string_view text, std::string_view option);
 
 struct ExtractOptions {
-  Fill fill = Fill::kVrip;  // hole filling, see above
+  Fill fill = Fill::kVrip;  // hole filling, see above (kCut extracts as kVrip, kFan as kNone)
   int threads = 0;          // worker threads, >= 0; 0 = all cores; the mesh does not depend on it
   ProgressFn progress{};    // optional, stage "extract", from the calling thread
 };

@@ -790,10 +790,15 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
       changed.insert(changed.end(), sites[c.site].voxels.begin(), sites[c.site].voxels.end());
     }
   };
+  // A solid without handles has none to remove: removing specks and
+  // filling cavities only takes surfaces away, and a site is applied only
+  // if it lowers the genus. The searches are skipped (the result is the
+  // same), which is most of the stage's cost on such a model.
+  const bool has_handles = stats.before.genus > 0;
   // First search: only flippable voxels grow and thin (or make the sweep's
   // cross-sections), so every site respects the evidence, even where it must
   // go round voxels that may not flip.
-  apply_sites(find_candidates(), false);
+  if (has_handles) apply_sites(find_candidates(), false);
   if (opts.progress) opts.progress("handles", 0.6);
   // Second search, around the first search's failures, over every voxel
   // there, keeping only the sites that the evidence allows. Thinning among
@@ -828,7 +833,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   // them. The growth reaches only as far as such a tunnel is wide, so this
   // costs a fraction of the first search.
   const double unresolved_m = opts.evidence.unresolved_loop_m;
-  if (unresolved_m > 0 && !(opts.genus_target && genus <= *opts.genus_target)) {
+  if (has_handles && unresolved_m > 0 && !(opts.genus_target && genus <= *opts.genus_target)) {
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
     const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();

@@ -261,7 +261,9 @@ struct KeptHandle {
 
 struct HandleRemovalStats {
   SolidTopology before, after;
-  std::int64_t candidate_sites = 0;  // plugs and membranes under the threshold, tried cheapest first
+  // Plugs and membranes under the threshold, tried cheapest first (none:
+  // a solid of genus 0 is not searched).
+  std::int64_t candidate_sites = 0;
   std::int64_t removed_by_fill = 0;
   std::int64_t removed_by_cut = 0;
   std::int64_t flipped_voxels = 0;  // by the repairs

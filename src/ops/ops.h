@@ -23,14 +23,24 @@ enum class Operator {
   kDiffuseNormal,  // the same, guided by the SEEN normals (DiffuseOptions::normal_guided)
 };
 
-// The operator table: every operator's name, kind, limit and help. The
-// recipe parser, the commands' help and errors, the viewer's buttons (GET
-// /api/operators) and the Python docstring all read it. An operator is a
-// row here and its rule: a 6-neighbour morphology is a MorphRule in
-// sweep.cpp, a new kind of sweep a kernel beside expand's.
+// The operator table: every operator's name, kind, limit, rule and help.
+// The recipe parser, the sweeps, the commands' help and errors, the
+// viewer's buttons (GET /api/operators) and the Python docstring all read
+// it. A new 6-neighbour morphology is an Operator and a row here, nothing
+// else; a new kind of sweep is a kernel beside expand's in sweep.cpp.
 enum class OperatorKind {
-  kSweep,      // double-buffered sweeps (sweep()); the count is the number of sweeps
-  kDiffusion,  // one solve (diffuse()); the count is its reach in voxels
+  kMorphology,  // sweeps of the row's MorphRule (sweep()); the count is the number of sweeps
+  kExpand,      // sweeps of the normal-guided expansion (sweep()); the count is the number of sweeps
+  kDiffusion,   // one solve (diffuse()); the count is its reach in voxels
+};
+
+// A 6-neighbour rule: a voxel whose state is one of `from` and that has a
+// 6-neighbour whose state is one of `trigger` becomes `to` (EMPTY: empty();
+// UNSEEN: unseen()). A set of one state repeats it.
+struct MorphRule {
+  volume::State from[2];
+  volume::State trigger[2];
+  volume::State to;
 };
 
 // The most sweeps of a step: more move a boundary farther than any volume
@@ -45,26 +55,35 @@ struct OperatorInfo {
   OperatorKind kind;
   int max_count;          // the most sweeps, or a diffusion's most reach
   std::string_view help;  // one sentence: what changes
+  MorphRule rule{};       // kMorphology only
 };
 
-inline constexpr OperatorInfo kOperatorTable[] = {
-    {Operator::kErode, "erode", OperatorKind::kSweep, kMaxSweeps,
-     "an UNSEEN voxel with an EMPTY face neighbour becomes EMPTY (removes floating noise, opens pinholes)"},
-    {Operator::kDilate, "dilate", OperatorKind::kSweep, kMaxSweeps,
-     "an EMPTY voxel with an UNSEEN face neighbour becomes UNSEEN (closes pinholes and tunnels)"},
-    {Operator::kExpand, "expand", OperatorKind::kSweep, kMaxSweeps,
+namespace table {
+using enum volume::State;
+inline constexpr OperatorInfo kRows[] = {
+    {Operator::kErode, "erode", OperatorKind::kMorphology, kMaxSweeps,
+     "an UNSEEN voxel with an EMPTY face neighbour becomes EMPTY (removes floating noise, opens pinholes)",
+     {{kUnseen, kUnseen}, {kEmpty, kEmpty}, kEmpty}},
+    {Operator::kDilate, "dilate", OperatorKind::kMorphology, kMaxSweeps,
+     "an EMPTY voxel with an UNSEEN face neighbour becomes UNSEEN (closes pinholes and tunnels)",
+     {{kEmpty, kEmpty}, {kUnseen, kUnseen}, kUnseen}},
+    {Operator::kExpand, "expand", OperatorKind::kExpand, kMaxSweeps,
      "a SEEN voxel's element is copied to its neighbours nearly perpendicular to its normal (isosurface "
      "expansion into holes)"},
-    {Operator::kErodeAll, "erode-all", OperatorKind::kSweep, kMaxSweeps,
-     "a SEEN or UNSEEN voxel with an EMPTY face neighbour becomes EMPTY"},
-    {Operator::kDilateAll, "dilate-all", OperatorKind::kSweep, kMaxSweeps,
-     "an EMPTY voxel with a SEEN or UNSEEN face neighbour becomes UNSEEN"},
+    {Operator::kErodeAll, "erode-all", OperatorKind::kMorphology, kMaxSweeps,
+     "a SEEN or UNSEEN voxel with an EMPTY face neighbour becomes EMPTY",
+     {{kUnseen, kSeen}, {kEmpty, kEmpty}, kEmpty}},
+    {Operator::kDilateAll, "dilate-all", OperatorKind::kMorphology, kMaxSweeps,
+     "an EMPTY voxel with a SEEN or UNSEEN face neighbour becomes UNSEEN",
+     {{kEmpty, kEmpty}, {kUnseen, kSeen}, kUnseen}},
     {Operator::kDiffuse, "diffuse", OperatorKind::kDiffusion, kMaxDiffuseReach,
      "volumetric diffusion (Davis et al.) grows the signed distance into UNSEEN voxels up to its reach from the "
      "surface"},
     {Operator::kDiffuseNormal, "diffuse-normal", OperatorKind::kDiffusion, kMaxDiffuseReach,
      "diffusion guided by the SEEN normals (along the surface, held back across it)"},
 };
+}  // namespace table
+inline constexpr std::span<const OperatorInfo> kOperatorTable{table::kRows};
 
 // The table's row of `op`.
 constexpr const OperatorInfo& operator_info(Operator op) {

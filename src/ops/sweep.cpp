@@ -40,30 +40,19 @@ constexpr std::uint8_t kEmptyBit = state_bit(State::kEmpty);
 constexpr std::uint8_t kUnseenBit = state_bit(State::kUnseen);
 constexpr std::uint8_t kSeenBit = state_bit(State::kSeen);
 
-// A 6-neighbour rule: a voxel whose state is in `from` and that has a
-// 6-neighbour whose state is in `trigger` becomes `to`. Each set is one or
-// two states, compared as bytes so that the loops vectorise.
-struct MorphRule {
+// The row's rule (ops.h) as bytes, so that the loops vectorise.
+struct ByteRule {
   std::uint8_t from_a, from_b, trig_a, trig_b;
   Element to;
   std::uint8_t from_mask() const { return static_cast<std::uint8_t>((1u << from_a) | (1u << from_b)); }
   std::uint8_t trig_mask() const { return static_cast<std::uint8_t>((1u << trig_a) | (1u << trig_b)); }
 };
 
-MorphRule morph_rule(Operator op) {
-  constexpr auto e = static_cast<std::uint8_t>(State::kEmpty);
-  constexpr auto u = static_cast<std::uint8_t>(State::kUnseen);
-  constexpr auto s = static_cast<std::uint8_t>(State::kSeen);
-  switch (op) {
-    case Operator::kErode: return {u, u, e, e, Element::empty()};
-    case Operator::kDilate: return {e, e, u, u, Element::unseen()};
-    case Operator::kErodeAll: return {u, s, e, e, Element::empty()};
-    case Operator::kDilateAll: return {e, e, u, s, Element::unseen()};
-    case Operator::kExpand:
-    case Operator::kDiffuse:
-    case Operator::kDiffuseNormal: break;
-  }
-  return {};
+ByteRule byte_rule(Operator op) {
+  const MorphRule& r = operator_info(op).rule;
+  const auto b = [](State s) { return static_cast<std::uint8_t>(s); };
+  return {b(r.from[0]), b(r.from[1]), b(r.trigger[0]), b(r.trigger[1]),
+          r.to == State::kEmpty ? Element::empty() : Element::unseen()};
 }
 
 struct LineOutcome {
@@ -75,7 +64,7 @@ struct LineOutcome {
 class LineWorker {
  public:
   LineWorker(Operator op, const Box& box, int nx, float sin_tolerance)
-      : op_(op), rule_(morph_rule(op)), x0_(box.x0), x1_(box.x1), sin_tolerance_(sin_tolerance) {
+      : op_(op), rule_(byte_rule(op)), x0_(box.x0), x1_(box.x1), sin_tolerance_(sin_tolerance) {
     hit_.resize(static_cast<std::size_t>(nx));
     best_rank_.resize(static_cast<std::size_t>(nx));
     best_src_.resize(static_cast<std::size_t>(nx));
@@ -92,11 +81,13 @@ class LineWorker {
     }
   }
 
-  LineOutcome process(detail::ScanlineCache& cache) { return op_ == Operator::kExpand ? expand(cache) : morph(cache); }
+  LineOutcome process(detail::ScanlineCache& cache) {
+    return operator_info(op_).kind == OperatorKind::kExpand ? expand(cache) : morph(cache);
+  }
 
  private:
   LineOutcome morph(detail::ScanlineCache& cache) {
-    const MorphRule& r = rule_;
+    const ByteRule& r = rule_;
     // The skip test reads only run headers: nothing in the centre can
     // change, or no trigger state occurs in the centre or a 6-neighbour line.
     const std::uint8_t centre_mask = cache.mask(0, 0);
@@ -260,7 +251,7 @@ class LineWorker {
   }
 
   Operator op_;
-  MorphRule rule_;
+  ByteRule rule_;
   int x0_, x1_;
   float sin_tolerance_;
   std::vector<std::uint8_t> hit_;

@@ -70,23 +70,7 @@ std::string grid_words(Dims d) {
 
 }  // namespace
 
-Filler parse_filler(std::string_view text) {
-  if (text == "cut") return Filler::kCut;
-  if (text == "vrip") return Filler::kVrip;
-  if (text == "fan") return Filler::kFan;
-  if (text == "none") return Filler::kNone;
-  throw InputError("filler: '" + std::string(text) + "' is not one of cut, vrip, fan, none");
-}
-
-std::string_view name(Filler filler) {
-  switch (filler) {
-    case Filler::kCut: return "cut";
-    case Filler::kVrip: return "vrip";
-    case Filler::kFan: return "fan";
-    case Filler::kNone: return "none";
-  }
-  return "?";
-}
+Filler parse_filler(std::string_view text) { return extract::parse_fill_rule(text, "filler"); }
 
 float ramp_voxels_for(const ReconstructOptions& opts) {
   if (opts.ramp_voxels > 0) return opts.ramp_voxels;
@@ -143,8 +127,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
   }
   result.timings.handles_s = clock.lap();
 
-  const bool volume_filled = opts.filler == Filler::kCut || opts.filler == Filler::kVrip;
-  result.mesh = extract::extract_mesh(volume, {.fill = volume_filled ? extract::Fill::kVrip : extract::Fill::kNone,
+  result.mesh = extract::extract_mesh(volume, {.fill = opts.filler,
                                                .threads = opts.threads,
                                                .progress = opts.progress});
   result.timings.extract_s = clock.lap();

@@ -12,6 +12,7 @@
 #include "align/align.h"
 #include "core/core.h"
 #include "eval/eval.h"
+#include "extract/extract.h"
 #include "fill/fill.h"
 #include "handles/handles.h"
 #include "merge/merge.h"
@@ -20,16 +21,12 @@
 
 namespace holefill::pipeline {
 
-// How holes are closed.
-enum class Filler {
-  kCut,   // default: UNSEEN voxels labelled inside/outside by a minimum cut (fill.h), then VRIP's rule
-  kVrip,  // VRIP's rule on the merged volume: every UNSEEN voxel is inside (the baseline)
-  kFan,   // no volume filling; the open mesh is closed by the triangle-fan filler
-  kNone,  // no filling at all: the mesh has boundaries where the scans had holes
-};
+// How holes are closed: extraction's fill rule (extract.h), the one enum of
+// them; reconstruct's default is kCut.
+using Filler = extract::Fill;
 
-Filler parse_filler(std::string_view text);  // "cut", "vrip", "fan", "none"; InputError otherwise
-std::string_view name(Filler filler);
+Filler parse_filler(std::string_view text);  // "cut", "vrip", "fan", "none"; InputError naming "filler" otherwise
+using extract::name;
 
 // The default recipe of `reconstruct` (docs/evidence/recipe.md for the
 // evidence): applied to the merged volume before filling.

@@ -90,11 +90,10 @@ void check_box_inside(const Box& box, Dims d) {
 
 }  // namespace
 
-MeshFill parse_mesh_fill(std::string_view text, std::string_view what) {
-  if (text == "none") return MeshFill::kNone;
-  if (text == "vrip") return MeshFill::kVrip;
-  if (text == "cut") return MeshFill::kCut;
-  if (text == "reconstruct") return MeshFill::kReconstruct;
+MeshChoice parse_mesh_choice(std::string_view text, std::string_view what) {
+  if (text == "reconstruct") return {};
+  for (const extract::Fill f : {extract::Fill::kNone, extract::Fill::kVrip, extract::Fill::kCut})
+    if (text == extract::name(f)) return {.reconstruct = false, .fill = f};
   throw InputError(std::string(what) + ": " + in_quotes(text) + " is not one of none, vrip, cut, reconstruct");
 }
 
@@ -328,17 +327,19 @@ HoleList Session::holes(std::size_t limit, const Work& work) const {
   return list;
 }
 
-MeshResult Session::extract(MeshFill rule, const Work& work) const {
+MeshResult Session::extract(MeshChoice choice, const Work& work) const {
+  if (!choice.reconstruct && choice.fill == extract::Fill::kFan)
+    throw InputError("mesh: the fan filler closes a mesh, not a volume: choose reconstruct, cut, vrip or none");
   const auto start = std::chrono::steady_clock::now();
   MeshResult result;
   const ProgressFn progress = checked(work);
   throw_if_cancelled(work);
-  if (rule == MeshFill::kCut || rule == MeshFill::kReconstruct) {
+  if (choice.reconstruct || choice.fill == extract::Fill::kCut) {
     std::shared_lock lock(mutex_);
     volume::Volume copy = volume_;
     result.revision = revision_;
     lock.unlock();
-    if (rule == MeshFill::kCut) {
+    if (!choice.reconstruct) {
       fill::fill_mincut(copy, {.threads = opts_.threads, .progress = progress});
       result.mesh =
           extract::extract_mesh(copy, {.fill = extract::Fill::kVrip, .threads = opts_.threads, .progress = progress});
@@ -364,7 +365,7 @@ MeshResult Session::extract(MeshFill rule, const Work& work) const {
     std::shared_lock lock(mutex_);
     result.revision = revision_;
     result.mesh =
-        extract::extract_mesh(volume_, {.fill = rule == MeshFill::kNone ? extract::Fill::kNone : extract::Fill::kVrip,
+        extract::extract_mesh(volume_, {.fill = choice.fill,
                                         .threads = opts_.threads,
                                         .progress = progress});
     lock.unlock();

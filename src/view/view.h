@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "core/core.h"
+#include "extract/extract.h"
 #include "fill/fill.h"
 #include "handles/handles.h"
 #include "mesh/mesh.h"
@@ -98,20 +99,20 @@ struct Probe {
   volume::Element element{};
 };
 
-// A mesh of the current volume for the 3D view.
-enum class MeshFill {
-  kNone,  // SEEN distances only: open where the scans had holes
-  kVrip,  // UNSEEN inside, EMPTY outside: closed
-  kCut,   // fill::fill_mincut on a copy, then as kVrip (the cut alone)
-  // pipeline::reconstruct_volume on a copy with the default options (the
-  // volume's voxel size), the volume's evidence (volume::Evidence) included:
-  // the default recipe, the cut, handle removal, specks and shaped caps,
-  // i.e. the mesh `holefill reconstruct` writes when this volume is its
-  // merge (from the scans, or a file `merge` wrote).
-  kReconstruct,
+// Which mesh of the current volume the 3D view shows: with `reconstruct`,
+// pipeline::reconstruct_volume on a copy with the default options (the
+// volume's voxel size), the volume's evidence (volume::Evidence) included:
+// the default recipe, the cut, handle removal, specks and shaped caps, i.e.
+// the mesh `holefill reconstruct` writes when this volume is its merge
+// (from the scans, or a file `merge` wrote). Otherwise the fill rule alone
+// (extract.h): kCut the cut on a copy then VRIP's rule, kVrip, kNone.
+struct MeshChoice {
+  bool reconstruct = true;
+  extract::Fill fill = extract::Fill::kCut;  // kCut, kVrip or kNone
+  friend bool operator==(const MeshChoice&, const MeshChoice&) = default;
 };
-// Parses "none", "vrip", "cut", "reconstruct"; InputError naming `what` otherwise.
-MeshFill parse_mesh_fill(std::string_view text, std::string_view what);
+// Parses "reconstruct", "cut", "vrip", "none"; InputError naming `what` otherwise.
+MeshChoice parse_mesh_choice(std::string_view text, std::string_view what);
 
 struct MeshResult {
   Mesh mesh{};  // world metres
@@ -182,9 +183,9 @@ class Session {
                   bool overwrite = true) const;
 
   // The mesh of the current volume. Cost: one extraction (plus a min-cut
-  // for kCut, the whole pipeline after the merge for kReconstruct) of the
-  // whole volume, on a copy for kCut and kReconstruct.
-  MeshResult extract(MeshFill rule, const Work& work = {}) const;
+  // for kCut, the whole pipeline after the merge with `reconstruct`) of the
+  // whole volume, on a copy for those two. InputError for kFan.
+  MeshResult extract(MeshChoice choice, const Work& work = {}) const;
 
   // The holes a minimum cut of the current volume closes (fill::find_holes
   // on a cut copy; a volume that is already filled gives its own), largest

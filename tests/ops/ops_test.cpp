@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 
 #include "ops/ops.h"
 #include "volume/random_volume.h"
@@ -369,6 +370,59 @@ TEST(OpsRecipe, ApplyEqualsTheSweepsInOrderAndReportsProgress) {
   EXPECT_EQ(test::dense_elements(a), test::dense_elements(b));
   EXPECT_EQ(fractions.back(), 1.0);
   EXPECT_EQ(fractions.size(), 3u);
+}
+
+}  // namespace
+}  // namespace holefill::ops
+
+namespace holefill::ops {
+namespace {
+
+// The operator table is the one list of operators: every Operator has its
+// own row, found by its name, and a recipe of every name reads back.
+TEST(OpsTable, EveryOperatorHasOneRowFoundByItsName) {
+  constexpr int kCount = static_cast<int>(Operator::kDiffuseNormal) + 1;
+  ASSERT_EQ(kOperatorTable.size(), static_cast<std::size_t>(kCount));
+  std::vector<Step> all;
+  for (int i = 0; i < kCount; ++i) {
+    const auto op = static_cast<Operator>(i);
+    EXPECT_EQ(operator_info(op).op, op) << i;
+    const OperatorInfo* found = find_operator(operator_name(op));
+    ASSERT_NE(found, nullptr) << operator_name(op);
+    EXPECT_EQ(found->op, op);
+    EXPECT_FALSE(operator_info(op).help.empty());
+    EXPECT_EQ(is_diffusion(op), operator_info(op).max_count == kMaxDiffuseReach);
+    all.push_back({op, 2});
+  }
+  EXPECT_EQ(find_operator("carve"), nullptr);
+  EXPECT_EQ(parse_recipe(format_recipe(all)), all);
+  EXPECT_EQ(operator_names(), "erode, dilate, expand, erode-all, dilate-all, diffuse, diffuse-normal");
+}
+
+// apply_step is the sweeps of the step, and a step its progress cancels
+// leaves the volume as it was.
+TEST(OpsTable, ApplyStepIsTheSweepsAndACancelledStepIsUndone) {
+  const Volume start = test::random_volume({30, 25, 20}, 43, 0.05);
+  Volume a = start, b = start;
+  const StepResult r = apply_step(a, {Operator::kDilate, 3}, {.keep_undo = true});
+  std::int64_t expected = 0;
+  for (int i = 0; i < 3; ++i) expected += sweep(b, Operator::kDilate).voxels_changed;
+  EXPECT_EQ(r.voxels_changed, expected);
+  ASSERT_GT(expected, 0);
+  EXPECT_EQ(test::dense_elements(a), test::dense_elements(b));
+  undo(a, r.undo);
+  EXPECT_EQ(test::dense_elements(a), test::dense_elements(start));
+
+  Volume c = start;
+  int reports = 0;
+  const auto cancel_after_two = [&](std::string_view, double) {
+    if (++reports == 2) throw std::runtime_error("cancelled");
+  };
+  EXPECT_THROW(apply_step(c, {Operator::kErode, 4}, {.progress = cancel_after_two}), std::runtime_error);
+  EXPECT_EQ(reports, 2);
+  EXPECT_EQ(test::dense_elements(c), test::dense_elements(start));
+  EXPECT_THROW(apply_step(c, {Operator::kErode, kMaxSweeps + 1}), InputError);
+  EXPECT_THROW(apply_step(c, {Operator::kDiffuse, kMaxDiffuseReach + 1}), InputError);
 }
 
 }  // namespace

@@ -270,18 +270,18 @@ TEST(ViewSession, ConcurrentClientsAreSerialised) {
 TEST(ViewSession, MeshesWithTopologyAndBoundaryEdges) {
   Root root;
   Session session(torus(), {.root = root.path()});
-  const MeshResult vrip = session.extract(MeshFill::kVrip);
+  const MeshResult vrip = session.extract({.reconstruct = false, .fill = extract::Fill::kVrip});
   EXPECT_TRUE(vrip.report.is_closed);
   EXPECT_EQ(vrip.report.genus, 1);
   EXPECT_TRUE(vrip.boundary_edges.empty());
-  const MeshResult open = session.extract(MeshFill::kNone);
+  const MeshResult open = session.extract({.reconstruct = false, .fill = extract::Fill::kNone});
   EXPECT_FALSE(open.report.is_closed);
   EXPECT_EQ(open.boundary_edges.size(), open.report.boundary_edges);
   EXPECT_GT(open.boundary_edges.size(), 0u);
-  const MeshResult cut = session.extract(MeshFill::kCut);
+  const MeshResult cut = session.extract({.reconstruct = false, .fill = extract::Fill::kCut});
   EXPECT_TRUE(cut.report.is_closed);
-  EXPECT_EQ(parse_mesh_fill("cut", "fill"), MeshFill::kCut);
-  EXPECT_THROW(parse_mesh_fill("fan", "fill"), InputError);
+  EXPECT_EQ(parse_mesh_choice("cut", "fill"), (MeshChoice{.reconstruct = false, .fill = extract::Fill::kCut}));
+  EXPECT_THROW(parse_mesh_choice("fan", "fill"), InputError);
 }
 
 TEST(ViewSession, RootMustBeAFolder) {
@@ -381,14 +381,14 @@ TEST(ViewSession, LongWorkIsCancelledInTheMiddleAndChangesNothing) {
     CancelAt c{"min-cut", 0.05};
     EXPECT_THROW(session.holes(100, c.work()), Cancelled);
   }
-  for (MeshFill fill : {MeshFill::kCut, MeshFill::kReconstruct}) {
+  for (MeshChoice fill : {MeshChoice{.reconstruct = false, .fill = extract::Fill::kCut}, MeshChoice{}}) {
     CancelAt c{"min-cut", 0};
     EXPECT_THROW(session.extract(fill, c.work()), Cancelled);
   }
   // Marching cubes reports only as slabs finish (maybe only at the end, on
   // a small volume): a flag raised before is honoured at the start.
   const std::atomic<bool> raised{true};
-  EXPECT_THROW(session.extract(MeshFill::kVrip, {.cancel = &raised}), Cancelled);
+  EXPECT_THROW(session.extract({.reconstruct = false, .fill = extract::Fill::kVrip}, {.cancel = &raised}), Cancelled);
   const Summary s = session.summary();
   EXPECT_EQ(s.revision, 0u);
   EXPECT_TRUE(s.log.empty());
@@ -407,7 +407,7 @@ TEST(ViewSession, ReconstructMeshIsThePipelinesOnTheCurrentVolume) {
   Session session(v, {.root = root.path()});
   session.apply({{ops::Operator::kErode, 1}, kBox});
   ops::sweep(v, ops::Operator::kErode, {.box = kBox});
-  const MeshResult m = session.extract(MeshFill::kReconstruct);
+  const MeshResult m = session.extract(MeshChoice{});
   const pipeline::ReconstructResult r = pipeline::reconstruct_volume(v, {.voxel_size_m = v.voxel_size_m()});
   EXPECT_EQ(m.report.genus, r.report.genus);
   EXPECT_EQ(m.report.components, r.report.components);
