@@ -10,6 +10,7 @@
 
 #include "core/geometry.h"
 #include "fill/caps_volume.h"
+#include "fill/detail/caps_volume.h"
 #include "mesh/mesh.h"
 
 namespace holefill::fill {
@@ -46,12 +47,6 @@ int crossing(const Point& a, const Point& b, const Point& c, double y, double z,
   x = (ea * a[0] + eb * b[0] + ec * c[0]) / sum;
   return positive ? 1 : -1;
 }
-
-struct Cap {
-  std::vector<std::uint32_t> triangles;  // those with a moved vertex
-  Box box;                               // their voxels, old and new positions, grown by the margin
-  std::vector<std::uint32_t> nearby;     // every triangle whose box meets `box` (for distances)
-};
 
 // A voxel's distance is derived where it lies within the band; the
 // margin round a cap's box holds the band and one voxel more, so that the
@@ -120,10 +115,15 @@ int euler_x4_change(const volume::Volume& volume, const Box& b, const std::vecto
   return x4;
 }
 
-}  // namespace
+using detail::Cap;
+using detail::CapVoxels;
+using detail::PaddedSides;
 
-CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped, std::span<const Vec3f> cut_positions,
-                                     const volume::Volume& before_cut, const CapsVolumeOptions& opts) {
+// InputError unless the two volumes share shape and frame, the cut
+// positions match the mesh's vertices, the band is in [1, 4] and every
+// triangle's vertices exist.
+void check_inputs(const volume::Volume& filled, const Mesh& capped, std::span<const Vec3f> cut_positions,
+                  const volume::Volume& before_cut, const CapsVolumeOptions& opts) {
   if (filled.dims() != before_cut.dims() || filled.voxel_size_m() != before_cut.voxel_size_m() ||
       filled.origin_m() != before_cut.origin_m())
     throw InputError("write_caps_to_volume: the volume before the cut has another shape or frame");
@@ -136,57 +136,21 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
   for (const auto& t : capped.triangles)
     for (const std::uint32_t v : t)
       if (v >= n) throw InputError("write_caps_to_volume: triangle vertex " + std::to_string(v) + " out of range");
+}
 
-  // The caps: triangles with a moved vertex, joined through moved vertices.
-  // A cap's border edges join unmoved vertices only, so the cap as cut and
-  // the cap as shaped share their border: together (one reversed) they
-  // close, and the space between them is what changes side.
-  CapsVolumeStats stats;
-  std::vector<std::uint8_t> moved(n, 0);
-  for (std::size_t v = 0; v < n; ++v) moved[v] = capped.positions[v] != cut_positions[v];
-  DisjointSets sets(n);
-  std::vector<std::uint32_t> moving;
-  for (std::uint32_t f = 0; f < capped.triangles.size(); ++f) {
-    const auto& t = capped.triangles[f];
-    std::uint32_t first = UINT32_MAX;
-    for (const std::uint32_t v : t)
-      if (moved[v]) {
-        if (first == UINT32_MAX) first = v;
-        sets.unite(first, v);
-      }
-    if (first != UINT32_MAX) moving.push_back(f);
-  }
-  std::unordered_map<std::uint32_t, std::size_t> cap_of_root;
-  std::vector<Cap> caps;
+// Caps that leave the grid (a sphere's top above the scans' box: the grid
+// is not a bound, SmoothCapsOptions::grid_is_bound) grow it, by EMPTY
+// voxels: outside, as the space beyond the border was to the cut and to
+// extraction, so the volume means what it meant before. With grow_grid,
+// `filled` is grown to hold every cap's box, the boxes move with it, and
+// stats.grown says by how much; then every box is clipped to the grid and
+// the caps left empty are dropped. Returns the voxels added before the
+// grid along x, y and z (0 without growing).
+std::array<int, 3> fit_grid_to_caps(volume::Volume& filled, std::vector<Cap>& caps, bool grow_grid,
+                                    CapsVolumeStats& stats) {
   Dims d = filled.dims();
-  const int margin = margin_voxels(opts.band_voxels);
-  constexpr int kHuge = std::numeric_limits<int>::max();
-  for (const std::uint32_t f : moving) {
-    const auto& t = capped.triangles[f];
-    std::uint32_t root = UINT32_MAX;
-    for (const std::uint32_t v : t)
-      if (moved[v]) root = sets.find(v);
-    const auto [it, is_new] = cap_of_root.try_emplace(root, caps.size());
-    if (is_new) caps.push_back({{}, {kHuge, -kHuge, kHuge, -kHuge, kHuge, -kHuge}, {}});
-    Cap& cap = caps[it->second];
-    cap.triangles.push_back(f);
-    for (const std::uint32_t v : t)
-      for (const Vec3f& p : {capped.positions[v], cut_positions[v]}) {
-        const Point g = to_grid(p, filled);
-        cap.box.x0 = std::min(cap.box.x0, static_cast<int>(std::floor(g[0])) - margin);
-        cap.box.x1 = std::max(cap.box.x1, static_cast<int>(std::ceil(g[0])) + margin);
-        cap.box.y0 = std::min(cap.box.y0, static_cast<int>(std::floor(g[1])) - margin);
-        cap.box.y1 = std::max(cap.box.y1, static_cast<int>(std::ceil(g[1])) + margin);
-        cap.box.z0 = std::min(cap.box.z0, static_cast<int>(std::floor(g[2])) - margin);
-        cap.box.z1 = std::max(cap.box.z1, static_cast<int>(std::ceil(g[2])) + margin);
-      }
-  }
-  // Caps that leave the grid (a sphere's top above the scans' box: the grid
-  // is not a bound, SmoothCapsOptions::grid_is_bound) grow it, by EMPTY
-  // voxels: outside, as the space beyond the border was to the cut and to
-  // extraction, so the volume means what it meant before.
   std::array<int, 3> pad_low{0, 0, 0};
-  if (opts.grow_grid && !caps.empty()) {
+  if (grow_grid && !caps.empty()) {
     Box all = caps.front().box;
     for (const Cap& cap : caps)
       all = {std::min(all.x0, cap.box.x0), std::max(all.x1, cap.box.x1), std::min(all.y0, cap.box.y0),
@@ -205,12 +169,15 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
   }
   for (Cap& cap : caps) cap.box = intersect(cap.box, Box::of(d));
   std::erase_if(caps, [](const Cap& cap) { return cap.box.is_empty(); });
-  stats.caps = caps.size();
-  if (caps.empty()) return stats;
+  return pad_low;
+}
 
-  // The triangles near each cap (the shaped cap and the observed surface
-  // round it), found through a hash of coarse cells so that the cost is one
-  // pass over the mesh whatever the number of caps.
+// The triangles near each cap (the shaped cap and the observed surface
+// round it): every triangle of `capped` whose box in `frame`'s grid, grown
+// by `band` voxels, meets the cap's box goes to its `nearby`, ascending,
+// once. Found through a hash of coarse cells so that the cost is one pass
+// over the mesh whatever the number of caps.
+void find_nearby_triangles(const Mesh& capped, const volume::Volume& frame, double band, std::vector<Cap>& caps) {
   constexpr int kCell = 16;
   const auto cell_key = [](int cx, int cy, int cz) {
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(cx)) << 42) ^
@@ -224,13 +191,12 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
       for (int cy = cell_of(b.y0); cy <= cell_of(b.y1); ++cy)
         for (int cx = cell_of(b.x0); cx <= cell_of(b.x1); ++cx) caps_of_cell[cell_key(cx, cy, cz)].push_back(c);
   }
-  const double band = opts.band_voxels;
   std::vector<std::uint32_t> last_added(caps.size(), UINT32_MAX);
   for (std::uint32_t f = 0; f < capped.triangles.size(); ++f) {
     std::array<double, 3> lo{}, hi{};
     for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<double>::max(), hi[a] = -lo[a];
     for (const std::uint32_t v : capped.triangles[f]) {
-      const Point g = to_grid(capped.positions[v], filled);
+      const Point g = to_grid(capped.positions[v], frame);
       for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], g[a] - band), hi[a] = std::max(hi[a], g[a] + band);
     }
     const int x0 = static_cast<int>(std::floor(lo[0])), x1 = static_cast<int>(std::ceil(hi[0]));
@@ -250,322 +216,456 @@ CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped,
           }
         }
   }
+}
 
-  // One cap after the other: a later cap reads what an earlier one wrote,
-  // and its distances see the earlier cap's shaped triangles, so caps whose
-  // boxes overlap agree.
+// Per voxel of a cap's box that may change: the squared distance (voxels)
+// to the nearest of the cap's nearby triangles within the band, and that
+// triangle (UINT32_MAX and the largest float where none is).
+struct NearestTriangles {
+  std::vector<float> distance2;
+  std::vector<std::uint32_t> nearest;
+};
+
+// Distances to the shaped surface within the band, triangle by triangle
+// over the voxels of its grown box that may change (side_after not kKeeps);
+// a later triangle replaces an earlier one only where it is strictly nearer.
+NearestTriangles nearest_triangles(const CapVoxels& voxels, const Cap& cap, const Mesh& capped,
+                                   const volume::Volume& frame, double band) {
+  const Box& b = voxels.box;
+  constexpr float kFar = std::numeric_limits<float>::max();
+  NearestTriangles out{std::vector<float>(voxels.count(), kFar), std::vector<std::uint32_t>(voxels.count(), UINT32_MAX)};
+  for (const std::uint32_t f : cap.nearby) {
+    const auto& t = capped.triangles[f];
+    const Point p0 = to_grid(capped.positions[t[0]], frame), p1 = to_grid(capped.positions[t[1]], frame),
+                p2 = to_grid(capped.positions[t[2]], frame);
+    const auto lo = [&](int a) {
+      return std::max(static_cast<int>(std::ceil(std::min({p0[a], p1[a], p2[a]}) - band)),
+                      std::array{b.x0, b.y0, b.z0}[a]);
+    };
+    const auto hi = [&](int a) {
+      return std::min(static_cast<int>(std::floor(std::max({p0[a], p1[a], p2[a]}) + band)),
+                      std::array{b.x1, b.y1, b.z1}[a]);
+    };
+    for (int z = lo(2); z <= hi(2); ++z)
+      for (int y = lo(1); y <= hi(1); ++y)
+        for (int x = lo(0); x <= hi(0); ++x) {
+          const auto k = voxels.index(x, y, z);
+          if (voxels.side_after[k] == CapVoxels::kKeeps) continue;
+          const double dist2 = squared_distance_to_triangle(Point{double(x), double(y), double(z)}, p0, p1, p2);
+          if (dist2 < out.distance2[k]) out.distance2[k] = static_cast<float>(dist2), out.nearest[k] = f;
+        }
+  }
+  return out;
+}
+
+// The new element of each voxel that may change: within the band, its
+// signed distance to the nearest triangle (negative inside) as a derived
+// SEEN voxel with that triangle's normal; beyond it, its side alone
+// (UNSEEN inside, EMPTY outside), unless it already holds a SEEN element
+// on that side.
+void derive_elements(CapVoxels& voxels, const NearestTriangles& near, const Mesh& capped, double band) {
+  for (std::size_t k = 0; k < voxels.count(); ++k) {
+    if (voxels.side_after[k] == CapVoxels::kKeeps) continue;
+    const bool inside = voxels.side_after[k] == 1;
+    const Element& e = voxels.old_elements[k];
+    if (near.distance2[k] < band * band) {
+      const double dist = std::sqrt(static_cast<double>(near.distance2[k]));
+      const auto& t = capped.triangles[near.nearest[k]];
+      const Vec3f normal = normalized(
+          cross(capped.positions[t[1]] - capped.positions[t[0]], capped.positions[t[2]] - capped.positions[t[0]]));
+      Element next = Element::seen(static_cast<float>(inside ? -dist : dist), 0.0f, normal);
+      // Extraction's side is the sign (inside below 0): a distance that
+      // rounds to 0 must not move an inside voxel out.
+      if (inside && next.distance_q >= 0) next.distance_q = -1;
+      voxels.new_elements[k] = next;
+    } else if (e.state != State::kSeen || volume::inside_when_filled(e) != inside) {
+      // (A derived distance beyond the band on its side, an earlier
+      // fill's such as ops::diffuse, is kept.)
+      voxels.new_elements[k] = inside ? Element::unseen() : Element::empty();
+    }
+  }
+}
+
+// Padded voxel p back to its old element and side.
+void revert(PaddedSides& sides, CapVoxels& voxels, std::size_t p) {
+  const std::size_t k = sides.unpadded(p);
+  voxels.new_elements[k] = voxels.old_elements[k];
+  sides.side[p] = volume::inside_when_filled(voxels.old_elements[k]) ? PaddedSides::kInside : PaddedSides::kOutside;
+}
+
+// Nor a new handle: with the pieces and cavities as they were, the
+// genus changes by minus half the change of the mesh's Euler
+// characteristic, which the marching-cubes cells around the changed
+// voxels give (mesh::cube_euler_x4). A cap that would lower it goes
+// back to the cut's labels whole (new_elements = old_elements, counted in
+// stats.caps_kept_flat).
+void keep_flat_if_new_handle(const volume::Volume& filled, CapVoxels& voxels, CapsVolumeStats& stats) {
+  if (euler_x4_change(filled, voxels.box, voxels.old_elements, voxels.new_elements) < 0) {
+    voxels.new_elements = voxels.old_elements;
+    ++stats.caps_kept_flat;
+  }
+}
+
+// The new elements into `filled`, line by line (only the lines where one
+// differs from the old), counting the side changes and derived voxels.
+void write_cap_voxels(volume::Volume& filled, const CapVoxels& voxels, CapsVolumeStats& stats) {
+  const Box& b = voxels.box;
+  std::vector<Element> line(static_cast<std::size_t>(filled.dims().x));
+  for (int z = b.z0; z <= b.z1; ++z)
+    for (int y = b.y0; y <= b.y1; ++y) {
+      bool changed = false;
+      for (int x = b.x0; x <= b.x1; ++x) {
+        const auto k = voxels.index(x, y, z);
+        const Element& e = voxels.old_elements[k];
+        const Element& next = voxels.new_elements[k];
+        if (next == e) continue;
+        if (!changed) filled.read_line(y, z, line);
+        changed = true;
+        if (volume::inside_when_filled(e) != volume::inside_when_filled(next))
+          ++(volume::inside_when_filled(next) ? stats.made_inside : stats.made_outside);
+        if (next.state == State::kSeen) ++stats.derived_voxels;
+        line[static_cast<std::size_t>(x)] = next;
+      }
+      if (changed) filled.write_line(y, z, line);
+    }
+}
+
+// Everything in the block of the volume for one cap (its box within the
+// grid), from the change of side to the write. A later cap reads what an
+// earlier one wrote.
+void write_cap(volume::Volume& filled, const Cap& cap, const Mesh& capped, std::span<const Vec3f> cut_positions,
+               const volume::Volume& before_cut, std::array<int, 3> pad_low, double band, CapsVolumeStats& stats) {
+  const std::vector<std::int8_t> change = detail::side_change(cap, capped, cut_positions, filled);
+  CapVoxels voxels = detail::read_fill_voxels(filled, before_cut, pad_low, cap.box, change, stats);
+  derive_elements(voxels, nearest_triangles(voxels, cap, capped, filled, band), capped, band);
+  PaddedSides sides = detail::padded_sides(voxels);
+  detail::revert_new_pieces(sides, voxels, stats);
+  detail::revert_cut_off_parts(sides, voxels, stats);
+  keep_flat_if_new_handle(filled, voxels, stats);
+  write_cap_voxels(filled, voxels, stats);
+}
+
+}  // namespace
+
+namespace detail {
+
+std::size_t CapVoxels::index(int x, int y, int z) const { return box_index(box, x, y, z); }
+
+// A cap's border edges join unmoved vertices only, so the cap as cut and
+// the cap as shaped share their border: together (one reversed) they
+// close, and the space between them is what changes side.
+std::vector<Cap> find_caps(const Mesh& capped, std::span<const Vec3f> cut_positions, const volume::Volume& frame,
+                           int margin) {
+  const std::size_t n = capped.positions.size();
+  std::vector<std::uint8_t> moved(n, 0);
+  for (std::size_t v = 0; v < n; ++v) moved[v] = capped.positions[v] != cut_positions[v];
+  DisjointSets sets(n);
+  std::vector<std::uint32_t> moving;
+  for (std::uint32_t f = 0; f < capped.triangles.size(); ++f) {
+    const auto& t = capped.triangles[f];
+    std::uint32_t first = UINT32_MAX;
+    for (const std::uint32_t v : t)
+      if (moved[v]) {
+        if (first == UINT32_MAX) first = v;
+        sets.unite(first, v);
+      }
+    if (first != UINT32_MAX) moving.push_back(f);
+  }
+  std::unordered_map<std::uint32_t, std::size_t> cap_of_root;
+  std::vector<Cap> caps;
+  constexpr int kHuge = std::numeric_limits<int>::max();
+  for (const std::uint32_t f : moving) {
+    const auto& t = capped.triangles[f];
+    std::uint32_t root = UINT32_MAX;
+    for (const std::uint32_t v : t)
+      if (moved[v]) root = sets.find(v);
+    const auto [it, is_new] = cap_of_root.try_emplace(root, caps.size());
+    if (is_new) caps.push_back({{}, {kHuge, -kHuge, kHuge, -kHuge, kHuge, -kHuge}, {}});
+    Cap& cap = caps[it->second];
+    cap.triangles.push_back(f);
+    for (const std::uint32_t v : t)
+      for (const Vec3f& p : {capped.positions[v], cut_positions[v]}) {
+        const Point g = to_grid(p, frame);
+        cap.box.x0 = std::min(cap.box.x0, static_cast<int>(std::floor(g[0])) - margin);
+        cap.box.x1 = std::max(cap.box.x1, static_cast<int>(std::ceil(g[0])) + margin);
+        cap.box.y0 = std::min(cap.box.y0, static_cast<int>(std::floor(g[1])) - margin);
+        cap.box.y1 = std::max(cap.box.y1, static_cast<int>(std::ceil(g[1])) + margin);
+        cap.box.z0 = std::min(cap.box.z0, static_cast<int>(std::floor(g[2])) - margin);
+        cap.box.z1 = std::max(cap.box.z1, static_cast<int>(std::ceil(g[2])) + margin);
+      }
+  }
+  return caps;
+}
+
+// Along each line, the crossings of the shaped cap count +-1 and those of
+// the cut's cap the opposite. Their sum from -infinity is the difference
+// of the two caps' winding numbers, which is the change of the closed
+// mesh's inside, since the rest of the mesh is common to both.
+// Each triangle adds its crossing to the lines its yz extent covers;
+// crossings before the box count at its first voxel.
+std::vector<std::int8_t> side_change(const Cap& cap, const Mesh& capped, std::span<const Vec3f> cut_positions,
+                                     const volume::Volume& frame) {
+  const Box& b = cap.box;
+  const int nx = b.x1 - b.x0 + 1, ny = b.y1 - b.y0 + 1, nz = b.z1 - b.z0 + 1;
+  const auto index = [&](int x, int y, int z) { return box_index(b, x, y, z); };
+  const std::size_t count = static_cast<std::size_t>(nx) * ny * nz;
+  std::vector<std::int8_t> change(count, 0);
+  const auto stride = static_cast<std::size_t>(nx) + 1;
+  std::vector<std::int32_t> steps(stride * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz), 0);
+  for (const std::uint32_t f : cap.triangles) {
+    const auto& t = capped.triangles[f];
+    for (int version = 0; version < 2; ++version) {
+      const Point p0 = to_grid(version == 0 ? capped.positions[t[0]] : cut_positions[t[0]], frame);
+      const Point p1 = to_grid(version == 0 ? capped.positions[t[1]] : cut_positions[t[1]], frame);
+      const Point p2 = to_grid(version == 0 ? capped.positions[t[2]] : cut_positions[t[2]], frame);
+      const int y0 = std::max(b.y0, static_cast<int>(std::ceil(std::min({p0[1], p1[1], p2[1]}) - kLineOffsetY)));
+      const int y1 = std::min(b.y1, static_cast<int>(std::floor(std::max({p0[1], p1[1], p2[1]}) - kLineOffsetY)));
+      const int z0 = std::max(b.z0, static_cast<int>(std::ceil(std::min({p0[2], p1[2], p2[2]}) - kLineOffsetZ)));
+      const int z1 = std::min(b.z1, static_cast<int>(std::floor(std::max({p0[2], p1[2], p2[2]}) - kLineOffsetZ)));
+      for (int z = z0; z <= z1; ++z)
+        for (int y = y0; y <= y1; ++y) {
+          double x = 0;
+          const int sign = crossing(p0, p1, p2, y + kLineOffsetY, z + kLineOffsetZ, x);
+          if (sign == 0) continue;
+          const double first = std::ceil(x);  // voxels beyond the crossing
+          const int k = first <= b.x0 ? 0 : first > b.x1 ? nx : static_cast<int>(first) - b.x0;
+          const std::size_t line_at = stride * (static_cast<std::size_t>(y - b.y0) +
+                                                static_cast<std::size_t>(ny) * static_cast<std::size_t>(z - b.z0));
+          // Leaving the shaped mesh's inside lowers it; the cut's cap counts reversed.
+          steps[line_at + static_cast<std::size_t>(k)] += version == 0 ? -sign : sign;
+        }
+    }
+  }
+  for (int z = b.z0; z <= b.z1; ++z)
+    for (int y = b.y0; y <= b.y1; ++y) {
+      const std::size_t line_at = stride * (static_cast<std::size_t>(y - b.y0) +
+                                            static_cast<std::size_t>(ny) * static_cast<std::size_t>(z - b.z0));
+      int sum = 0;
+      for (int k = 0; k < nx; ++k) {
+        sum += steps[line_at + static_cast<std::size_t>(k)];
+        change[index(b.x0 + k, y, z)] = static_cast<std::int8_t>(std::clamp(sum, -2, 2));
+      }
+    }
+  return change;
+}
+
+// Only voxels the fill decided change: those UNSEEN before the cut and
+// derived ones (SEEN of weight 0). Observed SEEN voxels and carved ones
+// are the evidence, and keep their values whatever the caps say (no
+// distance is needed there).
+CapVoxels read_fill_voxels(const volume::Volume& filled, const volume::Volume& before_cut, std::array<int, 3> pad_low,
+                           const Box& box, std::span<const std::int8_t> change, CapsVolumeStats& stats) {
+  CapVoxels voxels;
+  voxels.box = box;
+  const Box& b = voxels.box;
+  const std::size_t count = voxels.count();
+  voxels.old_elements.resize(count);
+  voxels.new_elements.resize(count);
+  voxels.side_after.assign(count, CapVoxels::kKeeps);
+  const Dims d = filled.dims();
   std::vector<Element> line(static_cast<std::size_t>(d.x));
   std::vector<State> was(static_cast<std::size_t>(d.x));
-  for (const Cap& cap : caps) {
-    const Box& b = cap.box;
-    const int nx = b.x1 - b.x0 + 1, ny = b.y1 - b.y0 + 1, nz = b.z1 - b.z0 + 1;
-    const auto index = [&](int x, int y, int z) { return box_index(b, x, y, z); };
-    const std::size_t count = static_cast<std::size_t>(nx) * ny * nz;
-
-    // The change of side: along each line, the crossings of the shaped cap
-    // count +-1 and those of the cut's cap the opposite. Their sum from
-    // -infinity is the difference of the two caps' winding numbers, which
-    // is the change of the closed mesh's inside, since the rest of the mesh
-    // is common to both.
-    // Each triangle adds its crossing to the lines its yz extent covers;
-    // crossings before the box count at its first voxel.
-    std::vector<std::int8_t> change(count, 0);
-    const auto stride = static_cast<std::size_t>(nx) + 1;
-    std::vector<std::int32_t> steps(stride * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz), 0);
-    for (const std::uint32_t f : cap.triangles) {
-      const auto& t = capped.triangles[f];
-      for (int version = 0; version < 2; ++version) {
-        const Point p0 = to_grid(version == 0 ? capped.positions[t[0]] : cut_positions[t[0]], filled);
-        const Point p1 = to_grid(version == 0 ? capped.positions[t[1]] : cut_positions[t[1]], filled);
-        const Point p2 = to_grid(version == 0 ? capped.positions[t[2]] : cut_positions[t[2]], filled);
-        const int y0 = std::max(b.y0, static_cast<int>(std::ceil(std::min({p0[1], p1[1], p2[1]}) - kLineOffsetY)));
-        const int y1 = std::min(b.y1, static_cast<int>(std::floor(std::max({p0[1], p1[1], p2[1]}) - kLineOffsetY)));
-        const int z0 = std::max(b.z0, static_cast<int>(std::ceil(std::min({p0[2], p1[2], p2[2]}) - kLineOffsetZ)));
-        const int z1 = std::min(b.z1, static_cast<int>(std::floor(std::max({p0[2], p1[2], p2[2]}) - kLineOffsetZ)));
-        for (int z = z0; z <= z1; ++z)
-          for (int y = y0; y <= y1; ++y) {
-            double x = 0;
-            const int sign = crossing(p0, p1, p2, y + kLineOffsetY, z + kLineOffsetZ, x);
-            if (sign == 0) continue;
-            const double first = std::ceil(x);  // voxels beyond the crossing
-            const int k = first <= b.x0 ? 0 : first > b.x1 ? nx : static_cast<int>(first) - b.x0;
-            const std::size_t line_at = stride * (static_cast<std::size_t>(y - b.y0) +
-                                                  static_cast<std::size_t>(ny) * static_cast<std::size_t>(z - b.z0));
-            // Leaving the shaped mesh's inside lowers it; the cut's cap counts reversed.
-            steps[line_at + static_cast<std::size_t>(k)] += version == 0 ? -sign : sign;
-          }
+  for (int z = b.z0; z <= b.z1; ++z)
+    for (int y = b.y0; y <= b.y1; ++y) {
+      filled.read_line(y, z, line);
+      // Voxels of the grown part were never observed: UNSEEN before the cut.
+      const int old_y = y - pad_low[1], old_z = z - pad_low[2];
+      const Dims old_d = before_cut.dims();
+      std::fill(was.begin(), was.end(), State::kUnseen);
+      if (old_y >= 0 && old_z >= 0 && old_y < old_d.y && old_z < old_d.z)
+        before_cut.encoded_line(old_y, old_z).decode_states(std::span(was).subspan(static_cast<std::size_t>(pad_low[0])));
+      for (int x = b.x0; x <= b.x1; ++x) {
+        const Element& e = line[static_cast<std::size_t>(x)];
+        const auto k = voxels.index(x, y, z);
+        voxels.old_elements[k] = voxels.new_elements[k] = e;
+        const bool is_fill =
+            was[static_cast<std::size_t>(x)] == State::kUnseen || (e.state == State::kSeen && e.weight_q == 0);
+        if (!is_fill) continue;
+        const int inside = (volume::inside_when_filled(e) ? 1 : 0) + change[k];
+        if (inside < 0 || inside > 1) {
+          ++stats.inconsistent_voxels;  // the caps cross each other or the mesh: keep the cut's side
+          continue;
+        }
+        voxels.side_after[k] = static_cast<std::uint8_t>(inside);
       }
     }
-    for (int z = b.z0; z <= b.z1; ++z)
-      for (int y = b.y0; y <= b.y1; ++y) {
-        const std::size_t line_at = stride * (static_cast<std::size_t>(y - b.y0) +
-                                              static_cast<std::size_t>(ny) * static_cast<std::size_t>(z - b.z0));
-        int sum = 0;
-        for (int k = 0; k < nx; ++k) {
-          sum += steps[line_at + static_cast<std::size_t>(k)];
-          change[index(b.x0 + k, y, z)] = static_cast<std::int8_t>(std::clamp(sum, -2, 2));
+  return voxels;
+}
+
+std::size_t PaddedSides::padded(std::size_t k) const {
+  const std::size_t x = k % static_cast<std::size_t>(nx), y = k / static_cast<std::size_t>(nx) % ny,
+                    z = k / (static_cast<std::size_t>(nx) * ny);
+  return (x + 1) + static_cast<std::size_t>(px) * ((y + 1) + static_cast<std::size_t>(py) * (z + 1));
+}
+
+std::size_t PaddedSides::unpadded(std::size_t p) const {
+  const std::size_t x = p % static_cast<std::size_t>(px) - 1, y = p / static_cast<std::size_t>(px) % py - 1,
+                    z = p / (static_cast<std::size_t>(px) * py) - 1;
+  return x + static_cast<std::size_t>(nx) * (y + static_cast<std::size_t>(ny) * z);
+}
+
+std::span<const std::ptrdiff_t> PaddedSides::neighbours(bool inside) const {
+  return std::span<const std::ptrdiff_t>(offsets.data(), static_cast<std::size_t>(inside ? face_count : 26));
+}
+
+PaddedSides padded_sides(const CapVoxels& voxels) {
+  PaddedSides sides;
+  const int nz = voxels.nz();
+  sides.nx = voxels.nx();
+  sides.ny = voxels.ny();
+  sides.px = sides.nx + 2;
+  sides.py = sides.ny + 2;
+  const int px = sides.px, py = sides.py;
+  const std::size_t padded_count = static_cast<std::size_t>(px) * py * (nz + 2);
+  sides.side.assign(padded_count, PaddedSides::kBeyondBox);
+  sides.flipped.assign(padded_count, 0);
+  for (std::size_t k = 0; k < voxels.count(); ++k) {
+    const std::size_t p = sides.padded(k);
+    sides.side[p] = volume::inside_when_filled(voxels.new_elements[k]) ? PaddedSides::kInside : PaddedSides::kOutside;
+    sides.flipped[p] = volume::inside_when_filled(voxels.old_elements[k]) != static_cast<bool>(sides.side[p]);
+  }
+  int all_count = 0;
+  for (int pass = 0; pass < 2; ++pass)
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
+          if (steps_away == 0 || (pass == 0) != (steps_away == 1)) continue;
+          sides.offsets[static_cast<std::size_t>(all_count++)] = dx + std::ptrdiff_t{px} * (dy + std::ptrdiff_t{py} * dz);
+          if (pass == 0) ++sides.face_count;
+        }
+  return sides;
+}
+
+// Where two sheets of a faired cap come within a voxel of each other, or
+// of the observed surface, the band's signs can otherwise leave a speck
+// (docs/evidence/caps-volume.md). Inside is 6-connected and outside
+// 26-connected, as marching cubes separates them.
+void revert_new_pieces(PaddedSides& sides, CapVoxels& voxels, CapsVolumeStats& stats) {
+  const auto& side = sides.side;
+  const auto& flipped = sides.flipped;
+  std::vector<std::uint8_t> seen_flip(side.size(), 0);
+  std::vector<std::size_t> component, queue;
+  for (std::size_t start_k = 0; start_k < voxels.count(); ++start_k) {
+    const std::size_t start = sides.padded(start_k);
+    if (!flipped[start] || seen_flip[start]) continue;
+    const std::uint8_t made = side[start];
+    component.clear();
+    queue.assign(1, start);
+    seen_flip[start] = 1;
+    bool anchored = false;
+    while (!queue.empty()) {
+      const std::size_t p = queue.back();
+      queue.pop_back();
+      component.push_back(p);
+      for (const std::ptrdiff_t o : sides.neighbours(made == PaddedSides::kInside)) {
+        const std::size_t q = p + static_cast<std::size_t>(o);
+        if (side[q] == PaddedSides::kBeyondBox || (side[q] == made && !flipped[q])) {
+          anchored = true;
+        } else if (side[q] == made && !seen_flip[q]) {
+          seen_flip[q] = 1;
+          queue.push_back(q);
         }
       }
-    std::vector<std::int32_t>().swap(steps);
-
-    // Only voxels the fill decided change: those UNSEEN before the cut and
-    // derived ones (SEEN of weight 0). Observed SEEN voxels and carved ones
-    // are the evidence, and keep their values whatever the caps say.
-    // side_after: 0 outside, 1 inside, for the voxels that may change;
-    // kKeeps for the rest (no distance is needed there).
-    constexpr std::uint8_t kKeeps = 2;
-    std::vector<Element> old_elements(count), new_elements(count);
-    std::vector<std::uint8_t> side_after(count, kKeeps);
-    for (int z = b.z0; z <= b.z1; ++z)
-      for (int y = b.y0; y <= b.y1; ++y) {
-        filled.read_line(y, z, line);
-        // Voxels of the grown part were never observed: UNSEEN before the cut.
-        const int old_y = y - pad_low[1], old_z = z - pad_low[2];
-        const Dims old_d = before_cut.dims();
-        std::fill(was.begin(), was.end(), State::kUnseen);
-        if (old_y >= 0 && old_z >= 0 && old_y < old_d.y && old_z < old_d.z)
-          before_cut.encoded_line(old_y, old_z)
-              .decode_states(std::span(was).subspan(static_cast<std::size_t>(pad_low[0])));
-        for (int x = b.x0; x <= b.x1; ++x) {
-          const Element& e = line[static_cast<std::size_t>(x)];
-          const auto k = index(x, y, z);
-          old_elements[k] = new_elements[k] = e;
-          const bool is_fill =
-              was[static_cast<std::size_t>(x)] == State::kUnseen || (e.state == State::kSeen && e.weight_q == 0);
-          if (!is_fill) continue;
-          const int inside = (volume::inside_when_filled(e) ? 1 : 0) + change[k];
-          if (inside < 0 || inside > 1) {
-            ++stats.inconsistent_voxels;  // the caps cross each other or the mesh: keep the cut's side
-            continue;
-          }
-          side_after[k] = static_cast<std::uint8_t>(inside);
-        }
-      }
-
-    // Distances to the shaped surface within the band, triangle by triangle
-    // over the voxels of its grown box that may change.
-    constexpr float kFar = std::numeric_limits<float>::max();
-    std::vector<float> distance2(count, kFar);
-    std::vector<std::uint32_t> nearest(count, UINT32_MAX);
-    for (const std::uint32_t f : cap.nearby) {
-      const auto& t = capped.triangles[f];
-      const Point p0 = to_grid(capped.positions[t[0]], filled), p1 = to_grid(capped.positions[t[1]], filled),
-                  p2 = to_grid(capped.positions[t[2]], filled);
-      const auto lo = [&](int a) {
-        return std::max(static_cast<int>(std::ceil(std::min({p0[a], p1[a], p2[a]}) - band)),
-                        std::array{b.x0, b.y0, b.z0}[a]);
-      };
-      const auto hi = [&](int a) {
-        return std::min(static_cast<int>(std::floor(std::max({p0[a], p1[a], p2[a]}) + band)),
-                        std::array{b.x1, b.y1, b.z1}[a]);
-      };
-      for (int z = lo(2); z <= hi(2); ++z)
-        for (int y = lo(1); y <= hi(1); ++y)
-          for (int x = lo(0); x <= hi(0); ++x) {
-            const auto k = index(x, y, z);
-            if (side_after[k] == kKeeps) continue;
-            const double dist2 = squared_distance_to_triangle(Point{double(x), double(y), double(z)}, p0, p1, p2);
-            if (dist2 < distance2[k]) distance2[k] = static_cast<float>(dist2), nearest[k] = f;
-          }
     }
+    if (anchored) continue;
+    for (const std::size_t p : component) revert(sides, voxels, p);
+    stats.reverted_voxels += static_cast<std::int64_t>(component.size());
+  }
+}
 
-    for (std::size_t k = 0; k < count; ++k) {
-      if (side_after[k] == kKeeps) continue;
-      const bool inside = side_after[k] == 1;
-      const Element& e = old_elements[k];
-      if (distance2[k] < band * band) {
-        const double dist = std::sqrt(static_cast<double>(distance2[k]));
-        const auto& t = capped.triangles[nearest[k]];
-        const Vec3f normal = normalized(
-            cross(capped.positions[t[1]] - capped.positions[t[0]], capped.positions[t[2]] - capped.positions[t[0]]));
-        Element next = Element::seen(static_cast<float>(inside ? -dist : dist), 0.0f, normal);
-        // Extraction's side is the sign (inside below 0): a distance that
-        // rounds to 0 must not move an inside voxel out.
-        if (inside && next.distance_q >= 0) next.distance_q = -1;
-        new_elements[k] = next;
-      } else if (e.state != State::kSeen || volume::inside_when_filled(e) != inside) {
-        // (A derived distance beyond the band on its side, an earlier
-        // fill's such as ops::diffuse, is kept.)
-        new_elements[k] = inside ? Element::unseen() : Element::empty();
+// A part that holds an unchanged voxel (the observed or carved voxel a
+// moved cap passed by) and meets a changed voxel was joined to the rest
+// through that one before.
+// Only a part that meets a changed voxel can hold one to put back, so
+// the parts are grown from the other-side neighbours of changed voxels
+// (as each side connects: inside through faces, outside through all
+// 26), and a part is given up as soon as it reaches the box's faces or
+// a voxel of a part given up before (it is then the same part).
+void revert_cut_off_parts(PaddedSides& sides, CapVoxels& voxels, CapsVolumeStats& stats) {
+  const auto& side = sides.side;
+  auto& flipped = sides.flipped;
+  const int px = sides.px, py = sides.py;
+  std::vector<std::size_t> component, queue, changed_neighbours, seeds;
+  for (int round = 0; round < 8; ++round) {
+    std::vector<std::uint8_t> labelled(side.size(), 0);
+    std::vector<std::size_t> to_revert;
+    seeds.clear();
+    for (std::size_t k = 0; k < voxels.count(); ++k) {
+      const std::size_t q = sides.padded(k);
+      if (!flipped[q]) continue;
+      for (const std::ptrdiff_t o : sides.neighbours(false)) {
+        const std::size_t p = q + static_cast<std::size_t>(o);
+        if (side[p] == PaddedSides::kBeyondBox || side[p] == side[q]) continue;
+        const bool face = std::abs(o) == 1 || std::abs(o) == px || std::abs(o) == std::ptrdiff_t{px} * py;
+        if (side[p] == PaddedSides::kOutside || face) seeds.push_back(p);
       }
     }
-
-    // The searches below run on byte arrays of the box padded by one voxel
-    // (kBeyondBox there), so that a neighbour is an index offset.
-    constexpr std::uint8_t kOutside = 0, kInsideSide = 1, kBeyondBox = 2;
-    const int px = nx + 2, py = ny + 2;
-    const std::size_t padded_count = static_cast<std::size_t>(px) * py * (nz + 2);
-    const auto padded = [&](std::size_t k) {
-      const std::size_t x = k % static_cast<std::size_t>(nx), y = k / static_cast<std::size_t>(nx) % ny,
-                        z = k / (static_cast<std::size_t>(nx) * ny);
-      return (x + 1) + static_cast<std::size_t>(px) * ((y + 1) + static_cast<std::size_t>(py) * (z + 1));
-    };
-    const auto unpadded = [&](std::size_t p) {
-      const std::size_t x = p % static_cast<std::size_t>(px) - 1, y = p / static_cast<std::size_t>(px) % py - 1,
-                        z = p / (static_cast<std::size_t>(px) * py) - 1;
-      return x + static_cast<std::size_t>(nx) * (y + static_cast<std::size_t>(ny) * z);
-    };
-    std::vector<std::uint8_t> side(padded_count, kBeyondBox), flipped(padded_count, 0), seen_flip(padded_count, 0);
-    for (std::size_t k = 0; k < count; ++k) {
-      const std::size_t p = padded(k);
-      side[p] = volume::inside_when_filled(new_elements[k]) ? kInsideSide : kOutside;
-      flipped[p] = volume::inside_when_filled(old_elements[k]) != static_cast<bool>(side[p]);
-    }
-    // The neighbours that each side connects to: inside the 6 face
-    // neighbours, outside all 26.
-    std::array<std::ptrdiff_t, 26> offsets{};
-    int face_count = 0, all_count = 0;
-    for (int pass = 0; pass < 2; ++pass)
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
-            if (steps_away == 0 || (pass == 0) != (steps_away == 1)) continue;
-            offsets[static_cast<std::size_t>(all_count++)] = dx + std::ptrdiff_t{px} * (dy + std::ptrdiff_t{py} * dz);
-            if (pass == 0) ++face_count;
-          }
-    const auto neighbours = [&](bool inside) {
-      return std::span<const std::ptrdiff_t>(offsets.data(), static_cast<std::size_t>(inside ? face_count : 26));
-    };
-    const auto revert = [&](std::size_t p) {
-      const std::size_t k = unpadded(p);
-      new_elements[k] = old_elements[k];
-      side[p] = volume::inside_when_filled(old_elements[k]) ? kInsideSide : kOutside;
-    };
-
-    // No new piece and no new cavity: a connected set of voxels that changed
-    // side and touches no voxel that was on that side already (nor the
-    // box's faces, beyond which nothing changed) is put back. Where two
-    // sheets of a faired cap come within a voxel of each other, or of the
-    // observed surface, the band's signs can otherwise leave a speck
-    // (docs/evidence/caps-volume.md). Inside is 6-connected and outside
-    // 26-connected, as marching cubes separates them.
-    std::vector<std::size_t> component, queue;
-    for (std::size_t start_k = 0; start_k < count; ++start_k) {
-      const std::size_t start = padded(start_k);
-      if (!flipped[start] || seen_flip[start]) continue;
-      const std::uint8_t made = side[start];
+    for (const std::size_t start : seeds) {
+      if (labelled[start]) continue;
+      const std::uint8_t part = side[start];
       component.clear();
       queue.assign(1, start);
-      seen_flip[start] = 1;
-      bool anchored = false;
-      while (!queue.empty()) {
+      labelled[start] = 1;
+      bool given_up = false, holds_unchanged = false;
+      changed_neighbours.clear();
+      while (!queue.empty() && !given_up) {
         const std::size_t p = queue.back();
         queue.pop_back();
         component.push_back(p);
-        for (const std::ptrdiff_t o : neighbours(made == kInsideSide)) {
+        holds_unchanged |= !flipped[p];
+        for (const std::ptrdiff_t o : sides.neighbours(part == PaddedSides::kInside)) {
           const std::size_t q = p + static_cast<std::size_t>(o);
-          if (side[q] == kBeyondBox || (side[q] == made && !flipped[q])) {
-            anchored = true;
-          } else if (side[q] == made && !seen_flip[q]) {
-            seen_flip[q] = 1;
+          if (side[q] == PaddedSides::kBeyondBox) {
+            given_up = true;
+          } else if (side[q] != part) {
+            if (flipped[q]) changed_neighbours.push_back(q);
+          } else if (labelled[q] == 2) {
+            given_up = true;
+          } else if (!labelled[q]) {
+            labelled[q] = 1;
             queue.push_back(q);
           }
         }
       }
-      if (anchored) continue;
-      for (const std::size_t p : component) revert(p);
-      stats.reverted_voxels += static_cast<std::int64_t>(component.size());
+      if (given_up) {
+        // Reaches the faces: mark what was reached, and what waits in the
+        // queue, as such, so that no later seed grows it again.
+        for (const std::size_t p : component) labelled[p] = 2;
+        for (const std::size_t p : queue) labelled[p] = 2;
+        continue;
+      }
+      if (holds_unchanged) to_revert.insert(to_revert.end(), changed_neighbours.begin(), changed_neighbours.end());
     }
-
-    // Nor a piece cut off: a part of one side, enclosed in the box by the
-    // other, that holds a voxel which did not change (the observed or
-    // carved voxel a moved cap passed by) and meets a changed voxel, was
-    // joined to the rest through that one before; those changed voxels go
-    // back, until none is left (a few rounds).
-    // Only a part that meets a changed voxel can hold one to put back, so
-    // the parts are grown from the other-side neighbours of changed voxels
-    // (as each side connects: inside through faces, outside through all
-    // 26), and a part is given up as soon as it reaches the box's faces or
-    // a voxel of a part given up before (it is then the same part).
-    std::vector<std::size_t> changed_neighbours, seeds;
-    for (int round = 0; round < 8; ++round) {
-      std::vector<std::uint8_t> labelled(padded_count, 0);
-      std::vector<std::size_t> to_revert;
-      seeds.clear();
-      for (std::size_t k = 0; k < count; ++k) {
-        const std::size_t q = padded(k);
-        if (!flipped[q]) continue;
-        for (const std::ptrdiff_t o : neighbours(false)) {
-          const std::size_t p = q + static_cast<std::size_t>(o);
-          if (side[p] == kBeyondBox || side[p] == side[q]) continue;
-          const bool face = std::abs(o) == 1 || std::abs(o) == px || std::abs(o) == std::ptrdiff_t{px} * py;
-          if (side[p] == kOutside || face) seeds.push_back(p);
-        }
-      }
-      for (const std::size_t start : seeds) {
-        if (labelled[start]) continue;
-        const std::uint8_t part = side[start];
-        component.clear();
-        queue.assign(1, start);
-        labelled[start] = 1;
-        bool given_up = false, holds_unchanged = false;
-        changed_neighbours.clear();
-        while (!queue.empty() && !given_up) {
-          const std::size_t p = queue.back();
-          queue.pop_back();
-          component.push_back(p);
-          holds_unchanged |= !flipped[p];
-          for (const std::ptrdiff_t o : neighbours(part == kInsideSide)) {
-            const std::size_t q = p + static_cast<std::size_t>(o);
-            if (side[q] == kBeyondBox) {
-              given_up = true;
-            } else if (side[q] != part) {
-              if (flipped[q]) changed_neighbours.push_back(q);
-            } else if (labelled[q] == 2) {
-              given_up = true;
-            } else if (!labelled[q]) {
-              labelled[q] = 1;
-              queue.push_back(q);
-            }
-          }
-        }
-        if (given_up) {
-          // Reaches the faces: mark what was reached, and what waits in the
-          // queue, as such, so that no later seed grows it again.
-          for (const std::size_t p : component) labelled[p] = 2;
-          for (const std::size_t p : queue) labelled[p] = 2;
-          continue;
-        }
-        if (holds_unchanged) to_revert.insert(to_revert.end(), changed_neighbours.begin(), changed_neighbours.end());
-      }
-      if (to_revert.empty()) break;
-      for (const std::size_t p : to_revert) {
-        if (!flipped[p]) continue;
-        revert(p);
-        flipped[p] = 0;
-        ++stats.reverted_voxels;
-      }
+    if (to_revert.empty()) break;
+    for (const std::size_t p : to_revert) {
+      if (!flipped[p]) continue;
+      revert(sides, voxels, p);
+      flipped[p] = 0;
+      ++stats.reverted_voxels;
     }
-
-    // Nor a new handle: with the pieces and cavities as they were, the
-    // genus changes by minus half the change of the mesh's Euler
-    // characteristic, which the marching-cubes cells around the changed
-    // voxels give (mesh::cube_euler_x4). A cap that would lower it goes
-    // back to the cut's labels whole.
-    if (euler_x4_change(filled, b, old_elements, new_elements) < 0) {
-      new_elements = old_elements;
-      ++stats.caps_kept_flat;
-    }
-
-    for (int z = b.z0; z <= b.z1; ++z)
-      for (int y = b.y0; y <= b.y1; ++y) {
-        bool changed = false;
-        for (int x = b.x0; x <= b.x1; ++x) {
-          const auto k = index(x, y, z);
-          const Element& e = old_elements[k];
-          const Element& next = new_elements[k];
-          if (next == e) continue;
-          if (!changed) filled.read_line(y, z, line);
-          changed = true;
-          if (volume::inside_when_filled(e) != volume::inside_when_filled(next))
-            ++(volume::inside_when_filled(next) ? stats.made_inside : stats.made_outside);
-          if (next.state == State::kSeen) ++stats.derived_voxels;
-          line[static_cast<std::size_t>(x)] = next;
-        }
-        if (changed) filled.write_line(y, z, line);
-      }
   }
+}
+
+}  // namespace detail
+
+// The phases, in order: the caps, the grid grown to hold them, the
+// triangles near each, then each cap written in turn (side_change,
+// read_fill_voxels, the band's distances, the searches that put back new
+// pieces, cut-off parts and handles, the write). One cap after the other:
+// a later cap reads what an earlier one wrote, and its distances see the
+// earlier cap's shaped triangles, so caps whose boxes overlap agree.
+CapsVolumeStats write_caps_to_volume(volume::Volume& filled, const Mesh& capped, std::span<const Vec3f> cut_positions,
+                                     const volume::Volume& before_cut, const CapsVolumeOptions& opts) {
+  check_inputs(filled, capped, cut_positions, before_cut, opts);
+  CapsVolumeStats stats;
+  std::vector<Cap> caps = detail::find_caps(capped, cut_positions, filled, margin_voxels(opts.band_voxels));
+  const std::array<int, 3> pad_low = fit_grid_to_caps(filled, caps, opts.grow_grid, stats);
+  stats.caps = caps.size();
+  if (caps.empty()) return stats;
+  const double band = opts.band_voxels;
+  find_nearby_triangles(capped, filled, band, caps);
+  for (const Cap& cap : caps) write_cap(filled, cap, capped, cut_positions, before_cut, pad_low, band, stats);
   return stats;
 }
 
