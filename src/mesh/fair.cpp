@@ -10,9 +10,12 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "core/parallel.h"
+#include "mesh/detail/fair_grid.h"
 #include "mesh/mesh.h"
 
 namespace holefill::mesh {
@@ -180,201 +183,52 @@ constexpr double kPi = 3.14159265358979323846;
 // dragon's base at 0.35 mm is some 10^5 cells).
 constexpr std::int64_t kMaxGridCells = std::int64_t{1} << 24;
 
-// The height-field solve: the region is projected onto the plane of its
-// area-weighted normal and sampled on a square grid of about its edge
-// length; the observed triangles around it give known heights, the
-// region's triangles mark the unknown cells, and the energy (Laplacian,
-// continuity 1; its gradient, continuity 2) is the five-point one of a
-// regular grid, exact where the mesh's combinatorial Laplacian is not.
-// Each free vertex then takes the height interpolated at its position.
-// Returns false (nothing moved) if the region is no height field over its
-// plane (its triangles fold over one another) or has no known cell next to
-// it.
-bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t>& slots,
-                   std::vector<Vec3f>& positions) {
-  const std::size_t nf = region.free_count;
-  std::vector<std::uint8_t> is_free(region.vertices.size(), 0);
-  std::fill(is_free.begin(), is_free.begin() + static_cast<std::ptrdiff_t>(nf), 1);
-  const LocalIndex local_of(slots, region.vertices);
-  const auto local = [&](std::uint32_t v) { return static_cast<std::uint32_t>(local_of(v)); };
+using detail::HeightGrid;
+using detail::Variables;
 
-  // The plane: the area-weighted normal of the triangles with a free vertex.
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
-  double area_sum = 0, edge_sum = 0;
-  std::size_t edges = 0;
-  std::vector<std::array<std::uint32_t, 3>> tri_local;
-  std::vector<std::uint8_t> tri_free;
-  std::vector<Eigen::Vector3d> tri_cross;  // twice each triangle's area vector
-  for (const auto& t : region.triangles) {
-    const std::array<std::uint32_t, 3> l{local(t[0]), local(t[1]), local(t[2])};
-    const bool has_free = is_free[l[0]] || is_free[l[1]] || is_free[l[2]];
-    const Eigen::Vector3d a = to_eigen(positions[t[0]]), b = to_eigen(positions[t[1]]), c = to_eigen(positions[t[2]]);
-    const Eigen::Vector3d cross = (b - a).cross(c - a);
-    tri_local.push_back(l);
-    tri_free.push_back(has_free);
-    tri_cross.push_back(cross);
-    if (!has_free) continue;
-    normal += cross;
-    area_sum += cross.norm();
-    edge_sum += (b - a).norm() + (c - b).norm() + (a - c).norm();
-    edges += 3;
-  }
-  if (edges == 0 || normal.norm() < 0.5 * area_sum) return false;  // far from flat: no plane to project on
-  normal.normalize();
-  for (std::size_t i = 0; i < nf; ++i) centre += to_eigen(positions[region.vertices[i]]);
-  centre /= static_cast<double>(nf);
-  const Eigen::Vector3d u = normal.unitOrthogonal(), v = normal.cross(u);
-  const double spacing = edge_sum / static_cast<double>(edges);
-  if (!(spacing > 0)) return false;
-
-  // Plane coordinates (in cells) and heights of the region's vertices.
-  const std::size_t count = region.vertices.size();
-  std::vector<Eigen::Vector2d> uv(count);
-  std::vector<double> height(count);
-  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
-  for (std::size_t i = 0; i < count; ++i) {
-    const Eigen::Vector3d q = to_eigen(positions[region.vertices[i]]) - centre;
-    uv[i] = {q.dot(u) / spacing, q.dot(v) / spacing};
-    height[i] = q.dot(normal);
-    if (i < nf) lo = lo.cwiseMin(uv[i]), hi = hi.cwiseMax(uv[i]);
-  }
-  // The grid covers the free vertices and a band of known cells round them.
-  const int band = band_cells(continuity);
-  const double x0 = std::floor(lo.x()) - band, y0 = std::floor(lo.y()) - band;
-  const double width_d = std::ceil(hi.x()) + band - x0 + 1, rows_d = std::ceil(hi.y()) + band - y0 + 1;
-  if (width_d * rows_d > static_cast<double>(kMaxGridCells)) return false;
-  const int width = static_cast<int>(width_d), rows = static_cast<int>(rows_d);
-  enum : std::uint8_t { kOut = 0, kKnown = 1, kUnknown = 2 };
-  std::vector<std::uint8_t> cell(static_cast<std::size_t>(width) * rows, kOut);
-  std::vector<double> value(cell.size(), 0.0);
-  std::vector<double> known_distance(cell.size(), 1e300);  // |height| of the known triangle kept
-
-  // The slope of the observed surface at the rim, to the plane: the median
-  // over the observed triangles that touch a vertex of the region's own.
-  std::vector<double> cosines(tri_local.size(), 1.0);
-  std::vector<std::uint8_t> on_region(count, 0);
-  for (std::size_t t = 0; t < tri_local.size(); ++t)
-    if (tri_free[t])
-      for (const std::uint32_t l : tri_local[t]) on_region[l] = 1;
-  std::vector<double> rim_cosines;
-  for (std::size_t t = 0; t < tri_local.size(); ++t) {
-    const Eigen::Vector3d& cross = tri_cross[t];
-    cosines[t] = cross.norm() > 0 ? cross.dot(normal) / cross.norm() : 0.0;
-    const auto& l = tri_local[t];
-    if (!tri_free[t] && (on_region[l[0]] || on_region[l[1]] || on_region[l[2]])) rim_cosines.push_back(cosines[t]);
-  }
-  // Observed triangles much steeper to the plane than the rim give no data:
-  // a height field's derivatives blow up toward its horizon, and the fit
-  // would follow them there instead of the surface near the rim.
-  double rim_slope_deg = 0;
-  if (!rim_cosines.empty()) {
-    std::nth_element(rim_cosines.begin(), rim_cosines.begin() + static_cast<std::ptrdiff_t>(rim_cosines.size() / 2),
-                     rim_cosines.end());
-    rim_slope_deg = std::acos(std::clamp(rim_cosines[rim_cosines.size() / 2], -1.0, 1.0)) * 180 / kPi;
-  }
-  const double steepest_cos =
-      std::cos(std::clamp(rim_slope_deg + kSteeperThanRimDeg, kSteepestDataMinDeg, kSteepestDataMaxDeg) * kPi / 180);
-
-  // Rasterise: cell (i, j) has its centre at plane coordinates
-  // (x0 + i, y0 + j). Known triangles facing away from the plane (the
-  // surface beyond its horizon) give no data.
-  double folded = 0, facing = 0;
-  for (std::size_t t = 0; t < tri_local.size(); ++t) {
-    const auto& l = tri_local[t];
-    const Eigen::Vector2d a = uv[l[0]], b = uv[l[1]], c = uv[l[2]];
-    const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (tri_free[t]) (area < 0 ? folded : facing) += std::abs(area);
-    if (area <= 0) continue;
-    const bool at_rim = on_region[l[0]] || on_region[l[1]] || on_region[l[2]];
-    if (!tri_free[t] && !at_rim && cosines[t] < steepest_cos) continue;
-    const int i0 = std::max(0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}) - x0)));
-    const int i1 = std::min(width - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}) - x0)));
-    const int j0 = std::max(0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}) - y0)));
-    const int j1 = std::min(rows - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}) - y0)));
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) {
-        const Eigen::Vector2d p(x0 + i, y0 + j);
-        const double wa = ((b - p).x() * (c - p).y() - (b - p).y() * (c - p).x()) / area;
-        const double wb = ((c - p).x() * (a - p).y() - (c - p).y() * (a - p).x()) / area;
-        const double wc = 1 - wa - wb;
-        if (wa < -1e-9 || wb < -1e-9 || wc < -1e-9) continue;
-        const double h = wa * height[l[0]] + wb * height[l[1]] + wc * height[l[2]];
-        const std::size_t k = static_cast<std::size_t>(j) * width + i;
-        if (tri_free[t]) {
-          if (cell[k] != kUnknown) value[k] = h;
-          cell[k] = kUnknown;
-        } else if (cell[k] != kUnknown && std::abs(h) < known_distance[k]) {
-          cell[k] = kKnown;
-          value[k] = h;
-          known_distance[k] = std::abs(h);
-        }
-      }
-  }
-  // A region that folds over itself is no height field over this plane.
-  if (folded > 0.05 * facing) return false;
-  // Cells no triangle covered between covered ones (under a sliver's
-  // shadow, between the centres of a steep step) become unknown: a gap in
-  // the domain would free the energy there and let a spike through.
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<std::size_t> gaps;
-    for (int j = 1; j < rows - 1; ++j)
-      for (int i = 1; i < width - 1; ++i) {
-        const std::size_t k = static_cast<std::size_t>(j) * width + i;
-        if (cell[k] != kOut) continue;
-        const int covered =
-            (cell[k - 1] != kOut) + (cell[k + 1] != kOut) + (cell[k - width] != kOut) + (cell[k + width] != kOut);
-        const bool next_to_unknown = cell[k - 1] == kUnknown || cell[k + 1] == kUnknown ||
-                                     cell[k - width] == kUnknown || cell[k + width] == kUnknown;
-        if (covered >= 3 && next_to_unknown) gaps.push_back(k);
-      }
-    for (const std::size_t k : gaps) {
-      cell[k] = kUnknown;
-      double sum = 0;
-      int n = 0;
-      for (const std::size_t m : {k - 1, k + 1, k - width, k + width})
-        if (cell[m] != kOut) sum += value[m], ++n;
-      value[k] = sum / n;
-    }
-  }
-
-  // Unknown cells are the variables; the energy's terms are the Laplacians
-  // (continuity 1) or their differences between neighbouring cells (2),
-  // wherever the stencil lies in the domain and touches a variable.
-  // Known cells next to an unknown one hold the rim where it is (the cap
-  // starts exactly at the observed surface); the other known cells are
-  // variables too, held to their heights by a soft weight, so that the
-  // curvature the cap continues is fitted over the whole band rather than
-  // read from three cells of marching-cubes noise.
+// Known cells within kRimCells of an unknown one hold the rim where it is
+// (the cap starts exactly at the observed surface): 1 for those, 0 for
+// every other cell.
+std::vector<std::uint8_t> mark_rim(const HeightGrid& grid) {
+  const auto& cell = grid.cell;
+  const int width = grid.width, rows = grid.rows;
   std::vector<std::uint8_t> rim(cell.size(), 0);
   for (int j = 0; j < rows; ++j)
     for (int i = 0; i < width; ++i) {
       const std::size_t k = static_cast<std::size_t>(j) * width + i;
-      if (cell[k] != kKnown) continue;
+      if (cell[k] != HeightGrid::kKnown) continue;
       for (int dj = -kRimCells; dj <= kRimCells && !rim[k]; ++dj)
         for (int di = -kRimCells; di <= kRimCells; ++di) {
           const int ni = i + di, nj = j + dj;
           if (ni >= 0 && nj >= 0 && ni < width && nj < rows &&
-              cell[static_cast<std::size_t>(nj) * width + ni] == kUnknown) {
+              cell[static_cast<std::size_t>(nj) * width + ni] == HeightGrid::kUnknown) {
             rim[k] = 1;
             break;
           }
         }
     }
-  std::vector<std::int32_t> variable(cell.size(), -1);
-  std::int32_t variables = 0;
-  bool any_unknown = false;
-  for (std::size_t k = 0; k < cell.size(); ++k)
-    if (cell[k] == kUnknown || (cell[k] == kKnown && !rim[k])) {
-      variable[k] = variables++;
-      any_unknown |= cell[k] == kUnknown;
-    }
-  // Nothing observed round it (or nothing to solve): no anchor.
-  if (!any_unknown || std::count(cell.begin(), cell.end(), kKnown) == 0) return false;
+  return rim;
+}
+
+// The energy as least squares, |a x - b|^2 over the variables x: one row
+// per term, the Laplacians (continuity 1) or their differences between
+// neighbouring cells (2), wherever the stencil lies in the domain and
+// touches a variable; the cells that are no variable go to b.
+struct EnergyTerms {
+  SparseMatrix a;
+  std::vector<double> b;
+};
+
+EnergyTerms energy_terms(const HeightGrid& grid, const Variables& variables, int continuity) {
+  const auto& cell = grid.cell;
+  const auto& value = grid.value;
+  const auto& variable = variables.of_cell;
+  const int width = grid.width, rows = grid.rows;
   const auto laplacian_defined = [&](int i, int j) {
     if (i < 1 || j < 1 || i >= width - 1 || j >= rows - 1) return false;
     const std::size_t k = static_cast<std::size_t>(j) * width + i;
-    return cell[k] != kOut && cell[k - 1] != kOut && cell[k + 1] != kOut && cell[k - width] != kOut &&
-           cell[k + width] != kOut;
+    return cell[k] != HeightGrid::kOut && cell[k - 1] != HeightGrid::kOut && cell[k + 1] != HeightGrid::kOut &&
+           cell[k - width] != HeightGrid::kOut && cell[k + width] != HeightGrid::kOut;
   };
   // One term: sum of coefficient * value over cells; known cells go to the
   // right-hand side.
@@ -420,9 +274,69 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
           commit();
         }
     }
-  SparseMatrix a(static_cast<Eigen::Index>(rhs_b.size()), variables);
-  a.setFromTriplets(rows_a.begin(), rows_a.end());  // duplicates (a cell in both stencils) are summed
-  const Eigen::Map<const Eigen::VectorXd> b(rhs_b.data(), static_cast<Eigen::Index>(rhs_b.size()));
+  EnergyTerms terms{SparseMatrix(static_cast<Eigen::Index>(rhs_b.size()), variables.count), std::move(rhs_b)};
+  terms.a.setFromTriplets(rows_a.begin(), rows_a.end());  // duplicates (a cell in both stencils) are summed
+  return terms;
+}
+
+}  // namespace
+
+namespace detail {
+
+void fill_gaps(HeightGrid& grid) {
+  auto& cell = grid.cell;
+  auto& value = grid.value;
+  const int width = grid.width, rows = grid.rows;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<std::size_t> gaps;
+    for (int j = 1; j < rows - 1; ++j)
+      for (int i = 1; i < width - 1; ++i) {
+        const std::size_t k = static_cast<std::size_t>(j) * width + i;
+        if (cell[k] != HeightGrid::kOut) continue;
+        const int covered = (cell[k - 1] != HeightGrid::kOut) + (cell[k + 1] != HeightGrid::kOut) +
+                            (cell[k - width] != HeightGrid::kOut) + (cell[k + width] != HeightGrid::kOut);
+        const bool next_to_unknown = cell[k - 1] == HeightGrid::kUnknown || cell[k + 1] == HeightGrid::kUnknown ||
+                                     cell[k - width] == HeightGrid::kUnknown ||
+                                     cell[k + width] == HeightGrid::kUnknown;
+        if (covered >= 3 && next_to_unknown) gaps.push_back(k);
+      }
+    for (const std::size_t k : gaps) {
+      cell[k] = HeightGrid::kUnknown;
+      double sum = 0;
+      int n = 0;
+      for (const std::size_t m : {k - 1, k + 1, k - width, k + width})
+        if (cell[m] != HeightGrid::kOut) sum += value[m], ++n;
+      value[k] = sum / n;
+    }
+  }
+}
+
+// The known cells that are no rim are variables too, so that the
+// curvature the cap continues is fitted over the whole band rather than
+// read from three cells of marching-cubes noise.
+std::optional<Variables> number_variables(const HeightGrid& grid) {
+  const auto& cell = grid.cell;
+  const std::vector<std::uint8_t> rim = mark_rim(grid);
+  Variables variables;
+  variables.of_cell.assign(cell.size(), -1);
+  bool any_unknown = false;
+  for (std::size_t k = 0; k < cell.size(); ++k)
+    if (cell[k] == HeightGrid::kUnknown || (cell[k] == HeightGrid::kKnown && !rim[k])) {
+      variables.of_cell[k] = variables.count++;
+      any_unknown |= cell[k] == HeightGrid::kUnknown;
+    }
+  // Nothing observed round it (or nothing to solve): no anchor.
+  if (!any_unknown || std::count(cell.begin(), cell.end(), HeightGrid::kKnown) == 0) return std::nullopt;
+  return variables;
+}
+
+bool solve_heights(HeightGrid& grid, const Variables& variables, int continuity, double max_change) {
+  const auto& cell = grid.cell;
+  auto& value = grid.value;
+  const auto& variable = variables.of_cell;
+  const EnergyTerms terms = energy_terms(grid, variables, continuity);
+  const SparseMatrix& a = terms.a;
+  const Eigen::Map<const Eigen::VectorXd> b(terms.b.data(), static_cast<Eigen::Index>(terms.b.size()));
   SparseMatrix normal_matrix = SparseMatrix(a.transpose()) * a;
   Eigen::VectorXd rhs = a.transpose() * b;
   // A ridge toward the cut's heights, far below the energy's scale: keeps
@@ -435,7 +349,7 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
   const double data_weight = std::pow(kSmoothingCells, -2.0 * (continuity + 1));
   for (std::size_t k = 0; k < cell.size(); ++k)
     if (variable[k] >= 0) {
-      const double w = cell[k] == kKnown ? data_weight : ridge;
+      const double w = cell[k] == HeightGrid::kKnown ? data_weight : ridge;
       normal_matrix.coeffRef(variable[k], variable[k]) += w;
       rhs[variable[k]] += w * value[k];
     }
@@ -446,34 +360,276 @@ bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t
   const std::vector<double> initial = value;
   for (std::size_t k = 0; k < cell.size(); ++k)
     if (variable[k] >= 0) value[k] = solved[variable[k]];
-
-  // A cap cannot rise or sink further than its own radius on the plane (a
-  // hemisphere); a solution that does has run away where the data around
-  // it was too thin, and the region is left as it was.
-  const double radius_cells = 0.5 * std::max(hi.x() - lo.x(), hi.y() - lo.y());
   for (std::size_t k = 0; k < cell.size(); ++k)
-    if (cell[k] == kUnknown && std::abs(value[k] - initial[k]) > radius_cells * spacing) return false;
+    if (cell[k] == HeightGrid::kUnknown && std::abs(value[k] - initial[k]) > max_change) return false;
+  return true;
+}
 
-  // Each free vertex: its new height, bilinear in the cells round it (those
-  // in the domain, renormalised).
-  for (std::size_t f = 0; f < nf; ++f) {
-    const double gx = uv[f].x() - x0, gy = uv[f].y() - y0;
+}  // namespace detail
+
+namespace {
+
+// The region's triangles in local vertex numbers (Local::vertices), in
+// order, with whether each has a free vertex and twice its area vector.
+struct RegionTriangles {
+  std::vector<std::array<std::uint32_t, 3>> local;
+  std::vector<std::uint8_t> has_free;
+  std::vector<Eigen::Vector3d> cross;
+};
+
+RegionTriangles region_triangles(const Local& region, std::vector<std::int32_t>& slots,
+                                 const std::vector<Vec3f>& positions) {
+  std::vector<std::uint8_t> is_free(region.vertices.size(), 0);
+  std::fill(is_free.begin(), is_free.begin() + static_cast<std::ptrdiff_t>(region.free_count), 1);
+  const LocalIndex local_of(slots, region.vertices);
+  const auto local = [&](std::uint32_t v) { return static_cast<std::uint32_t>(local_of(v)); };
+  RegionTriangles triangles;
+  for (const auto& t : region.triangles) {
+    const std::array<std::uint32_t, 3> l{local(t[0]), local(t[1]), local(t[2])};
+    const Eigen::Vector3d a = to_eigen(positions[t[0]]), b = to_eigen(positions[t[1]]), c = to_eigen(positions[t[2]]);
+    triangles.local.push_back(l);
+    triangles.has_free.push_back(is_free[l[0]] || is_free[l[1]] || is_free[l[2]]);
+    triangles.cross.push_back((b - a).cross(c - a));
+  }
+  return triangles;
+}
+
+// The plane the region is projected on, with unit axes u, v in it.
+struct Plane {
+  Eigen::Vector3d normal, centre, u, v;  // centre: the mean of the free vertices
+  double spacing = 0;                    // the grid's cell: the mean edge length of the triangles with a free vertex
+};
+
+// The plane: the area-weighted normal of the triangles with a free vertex.
+// Nothing if there is none, if the region is far from flat (the normals'
+// sum shorter than half their lengths' sum: no plane to project on) or if
+// its edges have no length.
+std::optional<Plane> fit_plane(const Local& region, const RegionTriangles& triangles,
+                               const std::vector<Vec3f>& positions) {
+  Plane plane;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+  double area_sum = 0, edge_sum = 0;
+  std::size_t edges = 0;
+  for (std::size_t i = 0; i < region.triangles.size(); ++i) {
+    if (!triangles.has_free[i]) continue;
+    const auto& t = region.triangles[i];
+    const Eigen::Vector3d a = to_eigen(positions[t[0]]), b = to_eigen(positions[t[1]]), c = to_eigen(positions[t[2]]);
+    const Eigen::Vector3d& cross = triangles.cross[i];
+    normal += cross;
+    area_sum += cross.norm();
+    edge_sum += (b - a).norm() + (c - b).norm() + (a - c).norm();
+    edges += 3;
+  }
+  if (edges == 0 || normal.norm() < 0.5 * area_sum) return std::nullopt;
+  normal.normalize();
+  for (std::size_t i = 0; i < region.free_count; ++i) centre += to_eigen(positions[region.vertices[i]]);
+  centre /= static_cast<double>(region.free_count);
+  plane.normal = normal;
+  plane.centre = centre;
+  plane.u = normal.unitOrthogonal();
+  plane.v = normal.cross(plane.u);
+  plane.spacing = edge_sum / static_cast<double>(edges);
+  if (!(plane.spacing > 0)) return std::nullopt;
+  return plane;
+}
+
+// The region's vertices on the plane: coordinates in cells and heights
+// (per local vertex), and the box of the free vertices' coordinates.
+struct Projection {
+  std::vector<Eigen::Vector2d> uv;
+  std::vector<double> height;
+  Eigen::Vector2d lo{1e300, 1e300}, hi{-1e300, -1e300};
+};
+
+Projection project_onto_plane(const Local& region, const Plane& plane, const std::vector<Vec3f>& positions) {
+  const std::size_t count = region.vertices.size();
+  Projection projection;
+  projection.uv.resize(count);
+  projection.height.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const Eigen::Vector3d q = to_eigen(positions[region.vertices[i]]) - plane.centre;
+    projection.uv[i] = {q.dot(plane.u) / plane.spacing, q.dot(plane.v) / plane.spacing};
+    projection.height[i] = q.dot(plane.normal);
+    if (i < region.free_count)
+      projection.lo = projection.lo.cwiseMin(projection.uv[i]), projection.hi = projection.hi.cwiseMax(projection.uv[i]);
+  }
+  return projection;
+}
+
+// The grid, all kOut: it covers the free vertices and a band of
+// band_cells(continuity) cells round them. Nothing if that is more than
+// kMaxGridCells.
+std::optional<HeightGrid> empty_grid(const Projection& projection, int continuity) {
+  const int band = band_cells(continuity);
+  const Eigen::Vector2d& lo = projection.lo;
+  const Eigen::Vector2d& hi = projection.hi;
+  HeightGrid grid;
+  grid.x0 = std::floor(lo.x()) - band;
+  grid.y0 = std::floor(lo.y()) - band;
+  const double width_d = std::ceil(hi.x()) + band - grid.x0 + 1, rows_d = std::ceil(hi.y()) + band - grid.y0 + 1;
+  if (width_d * rows_d > static_cast<double>(kMaxGridCells)) return std::nullopt;
+  grid.width = static_cast<int>(width_d);
+  grid.rows = static_cast<int>(rows_d);
+  grid.cell.assign(static_cast<std::size_t>(grid.width) * grid.rows, HeightGrid::kOut);
+  grid.value.assign(grid.cell.size(), 0.0);
+  grid.known_distance.assign(grid.cell.size(), 1e300);
+  return grid;
+}
+
+// Which observed triangles give data: per triangle the cosine of its
+// normal to the plane's, per local vertex whether it is on the region (a
+// vertex of a triangle with a free vertex), and the cosine below which an
+// observed triangle away from the rim gives none.
+struct DataSlope {
+  std::vector<double> cosines;
+  std::vector<std::uint8_t> on_region;
+  double steepest_cos = 0;
+};
+
+// The slope of the observed surface at the rim, to the plane: the median
+// over the observed triangles that touch a vertex of the region's own.
+// Observed triangles much steeper to the plane than the rim give no data:
+// a height field's derivatives blow up toward its horizon, and the fit
+// would follow them there instead of the surface near the rim.
+DataSlope data_slope(const RegionTriangles& triangles, const Eigen::Vector3d& normal, std::size_t count) {
+  DataSlope slope;
+  const auto& tri_local = triangles.local;
+  const auto& tri_free = triangles.has_free;
+  slope.cosines.assign(tri_local.size(), 1.0);
+  slope.on_region.assign(count, 0);
+  auto& cosines = slope.cosines;
+  auto& on_region = slope.on_region;
+  for (std::size_t t = 0; t < tri_local.size(); ++t)
+    if (tri_free[t])
+      for (const std::uint32_t l : tri_local[t]) on_region[l] = 1;
+  std::vector<double> rim_cosines;
+  for (std::size_t t = 0; t < tri_local.size(); ++t) {
+    const Eigen::Vector3d& cross = triangles.cross[t];
+    cosines[t] = cross.norm() > 0 ? cross.dot(normal) / cross.norm() : 0.0;
+    const auto& l = tri_local[t];
+    if (!tri_free[t] && (on_region[l[0]] || on_region[l[1]] || on_region[l[2]])) rim_cosines.push_back(cosines[t]);
+  }
+  double rim_slope_deg = 0;
+  if (!rim_cosines.empty()) {
+    std::nth_element(rim_cosines.begin(), rim_cosines.begin() + static_cast<std::ptrdiff_t>(rim_cosines.size() / 2),
+                     rim_cosines.end());
+    rim_slope_deg = std::acos(std::clamp(rim_cosines[rim_cosines.size() / 2], -1.0, 1.0)) * 180 / kPi;
+  }
+  slope.steepest_cos =
+      std::cos(std::clamp(rim_slope_deg + kSteeperThanRimDeg, kSteepestDataMinDeg, kSteepestDataMaxDeg) * kPi / 180);
+  return slope;
+}
+
+// Rasterise: each cell whose centre a triangle facing the plane covers
+// takes its height there, kUnknown for the region's triangles (the first
+// such one keeps its height), kKnown for an observed one that gives data
+// (the one nearest the plane). Known triangles facing away from the plane
+// (the surface beyond its horizon) give no data. False if the region
+// folds over itself (no height field over this plane).
+bool rasterise(HeightGrid& grid, const RegionTriangles& triangles, const Projection& projection,
+               const DataSlope& slope) {
+  const auto& tri_local = triangles.local;
+  const auto& tri_free = triangles.has_free;
+  const auto& uv = projection.uv;
+  const auto& height = projection.height;
+  const auto& on_region = slope.on_region;
+  const double x0 = grid.x0, y0 = grid.y0;
+  const int width = grid.width, rows = grid.rows;
+  double folded = 0, facing = 0;
+  for (std::size_t t = 0; t < tri_local.size(); ++t) {
+    const auto& l = tri_local[t];
+    const Eigen::Vector2d a = uv[l[0]], b = uv[l[1]], c = uv[l[2]];
+    const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+    if (tri_free[t]) (area < 0 ? folded : facing) += std::abs(area);
+    if (area <= 0) continue;
+    const bool at_rim = on_region[l[0]] || on_region[l[1]] || on_region[l[2]];
+    if (!tri_free[t] && !at_rim && slope.cosines[t] < slope.steepest_cos) continue;
+    const int i0 = std::max(0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}) - x0)));
+    const int i1 = std::min(width - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}) - x0)));
+    const int j0 = std::max(0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}) - y0)));
+    const int j1 = std::min(rows - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}) - y0)));
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        const Eigen::Vector2d p(x0 + i, y0 + j);
+        const double wa = ((b - p).x() * (c - p).y() - (b - p).y() * (c - p).x()) / area;
+        const double wb = ((c - p).x() * (a - p).y() - (c - p).y() * (a - p).x()) / area;
+        const double wc = 1 - wa - wb;
+        if (wa < -1e-9 || wb < -1e-9 || wc < -1e-9) continue;
+        const double h = wa * height[l[0]] + wb * height[l[1]] + wc * height[l[2]];
+        const std::size_t k = static_cast<std::size_t>(j) * width + i;
+        if (tri_free[t]) {
+          if (grid.cell[k] != HeightGrid::kUnknown) grid.value[k] = h;
+          grid.cell[k] = HeightGrid::kUnknown;
+        } else if (grid.cell[k] != HeightGrid::kUnknown && std::abs(h) < grid.known_distance[k]) {
+          grid.cell[k] = HeightGrid::kKnown;
+          grid.value[k] = h;
+          grid.known_distance[k] = std::abs(h);
+        }
+      }
+  }
+  return !(folded > 0.05 * facing);
+}
+
+// A cap cannot rise or sink further than its own radius on the plane (a
+// hemisphere); a solution that does has run away where the data around
+// it was too thin.
+double largest_change(const Projection& projection, double spacing) {
+  const double radius_cells =
+      0.5 * std::max(projection.hi.x() - projection.lo.x(), projection.hi.y() - projection.lo.y());
+  return radius_cells * spacing;
+}
+
+// Each free vertex: its new height, bilinear in the cells round it (those
+// in the domain, renormalised), moving it along the plane's normal; a
+// vertex with no such cell (weight at most 1e-6) stays.
+void move_free_vertices(const Local& region, const HeightGrid& grid, const Projection& projection, const Plane& plane,
+                        std::vector<Vec3f>& positions) {
+  for (std::size_t f = 0; f < region.free_count; ++f) {
+    const double gx = projection.uv[f].x() - grid.x0, gy = projection.uv[f].y() - grid.y0;
     const int i = static_cast<int>(std::floor(gx)), j = static_cast<int>(std::floor(gy));
     const double fx = gx - i, fy = gy - j;
     double sum = 0, weight = 0;
     for (int corner = 0; corner < 4; ++corner) {
       const int ci = i + (corner & 1), cj = j + (corner >> 1);
-      if (ci < 0 || cj < 0 || ci >= width || cj >= rows) continue;
-      const std::size_t k = static_cast<std::size_t>(cj) * width + ci;
-      if (cell[k] == kOut) continue;
+      if (ci < 0 || cj < 0 || ci >= grid.width || cj >= grid.rows) continue;
+      const std::size_t k = static_cast<std::size_t>(cj) * grid.width + ci;
+      if (grid.cell[k] == HeightGrid::kOut) continue;
       const double w = ((corner & 1) ? fx : 1 - fx) * ((corner >> 1) ? fy : 1 - fy);
-      sum += w * value[k];
+      sum += w * grid.value[k];
       weight += w;
     }
     if (weight <= 1e-6) continue;
-    const Eigen::Vector3d p = to_eigen(positions[region.vertices[f]]) + (sum / weight - height[f]) * normal;
+    const Eigen::Vector3d p =
+        to_eigen(positions[region.vertices[f]]) + (sum / weight - projection.height[f]) * plane.normal;
     positions[region.vertices[f]] = {static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2])};
   }
+}
+
+// The height-field solve: the region is projected onto the plane of its
+// area-weighted normal and sampled on a square grid of about its edge
+// length; the observed triangles around it give known heights, the
+// region's triangles mark the unknown cells, and the energy (Laplacian,
+// continuity 1; its gradient, continuity 2) is the five-point one of a
+// regular grid, exact where the mesh's combinatorial Laplacian is not.
+// Each free vertex then takes the height interpolated at its position.
+// Returns false (nothing moved) if the region is no height field over its
+// plane (its triangles fold over one another) or has no known cell next to
+// it.
+bool solve_on_grid(const Local& region, int continuity, std::vector<std::int32_t>& slots,
+                   std::vector<Vec3f>& positions) {
+  const RegionTriangles triangles = region_triangles(region, slots, positions);
+  const std::optional<Plane> plane = fit_plane(region, triangles, positions);
+  if (!plane) return false;
+  const Projection projection = project_onto_plane(region, *plane, positions);
+  std::optional<HeightGrid> grid = empty_grid(projection, continuity);
+  if (!grid) return false;
+  const DataSlope slope = data_slope(triangles, plane->normal, region.vertices.size());
+  if (!rasterise(*grid, triangles, projection, slope)) return false;
+  detail::fill_gaps(*grid);
+  const std::optional<Variables> variables = detail::number_variables(*grid);
+  if (!variables) return false;
+  if (!detail::solve_heights(*grid, *variables, continuity, largest_change(projection, plane->spacing))) return false;
+  move_free_vertices(region, *grid, projection, *plane, positions);
   return true;
 }
 
