@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "ops/detail/diffuse.h"
 #include "ops/ops.h"
 
 namespace holefill::ops {
@@ -16,21 +17,22 @@ namespace {
 
 using volume::Element;
 using volume::State;
+using detail::Region;
+using Matrix = Eigen::SparseMatrix<float, Eigen::RowMajor>;
 
-// The box grown by one voxel (its neighbours), clipped to the grid, held
-// dense: states and distances.
-struct Region {
-  Box box;  // the grown box
-  int nx = 0, ny = 0, nz = 0;
-  std::vector<State> states;
-  std::vector<float> distance;
-  std::vector<Vec3f> normal;  // unit or zero (none); read only for normal-guided diffusion
+// InputError for options out of range.
+void check_options(const DiffuseOptions& opts) {
+  if (opts.reach < 1 || opts.reach > kMaxDiffuseReach)
+    throw InputError("diffuse: reach " + std::to_string(opts.reach) + " not in [1, " +
+                     std::to_string(kMaxDiffuseReach) + "]");
+  if (!(opts.tolerance > 0 && opts.tolerance < 1))
+    throw InputError("diffuse: tolerance " + std::to_string(opts.tolerance) + " not in (0, 1)");
+  if (!(opts.normal_conductance > 0 && opts.normal_conductance <= 1))
+    throw InputError("diffuse: normal_conductance " + std::to_string(opts.normal_conductance) + " not in (0, 1]");
+}
 
-  std::int64_t index(int x, int y, int z) const {
-    return (x - box.x0) + std::int64_t{nx} * ((y - box.y0) + std::int64_t{ny} * (z - box.z0));
-  }
-};
-
+// `box` grown by one voxel and clipped to the grid, read from `volume`
+// (the normals only with_normals, normalised).
 Region read_region(const volume::Volume& volume, const Box& box, bool with_normals) {
   const Dims d = volume.dims();
   Region r;
@@ -80,38 +82,54 @@ float conductance(const int o[3], int length2, Vec3f normal, float normal_conduc
   return kappa / static_cast<float>(length2);
 }
 
-}  // namespace
-
-DiffuseOptions diffuse_options(const Step& step, std::optional<Box> box) {
-  return {.reach = step.sweeps, .box = box, .normal_guided = step.op == Operator::kDiffuseNormal};
+// Conjugate gradients to a relative residual of `tolerance`, at most
+// max(1000, 100 * reach) iterations; the iterations, residual and whether
+// it converged go to `result`. Every unknown is within `reach` steps of a
+// fixed value, so the system is definite and converges in some tens of
+// iterations per voxel of reach.
+Eigen::VectorXf solve_band(const detail::BandSystem& system, double tolerance, int reach, DiffuseResult& result) {
+  Eigen::ConjugateGradient<Matrix, Eigen::Lower | Eigen::Upper> solver;
+  solver.setTolerance(static_cast<float>(tolerance));
+  solver.setMaxIterations(std::max<Eigen::Index>(1000, 100 * reach));
+  solver.compute(system.matrix);
+  Eigen::VectorXf solved = solver.solve(system.rhs);
+  result.iterations = static_cast<int>(solver.iterations());
+  result.residual = solver.error();
+  result.converged = solver.info() == Eigen::Success;
+  return solved;
 }
 
-DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
-  if (opts.reach < 1 || opts.reach > kMaxDiffuseReach)
-    throw InputError("diffuse: reach " + std::to_string(opts.reach) + " not in [1, " +
-                     std::to_string(kMaxDiffuseReach) + "]");
-  if (!(opts.tolerance > 0 && opts.tolerance < 1))
-    throw InputError("diffuse: tolerance " + std::to_string(opts.tolerance) + " not in (0, 1)");
-  if (!(opts.normal_conductance > 0 && opts.normal_conductance <= 1))
-    throw InputError("diffuse: normal_conductance " + std::to_string(opts.normal_conductance) + " not in (0, 1]");
-  const auto report = [&](double fraction) {
-    if (opts.progress) opts.progress("diffuse", fraction);
-  };
-  const Dims d = volume.dims();
-  const Box interior{1, d.x - 2, 1, d.y - 2, 1, d.z - 2};
-  const Box box = intersect(opts.box.value_or(Box::of(d)), interior);
-  DiffuseResult result;
-  if (box.is_empty()) return result;
-  report(0);
-  const bool guided = opts.normal_guided;
-  Region region = read_region(volume, box, guided);
-  const auto in_box = [&](int x, int y, int z) {
-    return x >= box.x0 && x <= box.x1 && y >= box.y0 && y <= box.y1 && z >= box.z0 && z <= box.z1;
-  };
+// Every unknown becomes SEEN with weight 0 (a distance the fill derived,
+// not observed), with no normal, or with the normal carried in from the
+// rim when guided; the lines that change are replaced whole (kept in
+// result.undo with keep_undo), and result.voxels_changed counts them.
+void write_band(volume::Volume& volume, const Region& region, const std::vector<std::int64_t>& band,
+                const Eigen::VectorXf& solved, bool guided, bool keep_undo, DiffuseResult& result) {
+  std::vector<Element> line(static_cast<std::size_t>(volume.dims().x));
+  std::size_t next = 0;
+  while (next < band.size()) {
+    const auto [x0, y, z] = region.coordinates(band[next]);
+    volume.read_line(y, z, line);
+    for (; next < band.size(); ++next) {
+      const auto [x, ny, nz] = region.coordinates(band[next]);
+      if (ny != y || nz != z) break;
+      line[static_cast<std::size_t>(x)] =
+          Element::seen(solved[static_cast<Eigen::Index>(next)], 0.0f,
+                        guided ? region.normal[static_cast<std::size_t>(band[next])] : Vec3f{});
+      ++result.voxels_changed;
+    }
+    volume::EncodedLine encoded = volume::EncodedLine::encode(line);
+    volume.exchange_line(y, z, encoded);
+    if (keep_undo) result.undo.lines.push_back({y, z, std::move(encoded)});
+  }
+}
 
-  // The unknowns: UNSEEN voxels of the box within `reach` face steps of a
-  // SEEN voxel, through UNSEEN voxels (breadth first from every SEEN voxel
-  // of the grown box).
+}  // namespace
+
+namespace detail {
+
+std::vector<std::int64_t> find_band(Region& region, const Box& box, int reach, bool guided) {
+  // Breadth first from every SEEN voxel of the grown box.
   std::vector<std::uint8_t> reached(region.states.size(), 0);
   std::vector<std::int64_t> frontier;
   for (int z = region.box.z0; z <= region.box.z1; ++z)
@@ -120,20 +138,14 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
         const std::int64_t k = region.index(x, y, z);
         if (region.states[static_cast<std::size_t>(k)] == State::kSeen) frontier.push_back(k);
       }
-  const auto coordinates = [&](std::int64_t k) {
-    const int x = static_cast<int>(k % region.nx) + region.box.x0;
-    const std::int64_t rest = k / region.nx;
-    return std::array<int, 3>{x, static_cast<int>(rest % region.ny) + region.box.y0,
-                              static_cast<int>(rest / region.ny) + region.box.z0};
-  };
   std::vector<std::int64_t> band;
-  for (int step = 1; step <= opts.reach && !frontier.empty(); ++step) {
+  for (int step = 1; step <= reach && !frontier.empty(); ++step) {
     std::vector<std::int64_t> next;
     for (const std::int64_t k : frontier) {
-      const auto [x, y, z] = coordinates(k);
+      const auto [x, y, z] = region.coordinates(k);
       for (const auto& o : kOffsets) {
         const int nx = x + o[0], ny = y + o[1], nz = z + o[2];
-        if (!in_box(nx, ny, nz)) continue;
+        if (!box.contains(nx, ny, nz)) continue;
         const std::int64_t n = region.index(nx, ny, nz);
         if (region.states[static_cast<std::size_t>(n)] != State::kUnseen || reached[static_cast<std::size_t>(n)])
           continue;
@@ -148,7 +160,7 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
     // search's order.
     if (guided)
       for (const std::int64_t k : next) {
-        const auto [x, y, z] = coordinates(k);
+        const auto [x, y, z] = region.coordinates(k);
         Vec3f sum{};
         for (const auto& o : kOffsets) {
           const int nx = x + o[0], ny = y + o[1], nz = z + o[2];
@@ -163,30 +175,28 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
     frontier.swap(next);
   }
   std::sort(band.begin(), band.end());  // unknowns in scan order: the result does not depend on the search
-  result.unknowns = static_cast<std::int64_t>(band.size());
-  if (band.empty()) return result;
+  return band;
+}
+
+// Rows are built in order straight into the compressed matrix, in single
+// precision: a band of millions of voxels costs some 60 bytes each.
+BandSystem band_system(const Region& region, const std::vector<std::int64_t>& band, Dims grid, bool guided,
+                       float normal_conductance) {
+  const Dims d = grid;
   std::vector<std::int32_t> unknown(region.states.size(), -1);
   for (std::size_t i = 0; i < band.size(); ++i)
     unknown[static_cast<std::size_t>(band[i])] = static_cast<std::int32_t>(i);
-  report(0.2);
-
-  // The discrete Laplace equation at every unknown: SEEN neighbours hold
-  // their distances, EMPTY ones (carved, or labelled outside) and the space
-  // beyond the grid +1 voxel (outside, as extraction counts them), UNSEEN
-  // ones outside the band or the box are left out (no flux through them).
-  // Rows are built in order straight into the compressed matrix, in single
-  // precision: a band of millions of voxels costs some 60 bytes each.
-  using Matrix = Eigen::SparseMatrix<float, Eigen::RowMajor>;
   const auto n = static_cast<Eigen::Index>(band.size());
-  Matrix laplacian(n, n);
+  BandSystem system{Matrix(n, n), Eigen::VectorXf::Zero(n)};
+  Matrix& laplacian = system.matrix;
+  Eigen::VectorXf& rhs = system.rhs;
   laplacian.reserve(Eigen::VectorXi::Constant(n, guided ? 19 : 7));
-  Eigen::VectorXf rhs = Eigen::VectorXf::Zero(n);
   std::array<std::pair<int, float>, 19> entries{};  // up to 18 unknown neighbours and the diagonal
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto k_self = static_cast<std::size_t>(band[static_cast<std::size_t>(i)]);
     // Named ints, not a structured binding: the lambda below captures them,
     // which clang before 16 refuses for bindings (the fuzzers build with it).
-    const std::array<int, 3> at = coordinates(band[static_cast<std::size_t>(i)]);
+    const std::array<int, 3> at = region.coordinates(band[static_cast<std::size_t>(i)]);
     const int x = at[0], y = at[1], z = at[2];
     float degree = 0;
     int count = 0;
@@ -201,7 +211,7 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
         normal = region.normal[k_self];
         if (!beyond && region.states[k] != State::kEmpty) normal = normalized(normal + region.normal[k]);
       }
-      const float c = conductance(o, length2, normal, opts.normal_conductance);
+      const float c = conductance(o, length2, normal, normal_conductance);
       if (c == 0) return;
       degree += c;
       if (beyond || region.states[k] == State::kEmpty)
@@ -224,42 +234,40 @@ DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
       laplacian.insert(i, entries[static_cast<std::size_t>(c)].first) = entries[static_cast<std::size_t>(c)].second;
   }
   laplacian.makeCompressed();
-  std::vector<std::int32_t>().swap(unknown);
+  return system;
+}
+
+}  // namespace detail
+
+DiffuseOptions diffuse_options(const Step& step, std::optional<Box> box) {
+  return {.reach = step.sweeps, .box = box, .normal_guided = step.op == Operator::kDiffuseNormal};
+}
+
+// The phases, in order: the region read, the band of unknowns found (and,
+// guided, the normals carried into it), the Laplace system built, solved,
+// and written back.
+DiffuseResult diffuse(volume::Volume& volume, const DiffuseOptions& opts) {
+  check_options(opts);
+  const auto report = [&](double fraction) {
+    if (opts.progress) opts.progress("diffuse", fraction);
+  };
+  const Dims d = volume.dims();
+  const Box interior{1, d.x - 2, 1, d.y - 2, 1, d.z - 2};
+  const Box box = intersect(opts.box.value_or(Box::of(d)), interior);
+  DiffuseResult result;
+  if (box.is_empty()) return result;
+  report(0);
+  const bool guided = opts.normal_guided;
+  Region region = read_region(volume, box, guided);
+  const std::vector<std::int64_t> band = detail::find_band(region, box, opts.reach, guided);
+  result.unknowns = static_cast<std::int64_t>(band.size());
+  if (band.empty()) return result;
+  report(0.2);
+  const detail::BandSystem system = detail::band_system(region, band, d, guided, opts.normal_conductance);
   report(0.3);
-
-  // Conjugate gradients to a relative residual of opts.tolerance. Every
-  // unknown is within `reach` steps of a fixed value, so the system is
-  // definite and converges in some tens of iterations per voxel of reach.
-  Eigen::ConjugateGradient<Matrix, Eigen::Lower | Eigen::Upper> solver;
-  solver.setTolerance(static_cast<float>(opts.tolerance));
-  solver.setMaxIterations(std::max<Eigen::Index>(1000, 100 * opts.reach));
-  solver.compute(laplacian);
-  const Eigen::VectorXf solved = solver.solve(rhs);
-  result.iterations = static_cast<int>(solver.iterations());
-  result.residual = solver.error();
-  result.converged = solver.info() == Eigen::Success;
+  const Eigen::VectorXf solved = solve_band(system, opts.tolerance, opts.reach, result);
   report(0.8);
-
-  // Every unknown becomes SEEN with weight 0 (a distance the fill derived,
-  // not observed), with no normal, or with the normal carried in from the
-  // rim when guided; the lines that change are replaced whole.
-  std::vector<Element> line(static_cast<std::size_t>(d.x));
-  std::size_t next = 0;
-  while (next < band.size()) {
-    const auto [x0, y, z] = coordinates(band[next]);
-    volume.read_line(y, z, line);
-    for (; next < band.size(); ++next) {
-      const auto [x, ny, nz] = coordinates(band[next]);
-      if (ny != y || nz != z) break;
-      line[static_cast<std::size_t>(x)] =
-          Element::seen(solved[static_cast<Eigen::Index>(next)], 0.0f,
-                        guided ? region.normal[static_cast<std::size_t>(band[next])] : Vec3f{});
-      ++result.voxels_changed;
-    }
-    volume::EncodedLine encoded = volume::EncodedLine::encode(line);
-    volume.exchange_line(y, z, encoded);
-    if (opts.keep_undo) result.undo.lines.push_back({y, z, std::move(encoded)});
-  }
+  write_band(volume, region, band, solved, guided, opts.keep_undo, result);
   report(1);
   return result;
 }
