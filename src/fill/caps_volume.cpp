@@ -233,7 +233,8 @@ NearestTriangles nearest_triangles(const CapVoxels& voxels, const Cap& cap, cons
                                    const volume::Volume& frame, double band) {
   const Box& b = voxels.box;
   constexpr float kFar = std::numeric_limits<float>::max();
-  NearestTriangles out{std::vector<float>(voxels.count(), kFar), std::vector<std::uint32_t>(voxels.count(), UINT32_MAX)};
+  NearestTriangles out{std::vector<float>(voxels.count(), kFar),
+                       std::vector<std::uint32_t>(voxels.count(), UINT32_MAX)};
   for (const std::uint32_t f : cap.nearby) {
     const auto& t = capped.triangles[f];
     const Point p0 = to_grid(capped.positions[t[0]], frame), p1 = to_grid(capped.positions[t[1]], frame),
@@ -473,7 +474,8 @@ CapVoxels read_fill_voxels(const volume::Volume& filled, const volume::Volume& b
       const Dims old_d = before_cut.dims();
       std::fill(was.begin(), was.end(), State::kUnseen);
       if (old_y >= 0 && old_z >= 0 && old_y < old_d.y && old_z < old_d.z)
-        before_cut.encoded_line(old_y, old_z).decode_states(std::span(was).subspan(static_cast<std::size_t>(pad_low[0])));
+        before_cut.encoded_line(old_y, old_z)
+            .decode_states(std::span(was).subspan(static_cast<std::size_t>(pad_low[0])));
       for (int x = b.x0; x <= b.x1; ++x) {
         const Element& e = line[static_cast<std::size_t>(x)];
         const auto k = voxels.index(x, y, z);
@@ -531,7 +533,8 @@ PaddedSides padded_sides(const CapVoxels& voxels) {
         for (int dx = -1; dx <= 1; ++dx) {
           const int steps_away = std::abs(dx) + std::abs(dy) + std::abs(dz);
           if (steps_away == 0 || (pass == 0) != (steps_away == 1)) continue;
-          sides.offsets[static_cast<std::size_t>(all_count++)] = dx + std::ptrdiff_t{px} * (dy + std::ptrdiff_t{py} * dz);
+          sides.offsets[static_cast<std::size_t>(all_count++)] =
+              dx + std::ptrdiff_t{px} * (dy + std::ptrdiff_t{py} * dz);
           if (pass == 0) ++sides.face_count;
         }
   return sides;

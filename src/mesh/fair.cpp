@@ -296,8 +296,7 @@ void fill_gaps(HeightGrid& grid) {
         const int covered = (cell[k - 1] != HeightGrid::kOut) + (cell[k + 1] != HeightGrid::kOut) +
                             (cell[k - width] != HeightGrid::kOut) + (cell[k + width] != HeightGrid::kOut);
         const bool next_to_unknown = cell[k - 1] == HeightGrid::kUnknown || cell[k + 1] == HeightGrid::kUnknown ||
-                                     cell[k - width] == HeightGrid::kUnknown ||
-                                     cell[k + width] == HeightGrid::kUnknown;
+                                     cell[k - width] == HeightGrid::kUnknown || cell[k + width] == HeightGrid::kUnknown;
         if (covered >= 3 && next_to_unknown) gaps.push_back(k);
       }
     for (const std::size_t k : gaps) {
@@ -451,7 +450,8 @@ Projection project_onto_plane(const Local& region, const Plane& plane, const std
     projection.uv[i] = {q.dot(plane.u) / plane.spacing, q.dot(plane.v) / plane.spacing};
     projection.height[i] = q.dot(plane.normal);
     if (i < region.free_count)
-      projection.lo = projection.lo.cwiseMin(projection.uv[i]), projection.hi = projection.hi.cwiseMax(projection.uv[i]);
+      projection.lo = projection.lo.cwiseMin(projection.uv[i]),
+      projection.hi = projection.hi.cwiseMax(projection.uv[i]);
   }
   return projection;
 }

@@ -15,9 +15,9 @@
 namespace holefill::ops {
 namespace {
 
+using detail::Region;
 using volume::Element;
 using volume::State;
-using detail::Region;
 using Matrix = Eigen::SparseMatrix<float, Eigen::RowMajor>;
 
 // InputError for options out of range.

@@ -31,8 +31,8 @@ struct Pyramid {
 
 Pyramid pyramid() {
   Pyramid p;
-  p.shaped.positions = {at_voxel(6.5, 4, 4), at_voxel(2.5, 1.5, 1.5), at_voxel(2.5, 6.5, 1.5),
-                        at_voxel(2.5, 6.5, 6.5), at_voxel(2.5, 1.5, 6.5)};
+  p.shaped.positions = {at_voxel(6.5, 4, 4), at_voxel(2.5, 1.5, 1.5), at_voxel(2.5, 6.5, 1.5), at_voxel(2.5, 6.5, 6.5),
+                        at_voxel(2.5, 1.5, 6.5)};
   p.shaped.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}};
   p.cut = p.shaped.positions;
   p.cut[0] = at_voxel(2.5, 4, 4);

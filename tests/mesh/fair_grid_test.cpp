@@ -88,7 +88,8 @@ TEST(FairGrid, EnergyMinimumOverAPlaneIsThePlane) {
     for (int j = 0; j < g.rows; ++j)
       for (int i = 0; i < g.width; ++i)
         if (continuity == 1 || g.cell[g.at(i, j)] == HeightGrid::kUnknown) {
-          EXPECT_NEAR(g.value[g.at(i, j)], plane(i, j), 1e-4) << "continuity " << continuity << " at " << i << ", " << j;
+          EXPECT_NEAR(g.value[g.at(i, j)], plane(i, j), 1e-4)
+              << "continuity " << continuity << " at " << i << ", " << j;
         }
   }
 }

@@ -81,7 +81,8 @@ TEST(DiffusePhases, SystemBetweenTwoSeenVoxelsIsTheChainsLaplacian) {
   expected << 2, -1, 0, -1, 2, -1, 0, -1, 2;
   EXPECT_EQ(m, expected);
   EXPECT_EQ(s.rhs, Eigen::Vector3f(-1, 0, 1));
-  const Eigen::Vector3f solved = Eigen::SimplicialLDLT<Eigen::SparseMatrix<float>>(Eigen::SparseMatrix<float>(s.matrix)).solve(s.rhs);
+  const Eigen::Vector3f solved =
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<float>>(Eigen::SparseMatrix<float>(s.matrix)).solve(s.rhs);
   EXPECT_NEAR(solved[0], -0.5f, 1e-6f);
   EXPECT_NEAR(solved[1], 0.0f, 1e-6f);
   EXPECT_NEAR(solved[2], 0.5f, 1e-6f);

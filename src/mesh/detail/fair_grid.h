@@ -16,9 +16,9 @@ struct HeightGrid {
   enum : std::uint8_t { kOut = 0, kKnown = 1, kUnknown = 2 };
   double x0 = 0, y0 = 0;
   int width = 0, rows = 0;
-  std::vector<std::uint8_t> cell;       // kOut (no triangle covers it), kKnown (observed) or kUnknown (the region's)
-  std::vector<double> value;            // the height at the cell's centre (kOut: 0)
-  std::vector<double> known_distance;   // |height| of the known triangle kept (the nearest to the plane)
+  std::vector<std::uint8_t> cell;      // kOut (no triangle covers it), kKnown (observed) or kUnknown (the region's)
+  std::vector<double> value;           // the height at the cell's centre (kOut: 0)
+  std::vector<double> known_distance;  // |height| of the known triangle kept (the nearest to the plane)
 
   std::size_t at(int i, int j) const { return static_cast<std::size_t>(j) * width + i; }
 };
