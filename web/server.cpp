@@ -231,16 +231,7 @@ json summary_json(const view::Summary& s) {
 // The topology report with the command line's keys (mesh::report_fields).
 json report_json(const mesh::TopologyReport& r) {
   json j = json::object();
-  for (const mesh::ReportField& f : mesh::report_fields(r))
-    std::visit(
-        [&](const auto& v) {
-          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::monostate>) {
-            j[std::string(f.key)] = nullptr;
-          } else {
-            j[std::string(f.key)] = v;
-          }
-        },
-        f.value);
+  mesh::write_report_fields(j, r);
   return j;
 }
 

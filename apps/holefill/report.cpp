@@ -4,25 +4,14 @@
 
 #include <fmt/format.h>
 
-#include <type_traits>
 #include <utility>
-#include <variant>
 #include <vector>
 
 namespace holefill::cli {
 
 nlohmann::json report_json(const mesh::TopologyReport& r) {
   nlohmann::json j = nlohmann::json::object();
-  for (const mesh::ReportField& f : mesh::report_fields(r))
-    std::visit(
-        [&](const auto& v) {
-          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::monostate>) {
-            j[std::string(f.key)] = nullptr;
-          } else {
-            j[std::string(f.key)] = v;
-          }
-        },
-        f.value);
+  mesh::write_report_fields(j, r);
   return j;
 }
 

@@ -136,7 +136,7 @@ ExtractEstimate estimate_extract_memory(const volume::Volume& volume, const Extr
       edges += crossings_along(runs, opts.fill);
       if (y > 0) edges += crossings_between(current[static_cast<std::size_t>(y) - 1], runs, d.x);
       if (z > 0) edges += crossings_between(previous[static_cast<std::size_t>(y)], runs, d.x);
-      if (opts.closes_volume(fill)) {
+      if (closes_volume(opts.fill)) {
         const int faces = (y == 0 ? 1 : 0) + (y == d.y - 1 ? 1 : 0) + (z == 0 ? 1 : 0) + (z == d.z - 1 ? 1 : 0);
         if (faces > 0) edges += static_cast<std::uint64_t>(faces) * inside_voxels(runs, d.x);
       }
@@ -156,7 +156,7 @@ ExtractEstimate estimate_extract_memory(const volume::Volume& volume, const Extr
   // A vertex is 12 bytes and a face 12; the slabs' pieces and the joined
   // mesh are held together, and the topology report and the writer that
   // follow hold more again.
-  e.bytes = e.slice_bytes + (opts.closes_volume(fill) ? kBytesPerCrossedEdgeClosed : kBytesPerCrossedEdgeOpen) * edges;
+  e.bytes = e.slice_bytes + (closes_volume(opts.fill) ? kBytesPerCrossedEdgeClosed : kBytesPerCrossedEdgeOpen) * edges;
   return e;
 }
 

@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -126,6 +128,21 @@ struct ReportField {
   std::variant<std::int64_t, bool, std::monostate> value;
 };
 std::vector<ReportField> report_fields(const TopologyReport& report);
+// The fields into a JSON object (nlohmann::json or alike: json[key] takes a
+// count, a flag or nullptr), as the command line and the viewer serve them.
+template <class Json>
+void write_report_fields(Json& json, const TopologyReport& report) {
+  for (const ReportField& field : report_fields(report))
+    std::visit(
+        [&](const auto& value) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(value)>, std::monostate>) {
+            json[std::string(field.key)] = nullptr;
+          } else {
+            json[std::string(field.key)] = value;
+          }
+        },
+        field.value);
+}
 
 // ---------------------------------------------------------------------------
 // Triangle-fan hole filling

@@ -127,9 +127,8 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
   }
   result.timings.handles_s = clock.lap();
 
-  result.mesh = extract::extract_mesh(volume, {.fill = opts.filler,
-                                               .threads = opts.threads,
-                                               .progress = opts.progress});
+  result.mesh =
+      extract::extract_mesh(volume, {.fill = opts.filler, .threads = opts.threads, .progress = opts.progress});
   result.timings.extract_s = clock.lap();
   if (before_cut && opts.smooth_caps) {
     // The kept volume holds the caps too; only then are the cut's positions kept.

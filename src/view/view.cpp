@@ -364,10 +364,7 @@ MeshResult Session::extract(MeshChoice choice, const Work& work) const {
   } else {
     std::shared_lock lock(mutex_);
     result.revision = revision_;
-    result.mesh =
-        extract::extract_mesh(volume_, {.fill = choice.fill,
-                                        .threads = opts_.threads,
-                                        .progress = progress});
+    result.mesh = extract::extract_mesh(volume_, {.fill = choice.fill, .threads = opts_.threads, .progress = progress});
     lock.unlock();
     result.report = mesh::topology_report(result.mesh);
   }
