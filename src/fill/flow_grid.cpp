@@ -2,7 +2,6 @@
 #include "fill/detail/flow_grid.h"
 
 #include <limits>
-#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -14,11 +13,7 @@
 #include "core/parallel.h"
 
 namespace holefill::fill::detail {
-namespace {
-
-std::mutex work_mutex;  // FlowGrid::tally: searches of one max_flow finish side by side
-
-}  // namespace
+namespace {}  // namespace
 
 FlowGrid::FlowGrid(Dims dims) : dims_(dims) {
   tdims_ = {(dims.x + kTile - 1) >> kTileShift, (dims.y + kTile - 1) >> kTileShift, (dims.z + kTile - 1) >> kTileShift};
@@ -85,6 +80,7 @@ std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& 
   components(order, first);
   const std::size_t count = first.size() - 1;
   std::vector<std::int64_t> flows(count, 0);
+  std::vector<Work> work(count);  // per component, summed afterwards
   tbb::task_arena(arena_threads(threads)).execute([&] {
     const int slabs = tbb::this_task_arena::max_concurrency();
     std::size_t large = 0;  // components are largest first
@@ -103,11 +99,12 @@ std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& 
             if (c == 0) k.report = report;  // the largest component stands for all
             max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]), AnyPart{});
             flows[c] = k.flow;
-            tally(k);
+            work[c] = {.augmentations = k.augmentations, .orphans = k.orphans_made};
           }
         },
         tbb::simple_partitioner());
   });
+  for (const Work& w : work) work_.augmentations += w.augmentations, work_.orphans += w.orphans;
   std::int64_t flow = constant_flow_;
   for (const std::int64_t f : flows) flow += f;
   return flow;
@@ -128,6 +125,7 @@ std::int64_t FlowGrid::max_flow_in_slabs(std::span<const std::int32_t> nodes, in
     for (std::size_t i = bounds[j]; i < bounds[j + 1]; ++i)
       part_of_tile_[static_cast<std::size_t>(nodes[i] >> kSlotShift)] = static_cast<std::uint16_t>(j);
   std::vector<std::int64_t> flows(bounds.size() - 1, 0);
+  std::vector<Work> slab_work(bounds.size() - 1);
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, flows.size(), 1),
       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -136,7 +134,7 @@ std::int64_t FlowGrid::max_flow_in_slabs(std::span<const std::int32_t> nodes, in
           if (j == 0 && report) k.report = [&](double t) { report(0.5 * t); };
           max_flow_bk(k, nodes.subspan(bounds[j], bounds[j + 1] - bounds[j]), SamePart{part_of_tile_.data()});
           flows[j] = k.flow;
-          tally(k);
+          slab_work[j] = {.augmentations = k.augmentations, .orphans = k.orphans_made};
         }
       },
       tbb::simple_partitioner());
@@ -148,7 +146,8 @@ std::int64_t FlowGrid::max_flow_in_slabs(std::span<const std::int32_t> nodes, in
   Search k;
   if (report) k.report = [&](double t) { report(0.5 + 0.5 * t); };
   max_flow_bk(k, nodes, AnyPart{});
-  tally(k);
+  slab_work.push_back({.augmentations = k.augmentations, .orphans = k.orphans_made});
+  for (const Work& w : slab_work) work_.augmentations += w.augmentations, work_.orphans += w.orphans;
   std::int64_t flow = k.flow;
   for (const std::int64_t f : flows) flow += f;
   return flow;
@@ -382,12 +381,6 @@ void FlowGrid::adopt(Search& k, Part same_part) {
     tree_[p] = kFree;
   }
   k.orphans.clear();
-}
-
-void FlowGrid::tally(const Search& k) {
-  const std::scoped_lock lock(work_mutex);
-  work_.augmentations += k.augmentations;
-  work_.orphans += k.orphans_made;
 }
 
 }  // namespace holefill::fill::detail

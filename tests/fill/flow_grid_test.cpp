@@ -173,7 +173,7 @@ TEST(FlowGrid, EqualsEdmondsKarpOnRandomGrids) {
     const Problem p = random_problem(dims, 0.55 + 0.03 * (seed % 10), seed % 3 == 0 ? 300 : 12, rng);
     const Answer want = edmonds_karp(p);
     FlowGrid::Work work;
-    expect_same(solve(p, 1, FlowGrid::kSplitNodes, &work), want, p, "seed " + std::to_string(seed));
+    expect_same(solve(p, 1, FlowGrid::kNoSplit, &work), want, p, "seed " + std::to_string(seed));
     augmentations += work.augmentations, orphans += work.orphans;
     for (const int threads : {2, 3}) {
       expect_same(solve(p, threads, 0, &work), want, p,

@@ -19,6 +19,9 @@
 #include "volume/volume.h"
 
 namespace holefill::fill::detail {
+// Internal to the one file that builds the cut (fill_mincut.cpp), so that
+// the compiler inlines the visitors into the walk as it would there.
+namespace {
 
 // Voxel classes while building the graph.
 constexpr std::uint8_t kSource = 0;  // outside: EMPTY, SEEN in front, beyond the border
@@ -121,7 +124,7 @@ inline void append_run(std::vector<ClassRun>& out, std::size_t first, std::int32
 // Beyond the grid's border is source. Lines of one z are visited in order,
 // slices in order.
 template <class Visitor>
-void visit_faces(const ClassLines& lines, Dims dims, const Box& box, Visitor& v) {
+[[gnu::always_inline]] inline void visit_faces(const ClassLines& lines, Dims dims, const Box& box, Visitor& v) {
   // Faces between line (y, z) (lower) and the next line along axis.
   auto between = [&](int axis, int y, int z) {
     const int y2 = axis == 1 ? y + 1 : y, z2 = axis == 2 ? z + 1 : z;
@@ -229,4 +232,5 @@ struct BlockGraph {
   }
 };
 
+}  // namespace
 }  // namespace holefill::fill::detail

@@ -18,6 +18,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -99,10 +100,12 @@ class FlowGrid {
   // it finds is a flow of the whole component), then once over the whole
   // component from that flow. Any flow may start the search and the
   // residual graph's source side at the end is the same, so the labelling
-  // and the flow's value equal those of one search.
-  std::int64_t max_flow(int threads, const std::function<void(double)>& report, std::size_t split_nodes = kSplitNodes);
-  // Above this many nodes, a component is solved in slabs first.
-  static constexpr std::size_t kSplitNodes = 200'000;
+  // and the flow's value equal those of one search. The split is off by
+  // default: on 2 cores it cut the dragon's exact solve from 2.6 s to 2.1 s
+  // but raised the bunny's at 0.125 mm from 2.7 s to 3.3 s, and the coarse
+  // graph's from 0.53 s to 0.92 s (docs/evidence/cut.md).
+  std::int64_t max_flow(int threads, const std::function<void(double)>& report, std::size_t split_nodes = kNoSplit);
+  static constexpr std::size_t kNoSplit = std::numeric_limits<std::size_t>::max();
   // What the last max_flow did (for tests: that a case reached a path).
   struct Work {
     std::int64_t augmentations = 0, orphans = 0, split_components = 0;
@@ -171,7 +174,6 @@ class FlowGrid {
   // then whole (see max_flow). Returns the component's flow.
   std::int64_t max_flow_in_slabs(std::span<const std::int32_t> nodes, int slabs,
                                  const std::function<void(double)>& report);
-  void tally(const Search& k);  // adds a search's work to work_
 
   // The nodes grouped by connected component (each group in slot order),
   // largest component first; first[c] .. first[c + 1] is component c.
