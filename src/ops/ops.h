@@ -118,10 +118,9 @@ struct Step {
   int sweeps = 1;  // >= 1
   friend bool operator==(const Step&, const Step&) = default;
 };
-// Parses "erode:2,dilate:2,expand:1" (names erode, dilate, expand,
-// erode-all, dilate-all, diffuse, diffuse-normal; ":N" optional, default 1,
-// for the diffusions at most kMaxDiffuseReach); "" or "none" is the empty recipe. InputError
-// naming the token otherwise.
+// Parses "erode:2,dilate:2,expand:1" (the names of kOperatorTable; ":N"
+// optional, default 1, at most the row's max_count); "" or "none" is the
+// empty recipe. InputError naming the token otherwise.
 std::vector<Step> parse_recipe(std::string_view text);
 std::string format_recipe(std::span<const Step> steps);
 
