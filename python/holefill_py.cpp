@@ -178,8 +178,8 @@ const std::string& apply_doc() {
 }
 
 ops::Operator operator_of(const std::string& name) {
-  const std::vector<ops::Step> steps = ops::parse_recipe(name + ":1");
-  return steps.front().op;
+  if (const ops::OperatorInfo* row = ops::find_operator(name)) return row->op;
+  throw InputError("op: '" + name + "': unknown operator (" + ops::operator_names() + ")");
 }
 
 py::dict volume_to_numpy(SharedVolume& v, std::optional<std::uint64_t> max_memory) {

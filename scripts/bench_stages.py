@@ -15,35 +15,19 @@ Usage: scripts/bench_stages.py [--runs 3] [--binary build/holefill]
                                 [--scale 0.25mm 0.17mm]
 """
 import argparse
-import json
 import os
 import subprocess
 import sys
 import tempfile
 
+from benchmarks import BUNNY, DRAGON, VRIP, best  # one reconstruct a process, best of N; VRIP's figures
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DRAGON = os.path.join(ROOT, "..", "shared", "data", "stanford", "dragon_stand", "dragonStandRight.conf")
 # (name, conf, voxel, VRIP's wall seconds)
-CASES = [("bunny 0.5 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.5mm", 7.3),
-         ("bunny 0.25 mm", os.path.join(ROOT, "data/bunny/scans/bun.conf"), "0.25mm", 27.7),
-         ("dragon 0.35 mm", DRAGON, "0.35mm", 35.0)]
+CASES = [(name, conf, voxel, VRIP[name][0])
+         for name, conf, voxel in (("bunny 0.5 mm", BUNNY, "0.5mm"), ("bunny 0.25 mm", BUNNY, "0.25mm"),
+                                   ("dragon 0.35 mm", DRAGON, "0.35mm"))]
 STAGES = ["load", "merge", "stats", "ops", "fill", "handles", "extract", "caps", "report", "write"]
-
-
-def run(binary, conf, voxel, threads):
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [binary, "reconstruct", conf, "--voxel", voxel, "-o", os.path.join(tmp, "m.ply"), "--json"]
-        if threads:
-            cmd += ["--threads", str(threads)]
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-        j = json.loads(out)
-        j["seconds"].setdefault("wall", j["seconds"]["total"])  # builds before the stage accounting
-        return j
-
-
-def best(binary, conf, voxel, runs, threads):
-    results = [run(binary, conf, voxel, threads) for _ in range(runs)]
-    return min(results, key=lambda j: j["seconds"]["wall"])
 
 
 def main():

@@ -13,8 +13,6 @@
 #include "core/parallel.h"
 
 namespace holefill::fill::detail {
-namespace {}  // namespace
-
 FlowGrid::FlowGrid(Dims dims) : dims_(dims) {
   tdims_ = {(dims.x + kTile - 1) >> kTileShift, (dims.y + kTile - 1) >> kTileShift, (dims.z + kTile - 1) >> kTileShift};
   tile_base_.assign(static_cast<std::size_t>(tdims_.count()), -1);
@@ -72,8 +70,7 @@ void FlowGrid::finalize_terminals() {
   }
 }
 
-std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& report, std::size_t split_nodes) {
-  work_ = {};
+std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& report) {
   active_flag_.assign(rcap_.size(), 0);
   std::vector<std::int32_t> order;
   std::vector<std::size_t> first;
@@ -82,73 +79,22 @@ std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& 
   std::vector<std::int64_t> flows(count, 0);
   std::vector<Work> work(count);  // per component, summed afterwards
   tbb::task_arena(arena_threads(threads)).execute([&] {
-    const int slabs = tbb::this_task_arena::max_concurrency();
-    std::size_t large = 0;  // components are largest first
-    while (slabs > 1 && large < count && first[large + 1] - first[large] > split_nodes) ++large;
-    work_.split_components = static_cast<std::int64_t>(large);
-    for (std::size_t c = 0; c < large; ++c) {
-      const std::function<void(double)> none;
-      flows[c] =
-          max_flow_in_slabs(std::span(order).subspan(first[c], first[c + 1] - first[c]), slabs, c == 0 ? report : none);
-    }
     tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(large, count, 1),
+        tbb::blocked_range<std::size_t>(0, count, 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t c = range.begin(); c != range.end(); ++c) {
             Search k;
             if (c == 0) k.report = report;  // the largest component stands for all
-            max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]), AnyPart{});
+            max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
             flows[c] = k.flow;
             work[c] = {.augmentations = k.augmentations, .orphans = k.orphans_made};
           }
         },
         tbb::simple_partitioner());
   });
+  work_ = {};
   for (const Work& w : work) work_.augmentations += w.augmentations, work_.orphans += w.orphans;
   std::int64_t flow = constant_flow_;
-  for (const std::int64_t f : flows) flow += f;
-  return flow;
-}
-
-std::int64_t FlowGrid::max_flow_in_slabs(std::span<const std::int32_t> nodes, int slabs,
-                                         const std::function<void(double)>& report) {
-  std::vector<std::size_t> bounds{0};
-  for (int j = 1; j < slabs; ++j) {
-    std::size_t b =
-        std::max(bounds.back(), nodes.size() * static_cast<std::size_t>(j) / static_cast<std::size_t>(slabs));
-    while (b > 0 && b < nodes.size() && tile_z(nodes[b]) == tile_z(nodes[b - 1])) ++b;
-    bounds.push_back(b);
-  }
-  bounds.push_back(nodes.size());
-  part_of_tile_.resize(tiles_.size());
-  for (std::size_t j = 0; j + 1 < bounds.size(); ++j)
-    for (std::size_t i = bounds[j]; i < bounds[j + 1]; ++i)
-      part_of_tile_[static_cast<std::size_t>(nodes[i] >> kSlotShift)] = static_cast<std::uint16_t>(j);
-  std::vector<std::int64_t> flows(bounds.size() - 1, 0);
-  std::vector<Work> slab_work(bounds.size() - 1);
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, flows.size(), 1),
-      [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t j = range.begin(); j != range.end(); ++j) {
-          Search k;
-          if (j == 0 && report) k.report = [&](double t) { report(0.5 * t); };
-          max_flow_bk(k, nodes.subspan(bounds[j], bounds[j + 1] - bounds[j]), SamePart{part_of_tile_.data()});
-          flows[j] = k.flow;
-          slab_work[j] = {.augmentations = k.augmentations, .orphans = k.orphans_made};
-        }
-      },
-      tbb::simple_partitioner());
-  for (const std::int32_t s : nodes) {
-    tree_[s] = kFree;
-    parent_[s] = kOrphan;
-    ts_[s] = dist_[s] = 0;
-  }
-  Search k;
-  if (report) k.report = [&](double t) { report(0.5 + 0.5 * t); };
-  max_flow_bk(k, nodes, AnyPart{});
-  slab_work.push_back({.augmentations = k.augmentations, .orphans = k.orphans_made});
-  for (const Work& w : slab_work) work_.augmentations += w.augmentations, work_.orphans += w.orphans;
-  std::int64_t flow = k.flow;
   for (const std::int64_t f : flows) flow += f;
   return flow;
 }
@@ -192,8 +138,7 @@ void FlowGrid::components(std::vector<std::int32_t>& order, std::vector<std::siz
   order = std::move(sorted);
 }
 
-template <class Part>
-void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes, Part same_part) {
+void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
   // First the paths of two nodes, source -> s -> q -> sink, pushed
   // directly: most of the cut runs right along the terminals, and BK
   // would find each of these through its trees at far greater cost. Any
@@ -204,7 +149,7 @@ void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes, Part 
     for (int d = 0; d < 6 && tcap_[s] > 0; ++d) {
       if (!(node_mask_[s] >> d & 1) || rcap_[s][d] == 0) continue;
       const std::int32_t q = neighbour(s, d);
-      if (tcap_[q] >= 0 || !same_part(s, q)) continue;
+      if (tcap_[q] >= 0) continue;
       const int f = std::min({static_cast<int>(tcap_[s]), -static_cast<int>(tcap_[q]), static_cast<int>(rcap_[s][d])});
       tcap_[s] = static_cast<std::int16_t>(tcap_[s] - f);
       tcap_[q] = static_cast<std::int16_t>(tcap_[q] + f);
@@ -249,7 +194,7 @@ void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes, Part 
     for (int d = 0; d < 6; ++d) {
       if (!(node_mask_[p] >> d & 1)) continue;
       const std::int32_t q = neighbour(p, d);
-      if (!tree_edge_open(p, d, q, tree) || !same_part(p, q)) continue;
+      if (!tree_edge_open(p, d, q, tree)) continue;
       if (tree_[q] == kFree) {
         tree_[q] = tree;
         parent_[q] = static_cast<std::uint8_t>(d ^ 1);
@@ -273,7 +218,7 @@ void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes, Part 
     } else {
       augment(k, meet_q, meet_d ^ 1, p);
     }
-    adopt(k, same_part);
+    adopt(k);
     current = p;  // p may still have unexplored open edges
     if ((++iterations & 0xFFFF) == 0 && k.report) k.report(std::min(1.0, double(head) / double(k.active.size())));
   }
@@ -323,8 +268,7 @@ void FlowGrid::augment(Search& k, std::int32_t a, int d, std::int32_t b) {
   ++k.augmentations;
 }
 
-template <class Part>
-void FlowGrid::adopt(Search& k, Part same_part) {
+void FlowGrid::adopt(Search& k) {
   for (std::size_t i = 0; i < k.orphans.size(); ++i) {
     const std::int32_t p = k.orphans[i];
     const std::uint8_t tree = tree_[p];
@@ -333,7 +277,7 @@ void FlowGrid::adopt(Search& k, Part same_part) {
     for (int d = 0; d < 6; ++d) {
       if (!(node_mask_[p] >> d & 1)) continue;
       const std::int32_t q = neighbour(p, d);
-      if (tree_[q] != tree || !same_part(p, q)) continue;
+      if (tree_[q] != tree) continue;
       // The edge q -> p (tree S) or p -> q (tree T) must be open.
       if (tree == kTreeS ? rcap_[q][d ^ 1] == 0 : rcap_[p][d] == 0) continue;
       std::uint32_t depth = 0;
@@ -374,7 +318,7 @@ void FlowGrid::adopt(Search& k, Part same_part) {
     for (int d = 0; d < 6; ++d) {
       if (!(node_mask_[p] >> d & 1)) continue;
       const std::int32_t q = neighbour(p, d);
-      if (tree_[q] != tree || !same_part(p, q)) continue;
+      if (tree_[q] != tree) continue;
       if (tree == kTreeS ? rcap_[q][d ^ 1] > 0 : rcap_[p][d] > 0) activate(k, q);
       if (parent_[q] != kTerminal && parent_[q] != kOrphan && parent_[q] == (d ^ 1)) make_orphan(k, q);
     }

@@ -21,11 +21,21 @@ std::string operator_names() {
   return names;
 }
 
-StepResult apply_step(volume::Volume& volume, const Step& step, const SweepOptions& opts) {
+namespace {
+
+// InputError for a count outside [1, the row's max_count].
+void check_count(const Step& step) {
   const OperatorInfo& info = operator_info(step.op);
   if (step.sweeps < 1 || step.sweeps > info.max_count)
     throw InputError(std::string(info.name) + ": " + (info.kind == OperatorKind::kDiffusion ? "reach " : "sweeps ") +
                      std::to_string(step.sweeps) + " not in [1, " + std::to_string(info.max_count) + "]");
+}
+
+}  // namespace
+
+StepResult apply_step(volume::Volume& volume, const Step& step, const SweepOptions& opts) {
+  check_count(step);
+  const OperatorInfo& info = operator_info(step.op);
   StepResult result;
   if (info.kind == OperatorKind::kDiffusion) {
     DiffuseOptions diffuse_opts = diffuse_options(step, opts.box);
@@ -59,10 +69,7 @@ StepResult apply_step(volume::Volume& volume, const Step& step, const SweepOptio
 }
 
 std::int64_t apply_recipe(volume::Volume& volume, std::span<const Step> steps, const SweepOptions& opts) {
-  for (const Step& step : steps)
-    if (step.sweeps < 1)
-      throw InputError("recipe step " + std::string(operator_name(step.op)) + ":" + std::to_string(step.sweeps) +
-                       ": sweeps must be >= 1");
+  for (const Step& step : steps) check_count(step);  // every step before the first is applied
   // Progress after each sweep and each solve, as one fraction of the recipe.
   int total = 0;
   for (const Step& step : steps) total += is_diffusion(step.op) ? 1 : step.sweeps;

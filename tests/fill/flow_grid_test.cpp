@@ -3,10 +3,8 @@
 // sets across tile borders, face capacities up to the byte's limit both ways,
 // terminal faces on either side; the flow's value and the source side
 // (the nodes reachable from the source in the residual graph, the same for
-// every maximum flow) must be equal, for every thread count and with the
-// slab split forced on every component.
+// every maximum flow) must be equal, for every thread count.
 #include <gtest/gtest.h>
-#include <tbb/info.h>
 
 #include <deque>
 #include <limits>
@@ -122,7 +120,7 @@ Answer edmonds_karp(const Problem& p) {
   }
 }
 
-Answer solve(const Problem& p, int threads, std::size_t split_nodes, FlowGrid::Work* work = nullptr) {
+Answer solve(const Problem& p, int threads, FlowGrid::Work* work = nullptr) {
   FlowGrid grid(p.dims);
   for (int z = 0; z < p.dims.z; ++z)
     for (int y = 0; y < p.dims.y; ++y)
@@ -146,7 +144,7 @@ Answer solve(const Problem& p, int threads, std::size_t split_nodes, FlowGrid::W
       }
   grid.finalize_terminals();
   Answer a;
-  a.flow = grid.max_flow(threads, {}, split_nodes);
+  a.flow = grid.max_flow(threads, {});
   a.source_side.assign(p.node.size(), 0);
   for (int z = 0; z < p.dims.z; ++z)
     for (int y = 0; y < p.dims.y; ++y)
@@ -173,15 +171,11 @@ TEST(FlowGrid, EqualsEdmondsKarpOnRandomGrids) {
     const Problem p = random_problem(dims, 0.55 + 0.03 * (seed % 10), seed % 3 == 0 ? 300 : 12, rng);
     const Answer want = edmonds_karp(p);
     FlowGrid::Work work;
-    expect_same(solve(p, 1, FlowGrid::kNoSplit, &work), want, p, "seed " + std::to_string(seed));
+    expect_same(solve(p, 1, &work), want, p, "seed " + std::to_string(seed));
     augmentations += work.augmentations, orphans += work.orphans;
-    for (const int threads : {2, 3}) {
-      expect_same(solve(p, threads, 0, &work), want, p,
-                  "seed " + std::to_string(seed) + ", slabs, " + std::to_string(threads) + " threads");
-      if (threads == 2 && tbb::info::default_concurrency() > 1) {
-        EXPECT_GT(work.split_components, 0);
-      }
-    }
+    for (const int threads : {2, 3})
+      expect_same(solve(p, threads), want, p,
+                  "seed " + std::to_string(seed) + ", " + std::to_string(threads) + " threads");
   }
   // The cases reached BK's every step: augmenting paths and orphans to adopt.
   EXPECT_GT(augmentations, 1000);

@@ -18,7 +18,6 @@
 #include <array>
 #include <cstdint>
 #include <functional>
-#include <limits>
 #include <span>
 #include <vector>
 
@@ -94,21 +93,11 @@ class FlowGrid {
 
   // Step 4. Returns the value of the minimum cut. The connected components
   // of the graph are independent problems, solved on `threads` threads
-  // (0 = all cores); the result does not depend on the count. A component
-  // of more than split_nodes nodes is first solved in slabs of tiles along
-  // z, side by side, each slab's search confined to its own nodes (the flow
-  // it finds is a flow of the whole component), then once over the whole
-  // component from that flow. Any flow may start the search and the
-  // residual graph's source side at the end is the same, so the labelling
-  // and the flow's value equal those of one search. The split is off by
-  // default: on 2 cores it cut the dragon's exact solve from 2.6 s to 2.1 s
-  // but raised the bunny's at 0.125 mm from 2.7 s to 3.3 s, and the coarse
-  // graph's from 0.53 s to 0.92 s (docs/evidence/cut.md).
-  std::int64_t max_flow(int threads, const std::function<void(double)>& report, std::size_t split_nodes = kNoSplit);
-  static constexpr std::size_t kNoSplit = std::numeric_limits<std::size_t>::max();
+  // (0 = all cores); the result does not depend on the count.
+  std::int64_t max_flow(int threads, const std::function<void(double)>& report);
   // What the last max_flow did (for tests: that a case reached a path).
   struct Work {
-    std::int64_t augmentations = 0, orphans = 0, split_components = 0;
+    std::int64_t augmentations = 0, orphans = 0;
   };
   const Work& work() const { return work_; }
   bool source_side(std::int32_t s) const { return tree_[s] == kTreeS; }
@@ -119,8 +108,7 @@ class FlowGrid {
   std::size_t bytes() const {
     auto held = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
     return held(tile_base_) + held(tiles_) + held(neighbour_tile_) + held(rcap_) + held(node_mask_) + held(tcap_) +
-           held(touches_) + held(tree_) + held(parent_) + held(is_node_) + held(active_flag_) + held(ts_) +
-           held(dist_) + held(part_of_tile_);
+           held(touches_) + held(tree_) + held(parent_) + held(is_node_) + held(active_flag_) + held(ts_) + held(dist_);
   }
 
  private:
@@ -153,28 +141,6 @@ class FlowGrid {
     std::function<void(double)> report;
   };
 
-  // Which neighbours a search may use: any (AnyPart), or only those in the
-  // same slab of tiles (SamePart, part_of_tile_ per allocated tile).
-  struct AnyPart {
-    bool operator()(std::int32_t, std::int32_t) const { return true; }
-  };
-  struct SamePart {
-    const std::uint16_t* part_of_tile;
-    bool operator()(std::int32_t p, std::int32_t q) const {
-      return part_of_tile[p >> kSlotShift] == part_of_tile[q >> kSlotShift];
-    }
-  };
-  // The tile row (z) of a slot.
-  std::int64_t tile_z(std::int32_t s) const {
-    return tiles_[static_cast<std::size_t>(s >> kSlotShift)] / (std::int64_t{tdims_.x} * tdims_.y);
-  }
-
-  // One component (`nodes` in slot order, hence by tile row) in `slabs`
-  // slabs of whole tile rows with about as many nodes each, side by side,
-  // then whole (see max_flow). Returns the component's flow.
-  std::int64_t max_flow_in_slabs(std::span<const std::int32_t> nodes, int slabs,
-                                 const std::function<void(double)>& report);
-
   // The nodes grouped by connected component (each group in slot order),
   // largest component first; first[c] .. first[c + 1] is component c.
   void components(std::vector<std::int32_t>& order, std::vector<std::size_t>& first);
@@ -192,10 +158,8 @@ class FlowGrid {
     }
   }
 
-  // Solves the component whose nodes (in slot order) are `nodes`, using
-  // only the edges between nodes that `same_part` joins.
-  template <class Part>
-  void max_flow_bk(Search& k, std::span<const std::int32_t> nodes, Part same_part);
+  // Solves the component whose nodes (in slot order) are `nodes`.
+  void max_flow_bk(Search& k, std::span<const std::int32_t> nodes);
 
   // Pushes the bottleneck along source -> ... -> a -(d)-> b -> ... -> sink.
   void augment(Search& k, std::int32_t a, int d, std::int32_t b);
@@ -208,8 +172,7 @@ class FlowGrid {
 
   // Finds each orphan a new parent in its tree whose path to the terminal is
   // intact, or frees it (and orphans its children).
-  template <class Part>
-  void adopt(Search& k, Part same_part);
+  void adopt(Search& k);
 
   Dims dims_, tdims_;
   std::vector<std::int32_t> tile_base_;            // per tile: first slot, or -1
@@ -221,7 +184,6 @@ class FlowGrid {
   std::vector<std::uint8_t> touches_;              // bit 0: a face toward the source, bit 1: toward the sink
   std::vector<std::uint8_t> tree_, parent_, is_node_, active_flag_;
   std::vector<std::uint32_t> ts_, dist_;
-  std::vector<std::uint16_t> part_of_tile_;  // per allocated tile: its slab (max_flow_in_slabs)
   std::int64_t constant_flow_ = 0, nodes_ = 0;
   Work work_;
 };
