@@ -8,9 +8,12 @@
 #include <numbers>
 #include <string>
 
+#include <tbb/task_arena.h>
+
 #include "handles/detail/mesh_loops.h"
 #include "handles/detail/reeb_sweep.h"
 #include "handles/detail/solid_grid.h"
+#include "core/parallel.h"
 
 namespace holefill::handles {
 
@@ -687,9 +690,9 @@ void validate(const HandleRemovalOptions& opts) {
     throw InputError("handles: genus_target: " + std::to_string(*opts.genus_target) + " is negative");
 }
 
-HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* before_cut,
-                                  const HandleRemovalOptions& opts) {
-  validate(opts);
+namespace {
+
+HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_cut, const HandleRemovalOptions& opts) {
   const double h = filled.voxel_size_m();
   const int radius = opts.genus_target ? 16 : search_radius_for(opts.max_loop_m, h);
   if (opts.progress) opts.progress("handles", 0.0);
@@ -748,8 +751,12 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
         sites.push_back({s.repair, std::move(s.voxels)});
     return sites;
   };
-  // The genus is tracked only to stop at a target.
-  std::int64_t genus = opts.genus_target ? detail::topology_of(grid).genus : 0;
+  // The genus now, kept up to date as sites apply: a search can only lower
+  // it, so none runs once it is 0 (the result is the same).
+  std::int64_t genus = changed.empty() ? stats.before.genus : detail::topology_of(grid).genus;
+  // A site is applied only if it lowers the genus, so a solid without
+  // handles skips the searches, which are most of the stage's cost.
+  auto searching = [&] { return genus > 0 && !(opts.genus_target && genus <= *opts.genus_target); };
   // Applies the sites under the threshold, fewest voxels first, each only
   // if it removes handles (try_apply); with `judge`, only those whose every
   // voxel the evidence rule allows.
@@ -772,7 +779,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
     });
     stats.candidate_sites += static_cast<std::int64_t>(candidates.size());
     for (Candidate& c : candidates) {
-      if (opts.genus_target && genus <= *opts.genus_target) break;
+      if (!searching()) break;
       if (judge && !site_allowed(grid, sites[c.site], filled, opts.evidence, opts.weak_evidence, unresolved)) continue;
       const int change = try_apply(grid, sites[c.site]);
       if (change == 0) {
@@ -790,15 +797,10 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
       changed.insert(changed.end(), sites[c.site].voxels.begin(), sites[c.site].voxels.end());
     }
   };
-  // A solid without handles has none to remove: removing specks and
-  // filling cavities only takes surfaces away, and a site is applied only
-  // if it lowers the genus. The searches are skipped (the result is the
-  // same), which is most of the stage's cost on such a model.
-  const bool has_handles = stats.before.genus > 0;
   // First search: only flippable voxels grow and thin (or make the sweep's
   // cross-sections), so every site respects the evidence, even where it must
   // go round voxels that may not flip.
-  if (has_handles) apply_sites(find_candidates(), false);
+  if (searching()) apply_sites(find_candidates(), false);
   if (opts.progress) opts.progress("handles", 0.6);
   // Second search, around the first search's failures, over every voxel
   // there, keeping only the sites that the evidence allows. Thinning among
@@ -809,7 +811,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   // stage's time and find no further handle (docs/evidence/handles.md).
   // Every voxel in the boxes takes part, and only there: the rest was
   // searched already.
-  if (opts.second_search && !failed.empty() && !(opts.genus_target && genus <= *opts.genus_target)) {
+  if (opts.second_search && !failed.empty() && searching()) {
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
     const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
@@ -833,7 +835,7 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   // them. The growth reaches only as far as such a tunnel is wide, so this
   // costs a fraction of the first search.
   const double unresolved_m = opts.evidence.unresolved_loop_m;
-  if (has_handles && unresolved_m > 0 && !(opts.genus_target && genus <= *opts.genus_target)) {
+  if (unresolved_m > 0 && searching()) {
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
     const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
@@ -853,6 +855,15 @@ HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* 
   if (opts.explain_kept && stats.after.genus > 0) explain_kept(filled, before_cut, opts, radius, stats);
   if (opts.progress) opts.progress("handles", 1.0);
   return stats;
+}
+
+}  // namespace
+
+HandleRemovalStats remove_handles(volume::Volume& filled, const volume::Volume* before_cut,
+                                  const HandleRemovalOptions& opts) {
+  validate(opts);
+  tbb::task_arena arena(arena_threads(opts.threads));
+  return arena.execute([&] { return remove(filled, before_cut, opts); });
 }
 
 int search_radius_for(double max_loop_m, double voxel_size_m) {

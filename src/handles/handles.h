@@ -236,6 +236,9 @@ struct HandleRemovalOptions {
   // as the removal's, which costs about as much as the first search
   // (docs/evidence/handles.md).
   bool explain_kept = true;
+  // Worker threads of the dense passes (0 = all cores); the searches
+  // themselves are sequential.
+  int threads = 0;
   ProgressFn progress{};
 };
 

@@ -3,7 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "handles/detail/solid_grid.h"
 #include "mesh/mesh.h"
@@ -29,80 +34,120 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   if (weak_evidence && weak_evidence->dims() != d)
     throw InputError("handles: the weak-evidence volume has other dimensions than the filled one");
   if (!rule.flip_weak_empty && !rule.flip_disputed_seen) weak_evidence = nullptr;
-  std::vector<volume::Element> line(static_cast<std::size_t>(d.x));
-  std::vector<volume::State> states(static_cast<std::size_t>(d.x)), weak(static_cast<std::size_t>(d.x)),
-      before(static_cast<std::size_t>(d.x));
-  Box inside_box{d.x, -1, d.y, -1, d.z, -1};
-  for (int z = 0; z < d.z; ++z)
-    for (int y = 0; y < d.y; ++y) {
-      volume::Element constant;
-      if (filled.line_is_constant(y, z, &constant) && !element_is_inside(constant)) continue;
-      // States alone say UNSEEN; a SEEN voxel needs its distance.
-      filled.encoded_line(y, z).decode_states(states);
-      bool has_seen = false;
-      for (volume::State st : states) has_seen |= st == volume::State::kSeen;
-      if (has_seen) filled.read_line(y, z, line);
-      int first = -1, last = -1;
-      for (int x = 0; x < d.x; ++x)
-        if (states[x] == volume::State::kUnseen || (has_seen && element_is_inside(line[x]))) {
-          if (first < 0) first = x;
-          last = x;
-        }
-      if (first < 0) continue;
-      inside_box = {std::min(inside_box.x0, first), std::max(inside_box.x1, last), std::min(inside_box.y0, y),
-                    std::max(inside_box.y1, y),     std::min(inside_box.z0, z),    std::max(inside_box.z1, z)};
+  // One line's decoding: the states, and the elements of its SEEN voxels
+  // only (the other states say everything the grid needs).
+  struct LineScratch {
+    explicit LineScratch(int n) : states(n), before(n), weak(n), seen(n) {}
+    std::vector<volume::State> states, before, weak;
+    std::vector<volume::Element> seen;
+    std::vector<std::array<int, 2>> seen_spans;
+    bool is_inside(int x) const {
+      return states[x] == volume::State::kUnseen ||
+             (states[x] == volume::State::kSeen && element_is_inside(seen[static_cast<std::size_t>(x)]));
     }
+  };
+  const auto unite = [](const Box& a, const Box& b) {
+    return Box{std::min(a.x0, b.x0), std::max(a.x1, b.x1), std::min(a.y0, b.y0),
+               std::max(a.y1, b.y1), std::min(a.z0, b.z0), std::max(a.z1, b.z1)};
+  };
+  const Box none{d.x, -1, d.y, -1, d.z, -1};
+  Box inside_box = tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, d.z), none,
+      [&](const tbb::blocked_range<int>& zs, Box box) {
+        LineScratch line(d.x);
+        for (int z = zs.begin(); z < zs.end(); ++z)
+          for (int y = 0; y < d.y; ++y) {
+            volume::Element constant;
+            if (filled.line_is_constant(y, z, &constant) && !element_is_inside(constant)) continue;
+            filled.encoded_line(y, z).decode_seen(line.states, line.seen, line.seen_spans);
+            int first = 0, last = d.x - 1;
+            while (first < d.x && !line.is_inside(first)) ++first;
+            if (first == d.x) continue;
+            while (!line.is_inside(last)) --last;
+            box = unite(box, Box{first, last, y, y, z, z});
+          }
+        return box;
+      },
+      unite);
   if (inside_box.is_empty()) inside_box = {0, 0, 0, 0, 0, 0};
   offset_ = {inside_box.x0 - border, inside_box.y0 - border, inside_box.z0 - border};
   nx_ = inside_box.x1 - inside_box.x0 + 1 + 2 * border;
   ny_ = inside_box.y1 - inside_box.y0 + 1 + 2 * border;
   nz_ = inside_box.z1 - inside_box.z0 + 1 + 2 * border;
-  flags_.assign(static_cast<std::size_t>(nx_) * ny_ * nz_, std::uint8_t(kBeyond << kEvidenceShift));
+  size_ = static_cast<std::size_t>(nx_) * ny_ * nz_;
+  flags_ = std::make_unique_for_overwrite<std::uint8_t[]>(size_);
   for (int b = 0; b < 27; ++b)
     offsets_[b] = (b % 3 - 1) + std::ptrdiff_t{nx_} * ((b / 3 % 3 - 1) + std::ptrdiff_t{ny_} * (b / 9 - 1));
 
+  // The flags of a voxel that is not SEEN, by its state now, its state
+  // before the cut and its weak mark (SEEN voxels need their element).
+  auto flags_of = [&](const volume::Element& now, volume::State was, bool weak) {
+    std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was) << kEvidenceShift);
+    if (element_is_inside(now)) f |= kInside | kOrigInside;
+    if (evidence_allows(rule, now, was, weak)) f |= kFlippable;
+    return f;
+  };
+  std::array<std::array<std::array<std::uint8_t, 2>, 3>, 2> unseen_or_empty{};  // [now is UNSEEN][was][weak]
+  for (int u = 0; u < 2; ++u)
+    for (int was = 0; was < 3; ++was)
+      for (int weak = 0; weak < 2; ++weak)
+        unseen_or_empty[u][was][weak] =
+            flags_of(u ? volume::Element::unseen() : volume::Element::empty(), static_cast<volume::State>(was), weak);
+
+  const std::uint8_t beyond = std::uint8_t(kBeyond << kEvidenceShift);
   const int x_lo = std::max(0, offset_[0]), x_hi = std::min(d.x - 1, offset_[0] + nx_ - 1);
-  for (int gz = 0; gz < nz_; ++gz) {
-    const int z = gz + offset_[2];
-    if (z < 0 || z >= d.z) continue;
-    for (int gy = 0; gy < ny_; ++gy) {
-      const int y = gy + offset_[1];
-      if (y < 0 || y >= d.y) continue;
-      std::uint8_t* row = &flags_[index(0, gy, gz)];
-      // Constant lines (most of them, away from the surface) in one fill.
-      volume::Element now, was, weak_line = volume::Element::empty();
-      const bool weak_constant = !weak_evidence || weak_evidence->line_is_constant(y, z, &weak_line);
-      if (weak_constant && weak_line.state == volume::State::kEmpty && filled.line_is_constant(y, z, &now) &&
-          (before_cut ? before_cut->line_is_constant(y, z, &was) : (was = now, true))) {
-        // The cut never changes SEEN voxels: their evidence is their own.
-        const volume::State was_state = now.state == volume::State::kSeen ? now.state : was.state;
-        std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was_state) << kEvidenceShift);
-        if (element_is_inside(now)) f |= kInside | kOrigInside;
-        if (evidence_allows(rule, now, was_state, false)) f |= kFlippable;
-        std::memset(row + (x_lo - offset_[0]), f, static_cast<std::size_t>(x_hi - x_lo + 1));
-        continue;
-      }
-      filled.read_line(y, z, line);
-      if (before_cut) before_cut->encoded_line(y, z).decode_states(before);
-      if (weak_evidence) weak_evidence->encoded_line(y, z).decode_states(weak);
-      for (int x = x_lo; x <= x_hi; ++x) {
-        const volume::Element& e = line[x];
-        const volume::State was = before_cut && e.state != volume::State::kSeen ? before[x] : e.state;
-        std::uint8_t f = static_cast<std::uint8_t>(static_cast<unsigned>(was) << kEvidenceShift);
-        if (element_is_inside(e)) f |= kInside | kOrigInside;
-        if (evidence_allows(rule, e, was, weak_evidence && weak[x] == volume::State::kUnseen)) f |= kFlippable;
-        row[x - offset_[0]] = f;
+  // Rows are independent: each is written by one task, the first to touch
+  // its memory.
+  tbb::parallel_for(tbb::blocked_range<int>(0, nz_), [&](const tbb::blocked_range<int>& gzs) {
+    LineScratch line(d.x);
+    for (int gz = gzs.begin(); gz < gzs.end(); ++gz) {
+      const int z = gz + offset_[2];
+      for (int gy = 0; gy < ny_; ++gy) {
+        const int y = gy + offset_[1];
+        std::uint8_t* row = &flags_[index(0, gy, gz)];
+        if (z < 0 || z >= d.z || y < 0 || y >= d.y || x_lo > x_hi) {
+          std::memset(row, beyond, static_cast<std::size_t>(nx_));
+          continue;
+        }
+        std::memset(row, beyond, static_cast<std::size_t>(x_lo - offset_[0]));
+        std::memset(row + (x_hi + 1 - offset_[0]), beyond, static_cast<std::size_t>(offset_[0] + nx_ - 1 - x_hi));
+        row -= offset_[0];  // indexed by volume x from here
+        // Constant lines (most of them, away from the surface) in one fill.
+        volume::Element now, was, weak_line = volume::Element::empty();
+        const bool weak_constant = !weak_evidence || weak_evidence->line_is_constant(y, z, &weak_line);
+        if (weak_constant && weak_line.state == volume::State::kEmpty && filled.line_is_constant(y, z, &now) &&
+            (before_cut ? before_cut->line_is_constant(y, z, &was) : (was = now, true))) {
+          // The cut never changes SEEN voxels: their evidence is their own.
+          const volume::State was_state = now.state == volume::State::kSeen ? now.state : was.state;
+          std::memset(row + x_lo, flags_of(now, was_state, false), static_cast<std::size_t>(x_hi - x_lo + 1));
+          continue;
+        }
+        filled.encoded_line(y, z).decode_seen(line.states, line.seen, line.seen_spans);
+        if (before_cut) before_cut->encoded_line(y, z).decode_states(line.before);
+        if (weak_evidence) weak_evidence->encoded_line(y, z).decode_states(line.weak);
+        for (int x = x_lo; x <= x_hi; ++x) {
+          const volume::State st = line.states[x];
+          const bool weak = weak_evidence && line.weak[x] == volume::State::kUnseen;
+          if (st == volume::State::kSeen) {
+            row[x] = flags_of(line.seen[static_cast<std::size_t>(x)], st, weak);
+            continue;
+          }
+          const volume::State was_state = before_cut ? line.before[x] : st;
+          row[x] = unseen_or_empty[st == volume::State::kUnseen][static_cast<int>(was_state)][weak];
+        }
       }
     }
-  }
+  });
 }
 
 Components label_components(const SolidGrid& grid, bool inside) {
   Components out;
   std::vector<std::size_t> row_first(static_cast<std::size_t>(grid.ny()) * grid.nz() + 1, 0);
-  for (int z = 0; z < grid.nz(); ++z)
+  // The runs of each z plane, found in parallel and joined in scan order.
+  std::vector<std::vector<Components::Run>> plane_runs(static_cast<std::size_t>(grid.nz()));
+  tbb::parallel_for(0, grid.nz(), [&](int z) {
+    std::vector<Components::Run>& runs = plane_runs[static_cast<std::size_t>(z)];
     for (int y = 0; y < grid.ny(); ++y) {
-      row_first[std::size_t(y) + std::size_t(grid.ny()) * z] = out.runs.size();
       const std::uint8_t* row = grid.data() + grid.index(0, y, z);
       // Runs are long: step 8 voxels at a time while a word's inside bits
       // all agree.
@@ -123,10 +168,22 @@ Components label_components(const SolidGrid& grid, bool inside) {
         if (x >= n) break;
         const int start = x;
         skip_while(inside);
-        out.runs.push_back({start, x - 1, y, z, 0});
+        runs.push_back({start, x - 1, y, z, 0});
       }
     }
-  row_first.back() = out.runs.size();
+  });
+  std::size_t total = 0;
+  for (const auto& runs : plane_runs) total += runs.size();
+  out.runs.reserve(total);
+  for (const auto& runs : plane_runs) {
+    for (const Components::Run& run : runs) {
+      const std::size_t row = std::size_t(run.y) + std::size_t(grid.ny()) * run.z;
+      ++row_first[row + 1];
+    }
+    out.runs.insert(out.runs.end(), runs.begin(), runs.end());
+  }
+  plane_runs = {};
+  for (std::size_t r = 1; r < row_first.size(); ++r) row_first[r] += row_first[r - 1];
   DisjointSets sets;
   for (std::size_t r = 0; r < out.runs.size(); ++r) sets.add();
   // Rows earlier in scan order that can touch row (y, z), with how far in x
@@ -183,41 +240,46 @@ SolidTopology topology_of(const SolidGrid& grid, const Components& solid) {
     row_lo[r] = std::min(row_lo[r], run.x0);
     row_hi[r] = std::max(row_hi[r], run.x1);
   }
-  std::int64_t chi_x4 = 0;
-  for (int z = 0; z + 1 < grid.nz(); ++z)
-    for (int y = 0; y + 1 < grid.ny(); ++y) {
-      int lo = INT32_MAX, hi = -1;
-      for (int k = 0; k < 4; ++k) {
-        const std::size_t r = std::size_t(y + (k & 1)) + std::size_t(grid.ny()) * (z + (k >> 1));
-        lo = std::min(lo, row_lo[r]);
-        hi = std::max(hi, row_hi[r]);
-      }
-      if (hi < 0) continue;
-      std::array<std::size_t, 4> base{};
-      for (int k = 0; k < 4; ++k) base[k] = grid.index(0, y + (k & 1), z + (k >> 1));
-      for (int x = std::max(0, lo - 1); x <= hi && x + 1 < grid.nx(); ++x) {
-        // Eight cubes at once that are all inside contribute nothing.
-        if (x + 9 < grid.nx()) {
-          bool uniform = true;
-          for (int k = 0; k < 4 && uniform; ++k) {
-            std::uint64_t a, b;
-            std::memcpy(&a, grid.data() + base[k] + x, 8);
-            std::memcpy(&b, grid.data() + base[k] + x + 1, 8);
-            uniform = (a & kInsideBits) == kInsideBits && (b & kInsideBits) == kInsideBits;
+  const std::int64_t chi_x4 = tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, std::max(0, grid.nz() - 1)), std::int64_t{0},
+      [&](const tbb::blocked_range<int>& zs, std::int64_t chi_x4) {
+        for (int z = zs.begin(); z < zs.end(); ++z)
+          for (int y = 0; y + 1 < grid.ny(); ++y) {
+            int lo = INT32_MAX, hi = -1;
+            for (int k = 0; k < 4; ++k) {
+              const std::size_t r = std::size_t(y + (k & 1)) + std::size_t(grid.ny()) * (z + (k >> 1));
+              lo = std::min(lo, row_lo[r]);
+              hi = std::max(hi, row_hi[r]);
+            }
+            if (hi < 0) continue;
+            std::array<std::size_t, 4> base{};
+            for (int k = 0; k < 4; ++k) base[k] = grid.index(0, y + (k & 1), z + (k >> 1));
+            for (int x = std::max(0, lo - 1); x <= hi && x + 1 < grid.nx(); ++x) {
+              // Eight cubes at once that are all inside contribute nothing.
+              if (x + 9 < grid.nx()) {
+                bool uniform = true;
+                for (int k = 0; k < 4 && uniform; ++k) {
+                  std::uint64_t a, b;
+                  std::memcpy(&a, grid.data() + base[k] + x, 8);
+                  std::memcpy(&b, grid.data() + base[k] + x + 1, 8);
+                  uniform = (a & kInsideBits) == kInsideBits && (b & kInsideBits) == kInsideBits;
+                }
+                if (uniform) {
+                  x += 7;
+                  continue;
+                }
+              }
+              int mask = 0;
+              for (int k = 0; k < 4; ++k) {
+                mask |= (grid[base[k] + x] & kInside) << (2 * k);
+                mask |= (grid[base[k] + x + 1] & kInside) << (2 * k + 1);
+              }
+              chi_x4 += table[mask];
+            }
           }
-          if (uniform) {
-            x += 7;
-            continue;
-          }
-        }
-        int mask = 0;
-        for (int k = 0; k < 4; ++k) {
-          mask |= (grid[base[k] + x] & kInside) << (2 * k);
-          mask |= (grid[base[k] + x + 1] & kInside) << (2 * k + 1);
-        }
-        chi_x4 += table[mask];
-      }
-    }
+        return chi_x4;
+      },
+      std::plus<>());
   const Components outside = label_components(grid, false);
   SolidTopology t;
   t.components = static_cast<std::int64_t>(solid.voxels.size());

@@ -77,7 +77,7 @@ struct DepthImage {
     int blocks_x = 0, blocks_y = 0;
     std::vector<Block> blocks;  // row-major
   };
-  static constexpr int kFinestBlockShift = 3;
+  static constexpr int kFinestBlockShift = 2;
   std::vector<Level> pyramid;
   bool is_empty() const { return width == 0; }
 };
@@ -556,29 +556,28 @@ struct LineMap {
   float au, bu, av, bv, az, bz;
 };
 
-// The most blocks blocks_under reads: it takes the finest level of the
-// pyramid where the segment's pixels span no more.
+// The most blocks a run's test reads: it takes the finest level of the
+// pyramid where the run's pixels span no more.
 constexpr int kMaxBlocksRead = 9;
+// The same for a brick of voxels (bricks are fewer, and wider).
+constexpr int kMaxBrickBlocksRead = 16;
 
-// The bounds of the pyramid's blocks under every pixel that a voxel of
-// [i0, i1] can take as nearest (its pixel box with a pixel of slack, so
-// that the rounding of the per-voxel arithmetic cannot leave it), at the
-// finest level where that box spans at most kMaxBlocksRead blocks; none
-// unless every voxel's bilinear cell lies inside the image, as the voxel
-// loop requires (or it skips some of them for another reason).
-std::optional<DepthImage::Block> blocks_under(const DepthImage& img, const LineMap& m, int i0, int i1) {
-  const float f0 = static_cast<float>(i0), f1 = static_cast<float>(i1);
-  const float u0 = m.au + m.bu * f0, u1 = m.au + m.bu * f1;
-  const float v0 = m.av + m.bv * f0, v1 = m.av + m.bv * f1;
-  const float u_lo = std::min(u0, u1), u_hi = std::max(u0, u1);
-  const float v_lo = std::min(v0, v1), v_hi = std::max(v0, v1);
-  if (!(u_lo >= 0.01f && v_lo >= 0.01f && u_hi < img.width - 1.01f && v_hi < img.height - 1.01f)) return {};
+// The bounds of the pyramid's blocks under every pixel that a voxel can
+// take as nearest when its image position lies in [u_lo, u_hi] x [v_lo,
+// v_hi] (that box with a pixel of slack, so that the rounding of the
+// per-voxel arithmetic cannot leave it), at the finest level where that box
+// spans at most max_blocks blocks; none unless every such voxel's bilinear
+// cell lies inside the image, as the voxel loop requires (or it skips some
+// of them for another reason).
+template <class T>
+std::optional<DepthImage::Block> blocks_in(const DepthImage& img, T u_lo, T u_hi, T v_lo, T v_hi, int max_blocks) {
+  if (!(u_lo >= T(0.01) && v_lo >= T(0.01) && u_hi < img.width - T(1.01) && v_hi < img.height - T(1.01))) return {};
   const int c_lo = std::max(0, static_cast<int>(u_lo) - 1), c_hi = std::min(img.width - 1, static_cast<int>(u_hi) + 2);
   const int r_lo = std::max(0, static_cast<int>(v_lo) - 1), r_hi = std::min(img.height - 1, static_cast<int>(v_hi) + 2);
   std::size_t level = 0;
   int shift = DepthImage::kFinestBlockShift;
   while (level + 1 < img.pyramid.size() &&
-         ((c_hi >> shift) - (c_lo >> shift) + 1) * ((r_hi >> shift) - (r_lo >> shift) + 1) > kMaxBlocksRead) {
+         ((c_hi >> shift) - (c_lo >> shift) + 1) * ((r_hi >> shift) - (r_lo >> shift) + 1) > max_blocks) {
     ++level;
     ++shift;
   }
@@ -589,6 +588,24 @@ std::optional<DepthImage::Block> blocks_under(const DepthImage& img, const LineM
       under.add(blocks.blocks[std::size_t(by) * blocks.blocks_x + bx]);
   return under;
 }
+
+// blocks_in for the voxels [i0, i1] of a line, at the positions the voxel
+// loop computes for its ends.
+std::optional<DepthImage::Block> blocks_under(const DepthImage& img, const LineMap& m, int i0, int i1) {
+  const float f0 = static_cast<float>(i0), f1 = static_cast<float>(i1);
+  const float u0 = m.au + m.bu * f0, u1 = m.au + m.bu * f1;
+  const float v0 = m.av + m.bv * f0, v1 = m.av + m.bv * f1;
+  return blocks_in(img, std::min(u0, u1), std::max(u0, u1), std::min(v0, v1), std::max(v0, v1), kMaxBlocksRead);
+}
+
+// A brick of voxels against one scan, decided from the pyramid before its
+// lines are walked: every voxel of it carved, every voxel skipped, or
+// neither (its lines go on as if no brick had been tested).
+enum class Brick : std::uint8_t { kMixed, kCarve, kSkip };
+// Bricks are kBrickVoxels on a side: a tile of kBrickVoxels^2 lines is
+// tested brick by brick along x, in chunks (kChunkVoxels divides it).
+constexpr int kBrickShift = 3, kBrickVoxels = 1 << kBrickShift;
+static_assert(kBrickVoxels % kChunkVoxels == 0);
 
 class Merger {
  public:
@@ -603,12 +620,63 @@ class Merger {
         taper_(opts.taper_back),
         skip_far_runs_(opts.skip_far_runs) {}
 
-  // Accumulates every scan along line (j, k); returns false when no scan
-  // reached it (the line stays UNSEEN).
-  bool accumulate(int j, int k, LineAccumulator& acc) const {
+  // Bricks per line: the size of one scan's part of decide_bricks' states.
+  int bricks_per_line() const { return ((dims_.x - 1) >> kBrickShift) + 1; }
+
+  // The bricks of the tile of lines [j0, j1] x [k0, k1] (at most
+  // kBrickVoxels each way), scan by scan: states[s * bricks_per_line() + b]
+  // for scan s and the brick of voxels [b, b + 1) * kBrickVoxels along x.
+  // A brick is carved (or skipped) whole where the pyramid's bounds under
+  // its image decide it as the voxel loop would each of its voxels; its
+  // image and depths come from the exact affine map, widened by the most
+  // that the voxel loop's float arithmetic can stray from it.
+  void decide_bricks(int j0, int j1, int k0, int k1, std::vector<Brick>& states) const {
+    const int per_line = bricks_per_line();
+    states.assign(images_.size() * static_cast<std::size_t>(per_line), Brick::kMixed);
+    if (!skip_far_runs_) return;
+    const float far = ramp_ + kMaxBilinearSpreadVoxels;
+    for (std::size_t s = 0; s < images_.size(); ++s) {
+      const DepthImage& img = images_[s];
+      if (img.is_empty()) continue;
+      const auto& m = img.to_image;
+      // Each row of the map over the tile's (j, k), then over x per brick.
+      std::array<double, 3> lo{}, hi{};
+      double z_reach = std::fabs(m[2][3]) + std::fabs(m[2][1]) * std::max(std::abs(j0), std::abs(j1)) +
+                       std::fabs(m[2][2]) * std::max(std::abs(k0), std::abs(k1));
+      for (int r = 0; r < 3; ++r) {
+        lo[r] = m[r][3] + std::min(m[r][1] * j0, m[r][1] * j1) + std::min(m[r][2] * k0, m[r][2] * k1);
+        hi[r] = m[r][3] + std::max(m[r][1] * j0, m[r][1] * j1) + std::max(m[r][2] * k0, m[r][2] * k1);
+      }
+      for (int b = 0; b < per_line; ++b) {
+        const int x0 = b << kBrickShift, x1 = std::min(dims_.x - 1, x0 + kBrickVoxels - 1);
+        std::array<double, 3> a{}, c{};
+        for (int r = 0; r < 3; ++r) {
+          a[r] = lo[r] + std::min(m[r][0] * x0, m[r][0] * x1);
+          c[r] = hi[r] + std::max(m[r][0] * x0, m[r][0] * x1);
+        }
+        const std::optional<DepthImage::Block> under = blocks_in(img, a[0], c[0], a[1], c[1], kMaxBrickBlocksRead);
+        if (!under) continue;
+        // The voxel loop's z = float(az) + float(bz) * i, each step rounded:
+        // within a few float epsilons of |az| + |bz i| of the exact value.
+        const double slack =
+            1e-3 + 8.0 * std::numeric_limits<float>::epsilon() * (z_reach + std::fabs(m[2][0]) * x1);
+        Brick& state = states[s * static_cast<std::size_t>(per_line) + static_cast<std::size_t>(b)];
+        if (a[2] > double{under->carve_depth} + far + 2 * slack)
+          state = Brick::kCarve;
+        else if (c[2] < double{under->min_depth} - far - 2 * slack)
+          state = Brick::kSkip;
+      }
+    }
+  }
+
+  // Accumulates every scan along line (j, k), with the states of its tile's
+  // bricks (decide_bricks); returns false when no scan reached it (the line
+  // stays UNSEEN).
+  bool accumulate(int j, int k, std::span<const Brick> bricks, LineAccumulator& acc) const {
     acc.clear();
-    for (const DepthImage& img : images_)
-      if (!img.is_empty()) accumulate_scan(img, j, k, acc);
+    const auto per_line = static_cast<std::size_t>(bricks_per_line());
+    for (std::size_t s = 0; s < images_.size(); ++s)
+      if (!images_[s].is_empty()) accumulate_scan(images_[s], j, k, bricks.subspan(s * per_line, per_line), acc);
     acc.prepare();
     return acc.is_reached();
   }
@@ -680,7 +748,8 @@ class Merger {
     float slack;
   };
 
-  void accumulate_scan(const DepthImage& img, int j, int k, LineAccumulator& acc) const {
+  void accumulate_scan(const DepthImage& img, int j, int k, std::span<const Brick> bricks,
+                       LineAccumulator& acc) const {
     const auto& m = img.to_image;
     const double au = m[0][1] * j + m[0][2] * k + m[0][3], bu = m[0][0];
     const double av = m[1][1] * j + m[1][2] * k + m[1][3], bv = m[1][0];
@@ -729,12 +798,27 @@ class Merger {
     // pyramid leaves mixed, then the voxels of each chunk it leaves mixed.
     // (Measured on the bunny: a third level, or halving instead, reads more
     // blocks than it saves voxels.)
+    // A chunk in a brick decided whole takes the brick's state.
+    auto brick_decides = [&](int chunk_lo, int chunk_hi) {
+      switch (bricks[static_cast<std::size_t>(chunk_lo >> kBrickShift)]) {
+        case Brick::kMixed: return false;
+        case Brick::kCarve:
+          if (carve_) acc.carve_run(chunk_lo, chunk_hi);
+          return true;
+        case Brick::kSkip: return true;
+      }
+      return false;
+    };
     for (int seg_lo = inner_lo; seg_lo <= inner_hi;) {
       const int seg_hi = std::min(inner_hi, (seg_lo | (kSegmentVoxels - 1)));
-      if (!decide(line, seg_lo, seg_hi, acc))
+      bool mixed_brick = false;
+      for (int b = seg_lo >> kBrickShift; b <= seg_hi >> kBrickShift; ++b)
+        mixed_brick = mixed_brick || bricks[static_cast<std::size_t>(b)] == Brick::kMixed;
+      if (!mixed_brick || !decide(line, seg_lo, seg_hi, acc))
         for (int chunk_lo = seg_lo; chunk_lo <= seg_hi;) {
           const int chunk_hi = std::min(seg_hi, chunk_lo | (kChunkVoxels - 1));
-          if (!decide(line, chunk_lo, chunk_hi, acc)) voxel_loop(line, chunk_lo, chunk_hi, acc);
+          if (!brick_decides(chunk_lo, chunk_hi) && !decide(line, chunk_lo, chunk_hi, acc))
+            voxel_loop(line, chunk_lo, chunk_hi, acc);
           chunk_lo = chunk_hi + 1;
         }
       seg_lo = seg_hi + 1;
@@ -935,38 +1019,47 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
   volume::Volume& vol = result.volume;
   const Merger merger(images, grid.dims, opts);
   const Dims d = grid.dims;
-  // Slabs of z go to the workers one batch at a time, so that progress is
-  // reported from the calling thread between batches.
-  const int batches = std::clamp(d.z / 4, 1, 64);
+  // Tiles of kBrickVoxels x kBrickVoxels lines, in slabs of z that go to
+  // the workers one batch at a time, so that progress is reported from the
+  // calling thread between batches.
+  const int tiles_y = ((d.y - 1) >> kBrickShift) + 1, tiles_z = ((d.z - 1) >> kBrickShift) + 1;
+  const int batches = std::clamp(tiles_z / 2, 1, 64);
   for (int b = 0; b < batches; ++b) {
-    const int z0 = static_cast<int>(std::int64_t{d.z} * b / batches);
-    const int z1 = static_cast<int>(std::int64_t{d.z} * (b + 1) / batches);
-    const std::int64_t first_line = std::int64_t{z0} * d.y, end_line = std::int64_t{z1} * d.y;
+    const int tz0 = static_cast<int>(std::int64_t{tiles_z} * b / batches);
+    const int tz1 = static_cast<int>(std::int64_t{tiles_z} * (b + 1) / batches);
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::int64_t>(first_line, end_line, 16),
-                        [&](const tbb::blocked_range<std::int64_t>& lines) {
-                          LineAccumulator acc(d.x);
-                          std::vector<volume::EncodedLine::Run> runs;
-                          std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
-                          for (std::int64_t line = lines.begin(); line < lines.end(); ++line) {
-                            const int j = static_cast<int>(line % d.y), k = static_cast<int>(line / d.y);
-                            if (!merger.accumulate(j, k, acc)) continue;
-                            if (!opts.skip_far_runs) {
-                              merger.encode_dense(acc, dense);
-                              vol.write_line(j, k, dense);
-                              if (with_evidence && merger.encode_dense_weak(acc, dense))
-                                result.weak_evidence.write_line(j, k, dense);
-                              continue;
-                            }
-                            merger.encode(acc, runs);
-                            volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
-                            vol.exchange_line(j, k, encoded);
-                            if (with_evidence && merger.encode_weak(acc, runs)) {
-                              encoded = volume::EncodedLine::encode(runs);
-                              result.weak_evidence.exchange_line(j, k, encoded);
-                            }
-                          }
-                        });
+      tbb::parallel_for(
+          tbb::blocked_range<std::int64_t>(std::int64_t{tz0} * tiles_y, std::int64_t{tz1} * tiles_y),
+          [&](const tbb::blocked_range<std::int64_t>& tiles) {
+            LineAccumulator acc(d.x);
+            std::vector<volume::EncodedLine::Run> runs;
+            std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
+            std::vector<Brick> bricks;
+            for (std::int64_t tile = tiles.begin(); tile < tiles.end(); ++tile) {
+              const int j0 = static_cast<int>(tile % tiles_y) << kBrickShift;
+              const int k0 = static_cast<int>(tile / tiles_y) << kBrickShift;
+              const int j1 = std::min(d.y, j0 + kBrickVoxels) - 1, k1 = std::min(d.z, k0 + kBrickVoxels) - 1;
+              merger.decide_bricks(j0, j1, k0, k1, bricks);
+              for (int k = k0; k <= k1; ++k)
+                for (int j = j0; j <= j1; ++j) {
+                  if (!merger.accumulate(j, k, bricks, acc)) continue;
+                  if (!opts.skip_far_runs) {
+                    merger.encode_dense(acc, dense);
+                    vol.write_line(j, k, dense);
+                    if (with_evidence && merger.encode_dense_weak(acc, dense))
+                      result.weak_evidence.write_line(j, k, dense);
+                    continue;
+                  }
+                  merger.encode(acc, runs);
+                  volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
+                  vol.exchange_line(j, k, encoded);
+                  if (with_evidence && merger.encode_weak(acc, runs)) {
+                    encoded = volume::EncodedLine::encode(runs);
+                    result.weak_evidence.exchange_line(j, k, encoded);
+                  }
+                }
+            }
+          });
     });
     if (opts.progress) opts.progress("merge", double(b + 1) / batches);
   }

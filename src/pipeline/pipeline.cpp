@@ -122,6 +122,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
     handles::HandleRemovalOptions stage = opts.handles;
     stage.evidence = handles::evidence_rule_for(volume, opts.handles.evidence);
     stage.weak_evidence = weak_evidence;
+    stage.threads = opts.threads;
     stage.progress = opts.progress;
     result.handles = handles::remove_handles(volume, &*before_cut, stage);
   }
