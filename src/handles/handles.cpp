@@ -10,10 +10,10 @@
 
 #include <tbb/task_arena.h>
 
+#include "core/parallel.h"
 #include "handles/detail/mesh_loops.h"
 #include "handles/detail/reeb_sweep.h"
 #include "handles/detail/solid_grid.h"
-#include "core/parallel.h"
 
 namespace holefill::handles {
 

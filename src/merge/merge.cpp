@@ -658,8 +658,7 @@ class Merger {
         if (!under) continue;
         // The voxel loop's z = float(az) + float(bz) * i, each step rounded:
         // within a few float epsilons of |az| + |bz i| of the exact value.
-        const double slack =
-            1e-3 + 8.0 * std::numeric_limits<float>::epsilon() * (z_reach + std::fabs(m[2][0]) * x1);
+        const double slack = 1e-3 + 8.0 * std::numeric_limits<float>::epsilon() * (z_reach + std::fabs(m[2][0]) * x1);
         Brick& state = states[s * static_cast<std::size_t>(per_line) + static_cast<std::size_t>(b)];
         if (a[2] > double{under->carve_depth} + far + 2 * slack)
           state = Brick::kCarve;
@@ -748,8 +747,7 @@ class Merger {
     float slack;
   };
 
-  void accumulate_scan(const DepthImage& img, int j, int k, std::span<const Brick> bricks,
-                       LineAccumulator& acc) const {
+  void accumulate_scan(const DepthImage& img, int j, int k, std::span<const Brick> bricks, LineAccumulator& acc) const {
     const auto& m = img.to_image;
     const double au = m[0][1] * j + m[0][2] * k + m[0][3], bu = m[0][0];
     const double av = m[1][1] * j + m[1][2] * k + m[1][3], bv = m[1][0];
@@ -1028,38 +1026,38 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
     const int tz0 = static_cast<int>(std::int64_t{tiles_z} * b / batches);
     const int tz1 = static_cast<int>(std::int64_t{tiles_z} * (b + 1) / batches);
     arena.execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<std::int64_t>(std::int64_t{tz0} * tiles_y, std::int64_t{tz1} * tiles_y),
-          [&](const tbb::blocked_range<std::int64_t>& tiles) {
-            LineAccumulator acc(d.x);
-            std::vector<volume::EncodedLine::Run> runs;
-            std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
-            std::vector<Brick> bricks;
-            for (std::int64_t tile = tiles.begin(); tile < tiles.end(); ++tile) {
-              const int j0 = static_cast<int>(tile % tiles_y) << kBrickShift;
-              const int k0 = static_cast<int>(tile / tiles_y) << kBrickShift;
-              const int j1 = std::min(d.y, j0 + kBrickVoxels) - 1, k1 = std::min(d.z, k0 + kBrickVoxels) - 1;
-              merger.decide_bricks(j0, j1, k0, k1, bricks);
-              for (int k = k0; k <= k1; ++k)
-                for (int j = j0; j <= j1; ++j) {
-                  if (!merger.accumulate(j, k, bricks, acc)) continue;
-                  if (!opts.skip_far_runs) {
-                    merger.encode_dense(acc, dense);
-                    vol.write_line(j, k, dense);
-                    if (with_evidence && merger.encode_dense_weak(acc, dense))
-                      result.weak_evidence.write_line(j, k, dense);
-                    continue;
-                  }
-                  merger.encode(acc, runs);
-                  volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
-                  vol.exchange_line(j, k, encoded);
-                  if (with_evidence && merger.encode_weak(acc, runs)) {
-                    encoded = volume::EncodedLine::encode(runs);
-                    result.weak_evidence.exchange_line(j, k, encoded);
-                  }
-                }
-            }
-          });
+      tbb::parallel_for(tbb::blocked_range<std::int64_t>(std::int64_t{tz0} * tiles_y, std::int64_t{tz1} * tiles_y),
+                        [&](const tbb::blocked_range<std::int64_t>& tiles) {
+                          LineAccumulator acc(d.x);
+                          std::vector<volume::EncodedLine::Run> runs;
+                          std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
+                          std::vector<Brick> bricks;
+                          for (std::int64_t tile = tiles.begin(); tile < tiles.end(); ++tile) {
+                            const int j0 = static_cast<int>(tile % tiles_y) << kBrickShift;
+                            const int k0 = static_cast<int>(tile / tiles_y) << kBrickShift;
+                            const int j1 = std::min(d.y, j0 + kBrickVoxels) - 1,
+                                      k1 = std::min(d.z, k0 + kBrickVoxels) - 1;
+                            merger.decide_bricks(j0, j1, k0, k1, bricks);
+                            for (int k = k0; k <= k1; ++k)
+                              for (int j = j0; j <= j1; ++j) {
+                                if (!merger.accumulate(j, k, bricks, acc)) continue;
+                                if (!opts.skip_far_runs) {
+                                  merger.encode_dense(acc, dense);
+                                  vol.write_line(j, k, dense);
+                                  if (with_evidence && merger.encode_dense_weak(acc, dense))
+                                    result.weak_evidence.write_line(j, k, dense);
+                                  continue;
+                                }
+                                merger.encode(acc, runs);
+                                volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
+                                vol.exchange_line(j, k, encoded);
+                                if (with_evidence && merger.encode_weak(acc, runs)) {
+                                  encoded = volume::EncodedLine::encode(runs);
+                                  result.weak_evidence.exchange_line(j, k, encoded);
+                                }
+                              }
+                          }
+                        });
     });
     if (opts.progress) opts.progress("merge", double(b + 1) / batches);
   }
