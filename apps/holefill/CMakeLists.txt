@@ -8,7 +8,7 @@ add_custom_target(holefill_version
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   COMMENT "holefill version")
-add_executable(holefill main.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp serve_view.cpp ${HOLEFILL_COMMANDS}
+add_executable(holefill main.cpp huge_pages.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp serve_view.cpp ${HOLEFILL_COMMANDS}
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_dependencies(holefill holefill_version)
 target_include_directories(holefill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

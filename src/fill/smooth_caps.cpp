@@ -1,4 +1,6 @@
 // Shaping the caps the cut made (fill.h).
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -40,28 +42,33 @@ class StateBatch {
     std::vector<std::uint8_t> states(queries_.size(), kOutsideGrid);
     tbb::parallel_sort(queries_.begin(), queries_.end(),
                        [](const Query& a, const Query& b) { return a.line < b.line; });
+    // Where each line's queries begin, then the lines in parallel.
+    std::vector<std::size_t> first;
+    for (std::size_t q = 0; q < queries_.size(); ++q)
+      if (queries_[q].line >= 0 && (q == 0 || queries_[q].line != queries_[q - 1].line)) first.push_back(q);
+    first.push_back(queries_.size());
     const Dims d = volume_.dims();
-    std::vector<State> decoded(static_cast<std::size_t>(d.x));
-    std::vector<volume::Element> elements(derived_apart_ ? static_cast<std::size_t>(d.x) : 0);
-    std::int64_t current = -1;
-    for (const Query& q : queries_) {
-      if (q.line < 0) continue;
-      if (q.line != current) {
-        current = q.line;
-        const volume::EncodedLine& line =
-            volume_.encoded_line(static_cast<int>(q.line % d.y), static_cast<int>(q.line / d.y));
-        if (derived_apart_) {
-          line.decode(elements);
-          for (std::size_t x = 0; x < elements.size(); ++x) decoded[x] = elements[x].state;
-        } else {
-          line.decode_states(decoded);
-        }
-      }
-      const auto x = static_cast<std::size_t>(q.x);
-      states[q.index] = derived_apart_ && decoded[x] == State::kSeen && elements[x].weight_q == 0
-                            ? kDerived
-                            : static_cast<std::uint8_t>(decoded[x]);
-    }
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, first.size() - 1), [&](const tbb::blocked_range<std::size_t>& lines) {
+          std::vector<State> decoded(static_cast<std::size_t>(d.x));
+          std::vector<volume::Element> seen(derived_apart_ ? static_cast<std::size_t>(d.x) : 0);
+          std::vector<std::array<int, 2>> seen_spans;
+          for (std::size_t l = lines.begin(); l < lines.end(); ++l) {
+            const std::int64_t at = queries_[first[l]].line;
+            const volume::EncodedLine& line =
+                volume_.encoded_line(static_cast<int>(at % d.y), static_cast<int>(at / d.y));
+            if (derived_apart_)
+              line.decode_seen(decoded, seen, seen_spans);
+            else
+              line.decode_states(decoded);
+            for (std::size_t q = first[l]; q < first[l + 1]; ++q) {
+              const auto x = static_cast<std::size_t>(queries_[q].x);
+              states[queries_[q].index] = derived_apart_ && decoded[x] == State::kSeen && seen[x].weight_q == 0
+                                              ? kDerived
+                                              : static_cast<std::uint8_t>(decoded[x]);
+            }
+          }
+        });
     queries_.clear();
     return states;
   }
