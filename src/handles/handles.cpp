@@ -8,6 +8,8 @@
 #include <numbers>
 #include <string>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "core/parallel.h"
@@ -224,6 +226,15 @@ void keep_a_core_in_every_piece(SolidGrid& grid, const std::vector<std::vector<s
     }
 }
 
+// f(i) for every voxel index i < n, in parallel (f touches voxel i only).
+template <class F>
+void for_each_voxel(std::size_t n, F f) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, std::size_t{1} << 16),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i < r.end(); ++i) f(i);
+                    });
+}
+
 // The plugs (kFill) or membranes (kCut) that thinning leaves: see handles.h.
 std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
   const bool grow_inside = repair == Repair::kFill;  // fill: candidates are outside voxels made inside
@@ -231,7 +242,12 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
   // Layers of candidates by distance (6-connected steps) from the other side.
   std::vector<std::vector<std::size_t>> layers(static_cast<std::size_t>(radius) + 1);
   constexpr std::uint64_t kFlippableBits = 0x0101010101010101ull * kFlippable;
-  for (int z = 1; z + 1 < grid.nz(); ++z)
+  // The seeds, plane by plane in parallel (the scan reads only the inside
+  // and flippable bits, which it does not change), then marked in scan
+  // order.
+  std::vector<std::vector<std::size_t>> plane_seeds(static_cast<std::size_t>(std::max(0, grid.nz() - 2)));
+  tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
+    std::vector<std::size_t>& seeds = plane_seeds[static_cast<std::size_t>(z - 1)];
     for (int y = 1; y + 1 < grid.ny(); ++y) {
       const std::size_t base = grid.index(0, y, z);
       for (int x = 1; x + 1 < grid.nx(); ++x) {
@@ -243,10 +259,36 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
         if (!(f & kFlippable) || bool(f & kInside) == grow_inside) continue;
         for (int b : kFaceBits)
           if (bool(grid[i + off[b]] & kInside) == grow_inside) {
-            grid[i] |= kCandidate;
-            layers[1].push_back(i);
+            seeds.push_back(i);
             break;
           }
+      }
+    }
+  });
+  for (const std::vector<std::size_t>& seeds : plane_seeds)
+    for (std::size_t i : seeds) {
+      grid[i] |= kCandidate;
+      layers[1].push_back(i);
+    }
+  plane_seeds = {};
+  // The growth never enters the grid's outermost shell: its flippable
+  // voxels are held for the growth.
+  std::vector<std::size_t> held;
+  auto hold = [&](std::size_t i) {
+    if (grid[i] & kFlippable) {
+      grid[i] &= ~kFlippable;
+      held.push_back(i);
+    }
+  };
+  for (int z = 0; z < grid.nz(); ++z)
+    for (int y = 0; y < grid.ny(); ++y) {
+      const bool whole_row = z == 0 || z + 1 == grid.nz() || y == 0 || y + 1 == grid.ny();
+      const std::size_t base = grid.index(0, y, z);
+      if (whole_row) {
+        for (int x = 0; x < grid.nx(); ++x) hold(base + x);
+      } else {
+        hold(base);
+        hold(base + grid.nx() - 1);
       }
     }
   for (int l = 1; l < radius; ++l)
@@ -254,10 +296,11 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
       for (int b : kFaceBits) {
         const std::size_t j = i + off[b];
         const std::uint8_t f = grid[j];
-        if ((f & kCandidate) || !(f & kFlippable) || bool(f & kInside) == grow_inside || grid.on_border(j)) continue;
+        if ((f & kCandidate) || !(f & kFlippable) || bool(f & kInside) == grow_inside) continue;
         grid[j] |= kCandidate;
         layers[l + 1].push_back(j);
       }
+  for (std::size_t i : held) grid[i] |= kFlippable;
   if (!grow_inside) keep_a_core_in_every_piece(grid, layers);
   for (const auto& layer : layers)
     for (std::size_t i : layer)
@@ -815,7 +858,7 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
     const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
-    for (std::size_t i = 0; i < n; ++i) grid[i] &= ~kFlippable;
+    for_each_voxel(n, [&](std::size_t i) { grid[i] &= ~kFlippable; });
     const int grow = radius + 1;
     for (const Box& b : failed)
       for (int z = std::max(1, b.z0 - grow); z <= std::min(grid.nz() - 2, b.z1 + grow); ++z)
@@ -839,11 +882,11 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
     const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
-    for (std::size_t i = 0; i < n; ++i) {
+    for_each_voxel(n, [&](std::size_t i) {
       const volume::State was = grid.evidence(i);
       const bool free = was == volume::State::kSeen || was == volume::State::kUnseen;
       grid[i] = static_cast<std::uint8_t>(free ? grid[i] | kFlippable : grid[i] & ~kFlippable);
-    }
+    });
     const int small_radius =
         std::clamp(static_cast<int>(std::ceil(unresolved_m / std::numbers::pi / 2 / h)) + 1, 2, radius);
     std::vector<Site> sites = all_sites(grid, small_radius, opts.allow_fill, opts.allow_cut);
