@@ -9,6 +9,7 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -689,18 +690,19 @@ FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, c
   enum : std::uint8_t { kUnanchored = 0, kOnGrid = 1, kOnMesh = 2 };
   std::vector<std::uint8_t> how(regions.size(), kUnanchored);
   tbb::task_arena arena(arena_threads(opts.threads));
-  // Largest regions first, one per task, so that the big solves start
-  // together and the small ones fill in round them.
+  // Largest regions first, each worker taking the next one left, so that
+  // the big solves start together and the small ones fill in round them.
   std::vector<std::size_t> order(regions.size());
   for (std::size_t r = 0; r < order.size(); ++r) order[r] = r;
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return regions[a].size() > regions[b].size(); });
   tbb::enumerable_thread_specific<std::vector<std::int32_t>> slots(n, -1);
   arena.execute([&] {
+    std::atomic<std::size_t> next{0};
     tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, order.size(), 1),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          for (std::size_t position = range.begin(); position < range.end(); ++position) {
+        0, arena.max_concurrency(),
+        [&](int) {
+          for (std::size_t position; (position = next.fetch_add(1)) < order.size();) {
             const std::size_t r = order[position];
             // The region and its fixed vertices ring by ring, breadth first. A
             // free vertex of another region is left out (its neighbours' rows lose
