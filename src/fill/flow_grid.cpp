@@ -1,11 +1,11 @@
 // The Boykov-Kolmogorov solver of detail/flow_grid.h.
 #include "fill/detail/flow_grid.h"
 
+#include <atomic>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
-#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
@@ -78,11 +78,15 @@ std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& 
   const std::size_t count = first.size() - 1;
   std::vector<std::int64_t> flows(count, 0);
   std::vector<Work> work(count);  // per component, summed afterwards
-  tbb::task_arena(arena_threads(threads)).execute([&] {
+  // Largest components first (components() orders them so), each worker
+  // taking the next one left, so that the largest start together.
+  tbb::task_arena arena(arena_threads(threads));
+  std::atomic<std::size_t> next{0};
+  arena.execute([&] {
     tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, count, 1),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          for (std::size_t c = range.begin(); c != range.end(); ++c) {
+        0, arena.max_concurrency(),
+        [&](int) {
+          for (std::size_t c; (c = next.fetch_add(1)) < count;) {
             Search k;
             if (c == 0) k.report = report;  // the largest component stands for all
             max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
