@@ -1,13 +1,10 @@
 // The Boykov-Kolmogorov solver of detail/flow_grid.h.
 #include "fill/detail/flow_grid.h"
 
-#include <atomic>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
-#include <tbb/parallel_for.h>
-#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
 #include "core/parallel.h"
@@ -78,23 +75,14 @@ std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& 
   const std::size_t count = first.size() - 1;
   std::vector<std::int64_t> flows(count, 0);
   std::vector<Work> work(count);  // per component, summed afterwards
-  // Largest components first (components() orders them so), each worker
-  // taking the next one left, so that the largest start together.
+  // Largest components first (components() orders them so).
   tbb::task_arena arena(arena_threads(threads));
-  std::atomic<std::size_t> next{0};
-  arena.execute([&] {
-    tbb::parallel_for(
-        0, arena.max_concurrency(),
-        [&](int) {
-          for (std::size_t c; (c = next.fetch_add(1)) < count;) {
-            Search k;
-            if (c == 0) k.report = report;  // the largest component stands for all
-            max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
-            flows[c] = k.flow;
-            work[c] = {.augmentations = k.augmentations, .orphans = k.orphans_made};
-          }
-        },
-        tbb::simple_partitioner());
+  for_each_in_order(arena, count, [&](std::size_t c) {
+    Search k;
+    if (c == 0) k.report = report;  // the largest component stands for all
+    max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
+    flows[c] = k.flow;
+    work[c] = {.augmentations = k.augmentations, .orphans = k.orphans_made};
   });
   work_ = {};
   for (const Work& w : work) work_.augmentations += w.augmentations, work_.orphans += w.orphans;

@@ -74,8 +74,7 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   nx_ = inside_box.x1 - inside_box.x0 + 1 + 2 * border;
   ny_ = inside_box.y1 - inside_box.y0 + 1 + 2 * border;
   nz_ = inside_box.z1 - inside_box.z0 + 1 + 2 * border;
-  size_ = static_cast<std::size_t>(nx_) * ny_ * nz_;
-  flags_ = std::make_unique_for_overwrite<std::uint8_t[]>(size_);
+  flags_ = std::make_unique_for_overwrite<std::uint8_t[]>(static_cast<std::size_t>(nx_) * ny_ * nz_);
   for (int b = 0; b < 27; ++b)
     offsets_[b] = (b % 3 - 1) + std::ptrdiff_t{nx_} * ((b / 3 % 3 - 1) + std::ptrdiff_t{ny_} * (b / 9 - 1));
 

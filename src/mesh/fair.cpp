@@ -1,15 +1,11 @@
 // Fairing of free regions of a mesh by a sparse solve (mesh.h).
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
-#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -690,63 +686,54 @@ FairResult fair_vertices(const Mesh& mesh, std::span<const std::uint8_t> free, c
   enum : std::uint8_t { kUnanchored = 0, kOnGrid = 1, kOnMesh = 2 };
   std::vector<std::uint8_t> how(regions.size(), kUnanchored);
   tbb::task_arena arena(arena_threads(opts.threads));
-  // Largest regions first, each worker taking the next one left, so that
-  // the big solves start together and the small ones fill in round them.
+  // Largest regions first, so that the big solves start together.
   std::vector<std::size_t> order(regions.size());
   for (std::size_t r = 0; r < order.size(); ++r) order[r] = r;
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return regions[a].size() > regions[b].size(); });
   tbb::enumerable_thread_specific<std::vector<std::int32_t>> slots(n, -1);
-  arena.execute([&] {
-    std::atomic<std::size_t> next{0};
-    tbb::parallel_for(
-        0, arena.max_concurrency(),
-        [&](int) {
-          for (std::size_t position; (position = next.fetch_add(1)) < order.size();) {
-            const std::size_t r = order[position];
-            // The region and its fixed vertices ring by ring, breadth first. A
-            // free vertex of another region is left out (its neighbours' rows lose
-            // it), so that each solve reads only positions no other solve writes:
-            // the regions' free vertices are disjoint, fixed ones are only read.
-            Local local{.vertices = regions[r], .free_count = regions[r].size(), .near_count = 0, .triangles = {}};
-            std::vector<std::uint32_t> frontier = local.vertices, seen = local.vertices;
-            std::sort(seen.begin(), seen.end());
-            for (int ring = 0; ring < band_rings; ++ring) {
-              std::vector<std::uint32_t> next;
-              for (const std::uint32_t v : frontier)
-                for (const std::uint32_t w : adj.of(v))
-                  if (!free[w]) next.push_back(w);
-              std::sort(next.begin(), next.end());
-              next.erase(std::unique(next.begin(), next.end()), next.end());
-              std::vector<std::uint32_t> fresh;
-              std::set_difference(next.begin(), next.end(), seen.begin(), seen.end(), std::back_inserter(fresh));
-              std::vector<std::uint32_t> merged;
-              std::merge(seen.begin(), seen.end(), fresh.begin(), fresh.end(), std::back_inserter(merged));
-              seen.swap(merged);
-              local.vertices.insert(local.vertices.end(), fresh.begin(), fresh.end());
-              frontier.swap(fresh);
-              if (ring == 1) local.near_count = local.vertices.size();
-            }
-            std::vector<std::uint32_t> triangles;
-            for (const std::uint32_t v : local.vertices)
-              if (needed[v])
-                for (const std::uint32_t t : incident.of(v)) triangles.push_back(t);
-            std::sort(triangles.begin(), triangles.end());
-            triangles.erase(std::unique(triangles.begin(), triangles.end()), triangles.end());
-            for (const std::uint32_t t : triangles) {
-              const auto& tri = mesh.triangles[t];
-              if (std::all_of(tri.begin(), tri.end(),
-                              [&](std::uint32_t v) { return std::binary_search(seen.begin(), seen.end(), v); }))
-                local.triangles.push_back(tri);
-            }
-            std::vector<std::int32_t>& my_slots = slots.local();
-            if (solve_on_grid(local, opts.continuity, my_slots, result.positions))
-              how[r] = kOnGrid;
-            else if (solve_on_mesh(adj, local, my_slots, result.positions))
-              how[r] = kOnMesh;
-          }
-        },
-        tbb::simple_partitioner{});
+  for_each_in_order(arena, order.size(), [&](std::size_t position) {
+    const std::size_t r = order[position];
+    // The region and its fixed vertices ring by ring, breadth first. A
+    // free vertex of another region is left out (its neighbours' rows lose
+    // it), so that each solve reads only positions no other solve writes:
+    // the regions' free vertices are disjoint, fixed ones are only read.
+    Local local{.vertices = regions[r], .free_count = regions[r].size(), .near_count = 0, .triangles = {}};
+    std::vector<std::uint32_t> frontier = local.vertices, seen = local.vertices;
+    std::sort(seen.begin(), seen.end());
+    for (int ring = 0; ring < band_rings; ++ring) {
+      std::vector<std::uint32_t> next;
+      for (const std::uint32_t v : frontier)
+        for (const std::uint32_t w : adj.of(v))
+          if (!free[w]) next.push_back(w);
+      std::sort(next.begin(), next.end());
+      next.erase(std::unique(next.begin(), next.end()), next.end());
+      std::vector<std::uint32_t> fresh;
+      std::set_difference(next.begin(), next.end(), seen.begin(), seen.end(), std::back_inserter(fresh));
+      std::vector<std::uint32_t> merged;
+      std::merge(seen.begin(), seen.end(), fresh.begin(), fresh.end(), std::back_inserter(merged));
+      seen.swap(merged);
+      local.vertices.insert(local.vertices.end(), fresh.begin(), fresh.end());
+      frontier.swap(fresh);
+      if (ring == 1) local.near_count = local.vertices.size();
+    }
+    std::vector<std::uint32_t> triangles;
+    for (const std::uint32_t v : local.vertices)
+      if (needed[v])
+        for (const std::uint32_t t : incident.of(v)) triangles.push_back(t);
+    std::sort(triangles.begin(), triangles.end());
+    triangles.erase(std::unique(triangles.begin(), triangles.end()), triangles.end());
+    for (const std::uint32_t t : triangles) {
+      const auto& tri = mesh.triangles[t];
+      if (std::all_of(tri.begin(), tri.end(),
+                      [&](std::uint32_t v) { return std::binary_search(seen.begin(), seen.end(), v); }))
+        local.triangles.push_back(tri);
+    }
+    std::vector<std::int32_t>& my_slots = slots.local();
+    if (solve_on_grid(local, opts.continuity, my_slots, result.positions))
+      how[r] = kOnGrid;
+    else if (solve_on_mesh(adj, local, my_slots, result.positions))
+      how[r] = kOnMesh;
   });
   result.mesh_regions = static_cast<std::size_t>(std::count(how.begin(), how.end(), kOnMesh));
   result.unanchored_regions = static_cast<std::size_t>(std::count(how.begin(), how.end(), kUnanchored));

@@ -47,7 +47,6 @@ class SolidGrid {
   std::uint8_t& operator[](std::size_t i) { return flags_[i]; }
   std::uint8_t operator[](std::size_t i) const { return flags_[i]; }
   const std::uint8_t* data() const { return flags_.get(); }
-  std::size_t size() const { return size_; }
   std::size_t index(int x, int y, int z) const {
     return static_cast<std::size_t>(x) +
            static_cast<std::size_t>(nx_) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny_) * z);
@@ -75,7 +74,6 @@ class SolidGrid {
  private:
   int nx_ = 0, ny_ = 0, nz_ = 0;
   std::array<int, 3> offset_{};
-  std::size_t size_ = 0;
   std::unique_ptr<std::uint8_t[]> flags_;
   std::array<std::ptrdiff_t, 27> offsets_{};
 };
