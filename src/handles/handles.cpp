@@ -623,17 +623,31 @@ EvidenceRule evidence_rule_for(const volume::Volume& volume, EvidenceRule base) 
 volume::Volume unseen_mask(const volume::Volume& v) {
   const Dims d = v.dims();
   volume::Volume mask(d, v.voxel_size_m(), v.origin_m(), volume::Element::empty());
-  std::vector<volume::State> states(static_cast<std::size_t>(d.x));
-  std::vector<volume::Element> line(static_cast<std::size_t>(d.x));
-  for (int z = 0; z < d.z; ++z)
+  // Line by line from the runs' sides, planes in parallel (each line is
+  // written by one task).
+  tbb::parallel_for(0, d.z, [&](int z) {
+    std::vector<volume::SideRun> sides;
+    std::vector<volume::EncodedLine::Run> runs;
     for (int y = 0; y < d.y; ++y) {
       volume::Element constant;
       if (v.line_is_constant(y, z, &constant) && constant.state != volume::State::kUnseen) continue;
-      v.encoded_line(y, z).decode_states(states);
-      for (int x = 0; x < d.x; ++x)
-        line[x] = states[x] == volume::State::kUnseen ? volume::Element::unseen() : volume::Element::empty();
-      mask.write_line(y, z, line);
+      sides.clear();
+      v.encoded_line(y, z).side_runs(sides);
+      runs.clear();
+      for (std::size_t r = 0; r < sides.size(); ++r) {
+        const int end = r + 1 < sides.size() ? sides[r + 1].begin : d.x;
+        const volume::Element e =
+            sides[r].side == volume::Side::kUnseen ? volume::Element::unseen() : volume::Element::empty();
+        const auto count = static_cast<std::uint32_t>(end - sides[r].begin);
+        if (!runs.empty() && runs.back().element.state == e.state)
+          runs.back().count += count;
+        else
+          runs.push_back({e, count});
+      }
+      volume::EncodedLine line = volume::EncodedLine::encode(runs);
+      mask.exchange_line(y, z, line);
     }
+  });
   return mask;
 }
 
