@@ -2,6 +2,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "core/parallel.h"
 #include "fill/detail/cap_shape.h"
 #include "fill/smooth_caps.h"
 
@@ -289,9 +291,10 @@ void validate(const SmoothCapsOptions& opts) {
   if (opts.threads < 0) throw InputError("smooth_caps: threads must be >= 0");
 }
 
-SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volume::Volume& before_cut,
-                            const SmoothCapsOptions& opts) {
-  validate(filled, before_cut, opts);
+namespace {
+
+SmoothCapsStats shape_caps(Mesh& mesh, const volume::Volume& filled, const volume::Volume& before_cut,
+                           const SmoothCapsOptions& opts) {
   const auto report = [&](double fraction) {
     if (opts.progress) opts.progress("caps", fraction);
   };
@@ -422,6 +425,15 @@ SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volu
   for (std::size_t i = 0; i < stats.list.size(); ++i) stats.list[i].id = static_cast<int>(i);
   report(1);
   return stats;
+}
+
+}  // namespace
+
+SmoothCapsStats smooth_caps(Mesh& mesh, const volume::Volume& filled, const volume::Volume& before_cut,
+                            const SmoothCapsOptions& opts) {
+  validate(filled, before_cut, opts);
+  tbb::task_arena arena(arena_threads(opts.threads));
+  return arena.execute([&] { return shape_caps(mesh, filled, before_cut, opts); });
 }
 
 }  // namespace holefill::fill

@@ -113,7 +113,9 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
   std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
     if (opts.remove_handles || opts.smooth_caps || opts.keep_volume)
-      before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
+      tbb::task_arena(arena_threads(opts.threads)).execute([&] {
+        before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
+      });
     result.cut = fill::fill_mincut(volume, {.threads = opts.threads, .progress = opts.progress});
     result.cut_outside_voxels = result.cut->outside;
   }
