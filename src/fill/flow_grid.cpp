@@ -1,6 +1,7 @@
 // The Boykov-Kolmogorov solver of detail/flow_grid.h.
 #include "fill/detail/flow_grid.h"
 
+#include <algorithm>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -261,6 +262,12 @@ void FlowGrid::augment(Search& k, std::int32_t a, int d, std::int32_t b) {
 }
 
 void FlowGrid::adopt(Search& k) {
+  // augment() makes the orphans along each half of the path from the
+  // meeting point toward its terminal: those nearest the terminal go first,
+  // so that the deeper ones can re-attach to them rather than be freed with
+  // their subtrees (on the statue of docs/benchmarks.md, 10.3 M orphans
+  // instead of 14.1 M; the flow, and so the cut, is the same).
+  std::reverse(k.orphans.begin(), k.orphans.end());
   for (std::size_t i = 0; i < k.orphans.size(); ++i) {
     const std::int32_t p = k.orphans[i];
     const std::uint8_t tree = tree_[p];
