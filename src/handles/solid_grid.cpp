@@ -110,7 +110,7 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
         }
         std::memset(row, beyond, static_cast<std::size_t>(x_lo - offset_[0]));
         std::memset(row + (x_hi + 1 - offset_[0]), beyond, static_cast<std::size_t>(offset_[0] + nx_ - 1 - x_hi));
-        row -= offset_[0];  // indexed by volume x from here
+        const int row_x = offset_[0];  // volume x of row[0]
         // Constant lines (most of them, away from the surface) in one fill.
         volume::Element now, was, weak_line = volume::Element::empty();
         const bool weak_constant = !weak_evidence || weak_evidence->line_is_constant(y, z, &weak_line);
@@ -118,7 +118,7 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
             (before_cut ? before_cut->line_is_constant(y, z, &was) : (was = now, true))) {
           // The cut never changes SEEN voxels: their evidence is their own.
           const volume::State was_state = now.state == volume::State::kSeen ? now.state : was.state;
-          std::memset(row + x_lo, flags_of(now, was_state, false), static_cast<std::size_t>(x_hi - x_lo + 1));
+          std::memset(row + (x_lo - row_x), flags_of(now, was_state, false), static_cast<std::size_t>(x_hi - x_lo + 1));
           continue;
         }
         filled.encoded_line(y, z).decode_seen(line.states, line.seen, line.seen_spans);
@@ -128,11 +128,11 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
           const volume::State st = line.states[x];
           const bool weak = weak_evidence && line.weak[x] == volume::State::kUnseen;
           if (st == volume::State::kSeen) {
-            row[x] = flags_of(line.seen[static_cast<std::size_t>(x)], st, weak);
+            row[x - row_x] = flags_of(line.seen[static_cast<std::size_t>(x)], st, weak);
             continue;
           }
           const volume::State was_state = before_cut ? line.before[x] : st;
-          row[x] = unseen_or_empty[st == volume::State::kUnseen][static_cast<int>(was_state)][weak];
+          row[x - row_x] = unseen_or_empty[st == volume::State::kUnseen][static_cast<int>(was_state)][weak];
         }
       }
     }
