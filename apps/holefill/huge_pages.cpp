@@ -3,8 +3,9 @@
 // after stage, and on a 4 KiB page each first touch is a page fault; on
 // machines whose kernel hands out huge pages only on request
 // (/sys/kernel/mm/transparent_hugepage/enabled = madvise) that is a large
-// share of the run. The hint changes no result. Replaces the global
-// operator new of the command-line tool only (the library does not).
+// share of the run (docs/evidence/page-faults.md). The hint changes no
+// result. Replaces the global operator new of the command-line tool only
+// (the library does not).
 #include <sys/mman.h>
 
 #include <cstdint>
