@@ -7,6 +7,7 @@
 #include <cstring>
 #include <numbers>
 #include <string>
+#include <utility>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -243,11 +244,9 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
   std::vector<std::vector<std::size_t>> layers(static_cast<std::size_t>(radius) + 1);
   constexpr std::uint64_t kFlippableBits = 0x0101010101010101ull * kFlippable;
   // The seeds, plane by plane in parallel (the scan reads only the inside
-  // and flippable bits, which it does not change), then marked in scan
-  // order.
-  std::vector<std::vector<std::size_t>> plane_seeds(static_cast<std::size_t>(std::max(0, grid.nz() - 2)));
-  tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
-    std::vector<std::size_t>& seeds = plane_seeds[static_cast<std::size_t>(z - 1)];
+  // and flippable bits, which it does not change): counted, then written
+  // in scan order straight into the first layer, then marked.
+  auto scan_plane = [&](int z, auto&& emit) {
     for (int y = 1; y + 1 < grid.ny(); ++y) {
       const std::size_t base = grid.index(0, y, z);
       for (int x = 1; x + 1 < grid.nx(); ++x) {
@@ -259,18 +258,26 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
         if (!(f & kFlippable) || bool(f & kInside) == grow_inside) continue;
         for (int b : kFaceBits)
           if (bool(grid[i + off[b]] & kInside) == grow_inside) {
-            seeds.push_back(i);
+            emit(i);
             break;
           }
       }
     }
+  };
+  std::vector<std::size_t> plane_first(static_cast<std::size_t>(std::max(1, grid.nz())), 0);
+  tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
+    std::size_t count = 0;
+    scan_plane(z, [&](std::size_t) { ++count; });
+    plane_first[static_cast<std::size_t>(z)] = count;
   });
-  for (const std::vector<std::size_t>& seeds : plane_seeds)
-    for (std::size_t i : seeds) {
-      grid[i] |= kCandidate;
-      layers[1].push_back(i);
-    }
-  plane_seeds = {};
+  std::size_t seeds = 0;
+  for (std::size_t& first : plane_first) seeds += std::exchange(first, seeds);
+  layers[1].resize(seeds);
+  tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
+    std::size_t at = plane_first[static_cast<std::size_t>(z)];
+    scan_plane(z, [&](std::size_t i) { layers[1][at++] = i; });
+  });
+  for (std::size_t i : layers[1]) grid[i] |= kCandidate;
   // The growth never enters the grid's outermost shell: its flippable
   // voxels are held for the growth.
   std::vector<std::size_t> held;
