@@ -20,7 +20,7 @@ import subprocess
 import sys
 import tempfile
 
-from benchmarks import BUNNY, DRAGON, VRIP, best  # one reconstruct a process, best of N; VRIP's figures
+from benchmarks import BUNNY, DRAGON, VRIP, add_run_arguments, best  # one reconstruct a process, best of N; VRIP's figures
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # (name, conf, voxel, VRIP's wall seconds)
@@ -32,10 +32,7 @@ STAGES = ["load", "merge", "stats", "ops", "fill", "handles", "extract", "caps",
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--runs", type=int, default=3)
-    p.add_argument("--binary", default=os.path.join(ROOT, "build", "holefill"))
-    p.add_argument("--baseline")
-    p.add_argument("--threads", type=int, default=0)
+    add_run_arguments(p, runs=3)
     p.add_argument("--scale", nargs="*", default=[], metavar="VOXEL")
     a = p.parse_args()
     cases = list(CASES)

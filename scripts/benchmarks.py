@@ -78,12 +78,17 @@ def mb(x):
     return f"{x:.0f}"
 
 
-def main():
-    p = argparse.ArgumentParser()
-    p.add_argument("--runs", type=int, default=2)
+def add_run_arguments(p, runs):
+    """The options both benchmark scripts take: runs per case, the build, a baseline build, threads."""
+    p.add_argument("--runs", type=int, default=runs)
     p.add_argument("--binary", default=os.path.join(ROOT, "build", "holefill"))
     p.add_argument("--baseline")
     p.add_argument("--threads", type=int, default=0)
+
+
+def main():
+    p = argparse.ArgumentParser()
+    add_run_arguments(p, runs=2)
     p.add_argument("--no-fine", action="store_true", help="leave out the bunny at 0.125 mm (2 minutes, 3 GB)")
     p.add_argument("-o", "--output", default=os.path.join(ROOT, "docs", "benchmarks.md"))
     a = p.parse_args()

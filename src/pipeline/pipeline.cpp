@@ -100,7 +100,7 @@ namespace {
 // The stages after the merge. The volume's evidence (volume.h) is read by
 // the handle stage; the kept volume also gets the mask of what was UNSEEN
 // before the cut.
-ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOptions& opts) {
+ReconstructResult run_stages(volume::Volume volume, const ReconstructOptions& opts) {
   validate(opts);
   // The stages change the volume's voxels, never its evidence.
   const volume::Volume* weak_evidence = volume.evidence().weak ? &*volume.evidence().weak : nullptr;
@@ -113,9 +113,7 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
   std::optional<volume::Volume> before_cut;
   if (opts.filler == Filler::kCut) {
     if (opts.remove_handles || opts.smooth_caps || opts.keep_volume)
-      tbb::task_arena(arena_threads(opts.threads)).execute([&] {
-        before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
-      });
+      before_cut.emplace(handles::unseen_mask(volume));  // which voxels were UNSEEN
     result.cut = fill::fill_mincut(volume, {.threads = opts.threads, .progress = opts.progress});
     result.cut_outside_voxels = result.cut->outside;
   }
@@ -171,6 +169,14 @@ ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOpt
     result.volume.emplace(std::move(volume));
   }
   return result;
+}
+
+// The stages in an arena of opts.threads: the stages with options of their
+// own take the count there too, and whatever else runs in parallel (the
+// mask of what was UNSEEN) stays within it.
+ReconstructResult reconstruct_merged(volume::Volume volume, const ReconstructOptions& opts) {
+  tbb::task_arena arena(arena_threads(opts.threads));
+  return arena.execute([&] { return run_stages(std::move(volume), opts); });
 }
 
 }  // namespace

@@ -144,17 +144,22 @@ TEST(CapsVolumePhases, PieceCutOffGetsItsChangedNeighbourBack) {
   // Inside: the line x = 3..6 at (y, z) = (3, 3) of a 7^3 box, reaching its
   // face at x = 6. The caps make (4, 3, 3) outside, which leaves (3, 3, 3),
   // unchanged, enclosed by the outside: it goes back.
-  const auto line_box = [](int from) {
-    CapVoxels v = uniform_box(Element::empty(), 7);
-    for (int x = from; x <= 6; ++x) v.old_elements[v.index(x, 3, 3)] = Element::unseen();
-    v.new_elements = v.old_elements;
-    v.new_elements[v.index(4, 3, 3)] = Element::empty();
-    return v;
+  // The line from x = `from`, cut at x = 4, and what reverting it did.
+  struct Reverted {
+    CapVoxels v;
+    PaddedSides sides;
+    CapsVolumeStats stats;
   };
-  CapVoxels v = line_box(3);
-  PaddedSides sides = padded_sides(v);
-  CapsVolumeStats stats;
-  revert_cut_off_parts(sides, v, stats);
+  const auto revert_line_box = [](int from) {
+    Reverted r{uniform_box(Element::empty(), 7), {}, {}};
+    for (int x = from; x <= 6; ++x) r.v.old_elements[r.v.index(x, 3, 3)] = Element::unseen();
+    r.v.new_elements = r.v.old_elements;
+    r.v.new_elements[r.v.index(4, 3, 3)] = Element::empty();
+    r.sides = padded_sides(r.v);
+    revert_cut_off_parts(r.sides, r.v, r.stats);
+    return r;
+  };
+  auto [v, sides, stats] = revert_line_box(3);
   EXPECT_EQ(stats.reverted_voxels, 1);
   EXPECT_EQ(v.new_elements[v.index(4, 3, 3)], Element::unseen());
   EXPECT_FALSE(sides.flipped[sides.padded(v.index(4, 3, 3))]);
@@ -162,10 +167,7 @@ TEST(CapsVolumePhases, PieceCutOffGetsItsChangedNeighbourBack) {
 
   // With the line reaching the other face too (x = 0..6), both halves
   // reach the box's faces: no piece is cut off in the box, nothing goes back.
-  CapVoxels through = line_box(0);
-  PaddedSides through_sides = padded_sides(through);
-  CapsVolumeStats through_stats;
-  revert_cut_off_parts(through_sides, through, through_stats);
+  auto [through, through_sides, through_stats] = revert_line_box(0);
   EXPECT_EQ(through_stats.reverted_voxels, 0);
   EXPECT_EQ(through.new_elements[through.index(4, 3, 3)], Element::empty());
 }
