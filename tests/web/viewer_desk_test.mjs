@@ -333,8 +333,9 @@ async function reconstructDesk(browser) {
 }
 
 async function largeDesk(browser) {
-  // 17 M voxels: reconstruct takes a second or more, time to click cancel.
-  holefill('synth', 'sphere', '--views', '6', '--voxel', '0.008', '-o', 'large.hfv');
+  // 40 M voxels: reconstruct takes seconds, time to click cancel (at 17 M
+  // a genus-0 sphere's reconstruct could end before the click landed).
+  holefill('synth', 'sphere', '--views', '6', '--voxel', '0.006', '-o', 'large.hfv');
   const server = await startServer(['large.hfv', '--port', '0']);
   const context = await browser.newContext({ viewport: { width: W, height: H } });
   const page = await openPage(context, server.url);
