@@ -38,7 +38,7 @@ target_compile_options(holefill_warnings INTERFACE -Wall -Wextra -Wpedantic
 
 # The modules, in dependency order (each depends only on modules before it).
 set(HOLEFILL_MODULES core io mesh shapes render volume vdb ops fill extract handles slice synth scan align merge eval
-  pipeline view)
+  pipeline bricks view)
 if(NOT HOLEFILL_WITH_VDB)
   list(REMOVE_ITEM HOLEFILL_MODULES vdb)
 endif()
@@ -60,11 +60,13 @@ add_subdirectory(src)
 if(HOLEFILL_WITH_VIEWER)
   add_subdirectory(web)
 endif()
-add_subdirectory(apps/holefill)
-include(cmake/install.cmake)
+include(GNUInstallDirs)
+# The Python module before the CLI, which runs it for reconstruct --bricks.
 if(HOLEFILL_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+add_subdirectory(apps/holefill)
+include(cmake/install.cmake)
 
 if(HOLEFILL_BUILD_TESTS)
   enable_testing()

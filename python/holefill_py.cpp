@@ -32,6 +32,7 @@
 #include <string_view>
 #include <utility>
 
+#include "bricks/bricks.h"
 #include "extract/extract.h"
 #include "fill/fill.h"
 #include "io/io.h"
@@ -249,7 +250,63 @@ VolumePtr volume_from_numpy(const py::array_t<std::uint8_t, py::array::c_style |
   return shared(std::move(vol));
 }
 
+// reconstruct's options from the Python arguments (the same for
+// reconstruct and reconstruct_in_bricks).
+pipeline::ReconstructOptions reconstruct_options(double voxel_size, const std::string& fill, const std::string& recipe,
+                                                 bool smooth_caps, bool remove_handles, bool align,
+                                                 bool explain_handles, int threads,
+                                                 std::optional<std::uint64_t> max_memory) {
+  pipeline::ReconstructOptions opts;
+  opts.align = align;
+  opts.handles.explain_kept = explain_handles;
+  opts.voxel_size_m = voxel_size;
+  opts.filler = pipeline::parse_filler(fill);
+  opts.recipe = recipe;
+  opts.smooth_caps = smooth_caps;
+  opts.remove_handles = remove_handles;
+  opts.threads = threads;
+  opts.max_memory_bytes = memory_limit(max_memory);
+  return opts;
+}
+
+// reconstruct's result as a dict: vertices, faces, report, seconds, and
+// what the handle stage found and removed.
+py::dict reconstruct_dict(pipeline::ReconstructResult&& r) {
+  py::dict out;
+  out["report"] = report_dict(r.report);
+  out["seconds"] = r.timings.total_s;
+  if (r.handles) {
+    // What the handle stage found and removed (docs/pipeline.md, "Handles").
+    py::dict h;
+    h["genus_before"] = r.handles->before.genus;
+    h["pieces_before"] = r.handles->before.components;
+    h["genus_after"] = r.handles->after.genus;
+    h["removed_by_fill"] = r.handles->removed_by_fill;
+    h["removed_by_cut"] = r.handles->removed_by_cut;
+    h["flipped_voxels"] = r.handles->flipped_voxels;
+    py::list kept;  // the handles left, each with why (handles::KeptReason)
+    for (const handles::KeptHandle& k : r.handles->kept) {
+      const Vec3f p = k.handle.position_m;
+      py::dict d;
+      d["position"] = py::make_tuple(p.x, p.y, p.z);
+      d["reason"] = std::string(handles::name(k.reason));
+      d["loop"] = k.handle.cheaper().loop_m;
+      kept.append(d);
+    }
+    h["kept"] = kept;
+    h["kept_unlocated"] = r.handles->kept_unlocated;
+    h["specks_removed"] = r.handles->specks_removed;
+    h["cavities_filled"] = r.handles->cavities_filled;
+    out["handles"] = h;
+  }
+  auto [vertices, faces] = mesh_to_numpy(std::move(r.mesh)).cast<std::pair<py::object, py::object>>();
+  out["vertices"] = vertices;
+  out["faces"] = faces;
+  return out;
+}
+
 }  // namespace
+
 
 PYBIND11_MODULE(holefill, m) {
   m.doc() = "holefill: range scans to clean, watertight meshes (VRIP-style volumes, hole filling, topology repair)";
@@ -444,52 +501,14 @@ PYBIND11_MODULE(holefill, m) {
       [](const std::filesystem::path& conf, double voxel_size, const std::string& fill, const std::string& recipe,
          bool smooth_caps, bool remove_handles, bool align, bool explain_handles, int threads,
          std::optional<std::uint64_t> max_memory) {
-        pipeline::ReconstructOptions opts;
-        opts.align = align;
-        opts.handles.explain_kept = explain_handles;
-        opts.voxel_size_m = voxel_size;
-        opts.filler = pipeline::parse_filler(fill);
-        opts.recipe = recipe;
-        opts.smooth_caps = smooth_caps;
-        opts.remove_handles = remove_handles;
-        opts.threads = threads;
-        opts.max_memory_bytes = memory_limit(max_memory);
+        const pipeline::ReconstructOptions opts = reconstruct_options(
+            voxel_size, fill, recipe, smooth_caps, remove_handles, align, explain_handles, threads, max_memory);
         pipeline::ReconstructResult r;
         {
           py::gil_scoped_release release;
           r = pipeline::reconstruct(conf, opts);
         }
-        py::dict out;
-        out["report"] = report_dict(r.report);
-        out["seconds"] = r.timings.total_s;
-        if (r.handles) {
-          // What the handle stage found and removed (docs/pipeline.md, "Handles").
-          py::dict h;
-          h["genus_before"] = r.handles->before.genus;
-          h["pieces_before"] = r.handles->before.components;
-          h["genus_after"] = r.handles->after.genus;
-          h["removed_by_fill"] = r.handles->removed_by_fill;
-          h["removed_by_cut"] = r.handles->removed_by_cut;
-          h["flipped_voxels"] = r.handles->flipped_voxels;
-          py::list kept;  // the handles left, each with why (handles::KeptReason)
-          for (const handles::KeptHandle& k : r.handles->kept) {
-            const Vec3f p = k.handle.position_m;
-            py::dict d;
-            d["position"] = py::make_tuple(p.x, p.y, p.z);
-            d["reason"] = std::string(handles::name(k.reason));
-            d["loop"] = k.handle.cheaper().loop_m;
-            kept.append(d);
-          }
-          h["kept"] = kept;
-          h["kept_unlocated"] = r.handles->kept_unlocated;
-          h["specks_removed"] = r.handles->specks_removed;
-          h["cavities_filled"] = r.handles->cavities_filled;
-          out["handles"] = h;
-        }
-        auto [vertices, faces] = mesh_to_numpy(std::move(r.mesh)).cast<std::pair<py::object, py::object>>();
-        out["vertices"] = vertices;
-        out["faces"] = faces;
-        return out;
+        return reconstruct_dict(std::move(r));
       },
       py::arg("conf"), py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut",
       py::arg("recipe") = std::string(pipeline::kDefaultRecipe), py::arg("smooth_caps") = true,
@@ -500,4 +519,55 @@ PYBIND11_MODULE(holefill, m) {
       "explain_handles the handles it kept, with why: positions and loops in metres) unless remove_handles is false. "
       "Refused (ResourceError) when its "
       "estimate exceeds max_memory (bytes; None = half this machine's memory, as the command line; 0 = no limit).");
+
+  // ---- a campaign in bricks (bricks.h; holefill_distributed runs them on Dask)
+  m.def(
+      "reconstruct_in_bricks",
+      [](const std::filesystem::path& conf, const py::object& run, int bricks, const std::filesystem::path& work_dir,
+         int threads_per_brick, double voxel_size, const std::string& fill, const std::string& recipe,
+         bool smooth_caps, bool remove_handles, bool align, bool explain_handles, int threads,
+         std::optional<std::uint64_t> max_memory) {
+        const pipeline::ReconstructOptions opts = reconstruct_options(
+            voxel_size, fill, recipe, smooth_caps, remove_handles, align, explain_handles, threads, max_memory);
+        bricks::BrickOptions how{.count = bricks, .threads_per_brick = threads_per_brick, .work_dir = work_dir};
+        how.run = [&run](const std::filesystem::path& plan, std::span<const std::filesystem::path> outputs) {
+          py::gil_scoped_acquire acquire;
+          py::list files;
+          for (const auto& f : outputs) files.append(f.string());
+          run(plan.string(), files);
+        };
+        pipeline::ReconstructResult r;
+        {
+          py::gil_scoped_release release;
+          r = bricks::reconstruct_in_bricks(conf, opts, how);
+        }
+        return reconstruct_dict(std::move(r));
+      },
+      py::arg("conf"), py::arg("run"), py::arg("bricks"), py::arg("work_dir"), py::arg("threads_per_brick") = 0,
+      py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut", py::arg("recipe") = std::string(pipeline::kDefaultRecipe),
+      py::arg("smooth_caps") = true, py::arg("remove_handles") = true, py::arg("align") = true,
+      py::arg("explain_handles") = false, py::arg("threads") = 0, py::arg("max_memory") = py::none(),
+      "reconstruct, the merge in `bricks` bricks: plans them (plan.json in work_dir, an existing folder), calls "
+      "run(plan_path, outputs), which must merge brick i into outputs[i] (merge_brick) wherever it likes, then "
+      "assembles them and runs the stages after the merge here. The same dict as reconstruct, the same mesh. "
+      "max_memory bounds each brick's merge and the stages here (ResourceError naming which).");
+  m.def(
+      "merge_brick",
+      [](const std::filesystem::path& plan, std::size_t index, const std::filesystem::path& output) {
+        bricks::BrickResult r;
+        {
+          py::gil_scoped_release release;
+          r = bricks::merge_brick(bricks::read_plan(plan), index, output);
+        }
+        py::dict out;
+        out["seconds"] = r.seconds;
+        out["scans"] = r.scans;
+        out["seen"] = r.stats.seen;
+        out["peak_rss_mb"] = pipeline::peak_rss_mb();
+        return out;
+      },
+      py::arg("plan"), py::arg("index"), py::arg("output"),
+      "Merges brick `index` (from 0) of a plan (plan.json) from its scans alone into `output` (.hfv), atomically: a "
+      "dict with seconds, scans, seen voxels and this process's peak memory (MB). InputError naming the brick and "
+      "the scan for a scan that cannot be read.");
 }

@@ -8,7 +8,8 @@ add_custom_target(holefill_version
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   COMMENT "holefill version")
-add_executable(holefill main.cpp huge_pages.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp serve_view.cpp ${HOLEFILL_COMMANDS}
+add_executable(holefill main.cpp huge_pages.cpp cli.cpp report.cpp handles_report.cpp align_report.cpp merge_flags.cpp serve_view.cpp dask_bricks.cpp
+  ${HOLEFILL_COMMANDS}
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_dependencies(holefill holefill_version)
 target_include_directories(holefill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -27,6 +28,17 @@ target_compile_definitions(holefill PRIVATE HOLEFILL_WITH_VDB=$<BOOL:${HOLEFILL_
 if(HOLEFILL_WITH_VIEWER)
   target_link_libraries(holefill PRIVATE holefill::web)
 endif()
+# reconstruct --bricks runs python/holefill_distributed.py with the
+# interpreter the module was built for (python/CMakeLists.txt), from
+# build/python or the installed folder.
+if(NOT HOLEFILL_PYTHON)
+  set(HOLEFILL_PYTHON /usr/bin/python3)
+endif()
+if(NOT HOLEFILL_PYTHON_INSTALL_DIR)
+  set(HOLEFILL_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)
+endif()
+target_compile_definitions(holefill PRIVATE HOLEFILL_PYTHON_EXECUTABLE="${HOLEFILL_PYTHON}"
+  HOLEFILL_PYTHON_DIR="${HOLEFILL_PYTHON_INSTALL_DIR}")
 # The binary lands at build/holefill, where the README and tests expect it.
 set_target_properties(holefill PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

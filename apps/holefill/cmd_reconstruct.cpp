@@ -22,7 +22,9 @@
 #include <nlohmann/json.hpp>
 
 #include "align_report.h"
+#include "bricks/bricks.h"
 #include "cli.h"
+#include "dask_bricks.h"
 #include "core/stopwatch.h"
 #include "handles_report.h"
 #include "io/io.h"
@@ -94,6 +96,9 @@ struct Args {
   bool profile = false;
   int threads = 0;
   cli::MemoryLimit memory;  // --max-memory
+  int bricks = 0;           // 0 = one process (no Dask)
+  cli::DaskOptions dask;
+  std::string work_dir;
 };
 
 // The bundled bunny: data/bunny/scans/bun.conf below the working folder or
@@ -334,7 +339,7 @@ OutputTimings write_outputs(const pipeline::ReconstructResult& result, const Arg
 
 // The text report of a run (without --json).
 void print_summary(const pipeline::ReconstructResult& result, const Args& a, double voxel_m,
-                   const OutputTimings& out_timings) {
+                   const OutputTimings& out_timings, const cli::BrickFigures* bricks) {
   const auto& t = result.timings;
   std::cout << fmt::format("{} scans, {} points; voxel {:.3g} mm, ramp {:.3g} voxels; ops {}; fill {}\n", result.scans,
                            result.scan_points, voxel_m * 1000, result.ramp_voxels, a.recipe, a.fill);
@@ -359,9 +364,57 @@ void print_summary(const pipeline::ReconstructResult& result, const Args& a, dou
     std::cout << fmt::format("invented surface (> 2 mm from any scan point): {:.1f} % of {:.4f} m2\n",
                              result.invented->fraction * 100, result.invented->area_m2);
   std::cout << cli::report_table(result.report);
+  if (bricks && !bricks->seconds.empty()) {
+    double sum = 0, slowest = 0;
+    for (double s : bricks->seconds) {
+      sum += s;
+      slowest = std::max(slowest, s);
+    }
+    std::string peaks;
+    for (const auto& [worker, mb] : bricks->worker_peak_mb) peaks += fmt::format("{}{:.0f}", peaks.empty() ? "" : ", ", mb);
+    std::cout << fmt::format("bricks: {} on {} workers ({}), {:.2f} s of merging in all, the slowest {:.2f} s; peak "
+                             "memory per worker {} MB\n",
+                             bricks->seconds.size(), bricks->worker_peak_mb.size(),
+                             a.dask.scheduler.empty() ? "local cluster" : a.dask.scheduler, sum, slowest, peaks);
+  }
   std::cout << "wrote " << a.output;
   if (!a.picture.empty()) std::cout << " and " << a.picture;
   std::cout << "\n";
+}
+
+// The pipeline with the merge in bricks on Dask, in a fresh folder below
+// --work-dir (or the temporary folder) that is removed afterwards.
+pipeline::ReconstructResult reconstruct_in_bricks(const Args& a, const pipeline::ReconstructOptions& opts,
+                                                  cli::BrickFigures& figures) {
+  if (!a.dask.scheduler.empty() && a.dask.workers)
+    throw InputError("--workers: the workers are the scheduler's with --scheduler");
+  if (a.evaluate) throw InputError("--evaluate: not available with --bricks (the scans stay with the bricks)");
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path parent = a.work_dir.empty() ? fs::temp_directory_path(ec) : fs::path(a.work_dir);
+  if (ec) throw IoError("--work-dir: no temporary folder: " + ec.message());
+  fs::create_directories(parent, ec);
+  if (ec) throw IoError(fmt::format("--work-dir: cannot create '{}': {}", parent.string(), ec.message()));
+  std::string pattern = (fs::absolute(parent) / ".holefill-bricks-XXXXXX").string();
+  if (!::mkdtemp(pattern.data()))
+    throw IoError(fmt::format("--work-dir: cannot make a folder in '{}': {}", parent.string(), std::strerror(errno)));
+  const fs::path folder = pattern;
+  struct Remove {
+    fs::path path;
+    ~Remove() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  } remove{folder};
+  // On this machine the cores are shared among the local workers; a
+  // scheduler's worker takes its machine's.
+  const int threads = a.dask.scheduler.empty() ? std::max(1, cli::local_workers({}) / cli::local_workers(a.dask)) : 0;
+  return bricks::reconstruct_in_bricks(
+      a.conf, opts,
+      {.count = a.bricks,
+       .threads_per_brick = threads,
+       .work_dir = folder,
+       .run = cli::dask_runner(a.dask, figures, opts.progress)});
 }
 
 const bool kRegistered = cli::register_command(
@@ -424,6 +477,19 @@ const bool kRegistered = cli::register_command(
            "on stderr with --json, whose \"profile\" holds the same)");
        app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
        args->memory.add_to(app);
+       app.add_option("--bricks", args->bricks,
+                      "merge in N bricks, each a task on Dask distributed (docs/distributed.md); --max-memory then "
+                      "bounds each brick's merge and the stages after it")
+           ->check(CLI::Range(1, 100000));
+       app.add_option("--scheduler", args->dask.scheduler,
+                      "with --bricks: tcp://HOST:PORT of a running dask-scheduler (default: a local cluster of this "
+                      "machine's cores)");
+       app.add_option("--workers", args->dask.workers,
+                      "with --bricks and no --scheduler: worker processes of the local cluster (default: one per core)")
+           ->check(CLI::Range(1, 4096));
+       app.add_option("--work-dir", args->work_dir,
+                      "with --bricks: the folder for the plan and the bricks' volumes, seen at the same path by every "
+                      "worker (default: the system's temporary folder); a fresh folder in it is removed at the end");
        return [args] {
          if (args->view) cli::require(cli::Feature::kViewer, "reconstruct --view");
          if (args->conf.empty()) {
@@ -436,13 +502,17 @@ const bool kRegistered = cli::register_command(
          const pipeline::ReconstructOptions opts = options_from(*args, voxel_m);
          const std::pair<int, int> picture_size = check_outputs(*args);
          if (args->view) cli::take_stop_signals();  // before the pipeline starts worker threads
-         const pipeline::ReconstructResult result = pipeline::reconstruct(args->conf, opts);
+         if (args->bricks == 0 && (!args->dask.scheduler.empty() || args->dask.workers || !args->work_dir.empty()))
+           throw InputError("--scheduler, --workers and --work-dir go with --bricks N");
+         cli::BrickFigures bricks;
+         const pipeline::ReconstructResult result =
+             args->bricks ? reconstruct_in_bricks(*args, opts, bricks) : pipeline::reconstruct(args->conf, opts);
          const OutputTimings out_timings = write_outputs(result, *args, picture_size, opts.progress);
          if (args->json) {
            if (args->profile) std::cerr << cli::profile_table(stage_profile(result, out_timings));
            std::cout << result_json(result, *args, voxel_m, out_timings).dump(2) << "\n";
          } else {
-           print_summary(result, *args, voxel_m, out_timings);
+           print_summary(result, *args, voxel_m, out_timings, args->bricks ? &bricks : nullptr);
            if (args->profile) std::cout << cli::profile_table(stage_profile(result, out_timings));
          }
          if (args->view) {

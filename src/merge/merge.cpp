@@ -6,6 +6,7 @@
 #include "merge/merge.h"
 #include "core/parallel.h"
 
+#include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -152,6 +153,7 @@ struct Grid {
 };
 
 Grid make_grid(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  if (opts.grid) return {opts.grid->dims, opts.grid->origin_m};
   std::array<double, 3> lo{}, hi{};
   double margin_m = 0;
   if (opts.bounds_m) {
@@ -186,6 +188,17 @@ Grid make_grid(std::span<const scan::AlignedScan> scans, const MergeOptions& opt
   }
   grid.dims = {n[0], n[1], n[2]};
   return grid;
+}
+
+// The box of the grid to merge: opts.region (checked against the grid) or
+// the whole grid.
+Box region_of(const Grid& grid, const MergeOptions& opts) {
+  if (!opts.region) return Box::of(grid.dims);
+  const Box& r = *opts.region;
+  if (r.is_empty() || intersect(r, Box::of(grid.dims)) != r)
+    throw InputError(fmt::format("merge: region: x {}..{}, y {}..{}, z {}..{} is empty or not inside the {} x {} x {} grid",
+                                 r.x0, r.x1, r.y0, r.y1, r.z0, r.z1, grid.dims.x, grid.dims.y, grid.dims.z));
+  return r;
 }
 
 std::array<std::int8_t, 4> quantize_normal(Vec3f n) {
@@ -609,9 +622,12 @@ static_assert(kBrickVoxels % kChunkVoxels == 0);
 
 class Merger {
  public:
-  Merger(const std::vector<DepthImage>& images, Dims dims, const MergeOptions& opts)
+  // Merges the voxels [x_first, x_last] of the lines it is asked for.
+  Merger(const std::vector<DepthImage>& images, Dims dims, int x_first, int x_last, const MergeOptions& opts)
       : images_(images),
         dims_(dims),
+        x_first_(x_first),
+        x_last_(x_last),
         ramp_(opts.ramp_voxels),
         weak_(opts.weak_carve_voxels),
         deep_back_(opts.deep_back_voxels),
@@ -647,7 +663,7 @@ class Merger {
         lo[r] = m[r][3] + std::min(m[r][1] * j0, m[r][1] * j1) + std::min(m[r][2] * k0, m[r][2] * k1);
         hi[r] = m[r][3] + std::max(m[r][1] * j0, m[r][1] * j1) + std::max(m[r][2] * k0, m[r][2] * k1);
       }
-      for (int b = 0; b < per_line; ++b) {
+      for (int b = x_first_ >> kBrickShift; b <= x_last_ >> kBrickShift; ++b) {
         const int x0 = b << kBrickShift, x1 = std::min(dims_.x - 1, x0 + kBrickVoxels - 1);
         std::array<double, 3> a{}, c{};
         for (int r = 0; r < 3; ++r) {
@@ -752,7 +768,7 @@ class Merger {
     const double au = m[0][1] * j + m[0][2] * k + m[0][3], bu = m[0][0];
     const double av = m[1][1] * j + m[1][2] * k + m[1][3], bv = m[1][0];
     const double az = m[2][1] * j + m[2][2] * k + m[2][3], bz = m[2][0];
-    int lo = 0, hi = dims_.x - 1;
+    int lo = x_first_, hi = x_last_;
     clip_affine(au, bu, 0.0, img.width - 1.0, lo, hi);
     clip_affine(av, bv, 0.0, img.height - 1.0, lo, hi);
     const double z_max = carve_ ? std::numeric_limits<double>::max() : img.max_depth_vox + ramp_ + 1.0;
@@ -936,6 +952,7 @@ class Merger {
 
   const std::vector<DepthImage>& images_;
   Dims dims_;
+  int x_first_, x_last_;
   float ramp_;
   float weak_;
   float deep_back_;
@@ -951,8 +968,9 @@ constexpr std::uint64_t kSeenVoxelBytes = 8;
 MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, const Grid& grid,
                        bool with_evidence) {
   MergeEstimate e;
-  e.dims = grid.dims;
-  const std::uint64_t lines = static_cast<std::uint64_t>(grid.dims.y) * static_cast<std::uint64_t>(grid.dims.z);
+  const Box region = region_of(grid, opts);
+  e.dims = {region.x1 - region.x0 + 1, region.y1 - region.y0 + 1, region.z1 - region.z0 + 1};
+  const std::uint64_t lines = static_cast<std::uint64_t>(e.dims.y) * static_cast<std::uint64_t>(e.dims.z);
   e.index_bytes = lines * sizeof(volume::EncodedLine) * (with_evidence ? 2 : 1);
   double spacing = 0;
   for (const scan::AlignedScan& s : scans) {
@@ -968,10 +986,20 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
   // A crosses about 1.5 A / h^2 cells of side h (the mean of |nx|+|ny|+|nz|
   // over directions), as long as h exceeds the point spacing.
   const double h = std::max(4.0 * opts.voxel_size_m, 2.0 * spacing);
+  // Only the points within the ramp of the region count.
+  std::array<double, 3> box_lo{}, box_hi{};
+  const std::array<int, 3> first{region.x0, region.y0, region.z0}, last{region.x1, region.y1, region.z1};
+  for (int a = 0; a < 3; ++a) {
+    box_lo[a] = grid.origin_m[a] + (first[a] - opts.ramp_voxels - 1) * opts.voxel_size_m;
+    box_hi[a] = grid.origin_m[a] + (last[a] + opts.ramp_voxels + 1) * opts.voxel_size_m;
+  }
   std::vector<std::uint64_t> cells;
   for (const scan::AlignedScan& s : scans)
     for (const Vec3f& p : s.mesh.mesh.positions) {
       const Vec3f w = s.to_world.to_world(p);
+      if (w.x < box_lo[0] || w.y < box_lo[1] || w.z < box_lo[2] || w.x > box_hi[0] || w.y > box_hi[1] ||
+          w.z > box_hi[2])
+        continue;
       std::uint64_t key = 0;
       for (int a = 0; a < 3; ++a)
         key = key * 2097152u +
@@ -985,7 +1013,7 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
   // the lines of sight, which meet the surface obliquely: about 2 ramps
   // thick on average.
   const double seen = area_m2 / (opts.voxel_size_m * opts.voxel_size_m) * 2.0 * opts.ramp_voxels;
-  e.seen_voxels = static_cast<std::uint64_t>(std::min(seen, static_cast<double>(grid.dims.count())));
+  e.seen_voxels = static_cast<std::uint64_t>(std::min(seen, static_cast<double>(e.dims.count())));
   e.bytes = e.image_bytes + e.index_bytes + e.seen_voxels * kSeenVoxelBytes;
   return e;
 }
@@ -994,6 +1022,7 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
   validate_options(opts);
   for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
   const Grid grid = make_grid(scans, opts);
+  const Box region = region_of(grid, opts);
   if (opts.max_memory_bytes != 0) {
     const MergeEstimate e = estimate(scans, opts, grid, with_evidence);
     check_memory(e.bytes, opts.max_memory_bytes, "merge",
@@ -1011,53 +1040,77 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
     });
   });
 
-  MergeResult result{volume::Volume(grid.dims, opts.voxel_size_m, grid.origin_m, volume::Element::unseen()),
-                     volume::Volume(with_evidence ? grid.dims : Dims{1, 1, 1}, opts.voxel_size_m, grid.origin_m,
+  const Dims out_dims{region.x1 - region.x0 + 1, region.y1 - region.y0 + 1, region.z1 - region.z0 + 1};
+  std::array<double, 3> out_origin = grid.origin_m;
+  const std::array<int, 3> first{region.x0, region.y0, region.z0};
+  for (int a = 0; a < 3; ++a) out_origin[a] += opts.voxel_size_m * first[a];
+  MergeResult result{volume::Volume(out_dims, opts.voxel_size_m, out_origin, volume::Element::unseen()),
+                     volume::Volume(with_evidence ? out_dims : Dims{1, 1, 1}, opts.voxel_size_m, out_origin,
                                     volume::Element::empty())};
   volume::Volume& vol = result.volume;
-  const Merger merger(images, grid.dims, opts);
+  const Merger merger(images, grid.dims, region.x0, region.x1, opts);
   const Dims d = grid.dims;
-  // Tiles of kBrickVoxels x kBrickVoxels lines, in slabs of z that go to
-  // the workers one batch at a time, so that progress is reported from the
-  // calling thread between batches.
-  const int tiles_y = ((d.y - 1) >> kBrickShift) + 1, tiles_z = ((d.z - 1) >> kBrickShift) + 1;
+  // Tiles of kBrickVoxels x kBrickVoxels lines of the whole grid (cut to
+  // the region), in slabs of z that go to the workers one batch at a time,
+  // so that progress is reported from the calling thread between batches.
+  const int ty0 = region.y0 >> kBrickShift, tz0_all = region.z0 >> kBrickShift;
+  const int tiles_y = (region.y1 >> kBrickShift) - ty0 + 1, tiles_z = (region.z1 >> kBrickShift) - tz0_all + 1;
   const int batches = std::clamp(tiles_z / 2, 1, 64);
+  // Line (j, k) of the grid as the region's lines, cut to its x range.
+  auto crop = [&](std::vector<volume::EncodedLine::Run>& runs) {
+    if (region.x0 == 0 && region.x1 == d.x - 1) return;
+    std::vector<volume::EncodedLine::Run> cut;
+    int x = 0;
+    for (const volume::EncodedLine::Run& run : runs) {
+      const int begin = std::max(x, region.x0), end = std::min(x + static_cast<int>(run.count), region.x1 + 1);
+      if (begin < end) cut.push_back({run.element, static_cast<std::uint32_t>(end - begin)});
+      x += static_cast<int>(run.count);
+    }
+    runs.swap(cut);
+  };
+  const auto x_range = static_cast<std::size_t>(region.x0);
   for (int b = 0; b < batches; ++b) {
     const int tz0 = static_cast<int>(std::int64_t{tiles_z} * b / batches);
     const int tz1 = static_cast<int>(std::int64_t{tiles_z} * (b + 1) / batches);
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::int64_t>(std::int64_t{tz0} * tiles_y, std::int64_t{tz1} * tiles_y),
-                        [&](const tbb::blocked_range<std::int64_t>& tiles) {
-                          LineAccumulator acc(d.x);
-                          std::vector<volume::EncodedLine::Run> runs;
-                          std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
-                          std::vector<Brick> bricks;
-                          for (std::int64_t tile = tiles.begin(); tile < tiles.end(); ++tile) {
-                            const int j0 = static_cast<int>(tile % tiles_y) << kBrickShift;
-                            const int k0 = static_cast<int>(tile / tiles_y) << kBrickShift;
-                            const int j1 = std::min(d.y, j0 + kBrickVoxels) - 1,
-                                      k1 = std::min(d.z, k0 + kBrickVoxels) - 1;
-                            merger.decide_bricks(j0, j1, k0, k1, bricks);
-                            for (int k = k0; k <= k1; ++k)
-                              for (int j = j0; j <= j1; ++j) {
-                                if (!merger.accumulate(j, k, bricks, acc)) continue;
-                                if (!opts.skip_far_runs) {
-                                  merger.encode_dense(acc, dense);
-                                  vol.write_line(j, k, dense);
-                                  if (with_evidence && merger.encode_dense_weak(acc, dense))
-                                    result.weak_evidence.write_line(j, k, dense);
-                                  continue;
-                                }
-                                merger.encode(acc, runs);
-                                volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
-                                vol.exchange_line(j, k, encoded);
-                                if (with_evidence && merger.encode_weak(acc, runs)) {
-                                  encoded = volume::EncodedLine::encode(runs);
-                                  result.weak_evidence.exchange_line(j, k, encoded);
-                                }
-                              }
-                          }
-                        });
+      tbb::parallel_for(
+          tbb::blocked_range<std::int64_t>(std::int64_t{tz0} * tiles_y, std::int64_t{tz1} * tiles_y),
+          [&](const tbb::blocked_range<std::int64_t>& tiles) {
+            LineAccumulator acc(d.x);
+            std::vector<volume::EncodedLine::Run> runs;
+            std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
+            const std::span<volume::Element> dense_region =
+                opts.skip_far_runs ? std::span<volume::Element>() : std::span(dense).subspan(x_range, out_dims.x);
+            std::vector<Brick> bricks;
+            for (std::int64_t tile = tiles.begin(); tile < tiles.end(); ++tile) {
+              const int tj = ty0 + static_cast<int>(tile % tiles_y), tk = tz0_all + static_cast<int>(tile / tiles_y);
+              const int j0 = std::max(region.y0, tj << kBrickShift), k0 = std::max(region.z0, tk << kBrickShift);
+              const int j1 = std::min(region.y1, ((tj + 1) << kBrickShift) - 1),
+                        k1 = std::min(region.z1, ((tk + 1) << kBrickShift) - 1);
+              merger.decide_bricks(j0, j1, k0, k1, bricks);
+              for (int k = k0; k <= k1; ++k)
+                for (int j = j0; j <= j1; ++j) {
+                  if (!merger.accumulate(j, k, bricks, acc)) continue;
+                  const int y = j - region.y0, z = k - region.z0;
+                  if (!opts.skip_far_runs) {
+                    merger.encode_dense(acc, dense);
+                    vol.write_line(y, z, dense_region);
+                    if (with_evidence && merger.encode_dense_weak(acc, dense))
+                      result.weak_evidence.write_line(y, z, dense_region);
+                    continue;
+                  }
+                  merger.encode(acc, runs);
+                  crop(runs);
+                  volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
+                  vol.exchange_line(y, z, encoded);
+                  if (with_evidence && merger.encode_weak(acc, runs)) {
+                    crop(runs);
+                    encoded = volume::EncodedLine::encode(runs);
+                    result.weak_evidence.exchange_line(y, z, encoded);
+                  }
+                }
+            }
+          });
     });
     if (opts.progress) opts.progress("merge", double(b + 1) / batches);
   }
@@ -1071,6 +1124,59 @@ MergeEstimate estimate_merge_memory(std::span<const scan::AlignedScan> scans, co
   validate_options(opts);
   for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
   return estimate(scans, opts, make_grid(scans, opts), with_evidence);
+}
+
+MergeGrid merge_grid(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {
+  validate_options(opts);
+  for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
+  const Grid grid = make_grid(scans, opts);
+  return {grid.dims, grid.origin_m};
+}
+
+std::vector<std::size_t> scans_reaching(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, Box box) {
+  validate_options(opts);
+  const Grid grid = make_grid(scans, opts);
+  const double h = opts.voxel_size_m;
+  // The box's corners a voxel beyond its outer voxels' centres, in world.
+  std::array<Vec3f, 8> corners{};
+  for (int c = 0; c < 8; ++c) {
+    const std::array<int, 3> at{(c & 1) ? box.x1 + 1 : box.x0 - 1, (c & 2) ? box.y1 + 1 : box.y0 - 1,
+                                (c & 4) ? box.z1 + 1 : box.z0 - 1};
+    for (int a = 0; a < 3; ++a) corners[c][a] = static_cast<float>(grid.origin_m[a] + h * at[a]);
+  }
+  // A voxel reaches into a scan's ramp or carving only where it maps into
+  // the scan's image and no deeper than its nearest surface less the ramp
+  // and the bilinear spread (nor, without carving, beyond its farthest
+  // surface plus those); the box's corners bound its voxels' positions.
+  const double reach_m = (opts.ramp_voxels + kMaxBilinearSpreadVoxels + 2) * h;
+  std::vector<std::size_t> out;
+  for (std::size_t s = 0; s < scans.size(); ++s) {
+    const scan::AlignedScan& scan = scans[s];
+    const ImageFrame frame = image_frame(scan, h);
+    if (frame.width == 0) continue;
+    float z_lo = std::numeric_limits<float>::infinity(), z_hi = -z_lo;
+    for (const auto& tri : scan.mesh.mesh.triangles)
+      for (std::uint32_t v : tri) {
+        z_lo = std::min(z_lo, scan.mesh.mesh.positions[v].z);
+        z_hi = std::max(z_hi, scan.mesh.mesh.positions[v].z);
+      }
+    Vec3f lo{std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+             std::numeric_limits<float>::infinity()};
+    Vec3f hi = -1.0f * lo;
+    for (const Vec3f& c : corners) {
+      const Vec3f p = scan.to_world.to_scan(c);
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+    }
+    const double pixel = frame.pixel_m;
+    const bool misses_image = hi.x < frame.u0_m - pixel || lo.x > frame.u0_m + frame.width * pixel ||
+                              hi.y < frame.v0_m - pixel || lo.y > frame.v0_m + frame.height * pixel;
+    const bool misses_depth = hi.z < z_lo - reach_m || (!opts.carve && lo.z > z_hi + reach_m);
+    if (!misses_image && !misses_depth) out.push_back(s);
+  }
+  return out;
 }
 
 volume::Volume merge_scans(std::span<const scan::AlignedScan> scans, const MergeOptions& opts) {

@@ -4,12 +4,20 @@
 #include <array>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "core/core.h"
 #include "scan/scan.h"
 #include "volume/volume.h"
 
 namespace holefill::merge {
+
+// A merge's grid: `dims` voxels, voxel (0, 0, 0) centred at origin_m.
+struct MergeGrid {
+  Dims dims;
+  std::array<double, 3> origin_m{};
+  friend bool operator==(const MergeGrid&, const MergeGrid&) = default;
+};
 
 struct MergeOptions {
   double voxel_size_m = 0.0005;  // voxel edge, metres (> 0)
@@ -47,6 +55,16 @@ struct MergeOptions {
   // this * sum w |d| (two scans of one surface, misregistered, each putting
   // the voxel on another side). [0, 1]; 0 = never.
   float disagreement_ratio = 0.5f;
+  // The grid to merge into, as is; none = the one made from bounds_m or the
+  // scans (merge_grid). A campaign merged in bricks gives every brick the
+  // campaign's grid.
+  std::optional<MergeGrid> grid{};
+  // Only this box of the grid (voxel indices, inclusive, non-empty, inside
+  // the grid) is merged, and the result is that box on a grid of its own
+  // (origin at the box's first voxel). Each voxel of it is bit for bit what
+  // the merge of the whole grid gives, from the scans given: all of them,
+  // or those that scans_reaching finds for the box.
+  std::optional<Box> region{};
   int threads = 0;  // 0 = all cores
   // Carve or skip whole runs of voxels that every scan's depth image puts
   // far in front of or far behind its surface (decided from a min-max
@@ -70,6 +88,18 @@ struct MergeEstimate {
   std::uint64_t seen_voxels = 0;  // estimated: scan surface area x the band's thickness
   std::uint64_t bytes = 0;        // the whole merge: images + index + SEEN voxels (+ evidence lines)
 };
+// The grid merge_scans makes for these scans and options (opts.grid if
+// set). InputError as merge_scans. O(scan vertices).
+MergeGrid merge_grid(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {});
+
+// The indices, in order, of the scans that can change a voxel of `box` of
+// the grid (opts.grid, or merge_grid's): a scan whose image, ramp and
+// carving (or ramp alone without carving) miss the box cannot. Merging the
+// box from only these scans gives what merging it from all of them gives.
+// Conservative: a scan listed may still leave the box as it is. O(scan
+// vertices).
+std::vector<std::size_t> scans_reaching(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, Box box);
+
 // InputError as merge_scans for bad options or scans. The SEEN count is
 // estimated from the number of cells (about 4 voxels or 2 point spacings
 // on a side) the scan points fall in; docs/evidence/memory.md gives how

@@ -571,6 +571,35 @@ Volume grown_grid(const Volume& volume, std::array<int, 3> low, std::array<int, 
   return out;
 }
 
+void paste(Volume& into, const Volume& part, std::array<int, 3> at) {
+  const Dims d = into.dims(), p = part.dims();
+  if (part.voxel_size_m() != into.voxel_size_m())
+    throw InputError("paste: voxel sizes differ (" + std::to_string(part.voxel_size_m()) + " m into " +
+                     std::to_string(into.voxel_size_m()) + " m)");
+  const std::array<int, 3> size{p.x, p.y, p.z}, room{d.x, d.y, d.z};
+  for (int a = 0; a < 3; ++a)
+    if (at[a] < 0 || at[a] + size[a] > room[a])
+      throw InputError("paste: a " + std::to_string(p.x) + " x " + std::to_string(p.y) + " x " + std::to_string(p.z) +
+                       " part at " + std::to_string(at[0]) + ", " + std::to_string(at[1]) + ", " +
+                       std::to_string(at[2]) + " does not fit a " + std::to_string(d.x) + " x " + std::to_string(d.y) +
+                       " x " + std::to_string(d.z) + " volume along " + "xyz"[a]);
+  std::vector<Element> line, part_line;
+  for (int z = 0; z < p.z; ++z)
+    for (int y = 0; y < p.y; ++y) {
+      if (p.x == d.x) {
+        EncodedLine copy = part.encoded_line(y, z);
+        into.exchange_line(y + at[1], z + at[2], copy);
+        continue;
+      }
+      line.resize(static_cast<std::size_t>(d.x));
+      part_line.resize(static_cast<std::size_t>(p.x));
+      into.read_line(y + at[1], z + at[2], line);
+      part.read_line(y, z, part_line);
+      std::copy(part_line.begin(), part_line.end(), line.begin() + at[0]);
+      into.write_line(y + at[1], z + at[2], line);
+    }
+}
+
 VolumeStats volume_stats(const Volume& volume) {
   VolumeStats stats;
   const Dims d = volume.dims();

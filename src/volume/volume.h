@@ -267,6 +267,14 @@ struct Evidence {
 Volume grown_grid(const Volume& volume, std::array<int, 3> low, std::array<int, 3> high,
                   Element pad = Element::empty());
 
+// Writes every voxel of `part` into `into`, part's voxel (0, 0, 0) at
+// into's voxel `at` (how a campaign's bricks make one volume again). Only
+// the voxels: neither grid's origin nor evidence is read or changed.
+// InputError if part does not fit inside into at `at`, or their voxel sizes
+// differ. O(part's lines x into's line length); a part as wide as into
+// along x costs O(runs).
+void paste(Volume& into, const Volume& part, std::array<int, 3> at);
+
 // Counts of a volume, for `holefill info` and tests.
 struct VolumeStats {
   std::int64_t empty = 0, unseen = 0, seen = 0;  // voxels by state

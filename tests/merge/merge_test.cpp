@@ -2,6 +2,8 @@
 // seen from +z (and from -z through a transform).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -412,6 +414,73 @@ TEST(MergeSkipFarRuns, SameAsDenseReferenceOnBumpyScansWithHoles) {
     EXPECT_GT(stats.seen, 1000) << "trial " << trial;
     EXPECT_EQ(stats.empty > 1000, opts.carve) << "trial " << trial;
     EXPECT_GT(volume::volume_stats(fast.weak_evidence).unseen, 0) << "trial " << trial;
+  }
+}
+
+// A campaign merged in bricks: each random box of the grid, merged from
+// only the scans that reach it, holds exactly that box of the whole merge,
+// its weak evidence included; the boxes of split_grid's kind tile the
+// grid, so pasting them gives the whole merge back.
+TEST(MergeRegion, EveryBoxFromTheScansThatReachItIsThatBoxOfTheWholeMerge) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (int trial = 0; trial < 4; ++trial) {
+    const float lift = trial % 2 ? 1.5f : 0.0f;
+    std::vector<scan::AlignedScan> scans;
+    for (int s = 0; s < 5; ++s) scans.push_back(bumpy_scan(rng, lift, random_pose(rng, lift)));
+    MergeOptions opts{.voxel_size_m = 0.0004 + 0.0004 * unit(rng),
+                      .deep_back_voxels = trial % 2 ? 2.0f : 0.0f,
+                      .carve = trial != 3,
+                      .carve_margin_voxels = float(trial % 3),
+                      .margin_voxels = 24.0f};
+    const MergeResult whole = merge_scans_with_evidence(scans, opts);
+    const MergeGrid grid = merge_grid(scans, opts);
+    ASSERT_EQ(grid.dims, whole.volume.dims());
+    opts.grid = grid;
+    Volume pasted(grid.dims, opts.voxel_size_m, grid.origin_m, Element::empty());
+    Volume pasted_weak(grid.dims, opts.voxel_size_m, grid.origin_m, Element::unseen());
+    // Cuts at random voxels (not on the merge's 8-voxel tiles), three per axis.
+    auto cuts = [&](int n) {
+      std::vector<int> at{0, n};
+      for (int c = 0; c < 2; ++c) at.push_back(1 + static_cast<int>(unit(rng) * float(n - 2)));
+      std::sort(at.begin(), at.end());
+      return at;
+    };
+    const std::vector<int> cx = cuts(grid.dims.x), cy = cuts(grid.dims.y), cz = cuts(grid.dims.z);
+    std::size_t dropped = 0;
+    for (std::size_t i = 0; i + 1 < cx.size(); ++i)
+      for (std::size_t j = 0; j + 1 < cy.size(); ++j)
+        for (std::size_t k = 0; k + 1 < cz.size(); ++k) {
+          const Box box{cx[i], cx[i + 1] - 1, cy[j], cy[j + 1] - 1, cz[k], cz[k + 1] - 1};
+          if (box.is_empty()) continue;
+          std::vector<scan::AlignedScan> reaching;
+          for (std::size_t s : scans_reaching(scans, opts, box)) reaching.push_back(scans[s]);
+          dropped += scans.size() - reaching.size();
+          MergeOptions part_opts = opts;
+          part_opts.region = box;
+          const MergeResult part = merge_scans_with_evidence(reaching, part_opts);
+          ASSERT_EQ(part.volume.dims(), (Dims{box.x1 - box.x0 + 1, box.y1 - box.y0 + 1, box.z1 - box.z0 + 1}));
+          const std::array<int, 3> first{box.x0, box.y0, box.z0};
+          for (int a = 0; a < 3; ++a)
+            EXPECT_NEAR(part.volume.origin_m()[a], grid.origin_m[a] + opts.voxel_size_m * first[a], 1e-12);
+          volume::paste(pasted, part.volume, {box.x0, box.y0, box.z0});
+          volume::paste(pasted_weak, part.weak_evidence, {box.x0, box.y0, box.z0});
+        }
+    expect_same_merge({std::move(pasted), std::move(pasted_weak)}, whole, "trial " + std::to_string(trial));
+    EXPECT_GT(dropped, 0u) << "trial " << trial << ": every box read every scan";
+  }
+}
+
+TEST(MergeRegion, ABoxOutsideTheGridIsRefusedNamingTheRegion) {
+  const std::vector<scan::AlignedScan> scans = {plane_scan(0.005f, 0.01f, 0.0005f)};
+  MergeOptions opts{.voxel_size_m = 0.001};
+  const Dims d = merge_grid(scans, opts).dims;
+  opts.region = Box{0, d.x, 0, 0, 0, 0};
+  try {
+    merge_scans(scans, opts);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("region"), std::string::npos) << e.what();
   }
 }
 
