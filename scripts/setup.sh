@@ -9,10 +9,11 @@ cd "$(dirname "$0")/.."
 
 # libopenvdb-dev's headers and find module also need Boost (Math.h includes
 # boost/numeric, FindOpenVDB asks for Boost.Iostreams), which the Debian
-# package does not pull in: libboost-iostreams-dev brings both.
+# package does not pull in: libboost-iostreams-dev brings both. python3-distributed
+# is Dask distributed (dask-scheduler, dask-worker), for reconstruct --bricks.
 packages=(build-essential cmake pkg-config libgtest-dev libbenchmark-dev libcli11-dev
   libfmt-dev nlohmann-json3-dev libtbb-dev libpng-dev jq libeigen3-dev libnanoflann-dev help2man
-  pybind11-dev python3-dev python3-numpy python3-pytest libcpp-httplib-dev chromium nodejs
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-distributed libcpp-httplib-dev chromium nodejs
   libopenvdb-dev libboost-iostreams-dev clang-format clang-tidy)
 # Debian's npm is its own package; NodeSource's nodejs bundles it.
 command -v npm >/dev/null || packages+=(npm)

@@ -54,6 +54,7 @@ endfunction()
 
 include(GoogleTest)
 set(test_modules core io mesh shapes render volume vdb ops fill extract handles slice synth scan align merge eval pipeline
+  bricks
   view cli web)
 # The optional parts' tests only with them (cmake/features.cmake).
 if(NOT HOLEFILL_WITH_VDB)
@@ -77,7 +78,13 @@ set_tests_properties(Install.OutOfTreeProgramBuildsWithFindPackageAndPkgConfig P
 # The Python module, with Debian's pytest, against the module in build/python.
 if(TARGET holefill_python)
   add_test(NAME Python.Pytest COMMAND ${HOLEFILL_PYTHON} -m pytest -q -p no:cacheprovider
-    ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    --ignore=${CMAKE_CURRENT_SOURCE_DIR}/python/test_distributed.py ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(Python.Pytest PROPERTIES TIMEOUT 600 LABELS "unit;data"
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HOLEFILL_DATA_DIR=${PROJECT_SOURCE_DIR}/data")
+  # The campaign in bricks on a real Dask cluster (a scheduler and two worker
+  # processes on 127.0.0.1): alone, since it starts processes of its own.
+  add_test(NAME Python.Distributed COMMAND ${HOLEFILL_PYTHON} -m pytest -q -p no:cacheprovider
+    ${CMAKE_CURRENT_SOURCE_DIR}/python/test_distributed.py)
+  set_tests_properties(Python.Distributed PROPERTIES TIMEOUT 600 LABELS "unit;cli;data" RUN_SERIAL TRUE
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HOLEFILL_DATA_DIR=${PROJECT_SOURCE_DIR}/data;HOLEFILL_BIN=$<TARGET_FILE:holefill>")
 endif()

@@ -387,8 +387,8 @@ void print_summary(const pipeline::ReconstructResult& result, const Args& a, dou
 pipeline::ReconstructResult reconstruct_in_bricks(const Args& a, const pipeline::ReconstructOptions& opts,
                                                   cli::BrickFigures& figures) {
   if (!a.dask.scheduler.empty() && a.dask.workers)
-    throw InputError("--workers: the workers are the scheduler's with --scheduler");
-  if (a.evaluate) throw InputError("--evaluate: not available with --bricks (the scans stay with the bricks)");
+    throw cli::UsageError("--workers: with --scheduler the workers are the scheduler's");
+  if (a.evaluate) throw cli::UsageError("--evaluate: not available with --bricks (the scans stay with the bricks)");
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path parent = a.work_dir.empty() ? fs::temp_directory_path(ec) : fs::path(a.work_dir);
@@ -503,7 +503,7 @@ const bool kRegistered = cli::register_command(
          const std::pair<int, int> picture_size = check_outputs(*args);
          if (args->view) cli::take_stop_signals();  // before the pipeline starts worker threads
          if (args->bricks == 0 && (!args->dask.scheduler.empty() || args->dask.workers || !args->work_dir.empty()))
-           throw InputError("--scheduler, --workers and --work-dir go with --bricks N");
+           throw cli::UsageError("--scheduler, --workers and --work-dir go with --bricks N");
          cli::BrickFigures bricks;
          const pipeline::ReconstructResult result =
              args->bricks ? reconstruct_in_bricks(*args, opts, bricks) : pipeline::reconstruct(args->conf, opts);

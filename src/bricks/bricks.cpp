@@ -132,10 +132,10 @@ Campaign plan_campaign(const std::filesystem::path& conf, const pipeline::Recons
     brick.memory_bytes = bytes + e.bytes;
     c.seen_voxels += e.seen_voxels;
     plan.bricks.push_back(std::move(brick));
-    check_memory(plan.bricks.back().memory_bytes, opts.max_memory_bytes, brick_words(plan, b),
-                 fmt::format("{} scans, about {} SEEN voxels; use more bricks", plan.bricks.back().scans.size(),
-                             e.seen_voxels));
   }
+  for (std::size_t b = 0; b < plan.bricks.size(); ++b)
+    check_memory(plan.bricks[b].memory_bytes, opts.max_memory_bytes, brick_words(plan, b),
+                 fmt::format("its merge and its {} scans; use more bricks", plan.bricks[b].scans.size()));
   const Dims d = plan.merge.grid->dims;
   check_memory(pipeline::estimate_memory_bytes(d, c.seen_voxels), opts.max_memory_bytes,
                "the stages after the merge (one process, on the assembled volume)",
