@@ -307,7 +307,6 @@ py::dict reconstruct_dict(pipeline::ReconstructResult&& r) {
 
 }  // namespace
 
-
 PYBIND11_MODULE(holefill, m) {
   m.doc() = "holefill: range scans to clean, watertight meshes (VRIP-style volumes, hole filling, topology repair)";
   // pybind11 looks numpy's C API up once, in a function-local static whose
@@ -524,9 +523,8 @@ PYBIND11_MODULE(holefill, m) {
   m.def(
       "reconstruct_in_bricks",
       [](const std::filesystem::path& conf, const py::object& run, int bricks, const std::filesystem::path& work_dir,
-         int threads_per_brick, double voxel_size, const std::string& fill, const std::string& recipe,
-         bool smooth_caps, bool remove_handles, bool align, bool explain_handles, int threads,
-         std::optional<std::uint64_t> max_memory) {
+         int threads_per_brick, double voxel_size, const std::string& fill, const std::string& recipe, bool smooth_caps,
+         bool remove_handles, bool align, bool explain_handles, int threads, std::optional<std::uint64_t> max_memory) {
         const pipeline::ReconstructOptions opts = reconstruct_options(
             voxel_size, fill, recipe, smooth_caps, remove_handles, align, explain_handles, threads, max_memory);
         bricks::BrickOptions how{.count = bricks, .threads_per_brick = threads_per_brick, .work_dir = work_dir};
@@ -539,14 +537,16 @@ PYBIND11_MODULE(holefill, m) {
         pipeline::ReconstructResult r;
         {
           py::gil_scoped_release release;
-          r = bricks::reconstruct_in_bricks(conf, opts, how);
+          bricks::BrickedResult bricked = bricks::reconstruct_in_bricks(conf, opts, how);
+          r = std::move(bricked.result);
         }
         return reconstruct_dict(std::move(r));
       },
       py::arg("conf"), py::arg("run"), py::arg("bricks"), py::arg("work_dir"), py::arg("threads_per_brick") = 0,
-      py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut", py::arg("recipe") = std::string(pipeline::kDefaultRecipe),
-      py::arg("smooth_caps") = true, py::arg("remove_handles") = true, py::arg("align") = true,
-      py::arg("explain_handles") = false, py::arg("threads") = 0, py::arg("max_memory") = py::none(),
+      py::arg("voxel_size") = 0.0005, py::arg("fill") = "cut",
+      py::arg("recipe") = std::string(pipeline::kDefaultRecipe), py::arg("smooth_caps") = true,
+      py::arg("remove_handles") = true, py::arg("align") = true, py::arg("explain_handles") = false,
+      py::arg("threads") = 0, py::arg("max_memory") = py::none(),
       "reconstruct, the merge in `bricks` bricks: plans them (plan.json in work_dir, an existing folder), calls "
       "run(plan_path, outputs), which must merge brick i into outputs[i] (merge_brick) wherever it likes, then "
       "assembles them and runs the stages after the merge here. The same dict as reconstruct, the same mesh. "

@@ -24,8 +24,8 @@
 #include "align_report.h"
 #include "bricks/bricks.h"
 #include "cli.h"
-#include "dask_bricks.h"
 #include "core/stopwatch.h"
+#include "dask_bricks.h"
 #include "handles_report.h"
 #include "io/io.h"
 #include "merge_flags.h"
@@ -172,7 +172,7 @@ nlohmann::json caps_json(const std::vector<fill::CapReport>& caps) {
 }
 
 nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& args, double voxel_m,
-                           const OutputTimings& out) {
+                           const OutputTimings& out, const cli::BrickFigures* bricks) {
   nlohmann::json j;
   j["conf"] = args.conf;
   j["output"] = args.output;
@@ -238,6 +238,13 @@ nlohmann::json result_json(const pipeline::ReconstructResult& r, const Args& arg
                              {"made_outside", r.caps_volume->made_outside},
                              {"reverted_voxels", r.caps_volume->reverted_voxels},
                              {"caps_kept_flat", r.caps_volume->caps_kept_flat}};
+  if (bricks)
+    j["bricks"] = {{"count", bricks->seconds.size()},
+                   {"scheduler", args.dask.scheduler},
+                   {"seconds", {{"plan", bricks->plan_s}, {"run", bricks->run_s}, {"assemble", bricks->assemble_s}}},
+                   {"brick_seconds", bricks->seconds},
+                   {"brick_worker", bricks->worker},
+                   {"worker_peak_mb", bricks->worker_peak_mb}};
   j["topology"] = cli::report_json(r.report);
   if (r.scan_to_mesh)
     j["scan_to_mesh_m"] = {{"mean", r.scan_to_mesh->mean_m},
@@ -371,11 +378,13 @@ void print_summary(const pipeline::ReconstructResult& result, const Args& a, dou
       slowest = std::max(slowest, s);
     }
     std::string peaks;
-    for (const auto& [worker, mb] : bricks->worker_peak_mb) peaks += fmt::format("{}{:.0f}", peaks.empty() ? "" : ", ", mb);
-    std::cout << fmt::format("bricks: {} on {} workers ({}), {:.2f} s of merging in all, the slowest {:.2f} s; peak "
-                             "memory per worker {} MB\n",
-                             bricks->seconds.size(), bricks->worker_peak_mb.size(),
-                             a.dask.scheduler.empty() ? "local cluster" : a.dask.scheduler, sum, slowest, peaks);
+    for (const auto& [worker, mb] : bricks->worker_peak_mb)
+      peaks += fmt::format("{}{:.0f}", peaks.empty() ? "" : ", ", mb);
+    std::cout << fmt::format(
+        "bricks: {} on {} workers ({}), {:.2f} s of merging in all, the slowest {:.2f} s; peak "
+        "memory per worker {} MB\n",
+        bricks->seconds.size(), bricks->worker_peak_mb.size(),
+        a.dask.scheduler.empty() ? "local cluster" : a.dask.scheduler, sum, slowest, peaks);
   }
   std::cout << "wrote " << a.output;
   if (!a.picture.empty()) std::cout << " and " << a.picture;
@@ -409,12 +418,16 @@ pipeline::ReconstructResult reconstruct_in_bricks(const Args& a, const pipeline:
   // On this machine the cores are shared among the local workers; a
   // scheduler's worker takes its machine's.
   const int threads = a.dask.scheduler.empty() ? std::max(1, cli::local_workers({}) / cli::local_workers(a.dask)) : 0;
-  return bricks::reconstruct_in_bricks(
-      a.conf, opts,
-      {.count = a.bricks,
-       .threads_per_brick = threads,
-       .work_dir = folder,
-       .run = cli::dask_runner(a.dask, figures, opts.progress)});
+  bricks::BrickedResult bricked =
+      bricks::reconstruct_in_bricks(a.conf, opts,
+                                    {.count = a.bricks,
+                                     .threads_per_brick = threads,
+                                     .work_dir = folder,
+                                     .run = cli::dask_runner(a.dask, figures, opts.progress)});
+  figures.plan_s = bricked.plan_s;
+  figures.run_s = bricked.run_s;
+  figures.assemble_s = bricked.assemble_s;
+  return std::move(bricked.result);
 }
 
 const bool kRegistered = cli::register_command(
@@ -510,7 +523,8 @@ const bool kRegistered = cli::register_command(
          const OutputTimings out_timings = write_outputs(result, *args, picture_size, opts.progress);
          if (args->json) {
            if (args->profile) std::cerr << cli::profile_table(stage_profile(result, out_timings));
-           std::cout << result_json(result, *args, voxel_m, out_timings).dump(2) << "\n";
+           std::cout << result_json(result, *args, voxel_m, out_timings, args->bricks ? &bricks : nullptr).dump(2)
+                     << "\n";
          } else {
            print_summary(result, *args, voxel_m, out_timings, args->bricks ? &bricks : nullptr);
            if (args->profile) std::cout << cli::profile_table(stage_profile(result, out_timings));

@@ -31,10 +31,10 @@ std::filesystem::path python_dir() {
   for (const std::filesystem::path& dir :
        {exe.parent_path() / "python", exe.parent_path().parent_path() / HOLEFILL_PYTHON_DIR})
     if (std::filesystem::exists(dir / "holefill_distributed.py", ec)) return dir;
-  throw IoError(fmt::format("reconstruct --bricks: holefill_distributed.py is neither in {} nor in {} (holefill was "
-                            "built without its Python module?)",
-                            (exe.parent_path() / "python").string(),
-                            (exe.parent_path().parent_path() / HOLEFILL_PYTHON_DIR).string()));
+  throw IoError(fmt::format(
+      "reconstruct --bricks: holefill_distributed.py is neither in {} nor in {} (holefill was "
+      "built without its Python module?)",
+      (exe.parent_path() / "python").string(), (exe.parent_path().parent_path() / HOLEFILL_PYTHON_DIR).string()));
 }
 
 // The error the driver recorded, thrown as the kind it was.
@@ -113,11 +113,12 @@ bricks::RunBricks dask_runner(const DaskOptions& options, BrickFigures& figures,
     }
     std::ifstream in(result);
     if (!in) {
-      throw std::runtime_error(fmt::format("reconstruct --bricks: the brick driver ({} -m holefill_distributed) {} "
-                                           "without a result; its messages are above",
-                                           args[0],
-                                           WIFEXITED(status) ? fmt::format("exited with status {}", WEXITSTATUS(status))
-                                                             : fmt::format("was killed by signal {}", WTERMSIG(status))));
+      throw std::runtime_error(
+          fmt::format("reconstruct --bricks: the brick driver ({} -m holefill_distributed) {} "
+                      "without a result; its messages are above",
+                      args[0],
+                      WIFEXITED(status) ? fmt::format("exited with status {}", WEXITSTATUS(status))
+                                        : fmt::format("was killed by signal {}", WTERMSIG(status))));
     }
     const nlohmann::json record = nlohmann::json::parse(in, nullptr, false);
     if (record.is_discarded() || !record.is_object())

@@ -17,9 +17,10 @@ struct DaskOptions {
   int workers = 0;        // local cluster: worker processes, 0 = one per core
 };
 
-// What the bricks took: per brick its seconds and worker, per worker its
-// peak memory (MB).
+// What the bricks took: the merge's parts, per brick its seconds and
+// worker, per worker its peak memory (MB).
 struct BrickFigures {
+  double plan_s = 0, run_s = 0, assemble_s = 0;  // bricks::BrickedResult's
   std::vector<double> seconds;
   std::vector<std::string> worker;
   std::map<std::string, double> worker_peak_mb;

@@ -1,14 +1,17 @@
 #include "bricks/bricks.h"
 
 #include <algorithm>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <cstdint>
 #include <string>
 #include <utility>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <nlohmann/json.hpp>
 
 #include "core/parallel.h"
 #include "core/stopwatch.h"
@@ -239,8 +242,8 @@ Plan read_plan(const std::filesystem::path& path) {
                 .scans = field<std::vector<std::size_t>>(j, fmt::format("bricks/{}/scans", b), path),
                 .memory_bytes = field<std::uint64_t>(j, fmt::format("bricks/{}/memory_bytes", b), path)};
     if (brick.box.is_empty() || intersect(brick.box, Box::of(m.grid->dims)) != brick.box)
-      throw InputError(fmt::format("{}: field bricks/{}/box: {} is not inside the grid", path.string(), b,
-                                   box_words(brick.box)));
+      throw InputError(
+          fmt::format("{}: field bricks/{}/box: {} is not inside the grid", path.string(), b, box_words(brick.box)));
     for (std::size_t s : brick.scans)
       if (s >= plan.poses.size())
         throw InputError(fmt::format("{}: field bricks/{}/scans: scan {} past the {} poses", path.string(), b, s,
@@ -284,8 +287,8 @@ BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesyst
   for (std::size_t i = 0; i < scans.size(); ++i) {
     if (!failures[i]) continue;
     const scan::ConfEntry& entry = entries[brick.scans[i]];
-    const std::string where = fmt::format("{}: scan {}:{} ({}): ", brick_name, conf_name, entry.line,
-                                          entry.file.filename().string());
+    const std::string where =
+        fmt::format("{}: scan {}:{} ({}): ", brick_name, conf_name, entry.line, entry.file.filename().string());
     try {
       std::rethrow_exception(failures[i]);
     } catch (const InputError& e) {
@@ -314,50 +317,55 @@ volume::Volume assemble(const Plan& plan, std::span<const std::filesystem::path>
     const volume::Volume part = volume::read_volume(bricks[b]);
     const Dims d = part.dims();
     if (d != Dims{box.x1 - box.x0 + 1, box.y1 - box.y0 + 1, box.z1 - box.z0 + 1} || part.voxel_size_m() != h)
-      throw InputError(fmt::format("{}: a {} x {} x {} grid of {} m voxels, not {}'s box", bricks[b].string(), d.x,
-                                   d.y, d.z, part.voxel_size_m(), brick_words(plan, b)));
+      throw InputError(fmt::format("{}: a {} x {} x {} grid of {} m voxels, not {}'s box", bricks[b].string(), d.x, d.y,
+                                   d.z, part.voxel_size_m(), brick_words(plan, b)));
     volume::paste(out, part, {box.x0, box.y0, box.z0});
     if (part.evidence().weak) volume::paste(weak, *part.evidence().weak, {box.x0, box.y0, box.z0});
   }
+#if defined(__GLIBC__)
+  malloc_trim(0);  // the bricks' buffers, freed, go back to the system before the stages allocate theirs
+#endif
   out.set_evidence({.weak = std::move(weak),
                     .scan_disagreement_m = plan.scan_disagreement_m,
                     .scan_spacing_m = plan.scan_spacing_m});
   return out;
 }
 
-pipeline::ReconstructResult reconstruct_in_bricks(const std::filesystem::path& conf,
-                                                  const pipeline::ReconstructOptions& opts,
-                                                  const BrickOptions& bricks) {
+BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pipeline::ReconstructOptions& opts,
+                                    const BrickOptions& bricks) {
   if (opts.evaluate) throw InputError("reconstruct: evaluate is not available in bricks (the scans stay with them)");
   if (!bricks.run) throw InputError("reconstruct: bricks: no way to run them (run)");
   ops::parse_recipe(opts.recipe);  // fail on a bad recipe before the long work
+  BrickedResult out;
   Stopwatch total, clock;
   Campaign campaign = plan_campaign(conf, opts, bricks.count, bricks.threads_per_brick);
-  const double plan_s = clock.lap() - campaign.load_s - campaign.align_s;
   const std::filesystem::path plan_path = bricks.work_dir / "plan.json";
   write_plan(campaign.plan, plan_path);
   std::vector<std::filesystem::path> outputs;
   for (std::size_t b = 0; b < campaign.plan.bricks.size(); ++b)
     outputs.push_back(bricks.work_dir / fmt::format("brick-{:04}.hfv", b + 1));
+  out.plan_s = clock.lap() - campaign.load_s - campaign.align_s;
   bricks.run(plan_path, outputs);
+  out.run_s = clock.lap();
   volume::Volume merged = assemble(campaign.plan, outputs);
-  const double merge_s = clock.lap();
+  out.assemble_s = clock.lap();
   const volume::VolumeStats merged_stats = volume::volume_stats(merged);
   const double stats_s = clock.lap();
 
-  pipeline::ReconstructResult result = pipeline::reconstruct_volume(std::move(merged), opts);
-  result.timings.load_s = campaign.load_s;
-  result.timings.align_s = campaign.align_s;
-  result.timings.merge_s = plan_s + merge_s;
-  result.timings.stats_s = stats_s;
-  result.timings.total_s = total.lap();
-  result.timings.peak_rss_mb = pipeline::peak_rss_mb();
-  result.alignment = std::move(campaign.alignment);
-  result.merged = merged_stats;
-  result.scans = campaign.scans;
-  result.scan_points = campaign.scan_points;
-  result.ramp_voxels = campaign.plan.merge.ramp_voxels;
-  return result;
+  pipeline::ReconstructResult& r = out.result;
+  r = pipeline::reconstruct_volume(std::move(merged), opts);
+  r.timings.load_s = campaign.load_s;
+  r.timings.align_s = campaign.align_s;
+  r.timings.merge_s = out.plan_s + out.run_s + out.assemble_s;
+  r.timings.stats_s = stats_s;
+  r.timings.total_s = total.lap();
+  r.timings.peak_rss_mb = pipeline::peak_rss_mb();
+  r.alignment = std::move(campaign.alignment);
+  r.merged = merged_stats;
+  r.scans = campaign.scans;
+  r.scan_points = campaign.scan_points;
+  r.ramp_voxels = campaign.plan.merge.ramp_voxels;
+  return out;
 }
 
 }  // namespace holefill::bricks

@@ -84,9 +84,9 @@ void write_plan(const Plan& plan, const std::filesystem::path& path);
 Plan read_plan(const std::filesystem::path& path);
 
 struct BrickResult {
-  double seconds = 0;             // load and merge
-  volume::VolumeStats stats;      // of the brick's volume
-  std::size_t scans = 0;          // scans it read
+  double seconds = 0;         // load and merge
+  volume::VolumeStats stats;  // of the brick's volume
+  std::size_t scans = 0;      // scans it read
 };
 
 // Merges brick `index` of the plan from its scans alone and writes it, with
@@ -115,13 +115,20 @@ struct BrickOptions {
   RunBricks run;
 };
 
+// reconstruct's result, and the seconds of the merge's three parts: the
+// plan (after loading and aligning), running the bricks, assembling them.
+struct BrickedResult {
+  pipeline::ReconstructResult result;
+  double plan_s = 0, run_s = 0, assemble_s = 0;
+};
+
 // reconstruct in bricks: plan_campaign, write the plan into work_dir, run
 // the bricks (`run`), assemble, then the stages after the merge as
 // pipeline::reconstruct_volume runs them. The result is reconstruct's for
 // the same options (the mesh, the report, the figures), with merge_s the
-// wall time of the bricks. The bricks' files stay in work_dir.
-pipeline::ReconstructResult reconstruct_in_bricks(const std::filesystem::path& conf,
-                                                  const pipeline::ReconstructOptions& opts,
-                                                  const BrickOptions& bricks);
+// wall time of the plan, the bricks and their assembly. The bricks' files
+// stay in work_dir.
+BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pipeline::ReconstructOptions& opts,
+                                    const BrickOptions& bricks);
 
 }  // namespace holefill::bricks

@@ -196,8 +196,9 @@ Box region_of(const Grid& grid, const MergeOptions& opts) {
   if (!opts.region) return Box::of(grid.dims);
   const Box& r = *opts.region;
   if (r.is_empty() || intersect(r, Box::of(grid.dims)) != r)
-    throw InputError(fmt::format("merge: region: x {}..{}, y {}..{}, z {}..{} is empty or not inside the {} x {} x {} grid",
-                                 r.x0, r.x1, r.y0, r.y1, r.z0, r.z1, grid.dims.x, grid.dims.y, grid.dims.z));
+    throw InputError(
+        fmt::format("merge: region: x {}..{}, y {}..{}, z {}..{} is empty or not inside the {} x {} x {} grid", r.x0,
+                    r.x1, r.y0, r.y1, r.z0, r.z1, grid.dims.x, grid.dims.y, grid.dims.z));
   return r;
 }
 

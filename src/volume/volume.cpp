@@ -571,6 +571,33 @@ Volume grown_grid(const Volume& volume, std::array<int, 3> low, std::array<int, 
   return out;
 }
 
+namespace {
+
+// Appends the runs of voxels [first, last) of `line` to `out` (a varying
+// run's voxels one run each). O(runs + SEEN voxels of varying runs).
+void append_runs(const EncodedLine& line, int first, int last, std::vector<EncodedLine::Run>& out) {
+  const auto bytes = line.bytes();
+  int x = 0;
+  for_each_run(bytes.data(), bytes.data() + bytes.size(), [&](const RunHeader& h, const std::uint8_t* p) {
+    const int begin = std::max(x, first), end = std::min(x + static_cast<int>(h.length), last);
+    if (begin < end) {
+      switch (h.kind) {
+        case RunKind::kEmpty: out.push_back({Element::empty(), static_cast<std::uint32_t>(end - begin)}); break;
+        case RunKind::kUnseen: out.push_back({Element::unseen(), static_cast<std::uint32_t>(end - begin)}); break;
+        case RunKind::kSeenConstant:
+          out.push_back({detail::get_body(p), static_cast<std::uint32_t>(end - begin)});
+          break;
+        case RunKind::kSeenVarying:
+          for (int i = begin; i < end; ++i) out.push_back({detail::get_body(p + (i - x) * detail::kBodyBytes), 1});
+          break;
+      }
+    }
+    x += static_cast<int>(h.length);
+  });
+}
+
+}  // namespace
+
 void paste(Volume& into, const Volume& part, std::array<int, 3> at) {
   const Dims d = into.dims(), p = part.dims();
   if (part.voxel_size_m() != into.voxel_size_m())
@@ -583,20 +610,22 @@ void paste(Volume& into, const Volume& part, std::array<int, 3> at) {
                        " part at " + std::to_string(at[0]) + ", " + std::to_string(at[1]) + ", " +
                        std::to_string(at[2]) + " does not fit a " + std::to_string(d.x) + " x " + std::to_string(d.y) +
                        " x " + std::to_string(d.z) + " volume along " + "xyz"[a]);
-  std::vector<Element> line, part_line;
+  std::vector<EncodedLine::Run> runs;
   for (int z = 0; z < p.z; ++z)
     for (int y = 0; y < p.y; ++y) {
+      EncodedLine line;
       if (p.x == d.x) {
-        EncodedLine copy = part.encoded_line(y, z);
-        into.exchange_line(y + at[1], z + at[2], copy);
-        continue;
+        line = part.encoded_line(y, z);
+      } else {
+        // The line's runs before the part, the part's, and those after it.
+        const EncodedLine& old = into.encoded_line(y + at[1], z + at[2]);
+        runs.clear();
+        append_runs(old, 0, at[0], runs);
+        append_runs(part.encoded_line(y, z), 0, p.x, runs);
+        append_runs(old, at[0] + p.x, d.x, runs);
+        line = EncodedLine::encode(runs);
       }
-      line.resize(static_cast<std::size_t>(d.x));
-      part_line.resize(static_cast<std::size_t>(p.x));
-      into.read_line(y + at[1], z + at[2], line);
-      part.read_line(y, z, part_line);
-      std::copy(part_line.begin(), part_line.end(), line.begin() + at[0]);
-      into.write_line(y + at[1], z + at[2], line);
+      into.exchange_line(y + at[1], z + at[2], line);
     }
 }
 

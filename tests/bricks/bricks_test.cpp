@@ -93,8 +93,9 @@ TEST(Bricks, AnyNumberOfBricksGivesTheOneProcessVolumeAndMesh) {
     const std::filesystem::path work = dir.path() / ("work" + std::to_string(count));
     std::filesystem::create_directories(work);
     const pipeline::ReconstructResult bricked =
-        reconstruct_in_bricks(scans.conf, opts, {.count = count, .threads_per_brick = 1, .work_dir = work,
-                                                 .run = in_process()});
+        reconstruct_in_bricks(scans.conf, opts,
+                              {.count = count, .threads_per_brick = 1, .work_dir = work, .run = in_process()})
+            .result;
     const std::string what = std::to_string(count) + " bricks";
     EXPECT_EQ(bricked.mesh.positions, whole.mesh.positions) << what;
     EXPECT_EQ(bricked.mesh.triangles, whole.mesh.triangles) << what;
@@ -137,10 +138,9 @@ TEST(Bricks, ABrickWhoseScanIsDamagedNamesTheBrickAndTheScan) {
   // machine's copy, say).
   const std::vector<scan::ConfEntry> entries = scan::read_conf(scans.conf);
   std::filesystem::resize_file(entries[2].file, 100);
-  const std::size_t brick = std::find(c.plan.bricks[0].scans.begin(), c.plan.bricks[0].scans.end(), 2u) !=
-                                    c.plan.bricks[0].scans.end()
-                                ? 0
-                                : 1;
+  const std::size_t brick =
+      std::find(c.plan.bricks[0].scans.begin(), c.plan.bricks[0].scans.end(), 2u) != c.plan.bricks[0].scans.end() ? 0
+                                                                                                                  : 1;
   try {
     merge_brick(c.plan, brick, dir.path() / "brick.hfv");
     FAIL() << "no error";

@@ -265,5 +265,40 @@ TEST(VolumeStats, CountsStatesAndRunsOfARandomVolume) {
   EXPECT_EQ(stats.memory_bytes, vol.memory_bytes());
 }
 
+// Pasting parts of random volumes into another, at random places, against
+// the dense reference: every voxel the part covers is the part's, every
+// other the old one's, and the lines stay canonical (equal to encoding the
+// dense voxels).
+TEST(VolumePaste, EveryVoxelIsThePartsInsideItAndTheOldOneOutside) {
+  std::mt19937 rng(41);
+  const Dims d{37, 29, 23};
+  Volume into = test::random_volume(d, 5);
+  std::vector<Element> expected = test::dense_elements(into);
+  for (int trial = 0; trial < 12; ++trial) {
+    std::uniform_int_distribution<int> px(1, d.x), py(1, d.y), pz(1, d.z);
+    const Dims p{trial % 3 == 0 ? d.x : px(rng), py(rng), pz(rng)};  // some as wide as the volume
+    const Volume part = test::random_volume(p, 100 + static_cast<std::uint32_t>(trial));
+    const std::array<int, 3> at{std::uniform_int_distribution<int>(0, d.x - p.x)(rng),
+                                std::uniform_int_distribution<int>(0, d.y - p.y)(rng),
+                                std::uniform_int_distribution<int>(0, d.z - p.z)(rng)};
+    paste(into, part, at);
+    const std::vector<Element> part_voxels = test::dense_elements(part);
+    for (int z = 0; z < p.z; ++z)
+      for (int y = 0; y < p.y; ++y)
+        for (int x = 0; x < p.x; ++x)
+          expected[static_cast<std::size_t>(x + at[0] + d.x * (y + at[1] + d.y * (z + at[2])))] =
+              part_voxels[static_cast<std::size_t>(x + p.x * (y + p.y * z))];
+    ASSERT_EQ(test::dense_elements(into), expected) << "trial " << trial;
+    for (int z = 0; z < d.z; ++z)
+      for (int y = 0; y < d.y; ++y) {
+        const std::span<const Element> line(expected.data() + static_cast<std::size_t>(d.x) * (y + d.y * z),
+                                            static_cast<std::size_t>(d.x));
+        ASSERT_TRUE(into.encoded_line(y, z) == EncodedLine::encode(line)) << "trial " << trial << " line " << y;
+      }
+  }
+  EXPECT_THROW(paste(into, test::random_volume({5, 5, 5}, 1), {d.x - 4, 0, 0}), InputError);
+  EXPECT_THROW(paste(into, Volume({2, 2, 2}, 0.5, {0, 0, 0}), {0, 0, 0}), InputError);
+}
+
 }  // namespace
 }  // namespace holefill::volume
