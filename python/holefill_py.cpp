@@ -527,13 +527,15 @@ PYBIND11_MODULE(holefill, m) {
          bool remove_handles, bool align, bool explain_handles, int threads, std::optional<std::uint64_t> max_memory) {
         const pipeline::ReconstructOptions opts = reconstruct_options(
             voxel_size, fill, recipe, smooth_caps, remove_handles, align, explain_handles, threads, max_memory);
-        bricks::BrickOptions how{.count = bricks, .threads_per_brick = threads_per_brick, .work_dir = work_dir};
-        how.run = [&run](const std::filesystem::path& plan, std::span<const std::filesystem::path> outputs) {
+        // Runs the Python callable with the GIL; its exceptions pass through.
+        auto run_in_python = [&run](const std::filesystem::path& plan, std::span<const std::filesystem::path> outputs) {
           py::gil_scoped_acquire acquire;
           py::list files;
           for (const auto& f : outputs) files.append(f.string());
           run(plan.string(), files);
         };
+        const bricks::BrickOptions how{
+            .count = bricks, .threads_per_brick = threads_per_brick, .work_dir = work_dir, .run = run_in_python};
         pipeline::ReconstructResult r;
         {
           py::gil_scoped_release release;
