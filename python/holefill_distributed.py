@@ -118,13 +118,11 @@ def reconstruct(conf, output=None, bricks=None, scheduler=None, workers=None, wo
     on a local cluster of `workers` processes. `options` are
     holefill.reconstruct's (voxel_size, fill, recipe, ..., max_memory, which
     then bounds each worker's share). Writes the mesh to `output` if given
-    (atomically). work_dir: a folder every worker sees at the same path
-    (default: a temporary folder beside `output`, removed afterwards)."""
+    (atomically). work_dir: a folder every worker sees at the same path; a
+    fresh folder in it (default: in the system's temporary folder) holds the
+    plan and the bricks' volumes and is removed afterwards."""
     client = holefill_client = None
-    made_work_dir = work_dir is None
-    if made_work_dir:
-        where = os.path.dirname(os.path.abspath(output)) if output else None
-        work_dir = tempfile.mkdtemp(prefix=".holefill-bricks-", dir=where)
+    work_dir = tempfile.mkdtemp(prefix=".holefill-bricks-", dir=work_dir)
     try:
         if scheduler:
             from distributed import Client
@@ -156,8 +154,7 @@ def reconstruct(conf, output=None, bricks=None, scheduler=None, workers=None, wo
             client.close()
             if cluster is not None:
                 cluster.close()
-        if made_work_dir:
-            shutil.rmtree(work_dir, ignore_errors=True)
+        shutil.rmtree(work_dir, ignore_errors=True)
 
 
 def _error_record(error):

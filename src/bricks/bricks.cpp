@@ -1,6 +1,10 @@
 #include "bricks/bricks.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <thread>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -305,30 +309,74 @@ BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesyst
   return {.seconds = clock.lap(), .stats = volume::volume_stats(merged.volume), .scans = scans.size()};
 }
 
+namespace {
+
+// The campaign's volume, brick by brick, in any order.
+class Assembly {
+ public:
+  explicit Assembly(const Plan& plan)
+      : plan_(plan),
+        volume_(plan.merge.grid->dims, plan.merge.voxel_size_m, plan.merge.grid->origin_m, volume::Element::unseen()),
+        weak_(plan.merge.grid->dims, plan.merge.voxel_size_m, plan.merge.grid->origin_m, volume::Element::empty()),
+        added_(plan.bricks.size(), false) {}
+
+  bool has(std::size_t b) const { return added_[b]; }
+
+  // Pastes brick b's file; InputError naming it if its grid is not the
+  // plan's box.
+  void add(std::size_t b, const std::filesystem::path& file) {
+    paste(b, file);
+    trim();
+  }
+
+  // The volume with its evidence, once every brick is in.
+  volume::Volume finish() {
+    volume_.set_evidence({.weak = std::move(weak_),
+                          .scan_disagreement_m = plan_.scan_disagreement_m,
+                          .scan_spacing_m = plan_.scan_spacing_m});
+    return std::move(volume_);
+  }
+
+ private:
+  // The brick's file, read whole and freed once pasted: its pages go back
+  // to the system, so that they do not stay in the process's peak beside
+  // what the stages allocate later (on other threads' heaps).
+  static void trim() {
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
+  }
+
+  void paste(std::size_t b, const std::filesystem::path& file) {
+    const Box& box = plan_.bricks[b].box;
+    const volume::Volume part = volume::read_volume(file);
+    const Dims d = part.dims();
+    if (d != Dims{box.x1 - box.x0 + 1, box.y1 - box.y0 + 1, box.z1 - box.z0 + 1} ||
+        part.voxel_size_m() != plan_.merge.voxel_size_m)
+      throw InputError(fmt::format("{}: a {} x {} x {} grid of {} m voxels, not {}'s box", file.string(), d.x, d.y,
+                                   d.z, part.voxel_size_m(), brick_words(plan_, b)));
+    // Planes in parallel: the lines are allocated on the pool's threads, as
+    // a merge allocates them, so the stages after it reuse their memory.
+    tbb::parallel_for(0, d.z, [&](int z) {
+      volume::paste(volume_, part, {box.x0, box.y0, box.z0}, z, z);
+      if (part.evidence().weak) volume::paste(weak_, *part.evidence().weak, {box.x0, box.y0, box.z0}, z, z);
+    });
+    added_[b] = true;
+  }
+
+  const Plan& plan_;
+  volume::Volume volume_, weak_;
+  std::vector<bool> added_;
+};
+
+}  // namespace
+
 volume::Volume assemble(const Plan& plan, std::span<const std::filesystem::path> bricks) {
   if (bricks.size() != plan.bricks.size())
     throw InputError(fmt::format("bricks: {} files for a plan of {} bricks", bricks.size(), plan.bricks.size()));
-  const merge::MergeGrid& grid = *plan.merge.grid;
-  const double h = plan.merge.voxel_size_m;
-  volume::Volume out(grid.dims, h, grid.origin_m, volume::Element::unseen());
-  volume::Volume weak(grid.dims, h, grid.origin_m, volume::Element::empty());
-  for (std::size_t b = 0; b < bricks.size(); ++b) {
-    const Box& box = plan.bricks[b].box;
-    const volume::Volume part = volume::read_volume(bricks[b]);
-    const Dims d = part.dims();
-    if (d != Dims{box.x1 - box.x0 + 1, box.y1 - box.y0 + 1, box.z1 - box.z0 + 1} || part.voxel_size_m() != h)
-      throw InputError(fmt::format("{}: a {} x {} x {} grid of {} m voxels, not {}'s box", bricks[b].string(), d.x, d.y,
-                                   d.z, part.voxel_size_m(), brick_words(plan, b)));
-    volume::paste(out, part, {box.x0, box.y0, box.z0});
-    if (part.evidence().weak) volume::paste(weak, *part.evidence().weak, {box.x0, box.y0, box.z0});
-  }
-#if defined(__GLIBC__)
-  malloc_trim(0);  // the bricks' buffers, freed, go back to the system before the stages allocate theirs
-#endif
-  out.set_evidence({.weak = std::move(weak),
-                    .scan_disagreement_m = plan.scan_disagreement_m,
-                    .scan_spacing_m = plan.scan_spacing_m});
-  return out;
+  Assembly assembly(plan);
+  for (std::size_t b = 0; b < bricks.size(); ++b) assembly.add(b, bricks[b]);
+  return assembly.finish();
 }
 
 BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pipeline::ReconstructOptions& opts,
@@ -344,10 +392,43 @@ BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pip
   std::vector<std::filesystem::path> outputs;
   for (std::size_t b = 0; b < campaign.plan.bricks.size(); ++b)
     outputs.push_back(bricks.work_dir / fmt::format("brick-{:04}.hfv", b + 1));
+  for (const std::filesystem::path& f : outputs) std::filesystem::remove(f);  // none of an earlier run is pasted
   out.plan_s = clock.lap() - campaign.load_s - campaign.align_s;
-  bricks.run(plan_path, outputs);
+  // The bricks are pasted as their files appear (each is renamed into
+  // place whole), while the others still run.
+  Assembly assembly(campaign.plan);
+  std::atomic<bool> bricks_done{false};
+  std::exception_ptr paste_error;
+  std::thread paster([&] {
+    try {
+      while (true) {
+        const bool last_round = bricks_done.load();
+        for (std::size_t b = 0; b < outputs.size(); ++b) {
+          std::error_code ec;
+          if (!assembly.has(b) && std::filesystem::exists(outputs[b], ec)) assembly.add(b, outputs[b]);
+        }
+        if (last_round) return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    } catch (...) {
+      paste_error = std::current_exception();
+    }
+  });
+  try {
+    bricks.run(plan_path, outputs);
+  } catch (...) {
+    bricks_done = true;
+    paster.join();
+    throw;
+  }
   out.run_s = clock.lap();
-  volume::Volume merged = assemble(campaign.plan, outputs);
+  bricks_done = true;
+  paster.join();
+  if (paste_error) std::rethrow_exception(paste_error);
+  for (std::size_t b = 0; b < outputs.size(); ++b)
+    if (!assembly.has(b))
+      throw InputError(fmt::format("bricks: {} was not written by the bricks' run", outputs[b].string()));
+  volume::Volume merged = assembly.finish();
   out.assemble_s = clock.lap();
   const volume::VolumeStats merged_stats = volume::volume_stats(merged);
   const double stats_s = clock.lap();

@@ -116,14 +116,18 @@ struct BrickOptions {
 };
 
 // reconstruct's result, and the seconds of the merge's three parts: the
-// plan (after loading and aligning), running the bricks, assembling them.
+// plan (after loading and aligning), running the bricks (the bricks are
+// pasted as they arrive, meanwhile), and assembling what was left.
 struct BrickedResult {
   pipeline::ReconstructResult result;
   double plan_s = 0, run_s = 0, assemble_s = 0;
 };
 
 // reconstruct in bricks: plan_campaign, write the plan into work_dir, run
-// the bricks (`run`), assemble, then the stages after the merge as
+// the bricks (`run`, which must create each output by renaming it into
+// place whole: a thread of this call pastes each brick as its file
+// appears; outputs of an earlier run are removed first), assemble, then
+// the stages after the merge as
 // pipeline::reconstruct_volume runs them. The result is reconstruct's for
 // the same options (the mesh, the report, the figures), with merge_s the
 // wall time of the plan, the bricks and their assembly. The bricks' files

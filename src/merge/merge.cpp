@@ -1069,7 +1069,6 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
     }
     runs.swap(cut);
   };
-  const auto x_range = static_cast<std::size_t>(region.x0);
   for (int b = 0; b < batches; ++b) {
     const int tz0 = static_cast<int>(std::int64_t{tiles_z} * b / batches);
     const int tz1 = static_cast<int>(std::int64_t{tiles_z} * (b + 1) / batches);
@@ -1081,7 +1080,7 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
             std::vector<volume::EncodedLine::Run> runs;
             std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
             const std::span<volume::Element> dense_region =
-                opts.skip_far_runs ? std::span<volume::Element>() : std::span(dense).subspan(x_range, out_dims.x);
+                opts.skip_far_runs ? std::span<volume::Element>() : std::span(dense).subspan(static_cast<std::size_t>(region.x0), out_dims.x);
             std::vector<Brick> bricks;
             for (std::int64_t tile = tiles.begin(); tile < tiles.end(); ++tile) {
               const int tj = ty0 + static_cast<int>(tile % tiles_y), tk = tz0_all + static_cast<int>(tile / tiles_y);

@@ -598,7 +598,7 @@ void append_runs(const EncodedLine& line, int first, int last, std::vector<Encod
 
 }  // namespace
 
-void paste(Volume& into, const Volume& part, std::array<int, 3> at) {
+void paste(Volume& into, const Volume& part, std::array<int, 3> at, int z_first, int z_last) {
   const Dims d = into.dims(), p = part.dims();
   if (part.voxel_size_m() != into.voxel_size_m())
     throw InputError("paste: voxel sizes differ (" + std::to_string(part.voxel_size_m()) + " m into " +
@@ -611,7 +611,8 @@ void paste(Volume& into, const Volume& part, std::array<int, 3> at) {
                        std::to_string(at[2]) + " does not fit a " + std::to_string(d.x) + " x " + std::to_string(d.y) +
                        " x " + std::to_string(d.z) + " volume along " + "xyz"[a]);
   std::vector<EncodedLine::Run> runs;
-  for (int z = 0; z < p.z; ++z)
+  if (z_last < 0) z_last = p.z - 1;
+  for (int z = std::max(0, z_first); z <= std::min(z_last, p.z - 1); ++z)
     for (int y = 0; y < p.y; ++y) {
       EncodedLine line;
       if (p.x == d.x) {

@@ -268,12 +268,13 @@ Volume grown_grid(const Volume& volume, std::array<int, 3> low, std::array<int, 
                   Element pad = Element::empty());
 
 // Writes every voxel of `part` into `into`, part's voxel (0, 0, 0) at
-// into's voxel `at` (how a campaign's bricks make one volume again). Only
-// the voxels: neither grid's origin nor evidence is read or changed.
-// InputError if part does not fit inside into at `at`, or their voxel sizes
-// differ. O(part's lines x into's line length); a part as wide as into
-// along x costs O(runs).
-void paste(Volume& into, const Volume& part, std::array<int, 3> at);
+// into's voxel `at` (how a campaign's bricks make one volume again); only
+// part's planes z_first..z_last if given, so that several threads may paste
+// different planes at once. Only the voxels: neither grid's origin nor
+// evidence is read or changed. InputError if part does not fit inside into
+// at `at`, or their voxel sizes differ. O(runs of the lines touched, and
+// the SEEN voxels of their varying runs).
+void paste(Volume& into, const Volume& part, std::array<int, 3> at, int z_first = 0, int z_last = -1);
 
 // Counts of a volume, for `holefill info` and tests.
 struct VolumeStats {
