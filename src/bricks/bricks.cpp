@@ -353,8 +353,8 @@ class Assembly {
     const Dims d = part.dims();
     if (d != Dims{box.x1 - box.x0 + 1, box.y1 - box.y0 + 1, box.z1 - box.z0 + 1} ||
         part.voxel_size_m() != plan_.merge.voxel_size_m)
-      throw InputError(fmt::format("{}: a {} x {} x {} grid of {} m voxels, not {}'s box", file.string(), d.x, d.y,
-                                   d.z, part.voxel_size_m(), brick_words(plan_, b)));
+      throw InputError(fmt::format("{}: a {} x {} x {} grid of {} m voxels, not {}'s box", file.string(), d.x, d.y, d.z,
+                                   part.voxel_size_m(), brick_words(plan_, b)));
     // Planes in parallel: the lines are allocated on the pool's threads, as
     // a merge allocates them, so the stages after it reuse their memory.
     tbb::parallel_for(0, d.z, [&](int z) {

@@ -39,7 +39,13 @@ constexpr float kMinStoredWeight = 1.0f / volume::kWeightUnitsPerOne;
 // units. The border pixels are never surface, so a bilinear lookup needs no
 // range check beyond the image.
 struct DepthImage {
+  // The pixels held: a window of the scan's whole image (full_width x
+  // full_height pixels), from pixel (col0, row0), width x height. Pixels
+  // outside it are never looked up: it covers every pixel (with the
+  // neighbours that bilinear lookups and the carving margin read) that a
+  // voxel of the merged region maps to.
   int width = 0, height = 0;
+  int col0 = 0, row0 = 0, full_width = 0, full_height = 0;
   double u0_m = 0, v0_m = 0, pixel_m = 1;
   float min_depth_vox = 0, max_depth_vox = 0;
   // Depth and confidence side by side: the voxel loop reads both of a
@@ -310,17 +316,79 @@ ImageFrame image_frame(const scan::AlignedScan& s, double voxel_m) {
   return f;
 }
 
-DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, double voxel_m, float carve_margin_voxels) {
+// Voxel index -> world -> scan frame -> image, composed once into one
+// affine map (to_image's rows: pixels u, v and depth in voxels); lines then
+// step it in x.
+std::array<std::array<double, 4>, 3> image_map(const scan::AlignedScan& s, const ImageFrame& frame, const Grid& grid,
+                                               double voxel_m) {
+  std::array<std::array<double, 4>, 3> m{};
+  const Vec3f o_scan =
+      s.to_world.to_scan(Vec3f{static_cast<float>(grid.origin_m[0]), static_cast<float>(grid.origin_m[1]),
+                               static_cast<float>(grid.origin_m[2])});
+  const std::array<double, 3> offset = {-frame.u0_m, -frame.v0_m, 0.0};
+  const std::array<double, 3> scale = {1.0 / frame.pixel_m, 1.0 / frame.pixel_m, 1.0 / voxel_m};
+  for (int a = 0; a < 3; ++a) {
+    Vec3f e{};
+    e[a] = 1.0f;
+    const Vec3f col = s.to_world.direction_to_scan(e);  // world axis a in scan frame
+    for (int row = 0; row < 3; ++row) m[row][a] = col[row] * voxel_m * scale[row];
+  }
+  for (int row = 0; row < 3; ++row) m[row][3] = (double{o_scan[row]} + offset[row]) * scale[row];
+  return m;
+}
+
+// The window of a frame's pixels that the voxels of `region` can read:
+// their image positions (the map at the region's corners, a voxel beyond
+// them), grown by the bilinear cell, the carving margin and slack for the
+// voxel loop's float rounding, within the image. {col0, row0, width,
+// height}; width 0 if the region maps outside the image.
+std::array<int, 4> image_window(const std::array<std::array<double, 4>, 3>& m, const ImageFrame& frame, Box region,
+                                int margin_px) {
+  double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo, v_lo = u_lo, v_hi = u_hi;
+  for (int c = 0; c < 8; ++c) {
+    const double i = (c & 1) ? region.x1 + 1 : region.x0 - 1, j = (c & 2) ? region.y1 + 1 : region.y0 - 1,
+                 k = (c & 4) ? region.z1 + 1 : region.z0 - 1;
+    const double u = m[0][0] * i + m[0][1] * j + m[0][2] * k + m[0][3];
+    const double v = m[1][0] * i + m[1][1] * j + m[1][2] * k + m[1][3];
+    u_lo = std::min(u_lo, u);
+    u_hi = std::max(u_hi, u);
+    v_lo = std::min(v_lo, v);
+    v_hi = std::max(v_hi, v);
+  }
+  const double grow = margin_px + 4.0;
+  const double c0 = std::max(0.0, std::floor(u_lo - grow)), c1 = std::min(frame.width - 1.0, std::ceil(u_hi + grow));
+  const double r0 = std::max(0.0, std::floor(v_lo - grow)), r1 = std::min(frame.height - 1.0, std::ceil(v_hi + grow));
+  if (!(c0 <= c1 && r0 <= r1)) return {0, 0, 0, 0};
+  return {static_cast<int>(c0), static_cast<int>(r0), static_cast<int>(c1 - c0) + 1, static_cast<int>(r1 - r0) + 1};
+}
+
+// The carving margin in pixels of a frame.
+int carve_margin_pixels(float carve_margin_voxels, double voxel_m, const ImageFrame& frame) {
+  return static_cast<int>(std::ceil(carve_margin_voxels * voxel_m / frame.pixel_m));
+}
+
+// Renders the window of the scan's depth image that `region` of the grid
+// reads (image_window); an empty image if it holds no surface.
+DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, Box region, double voxel_m,
+                              float carve_margin_voxels) {
   DepthImage img;
   const auto& positions = s.mesh.mesh.positions;
   const ImageFrame frame = image_frame(s, voxel_m);
   if (frame.width == 0) return img;
   const double pixel = frame.pixel_m;
+  const int margin_px = carve_margin_pixels(carve_margin_voxels, voxel_m, frame);
+  img.to_image = image_map(s, frame, grid, voxel_m);
+  const auto [col0, row0, width, height] = image_window(img.to_image, frame, region, margin_px);
+  if (width == 0) return {};
   img.pixel_m = pixel;
   img.u0_m = frame.u0_m;
   img.v0_m = frame.v0_m;
-  img.width = frame.width;
-  img.height = frame.height;
+  img.full_width = frame.width;
+  img.full_height = frame.height;
+  img.col0 = col0;
+  img.row0 = row0;
+  img.width = width;
+  img.height = height;
   const std::size_t count = std::size_t(img.width) * img.height;
   img.samples.assign(count, {});
   img.normal_q.assign(count, {0, 0, 0, 0});
@@ -328,6 +396,9 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
   const float inv_pixel = static_cast<float>(1.0 / pixel);
   const float inv_voxel = static_cast<float>(1.0 / voxel_m);
   const float u0 = static_cast<float>(img.u0_m), v0 = static_cast<float>(img.v0_m);
+  // Pixel centres inside the whole image's border and the window.
+  const int c_min = std::max(1, col0), c_max = std::min(frame.width - 2, col0 + width - 1);
+  const int r_min = std::max(1, row0), r_max = std::min(frame.height - 2, row0 + height - 1);
   for (const auto& tri : s.mesh.mesh.triangles) {
     float pu[3], pv[3], pz[3];
     for (int k = 0; k < 3; ++k) {
@@ -339,10 +410,10 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
     const float area = (pu[1] - pu[0]) * (pv[2] - pv[0]) - (pu[2] - pu[0]) * (pv[1] - pv[0]);
     if (!(std::fabs(area) > 1e-12f)) continue;  // seen edge-on: covers no pixel centre
     const float inv_area = 1.0f / area;
-    const int c_lo = std::max(1, static_cast<int>(std::ceil(std::min({pu[0], pu[1], pu[2]}))));
-    const int c_hi = std::min(img.width - 2, static_cast<int>(std::floor(std::max({pu[0], pu[1], pu[2]}))));
-    const int r_lo = std::max(1, static_cast<int>(std::ceil(std::min({pv[0], pv[1], pv[2]}))));
-    const int r_hi = std::min(img.height - 2, static_cast<int>(std::floor(std::max({pv[0], pv[1], pv[2]}))));
+    const int c_lo = std::max(c_min, static_cast<int>(std::ceil(std::min({pu[0], pu[1], pu[2]}))));
+    const int c_hi = std::min(c_max, static_cast<int>(std::floor(std::max({pu[0], pu[1], pu[2]}))));
+    const int r_lo = std::max(r_min, static_cast<int>(std::ceil(std::min({pv[0], pv[1], pv[2]}))));
+    const int r_hi = std::min(r_max, static_cast<int>(std::floor(std::max({pv[0], pv[1], pv[2]}))));
     // A small tolerance on the barycentrics so that a pixel centre on a
     // shared edge is never missed by both triangles.
     constexpr float kEdgeEps = -1e-5f;
@@ -354,7 +425,7 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
         const float b2 = 1.0f - b0 - b1;
         if (b0 < kEdgeEps || b1 < kEdgeEps || b2 < kEdgeEps) continue;
         const float z = b0 * pz[0] + b1 * pz[1] + b2 * pz[2];
-        const std::size_t at = std::size_t(r) * img.width + c;
+        const std::size_t at = std::size_t(r - row0) * img.width + (c - col0);
         if (!(z > img.samples[at].depth_vox)) continue;
         img.samples[at].depth_vox = z;
         img.samples[at].confidence = std::max(
@@ -371,23 +442,8 @@ DepthImage render_depth_image(const scan::AlignedScan& s, const Grid& grid, doub
       img.max_depth_vox = std::max(img.max_depth_vox, d);
     }
   if (!(img.min_depth_vox <= img.max_depth_vox)) return {};  // no pixel centre covered
-  mark_carvable(img, static_cast<int>(std::ceil(carve_margin_voxels * voxel_m / pixel)));
+  mark_carvable(img, margin_px);
   build_pyramid(img);
-
-  // Voxel index -> world -> scan frame -> image, composed once into one
-  // affine map; lines then step it in x.
-  const Vec3f o_scan =
-      s.to_world.to_scan(Vec3f{static_cast<float>(grid.origin_m[0]), static_cast<float>(grid.origin_m[1]),
-                               static_cast<float>(grid.origin_m[2])});
-  const std::array<double, 3> offset = {-img.u0_m, -img.v0_m, 0.0};
-  const std::array<double, 3> scale = {1.0 / pixel, 1.0 / pixel, 1.0 / voxel_m};
-  for (int a = 0; a < 3; ++a) {
-    Vec3f e{};
-    e[a] = 1.0f;
-    const Vec3f col = s.to_world.direction_to_scan(e);  // world axis a in scan frame
-    for (int row = 0; row < 3; ++row) img.to_image[row][a] = col[row] * voxel_m * scale[row];
-  }
-  for (int row = 0; row < 3; ++row) img.to_image[row][3] = (double{o_scan[row]} + offset[row]) * scale[row];
   return img;
 }
 
@@ -585,9 +641,14 @@ constexpr int kMaxBrickBlocksRead = 16;
 // of them for another reason).
 template <class T>
 std::optional<DepthImage::Block> blocks_in(const DepthImage& img, T u_lo, T u_hi, T v_lo, T v_hi, int max_blocks) {
-  if (!(u_lo >= T(0.01) && v_lo >= T(0.01) && u_hi < img.width - T(1.01) && v_hi < img.height - T(1.01))) return {};
-  const int c_lo = std::max(0, static_cast<int>(u_lo) - 1), c_hi = std::min(img.width - 1, static_cast<int>(u_hi) + 2);
-  const int r_lo = std::max(0, static_cast<int>(v_lo) - 1), r_hi = std::min(img.height - 1, static_cast<int>(v_hi) + 2);
+  if (!(u_lo >= T(0.01) && v_lo >= T(0.01) && u_hi < img.full_width - T(1.01) && v_hi < img.full_height - T(1.01)))
+    return {};
+  // In the window's pixels (the voxels of the region read none beyond it).
+  const int c_lo = std::max(0, static_cast<int>(u_lo) - 1 - img.col0),
+            c_hi = std::min(img.width - 1, static_cast<int>(u_hi) + 2 - img.col0);
+  const int r_lo = std::max(0, static_cast<int>(v_lo) - 1 - img.row0),
+            r_hi = std::min(img.height - 1, static_cast<int>(v_hi) + 2 - img.row0);
+  if (c_lo > c_hi || r_lo > r_hi) return {};
   std::size_t level = 0;
   int shift = DepthImage::kFinestBlockShift;
   while (level + 1 < img.pyramid.size() &&
@@ -770,8 +831,8 @@ class Merger {
     const double av = m[1][1] * j + m[1][2] * k + m[1][3], bv = m[1][0];
     const double az = m[2][1] * j + m[2][2] * k + m[2][3], bz = m[2][0];
     int lo = x_first_, hi = x_last_;
-    clip_affine(au, bu, 0.0, img.width - 1.0, lo, hi);
-    clip_affine(av, bv, 0.0, img.height - 1.0, lo, hi);
+    clip_affine(au, bu, img.col0, img.col0 + img.width - 1.0, lo, hi);
+    clip_affine(av, bv, img.row0, img.row0 + img.height - 1.0, lo, hi);
     const double z_max = carve_ ? std::numeric_limits<double>::max() : img.max_depth_vox + ramp_ + 1.0;
     clip_affine(az, bz, img.min_depth_vox - ramp_ - 1.0, z_max, lo, hi);
     if (lo > hi) return;
@@ -802,7 +863,7 @@ class Merger {
     auto is_inside = [&](int i) {
       const float u = line.map.au + line.map.bu * static_cast<float>(i);
       const float v = line.map.av + line.map.bv * static_cast<float>(i);
-      return u >= 0.01f && v >= 0.01f && u < img.width - 1.01f && v < img.height - 1.01f;
+      return u >= 0.01f && v >= 0.01f && u < img.full_width - 1.01f && v < img.full_height - 1.01f;
     };
     int inner_lo = lo, inner_hi = hi;
     while (inner_lo <= inner_hi && !is_inside(inner_lo)) ++inner_lo;
@@ -887,9 +948,12 @@ class Merger {
       const float fu = fau + fbu * fi, fv = fav + fbv * fi;
       if (!(fu >= 0.0f && fv >= 0.0f)) continue;
       const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
-      if (c0 > w - 2 || r0 > img.height - 2) continue;
+      if (c0 > img.full_width - 2 || r0 > img.full_height - 2) continue;
       const float tu = fu - c0, tv = fv - r0;
-      const std::size_t p00 = std::size_t(r0) * w + c0;
+      // The window holds the cell of every voxel of the region.
+      const int wc = c0 - img.col0, wr = r0 - img.row0;
+      if (wc < 0 || wr < 0 || wc > w - 2 || wr > img.height - 2) continue;
+      const std::size_t p00 = std::size_t(wr) * w + wc;
       const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
       const float d_nearest = px[nearest].depth_vox;
       if (d_nearest == kNoSurface) continue;  // then bilinear is out too
@@ -975,13 +1039,18 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
   e.index_bytes = lines * sizeof(volume::EncodedLine) * (with_evidence ? 2 : 1);
   double spacing = 0;
   for (const scan::AlignedScan& s : scans) {
-    const ImageFrame f = image_frame(s, opts.voxel_size_m);
-    e.image_bytes += std::uint64_t(f.width) * std::uint64_t(f.height) *
-                     (sizeof(DepthImage::Sample) + sizeof(std::array<std::int8_t, 4>));
-    if (f.width > 0)
-      for (const auto& [bx, by] : pyramid_shape(f.width, f.height))
-        e.image_bytes += std::uint64_t(bx) * std::uint64_t(by) * sizeof(DepthImage::Block);
     spacing = std::max(spacing, double{s.mesh.grid_spacing_m});
+    const ImageFrame f = image_frame(s, opts.voxel_size_m);
+    if (f.width == 0) continue;
+    // The window of the image the region reads (render_depth_image's).
+    const auto [col0, row0, width, height] =
+        image_window(image_map(s, f, grid, opts.voxel_size_m), f, region,
+                     carve_margin_pixels(opts.carve_margin_voxels, opts.voxel_size_m, f));
+    if (width == 0) continue;
+    e.image_bytes += std::uint64_t(width) * std::uint64_t(height) *
+                     (sizeof(DepthImage::Sample) + sizeof(std::array<std::int8_t, 4>));
+    for (const auto& [bx, by] : pyramid_shape(width, height))
+      e.image_bytes += std::uint64_t(bx) * std::uint64_t(by) * sizeof(DepthImage::Block);
   }
   // The scanned area, from the cells the points fall in: a surface of area
   // A crosses about 1.5 A / h^2 cells of side h (the mean of |nx|+|ny|+|nz|
@@ -1037,7 +1106,7 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
   std::vector<DepthImage> images(scans.size());
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, scans.size(), [&](std::size_t s) {
-      images[s] = render_depth_image(scans[s], grid, opts.voxel_size_m, opts.carve_margin_voxels);
+      images[s] = render_depth_image(scans[s], grid, region, opts.voxel_size_m, opts.carve_margin_voxels);
     });
   });
 
@@ -1080,7 +1149,8 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
             std::vector<volume::EncodedLine::Run> runs;
             std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
             const std::span<volume::Element> dense_region =
-                opts.skip_far_runs ? std::span<volume::Element>() : std::span(dense).subspan(static_cast<std::size_t>(region.x0), out_dims.x);
+                opts.skip_far_runs ? std::span<volume::Element>()
+                                   : std::span(dense).subspan(static_cast<std::size_t>(region.x0), out_dims.x);
             std::vector<Brick> bricks;
             for (std::int64_t tile = tiles.begin(); tile < tiles.end(); ++tile) {
               const int tj = ty0 + static_cast<int>(tile % tiles_y), tk = tz0_all + static_cast<int>(tile / tiles_y);

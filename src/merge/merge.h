@@ -83,7 +83,7 @@ struct MergeOptions {
 // without rendering or allocating anything large (O(scan vertices)).
 struct MergeEstimate {
   Dims dims;                      // the grid merge_scans makes
-  std::uint64_t image_bytes = 0;  // the depth images, exact
+  std::uint64_t image_bytes = 0;  // the depth images' windows, exact (or more, where one holds no surface)
   std::uint64_t index_bytes = 0;  // one encoded line per (y, z), exact
   std::uint64_t seen_voxels = 0;  // estimated: scan surface area x the band's thickness
   std::uint64_t bytes = 0;        // the whole merge: images + index + SEEN voxels (+ evidence lines)
@@ -137,8 +137,10 @@ MergeEstimate estimate_merge_memory(std::span<const scan::AlignedScan> scans, co
 // Cost: per (y, z) line and scan, a few lookups in the image's min-max
 // pyramid for the runs far in front of or behind the surface, and one
 // visit per voxel near the scan's surface and silhouette; work split over
-// lines with TBB. Memory: the depth images (about 12.2 bytes per pixel,
-// the pyramid included) plus the RLE result. InputError (naming the field or the scan) for
+// lines with TBB. Each image is rendered and held only over the window of
+// pixels that the merged grid (or region) maps to. Memory: those windows
+// (about 12.2 bytes per pixel, the pyramid included) plus the RLE result.
+// InputError (naming the field or the scan) for
 // voxel_size_m not finite > 0, ramp_voxels not in [1, 16], margin_voxels
 // not finite >= 0, threads < 0, bounds_m not min < max, no scans without
 // bounds_m, a grid over volume::kMaxDimension voxels along an axis, or scan
