@@ -32,6 +32,41 @@ def reconstruct(holefill, out, args):
     return wall, record, r.returncode, last
 
 
+def brick_peaks(voxel_m, counts):
+    """Per brick count: the bricks' estimates (MB: min, mean, max) and, for
+    the middle brick merged alone in a fresh process, its seconds and peak
+    memory (MB, /usr/bin/time's maximum resident set)."""
+    sys.path.insert(0, os.path.join(ROOT, "build", "python"))
+    import holefill
+
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "build", "python"))
+    rows = []
+    for count in counts:
+        with tempfile.TemporaryDirectory() as work:
+            found = {}
+
+            def run(plan, outputs):
+                with open(plan) as f:
+                    estimates = [b["memory_bytes"] / 1e6 for b in json.load(f)["bricks"]]
+                i = len(outputs) // 2
+                code = (f"import holefill, time; t = time.monotonic(); holefill.merge_brick({plan!r}, {i}, "
+                        f"{outputs[i]!r}); print(time.monotonic() - t)")
+                r = subprocess.run(["/usr/bin/time", "-f", "%M", sys.executable, "-c", code], capture_output=True,
+                                   text=True, env=env, check=True)
+                found.update(estimates=estimates, seconds=float(r.stdout.split()[-1]),
+                             peak=int(r.stderr.split()[-1]) / 1024)
+                raise StopIteration  # the rest of the run is not needed
+
+            try:
+                holefill.reconstruct_in_bricks(CONF, run, bricks=count, work_dir=work, threads_per_brick=1,
+                                               voxel_size=voxel_m)
+            except StopIteration:
+                pass
+            e = found["estimates"]
+            rows.append((count, min(e), sum(e) / len(e), max(e), found["seconds"], found["peak"]))
+    return rows
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--holefill", default=os.path.join(ROOT, "build", "holefill"))
@@ -61,6 +96,9 @@ def main():
                                              ["--voxel", args.voxel, "--max-memory", args.limit] + extra)
             limited.append((label, status, last))
 
+    voxel_m = float(args.voxel[:-2]) / 1000 if args.voxel.endswith("mm") else float(args.voxel)
+    per_brick = brick_peaks(voxel_m, (1, 8, 27, 64))
+
     lines = [BEGIN, "",
              f"The bundled bunny at {args.voxel} ({one['merged']['seen'] + one['merged']['empty'] + one['merged']['unseen']:,} "
              f"voxels), default options, on this 2-core machine, measured by `scripts/distributed_figures.py` "
@@ -83,6 +121,15 @@ def main():
     lines += ["", f"With `--max-memory {args.limit}`:", ""]
     for label, status, last in limited:
         lines.append(f"- {label}: exit {status}, `{last}`")
+
+    lines += ["", "One brick's merge alone, as a worker runs it (one thread, its scans read, the windows of their "
+              "images that its box maps to rendered, its volume written): the middle brick of each split, in a fresh "
+              "process, with the plan's estimates of every brick:", "",
+              "| bricks | estimate MB (min / mean / max) | the middle brick's seconds | its peak MB |",
+              "|--:|--:|--:|--:|"]
+    for count, lo, mean, hi, seconds, peak in per_brick:
+        lines.append(f"| {count} | {lo:.0f} / {mean:.0f} / {hi:.0f} | {seconds:.2f} | {peak:.0f} |")
+    lines += ["", "The floor is the interpreter and the brick's scans, which every brick reads whole."]
 
     # The prediction: the serial part (everything but running the bricks)
     # stays; the bricks' seconds divide among N machines of one worker each.
