@@ -37,8 +37,10 @@ echo "sanitizers: python tests"
 # in the process (LD_PRELOAD), and libstdc++ with it: ASan resolves the
 # __cxa_throw it intercepts when it starts, and python3 does not load
 # libstdc++, so without it the module's first exception aborts. The module
-# brings UBSan's runtime.
+# brings UBSan's runtime. The Dask tests are left out: their worker
+# processes and the holefill binary they start would inherit LD_PRELOAD
+# (the suite runs them).
 LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libstdc++.so.6)" \
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
   PYTHONPATH=$PWD/build-asan/python HOLEFILL_DATA_DIR=$PWD/data \
-  /usr/bin/python3 -X dev -m pytest -q -p no:cacheprovider tests/python
+  /usr/bin/python3 -X dev -m pytest -q -p no:cacheprovider --ignore=tests/python/test_distributed.py tests/python

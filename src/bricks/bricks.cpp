@@ -3,14 +3,14 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <exception>
+#include <string>
 #include <thread>
+#include <utility>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
-#include <cstdint>
-#include <string>
-#include <utility>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -32,9 +32,6 @@ std::uint64_t scan_bytes(const scan::AlignedScan& s) {
   return points * (12 + 4) + cells * 4 + s.mesh.mesh.positions.size() * (12 + 12 + 4) +
          s.mesh.mesh.triangles.size() * 12;
 }
-
-// The program, its libraries and buffers (pipeline's kBaseBytes).
-constexpr std::uint64_t kBaseBytes = 40'000'000;
 
 std::string box_words(const Box& b) {
   return fmt::format("x {}..{}, y {}..{}, z {}..{}", b.x0, b.x1, b.y0, b.y1, b.z0, b.z1);
@@ -92,8 +89,7 @@ std::vector<Box> split_grid(Dims dims, int count) {
 Campaign plan_campaign(const std::filesystem::path& conf, const pipeline::ReconstructOptions& opts, int count,
                        int threads_per_brick) {
   if (threads_per_brick < 0) throw InputError(fmt::format("bricks: threads per brick {} < 0", threads_per_brick));
-  handles::validate(opts.handles);
-  fill::validate(opts.caps);
+  pipeline::validate(opts);
   Campaign c;
   Stopwatch clock;
   tbb::task_arena arena(arena_threads(opts.threads));
@@ -128,7 +124,7 @@ Campaign plan_campaign(const std::filesystem::path& conf, const pipeline::Recons
   for (std::size_t b = 0; b < boxes.size(); ++b) {
     Brick brick{.box = boxes[b], .scans = merge::scans_reaching(scans, plan.merge, boxes[b])};
     std::vector<scan::AlignedScan> reaching;
-    std::uint64_t bytes = kBaseBytes;
+    std::uint64_t bytes = pipeline::kBaseMemoryBytes;
     for (std::size_t s : brick.scans) {
       reaching.push_back(scans[s]);
       bytes += scan_bytes(scans[s]);
@@ -314,8 +310,9 @@ namespace {
 // The campaign's volume, brick by brick, in any order.
 class Assembly {
  public:
-  explicit Assembly(const Plan& plan)
+  Assembly(const Plan& plan, int threads)
       : plan_(plan),
+        arena_(arena_threads(threads)),
         volume_(plan.merge.grid->dims, plan.merge.voxel_size_m, plan.merge.grid->origin_m, volume::Element::unseen()),
         weak_(plan.merge.grid->dims, plan.merge.voxel_size_m, plan.merge.grid->origin_m, volume::Element::empty()),
         added_(plan.bricks.size(), false) {}
@@ -357,14 +354,17 @@ class Assembly {
                                    part.voxel_size_m(), brick_words(plan_, b)));
     // Planes in parallel: the lines are allocated on the pool's threads, as
     // a merge allocates them, so the stages after it reuse their memory.
-    tbb::parallel_for(0, d.z, [&](int z) {
-      volume::paste(volume_, part, {box.x0, box.y0, box.z0}, z, z);
-      if (part.evidence().weak) volume::paste(weak_, *part.evidence().weak, {box.x0, box.y0, box.z0}, z, z);
+    arena_.execute([&] {
+      tbb::parallel_for(0, d.z, [&](int z) {
+        volume::paste(volume_, part, {box.x0, box.y0, box.z0}, z, z);
+        if (part.evidence().weak) volume::paste(weak_, *part.evidence().weak, {box.x0, box.y0, box.z0}, z, z);
+      });
     });
     added_[b] = true;
   }
 
   const Plan& plan_;
+  tbb::task_arena arena_;
   volume::Volume volume_, weak_;
   std::vector<bool> added_;
 };
@@ -374,7 +374,7 @@ class Assembly {
 volume::Volume assemble(const Plan& plan, std::span<const std::filesystem::path> bricks) {
   if (bricks.size() != plan.bricks.size())
     throw InputError(fmt::format("bricks: {} files for a plan of {} bricks", bricks.size(), plan.bricks.size()));
-  Assembly assembly(plan);
+  Assembly assembly(plan, 0);
   for (std::size_t b = 0; b < bricks.size(); ++b) assembly.add(b, bricks[b]);
   return assembly.finish();
 }
@@ -392,11 +392,14 @@ BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pip
   std::vector<std::filesystem::path> outputs;
   for (std::size_t b = 0; b < campaign.plan.bricks.size(); ++b)
     outputs.push_back(bricks.work_dir / fmt::format("brick-{:04}.hfv", b + 1));
-  for (const std::filesystem::path& f : outputs) std::filesystem::remove(f);  // none of an earlier run is pasted
+  for (const std::filesystem::path& f : outputs) {
+    std::error_code ignored;
+    std::filesystem::remove(f, ignored);  // none of an earlier run is pasted
+  }
   out.plan_s = clock.lap() - campaign.load_s - campaign.align_s;
   // The bricks are pasted as their files appear (each is renamed into
   // place whole), while the others still run.
-  Assembly assembly(campaign.plan);
+  Assembly assembly(campaign.plan, opts.threads);
   std::atomic<bool> bricks_done{false};
   std::exception_ptr paste_error;
   std::thread paster([&] {

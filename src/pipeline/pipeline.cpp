@@ -37,19 +37,6 @@ Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
   return mesh::compact(kept);
 }
 
-void validate(const ReconstructOptions& opts) {
-  auto fail = [](const std::string& what) { throw InputError("reconstruct: " + what); };
-  if (!(opts.voxel_size_m > 0) || !std::isfinite(opts.voxel_size_m)) fail("voxel_size_m: must be a positive length");
-  if (opts.threads < 0) fail("threads: must be >= 0");
-  if (opts.ramp_voxels != 0 && !(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
-    fail("ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
-  if (!(opts.ramp_m > 0) || !std::isfinite(opts.ramp_m)) fail("ramp_m: must be a positive length");
-  if (!(opts.deep_back_m >= 0) || !std::isfinite(opts.deep_back_m)) fail("deep_back_m: must be a length >= 0");
-  // The stages' own options, checked by their modules before anything runs.
-  handles::validate(opts.handles);
-  fill::validate(opts.caps);
-}
-
 // What the stages after the merge add to it, per voxel of the grid and per
 // SEEN voxel (docs/evidence/memory.md: measured on the bunny and the
 // dragon). The cut's graph and the handle stage's solid grid are dense
@@ -57,7 +44,6 @@ void validate(const ReconstructOptions& opts) {
 // caps and the topology report grow with the surface, i.e. with SEEN.
 constexpr double kAfterMergeBytesPerVoxel = 1.0;
 constexpr double kAfterMergeBytesPerSeen = 12.0;
-constexpr std::uint64_t kBaseBytes = 40'000'000;  // the program, the scans' index, buffers
 
 std::uint64_t after_merge_bytes(Dims dims, std::uint64_t seen) {
   return static_cast<std::uint64_t>(kAfterMergeBytesPerVoxel * static_cast<double>(dims.count()) +
@@ -71,6 +57,19 @@ std::string grid_words(Dims d) {
 }  // namespace
 
 Filler parse_filler(std::string_view text) { return extract::parse_fill_rule(text, "filler"); }
+
+void validate(const ReconstructOptions& opts) {
+  auto fail = [](const std::string& what) { throw InputError("reconstruct: " + what); };
+  if (!(opts.voxel_size_m > 0) || !std::isfinite(opts.voxel_size_m)) fail("voxel_size_m: must be a positive length");
+  if (opts.threads < 0) fail("threads: must be >= 0");
+  if (opts.ramp_voxels != 0 && !(opts.ramp_voxels >= 1 && opts.ramp_voxels <= 16))
+    fail("ramp_voxels: " + std::to_string(opts.ramp_voxels) + " not in [1, 16]");
+  if (!(opts.ramp_m > 0) || !std::isfinite(opts.ramp_m)) fail("ramp_m: must be a positive length");
+  if (!(opts.deep_back_m >= 0) || !std::isfinite(opts.deep_back_m)) fail("deep_back_m: must be a length >= 0");
+  // The stages' own options, checked by their modules before anything runs.
+  handles::validate(opts.handles);
+  fill::validate(opts.caps);
+}
 
 float ramp_voxels_for(const ReconstructOptions& opts) {
   if (opts.ramp_voxels > 0) return opts.ramp_voxels;
@@ -187,7 +186,7 @@ std::uint64_t estimate_memory_bytes(const volume::Volume& volume) {
 }
 
 std::uint64_t estimate_memory_bytes(Dims dims, std::uint64_t seen_voxels) {
-  return kBaseBytes + after_merge_bytes(dims, seen_voxels);
+  return kBaseMemoryBytes + after_merge_bytes(dims, seen_voxels);
 }
 
 ReconstructResult reconstruct_volume(volume::Volume volume, const ReconstructOptions& opts) {
@@ -242,7 +241,8 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   // refined poses move the scans by a fraction of a voxel's worth of grid.
   if (opts.max_memory_bytes != 0) {
     const merge::MergeEstimate e = merge::estimate_merge_memory(scans, merge_opts, true);
-    check_memory(kBaseBytes + e.bytes + after_merge_bytes(e.dims, e.seen_voxels), opts.max_memory_bytes, "reconstruct",
+    check_memory(kBaseMemoryBytes + e.bytes + after_merge_bytes(e.dims, e.seen_voxels), opts.max_memory_bytes,
+                 "reconstruct",
                  grid_words(e.dims) + ", about " + std::to_string(e.seen_voxels) + " SEEN voxels; the merge " +
                      format_bytes(e.bytes));
   }

@@ -136,6 +136,14 @@ struct ReconstructResult {
   std::vector<float> vertex_distance_m;
 };
 
+// InputError naming the option for options out of range (the stages'
+// own options included), before anything runs.
+void validate(const ReconstructOptions& opts);
+
+// The memory every run takes whatever its input: the program, the scans'
+// index, buffers (bytes; part of estimate_memory_bytes).
+inline constexpr std::uint64_t kBaseMemoryBytes = 40'000'000;
+
 // Runs the whole pipeline on a .conf of aligned range scans. Throws
 // InputError for bad input or options (naming the file, line or option).
 ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts = {});

@@ -106,6 +106,33 @@ TEST(Bricks, AnyNumberOfBricksGivesTheOneProcessVolumeAndMesh) {
   }
 }
 
+// The assembled bricks against the one-process merge, before any stage:
+// the volume, its weak evidence and its scalars.
+TEST(Bricks, AssembledBricksAreTheOneProcessMergeWithItsEvidence) {
+  TempDir dir;
+  const auto scans = statue_scans(dir.path());
+  const pipeline::ReconstructOptions opts = options();
+  std::vector<scan::AlignedScan> loaded = scan::load_scans(scans.conf);
+  const pipeline::MergedScans whole =
+      pipeline::align_and_merge(loaded, pipeline::align_options_for(opts), pipeline::merge_options_for(opts));
+  const Campaign c = plan_campaign(scans.conf, opts, 4, 1);
+  std::vector<std::filesystem::path> files;
+  for (std::size_t b = 0; b < c.plan.bricks.size(); ++b) {
+    files.push_back(dir.path() / ("b" + std::to_string(b) + ".hfv"));
+    merge_brick(c.plan, b, files.back());
+  }
+  const volume::Volume assembled = assemble(c.plan, files);
+  expect_same_volume(assembled, whole.volume, "volume");
+  ASSERT_TRUE(assembled.evidence().weak && whole.volume.evidence().weak);
+  expect_same_volume(*assembled.evidence().weak, *whole.volume.evidence().weak, "weak evidence");
+  EXPECT_GT(volume::volume_stats(*assembled.evidence().weak).unseen, 0);
+  EXPECT_EQ(assembled.evidence().scan_disagreement_m, whole.volume.evidence().scan_disagreement_m);
+  EXPECT_EQ(assembled.evidence().scan_spacing_m, whole.volume.evidence().scan_spacing_m);
+  // A brick's file in another's place is refused, naming the file.
+  std::swap(files[0], files[1]);
+  EXPECT_THROW(assemble(c.plan, files), InputError);
+}
+
 TEST(Bricks, ThePlanReadsBackExactly) {
   TempDir dir;
   const auto scans = statue_scans(dir.path());
