@@ -158,10 +158,13 @@ def reconstruct(conf, output=None, bricks=None, scheduler=None, workers=None, wo
 
 
 def _error_record(error):
-    """The kind of a holefill error, for the command line's exit status."""
+    """The kind of a holefill error, for the command line's exit status; a
+    scheduler that cannot be reached is an I/O failure."""
     for kind in ("InputError", "IoError", "NumericError", "ResourceError"):
         if isinstance(error, getattr(holefill, kind)):
             return {"type": kind, "message": str(error)}
+    if isinstance(error, (OSError, TimeoutError)):
+        return {"type": "IoError", "message": f"Dask: {type(error).__name__}: {error}"}
     return {"type": type(error).__name__, "message": str(error)}
 
 
