@@ -96,54 +96,39 @@ Campaign plan_campaign(const std::filesystem::path& conf, const pipeline::Recons
   std::vector<scan::AlignedScan> scans;
   arena.execute([&] { scans = scan::load_scans(conf, {}, opts.progress); });
   c.load_s = clock.lap();
-  if (const std::optional<align::AlignOptions> alignment = pipeline::align_options_for(opts)) {
-    c.alignment = align::align_scans(scans, *alignment);
-    for (std::size_t i = 0; i < scans.size(); ++i) scans[i].to_world = c.alignment->poses[i];
-  }
+  c.alignment = pipeline::align_poses(scans, pipeline::align_options_for(opts));
   c.align_s = clock.lap();
 
   Plan& plan = c.plan;
+  std::uint64_t seen_voxels = 0;  // estimated, over all bricks
   plan.conf = std::filesystem::absolute(conf);
   plan.merge = pipeline::merge_options_for(opts);
   plan.merge.threads = threads_per_brick;
   plan.merge.grid = merge::merge_grid(scans, plan.merge);
   plan.max_memory_bytes = opts.max_memory_bytes;
-  std::vector<float> spacings;
   for (const scan::AlignedScan& s : scans) {
     plan.poses.push_back(s.to_world);
-    spacings.push_back(s.mesh.grid_spacing_m);
     c.scan_points += s.scan.points.size();
   }
   c.scans = scans.size();
-  std::nth_element(spacings.begin(), spacings.begin() + static_cast<std::ptrdiff_t>(spacings.size() / 2),
-                   spacings.end());
-  plan.scan_spacing_m = spacings[spacings.size() / 2];
+  plan.scan_spacing_m = pipeline::median_grid_spacing_m(scans);
   plan.scan_disagreement_m = c.alignment ? c.alignment->after.median_m : 0.0;
 
   const std::vector<Box> boxes = split_grid(plan.merge.grid->dims, count);
+  const std::vector<merge::RegionPlan> regions = merge::plan_regions(scans, plan.merge, boxes, true);
   for (std::size_t b = 0; b < boxes.size(); ++b) {
-    Brick brick{.box = boxes[b], .scans = merge::scans_reaching(scans, plan.merge, boxes[b])};
-    std::vector<scan::AlignedScan> reaching;
-    std::uint64_t bytes = pipeline::kBaseMemoryBytes;
-    for (std::size_t s : brick.scans) {
-      reaching.push_back(scans[s]);
-      bytes += scan_bytes(scans[s]);
-    }
-    merge::MergeOptions region = plan.merge;
-    region.region = boxes[b];
-    const merge::MergeEstimate e = merge::estimate_merge_memory(reaching, region, true);
-    brick.memory_bytes = bytes + e.bytes;
-    c.seen_voxels += e.seen_voxels;
-    plan.bricks.push_back(std::move(brick));
+    std::uint64_t bytes = pipeline::kBaseMemoryBytes + regions[b].estimate.bytes;
+    for (std::size_t s : regions[b].scans) bytes += scan_bytes(scans[s]);
+    plan.bricks.push_back({.box = boxes[b], .scans = regions[b].scans, .memory_bytes = bytes});
+    seen_voxels += regions[b].estimate.seen_voxels;
   }
   for (std::size_t b = 0; b < plan.bricks.size(); ++b)
     check_memory(plan.bricks[b].memory_bytes, opts.max_memory_bytes, brick_words(plan, b),
                  fmt::format("its merge and its {} scans; use more bricks", plan.bricks[b].scans.size()));
   const Dims d = plan.merge.grid->dims;
-  check_memory(pipeline::estimate_memory_bytes(d, c.seen_voxels), opts.max_memory_bytes,
+  check_memory(pipeline::estimate_memory_bytes(d, seen_voxels), opts.max_memory_bytes,
                "the stages after the merge (one process, on the assembled volume)",
-               fmt::format("a {} x {} x {} grid, about {} SEEN voxels", d.x, d.y, d.z, c.seen_voxels));
-  c.plan_s = clock.lap();
+               fmt::format("a {} x {} x {} grid, about {} SEEN voxels", d.x, d.y, d.z, seen_voxels));
   return c;
 }
 

@@ -63,8 +63,7 @@ struct Campaign {
   Plan plan;
   std::optional<align::AlignResult> alignment;  // if opts.align
   std::size_t scans = 0, scan_points = 0;
-  double load_s = 0, align_s = 0, plan_s = 0;
-  std::uint64_t seen_voxels = 0;  // estimated, over all bricks
+  double load_s = 0, align_s = 0;
 };
 
 // Loads the scans of `conf`, aligns them (as opts asks), and plans `count`

@@ -337,27 +337,34 @@ std::array<std::array<double, 4>, 3> image_map(const scan::AlignedScan& s, const
   return m;
 }
 
-// The window of a frame's pixels that the voxels of `region` can read:
-// their image positions (the map at the region's corners, a voxel beyond
-// them), grown by the bilinear cell, the carving margin and slack for the
-// voxel loop's float rounding, within the image. {col0, row0, width,
-// height}; width 0 if the region maps outside the image.
-std::array<int, 4> image_window(const std::array<std::array<double, 4>, 3>& m, const ImageFrame& frame, Box region,
-                                int margin_px) {
-  double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo, v_lo = u_lo, v_hi = u_hi;
+// The range of the map's rows (u, v in pixels, depth in voxels) over the
+// voxels of `region`: the map at its corners, a voxel beyond them (the map
+// is affine, so these bound every voxel of it).
+std::array<std::array<double, 2>, 3> map_range(const std::array<std::array<double, 4>, 3>& m, Box region) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::array<std::array<double, 2>, 3> range{{{kInf, -kInf}, {kInf, -kInf}, {kInf, -kInf}}};
   for (int c = 0; c < 8; ++c) {
     const double i = (c & 1) ? region.x1 + 1 : region.x0 - 1, j = (c & 2) ? region.y1 + 1 : region.y0 - 1,
                  k = (c & 4) ? region.z1 + 1 : region.z0 - 1;
-    const double u = m[0][0] * i + m[0][1] * j + m[0][2] * k + m[0][3];
-    const double v = m[1][0] * i + m[1][1] * j + m[1][2] * k + m[1][3];
-    u_lo = std::min(u_lo, u);
-    u_hi = std::max(u_hi, u);
-    v_lo = std::min(v_lo, v);
-    v_hi = std::max(v_hi, v);
+    for (int row = 0; row < 3; ++row) {
+      const double value = m[row][0] * i + m[row][1] * j + m[row][2] * k + m[row][3];
+      range[row] = {std::min(range[row][0], value), std::max(range[row][1], value)};
+    }
   }
+  return range;
+}
+
+// The window of a frame's pixels that the voxels of `region` can read:
+// their image positions (map_range), grown by the bilinear cell, the
+// carving margin and slack for the voxel loop's float rounding, within the
+// image. {col0, row0, width, height}; width 0 if the region maps outside
+// the image.
+std::array<int, 4> image_window(const std::array<std::array<double, 4>, 3>& m, const ImageFrame& frame, Box region,
+                                int margin_px) {
+  const auto [u, v, depth] = map_range(m, region);
   const double grow = margin_px + 4.0;
-  const double c0 = std::max(0.0, std::floor(u_lo - grow)), c1 = std::min(frame.width - 1.0, std::ceil(u_hi + grow));
-  const double r0 = std::max(0.0, std::floor(v_lo - grow)), r1 = std::min(frame.height - 1.0, std::ceil(v_hi + grow));
+  const double c0 = std::max(0.0, std::floor(u[0] - grow)), c1 = std::min(frame.width - 1.0, std::ceil(u[1] + grow));
+  const double r0 = std::max(0.0, std::floor(v[0] - grow)), r1 = std::min(frame.height - 1.0, std::ceil(v[1] + grow));
   if (!(c0 <= c1 && r0 <= r1)) return {0, 0, 0, 0};
   return {static_cast<int>(c0), static_cast<int>(r0), static_cast<int>(c1 - c0) + 1, static_cast<int>(r1 - r0) + 1};
 }
@@ -1030,22 +1037,69 @@ class Merger {
 // Bytes a SEEN voxel takes in a line's encoding (7-byte body, and headers).
 constexpr std::uint64_t kSeenVoxelBytes = 8;
 
-MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, const Grid& grid,
-                       bool with_evidence) {
+// What the estimate and scans_reaching need of one scan, whatever the box:
+// its image frame and map, the depths of its surface (voxels), and, for
+// the estimate, its vertices in world.
+struct ScanFootprint {
+  ImageFrame frame;
+  std::array<std::array<double, 4>, 3> map{};
+  int margin_px = 0;
+  float depth_lo = std::numeric_limits<float>::infinity(), depth_hi = -std::numeric_limits<float>::infinity();
+  float spacing_m = 0;
+  std::vector<Vec3f> world;
+};
+
+std::vector<ScanFootprint> footprints(std::span<const scan::AlignedScan> scans, const MergeOptions& opts,
+                                      const Grid& grid, bool with_points) {
+  std::vector<ScanFootprint> out(scans.size());
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    const scan::AlignedScan& s = scans[i];
+    ScanFootprint& f = out[i];
+    f.spacing_m = s.mesh.grid_spacing_m;
+    f.frame = image_frame(s, opts.voxel_size_m);
+    if (with_points) {
+      f.world.reserve(s.mesh.mesh.positions.size());
+      for (const Vec3f& p : s.mesh.mesh.positions) f.world.push_back(s.to_world.to_world(p));
+    }
+    if (f.frame.width == 0) continue;
+    f.map = image_map(s, f.frame, grid, opts.voxel_size_m);
+    f.margin_px = carve_margin_pixels(opts.carve_margin_voxels, opts.voxel_size_m, f.frame);
+    for (const auto& tri : s.mesh.mesh.triangles)
+      for (std::uint32_t v : tri) {
+        const float depth = static_cast<float>(s.mesh.mesh.positions[v].z / opts.voxel_size_m);
+        f.depth_lo = std::min(f.depth_lo, depth);
+        f.depth_hi = std::max(f.depth_hi, depth);
+      }
+  }
+  return out;
+}
+
+// Whether the scan can change a voxel of `box`: the box maps into its image
+// (image_window) and no deeper than its nearest surface less the ramp and
+// the bilinear spread (nor, without carving, beyond its farthest surface
+// plus those).
+bool reaches(const ScanFootprint& f, Box box, const MergeOptions& opts) {
+  if (f.frame.width == 0 || image_window(f.map, f.frame, box, f.margin_px)[2] == 0) return false;
+  const double reach = opts.ramp_voxels + kMaxBilinearSpreadVoxels + 2;
+  const std::array<double, 2> depth = map_range(f.map, box)[2];
+  return !(depth[1] < f.depth_lo - reach || (!opts.carve && depth[0] > f.depth_hi + reach));
+}
+
+// The merge's estimate for `region` from the scans `used` (indices into
+// `scans`).
+MergeEstimate estimate_region(std::span<const ScanFootprint> scans, std::span<const std::size_t> used,
+                              const MergeOptions& opts, const Grid& grid, Box region, bool with_evidence) {
   MergeEstimate e;
-  const Box region = region_of(grid, opts);
   e.dims = {region.x1 - region.x0 + 1, region.y1 - region.y0 + 1, region.z1 - region.z0 + 1};
   const std::uint64_t lines = static_cast<std::uint64_t>(e.dims.y) * static_cast<std::uint64_t>(e.dims.z);
   e.index_bytes = lines * sizeof(volume::EncodedLine) * (with_evidence ? 2 : 1);
   double spacing = 0;
-  for (const scan::AlignedScan& s : scans) {
-    spacing = std::max(spacing, double{s.mesh.grid_spacing_m});
-    const ImageFrame f = image_frame(s, opts.voxel_size_m);
-    if (f.width == 0) continue;
+  for (const std::size_t i : used) {
+    const ScanFootprint& f = scans[i];
+    spacing = std::max(spacing, double{f.spacing_m});
+    if (f.frame.width == 0) continue;
     // The window of the image the region reads (render_depth_image's).
-    const auto [col0, row0, width, height] =
-        image_window(image_map(s, f, grid, opts.voxel_size_m), f, region,
-                     carve_margin_pixels(opts.carve_margin_voxels, opts.voxel_size_m, f));
+    const auto [col0, row0, width, height] = image_window(f.map, f.frame, region, f.margin_px);
     if (width == 0) continue;
     e.image_bytes += std::uint64_t(width) * std::uint64_t(height) *
                      (sizeof(DepthImage::Sample) + sizeof(std::array<std::int8_t, 4>));
@@ -1064,9 +1118,8 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
     box_hi[a] = grid.origin_m[a] + (last[a] + opts.ramp_voxels + 1) * opts.voxel_size_m;
   }
   std::vector<std::uint64_t> cells;
-  for (const scan::AlignedScan& s : scans)
-    for (const Vec3f& p : s.mesh.mesh.positions) {
-      const Vec3f w = s.to_world.to_world(p);
+  for (const std::size_t i : used)
+    for (const Vec3f& w : scans[i].world) {
       if (w.x < box_lo[0] || w.y < box_lo[1] || w.z < box_lo[2] || w.x > box_hi[0] || w.y > box_hi[1] ||
           w.z > box_hi[2])
         continue;
@@ -1086,6 +1139,13 @@ MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOpti
   e.seen_voxels = static_cast<std::uint64_t>(std::min(seen, static_cast<double>(e.dims.count())));
   e.bytes = e.image_bytes + e.index_bytes + e.seen_voxels * kSeenVoxelBytes;
   return e;
+}
+
+MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, const Grid& grid,
+                       bool with_evidence) {
+  std::vector<std::size_t> all(scans.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return estimate_region(footprints(scans, opts, grid, true), all, opts, grid, region_of(grid, opts), with_evidence);
 }
 
 MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, bool with_evidence) {
@@ -1126,10 +1186,11 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
   const int ty0 = region.y0 >> kBrickShift, tz0_all = region.z0 >> kBrickShift;
   const int tiles_y = (region.y1 >> kBrickShift) - ty0 + 1, tiles_z = (region.z1 >> kBrickShift) - tz0_all + 1;
   const int batches = std::clamp(tiles_z / 2, 1, 64);
-  // Line (j, k) of the grid as the region's lines, cut to its x range.
-  auto crop = [&](std::vector<volume::EncodedLine::Run>& runs) {
+  // Line (j, k) of the grid as the region's lines, cut to its x range
+  // (`cut` is a worker's buffer).
+  auto crop = [&](std::vector<volume::EncodedLine::Run>& runs, std::vector<volume::EncodedLine::Run>& cut) {
     if (region.x0 == 0 && region.x1 == d.x - 1) return;
-    std::vector<volume::EncodedLine::Run> cut;
+    cut.clear();
     int x = 0;
     for (const volume::EncodedLine::Run& run : runs) {
       const int begin = std::max(x, region.x0), end = std::min(x + static_cast<int>(run.count), region.x1 + 1);
@@ -1146,7 +1207,7 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
           tbb::blocked_range<std::int64_t>(std::int64_t{tz0} * tiles_y, std::int64_t{tz1} * tiles_y),
           [&](const tbb::blocked_range<std::int64_t>& tiles) {
             LineAccumulator acc(d.x);
-            std::vector<volume::EncodedLine::Run> runs;
+            std::vector<volume::EncodedLine::Run> runs, cut;
             std::vector<volume::Element> dense(opts.skip_far_runs ? 0 : d.x);
             const std::span<volume::Element> dense_region =
                 opts.skip_far_runs ? std::span<volume::Element>()
@@ -1170,11 +1231,11 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
                     continue;
                   }
                   merger.encode(acc, runs);
-                  crop(runs);
+                  crop(runs, cut);
                   volume::EncodedLine encoded = volume::EncodedLine::encode(runs);
                   vol.exchange_line(y, z, encoded);
                   if (with_evidence && merger.encode_weak(acc, runs)) {
-                    crop(runs);
+                    crop(runs, cut);
                     encoded = volume::EncodedLine::encode(runs);
                     result.weak_evidence.exchange_line(y, z, encoded);
                   }
@@ -1205,46 +1266,27 @@ MergeGrid merge_grid(std::span<const scan::AlignedScan> scans, const MergeOption
 
 std::vector<std::size_t> scans_reaching(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, Box box) {
   validate_options(opts);
-  const Grid grid = make_grid(scans, opts);
-  const double h = opts.voxel_size_m;
-  // The box's corners a voxel beyond its outer voxels' centres, in world.
-  std::array<Vec3f, 8> corners{};
-  for (int c = 0; c < 8; ++c) {
-    const std::array<int, 3> at{(c & 1) ? box.x1 + 1 : box.x0 - 1, (c & 2) ? box.y1 + 1 : box.y0 - 1,
-                                (c & 4) ? box.z1 + 1 : box.z0 - 1};
-    for (int a = 0; a < 3; ++a) corners[c][a] = static_cast<float>(grid.origin_m[a] + h * at[a]);
-  }
-  // A voxel reaches into a scan's ramp or carving only where it maps into
-  // the scan's image and no deeper than its nearest surface less the ramp
-  // and the bilinear spread (nor, without carving, beyond its farthest
-  // surface plus those); the box's corners bound its voxels' positions.
-  const double reach_m = (opts.ramp_voxels + kMaxBilinearSpreadVoxels + 2) * h;
+  const std::vector<ScanFootprint> prints = footprints(scans, opts, make_grid(scans, opts), false);
   std::vector<std::size_t> out;
-  for (std::size_t s = 0; s < scans.size(); ++s) {
-    const scan::AlignedScan& scan = scans[s];
-    const ImageFrame frame = image_frame(scan, h);
-    if (frame.width == 0) continue;
-    float z_lo = std::numeric_limits<float>::infinity(), z_hi = -z_lo;
-    for (const auto& tri : scan.mesh.mesh.triangles)
-      for (std::uint32_t v : tri) {
-        z_lo = std::min(z_lo, scan.mesh.mesh.positions[v].z);
-        z_hi = std::max(z_hi, scan.mesh.mesh.positions[v].z);
-      }
-    Vec3f lo{std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
-             std::numeric_limits<float>::infinity()};
-    Vec3f hi = -1.0f * lo;
-    for (const Vec3f& c : corners) {
-      const Vec3f p = scan.to_world.to_scan(c);
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], p[a]);
-        hi[a] = std::max(hi[a], p[a]);
-      }
-    }
-    const double pixel = frame.pixel_m;
-    const bool misses_image = hi.x < frame.u0_m - pixel || lo.x > frame.u0_m + frame.width * pixel ||
-                              hi.y < frame.v0_m - pixel || lo.y > frame.v0_m + frame.height * pixel;
-    const bool misses_depth = hi.z < z_lo - reach_m || (!opts.carve && lo.z > z_hi + reach_m);
-    if (!misses_image && !misses_depth) out.push_back(s);
+  for (std::size_t s = 0; s < prints.size(); ++s)
+    if (reaches(prints[s], box, opts)) out.push_back(s);
+  return out;
+}
+
+std::vector<RegionPlan> plan_regions(std::span<const scan::AlignedScan> scans, const MergeOptions& opts,
+                                     std::span<const Box> boxes, bool with_evidence) {
+  validate_options(opts);
+  for (std::size_t s = 0; s < scans.size(); ++s) validate_scan(scans[s], s);
+  const Grid grid = make_grid(scans, opts);
+  const std::vector<ScanFootprint> prints = footprints(scans, opts, grid, true);
+  std::vector<RegionPlan> out(boxes.size());
+  for (std::size_t b = 0; b < boxes.size(); ++b) {
+    MergeOptions region = opts;
+    region.region = boxes[b];
+    const Box box = region_of(grid, region);
+    for (std::size_t s = 0; s < prints.size(); ++s)
+      if (reaches(prints[s], box, opts)) out[b].scans.push_back(s);
+    out[b].estimate = estimate_region(prints, out[b].scans, opts, grid, box, with_evidence);
   }
   return out;
 }

@@ -100,6 +100,18 @@ MergeGrid merge_grid(std::span<const scan::AlignedScan> scans, const MergeOption
 // vertices).
 std::vector<std::size_t> scans_reaching(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, Box box);
 
+// For each box of the grid: the scans that reach it (as scans_reaching
+// finds them) and the estimate of its merge from those scans alone (as
+// estimate_merge_memory gives it with the box as region). What does not
+// depend on the box is worked out once per scan. InputError as merge_scans,
+// and for a box that is empty or not inside the grid.
+struct RegionPlan {
+  std::vector<std::size_t> scans;
+  MergeEstimate estimate;
+};
+std::vector<RegionPlan> plan_regions(std::span<const scan::AlignedScan> scans, const MergeOptions& opts,
+                                     std::span<const Box> boxes, bool with_evidence = false);
+
 // InputError as merge_scans for bad options or scans. The SEEN count is
 // estimated from the number of cells (about 4 voxels or 2 point spacings
 // on a side) the scan points fall in; docs/evidence/memory.md gives how

@@ -203,23 +203,33 @@ std::optional<align::AlignOptions> align_options_for(const ReconstructOptions& o
   return out;
 }
 
+std::optional<align::AlignResult> align_poses(std::vector<scan::AlignedScan>& scans,
+                                              const std::optional<align::AlignOptions>& alignment) {
+  if (!alignment) return std::nullopt;
+  align::AlignResult result = align::align_scans(scans, *alignment);
+  for (std::size_t i = 0; i < scans.size(); ++i) scans[i].to_world = result.poses[i];
+  return result;
+}
+
+double median_grid_spacing_m(std::span<const scan::AlignedScan> scans) {
+  std::vector<float> spacings;
+  for (const scan::AlignedScan& s : scans) spacings.push_back(s.mesh.grid_spacing_m);
+  if (spacings.empty()) return 0.0;
+  std::nth_element(spacings.begin(), spacings.begin() + static_cast<std::ptrdiff_t>(spacings.size() / 2),
+                   spacings.end());
+  return spacings[spacings.size() / 2];
+}
+
 MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const std::optional<align::AlignOptions>& alignment,
                             const merge::MergeOptions& merge_opts) {
   MergedScans out{.volume = volume::Volume({1, 1, 1}, 1.0, {0, 0, 0})};
   Stopwatch clock;
-  if (alignment) {
-    out.alignment = align::align_scans(scans, *alignment);
-    for (std::size_t i = 0; i < scans.size(); ++i) scans[i].to_world = out.alignment->poses[i];
-  }
+  out.alignment = align_poses(scans, alignment);
   out.align_s = clock.lap();
   merge::MergeResult merged = merge::merge_scans_with_evidence(scans, merge_opts);
-  std::vector<float> spacings;
-  for (const scan::AlignedScan& s : scans) spacings.push_back(s.mesh.grid_spacing_m);
-  std::nth_element(spacings.begin(), spacings.begin() + static_cast<std::ptrdiff_t>(spacings.size() / 2),
-                   spacings.end());
   merged.volume.set_evidence({.weak = std::move(merged.weak_evidence),
                               .scan_disagreement_m = out.alignment ? out.alignment->after.median_m : 0.0,
-                              .scan_spacing_m = spacings.empty() ? 0.0 : spacings[spacings.size() / 2]});
+                              .scan_spacing_m = median_grid_spacing_m(scans)});
   out.volume = std::move(merged.volume);
   out.merge_s = clock.lap();
   return out;

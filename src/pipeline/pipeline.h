@@ -5,6 +5,7 @@
 #include <array>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -164,6 +165,14 @@ struct MergedScans {
 };
 MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const std::optional<align::AlignOptions>& alignment,
                             const merge::MergeOptions& merge_opts);
+
+// The two parts of align_and_merge that a merge in bricks shares: the
+// scans' poses refined and set (none without `alignment`), and the scans'
+// sample spacing as the merged volume's evidence records it (the median of
+// their grid spacings; 0 for no scans).
+std::optional<align::AlignResult> align_poses(std::vector<scan::AlignedScan>& scans,
+                                              const std::optional<align::AlignOptions>& alignment);
+double median_grid_spacing_m(std::span<const scan::AlignedScan> scans);
 
 // The peak memory reconstruct_volume is estimated to need on `volume`
 // (docs/evidence/memory.md). O(runs).
