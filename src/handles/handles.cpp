@@ -236,16 +236,18 @@ void for_each_voxel(std::size_t n, F f) {
                     });
 }
 
-// The plugs (kFill) or membranes (kCut) that thinning leaves: see handles.h.
-std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
-  const bool grow_inside = repair == Repair::kFill;  // fill: candidates are outside voxels made inside
+// The seeds of both searches, in scan order: flippable outside voxels with
+// a face neighbour inside (fill), flippable inside voxels with one outside
+// (cut). find_sites leaves the grid as it found it, so one scan serves both.
+struct Seeds {
+  std::vector<std::size_t> fill, cut;
+};
+
+Seeds find_seeds(const SolidGrid& grid, bool fills, bool cuts) {
   const auto& off = grid.neighbour_offsets();
-  // Layers of candidates by distance (6-connected steps) from the other side.
-  std::vector<std::vector<std::size_t>> layers(static_cast<std::size_t>(radius) + 1);
   constexpr std::uint64_t kFlippableBits = 0x0101010101010101ull * kFlippable;
-  // The seeds, plane by plane in parallel (the scan reads only the inside
-  // and flippable bits, which it does not change): counted, then written
-  // in scan order straight into the first layer, then marked.
+  // Plane by plane in parallel (the scan only reads): counted, then
+  // written in scan order.
   auto scan_plane = [&](int z, auto&& emit) {
     for (int y = 1; y + 1 < grid.ny(); ++y) {
       const std::size_t base = grid.index(0, y, z);
@@ -255,28 +257,48 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius) {
         while (x + 9 < grid.nx() && !maybe_boundary(grid, base + x, kFlippableBits)) x += 8;
         const std::size_t i = base + x;
         const std::uint8_t f = grid[i];
-        if (!(f & kFlippable) || bool(f & kInside) == grow_inside) continue;
+        if (!(f & kFlippable)) continue;
+        const bool inside = f & kInside;
+        if (inside ? !cuts : !fills) continue;
         for (int b : kFaceBits)
-          if (bool(grid[i + off[b]] & kInside) == grow_inside) {
-            emit(i);
+          if (bool(grid[i + off[b]] & kInside) != inside) {
+            emit(i, inside);
             break;
           }
       }
     }
   };
-  std::vector<std::size_t> plane_first(static_cast<std::size_t>(std::max(1, grid.nz())), 0);
+  const std::size_t planes = static_cast<std::size_t>(std::max(1, grid.nz()));
+  std::vector<std::size_t> fill_first(planes, 0), cut_first(planes, 0);
   tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
-    std::size_t count = 0;
-    scan_plane(z, [&](std::size_t) { ++count; });
-    plane_first[static_cast<std::size_t>(z)] = count;
+    std::size_t fill = 0, cut = 0;
+    scan_plane(z, [&](std::size_t, bool inside) { ++(inside ? cut : fill); });
+    fill_first[static_cast<std::size_t>(z)] = fill;
+    cut_first[static_cast<std::size_t>(z)] = cut;
   });
-  std::size_t seeds = 0;
-  for (std::size_t& first : plane_first) seeds += std::exchange(first, seeds);
-  layers[1].resize(seeds);
+  Seeds seeds;
+  std::size_t fill = 0, cut = 0;
+  for (std::size_t z = 0; z < planes; ++z) {
+    fill += std::exchange(fill_first[z], fill);
+    cut += std::exchange(cut_first[z], cut);
+  }
+  seeds.fill.resize(fill);
+  seeds.cut.resize(cut);
   tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
-    std::size_t at = plane_first[static_cast<std::size_t>(z)];
-    scan_plane(z, [&](std::size_t i) { layers[1][at++] = i; });
+    std::size_t at_fill = fill_first[static_cast<std::size_t>(z)], at_cut = cut_first[static_cast<std::size_t>(z)];
+    scan_plane(z, [&](std::size_t i, bool inside) { (inside ? seeds.cut[at_cut++] : seeds.fill[at_fill++]) = i; });
   });
+  return seeds;
+}
+
+// The plugs (kFill) or membranes (kCut) that thinning leaves, grown from
+// `seeds` (find_seeds): see handles.h.
+std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius, std::vector<std::size_t> seeds) {
+  const bool grow_inside = repair == Repair::kFill;  // fill: candidates are outside voxels made inside
+  const auto& off = grid.neighbour_offsets();
+  // Layers of candidates by distance (6-connected steps) from the other side.
+  std::vector<std::vector<std::size_t>> layers(static_cast<std::size_t>(radius) + 1);
+  layers[1] = std::move(seeds);
   for (std::size_t i : layers[1]) grid[i] |= kCandidate;
   // The growth never enters the grid's outermost shell: its flippable
   // voxels are held for the growth.
@@ -579,8 +601,9 @@ void validate(int radius) {
 }
 
 std::vector<Site> all_sites(SolidGrid& grid, int radius, bool fills = true, bool cuts_too = true) {
-  std::vector<Site> sites = fills ? find_sites(grid, Repair::kFill, radius) : std::vector<Site>{};
-  std::vector<Site> cuts = cuts_too ? find_sites(grid, Repair::kCut, radius) : std::vector<Site>{};
+  Seeds seeds = find_seeds(grid, fills, cuts_too);
+  std::vector<Site> sites = fills ? find_sites(grid, Repair::kFill, radius, std::move(seeds.fill)) : std::vector<Site>{};
+  std::vector<Site> cuts = cuts_too ? find_sites(grid, Repair::kCut, radius, std::move(seeds.cut)) : std::vector<Site>{};
   sites.insert(sites.end(), std::make_move_iterator(cuts.begin()), std::make_move_iterator(cuts.end()));
   return sites;
 }

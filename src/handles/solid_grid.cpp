@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <string>
 
 #include <tbb/blocked_range.h>
@@ -14,6 +15,30 @@
 #include "mesh/mesh.h"
 
 namespace holefill::handles::detail {
+namespace {
+
+using volume::Side;
+
+volume::State state_of(Side side) {
+  switch (side) {
+    case Side::kEmpty: return volume::State::kEmpty;
+    case Side::kUnseen: return volume::State::kUnseen;
+    case Side::kFront:
+    case Side::kBehind: return volume::State::kSeen;
+  }
+  return volume::State::kEmpty;
+}
+
+// Where the run of `runs` holding voxel x ends (`runs` in order, `at` the
+// run last seen, moved on to x's); a line without runs (no such volume)
+// never ends before `width`.
+int run_end(const std::vector<volume::SideRun>& runs, std::size_t& at, int x, int width) {
+  if (runs.empty()) return width;
+  while (at + 1 < runs.size() && runs[at + 1].begin <= x) ++at;
+  return at + 1 < runs.size() ? runs[at + 1].begin : width;
+}
+
+}  // namespace
 
 bool evidence_allows(const EvidenceRule& rule, const volume::Element& now, volume::State was, bool weak) {
   switch (was) {
@@ -37,10 +62,11 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   // One line's decoding: the states, and the elements of its SEEN voxels
   // only (the other states say everything the grid needs).
   struct LineScratch {
-    explicit LineScratch(int n) : states(n), before(n), weak(n), seen(n) {}
-    std::vector<volume::State> states, before, weak;
+    explicit LineScratch(int n) : states(n), seen(n) {}
+    std::vector<volume::State> states;
     std::vector<volume::Element> seen;
     std::vector<std::array<int, 2>> seen_spans;
+    std::vector<volume::SideRun> now, was, weak_runs;
     bool is_inside(int x) const {
       return states[x] == volume::State::kUnseen ||
              (states[x] == volume::State::kSeen && element_is_inside(seen[static_cast<std::size_t>(x)]));
@@ -93,6 +119,26 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
         unseen_or_empty[u][was][weak] =
             flags_of(u ? volume::Element::unseen() : volume::Element::empty(), static_cast<volume::State>(was), weak);
 
+  // A SEEN voxel's flags from its distance and its weight alone, read
+  // from tables made by flags_of itself: the rule's verdict is whether
+  // the weight is weak, or the distance ambiguous, or (weak mark) the scans
+  // disagree.
+  std::vector<std::uint8_t> by_distance(std::size_t{1} << 16), weak_weight(std::size_t{1} << 16);
+  for (std::size_t q = 0; q < by_distance.size(); ++q) {
+    volume::Element e = volume::Element::empty();
+    e.state = volume::State::kSeen;
+    e.weight_q = std::numeric_limits<std::uint16_t>::max();
+    e.distance_q = static_cast<std::int16_t>(static_cast<std::uint16_t>(q));
+    by_distance[q] = flags_of(e, volume::State::kSeen, false);
+    e.distance_q = std::numeric_limits<std::int16_t>::min();
+    e.weight_q = static_cast<std::uint16_t>(q);
+    weak_weight[q] = flags_of(e, volume::State::kSeen, false) & kFlippable;
+  }
+  const std::uint8_t disputed = rule.flip_disputed_seen ? kFlippable : 0;
+  auto seen_flags = [&](const volume::Element& e, bool weak) {
+    return static_cast<std::uint8_t>(by_distance[static_cast<std::uint16_t>(e.distance_q)] | weak_weight[e.weight_q] |
+                                     (weak ? disputed : 0));
+  };
   const std::uint8_t beyond = std::uint8_t(kBeyond << kEvidenceShift);
   const int x_lo = std::max(0, offset_[0]), x_hi = std::min(d.x - 1, offset_[0] + nx_ - 1);
   // Rows are independent: each is written by one task, the first to touch
@@ -121,18 +167,34 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
           std::memset(row + (x_lo - row_x), flags_of(now, was_state, false), static_cast<std::size_t>(x_hi - x_lo + 1));
           continue;
         }
-        filled.encoded_line(y, z).decode_seen(line.states, line.seen, line.seen_spans);
-        if (before_cut) before_cut->encoded_line(y, z).decode_states(line.before);
-        if (weak_evidence) weak_evidence->encoded_line(y, z).decode_states(line.weak);
-        for (int x = x_lo; x <= x_hi; ++x) {
-          const volume::State st = line.states[x];
-          const bool weak = weak_evidence && line.weak[x] == volume::State::kUnseen;
-          if (st == volume::State::kSeen) {
-            row[x - row_x] = flags_of(line.seen[static_cast<std::size_t>(x)], st, weak);
-            continue;
+        // The line in pieces where none of the three changes state: the
+        // pieces not SEEN now are one fill each, SEEN voxels need their
+        // element.
+        line.now.clear();
+        line.was.clear();
+        line.weak_runs.clear();
+        filled.encoded_line(y, z).side_runs(line.now);
+        if (before_cut) before_cut->encoded_line(y, z).side_runs(line.was);
+        if (weak_evidence) weak_evidence->encoded_line(y, z).side_runs(line.weak_runs);
+        bool has_seen = false;
+        for (const volume::SideRun& r : line.now) has_seen |= r.side == Side::kFront || r.side == Side::kBehind;
+        if (has_seen) filled.encoded_line(y, z).decode_seen(line.states, line.seen, line.seen_spans);
+        std::size_t in = 0, iw = 0, ik = 0;
+        for (int x = x_lo; x <= x_hi;) {
+          const int end = std::min({run_end(line.now, in, x, d.x), run_end(line.was, iw, x, d.x),
+                                    run_end(line.weak_runs, ik, x, d.x), x_hi + 1});
+          const Side now_side = line.now[in].side;
+          const bool weak = weak_evidence && line.weak_runs[ik].side == Side::kUnseen;
+          if (now_side == Side::kFront || now_side == Side::kBehind) {
+            for (int v = x; v < end; ++v) row[v - row_x] = seen_flags(line.seen[static_cast<std::size_t>(v)], weak);
+          } else {
+            const volume::State now_state = state_of(now_side);
+            const volume::State was_state = before_cut ? state_of(line.was[iw].side) : now_state;
+            std::memset(row + (x - row_x),
+                        unseen_or_empty[now_state == volume::State::kUnseen][static_cast<int>(was_state)][weak],
+                        static_cast<std::size_t>(end - x));
           }
-          const volume::State was_state = before_cut ? line.before[x] : st;
-          row[x - row_x] = unseen_or_empty[st == volume::State::kUnseen][static_cast<int>(was_state)][weak];
+          x = end;
         }
       }
     }
