@@ -1,11 +1,12 @@
 // Simple points of the (6+, 18) pair and the local Euler characteristic of
 // the marching-cubes surface, on 27-bit neighbourhood masks with
 // precomputed adjacency masks: a test is a few dozen bit operations, with
-// no table of 2^26 entries.
+// no table of 2^26 entries, and each thread remembers its recent answers.
 #include <array>
 #include <bit>
 #include <cassert>
 #include <cstdlib>
+#include <memory>
 
 #include "handles/handles.h"
 #include "mesh/mesh.h"
@@ -65,9 +66,7 @@ int components(Cube set, const std::array<Cube, 27>& adjacent) {
   return count;
 }
 
-}  // namespace
-
-bool is_simple(Cube cube) {
+bool is_simple_uncached(Cube cube) {
   // Bertrand's topological numbers for the pair (6+, 18): the geodesic
   // neighbourhoods N_6^3 of the inside and N_18^2 of the outside must each
   // hold exactly one component.
@@ -79,6 +78,24 @@ bool is_simple(Cube cube) {
   Cube g18 = outside & t.n18;
   g18 = dilate(g18, t.adjacent18) & outside;
   return components(g18, t.adjacent18) == 1;
+}
+
+}  // namespace
+
+bool is_simple(Cube cube) {
+  // Thinning asks about the same few neighbourhoods again and again (a
+  // smooth surface has few shapes): a direct-mapped cache per thread of
+  // each neighbourhood's answer, the key with its answer in one word.
+  constexpr std::size_t kSlots = std::size_t{1} << 16;
+  constexpr std::uint32_t kValid = 1u << 27, kSimple = 1u << 28;
+  thread_local std::unique_ptr<std::uint32_t[]> cache;
+  if (!cache) cache = std::make_unique<std::uint32_t[]>(kSlots);
+  const std::uint32_t key = (cube & tables().n26) | kValid;
+  std::uint32_t& slot = cache[(key * 0x9E3779B1u) >> 16];
+  if ((slot & ~kSimple) == key) return slot & kSimple;
+  const bool simple = is_simple_uncached(cube);
+  slot = key | (simple ? kSimple : 0);
+  return simple;
 }
 
 int euler_change(Cube cube) {

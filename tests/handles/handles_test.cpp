@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "extract/extract.h"
@@ -62,6 +64,41 @@ TEST(DigitalTopology, IsolatedAndInteriorVoxelsAreNotSimple) {
   // Joining two face neighbours on opposite sides closes nothing but joins
   // two pieces: the outside's Euler characteristic drops.
   EXPECT_EQ(euler_change((Cube{1} << cube_bit(1, 0, 0)) | (Cube{1} << cube_bit(-1, 0, 0))), -1);
+}
+
+// is_simple remembers its answers per thread: two threads asking about the
+// same neighbourhoods in opposite orders, far more of them than it keeps,
+// must agree on each, and the random neighbourhoods must include both kinds.
+TEST(DigitalTopology, RememberedAnswersAreTheAnswers) {
+  std::mt19937 rng(5);
+  std::vector<Cube> cubes(300'000);
+  for (std::size_t k = 0; k < cubes.size(); ++k) {
+    // Mostly near-surface shapes (a random plane's side), some noise.
+    const float a = std::uniform_real_distribution<float>(-1, 1)(rng), b = std::uniform_real_distribution<float>(-1, 1)(rng);
+    Cube c = 0;
+    for (int bit = 0; bit < 27; ++bit) {
+      const int dx = bit % 3 - 1, dy = bit / 3 % 3 - 1, dz = bit / 9 - 1;
+      const bool side = dz + a * dx + b * dy < 0.3f;
+      c |= Cube(side != (rng() % 16 == 0)) << bit;
+    }
+    cubes[k] = k % 7 == 0 ? cubes[k / 2] : c;  // repeats
+  }
+  auto answers = [&](bool reversed) {
+    std::vector<std::uint8_t> out(cubes.size());
+    std::thread worker([&] {
+      for (std::size_t n = 0; n < cubes.size(); ++n) {
+        const std::size_t k = reversed ? cubes.size() - 1 - n : n;
+        out[k] = is_simple(cubes[k]);
+      }
+    });
+    worker.join();
+    return out;
+  };
+  const std::vector<std::uint8_t> forward = answers(false), backward = answers(true);
+  EXPECT_EQ(forward, backward);
+  const auto simple = std::count(forward.begin(), forward.end(), 1);
+  EXPECT_GT(simple, 1000);
+  EXPECT_LT(simple, static_cast<std::ptrdiff_t>(cubes.size()) - 1000);
 }
 
 // The (6, 26) pair is the one the marching-cubes table implements: on random
