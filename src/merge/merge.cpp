@@ -482,15 +482,19 @@ constexpr int kSegmentVoxels = 64;
 // else is zero, so clearing and encoding cost O(runs + dirty voxels), not
 // O(line length).
 struct LineAccumulator {
-  std::vector<float> weight, weighted_distance, weighted_abs_distance, nx, ny, nz;
+  // One voxel's sums, in one cache line: a scan adds to several of them at
+  // once. The deep part: the part of the sums from deep behind a scan's
+  // surface (MergeOptions::deep_back_voxels); front: the normal sum of the
+  // scans that saw the voxel in front of their surface. Where the two face
+  // apart, the deep part is taken out again.
+  struct alignas(64) VoxelSums {
+    float weight, weighted_distance, weighted_abs_distance, nx, ny, nz;
+    float deep_weight, deep_weighted_distance, deep_weighted_abs_distance, deep_nx, deep_ny, deep_nz;
+    float front_nx, front_ny, front_nz;
+  };
+  std::vector<VoxelSums> sums;
   std::vector<std::uint8_t> carved;  // scans that carved the voxel one by one, saturating at 255
   std::vector<std::uint8_t> near;    // some carving scan's surface was within the weak distance
-  // The part of the sums above from deep behind a scan's surface
-  // (MergeOptions::deep_back_voxels), and the normal sum of the scans that
-  // saw the voxel in front of their surface: where the two face apart, the
-  // deep part is taken out again.
-  std::vector<float> deep_weight, deep_weighted_distance, deep_weighted_abs_distance, deep_nx, deep_ny, deep_nz;
-  std::vector<float> front_nx, front_ny, front_nz;
   // Voxel ranges [first, last] that one scan carved whole (none near its
   // surface); ranges of different scans may overlap, each counts once.
   std::vector<std::array<int, 2>> carve_runs;
@@ -503,25 +507,7 @@ struct LineAccumulator {
   // Filled by prepare(): (voxel, +1 or -1) where a carve run starts or ends.
   std::vector<std::array<int, 2>> carve_events;
 
-  explicit LineAccumulator(int n)
-      : weight(n),
-        weighted_distance(n),
-        weighted_abs_distance(n),
-        nx(n),
-        ny(n),
-        nz(n),
-        carved(n),
-        near(n),
-        deep_weight(n),
-        deep_weighted_distance(n),
-        deep_weighted_abs_distance(n),
-        deep_nx(n),
-        deep_ny(n),
-        deep_nz(n),
-        front_nx(n),
-        front_ny(n),
-        front_nz(n),
-        chunk_flags(((n - 1) >> kChunkShift) + 1) {}
+  explicit LineAccumulator(int n) : sums(n), carved(n), near(n), chunk_flags(((n - 1) >> kChunkShift) + 1) {}
 
   void carve(int i, bool is_near) {
     carved[i] = static_cast<std::uint8_t>(carved[i] + (carved[i] < 255));
@@ -542,15 +528,10 @@ struct LineAccumulator {
   bool is_reached() const { return !dirty.empty() || !carve_runs.empty(); }
 
   void clear() {
-    const int n = static_cast<int>(weight.size());
+    const int n = static_cast<int>(sums.size());
     for (const int chunk : dirty) {
       const int begin = chunk << kChunkShift, end = std::min(n, begin + kChunkVoxels);
-      if (chunk_flags[chunk] & kHasSums)
-        for (int i = begin; i < end; ++i) {
-          weight[i] = weighted_distance[i] = weighted_abs_distance[i] = nx[i] = ny[i] = nz[i] = 0;
-          deep_weight[i] = deep_weighted_distance[i] = deep_weighted_abs_distance[i] = deep_nx[i] = deep_ny[i] =
-              deep_nz[i] = front_nx[i] = front_ny[i] = front_nz[i] = 0;
-        }
+      if (chunk_flags[chunk] & kHasSums) std::fill(sums.begin() + begin, sums.begin() + end, VoxelSums{});
       for (int i = begin; i < end; ++i) carved[i] = near[i] = 0;
       chunk_flags[chunk] = 0;
     }
@@ -611,7 +592,8 @@ struct LineAccumulator {
   // faces away from the surface the voxel lies in front of (the other side
   // of a thin wall), not a misregistered scan of the same side.
   bool drops_deep(int i) const {
-    return deep_weight[i] > 0 && front_nx[i] * deep_nx[i] + front_ny[i] * deep_ny[i] + front_nz[i] * deep_nz[i] < 0;
+    const VoxelSums& s = sums[i];
+    return s.deep_weight > 0 && s.front_nx * s.deep_nx + s.front_ny * s.deep_ny + s.front_nz * s.deep_nz < 0;
   }
   // The sums of voxel i, without its deep-back part where that goes.
   struct Sums {
@@ -619,11 +601,12 @@ struct LineAccumulator {
     Vec3f normal;
   };
   Sums kept(int i) const {
-    if (!drops_deep(i)) return {weight[i], weighted_distance[i], weighted_abs_distance[i], {nx[i], ny[i], nz[i]}};
-    return {weight[i] - deep_weight[i],
-            weighted_distance[i] - deep_weighted_distance[i],
-            weighted_abs_distance[i] - deep_weighted_abs_distance[i],
-            {nx[i] - deep_nx[i], ny[i] - deep_ny[i], nz[i] - deep_nz[i]}};
+    const VoxelSums& s = sums[i];
+    if (!drops_deep(i)) return {s.weight, s.weighted_distance, s.weighted_abs_distance, {s.nx, s.ny, s.nz}};
+    return {s.weight - s.deep_weight,
+            s.weighted_distance - s.deep_weighted_distance,
+            s.weighted_abs_distance - s.deep_weighted_abs_distance,
+            {s.nx - s.deep_nx, s.ny - s.deep_ny, s.nz - s.deep_nz}};
   }
 };
 
@@ -997,25 +980,26 @@ class Merger {
       if (!(weight > 0)) continue;
       const auto& n = img.normal_q[nearest];
       has_sums = true;
-      acc.weight[i] += weight;
-      acc.weighted_distance[i] += weight * d;
-      acc.weighted_abs_distance[i] += weight * std::fabs(d);
+      LineAccumulator::VoxelSums& s = acc.sums[i];
+      s.weight += weight;
+      s.weighted_distance += weight * d;
+      s.weighted_abs_distance += weight * std::fabs(d);
       const float wn = weight / volume::kNormalUnits;
-      acc.nx[i] += wn * n[0];
-      acc.ny[i] += wn * n[1];
-      acc.nz[i] += wn * n[2];
+      s.nx += wn * n[0];
+      s.ny += wn * n[1];
+      s.nz += wn * n[2];
       if (deep_back > 0) {
         if (d > 0) {
-          acc.front_nx[i] += wn * n[0];
-          acc.front_ny[i] += wn * n[1];
-          acc.front_nz[i] += wn * n[2];
+          s.front_nx += wn * n[0];
+          s.front_ny += wn * n[1];
+          s.front_nz += wn * n[2];
         } else if (d * std::fabs(sx * n[0] + sy * n[1] + sz * n[2]) < -deep_back) {
-          acc.deep_weight[i] += weight;
-          acc.deep_weighted_distance[i] += weight * d;
-          acc.deep_weighted_abs_distance[i] += weight * std::fabs(d);
-          acc.deep_nx[i] += wn * n[0];
-          acc.deep_ny[i] += wn * n[1];
-          acc.deep_nz[i] += wn * n[2];
+          s.deep_weight += weight;
+          s.deep_weighted_distance += weight * d;
+          s.deep_weighted_abs_distance += weight * std::fabs(d);
+          s.deep_nx += wn * n[0];
+          s.deep_ny += wn * n[1];
+          s.deep_nz += wn * n[2];
         }
       }
     }
