@@ -397,7 +397,6 @@ pipeline::ReconstructResult reconstruct_in_bricks(const Args& a, const pipeline:
                                                   cli::BrickFigures& figures) {
   if (!a.dask.scheduler.empty() && a.dask.workers)
     throw cli::UsageError("--workers: with --scheduler the workers are the scheduler's");
-  if (a.evaluate) throw cli::UsageError("--evaluate: not available with --bricks (the scans stay with the bricks)");
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path parent = a.work_dir.empty() ? fs::temp_directory_path(ec) : fs::path(a.work_dir);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <exception>
+#include <numeric>
 #include <string>
 #include <thread>
 #include <utility>
@@ -240,30 +241,29 @@ Plan read_plan(const std::filesystem::path& path) {
 
 // ---- one brick
 
-BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesystem::path& output) {
-  if (index >= plan.bricks.size())
-    throw InputError(fmt::format("bricks: brick {} of a plan of {}", index + 1, plan.bricks.size()));
-  const Brick& brick = plan.bricks[index];
-  const std::string brick_name = brick_words(plan, index);
-  check_memory(brick.memory_bytes, plan.max_memory_bytes, brick_name, "its merge and its scans; use more bricks");
-  Stopwatch clock;
+namespace {
+
+// Scans `which` of the plan's .conf (indices into it), at the plan's poses,
+// read on `threads` threads, triangulated if asked; a scan that cannot be
+// read is named with `who`, its .conf line and file (the first such scan
+// in .conf order).
+std::vector<scan::AlignedScan> read_scans(const Plan& plan, std::span<const std::size_t> which, int threads,
+                                          bool triangulated, const std::string& who) {
   const std::vector<scan::ConfEntry> entries = scan::read_conf(plan.conf);
   if (entries.size() != plan.poses.size())
-    throw InputError(fmt::format("{}: {} lists {} scans, the plan has {} poses", brick_name, plan.conf.string(),
+    throw InputError(fmt::format("{}: {} lists {} scans, the plan has {} poses", who, plan.conf.string(),
                                  entries.size(), plan.poses.size()));
   const std::string conf_name = plan.conf.filename().string();
-  std::vector<scan::AlignedScan> scans(brick.scans.size());
-  tbb::task_arena arena(arena_threads(plan.merge.threads));
-  // A scan that cannot be read is named with the brick, its .conf line and
-  // file; the first such scan in .conf order is the one reported.
+  std::vector<scan::AlignedScan> scans(which.size());
+  tbb::task_arena arena(arena_threads(threads));
   std::vector<std::exception_ptr> failures(scans.size());
   arena.execute([&] {
     tbb::parallel_for(std::size_t{0}, scans.size(), [&](std::size_t i) {
-      const scan::ConfEntry& entry = entries[brick.scans[i]];
+      const scan::ConfEntry& entry = entries[which[i]];
       try {
         scans[i].scan = scan::read_range_scan(entry.file);
-        scans[i].to_world = plan.poses[brick.scans[i]];
-        scans[i].mesh = scan::triangulate(scans[i].scan);
+        scans[i].to_world = plan.poses[which[i]];
+        if (triangulated) scans[i].mesh = scan::triangulate(scans[i].scan);
       } catch (...) {
         failures[i] = std::current_exception();
       }
@@ -271,9 +271,9 @@ BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesyst
   });
   for (std::size_t i = 0; i < scans.size(); ++i) {
     if (!failures[i]) continue;
-    const scan::ConfEntry& entry = entries[brick.scans[i]];
+    const scan::ConfEntry& entry = entries[which[i]];
     const std::string where =
-        fmt::format("{}: scan {}:{} ({}): ", brick_name, conf_name, entry.line, entry.file.filename().string());
+        fmt::format("{}: scan {}:{} ({}): ", who, conf_name, entry.line, entry.file.filename().string());
     try {
       std::rethrow_exception(failures[i]);
     } catch (const InputError& e) {
@@ -282,6 +282,19 @@ BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesyst
       throw IoError(where + e.what());
     }
   }
+  return scans;
+}
+
+}  // namespace
+
+BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesystem::path& output) {
+  if (index >= plan.bricks.size())
+    throw InputError(fmt::format("bricks: brick {} of a plan of {}", index + 1, plan.bricks.size()));
+  const Brick& brick = plan.bricks[index];
+  const std::string brick_name = brick_words(plan, index);
+  check_memory(brick.memory_bytes, plan.max_memory_bytes, brick_name, "its merge and its scans; use more bricks");
+  Stopwatch clock;
+  const std::vector<scan::AlignedScan> scans = read_scans(plan, brick.scans, plan.merge.threads, true, brick_name);
   merge::MergeOptions opts = plan.merge;
   opts.region = brick.box;
   merge::MergeResult merged = merge::merge_scans_with_evidence(scans, opts);
@@ -366,7 +379,6 @@ volume::Volume assemble(const Plan& plan, std::span<const std::filesystem::path>
 
 BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pipeline::ReconstructOptions& opts,
                                     const BrickOptions& bricks) {
-  if (opts.evaluate) throw InputError("reconstruct: evaluate is not available in bricks (the scans stay with them)");
   if (!bricks.run) throw InputError("reconstruct: bricks: no way to run them (run)");
   ops::parse_recipe(opts.recipe);  // fail on a bad recipe before the long work
   BrickedResult out;
@@ -434,6 +446,13 @@ BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pip
   r.scans = campaign.scans;
   r.scan_points = campaign.scan_points;
   r.ramp_voxels = campaign.plan.merge.ramp_voxels;
+  if (opts.evaluate) {
+    // The scans again, here, placed as the bricks merged them.
+    std::vector<std::size_t> all(campaign.plan.poses.size());
+    std::iota(all.begin(), all.end(), std::size_t{0});
+    const std::vector<scan::AlignedScan> scans = read_scans(campaign.plan, all, opts.threads, false, "evaluate");
+    pipeline::evaluate(r, scans, opts);
+  }
   return out;
 }
 

@@ -277,19 +277,25 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   result.scans = scans.size();
   result.scan_points = points;
   result.ramp_voxels = ramp_voxels_for(opts);
-  if (opts.evaluate) {
-    std::vector<Vec3f> world;
-    world.reserve(points);
-    for (const auto& s : scans)
-      for (const Vec3f& p : s.scan.points) world.push_back(s.to_world.to_world(p));
-    arena.execute([&] {
-      result.scan_to_mesh = eval::point_to_mesh(world, result.mesh);
-      result.invented = eval::invented_surface(result.mesh, world, opts.invented_threshold_m);
-      result.vertex_distance_m = eval::vertex_distance_to_points(result.mesh, world, 2 * opts.invented_threshold_m);
-    });
-    result.timings.eval_s = clock.lap();
-  }
+  if (opts.evaluate) evaluate(result, scans, opts);
   return result;
+}
+
+void evaluate(ReconstructResult& result, std::span<const scan::AlignedScan> scans, const ReconstructOptions& opts) {
+  Stopwatch clock;
+  std::vector<Vec3f> world;
+  std::size_t points = 0;
+  for (const auto& s : scans) points += s.scan.points.size();
+  world.reserve(points);
+  for (const auto& s : scans)
+    for (const Vec3f& p : s.scan.points) world.push_back(s.to_world.to_world(p));
+  tbb::task_arena arena(arena_threads(opts.threads));
+  arena.execute([&] {
+    result.scan_to_mesh = eval::point_to_mesh(world, result.mesh);
+    result.invented = eval::invented_surface(result.mesh, world, opts.invented_threshold_m);
+    result.vertex_distance_m = eval::vertex_distance_to_points(result.mesh, world, 2 * opts.invented_threshold_m);
+  });
+  result.timings.eval_s = clock.lap();
 }
 
 }  // namespace holefill::pipeline

@@ -149,6 +149,12 @@ inline constexpr std::uint64_t kBaseMemoryBytes = 40'000'000;
 // InputError for bad input or options (naming the file, line or option).
 ReconstructResult reconstruct(const std::filesystem::path& conf, const ReconstructOptions& opts = {});
 
+// reconstruct's evaluation (ReconstructOptions::evaluate) of result's
+// mesh against every point of `scans`, placed by their to_world: fills
+// scan_to_mesh, invented, vertex_distance_m and timings.eval_s. In an arena
+// of opts.threads.
+void evaluate(ReconstructResult& result, std::span<const scan::AlignedScan> scans, const ReconstructOptions& opts);
+
 // The same from a volume that was already merged (e.g. a .hfv file): with
 // the volume's evidence (as `merge` saves it), the result is the one
 // reconstruct gives from the scans with the same options.

@@ -106,6 +106,29 @@ TEST(Bricks, AnyNumberOfBricksGivesTheOneProcessVolumeAndMesh) {
   }
 }
 
+// The evaluation in bricks reads the scans again at the plan's poses: its
+// figures are the one-process run's.
+TEST(Bricks, TheEvaluationIsTheOneProcessOne) {
+  TempDir dir;
+  const auto scans = statue_scans(dir.path());
+  pipeline::ReconstructOptions opts = options();
+  opts.keep_volume = false;
+  opts.evaluate = true;
+  const pipeline::ReconstructResult whole = pipeline::reconstruct(scans.conf, opts);
+  const pipeline::ReconstructResult bricked =
+      reconstruct_in_bricks(scans.conf, opts,
+                            {.count = 2, .threads_per_brick = 1, .work_dir = dir.path(), .run = in_process()})
+          .result;
+  ASSERT_TRUE(whole.scan_to_mesh && bricked.scan_to_mesh && whole.invented && bricked.invented);
+  EXPECT_GT(whole.scan_to_mesh->points, 1000u);
+  EXPECT_EQ(bricked.scan_to_mesh->points, whole.scan_to_mesh->points);
+  EXPECT_EQ(bricked.scan_to_mesh->mean_m, whole.scan_to_mesh->mean_m);
+  EXPECT_EQ(bricked.scan_to_mesh->p99_m, whole.scan_to_mesh->p99_m);
+  EXPECT_EQ(bricked.invented->invented_m2, whole.invented->invented_m2);
+  EXPECT_FALSE(whole.vertex_distance_m.empty());
+  EXPECT_EQ(bricked.vertex_distance_m, whole.vertex_distance_m);
+}
+
 // The assembled bricks against the one-process merge, before any stage:
 // the volume, its weak evidence and its scalars.
 TEST(Bricks, AssembledBricksAreTheOneProcessMergeWithItsEvidence) {
