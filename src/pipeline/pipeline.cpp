@@ -153,6 +153,8 @@ ReconstructResult run_stages(volume::Volume volume, const ReconstructOptions& op
   if (opts.min_component_faces > 0) result.mesh = drop_small_components(result.mesh, opts.min_component_faces);
   result.timings.fan_s = clock.lap();
 
+  // The report needs the mesh only: a volume that is not kept goes first.
+  if (!opts.keep_volume) volume = volume::Volume({1, 1, 1}, volume.voxel_size_m(), volume.origin_m());
   if (opts.progress) opts.progress("report", 0.0);
   result.report = mesh::topology_report(result.mesh);
   result.timings.report_s = clock.lap();
@@ -263,6 +265,12 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   const volume::VolumeStats merged_stats = volume::volume_stats(merged.volume);
   std::size_t points = 0;
   for (const auto& s : scans) points += s.scan.points.size();
+  const std::size_t scan_count = scans.size();
+  // The stages need the scans no more; the evaluation only their points.
+  if (opts.evaluate)
+    for (scan::AlignedScan& s : scans) s.mesh = {};
+  else
+    scans = {};
   const double stats_s = clock.lap();
 
   ReconstructResult result = reconstruct_merged(std::move(merged.volume), opts);
@@ -274,7 +282,7 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   result.timings.total_s = total.lap();
   result.timings.peak_rss_mb = peak_rss_mb();
   result.merged = merged_stats;
-  result.scans = scans.size();
+  result.scans = scan_count;
   result.scan_points = points;
   result.ramp_voxels = ramp_voxels_for(opts);
   if (opts.evaluate) evaluate(result, scans, opts);
