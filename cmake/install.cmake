@@ -58,6 +58,9 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/holefill.pc.in ${PROJECT_BINARY_DIR}/
 install(FILES ${PROJECT_BINARY_DIR}/holefill.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 install(TARGETS holefill RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TARGET holefill-vdb)  # holefill runs it from its own folder
+  install(TARGETS holefill-vdb RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 install(FILES ${PROJECT_SOURCE_DIR}/completions/holefill.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
         RENAME holefill)
 if(TARGET holefill_man)

@@ -19,12 +19,30 @@ foreach(module ${HOLEFILL_MODULES})
     list(APPEND HOLEFILL_APP_MODULES holefill::${module})
   endif()
 endforeach()
+# OpenVDB's library costs every process that loads it about 29 MB: the
+# commands that need it (export-vdb, import-vdb) run in holefill-vdb, a
+# second program beside holefill that holefill runs for them
+# (cli::run_tool), and holefill itself does not link it.
+set(HOLEFILL_TOOL_MODULES ${HOLEFILL_APP_MODULES})
+list(REMOVE_ITEM HOLEFILL_APP_MODULES holefill::vdb)
 target_link_libraries(holefill PRIVATE ${HOLEFILL_APP_MODULES} CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   holefill_warnings)
 # The optional parts (cmake/features.cmake), 1 or 0: the commands that need
 # a part left out stay, and say so when run (cli::require).
 target_compile_definitions(holefill PRIVATE HOLEFILL_WITH_VDB=$<BOOL:${HOLEFILL_WITH_VDB}>
-  HOLEFILL_WITH_VIEWER=$<BOOL:${HOLEFILL_WITH_VIEWER}>)
+  HOLEFILL_WITH_VIEWER=$<BOOL:${HOLEFILL_WITH_VIEWER}> HOLEFILL_VDB_TOOL=0)
+if(HOLEFILL_WITH_VDB)
+  add_executable(holefill-vdb main.cpp cli.cpp cmd_export_vdb.cpp cmd_import_vdb.cpp
+    ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+  add_dependencies(holefill-vdb holefill_version)
+  target_include_directories(holefill-vdb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(holefill-vdb PRIVATE ${HOLEFILL_TOOL_MODULES} CLI11::CLI11 nlohmann_json::nlohmann_json
+    fmt::fmt holefill_warnings)
+  target_compile_definitions(holefill-vdb PRIVATE HOLEFILL_WITH_VDB=1
+    HOLEFILL_WITH_VIEWER=$<BOOL:${HOLEFILL_WITH_VIEWER}> HOLEFILL_VDB_TOOL=1)
+  set_target_properties(holefill-vdb PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  add_dependencies(holefill holefill-vdb)  # building holefill builds the program it runs
+endif()
 if(HOLEFILL_WITH_VIEWER)
   target_link_libraries(holefill PRIVATE holefill::web)
 endif()

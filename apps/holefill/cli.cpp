@@ -14,8 +14,11 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -77,6 +80,30 @@ int missing_feature(Feature feature, std::string_view what) {
 
 void require(Feature feature, std::string_view what) {
   if (!built_with(feature)) missing_feature(feature, what);
+}
+
+namespace {
+std::vector<std::string> g_command_line;
+}  // namespace
+
+void set_command_line(int argc, char** argv) { g_command_line.assign(argv, argv + argc); }
+
+int run_tool(std::string_view tool) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw IoError(fmt::format("cannot find this program's folder to run {}: {}", tool, ec.message()));
+  const fs::path path = self.parent_path() / tool;
+  std::vector<std::string> args = g_command_line;
+  if (args.empty()) args.emplace_back();
+  args[0] = path.string();
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  std::fflush(stderr);
+  ::execv(path.c_str(), argv.data());
+  throw IoError(fmt::format("cannot run {}: {}", path.string(), std::strerror(errno)));
 }
 
 std::string features_text() {

@@ -143,6 +143,16 @@ bool built_with(Feature feature);
 // Returns if this build has `feature`, else missing_feature; called before
 // any work.
 void require(Feature feature, std::string_view what);
+// The command line main() was given, kept for run_tool.
+void set_command_line(int argc, char** argv);
+// Runs the command line main() was given in the program `tool` that sits
+// beside this one (/proc/self/exe's folder), in place of this process: the
+// tool's output and exit status are the command's. holefill runs the
+// commands that need OpenVDB this way, in holefill-vdb, so that no other
+// command loads OpenVDB's library (about 29 MB of every run's memory).
+// Returns only to throw IoError when the tool cannot be started.
+[[noreturn]] int run_tool(std::string_view tool);
+
 // The line `holefill --help` ends with: the optional parts this build has
 // and has not, with the commands that need them.
 std::string features_text();

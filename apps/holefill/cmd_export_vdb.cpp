@@ -2,6 +2,9 @@
 // and other OpenVDB tools; the grids are described in src/vdb/vdb.h and
 // docs/formats.md. A build without OpenVDB (HOLEFILL_WITH_VDB) keeps the
 // command and its options, and refuses to run it.
+// holefill parses the command and runs it in holefill-vdb (cli::run_tool),
+// built from this file with HOLEFILL_VDB_TOOL, the only program that loads
+// OpenVDB.
 #include <fmt/format.h>
 
 #include <chrono>
@@ -12,7 +15,7 @@
 
 #include "cli.h"
 #include "volume/volume.h"
-#if HOLEFILL_WITH_VDB
+#if HOLEFILL_WITH_VDB && HOLEFILL_VDB_TOOL
 #include "vdb/vdb.h"
 #endif
 
@@ -27,7 +30,7 @@ struct ExportVdbArgs {
   cli::MemoryLimit memory;  // --max-memory
 };
 
-#if HOLEFILL_WITH_VDB
+#if HOLEFILL_WITH_VDB && HOLEFILL_VDB_TOOL
 vdb::Compression parse_compression(const std::string& text) {
   if (text == "blosc") return vdb::Compression::kBlosc;
   if (text == "zip") return vdb::Compression::kZip;
@@ -50,6 +53,9 @@ const bool kRegistered = cli::register_command(
        return [args] {
 #if !HOLEFILL_WITH_VDB
          return cli::missing_feature(cli::Feature::kVdb, "export-vdb");
+#elif !HOLEFILL_VDB_TOOL
+         (void)args;
+         return cli::run_tool("holefill-vdb");  // the one program that loads OpenVDB
 #else
          const std::uint64_t limit = args->memory.bytes();
          const vdb::VdbOptions opts{.compression = parse_compression(args->compression), .half_float = args->half};

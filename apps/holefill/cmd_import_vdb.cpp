@@ -2,12 +2,15 @@
 // the grids export-vdb writes, or another tool's level set (src/vdb/vdb.h).
 // A build without OpenVDB (HOLEFILL_WITH_VDB) keeps the command and its
 // options, and refuses to run it.
+// holefill parses the command and runs it in holefill-vdb (cli::run_tool),
+// built from this file with HOLEFILL_VDB_TOOL, the only program that loads
+// OpenVDB.
 #include <memory>
 #include <string>
 
 #include "cli.h"
 #include "volume/volume.h"
-#if HOLEFILL_WITH_VDB
+#if HOLEFILL_WITH_VDB && HOLEFILL_VDB_TOOL
 #include "vdb/vdb.h"
 #endif
 
@@ -30,6 +33,9 @@ const bool kRegistered = cli::register_command(
        return [args] {
 #if !HOLEFILL_WITH_VDB
          return cli::missing_feature(cli::Feature::kVdb, "import-vdb");
+#elif !HOLEFILL_VDB_TOOL
+         (void)args;
+         return cli::run_tool("holefill-vdb");  // the one program that loads OpenVDB
 #else
          cli::check_output_path(args->output, "-o", {".hfv"}, false);
          const volume::Volume vol = vdb::read_vdb(args->input, {.max_memory_bytes = args->memory.bytes()});

@@ -23,6 +23,7 @@ extern "C" void remove_temporaries_and_die(int signal_number) {
 int main(int argc, char** argv) {
   using namespace holefill;
   for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) std::signal(signal_number, remove_temporaries_and_die);
+  cli::set_command_line(argc, argv);
   CLI::App app{"holefill: turn laser range scans into clean, watertight meshes"};
   app.set_version_flag("--version", std::string(cli::version_text()),
                        "print the version (and the git commit) and exit");

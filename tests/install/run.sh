@@ -36,6 +36,14 @@ complete_words "$work/prefix/bin/holefill" merge --carve | grep -qx -- "--carve-
 
 expected="genus 2 closed 1 vdb 1"
 test -f "$work/prefix/include/holefill/vdb/vdb.h" || expected="genus 2 closed 1"
+# With OpenVDB, the installed holefill runs export-vdb in the installed
+# holefill-vdb beside it.
+if [ "$expected" = "genus 2 closed 1 vdb 1" ]; then
+  test -x "$work/prefix/bin/holefill-vdb"
+  "$work/prefix/bin/holefill" -q synth torus --voxel 0.1 -o "$work/torus.hfv" > /dev/null
+  "$work/prefix/bin/holefill" export-vdb "$work/torus.hfv" -o "$work/torus.vdb" > /dev/null
+  test -s "$work/torus.vdb"
+fi
 
 cmake -S "$here/consumer" -B "$work/cmake-build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
   > "$work/configure.log"
