@@ -227,14 +227,25 @@ void keep_a_core_in_every_piece(SolidGrid& grid, const std::vector<std::vector<s
     }
 }
 
-// f(i) for every voxel index i < n, in parallel (f touches voxel i only).
+// Every voxel's flags replaced by f(flags), eight voxels at a time: f
+// takes and returns a word of eight flag bytes and must treat each byte
+// alone (bytes past the grid's end are zeros, and dropped). In parallel.
 template <class F>
-void for_each_voxel(std::size_t n, F f) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, std::size_t{1} << 16),
+void for_each_flag_word(SolidGrid& grid, F f) {
+  const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
+  std::uint8_t* flags = &grid[0];
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (n + 7) / 8, std::size_t{1} << 13),
                     [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t i = r.begin(); i < r.end(); ++i) f(i);
+                      for (std::size_t w = r.begin(); w < r.end(); ++w) {
+                        const std::size_t at = 8 * w, bytes = std::min<std::size_t>(8, n - at);
+                        std::uint64_t word = 0;
+                        std::memcpy(&word, flags + at, bytes);
+                        word = f(word);
+                        std::memcpy(flags + at, &word, bytes);
+                      }
                     });
 }
+constexpr std::uint64_t kFlippableBits = 0x0101010101010101ull * kFlippable;
 
 // The seeds of both searches, in scan order: flippable outside voxels with
 // a face neighbour inside (fill), flippable inside voxels with one outside
@@ -245,7 +256,6 @@ struct Seeds {
 
 Seeds find_seeds(const SolidGrid& grid, bool fills, bool cuts) {
   const auto& off = grid.neighbour_offsets();
-  constexpr std::uint64_t kFlippableBits = 0x0101010101010101ull * kFlippable;
   // Plane by plane in parallel (the scan only reads): counted, then
   // written in scan order.
   auto scan_plane = [&](int z, auto&& emit) {
@@ -901,8 +911,7 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
   if (opts.second_search && !failed.empty() && searching()) {
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
-    const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
-    for_each_voxel(n, [&](std::size_t i) { grid[i] &= ~kFlippable; });
+    for_each_flag_word(grid, [](std::uint64_t w) { return w & ~kFlippableBits; });
     const int grow = radius + 1;
     for (const Box& b : failed)
       for (int z = std::max(1, b.z0 - grow); z <= std::min(grid.nz() - 2, b.z1 + grow); ++z)
@@ -925,11 +934,13 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
   if (unresolved_m > 0 && searching()) {
     for (std::size_t i : changed)
       grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
-    const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
-    for_each_voxel(n, [&](std::size_t i) {
-      const volume::State was = grid.evidence(i);
-      const bool free = was == volume::State::kSeen || was == volume::State::kUnseen;
-      grid[i] = static_cast<std::uint8_t>(free ? grid[i] | kFlippable : grid[i] & ~kFlippable);
+    // Free: the evidence bits (6, 7) hold UNSEEN (1) or SEEN (2), i.e. they
+    // differ; EMPTY (0) and beyond the volume (3) are held.
+    static_assert(static_cast<int>(volume::State::kUnseen) == 1 && static_cast<int>(volume::State::kSeen) == 2 &&
+                  detail::kEvidenceShift == 6 && detail::kBeyond == 3 && kFlippable == 4);
+    for_each_flag_word(grid, [](std::uint64_t w) {
+      const std::uint64_t free = ((w >> 7) ^ (w >> 6)) & 0x0101010101010101ull;
+      return (w & ~kFlippableBits) | (free << 2);
     });
     const int small_radius =
         std::clamp(static_cast<int>(std::ceil(unresolved_m / std::numbers::pi / 2 / h)) + 1, 2, radius);
