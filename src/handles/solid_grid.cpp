@@ -119,10 +119,13 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
         unseen_or_empty[u][was][weak] =
             flags_of(u ? volume::Element::unseen() : volume::Element::empty(), static_cast<volume::State>(was), weak);
 
-  // A SEEN voxel's flags from its distance and its weight alone, read
-  // from tables made by flags_of itself: the rule's verdict is whether
-  // the weight is weak, or the distance ambiguous, or (weak mark) the scans
-  // disagree.
+  // A SEEN voxel's flags from two tables made by flags_of itself. The
+  // rule lets a SEEN voxel flip when its weight is weak, or its distance
+  // ambiguous, or (weak mark) the scans disagree: an OR. by_distance holds
+  // the flags of each distance at the heaviest weight, weak_weight the
+  // verdict of each weight at the farthest distance; their OR is the
+  // rule's, since a weight that is weak at the heaviest is weak at every
+  // weight, and so for the farthest distance.
   std::vector<std::uint8_t> by_distance(std::size_t{1} << 16), weak_weight(std::size_t{1} << 16);
   for (std::size_t q = 0; q < by_distance.size(); ++q) {
     volume::Element e = volume::Element::empty();
