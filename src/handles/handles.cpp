@@ -612,8 +612,10 @@ void validate(int radius) {
 
 std::vector<Site> all_sites(SolidGrid& grid, int radius, bool fills = true, bool cuts_too = true) {
   Seeds seeds = find_seeds(grid, fills, cuts_too);
-  std::vector<Site> sites = fills ? find_sites(grid, Repair::kFill, radius, std::move(seeds.fill)) : std::vector<Site>{};
-  std::vector<Site> cuts = cuts_too ? find_sites(grid, Repair::kCut, radius, std::move(seeds.cut)) : std::vector<Site>{};
+  std::vector<Site> sites =
+      fills ? find_sites(grid, Repair::kFill, radius, std::move(seeds.fill)) : std::vector<Site>{};
+  std::vector<Site> cuts =
+      cuts_too ? find_sites(grid, Repair::kCut, radius, std::move(seeds.cut)) : std::vector<Site>{};
   sites.insert(sites.end(), std::make_move_iterator(cuts.begin()), std::make_move_iterator(cuts.end()));
   return sites;
 }

@@ -74,7 +74,8 @@ TEST(DigitalTopology, RememberedAnswersAreTheAnswers) {
   std::vector<Cube> cubes(300'000);
   for (std::size_t k = 0; k < cubes.size(); ++k) {
     // Mostly near-surface shapes (a random plane's side), some noise.
-    const float a = std::uniform_real_distribution<float>(-1, 1)(rng), b = std::uniform_real_distribution<float>(-1, 1)(rng);
+    const float a = std::uniform_real_distribution<float>(-1, 1)(rng),
+                b = std::uniform_real_distribution<float>(-1, 1)(rng);
     Cube c = 0;
     for (int bit = 0; bit < 27; ++bit) {
       const int dx = bit % 3 - 1, dy = bit / 3 % 3 - 1, dz = bit / 9 - 1;
