@@ -170,7 +170,9 @@ InventedSurface invented_surface(const Mesh& mesh, std::span<const Vec3f> points
     double area = 0, invented = 0;
   };
   const float max_edge = threshold / 4;
-  const Sums sums = tbb::parallel_reduce(
+  // Deterministic: the same ranges joined in the same order whatever the
+  // threads do, so the sums do not change from run to run.
+  const Sums sums = tbb::parallel_deterministic_reduce(
       tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 256), Sums{},
       [&](const auto& range, Sums s) {
         for (std::size_t t = range.begin(); t != range.end(); ++t) {
