@@ -1,8 +1,13 @@
 // The topology report, and the edge table, corner fans and boundary loops
 // it shares with the triangle-fan filler (detail/topo_graph.h).
 #include <algorithm>
+#include <functional>
 #include <limits>
 #include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "mesh/detail/topo_graph.h"
 #include "mesh/mesh.h"
@@ -43,24 +48,41 @@ EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_co
       if (a == b) continue;
       keys[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | static_cast<std::uint32_t>(3 * f + k);
     }
+  // Each bucket sorted and its distinct edges counted, in parallel; then
+  // each vertex's edges written from the running count (the same table as
+  // one pass in vertex order).
+  std::vector<std::uint32_t> edge_first(vertex_count + 1, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertex_count, 4096), [&](const auto& range) {
+    for (std::size_t v = range.begin(); v < range.end(); ++v) {
+      std::sort(keys.begin() + start[v], keys.begin() + start[v + 1]);
+      std::uint32_t distinct = 0;
+      for (std::uint32_t i = start[v]; i < start[v + 1]; ++i)
+        distinct += i == start[v] || (keys[i - 1] >> 32) != (keys[i] >> 32);
+      edge_first[v + 1] = distinct;
+    }
+  });
+  for (std::size_t v = 0; v < vertex_count; ++v) edge_first[v + 1] += edge_first[v];
   EdgeTable table;
   table.occ.resize(keys.size());
-  table.first.reserve(keys.size() / 2 + 1);
-  table.lo.reserve(keys.size() / 2);
-  table.hi.reserve(keys.size() / 2);
-  for (std::size_t v = 0; v < vertex_count; ++v) {
-    std::sort(keys.begin() + start[v], keys.begin() + start[v + 1]);
-    for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
-      const auto h = static_cast<std::uint32_t>(keys[i] >> 32);
-      if (i == start[v] || static_cast<std::uint32_t>(keys[i - 1] >> 32) != h) {
-        table.lo.push_back(static_cast<std::uint32_t>(v));
-        table.hi.push_back(h);
-        table.first.push_back(i);
+  table.first.resize(edge_first[vertex_count] + std::size_t{1});
+  table.lo.resize(edge_first[vertex_count]);
+  table.hi.resize(edge_first[vertex_count]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertex_count, 4096), [&](const auto& range) {
+    for (std::size_t v = range.begin(); v < range.end(); ++v) {
+      std::uint32_t e = edge_first[v];
+      for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
+        const auto h = static_cast<std::uint32_t>(keys[i] >> 32);
+        if (i == start[v] || static_cast<std::uint32_t>(keys[i - 1] >> 32) != h) {
+          table.lo[e] = static_cast<std::uint32_t>(v);
+          table.hi[e] = h;
+          table.first[e] = i;
+          ++e;
+        }
+        table.occ[i] = static_cast<std::uint32_t>(keys[i]);
       }
-      table.occ[i] = static_cast<std::uint32_t>(keys[i]);
     }
-  }
-  table.first.push_back(static_cast<std::uint32_t>(keys.size()));
+  });
+  table.first.back() = static_cast<std::uint32_t>(keys.size());
   return table;
 }
 
@@ -202,19 +224,25 @@ std::size_t count_duplicate_faces(std::span<const detail::Triangle> tris, const 
     std::sort(t.begin(), t.end());
     return t;
   };
-  std::size_t duplicates = 0;
-  std::vector<std::uint32_t> thirds;
-  for (std::size_t e = 0; e < edges.edge_count(); ++e) {
-    if (edges.occurrences(e) < 2) continue;
-    thirds.clear();
-    for (std::uint32_t i = edges.first[e]; i < edges.first[e + 1]; ++i) {
-      const Triangle t = sorted(tris[edges.occ[i] / 3]);
-      if (t[0] == edges.lo[e] && t[1] == edges.hi[e] && t[1] != t[2]) thirds.push_back(t[2]);
-    }
-    // A face lists this edge once: its occurrences are distinct faces.
-    std::sort(thirds.begin(), thirds.end());
-    for (std::size_t k = 1; k < thirds.size(); ++k) duplicates += thirds[k] == thirds[k - 1];
-  }
+  // Edge by edge, in parallel (a count: the same in any order).
+  std::size_t duplicates = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, edges.edge_count(), 4096), std::size_t{0},
+      [&](const tbb::blocked_range<std::size_t>& range, std::size_t n) {
+        std::vector<std::uint32_t> thirds;
+        for (std::size_t e = range.begin(); e < range.end(); ++e) {
+          if (edges.occurrences(e) < 2) continue;
+          thirds.clear();
+          for (std::uint32_t i = edges.first[e]; i < edges.first[e + 1]; ++i) {
+            const Triangle t = sorted(tris[edges.occ[i] / 3]);
+            if (t[0] == edges.lo[e] && t[1] == edges.hi[e] && t[1] != t[2]) thirds.push_back(t[2]);
+          }
+          // A face lists this edge once: its occurrences are distinct faces.
+          std::sort(thirds.begin(), thirds.end());
+          for (std::size_t k = 1; k < thirds.size(); ++k) n += thirds[k] == thirds[k - 1];
+        }
+        return n;
+      },
+      std::plus<>());
   std::vector<Triangle> repeated;
   for (const Triangle& t : tris)
     if (detail::has_repeated_index(t)) repeated.push_back(sorted(t));
