@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cstdint>
 #include <exception>
-#include <numeric>
 #include <string>
 #include <thread>
 #include <utility>
@@ -130,6 +129,10 @@ Campaign plan_campaign(const std::filesystem::path& conf, const pipeline::Recons
   check_memory(pipeline::estimate_memory_bytes(d, seen_voxels), opts.max_memory_bytes,
                "the stages after the merge (one process, on the assembled volume)",
                fmt::format("a {} x {} x {} grid, about {} SEEN voxels", d.x, d.y, d.z, seen_voxels));
+  if (opts.evaluate) {
+    for (scan::AlignedScan& s : scans) s.mesh = {};
+    c.evaluation_scans = std::move(scans);
+  }
   return c;
 }
 
@@ -243,12 +246,12 @@ Plan read_plan(const std::filesystem::path& path) {
 
 namespace {
 
-// Scans `which` of the plan's .conf (indices into it), at the plan's poses,
-// read on `threads` threads, triangulated if asked; a scan that cannot be
-// read is named with `who`, its .conf line and file (the first such scan
-// in .conf order).
+// Scans `which` of the plan's .conf (indices into it), triangulated, at
+// the plan's poses, read on `threads` threads; a scan that cannot be read
+// is named with `who`, its .conf line and file (the first such scan in
+// .conf order).
 std::vector<scan::AlignedScan> read_scans(const Plan& plan, std::span<const std::size_t> which, int threads,
-                                          bool triangulated, const std::string& who) {
+                                          const std::string& who) {
   const std::vector<scan::ConfEntry> entries = scan::read_conf(plan.conf);
   if (entries.size() != plan.poses.size())
     throw InputError(fmt::format("{}: {} lists {} scans, the plan has {} poses", who, plan.conf.string(),
@@ -263,7 +266,7 @@ std::vector<scan::AlignedScan> read_scans(const Plan& plan, std::span<const std:
       try {
         scans[i].scan = scan::read_range_scan(entry.file);
         scans[i].to_world = plan.poses[which[i]];
-        if (triangulated) scans[i].mesh = scan::triangulate(scans[i].scan);
+        scans[i].mesh = scan::triangulate(scans[i].scan);
       } catch (...) {
         failures[i] = std::current_exception();
       }
@@ -294,7 +297,7 @@ BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesyst
   const std::string brick_name = brick_words(plan, index);
   check_memory(brick.memory_bytes, plan.max_memory_bytes, brick_name, "its merge and its scans; use more bricks");
   Stopwatch clock;
-  const std::vector<scan::AlignedScan> scans = read_scans(plan, brick.scans, plan.merge.threads, true, brick_name);
+  const std::vector<scan::AlignedScan> scans = read_scans(plan, brick.scans, plan.merge.threads, brick_name);
   merge::MergeOptions opts = plan.merge;
   opts.region = brick.box;
   merge::MergeResult merged = merge::merge_scans_with_evidence(scans, opts);
@@ -446,13 +449,7 @@ BrickedResult reconstruct_in_bricks(const std::filesystem::path& conf, const pip
   r.scans = campaign.scans;
   r.scan_points = campaign.scan_points;
   r.ramp_voxels = campaign.plan.merge.ramp_voxels;
-  if (opts.evaluate) {
-    // The scans again, here, placed as the bricks merged them.
-    std::vector<std::size_t> all(campaign.plan.poses.size());
-    std::iota(all.begin(), all.end(), std::size_t{0});
-    const std::vector<scan::AlignedScan> scans = read_scans(campaign.plan, all, opts.threads, false, "evaluate");
-    pipeline::evaluate(r, scans, opts);
-  }
+  if (opts.evaluate) pipeline::evaluate(r, campaign.evaluation_scans, opts);
   return out;
 }
 

@@ -64,6 +64,10 @@ struct Campaign {
   std::optional<align::AlignResult> alignment;  // if opts.align
   std::size_t scans = 0, scan_points = 0;
   double load_s = 0, align_s = 0;
+  // With opts.evaluate, the scans at their refined poses, points only
+  // (their meshes are the bricks' to make): the evaluation measures the
+  // mesh against them. Empty otherwise.
+  std::vector<scan::AlignedScan> evaluation_scans;
 };
 
 // Loads the scans of `conf`, aligns them (as opts asks), and plans `count`

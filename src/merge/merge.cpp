@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -1069,6 +1070,14 @@ bool reaches(const ScanFootprint& f, Box box, const MergeOptions& opts) {
   return !(depth[1] < f.depth_lo - reach || (!opts.carve && depth[0] > f.depth_hi + reach));
 }
 
+// The scans (indices into `prints`) that reach `box`.
+std::vector<std::size_t> reaching(std::span<const ScanFootprint> prints, Box box, const MergeOptions& opts) {
+  std::vector<std::size_t> out;
+  for (std::size_t s = 0; s < prints.size(); ++s)
+    if (reaches(prints[s], box, opts)) out.push_back(s);
+  return out;
+}
+
 // The merge's estimate for `region` from the scans `used` (indices into
 // `scans`).
 MergeEstimate estimate_region(std::span<const ScanFootprint> scans, std::span<const std::size_t> used,
@@ -1128,7 +1137,7 @@ MergeEstimate estimate_region(std::span<const ScanFootprint> scans, std::span<co
 MergeEstimate estimate(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, const Grid& grid,
                        bool with_evidence) {
   std::vector<std::size_t> all(scans.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  std::iota(all.begin(), all.end(), std::size_t{0});
   return estimate_region(footprints(scans, opts, grid, true), all, opts, grid, region_of(grid, opts), with_evidence);
 }
 
@@ -1250,11 +1259,7 @@ MergeGrid merge_grid(std::span<const scan::AlignedScan> scans, const MergeOption
 
 std::vector<std::size_t> scans_reaching(std::span<const scan::AlignedScan> scans, const MergeOptions& opts, Box box) {
   validate_options(opts);
-  const std::vector<ScanFootprint> prints = footprints(scans, opts, make_grid(scans, opts), false);
-  std::vector<std::size_t> out;
-  for (std::size_t s = 0; s < prints.size(); ++s)
-    if (reaches(prints[s], box, opts)) out.push_back(s);
-  return out;
+  return reaching(footprints(scans, opts, make_grid(scans, opts), false), box, opts);
 }
 
 std::vector<RegionPlan> plan_regions(std::span<const scan::AlignedScan> scans, const MergeOptions& opts,
@@ -1268,8 +1273,7 @@ std::vector<RegionPlan> plan_regions(std::span<const scan::AlignedScan> scans, c
     MergeOptions region = opts;
     region.region = boxes[b];
     const Box box = region_of(grid, region);
-    for (std::size_t s = 0; s < prints.size(); ++s)
-      if (reaches(prints[s], box, opts)) out[b].scans.push_back(s);
+    out[b].scans = reaching(prints, box, opts);
     out[b].estimate = estimate_region(prints, out[b].scans, opts, grid, box, with_evidence);
   }
   return out;
