@@ -83,10 +83,11 @@ std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& 
     if (c == 0) k.report = report;  // the largest component stands for all
     max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
     flows[c] = k.flow;
-    work[c] = {.augmentations = k.augmentations, .orphans = k.orphans_made};
+    work[c] = {.augmentations = k.augmentations, .orphans = k.orphans_made, .bk_augmentations = k.bk_augmentations};
   });
   work_ = {};
-  for (const Work& w : work) work_.augmentations += w.augmentations, work_.orphans += w.orphans;
+  for (const Work& w : work)
+    work_.augmentations += w.augmentations, work_.orphans += w.orphans, work_.bk_augmentations += w.bk_augmentations;
   std::int64_t flow = constant_flow_;
   for (const std::int64_t f : flows) flow += f;
   return flow;
@@ -151,6 +152,12 @@ void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
       k.flow += f;
     }
   }
+  // IBFS finds the whole maximum flow on the statue, the dragon and the
+  // bunny; BK then only grows its trees over the residual graph (which
+  // labels the source side) and augments what IBFS may leave: its
+  // adoption here is the paper's without the lowering of its sons' labels.
+  if (use_ibfs_) max_flow_ibfs(k, nodes);
+  const std::int64_t before_bk = k.augmentations;
   for (const std::int32_t s : nodes) {
     if (tcap_[s] == 0) continue;
     tree_[s] = tcap_[s] > 0 ? kTreeS : kTreeT;
@@ -214,6 +221,155 @@ void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
     adopt(k);
     current = p;  // p may still have unexplored open edges
     if ((++iterations & 0xFFFF) == 0 && k.report) k.report(std::min(1.0, double(head) / double(k.active.size())));
+  }
+  k.bk_augmentations = k.augmentations - before_bk;
+}
+
+void FlowGrid::max_flow_ibfs(Search& k, std::span<const std::int32_t> nodes) {
+  k.next_s.clear(), k.next_t.clear();
+  for (const std::int32_t s : nodes) {
+    if (tcap_[s] == 0) continue;
+    tree_[s] = tcap_[s] > 0 ? kTreeS : kTreeT;
+    parent_[s] = kTerminal;
+    dist_[s] = 1;
+    (tcap_[s] > 0 ? k.next_s : k.next_t).push_back(s);
+    ++k.reached;
+  }
+  k.top_s = k.top_t = 1;
+  // The trees grow in turn (growing the one with fewer orphans, as the
+  // paper's code can, made no difference on the statue and the dragon).
+  bool forward = true;
+  std::size_t levels = 0;
+  while (!k.next_s.empty() && !k.next_t.empty()) {
+    grow_level(k, forward ? kTreeS : kTreeT);
+    forward = !forward;
+    // Progress: the share of the nodes the trees have reached (most of the
+    // flow is found before they meet everywhere).
+    if ((++levels & 7) == 0 && k.report) k.report(std::min(1.0, double(k.reached) / double(nodes.size())));
+  }
+  for (const std::int32_t s : nodes) {
+    tree_[s] = kFree;
+    parent_[s] = kOrphan;
+    dist_[s] = 0;
+  }
+  k.next_s.clear(), k.next_t.clear(), k.orphans.clear();
+}
+
+void FlowGrid::grow_level(Search& k, std::uint8_t tree) {
+  const bool s_tree = tree == kTreeS;
+  std::vector<std::int32_t>& next = s_tree ? k.next_s : k.next_t;
+  k.scanning.swap(next);
+  next.clear();
+  const std::uint32_t level = s_tree ? k.top_s++ : k.top_t++;
+  for (std::size_t i = 0; i < k.scanning.size(); ++i) {
+    const std::int32_t v = k.scanning[i];
+    if (tree_[v] != tree || dist_[v] != level) continue;
+    for (int d = 0; d < 6; ++d) {
+      if (!(node_mask_[v] >> d & 1)) continue;
+      const std::int32_t q = neighbour(v, d);
+      if (s_tree ? rcap_[v][d] == 0 : rcap_[q][d ^ 1] == 0) continue;
+      if (tree_[q] == kFree) {
+        tree_[q] = tree;
+        parent_[q] = static_cast<std::uint8_t>(d ^ 1);
+        dist_[q] = level + 1;
+        next.push_back(q);
+        ++k.reached;
+      } else if (tree_[q] != tree) {
+        ++k.time;
+        if (s_tree)
+          augment(k, v, d, q);
+        else
+          augment(k, q, d ^ 1, v);
+        adopt_by_level(k);
+        if (tree_[v] != tree || dist_[v] != level) break;
+        if (s_tree ? rcap_[v][d] > 0 : rcap_[q][d ^ 1] > 0) --d;  // the face may carry more
+      }
+    }
+  }
+  k.scanning.clear();
+}
+
+void FlowGrid::adopt_by_level(Search& k) {
+  // Per tree, the labels that hold orphans now: lo .. hi.
+  std::array<std::uint32_t, 2> lo{std::numeric_limits<std::uint32_t>::max(), std::numeric_limits<std::uint32_t>::max()};
+  std::array<std::uint32_t, 2> hi{0, 0};
+  const auto queue = [&](std::int32_t u, int t) {
+    auto& buckets = k.buckets[t];
+    if (buckets.size() <= dist_[u]) buckets.resize(dist_[u] + 1);
+    buckets[dist_[u]].push_back(u);
+    lo[t] = std::min(lo[t], dist_[u]);
+    hi[t] = std::max(hi[t], dist_[u]);
+  };
+  for (const std::int32_t u : k.orphans) queue(u, tree_[u] == kTreeS ? 0 : 1);
+  k.orphans.clear();
+  for (const int t : {0, 1}) {
+    const std::uint8_t tree = t == 0 ? kTreeS : kTreeT;
+    auto& buckets = k.buckets[t];
+    const std::uint32_t top = t == 0 ? k.top_s : k.top_t;
+    // Children orphaned at label L land in bucket L + 1, so hi grows as the loop runs.
+    for (std::uint32_t label = lo[t]; label <= hi[t]; ++label) {
+      for (std::size_t i = 0; i < buckets[label].size(); ++i) {
+        const std::int32_t v = buckets[label][i];
+        // The lowest label among v's possible parents: in its tree, not
+        // orphans, with an open face toward v; label - 1 ends the search.
+        int best_d = -1;
+        std::uint32_t best = std::numeric_limits<std::uint32_t>::max();
+        for (int d = 0; d < 6 && best + 1 != label; ++d) {
+          if (!(node_mask_[v] >> d & 1)) continue;
+          const std::int32_t u = neighbour(v, d);
+          if (tree_[u] != tree || parent_[u] == kOrphan || dist_[u] >= best) continue;
+          if (tree == kTreeS ? rcap_[u][d ^ 1] == 0 : rcap_[v][d] == 0) continue;
+          best = dist_[u];
+          best_d = d;
+        }
+        if (best_d >= 0 && best + 1 == label) {
+          parent_[v] = static_cast<std::uint8_t>(best_d);
+          continue;
+        }
+        // Relabelled or freed: either way its children lose their parent.
+        for (int d = 0; d < 6; ++d) {
+          if (!(node_mask_[v] >> d & 1)) continue;
+          const std::int32_t u = neighbour(v, d);
+          if (tree_[u] != tree || parent_[u] != (d ^ 1)) continue;
+          parent_[u] = kOrphan;
+          ++k.orphans_made;
+          queue(u, t);
+        }
+        if (best_d < 0 || best + 1 > top) {
+          tree_[v] = kFree;
+          --k.reached;
+          continue;
+        }
+        parent_[v] = static_cast<std::uint8_t>(best_d);
+        dist_[v] = best + 1;
+        if (dist_[v] == top) (t == 0 ? k.next_s : k.next_t).push_back(v);
+        attach_free_sons(k, v, tree);
+      }
+      buckets[label].clear();
+    }
+  }
+}
+
+void FlowGrid::attach_free_sons(Search& k, std::int32_t v, std::uint8_t tree) {
+  const std::uint32_t top = tree == kTreeS ? k.top_s : k.top_t;
+  k.sons.assign(1, v);
+  while (!k.sons.empty()) {
+    const std::int32_t u = k.sons.back();
+    k.sons.pop_back();
+    if (dist_[u] >= top) continue;
+    for (int d = 0; d < 6; ++d) {
+      if (!(node_mask_[u] >> d & 1)) continue;
+      const std::int32_t w = neighbour(u, d);
+      if (tree_[w] != kFree || (tree == kTreeS ? rcap_[u][d] == 0 : rcap_[w][d ^ 1] == 0)) continue;
+      tree_[w] = tree;
+      parent_[w] = static_cast<std::uint8_t>(d ^ 1);
+      dist_[w] = dist_[u] + 1;
+      ++k.reached;
+      if (dist_[w] == top)
+        (tree == kTreeS ? k.next_s : k.next_t).push_back(w);
+      else
+        k.sons.push_back(w);
+    }
   }
 }
 

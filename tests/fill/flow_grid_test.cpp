@@ -5,6 +5,7 @@
 // (the nodes reachable from the source in the residual graph, the same for
 // every maximum flow) must be equal, for every thread count.
 #include <gtest/gtest.h>
+#include <array>
 
 #include <deque>
 #include <limits>
@@ -120,8 +121,9 @@ Answer edmonds_karp(const Problem& p) {
   }
 }
 
-Answer solve(const Problem& p, int threads, FlowGrid::Work* work = nullptr) {
+Answer solve(const Problem& p, int threads, FlowGrid::Work* work = nullptr, bool ibfs = true) {
   FlowGrid grid(p.dims);
+  grid.use_ibfs(ibfs);
   for (int z = 0; z < p.dims.z; ++z)
     for (int y = 0; y < p.dims.y; ++y)
       for (int x = 0; x < p.dims.x; ++x)
@@ -163,23 +165,34 @@ void expect_same(const Answer& got, const Answer& want, const Problem& p, const 
 }
 
 TEST(FlowGrid, EqualsEdmondsKarpOnRandomGrids) {
-  std::int64_t augmentations = 0, orphans = 0;
+  // BK alone (as it runs after IBFS) and IBFS then BK; per solver the
+  // augmentations, the orphans, and those of BK after IBFS.
+  std::array<FlowGrid::Work, 2> total{};
   for (std::uint32_t seed = 1; seed <= 12; ++seed) {
     std::mt19937 rng(seed);
     // Sizes that are not multiples of the tile, so that nodes sit on tile borders.
     const Dims dims{5 + static_cast<int>(seed % 9), 6 + static_cast<int>(seed % 7), 7 + static_cast<int>(seed % 5)};
     const Problem p = random_problem(dims, 0.55 + 0.03 * (seed % 10), seed % 3 == 0 ? 300 : 12, rng);
     const Answer want = edmonds_karp(p);
-    FlowGrid::Work work;
-    expect_same(solve(p, 1, &work), want, p, "seed " + std::to_string(seed));
-    augmentations += work.augmentations, orphans += work.orphans;
-    for (const int threads : {2, 3})
-      expect_same(solve(p, threads), want, p,
-                  "seed " + std::to_string(seed) + ", " + std::to_string(threads) + " threads");
+    for (const bool ibfs : {false, true}) {
+      const std::string what = "seed " + std::to_string(seed) + (ibfs ? ", IBFS" : ", BK");
+      FlowGrid::Work work;
+      expect_same(solve(p, 1, &work, ibfs), want, p, what);
+      FlowGrid::Work& sum = total[ibfs ? 1 : 0];
+      sum.augmentations += work.augmentations, sum.orphans += work.orphans;
+      sum.bk_augmentations += work.bk_augmentations;
+      for (const int threads : {2, 3})
+        expect_same(solve(p, threads, nullptr, ibfs), want, p, what + ", " + std::to_string(threads) + " threads");
+    }
   }
-  // The cases reached BK's every step: augmenting paths and orphans to adopt.
-  EXPECT_GT(augmentations, 1000);
-  EXPECT_GT(orphans, 1000);
+  // Both reached every step: augmenting paths and orphans to adopt; and
+  // with IBFS first, BK found at most a few paths of the thousands.
+  for (const FlowGrid::Work& sum : total) {
+    EXPECT_GT(sum.augmentations, 1000);
+    EXPECT_GT(sum.orphans, 1000);
+  }
+  EXPECT_EQ(total[0].bk_augmentations, total[0].augmentations);
+  EXPECT_LT(total[1].bk_augmentations * 100, total[1].augmentations);
 }
 
 // A face loaded past the byte's limit is refused, not wrapped.

@@ -1,8 +1,12 @@
 #pragma once
-// The maximum-flow solver behind the minimum cut (fill.h's fill_mincut):
-// Boykov-Kolmogorov augmenting paths (Boykov & Kolmogorov, "An Experimental
-// Comparison of Min-Cut/Max-Flow Algorithms for Energy Minimization in
-// Vision", PAMI 2004) on an implicit 6-connected grid of cells.
+// The maximum-flow solver behind the minimum cut (fill.h's fill_mincut) on
+// an implicit 6-connected grid of cells: incremental breadth-first search
+// (IBFS: Goldberg, Hed, Kaplan, Tarjan & Werneck, "Maximum Flows by
+// Incremental Breadth-First Search", ESA 2011), then Boykov-Kolmogorov
+// augmenting paths (Boykov & Kolmogorov, "An Experimental Comparison of
+// Min-Cut/Max-Flow Algorithms for Energy Minimization in Vision", PAMI
+// 2004) from IBFS's flow, which label the source side and augment any path
+// IBFS left.
 //
 // A node costs 21 bytes (Boost.Graph's explicit adjacency list costs about
 // 200): nodes live in 4x4x4 tiles, only tiles holding a node are allocated,
@@ -13,7 +17,7 @@
 // their faces (make_node, add_capacity, add_terminal), finalize_terminals,
 // then max_flow. Afterwards source_side(s) is true exactly for the nodes
 // reachable from the source in the residual graph: the same set for every
-// maximum flow, so for every thread count.
+// maximum flow, so for every thread count and either algorithm.
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -98,7 +102,10 @@ class FlowGrid {
   // What the last max_flow did (for tests: that a case reached a path).
   struct Work {
     std::int64_t augmentations = 0, orphans = 0;
+    std::int64_t bk_augmentations = 0;  // of the augmentations, those BK made after IBFS
   };
+  // Tests only: false leaves the whole flow to BK.
+  void use_ibfs(bool on) { use_ibfs_ = on; }
   const Work& work() const { return work_; }
   bool source_side(std::int32_t s) const { return tree_[s] == kTreeS; }
   bool is_node(std::int32_t s) const { return is_node_[s] != 0; }
@@ -136,8 +143,14 @@ class FlowGrid {
   // (each touches only its own nodes, so searches run side by side).
   struct Search {
     std::vector<std::int32_t> active, orphans;
+    // IBFS: each tree's next level (its nodes labelled top_s, top_t), and
+    // the orphans by tree and label.
+    std::vector<std::int32_t> next_s, next_t, scanning, sons;
+    std::uint32_t top_s = 1, top_t = 1;
+    std::int64_t reached = 0;  // nodes in either tree
+    std::array<std::vector<std::vector<std::int32_t>>, 2> buckets;
     std::uint32_t time = 0;
-    std::int64_t flow = 0, augmentations = 0, orphans_made = 0;
+    std::int64_t flow = 0, augmentations = 0, orphans_made = 0, bk_augmentations = 0;
     std::function<void(double)> report;
   };
 
@@ -158,8 +171,26 @@ class FlowGrid {
     }
   }
 
-  // Solves the component whose nodes (in slot order) are `nodes`.
+  // Solves the component whose nodes (in slot order) are `nodes`: IBFS
+  // first, then BK from its flow (which finds nothing more when IBFS's
+  // trees ended closed, and leaves tree_ as source_side reads it).
   void max_flow_bk(Search& k, std::span<const std::int32_t> nodes);
+
+  // Incremental breadth-first search (Goldberg, Hed, Kaplan, Tarjan and
+  // Werneck, "Maximum Flows by Incremental Breadth-First Search", ESA
+  // 2011): the two trees grow a level at a time and keep every node's
+  // label (dist_) its depth, so an orphan finds a parent one level up or
+  // is relabelled instead of freeing its subtree, as BK does. Leaves a
+  // flow and resets the trees for BK.
+  void max_flow_ibfs(Search& k, std::span<const std::int32_t> nodes);
+  // Scans one level of `tree`: its free neighbours join the next level,
+  // a neighbour in the other tree closes a path to augment.
+  void grow_level(Search& k, std::uint8_t tree);
+  // Re-attaches or relabels the orphans of the last augmentation, lowest
+  // label first.
+  void adopt_by_level(Search& k);
+  // A relabelled node's free neighbours join its tree under it.
+  void attach_free_sons(Search& k, std::int32_t v, std::uint8_t tree);
 
   // Pushes the bottleneck along source -> ... -> a -(d)-> b -> ... -> sink.
   void augment(Search& k, std::int32_t a, int d, std::int32_t b);
@@ -185,6 +216,7 @@ class FlowGrid {
   std::vector<std::uint8_t> tree_, parent_, is_node_, active_flag_;
   std::vector<std::uint32_t> ts_, dist_;
   std::int64_t constant_flow_ = 0, nodes_ = 0;
+  bool use_ibfs_ = true;
   Work work_;
 };
 
