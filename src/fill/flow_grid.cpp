@@ -153,10 +153,13 @@ void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
     }
   }
   // IBFS finds the whole maximum flow on the statue, the dragon and the
-  // bunny; BK then only grows its trees over the residual graph (which
-  // labels the source side) and augments what IBFS may leave: its
-  // adoption here is the paper's without the lowering of its sons' labels.
-  if (use_ibfs_) max_flow_ibfs(k, nodes);
+  // bunny; then one search labels the source side. Where that search
+  // reaches the sink, IBFS left a path (its adoption here is the paper's
+  // without the lowering of its sons' labels) and BK augments the rest.
+  if (ibfs_levels_ > 0) {
+    max_flow_ibfs(k, nodes);
+    if (label_source_side(k, nodes)) return;
+  }
   const std::int64_t before_bk = k.augmentations;
   for (const std::int32_t s : nodes) {
     if (tcap_[s] == 0) continue;
@@ -225,6 +228,32 @@ void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
   k.bk_augmentations = k.augmentations - before_bk;
 }
 
+bool FlowGrid::label_source_side(Search& k, std::span<const std::int32_t> nodes) {
+  std::vector<std::int32_t>& queue = k.active;
+  queue.clear();
+  for (const std::int32_t s : nodes)
+    if (tcap_[s] > 0) {
+      tree_[s] = kTreeS;
+      queue.push_back(s);
+    }
+  bool closed = true;
+  for (std::size_t head = 0; head < queue.size() && closed; ++head) {
+    const std::int32_t u = queue[head];
+    for (int d = 0; d < 6; ++d) {
+      if (!(node_mask_[u] >> d & 1) || rcap_[u][d] == 0) continue;
+      const std::int32_t q = neighbour(u, d);
+      if (tree_[q] == kTreeS) continue;
+      if (tcap_[q] < 0) closed = false;
+      tree_[q] = kTreeS;
+      queue.push_back(q);
+    }
+  }
+  if (!closed)
+    for (const std::int32_t u : queue) tree_[u] = kFree;
+  queue.clear();
+  return closed;
+}
+
 void FlowGrid::max_flow_ibfs(Search& k, std::span<const std::int32_t> nodes) {
   k.next_s.clear(), k.next_t.clear();
   for (const std::int32_t s : nodes) {
@@ -240,7 +269,7 @@ void FlowGrid::max_flow_ibfs(Search& k, std::span<const std::int32_t> nodes) {
   // paper's code can, made no difference on the statue and the dragon).
   bool forward = true;
   std::size_t levels = 0;
-  while (!k.next_s.empty() && !k.next_t.empty()) {
+  while (!k.next_s.empty() && !k.next_t.empty() && levels < ibfs_levels_) {
     grow_level(k, forward ? kTreeS : kTreeT);
     forward = !forward;
     // Progress: the share of the nodes the trees have reached (most of the

@@ -121,9 +121,10 @@ Answer edmonds_karp(const Problem& p) {
   }
 }
 
-Answer solve(const Problem& p, int threads, FlowGrid::Work* work = nullptr, bool ibfs = true) {
+Answer solve(const Problem& p, int threads, FlowGrid::Work* work = nullptr,
+             std::size_t ibfs_levels = std::numeric_limits<std::size_t>::max()) {
   FlowGrid grid(p.dims);
-  grid.use_ibfs(ibfs);
+  grid.limit_ibfs_levels(ibfs_levels);
   for (int z = 0; z < p.dims.z; ++z)
     for (int y = 0; y < p.dims.y; ++y)
       for (int x = 0; x < p.dims.x; ++x)
@@ -165,34 +166,37 @@ void expect_same(const Answer& got, const Answer& want, const Problem& p, const 
 }
 
 TEST(FlowGrid, EqualsEdmondsKarpOnRandomGrids) {
-  // BK alone (as it runs after IBFS) and IBFS then BK; per solver the
-  // augmentations, the orphans, and those of BK after IBFS.
-  std::array<FlowGrid::Work, 2> total{};
+  // BK alone, IBFS stopped after 1 to 4 levels and finished by BK, and IBFS
+  // whole; per way the augmentations, the orphans, and BK's share.
+  constexpr std::size_t kWhole = std::numeric_limits<std::size_t>::max();
+  const std::array<std::size_t, 6> ways{0, 1, 2, 4, 8, kWhole};
+  std::array<FlowGrid::Work, ways.size()> total{};
   for (std::uint32_t seed = 1; seed <= 12; ++seed) {
     std::mt19937 rng(seed);
     // Sizes that are not multiples of the tile, so that nodes sit on tile borders.
     const Dims dims{5 + static_cast<int>(seed % 9), 6 + static_cast<int>(seed % 7), 7 + static_cast<int>(seed % 5)};
     const Problem p = random_problem(dims, 0.55 + 0.03 * (seed % 10), seed % 3 == 0 ? 300 : 12, rng);
     const Answer want = edmonds_karp(p);
-    for (const bool ibfs : {false, true}) {
-      const std::string what = "seed " + std::to_string(seed) + (ibfs ? ", IBFS" : ", BK");
+    for (std::size_t w = 0; w < ways.size(); ++w) {
+      const std::string what = "seed " + std::to_string(seed) + ", IBFS levels " + std::to_string(ways[w]);
       FlowGrid::Work work;
-      expect_same(solve(p, 1, &work, ibfs), want, p, what);
-      FlowGrid::Work& sum = total[ibfs ? 1 : 0];
-      sum.augmentations += work.augmentations, sum.orphans += work.orphans;
-      sum.bk_augmentations += work.bk_augmentations;
+      expect_same(solve(p, 1, &work, ways[w]), want, p, what);
+      total[w].augmentations += work.augmentations, total[w].orphans += work.orphans;
+      total[w].bk_augmentations += work.bk_augmentations;
       for (const int threads : {2, 3})
-        expect_same(solve(p, threads, nullptr, ibfs), want, p, what + ", " + std::to_string(threads) + " threads");
+        expect_same(solve(p, threads, nullptr, ways[w]), want, p, what + ", " + std::to_string(threads) + " threads");
     }
   }
-  // Both reached every step: augmenting paths and orphans to adopt; and
-  // with IBFS first, BK found at most a few paths of the thousands.
+  // Every way reached augmenting paths and orphans to adopt; BK alone made
+  // every augmentation, BK after a cut-short IBFS some, after a whole IBFS
+  // at most a few of the thousands.
   for (const FlowGrid::Work& sum : total) {
     EXPECT_GT(sum.augmentations, 1000);
-    EXPECT_GT(sum.orphans, 1000);
+    EXPECT_GT(sum.orphans, 100);
   }
   EXPECT_EQ(total[0].bk_augmentations, total[0].augmentations);
-  EXPECT_LT(total[1].bk_augmentations * 100, total[1].augmentations);
+  EXPECT_GT(total[1].bk_augmentations, 100);
+  EXPECT_LT(total.back().bk_augmentations * 100, total.back().augmentations);
 }
 
 // A face loaded past the byte's limit is refused, not wrapped.

@@ -5,8 +5,7 @@
 // Incremental Breadth-First Search", ESA 2011), then Boykov-Kolmogorov
 // augmenting paths (Boykov & Kolmogorov, "An Experimental Comparison of
 // Min-Cut/Max-Flow Algorithms for Energy Minimization in Vision", PAMI
-// 2004) from IBFS's flow, which label the source side and augment any path
-// IBFS left.
+// 2004) from IBFS's flow for any path IBFS left.
 //
 // A node costs 21 bytes (Boost.Graph's explicit adjacency list costs about
 // 200): nodes live in 4x4x4 tiles, only tiles holding a node are allocated,
@@ -22,6 +21,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -104,8 +104,9 @@ class FlowGrid {
     std::int64_t augmentations = 0, orphans = 0;
     std::int64_t bk_augmentations = 0;  // of the augmentations, those BK made after IBFS
   };
-  // Tests only: false leaves the whole flow to BK.
-  void use_ibfs(bool on) { use_ibfs_ = on; }
+  // Tests only: IBFS grows at most this many levels (0: BK alone), so that
+  // BK finishes a flow IBFS left unfinished.
+  void limit_ibfs_levels(std::size_t levels) { ibfs_levels_ = levels; }
   const Work& work() const { return work_; }
   bool source_side(std::int32_t s) const { return tree_[s] == kTreeS; }
   bool is_node(std::int32_t s) const { return is_node_[s] != 0; }
@@ -183,6 +184,11 @@ class FlowGrid {
   // is relabelled instead of freeing its subtree, as BK does. Leaves a
   // flow and resets the trees for BK.
   void max_flow_ibfs(Search& k, std::span<const std::int32_t> nodes);
+  // Labels the source side (tree_ kTreeS) by a search from the source over
+  // the residual graph and returns true, or, where the search reaches a
+  // node with sink excess (a path left to augment), leaves tree_ as it
+  // found it and returns false.
+  bool label_source_side(Search& k, std::span<const std::int32_t> nodes);
   // Scans one level of `tree`: its free neighbours join the next level,
   // a neighbour in the other tree closes a path to augment.
   void grow_level(Search& k, std::uint8_t tree);
@@ -216,7 +222,7 @@ class FlowGrid {
   std::vector<std::uint8_t> tree_, parent_, is_node_, active_flag_;
   std::vector<std::uint32_t> ts_, dist_;
   std::int64_t constant_flow_ = 0, nodes_ = 0;
-  bool use_ibfs_ = true;
+  std::size_t ibfs_levels_ = std::numeric_limits<std::size_t>::max();
   Work work_;
 };
 
