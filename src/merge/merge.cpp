@@ -12,7 +12,10 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
+#include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <limits>
@@ -20,7 +23,18 @@
 #include <string>
 #include <vector>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 namespace holefill::merge {
+
+namespace detail {
+namespace {
+std::atomic<bool> vector_voxel_loop{true};
+}  // namespace
+void use_vector_voxel_loop(bool on) { vector_voxel_loop.store(on); }
+}  // namespace detail
 
 namespace {
 
@@ -617,6 +631,77 @@ struct LineMap {
   float au, bu, av, bv, az, bz;
 };
 
+// Up to 8 voxels of a chunk, sorted by the voxel loop's first tests: those
+// that carve whatever the bilinear depth (farther in front of the nearest
+// pixel's depth than `far`; `nearest` holds that pixel), and those that
+// need the whole loop (neither that far in front nor behind). The rest, off
+// the image or its window, without a surface or far behind, add nothing.
+// The arithmetic is the voxel loop's, lane by lane, in the same order and
+// roundings (no fused multiply-add), so each voxel is sorted as the loop
+// would sort it.
+struct ChunkTriage {
+  unsigned carve = 0, whole = 0;  // bit l: voxel first + l
+  alignas(32) std::array<std::int32_t, 8> nearest{};
+};
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define HOLEFILL_MERGE_AVX2 1
+
+bool has_avx2() {
+  static const bool yes = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return yes;
+}
+
+[[gnu::target("avx2")]] ChunkTriage triage_chunk(const DepthImage& img, const LineMap& map, float far, int first,
+                                                 int count) {
+  static_assert(sizeof(DepthImage::Sample) == 8 && offsetof(DepthImage::Sample, depth_vox) == 0);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256 fi = _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(first), lane));
+  const __m256 fu = _mm256_add_ps(_mm256_set1_ps(map.au), _mm256_mul_ps(_mm256_set1_ps(map.bu), fi));
+  const __m256 fv = _mm256_add_ps(_mm256_set1_ps(map.av), _mm256_mul_ps(_mm256_set1_ps(map.bv), fi));
+  const __m256 zero = _mm256_setzero_ps();
+  __m256i ok =
+      _mm256_castps_si256(_mm256_and_ps(_mm256_cmp_ps(fu, zero, _CMP_GE_OQ), _mm256_cmp_ps(fv, zero, _CMP_GE_OQ)));
+  ok = _mm256_and_si256(ok, _mm256_cmpgt_epi32(_mm256_set1_epi32(count), lane));
+  const __m256i c0 = _mm256_cvttps_epi32(fu), r0 = _mm256_cvttps_epi32(fv);
+  const __m256 tu = _mm256_sub_ps(fu, _mm256_cvtepi32_ps(c0)), tv = _mm256_sub_ps(fv, _mm256_cvtepi32_ps(r0));
+  const __m256i wc = _mm256_sub_epi32(c0, _mm256_set1_epi32(img.col0));
+  const __m256i wr = _mm256_sub_epi32(r0, _mm256_set1_epi32(img.row0));
+  const __m256i izero = _mm256_setzero_si256();
+  __m256i out = _mm256_or_si256(_mm256_cmpgt_epi32(c0, _mm256_set1_epi32(img.full_width - 2)),
+                                _mm256_cmpgt_epi32(r0, _mm256_set1_epi32(img.full_height - 2)));
+  out = _mm256_or_si256(out, _mm256_or_si256(_mm256_cmpgt_epi32(izero, wc), _mm256_cmpgt_epi32(izero, wr)));
+  out = _mm256_or_si256(out, _mm256_or_si256(_mm256_cmpgt_epi32(wc, _mm256_set1_epi32(img.width - 2)),
+                                             _mm256_cmpgt_epi32(wr, _mm256_set1_epi32(img.height - 2))));
+  ok = _mm256_andnot_si256(out, ok);
+  const __m256i w = _mm256_set1_epi32(img.width);
+  const __m256i half = _mm256_castps_si256(_mm256_set1_ps(0.5f));
+  const __m256i right = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(tu, _mm256_castsi256_ps(half), _CMP_GE_OQ)),
+                                         _mm256_set1_epi32(1));
+  const __m256i down =
+      _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(tv, _mm256_castsi256_ps(half), _CMP_GE_OQ)), w);
+  const __m256i nearest =
+      _mm256_add_epi32(_mm256_add_epi32(_mm256_mullo_epi32(wr, w), wc), _mm256_add_epi32(right, down));
+  const __m256 no_surface = _mm256_set1_ps(kNoSurface);
+  const __m256 depth = _mm256_mask_i32gather_ps(no_surface, reinterpret_cast<const float*>(img.samples.data()),
+                                                _mm256_and_si256(nearest, ok), _mm256_castsi256_ps(ok), 8);
+  const __m256 surface = _mm256_and_ps(_mm256_castsi256_ps(ok), _mm256_cmp_ps(depth, no_surface, _CMP_NEQ_UQ));
+  const __m256 z = _mm256_add_ps(_mm256_set1_ps(map.az), _mm256_mul_ps(_mm256_set1_ps(map.bz), fi));
+  const __m256 d = _mm256_sub_ps(z, depth);
+  const __m256 carve = _mm256_and_ps(surface, _mm256_cmp_ps(d, _mm256_set1_ps(far), _CMP_GT_OQ));
+  const __m256 behind = _mm256_cmp_ps(d, _mm256_set1_ps(-far), _CMP_LT_OQ);
+  const __m256 whole = _mm256_andnot_ps(_mm256_or_ps(carve, behind), surface);
+  ChunkTriage t;
+  _mm256_store_si256(reinterpret_cast<__m256i*>(t.nearest.data()), nearest);
+  t.carve = static_cast<unsigned>(_mm256_movemask_ps(carve));
+  t.whole = static_cast<unsigned>(_mm256_movemask_ps(whole));
+  return t;
+}
+#endif
+
 // The most blocks a run's test reads: it takes the finest level of the
 // pyramid where the run's pixels span no more.
 constexpr int kMaxBlocksRead = 9;
@@ -921,8 +1006,31 @@ class Merger {
   }
 
   // Voxels [first, last] (within one chunk) against one scan, one by one:
-  // the reference that the pyramid's decisions must reproduce.
+  // the reference that the pyramid's decisions must reproduce. With AVX2,
+  // the chunk's voxels are first sorted 8 at a time by the loop's first
+  // tests (triage_chunk), and only those that need more go through it.
   void voxel_loop(const ScanLine& line, int first, int last, LineAccumulator& acc) const {
+    bool has_sums = false;
+#ifdef HOLEFILL_MERGE_AVX2
+    if (has_avx2() && detail::vector_voxel_loop.load(std::memory_order_relaxed)) {
+      const ChunkTriage t = triage_chunk(line.img, line.map, line.far, first, last - first + 1);
+      if (carve_)
+        for (unsigned m = t.carve; m != 0; m &= m - 1) {
+          const int l = std::countr_zero(m);
+          if (line.img.normal_q[static_cast<std::size_t>(t.nearest[static_cast<std::size_t>(l)])][3])
+            acc.carve(first + l, false);
+        }
+      for (unsigned m = t.whole; m != 0; m &= m - 1) has_sums |= voxel(line, first + std::countr_zero(m), acc);
+      acc.mark_dirty(first >> kChunkShift, has_sums);
+      return;
+    }
+#endif
+    for (int i = first; i <= last; ++i) has_sums |= voxel(line, i, acc);
+    acc.mark_dirty(first >> kChunkShift, has_sums);
+  }
+
+  // Voxel i against one scan; true if it added to the voxel's sums.
+  [[gnu::always_inline]] bool voxel(const ScanLine& line, int i, LineAccumulator& acc) const {
     const DepthImage& img = line.img;
     const int w = img.width;
     const float fau = line.map.au, fbu = line.map.bu, fav = line.map.av, fbv = line.map.bv, faz = line.map.az,
@@ -933,78 +1041,74 @@ class Merger {
     const float sx = line.sx, sy = line.sy, sz = line.sz;
     const float far = line.far;
     const DepthImage::Sample* px = img.samples.data();
-    bool has_sums = false;
-    for (int i = first; i <= last; ++i) {
-      const float fi = static_cast<float>(i);
-      const float fu = fau + fbu * fi, fv = fav + fbv * fi;
-      if (!(fu >= 0.0f && fv >= 0.0f)) continue;
-      const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
-      if (c0 > img.full_width - 2 || r0 > img.full_height - 2) continue;
-      const float tu = fu - c0, tv = fv - r0;
-      // The window holds the cell of every voxel of the region.
-      const int wc = c0 - img.col0, wr = r0 - img.row0;
-      if (wc < 0 || wr < 0 || wc > w - 2 || wr > img.height - 2) continue;
-      const std::size_t p00 = std::size_t(wr) * w + wc;
-      const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
-      const float d_nearest = px[nearest].depth_vox;
-      if (d_nearest == kNoSurface) continue;  // then bilinear is out too
-      const float z = faz + fbz * fi;
-      if (z - d_nearest > far) {
-        if (carve_ && img.normal_q[nearest][3]) acc.carve(i, false);  // farther than the weak distance can reach
-        continue;
-      }
-      if (z - d_nearest < -far) continue;
-      const float d00 = px[p00].depth_vox, d10 = px[p00 + 1].depth_vox, d01 = px[p00 + w].depth_vox,
-                  d11 = px[p00 + w + 1].depth_vox;
-      float surface, c;
-      const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
-      const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
-      if (d_lo != kNoSurface && d_hi - d_lo <= kMaxBilinearSpreadVoxels) {
-        const float w00 = (1 - tu) * (1 - tv), w10 = tu * (1 - tv), w01 = (1 - tu) * tv, w11 = tu * tv;
-        surface = w00 * d00 + w10 * d10 + w01 * d01 + w11 * d11;
-        c = w00 * px[p00].confidence + w10 * px[p00 + 1].confidence + w01 * px[p00 + w].confidence +
-            w11 * px[p00 + w + 1].confidence;
-      } else {
-        // The nearest pixel gives everything where bilinear interpolation
-        // does not apply (and the normal always).
-        surface = d_nearest;
-        c = px[nearest].confidence;
-      }
-      const float d = z - surface;
-      if (d > ramp) {
-        if (carve_ && img.normal_q[nearest][3]) acc.carve(i, d <= ramp + weak_);
-        continue;
-      }
-      if (!(d > -ramp)) continue;
-      float weight = c;
-      if (taper_ && d < taper_start) weight *= (d + ramp) * inv_taper_len;
-      if (!(weight > 0)) continue;
-      const auto& n = img.normal_q[nearest];
-      has_sums = true;
-      LineAccumulator::VoxelSums& s = acc.sums[i];
-      s.weight += weight;
-      s.weighted_distance += weight * d;
-      s.weighted_abs_distance += weight * std::fabs(d);
-      const float wn = weight / volume::kNormalUnits;
-      s.nx += wn * n[0];
-      s.ny += wn * n[1];
-      s.nz += wn * n[2];
-      if (deep_back > 0) {
-        if (d > 0) {
-          s.front_nx += wn * n[0];
-          s.front_ny += wn * n[1];
-          s.front_nz += wn * n[2];
-        } else if (d * std::fabs(sx * n[0] + sy * n[1] + sz * n[2]) < -deep_back) {
-          s.deep_weight += weight;
-          s.deep_weighted_distance += weight * d;
-          s.deep_weighted_abs_distance += weight * std::fabs(d);
-          s.deep_nx += wn * n[0];
-          s.deep_ny += wn * n[1];
-          s.deep_nz += wn * n[2];
-        }
+    const float fi = static_cast<float>(i);
+    const float fu = fau + fbu * fi, fv = fav + fbv * fi;
+    if (!(fu >= 0.0f && fv >= 0.0f)) return false;
+    const int c0 = static_cast<int>(fu), r0 = static_cast<int>(fv);
+    if (c0 > img.full_width - 2 || r0 > img.full_height - 2) return false;
+    const float tu = fu - c0, tv = fv - r0;
+    // The window holds the cell of every voxel of the region.
+    const int wc = c0 - img.col0, wr = r0 - img.row0;
+    if (wc < 0 || wr < 0 || wc > w - 2 || wr > img.height - 2) return false;
+    const std::size_t p00 = std::size_t(wr) * w + wc;
+    const std::size_t nearest = p00 + (tu >= 0.5f ? 1 : 0) + (tv >= 0.5f ? w : 0);
+    const float d_nearest = px[nearest].depth_vox;
+    if (d_nearest == kNoSurface) return false;  // then bilinear is out too
+    const float z = faz + fbz * fi;
+    if (z - d_nearest > far) {
+      if (carve_ && img.normal_q[nearest][3]) acc.carve(i, false);  // farther than the weak distance can reach
+      return false;
+    }
+    if (z - d_nearest < -far) return false;
+    const float d00 = px[p00].depth_vox, d10 = px[p00 + 1].depth_vox, d01 = px[p00 + w].depth_vox,
+                d11 = px[p00 + w + 1].depth_vox;
+    float surface, c;
+    const float d_lo = std::min(std::min(d00, d10), std::min(d01, d11));
+    const float d_hi = std::max(std::max(d00, d10), std::max(d01, d11));
+    if (d_lo != kNoSurface && d_hi - d_lo <= kMaxBilinearSpreadVoxels) {
+      const float w00 = (1 - tu) * (1 - tv), w10 = tu * (1 - tv), w01 = (1 - tu) * tv, w11 = tu * tv;
+      surface = w00 * d00 + w10 * d10 + w01 * d01 + w11 * d11;
+      c = w00 * px[p00].confidence + w10 * px[p00 + 1].confidence + w01 * px[p00 + w].confidence +
+          w11 * px[p00 + w + 1].confidence;
+    } else {
+      // The nearest pixel gives everything where bilinear interpolation
+      // does not apply (and the normal always).
+      surface = d_nearest;
+      c = px[nearest].confidence;
+    }
+    const float d = z - surface;
+    if (d > ramp) {
+      if (carve_ && img.normal_q[nearest][3]) acc.carve(i, d <= ramp + weak_);
+      return false;
+    }
+    if (!(d > -ramp)) return false;
+    float weight = c;
+    if (taper_ && d < taper_start) weight *= (d + ramp) * inv_taper_len;
+    if (!(weight > 0)) return false;
+    const auto& n = img.normal_q[nearest];
+    LineAccumulator::VoxelSums& s = acc.sums[i];
+    s.weight += weight;
+    s.weighted_distance += weight * d;
+    s.weighted_abs_distance += weight * std::fabs(d);
+    const float wn = weight / volume::kNormalUnits;
+    s.nx += wn * n[0];
+    s.ny += wn * n[1];
+    s.nz += wn * n[2];
+    if (deep_back > 0) {
+      if (d > 0) {
+        s.front_nx += wn * n[0];
+        s.front_ny += wn * n[1];
+        s.front_nz += wn * n[2];
+      } else if (d * std::fabs(sx * n[0] + sy * n[1] + sz * n[2]) < -deep_back) {
+        s.deep_weight += weight;
+        s.deep_weighted_distance += weight * d;
+        s.deep_weighted_abs_distance += weight * std::fabs(d);
+        s.deep_nx += wn * n[0];
+        s.deep_ny += wn * n[1];
+        s.deep_nz += wn * n[2];
       }
     }
-    acc.mark_dirty(first >> kChunkShift, has_sums);
+    return true;
   }
 
   const std::vector<DepthImage>& images_;

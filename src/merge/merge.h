@@ -174,4 +174,11 @@ struct MergeResult {
 // the same as merge_scans gives.
 MergeResult merge_scans_with_evidence(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {});
 
+namespace detail {
+// For tests: false runs the voxel loop one voxel at a time where the
+// processor would sort each chunk's voxels 8 at a time (AVX2) first. The
+// volume is the same, bit for bit.
+void use_vector_voxel_loop(bool on);
+}  // namespace detail
+
 }  // namespace holefill::merge

@@ -417,6 +417,36 @@ TEST(MergeSkipFarRuns, SameAsDenseReferenceOnBumpyScansWithHoles) {
   }
 }
 
+// The voxel loop sorting 8 voxels at a time (AVX2, where the processor has
+// it) against one voxel at a time: the same bumpy scans from random views,
+// near and far from the scanner, with the options that change what a
+// voxel gets, both with the pyramid's shortcuts and without (where the
+// loop sees every voxel).
+TEST(MergeVoxelLoop, SortingEightVoxelsAtATimeChangesNoVoxel) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::uniform_real_distribution<double> voxel(0.0003, 0.001);
+  for (int trial = 0; trial < 6; ++trial) {
+    const float lift = trial % 2 ? 1.5f : 0.0f;
+    std::vector<scan::AlignedScan> scans;
+    for (int s = 0; s < 3; ++s) scans.push_back(bumpy_scan(rng, lift, random_pose(rng, lift)));
+    MergeOptions opts{.voxel_size_m = voxel(rng),
+                      .ramp_voxels = 1.0f + 7.0f * unit(rng),
+                      .deep_back_voxels = trial % 3 == 0 ? 0.0f : 3.0f * unit(rng),
+                      .carve = trial != 4,
+                      .carve_margin_voxels = float(trial % 3),
+                      .margin_voxels = 24.0f,
+                      .weak_carve_voxels = 4.0f * unit(rng),
+                      .skip_far_runs = trial % 2 == 0};
+    const MergeResult vector = merge_scans_with_evidence(scans, opts);
+    detail::use_vector_voxel_loop(false);
+    const MergeResult scalar = merge_scans_with_evidence(scans, opts);
+    detail::use_vector_voxel_loop(true);
+    expect_same_merge(vector, scalar, "trial " + std::to_string(trial));
+    EXPECT_GT(volume::volume_stats(vector.volume).seen, 1000) << "trial " << trial;
+  }
+}
+
 // A campaign merged in bricks: each random box of the grid, merged from
 // only the scans that reach it, holds exactly that box of the whole merge,
 // its weak evidence included; the boxes of split_grid's kind tile the
