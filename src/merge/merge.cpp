@@ -1266,6 +1266,7 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
       images[s] = render_depth_image(scans[s], grid, region, opts.voxel_size_m, opts.carve_margin_voxels);
     });
   });
+  if (opts.images_rendered) opts.images_rendered();  // the scans are not read after this
 
   const Dims out_dims{region.x1 - region.x0 + 1, region.y1 - region.y0 + 1, region.z1 - region.z0 + 1};
   std::array<double, 3> out_origin = grid.origin_m;

@@ -77,6 +77,10 @@ struct MergeOptions {
   // when estimate_merge_memory's bytes exceed this; 0 = no limit.
   std::uint64_t max_memory_bytes = 0;
   ProgressFn progress{};  // stage "merge"
+  // Called once, when every scan's depth image is rendered: from then on
+  // the merge reads the scans no more, so a caller that owns them may free
+  // them there (the merge's peak then holds the images without the scans).
+  std::function<void()> images_rendered{};
 };
 
 // What a merge will allocate, estimated from the scans and the options

@@ -228,10 +228,11 @@ MergedScans align_and_merge(std::vector<scan::AlignedScan>& scans, const std::op
   Stopwatch clock;
   out.alignment = align_poses(scans, alignment);
   out.align_s = clock.lap();
+  const double spacing_m = median_grid_spacing_m(scans);  // merge_opts.images_rendered may free the meshes
   merge::MergeResult merged = merge::merge_scans_with_evidence(scans, merge_opts);
   merged.volume.set_evidence({.weak = std::move(merged.weak_evidence),
                               .scan_disagreement_m = out.alignment ? out.alignment->after.median_m : 0.0,
-                              .scan_spacing_m = median_grid_spacing_m(scans)});
+                              .scan_spacing_m = spacing_m});
   out.volume = std::move(merged.volume);
   out.merge_s = clock.lap();
   return out;
@@ -259,18 +260,23 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
                      format_bytes(e.bytes));
   }
   const double check_s = clock.lap();  // the memory estimate, counted with the merge
+  std::size_t points = 0;
+  for (const auto& s : scans) points += s.scan.points.size();
+  const std::size_t scan_count = scans.size();
+  // Once the merge has rendered the scans' depth images, nothing needs the
+  // scans but the evaluation, and that only their points: freed there, the
+  // scans and the images are not held together at the merge's peak.
+  merge_opts.images_rendered = [&] {
+    for (scan::AlignedScan& s : scans) {
+      s.mesh = {};
+      if (!opts.evaluate) s.scan = {};
+    }
+  };
   MergedScans merged = align_and_merge(scans, align_options_for(opts), merge_opts);
   clock.lap();
   merged.merge_s += check_s;
   const volume::VolumeStats merged_stats = volume::volume_stats(merged.volume);
-  std::size_t points = 0;
-  for (const auto& s : scans) points += s.scan.points.size();
-  const std::size_t scan_count = scans.size();
-  // The stages need the scans no more; the evaluation only their points.
-  if (opts.evaluate)
-    for (scan::AlignedScan& s : scans) s.mesh = {};
-  else
-    scans = {};
+  if (!opts.evaluate) scans = {};
   const double stats_s = clock.lap();
 
   ReconstructResult result = reconstruct_merged(std::move(merged.volume), opts);

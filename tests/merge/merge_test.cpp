@@ -447,6 +447,26 @@ TEST(MergeVoxelLoop, SortingEightVoxelsAtATimeChangesNoVoxel) {
   }
 }
 
+// images_rendered comes once, and once it has, the merge reads the scans no
+// more: freeing them there changes no voxel.
+TEST(MergeImagesRendered, TheScansFreedWhenTheImagesAreRenderedChangeNothing) {
+  std::mt19937 rng(41);
+  std::vector<scan::AlignedScan> scans;
+  for (int s = 0; s < 3; ++s) scans.push_back(bumpy_scan(rng, 0.0f, random_pose(rng, 0.0f)));
+  MergeOptions opts{.voxel_size_m = 0.0005, .margin_voxels = 8.0f};
+  const MergeResult kept = merge_scans_with_evidence(scans, opts);
+  int calls = 0;
+  opts.images_rendered = [&] {
+    ++calls;
+    for (scan::AlignedScan& s : scans) s = {};
+  };
+  const MergeResult freed = merge_scans_with_evidence(scans, opts);
+  EXPECT_EQ(calls, 1);
+  EXPECT_TRUE(scans.front().mesh.mesh.positions.empty());
+  expect_same_merge(freed, kept, "scans freed");
+  EXPECT_GT(volume::volume_stats(freed.volume).seen, 1000);
+}
+
 // A campaign merged in bricks: each random box of the grid, merged from
 // only the scans that reach it, holds exactly that box of the whole merge,
 // its weak evidence included; the boxes of split_grid's kind tile the
