@@ -141,15 +141,15 @@ class VolumeCut {
   // capacities. Two passes: the tiles that hold nodes, then the capacities.
   void build(FlowGrid& grid, const ClassLines& lines, int f) const {
     MarkTiles mark{grid, f};
-    visit_faces(lines, dims_, box_, mark);
+    visit_faces_in_slabs(lines, dims_, box_, f, opts_.threads, mark);
     grid.allocate();
     report(f > 1 ? 0.1 : 0.4);
     if (f == 1) {
       ExactGraph exact{grid};
-      visit_faces(lines, dims_, box_, exact);
+      visit_faces_in_slabs(lines, dims_, box_, f, opts_.threads, exact);
     } else {
       BlockGraph blocks{grid, f};
-      visit_faces(lines, dims_, box_, blocks);
+      visit_faces_in_slabs(lines, dims_, box_, f, opts_.threads, blocks);
     }
     grid.finalize_terminals();
   }

@@ -57,7 +57,9 @@ void FlowGrid::finalize_terminals() {
       if (both > kMaxFaceCapacity)  // add_capacity saturates at 255, one more: an overflow shows
         throw std::length_error("min-cut: a face's capacities exceed " + std::to_string(kMaxFaceCapacity));
     }
+  nodes_ = 0;
   for (std::size_t s = 0; s < tcap_.size(); ++s) {
+    nodes_ += is_node_[s];
     if (ts_[s] > kMaxTerminal || dist_[s] > kMaxTerminal)
       throw std::length_error("min-cut: a node's terminal faces exceed " + std::to_string(kMaxTerminal));
     const auto a = static_cast<std::int32_t>(ts_[s]), b = static_cast<std::int32_t>(dist_[s]);

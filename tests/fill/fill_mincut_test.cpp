@@ -304,6 +304,34 @@ TEST(FillMinCut, SameLabellingForAnyThreadCount) {
   }
 }
 
+// The graphs are built in slabs of z side by side (64 lines for the coarse
+// graph of factor 4, 16 for the exact one): a volume of several slabs of
+// each, coarse to fine, labels every voxel the same on 1, 2 and 3 threads.
+TEST(FillMinCut, CoarseToFineSameLabellingForAnyThreadCount) {
+  const Dims dims{20, 18, 150};
+  std::mt19937 rng(9);
+  const std::vector<Element> voxels = random_voxels(dims, rng);
+  std::vector<std::vector<Element>> results;
+  std::vector<std::int64_t> cuts;
+  for (const int threads : {1, 2, 3}) {
+    Volume vol = make_volume(voxels, dims);
+    const MinCutStats stats = fill_mincut(vol, {.coarse_factor = 4, .threads = threads});
+    EXPECT_EQ(stats.cut_faces, cut_of_labelling(voxels, vol, dims)) << threads << " threads";
+    EXPECT_GT(stats.coarse_nodes, 0);
+    cuts.push_back(stats.cut_faces);
+    std::vector<Element> all(dims.count());
+    for (int z = 0; z < dims.z; ++z)
+      for (int y = 0; y < dims.y; ++y)
+        vol.read_line(y, z, std::span(all).subspan((std::int64_t{z} * dims.y + y) * dims.x, dims.x));
+    results.push_back(std::move(all));
+  }
+  EXPECT_GT(cuts[0], 0);
+  for (std::size_t t = 1; t < results.size(); ++t) {
+    EXPECT_EQ(cuts[t], cuts[0]);
+    for (std::size_t i = 0; i < voxels.size(); ++i) ASSERT_EQ(results[t][i], results[0][i]) << "voxel " << i;
+  }
+}
+
 TEST(FillMinCut, BadOptionsThrow) {
   Volume vol({4, 4, 4}, 0.001, {0, 0, 0});
   EXPECT_THROW(fill_mincut(vol, {.box = Box{3, 1, 0, 3, 0, 3}}), InputError);

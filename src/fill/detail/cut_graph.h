@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -122,9 +123,13 @@ inline void append_run(std::vector<ClassRun>& out, std::size_t first, std::int32
 //   v.link(axis, y, z, a, b): each node [a, b) of line (y, z) has a face
 //     toward the node after it along axis (0 x, 1 y, 2 z).
 // Beyond the grid's border is source. Lines of one z are visited in order,
-// slices in order.
+// slices in order. Only the lines of z in [z_first, z_last] are walked (the
+// faces toward z + 1 of the last included): a line's visits write to its
+// own cells and those of the line after it.
 template <class Visitor>
-[[gnu::always_inline]] inline void visit_faces(const ClassLines& lines, Dims dims, const Box& box, Visitor& v) {
+[[gnu::always_inline]] inline void visit_faces(const ClassLines& lines, Dims dims, const Box& box, Visitor& v,
+                                               int z_first = std::numeric_limits<int>::min(),
+                                               int z_last = std::numeric_limits<int>::max()) {
   // Faces between line (y, z) (lower) and the next line along axis.
   auto between = [&](int axis, int y, int z) {
     const int y2 = axis == 1 ? y + 1 : y, z2 = axis == 2 ? z + 1 : z;
@@ -145,7 +150,7 @@ template <class Visitor>
       if (hi[j + 1].begin == end) ++j;
     }
   };
-  for (int z = box.z0 - 1; z <= box.z1; ++z) {
+  for (int z = std::max(box.z0 - 1, z_first); z <= std::min(box.z1, z_last); ++z) {
     for (int y = box.y0 - 1; y <= box.y1; ++y) {
       const bool here = y >= box.y0 && z >= box.z0 && lines.has_node(y, z);
       if (here) {
@@ -164,6 +169,30 @@ template <class Visitor>
       if (y >= box.y0 && (here || (z + 1 <= box.z1 && lines.has_node(y, z + 1)))) between(2, y, z);
     }
   }
+}
+
+// visit_faces on `threads` threads, for a visitor that only writes to the
+// cells of a FlowGrid whose cells are `f` lines deep in z (each thread
+// works on a copy): slabs of whole tile layers of cells, the even
+// slabs side by side, then the odd ones. A slab writes to its own tiles and
+// the first layer of the next slab's, so no two slabs that run at once
+// touch one tile, and a cell's capacities, sums of integers, come out the
+// same in any order.
+template <class Visitor>
+void visit_faces_in_slabs(const ClassLines& lines, Dims dims, const Box& box, int f, int threads, Visitor& v) {
+  const int slab = 4 * kTile * f;  // lines
+  const auto slab_of = [&](int z) { return z >= 0 ? z / slab : -((-z + slab - 1) / slab); };
+  const int first = slab_of(box.z0 - 1), last = slab_of(box.z1);
+  tbb::task_arena(arena_threads(threads)).execute([&] {
+    for (int parity = 0; parity < 2; ++parity)
+      tbb::parallel_for(0, (last - first) / 2 + 1, [&](int i) {
+        const int k = first + 2 * i + parity;
+        // A copy of its own: the visitor's fields then stay in registers
+        // (the grid's byte stores could alias the shared one's).
+        Visitor local = v;
+        if (k <= last) visit_faces(lines, dims, box, local, k * slab, k * slab + slab - 1);
+      });
+  });
 }
 
 // Visitors of visit_faces that build a FlowGrid whose cells are blocks of

@@ -71,10 +71,7 @@ class FlowGrid {
   std::int32_t slot(int x, int y, int z) const { return tile_base_[tile_of(x, y, z)] + local_of(x, y, z); }
   bool has_tile(int x, int y, int z) const { return tile_base_[tile_of(x, y, z)] >= 0; }
   void make_node(std::int32_t s) {
-    if (!is_node_[s]) {
-      is_node_[s] = 1;
-      ++nodes_;
-    }
+    if (!is_node_[s]) is_node_[s] = 1;
   }
   // Adds cap to the face of s toward direction d. The two directions of a
   // face may hold at most kMaxFaceCapacity together (the reverse residual
@@ -111,7 +108,7 @@ class FlowGrid {
   bool source_side(std::int32_t s) const { return tree_[s] == kTreeS; }
   bool is_node(std::int32_t s) const { return is_node_[s] != 0; }
 
-  std::int64_t nodes() const { return nodes_; }
+  std::int64_t nodes() const { return nodes_; }  // counted by finalize_terminals
   // Bytes held by the graph now.
   std::size_t bytes() const {
     auto held = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
