@@ -390,22 +390,34 @@ scan::RigidTransform random_pose(std::mt19937& rng, float lift) {
 // and its margin, deep back, the taper, ramp, weak distance), far from and
 // near the scanner (depths of thousands of voxels, where float's steps are
 // largest).
-TEST(MergeSkipFarRuns, SameAsDenseReferenceOnBumpyScansWithHoles) {
-  std::mt19937 rng(11);
+// Case `trial` of the bumpy scans: `count` of them from random views, near
+// the scanner (even trials) or far from it (depths of thousands of voxels),
+// with random values of every option that changes what a voxel gets.
+struct BumpyCase {
+  std::vector<scan::AlignedScan> scans;
+  MergeOptions opts;
+};
+BumpyCase bumpy_case(std::mt19937& rng, int trial, int count) {
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   std::uniform_real_distribution<double> voxel(0.0003, 0.001);
+  const float lift = trial % 2 ? 1.5f : 0.0f;
+  BumpyCase c;
+  for (int s = 0; s < count; ++s) c.scans.push_back(bumpy_scan(rng, lift, random_pose(rng, lift)));
+  c.opts = {.voxel_size_m = voxel(rng),
+            .ramp_voxels = 1.0f + 7.0f * unit(rng),
+            .taper_back = trial % 4 != 3,
+            .deep_back_voxels = trial % 3 == 0 ? 0.0f : 3.0f * unit(rng),
+            .carve = trial != 5,
+            .carve_margin_voxels = float(trial % 3),
+            .margin_voxels = 24.0f,
+            .weak_carve_voxels = 4.0f * unit(rng)};
+  return c;
+}
+
+TEST(MergeSkipFarRuns, SameAsDenseReferenceOnBumpyScansWithHoles) {
+  std::mt19937 rng(11);
   for (int trial = 0; trial < 8; ++trial) {
-    const float lift = trial % 2 ? 1.5f : 0.0f;
-    std::vector<scan::AlignedScan> scans;
-    for (int s = 0; s < 4; ++s) scans.push_back(bumpy_scan(rng, lift, random_pose(rng, lift)));
-    MergeOptions opts{.voxel_size_m = voxel(rng),
-                      .ramp_voxels = 1.0f + 7.0f * unit(rng),
-                      .taper_back = trial % 4 != 3,
-                      .deep_back_voxels = trial % 3 == 0 ? 0.0f : 3.0f * unit(rng),
-                      .carve = trial != 5,
-                      .carve_margin_voxels = float(trial % 3),
-                      .margin_voxels = 24.0f,
-                      .weak_carve_voxels = 4.0f * unit(rng)};
+    auto [scans, opts] = bumpy_case(rng, trial, 4);
     const MergeResult fast = merge_scans_with_evidence(scans, opts);
     opts.skip_far_runs = false;
     const MergeResult reference = merge_scans_with_evidence(scans, opts);
@@ -424,20 +436,9 @@ TEST(MergeSkipFarRuns, SameAsDenseReferenceOnBumpyScansWithHoles) {
 // loop sees every voxel).
 TEST(MergeVoxelLoop, SortingEightVoxelsAtATimeChangesNoVoxel) {
   std::mt19937 rng(31);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  std::uniform_real_distribution<double> voxel(0.0003, 0.001);
   for (int trial = 0; trial < 6; ++trial) {
-    const float lift = trial % 2 ? 1.5f : 0.0f;
-    std::vector<scan::AlignedScan> scans;
-    for (int s = 0; s < 3; ++s) scans.push_back(bumpy_scan(rng, lift, random_pose(rng, lift)));
-    MergeOptions opts{.voxel_size_m = voxel(rng),
-                      .ramp_voxels = 1.0f + 7.0f * unit(rng),
-                      .deep_back_voxels = trial % 3 == 0 ? 0.0f : 3.0f * unit(rng),
-                      .carve = trial != 4,
-                      .carve_margin_voxels = float(trial % 3),
-                      .margin_voxels = 24.0f,
-                      .weak_carve_voxels = 4.0f * unit(rng),
-                      .skip_far_runs = trial % 2 == 0};
+    auto [scans, opts] = bumpy_case(rng, trial, 3);
+    opts.skip_far_runs = trial % 4 < 2;
     const MergeResult vector = merge_scans_with_evidence(scans, opts);
     detail::use_vector_voxel_loop(false);
     const MergeResult scalar = merge_scans_with_evidence(scans, opts);
