@@ -1,9 +1,11 @@
 // The topology report, and the edge table, corner fans and boundary loops
 // it shares with the triangle-fan filler (detail/topo_graph.h).
 #include <algorithm>
+#include <array>
 #include <functional>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -253,6 +255,61 @@ std::size_t count_duplicate_faces(std::span<const detail::Triangle> tris, const 
 
 }  // namespace
 
+namespace {
+
+// Whether the corners at some vertex form more than one fan, for a mesh in
+// which every edge lies in exactly two faces and no face repeats a vertex.
+// There the faces round a vertex v form cycles: the edge from v to each
+// other vertex x lies in two of them, so from a face, x leads to exactly
+// one next face. Walking one cycle from v's first corner, v is one fan iff
+// the cycle takes all its corners; vertices in parallel. (corner_fans
+// answers the same for any mesh, with a union of every corner.)
+bool has_pinched_vertex(std::span<const detail::Triangle> tris, std::size_t vertex_count) {
+  std::vector<std::uint32_t> first(vertex_count + 1, 0);
+  for (const detail::Triangle& t : tris)
+    for (const std::uint32_t v : t) ++first[v + 1];
+  for (std::size_t v = 0; v < vertex_count; ++v) first[v + 1] += first[v];
+  std::vector<std::uint32_t> corners(3 * tris.size());
+  {
+    std::vector<std::uint32_t> at(first.begin(), first.end() - 1);
+    for (std::uint32_t c = 0; c < corners.size(); ++c) corners[at[tris[c / 3][c % 3]]++] = c;
+  }
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, vertex_count, 4096), false,
+      [&](const tbb::blocked_range<std::size_t>& range, bool pinched) {
+        std::vector<std::array<std::uint32_t, 2>> others;  // per corner at v: its face's other two vertices
+        for (std::size_t v = range.begin(); v < range.end() && !pinched; ++v) {
+          const std::size_t k = first[v + 1] - first[v];
+          if (k < 2) continue;
+          others.clear();
+          for (std::size_t i = first[v]; i < first[v + 1]; ++i) {
+            const std::uint32_t c = corners[i], f = c / 3, j = c % 3;
+            others.push_back({tris[f][(j + 1) % 3], tris[f][(j + 2) % 3]});
+          }
+          const std::uint32_t start = others[0][0];
+          std::uint32_t x = others[0][1];
+          std::size_t at = 0, steps = 1;
+          while (x != start && steps <= k) {
+            std::size_t next = at;
+            for (std::size_t j = 0; j < k; ++j)
+              if (j != at && (others[j][0] == x || others[j][1] == x)) {
+                next = j;
+                break;
+              }
+            if (next == at) break;  // no face across v-x: not such a mesh; count it pinched
+            x = others[next][0] == x ? others[next][1] : others[next][0];
+            at = next;
+            ++steps;
+          }
+          pinched = x != start || steps != k;
+        }
+        return pinched;
+      },
+      [](bool a, bool b) { return a || b; });
+}
+
+}  // namespace
+
 TopologyReport topology_report(const Mesh& mesh) {
   using detail::Triangle;
   const std::span<const Triangle> tris(mesh.triangles);
@@ -289,14 +346,20 @@ TopologyReport topology_report(const Mesh& mesh) {
       nonmanifold[edges.lo[e]] = nonmanifold[edges.hi[e]] = 1;
     }
   }
-  const std::vector<std::uint32_t> fan = detail::corner_fans(tris, edges);
-  {
+  // A closed mesh, every edge in two faces, whose vertices are each one fan
+  // (what extraction makes) has no boundary to trace and no corner fans to
+  // split: the corners' union is skipped.
+  const bool closed_edges = report.boundary_edges == 0 && report.nonmanifold_edges == 0 && repeated_index_faces == 0;
+  std::vector<std::uint32_t> fan;
+  detail::BoundaryLoops loops;
+  if (!closed_edges || has_pinched_vertex(tris, nv)) {
+    fan = detail::corner_fans(tris, edges);
     std::vector<std::uint32_t> fans_at(nv, 0);
     for (std::uint32_t c = 0; c < fan.size(); ++c)
       if (fan[c] == c && ++fans_at[tris[c / 3][c % 3]] > 1) nonmanifold[tris[c / 3][c % 3]] = 1;
+    loops = detail::trace_boundary_loops(tris, edges, fan, nv);
   }
   for (std::size_t v = 0; v < nv; ++v) report.nonmanifold_vertices += nonmanifold[v];
-  const detail::BoundaryLoops loops = detail::trace_boundary_loops(tris, edges, fan, nv);
   report.boundary_loops = loops.count();
 
   // Components through shared vertices, numbered in order of first face.
