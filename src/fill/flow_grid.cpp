@@ -83,7 +83,7 @@ std::int64_t FlowGrid::max_flow(int threads, const std::function<void(double)>& 
   for_each_in_order(arena, count, [&](std::size_t c) {
     Search k;
     if (c == 0) k.report = report;  // the largest component stands for all
-    max_flow_bk(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
+    solve_component(k, std::span(order).subspan(first[c], first[c + 1] - first[c]));
     flows[c] = k.flow;
     work[c] = {.augmentations = k.augmentations, .orphans = k.orphans_made, .bk_augmentations = k.bk_augmentations};
   });
@@ -134,7 +134,7 @@ void FlowGrid::components(std::vector<std::int32_t>& order, std::vector<std::siz
   order = std::move(sorted);
 }
 
-void FlowGrid::max_flow_bk(Search& k, std::span<const std::int32_t> nodes) {
+void FlowGrid::solve_component(Search& k, std::span<const std::int32_t> nodes) {
   // First the paths of two nodes, source -> s -> q -> sink, pushed
   // directly: most of the cut runs right along the terminals, and BK
   // would find each of these through its trees at far greater cost. Any
@@ -306,7 +306,6 @@ void FlowGrid::grow_level(Search& k, std::uint8_t tree) {
         next.push_back(q);
         ++k.reached;
       } else if (tree_[q] != tree) {
-        ++k.time;
         if (s_tree)
           augment(k, v, d, q);
         else

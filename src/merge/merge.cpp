@@ -1012,7 +1012,9 @@ class Merger {
   void voxel_loop(const ScanLine& line, int first, int last, LineAccumulator& acc) const {
     bool has_sums = false;
 #ifdef HOLEFILL_MERGE_AVX2
-    if (has_avx2() && detail::vector_voxel_loop.load(std::memory_order_relaxed)) {
+    // The lanes index pixels in 32 bits.
+    if (has_avx2() && line.img.samples.size() <= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()) &&
+        detail::vector_voxel_loop.load(std::memory_order_relaxed)) {
       const ChunkTriage t = triage_chunk(line.img, line.map, line.far, first, last - first + 1);
       if (carve_)
         for (unsigned m = t.carve; m != 0; m &= m - 1) {

@@ -169,10 +169,11 @@ class FlowGrid {
     }
   }
 
-  // Solves the component whose nodes (in slot order) are `nodes`: IBFS
-  // first, then BK from its flow (which finds nothing more when IBFS's
-  // trees ended closed, and leaves tree_ as source_side reads it).
-  void max_flow_bk(Search& k, std::span<const std::int32_t> nodes);
+  // Solves the component whose nodes (in slot order) are `nodes`: IBFS,
+  // then one search that labels the source side (tree_, as source_side
+  // reads it), or, where IBFS left a path, BK from IBFS's flow, whose trees
+  // then label it.
+  void solve_component(Search& k, std::span<const std::int32_t> nodes);
 
   // Incremental breadth-first search (Goldberg, Hed, Kaplan, Tarjan and
   // Werneck, "Maximum Flows by Incremental Breadth-First Search", ESA
