@@ -30,6 +30,7 @@ namespace {
 using detail::Components;
 using detail::kCandidate;
 using detail::kFlippable;
+using detail::kFlippableBits;
 using detail::kInside;
 using detail::kMark;
 using detail::kOrigInside;
@@ -245,7 +246,6 @@ void for_each_flag_word(SolidGrid& grid, F f) {
                       }
                     });
 }
-constexpr std::uint64_t kFlippableBits = 0x0101010101010101ull * kFlippable;
 
 // The seeds of both searches, in scan order: flippable outside voxels with
 // a face neighbour inside (fill), flippable inside voxels with one outside
@@ -941,7 +941,7 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
     static_assert(static_cast<int>(volume::State::kUnseen) == 1 && static_cast<int>(volume::State::kSeen) == 2 &&
                   detail::kEvidenceShift == 6 && detail::kBeyond == 3 && kFlippable == 4);
     for_each_flag_word(grid, [](std::uint64_t w) {
-      const std::uint64_t free = ((w >> 7) ^ (w >> 6)) & 0x0101010101010101ull;
+      const std::uint64_t free = ((w >> 7) ^ (w >> 6)) & detail::kEveryByte;
       return (w & ~kFlippableBits) | (free << 2);
     });
     const int small_radius =

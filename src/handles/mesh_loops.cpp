@@ -68,24 +68,19 @@ LoopMesh loop_mesh(const SolidGrid& grid) {
   out.positions = std::move(m.positions);
   out.faces = std::move(m.triangles);
   const std::size_t nv = out.positions.size();
-  out.first.assign(nv + 1, 0);
-  for (const auto& t : out.faces)
-    for (std::uint32_t v : t) ++out.first[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) out.first[v + 1] += out.first[v];
+  mesh::VertexCorners around = mesh::vertex_corners(out.faces, nv);
   // Per vertex, the directed link edge of each face round it (b -> c for
   // face (v, b, c)); chained, they give the link in order. The mesh is a
   // closed 2-manifold (mesh.h), so the chain is one cycle through all.
-  std::vector<std::uint32_t> fill(out.first.begin(), out.first.end() - 1);
-  std::vector<std::array<std::uint32_t, 2>> link_edges(out.first[nv]);
-  out.incident.resize(out.first[nv]);
-  for (std::uint32_t f = 0; f < out.faces.size(); ++f) {
+  std::vector<std::array<std::uint32_t, 2>> link_edges(around.corners.size());
+  out.incident.resize(around.corners.size());
+  for (std::size_t at = 0; at < around.corners.size(); ++at) {
+    const std::uint32_t c = around.corners[at], f = c / 3, k = c % 3;
     const auto& t = out.faces[f];
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t at = fill[t[k]]++;
-      link_edges[at] = {t[(k + 1) % 3], t[(k + 2) % 3]};
-      out.incident[at] = f;
-    }
+    link_edges[at] = {t[(k + 1) % 3], t[(k + 2) % 3]};
+    out.incident[at] = f;
   }
+  out.first = std::move(around.first);
   out.ring.resize(out.first[nv]);
   for (std::size_t v = 0; v < nv; ++v) {
     const std::uint32_t b = out.first[v], e = out.first[v + 1];

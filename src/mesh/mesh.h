@@ -120,6 +120,18 @@ struct TopologyReport {
 // (InputError otherwise).
 TopologyReport topology_report(const Mesh& mesh);
 
+// The corners of a triangle list grouped by vertex: corner c = 3 * face + k
+// is face `face`'s corner at vertex triangles[face][k]; each vertex's
+// corners are in increasing order. O(F); indices must be < vertex_count.
+struct VertexCorners {
+  std::vector<std::uint32_t> first;  // vertex v's corners are corners[first[v] .. first[v + 1])
+  std::vector<std::uint32_t> corners;
+  std::span<const std::uint32_t> of(std::size_t v) const {
+    return {corners.data() + first[v], corners.data() + first[v + 1]};
+  }
+};
+VertexCorners vertex_corners(std::span<const std::array<std::uint32_t, 3>> triangles, std::size_t vertex_count);
+
 // The report as named fields: the one set of keys that the command line's
 // JSON, the viewer's API and Python's report dicts all use. A value is a
 // count, a flag, or nothing (a genus the report could not count).

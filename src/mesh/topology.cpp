@@ -255,6 +255,18 @@ std::size_t count_duplicate_faces(std::span<const detail::Triangle> tris, const 
 
 }  // namespace
 
+VertexCorners vertex_corners(std::span<const std::array<std::uint32_t, 3>> triangles, std::size_t vertex_count) {
+  VertexCorners out;
+  out.first.assign(vertex_count + 1, 0);
+  for (const auto& t : triangles)
+    for (const std::uint32_t v : t) ++out.first[v + 1];
+  for (std::size_t v = 0; v < vertex_count; ++v) out.first[v + 1] += out.first[v];
+  out.corners.resize(3 * triangles.size());
+  std::vector<std::uint32_t> at(out.first.begin(), out.first.end() - 1);
+  for (std::uint32_t c = 0; c < out.corners.size(); ++c) out.corners[at[triangles[c / 3][c % 3]]++] = c;
+  return out;
+}
+
 namespace {
 
 // Whether the corners at some vertex form more than one fan, for a mesh in
@@ -265,25 +277,17 @@ namespace {
 // the cycle takes all its corners; vertices in parallel. (corner_fans
 // answers the same for any mesh, with a union of every corner.)
 bool has_pinched_vertex(std::span<const detail::Triangle> tris, std::size_t vertex_count) {
-  std::vector<std::uint32_t> first(vertex_count + 1, 0);
-  for (const detail::Triangle& t : tris)
-    for (const std::uint32_t v : t) ++first[v + 1];
-  for (std::size_t v = 0; v < vertex_count; ++v) first[v + 1] += first[v];
-  std::vector<std::uint32_t> corners(3 * tris.size());
-  {
-    std::vector<std::uint32_t> at(first.begin(), first.end() - 1);
-    for (std::uint32_t c = 0; c < corners.size(); ++c) corners[at[tris[c / 3][c % 3]]++] = c;
-  }
+  const VertexCorners around = vertex_corners(tris, vertex_count);
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, vertex_count, 4096), false,
       [&](const tbb::blocked_range<std::size_t>& range, bool pinched) {
         std::vector<std::array<std::uint32_t, 2>> others;  // per corner at v: its face's other two vertices
         for (std::size_t v = range.begin(); v < range.end() && !pinched; ++v) {
-          const std::size_t k = first[v + 1] - first[v];
+          const std::size_t k = around.of(v).size();
           if (k < 2) continue;
           others.clear();
-          for (std::size_t i = first[v]; i < first[v + 1]; ++i) {
-            const std::uint32_t c = corners[i], f = c / 3, j = c % 3;
+          for (const std::uint32_t c : around.of(v)) {
+            const std::uint32_t f = c / 3, j = c % 3;
             others.push_back({tris[f][(j + 1) % 3], tris[f][(j + 2) % 3]});
           }
           const std::uint32_t start = others[0][0];

@@ -276,7 +276,6 @@ ReconstructResult reconstruct(const std::filesystem::path& conf, const Reconstru
   clock.lap();
   merged.merge_s += check_s;
   const volume::VolumeStats merged_stats = volume::volume_stats(merged.volume);
-  if (!opts.evaluate) scans = {};
   const double stats_s = clock.lap();
 
   ReconstructResult result = reconstruct_merged(std::move(merged.volume), opts);

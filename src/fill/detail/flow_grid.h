@@ -70,9 +70,7 @@ class FlowGrid {
   // given capacity must be a node too.
   std::int32_t slot(int x, int y, int z) const { return tile_base_[tile_of(x, y, z)] + local_of(x, y, z); }
   bool has_tile(int x, int y, int z) const { return tile_base_[tile_of(x, y, z)] >= 0; }
-  void make_node(std::int32_t s) {
-    if (!is_node_[s]) is_node_[s] = 1;
-  }
+  void make_node(std::int32_t s) { is_node_[s] = 1; }
   // Adds cap to the face of s toward direction d. The two directions of a
   // face may hold at most kMaxFaceCapacity together (the reverse residual
   // of a face is stored in the same byte width); finalize_terminals checks.

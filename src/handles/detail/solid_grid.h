@@ -21,8 +21,11 @@ inline constexpr std::uint8_t kMark = 32;  // scratch of the thinning: tried onc
 // Bits 6-7: the voxel's state before the cut (volume::State), or kBeyond.
 inline constexpr int kEvidenceShift = 6;
 inline constexpr std::uint8_t kBeyond = 3;  // outside the volume
-// kInside in each byte of a 64-bit word: 8 voxels tested at once.
-inline constexpr std::uint64_t kInsideBits = 0x0101010101010101ull * kInside;
+// Bit 0 of each byte of a 64-bit word, times a flag: that flag of 8 voxels
+// at once.
+inline constexpr std::uint64_t kEveryByte = 0x0101010101010101ull;
+inline constexpr std::uint64_t kInsideBits = kEveryByte * kInside;
+inline constexpr std::uint64_t kFlippableBits = kEveryByte * kFlippable;
 
 // Inside is what extraction puts inside (a negative sample under VRIP's
 // rule), so the grid's topology is the mesh's.
