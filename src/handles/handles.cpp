@@ -170,27 +170,24 @@ struct Site {
 int flip(SolidGrid& grid, std::size_t i) {
   const int change = euler_change(grid.cube(i));
   const bool to_inside = !grid.is_inside(i);
-  grid[i] ^= kInside;
+  grid.toggle(i, kInside);
   return to_inside ? change : -change;
 }
 
-// False if none of the 8 voxels from i may be a seed: none is flippable, or
-// they and their 6 neighbours all have the same inside bit.
-bool maybe_boundary(const SolidGrid& grid, std::size_t i, std::uint64_t flippable_bits) {
+// False if none of the 8 voxels from x (a multiple of 8) of `row` may be a
+// seed: none is flippable, or they and their 6 neighbours (in the rows
+// round it, `around`, and in x) all have the same inside bit.
+bool maybe_boundary(const SolidGrid::Row& row, const std::array<SolidGrid::Row, 4>& around, int x,
+                    std::uint64_t flippable_bits) {
   using detail::kInsideBits;
-  auto load = [&](std::size_t at) {
-    std::uint64_t w;
-    std::memcpy(&w, grid.data() + at, 8);
-    return w;
-  };
-  const std::uint64_t w = load(i);
+  const std::uint64_t w = row.word(x);
   if ((w & flippable_bits) == 0) return false;
   const std::uint64_t in = w & kInsideBits;
   if (in != 0 && in != kInsideBits) return true;
-  const std::size_t sy = static_cast<std::size_t>(grid.nx()), sz = sy * static_cast<std::size_t>(grid.ny());
-  for (std::size_t at : {i - 1, i + 1, i - sy, i + sy, i - sz, i + sz})
-    if ((load(at) & kInsideBits) != in) return true;
-  return false;
+  for (const SolidGrid::Row& r : around)
+    if ((r.word(x) & kInsideBits) != in) return true;
+  const std::uint8_t inside = in != 0 ? kInside : 0;
+  return (row[x - 1] & kInside) != inside || (row[x + 8] & kInside) != inside;
 }
 
 // Regrowing a solid by simple voxels needs a start in every piece: a piece
@@ -223,28 +220,9 @@ void keep_a_core_in_every_piece(SolidGrid& grid, const std::vector<std::vector<s
       const std::uint32_t c = component_of(i);
       if (c != UINT32_MAX && !has_core[c]) {
         has_core[c] = 1;
-        grid[i] &= ~kCandidate;
+        grid.remove(i, kCandidate);
       }
     }
-}
-
-// Every voxel's flags replaced by f(flags), eight voxels at a time: f
-// takes and returns a word of eight flag bytes and must treat each byte
-// alone (bytes past the grid's end are zeros, and dropped). In parallel.
-template <class F>
-void for_each_flag_word(SolidGrid& grid, F f) {
-  const std::size_t n = static_cast<std::size_t>(grid.nx()) * grid.ny() * grid.nz();
-  std::uint8_t* flags = &grid[0];
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (n + 7) / 8, std::size_t{1} << 13),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t w = r.begin(); w < r.end(); ++w) {
-                        const std::size_t at = 8 * w, bytes = std::min<std::size_t>(8, n - at);
-                        std::uint64_t word = 0;
-                        std::memcpy(&word, flags + at, bytes);
-                        word = f(word);
-                        std::memcpy(flags + at, &word, bytes);
-                      }
-                    });
 }
 
 // The seeds of both searches, in scan order: flippable outside voxels with
@@ -255,26 +233,26 @@ struct Seeds {
 };
 
 Seeds find_seeds(const SolidGrid& grid, bool fills, bool cuts) {
-  const auto& off = grid.neighbour_offsets();
   // Plane by plane in parallel (the scan only reads): counted, then
   // written in scan order.
   auto scan_plane = [&](int z, auto&& emit) {
     for (int y = 1; y + 1 < grid.ny(); ++y) {
       const std::size_t base = grid.index(0, y, z);
+      const SolidGrid::Row row = grid.row(y, z);
+      const std::array<SolidGrid::Row, 4> around{grid.row(y - 1, z), grid.row(y + 1, z), grid.row(y, z - 1),
+                                                 grid.row(y, z + 1)};
       for (int x = 1; x + 1 < grid.nx(); ++x) {
         // Seeds lie where the inside bit changes: skip 8 voxels at a time
         // while they and their face neighbours agree, or none may flip.
-        while (x + 9 < grid.nx() && !maybe_boundary(grid, base + x, kFlippableBits)) x += 8;
-        const std::size_t i = base + x;
-        const std::uint8_t f = grid[i];
+        if ((x & 7) == 0)
+          while (x + 9 < grid.nx() && !maybe_boundary(row, around, x, kFlippableBits)) x += 8;
+        const std::uint8_t f = row[x];
         if (!(f & kFlippable)) continue;
         const bool inside = f & kInside;
         if (inside ? !cuts : !fills) continue;
-        for (int b : kFaceBits)
-          if (bool(grid[i + off[b]] & kInside) != inside) {
-            emit(i, inside);
-            break;
-          }
+        bool boundary = bool(row[x - 1] & kInside) != inside || bool(row[x + 1] & kInside) != inside;
+        for (const SolidGrid::Row& r : around) boundary = boundary || bool(r[x] & kInside) != inside;
+        if (boundary) emit(base + x, inside);
       }
     }
   };
@@ -309,41 +287,21 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius, std::ve
   // Layers of candidates by distance (6-connected steps) from the other side.
   std::vector<std::vector<std::size_t>> layers(static_cast<std::size_t>(radius) + 1);
   layers[1] = std::move(seeds);
-  for (std::size_t i : layers[1]) grid[i] |= kCandidate;
-  // The growth never enters the grid's outermost shell: its flippable
-  // voxels are held for the growth.
-  std::vector<std::size_t> held;
-  auto hold = [&](std::size_t i) {
-    if (grid[i] & kFlippable) {
-      grid[i] &= ~kFlippable;
-      held.push_back(i);
-    }
-  };
-  for (int z = 0; z < grid.nz(); ++z)
-    for (int y = 0; y < grid.ny(); ++y) {
-      const bool whole_row = z == 0 || z + 1 == grid.nz() || y == 0 || y + 1 == grid.ny();
-      const std::size_t base = grid.index(0, y, z);
-      if (whole_row) {
-        for (int x = 0; x < grid.nx(); ++x) hold(base + x);
-      } else {
-        hold(base);
-        hold(base + grid.nx() - 1);
-      }
-    }
+  for (std::size_t i : layers[1]) grid.add(i, kCandidate);
+  // The growth never enters the grid's outermost shell.
   for (int l = 1; l < radius; ++l)
     for (std::size_t i : layers[l])
       for (int b : kFaceBits) {
         const std::size_t j = i + off[b];
         const std::uint8_t f = grid[j];
-        if ((f & kCandidate) || !(f & kFlippable) || bool(f & kInside) == grow_inside) continue;
-        grid[j] |= kCandidate;
+        if ((f & kCandidate) || !(f & kFlippable) || bool(f & kInside) == grow_inside || grid.on_border(j)) continue;
+        grid.add(j, kCandidate);
         layers[l + 1].push_back(j);
       }
-  for (std::size_t i : held) grid[i] |= kFlippable;
   if (!grow_inside) keep_a_core_in_every_piece(grid, layers);
   for (const auto& layer : layers)
     for (std::size_t i : layer)
-      if (grid[i] & kCandidate) grid[i] ^= kInside;
+      if (grid[i] & kCandidate) grid.toggle(i, kInside);
 
   // Thinning, the outermost layer first. A voxel that was not simple is
   // tried again whenever a neighbour flips back; kMark = tried once, so
@@ -352,20 +310,23 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius, std::ve
     std::vector<std::size_t> queue;
     for (std::size_t i : layers[l])
       if (grid[i] & kCandidate) {
-        grid[i] |= kQueued;
+        grid.add(i, kQueued);
         queue.push_back(i);
       }
     for (std::size_t head = 0; head < queue.size(); ++head) {
       const std::size_t i = queue[head];
-      grid[i] = static_cast<std::uint8_t>((grid[i] & ~kQueued) | kMark);
-      if (bool(grid[i] & kInside) == bool(grid[i] & kOrigInside) || !is_simple(grid.cube(i))) continue;
-      grid[i] ^= kInside;
+      grid.set(i, static_cast<std::uint8_t>((grid[i] & ~kQueued) | kMark));
+      if (bool(grid[i] & kInside) == bool(grid[i] & kOrigInside)) continue;
+      const std::array<std::uint8_t, 27> around = grid.neighbourhood(i);
+      if (!is_simple(SolidGrid::inside_mask(around))) continue;
+      grid.toggle(i, kInside);  // now on its original side: not queued again
       for (int b = 0; b < 27; ++b) {
+        if (b == 13) continue;
         const std::size_t j = i + off[b];
-        const std::uint8_t f = grid[j];
+        const std::uint8_t f = around[b];
         if ((f & (kCandidate | kMark | kQueued)) == (kCandidate | kMark) &&
             bool(f & kInside) != bool(f & kOrigInside)) {
-          grid[j] |= kQueued;
+          grid.add(j, kQueued);
           queue.push_back(j);
         }
       }
@@ -380,23 +341,25 @@ std::vector<Site> find_sites(SolidGrid& grid, Repair repair, int radius, std::ve
           bool(grid[seed] & kInside) == bool(grid[seed] & kOrigInside))
         continue;
       Site site{repair, {seed}};
-      grid[seed] |= kQueued;
-      for (std::size_t head = 0; head < site.voxels.size(); ++head)
+      grid.add(seed, kQueued);
+      for (std::size_t head = 0; head < site.voxels.size(); ++head) {
+        const std::array<std::uint8_t, 27> around = grid.neighbourhood(site.voxels[head]);
         for (int b = 0; b < 27; ++b) {
           const std::size_t j = site.voxels[head] + off[b];
-          const std::uint8_t f = grid[j];
+          const std::uint8_t f = around[b];
           if ((f & kCandidate) && !(f & kQueued) && bool(f & kInside) != bool(f & kOrigInside)) {
-            grid[j] |= kQueued;
+            grid.add(j, kQueued);
             site.voxels.push_back(j);
           }
         }
+      }
       sites.push_back(std::move(site));
     }
   for (const auto& layer : layers)
     for (std::size_t i : layer) {
-      std::uint8_t& f = grid[i];
-      f = static_cast<std::uint8_t>(f & ~(kCandidate | kQueued | kMark));
+      auto f = static_cast<std::uint8_t>(grid[i] & ~(kCandidate | kQueued | kMark));
       if (bool(f & kInside) != bool(f & kOrigInside)) f ^= kInside;
+      grid.set(i, f);
     }
   return sites;
 }
@@ -422,7 +385,7 @@ std::vector<std::size_t> site_neighbours(const SolidGrid& grid, const Site& site
 
 // Flips a site's voxels back (each flip is its own inverse).
 void revert(SolidGrid& grid, const Site& site) {
-  for (std::size_t i : site.voxels) grid[i] ^= kInside;
+  for (std::size_t i : site.voxels) grid.toggle(i, kInside);
 }
 
 // Budget of a connectivity search, voxels.
@@ -814,7 +777,7 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
     for (const Components::Run& run : solid.runs)
       if (static_cast<double>(solid.voxels[run.component]) < keep)
         for (int x = run.x0; x <= run.x1; ++x) {
-          grid[grid.index(x, run.y, run.z)] &= ~kInside;
+          grid.remove(grid.index(x, run.y, run.z), kInside);
           changed.push_back(grid.index(x, run.y, run.z));
         }
     const Components outside = detail::label_components(grid, false);
@@ -826,11 +789,11 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
     for (const Components::Run& run : outside.runs)
       if (!outside.on_border[run.component])
         for (int x = run.x0; x <= run.x1; ++x) {
-          grid[grid.index(x, run.y, run.z)] |= kInside;
+          grid.add(grid.index(x, run.y, run.z), kInside);
           changed.push_back(grid.index(x, run.y, run.z));
         }
     for (std::size_t i : changed)
-      grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
+      grid.set(i, static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside));
   }
   if (opts.progress) opts.progress("handles", 0.2);
 
@@ -912,15 +875,15 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
   // searched already.
   if (opts.second_search && !failed.empty() && searching()) {
     for (std::size_t i : changed)
-      grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
-    for_each_flag_word(grid, [](std::uint64_t w) { return w & ~kFlippableBits; });
+      grid.set(i, static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside));
+    grid.transform_flags([](std::uint64_t w) { return w & ~kFlippableBits; });
     const int grow = radius + 1;
     for (const Box& b : failed)
       for (int z = std::max(1, b.z0 - grow); z <= std::min(grid.nz() - 2, b.z1 + grow); ++z)
         for (int y = std::max(1, b.y0 - grow); y <= std::min(grid.ny() - 2, b.y1 + grow); ++y) {
           const std::size_t base = grid.index(0, y, z);
           for (int x = std::max(1, b.x0 - grow); x <= std::min(grid.nx() - 2, b.x1 + grow); ++x)
-            grid[base + x] |= kFlippable;
+            grid.add(base + x, kFlippable);
         }
     apply_sites(find_candidates(), true);
   }
@@ -935,12 +898,12 @@ HandleRemovalStats remove(volume::Volume& filled, const volume::Volume* before_c
   const double unresolved_m = opts.evidence.unresolved_loop_m;
   if (unresolved_m > 0 && searching()) {
     for (std::size_t i : changed)
-      grid[i] = static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside);
+      grid.set(i, static_cast<std::uint8_t>(grid.is_inside(i) ? grid[i] | kOrigInside : grid[i] & ~kOrigInside));
     // Free: the evidence bits (6, 7) hold UNSEEN (1) or SEEN (2), i.e. they
     // differ; EMPTY (0) and beyond the volume (3) are held.
     static_assert(static_cast<int>(volume::State::kUnseen) == 1 && static_cast<int>(volume::State::kSeen) == 2 &&
                   detail::kEvidenceShift == 6 && detail::kBeyond == 3 && kFlippable == 4);
-    for_each_flag_word(grid, [](std::uint64_t w) {
+    grid.transform_flags([](std::uint64_t w) {
       const std::uint64_t free = ((w >> 7) ^ (w >> 6)) & detail::kEveryByte;
       return (w & ~kFlippableBits) | (free << 2);
     });

@@ -23,7 +23,7 @@ class SliceReader {
     nw_ = n[axis];
     nu_ = axis == 0 ? n[1] : n[0];
     nv_ = axis == 2 ? n[1] : n[2];
-    if (axis == 1) buffer_.resize(std::size_t(nu_) * nv_);
+    if (axis != 0) buffer_.resize(std::size_t(nu_) * nv_);
   }
   int nu() const { return nu_; }
   int nv() const { return nv_; }
@@ -38,10 +38,10 @@ class SliceReader {
   // Valid until the next call; slices must be read in increasing w.
   const std::uint8_t* slice(int w) {
     const std::size_t area = std::size_t(nu_) * nv_;
-    if (axis_ == 2) return grid_.data() + grid_.index(0, 0, w);
-    if (axis_ == 1) {
+    if (axis_ != 0) {
       for (int v = 0; v < nv_; ++v)
-        std::memcpy(buffer_.data() + std::size_t(nu_) * v, grid_.data() + grid_.index(0, w, v), std::size_t(nu_));
+        axis_ == 1 ? grid_.read_row(w, v, buffer_.data() + std::size_t(nu_) * v)
+                   : grid_.read_row(v, w, buffer_.data() + std::size_t(nu_) * v);
       return buffer_.data();
     }
     // Along x a slice is a column of every row: read kBlock slices at once
@@ -52,9 +52,9 @@ class SliceReader {
       buffer_.resize(area * kBlock);
       for (int v = 0; v < nv_; ++v)
         for (int u = 0; u < nu_; ++u) {
-          const std::uint8_t* src = grid_.data() + grid_.index(w, u, v);
+          const std::size_t src = grid_.index(w, u, v);
           const std::size_t at = std::size_t(u) + std::size_t(nu_) * v;
-          for (int b = 0; b < count; ++b) buffer_[area * b + at] = src[b];
+          for (int b = 0; b < count; ++b) buffer_[area * b + at] = grid_[src + b];
         }
     }
     return buffer_.data() + area * static_cast<std::size_t>(w - block_w0_);

@@ -1,6 +1,7 @@
 // The dense working grid, its components by runs, and its genus from the
 // Euler characteristic of the outside.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -100,9 +101,26 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   nx_ = inside_box.x1 - inside_box.x0 + 1 + 2 * border;
   ny_ = inside_box.y1 - inside_box.y0 + 1 + 2 * border;
   nz_ = inside_box.z1 - inside_box.z0 + 1 + 2 * border;
-  flags_ = std::make_unique_for_overwrite<std::uint8_t[]>(static_cast<std::size_t>(nx_) * ny_ * nz_);
+  const auto bits_for = [](int n) {
+    return std::max(kBlockShift, static_cast<int>(std::bit_width(static_cast<unsigned>(n - 1))));
+  };
+  y_shift_ = bits_for(nx_);
+  z_shift_ = y_shift_ + bits_for(ny_);
+  x_mask_ = (std::size_t{1} << y_shift_) - 1;
+  y_mask_ = (std::size_t{1} << (z_shift_ - y_shift_)) - 1;
+  bx_bits_ = y_shift_ - kBlockShift;
+  by_bits_ = z_shift_ - y_shift_ - kBlockShift;
+  bx_mask_ = (std::size_t{1} << bx_bits_) - 1;
+  by_field_ = ((std::size_t{1} << by_bits_) - 1) << bx_bits_;
+  bz_field_ = ~std::size_t{0} << (bx_bits_ + by_bits_);
+  const int layers = (nz_ + 7) / 8;
+  blocks_.assign((std::size_t{1} << (bx_bits_ + by_bits_)) * static_cast<std::size_t>(layers), nullptr);
+  shared_ = std::make_unique_for_overwrite<std::uint8_t[]>(256 * kBlockVoxels);
+  for (int v = 0; v < 256; ++v) std::memset(shared_.get() + v * kBlockVoxels, v, kBlockVoxels);
+  owned_.resize(static_cast<std::size_t>(layers));
   for (int b = 0; b < 27; ++b)
-    offsets_[b] = (b % 3 - 1) + std::ptrdiff_t{nx_} * ((b / 3 % 3 - 1) + std::ptrdiff_t{ny_} * (b / 9 - 1));
+    offsets_[b] = static_cast<std::ptrdiff_t>(index(1 + b % 3, 1 + b / 3 % 3, 1 + b / 9)) -
+                  static_cast<std::ptrdiff_t>(index(2, 2, 2));
 
   // The flags of a voxel that is not SEEN, by its state now, its state
   // before the cut and its weak mark (SEEN voxels need their element).
@@ -144,15 +162,17 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   };
   const std::uint8_t beyond = std::uint8_t(kBeyond << kEvidenceShift);
   const int x_lo = std::max(0, offset_[0]), x_hi = std::min(d.x - 1, offset_[0] + nx_ - 1);
-  // Rows are independent: each is written by one task, the first to touch
-  // its memory.
-  tbb::parallel_for(tbb::blocked_range<int>(0, nz_), [&](const tbb::blocked_range<int>& gzs) {
+  // Eight planes at a time (a layer of blocks) into a dense scratch, whose
+  // blocks are then shared or stored: layers are independent.
+  const int row_bytes = (nx_ + 7) / 8 * 8, rows = (ny_ + 7) / 8 * 8;
+  tbb::parallel_for(0, layers, [&](int layer) {
     LineScratch line(d.x);
-    for (int gz = gzs.begin(); gz < gzs.end(); ++gz) {
+    std::vector<std::uint8_t> planes(std::size_t{8} * rows * row_bytes, beyond);
+    for (int gz = 8 * layer; gz < std::min(nz_, 8 * layer + 8); ++gz) {
       const int z = gz + offset_[2];
       for (int gy = 0; gy < ny_; ++gy) {
         const int y = gy + offset_[1];
-        std::uint8_t* row = &flags_[index(0, gy, gz)];
+        std::uint8_t* row = planes.data() + (std::size_t(gz - 8 * layer) * rows + gy) * row_bytes;
         if (z < 0 || z >= d.z || y < 0 || y >= d.y || x_lo > x_hi) {
           std::memset(row, beyond, static_cast<std::size_t>(nx_));
           continue;
@@ -201,7 +221,82 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
         }
       }
     }
+    store_layer(layer, planes, row_bytes, rows);
   });
+}
+
+void SolidGrid::store_layer(int layer, const std::vector<std::uint8_t>& planes, int row_bytes, int rows) {
+  const int bxs = row_bytes / 8, bys = rows / 8;
+  const std::size_t plane = std::size_t(rows) * row_bytes;
+  auto voxel_at = [&](int bx, int by, std::size_t k) {  // k: z, y, x within the block
+    return planes.data() + (k >> 6) * plane + (std::size_t(8 * by) + (k >> 3 & 7)) * row_bytes + 8 * bx;
+  };
+  auto uniform = [&](int bx, int by) {
+    const std::uint8_t* first = voxel_at(bx, by, 0);
+    const std::uint64_t all = kEveryByte * first[0];
+    for (std::size_t k = 0; k < kBlockVoxels; k += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, voxel_at(bx, by, k), 8);
+      if (w != all) return false;
+    }
+    return true;
+  };
+  const std::size_t first_block = std::size_t(layer) << (bx_bits_ + by_bits_);
+  const std::uint8_t beyond = std::uint8_t(kBeyond << kEvidenceShift);
+  std::size_t own = 0;
+  for (std::size_t b = 0; b < (std::size_t{1} << (bx_bits_ + by_bits_)); ++b) {
+    const int bx = static_cast<int>(b & bx_mask_), by = static_cast<int>(b >> bx_bits_);
+    std::uint8_t*& block = blocks_[first_block + b];
+    if (bx >= bxs || by >= bys)
+      block = shared(beyond);
+    else if (uniform(bx, by))
+      block = shared(*voxel_at(bx, by, 0));
+    else
+      ++own;  // given storage below
+  }
+  if (own == 0) return;
+  owned_[static_cast<std::size_t>(layer)] = std::make_unique_for_overwrite<std::uint8_t[]>(own * kBlockVoxels);
+  std::uint8_t* next = owned_[static_cast<std::size_t>(layer)].get();
+  for (std::size_t b = 0; b < (std::size_t{1} << (bx_bits_ + by_bits_)); ++b) {
+    std::uint8_t*& block = blocks_[first_block + b];
+    if (block) continue;
+    const int bx = static_cast<int>(b & bx_mask_), by = static_cast<int>(b >> bx_bits_);
+    for (std::size_t k = 0; k < kBlockVoxels; k += 8) std::memcpy(next + k, voxel_at(bx, by, k), 8);
+    block = next;
+    next += kBlockVoxels;
+  }
+  owned_blocks_ += own;
+}
+
+std::uint8_t* SolidGrid::own_block(std::size_t b) {
+  if (chunk_left_ == 0) {
+    constexpr std::size_t kChunkBlocks = 256;
+    owned_.push_back(std::make_unique_for_overwrite<std::uint8_t[]>(kChunkBlocks * kBlockVoxels));
+    chunk_next_ = owned_.back().get();
+    chunk_left_ = kChunkBlocks;
+  }
+  std::uint8_t* block = chunk_next_;
+  chunk_next_ += kBlockVoxels;
+  --chunk_left_;
+  std::memcpy(block, blocks_[b], kBlockVoxels);
+  blocks_[b] = block;
+  ++owned_blocks_;
+  return block;
+}
+
+void SolidGrid::read_row(int y, int z, std::uint8_t* out, int x0, int x1) const {
+  const std::size_t base = index(0, y, z);
+  int x = x0;
+  for (; x < x1 && (x & 7) != 0; ++x) out[x] = (*this)[base + x];
+  // The row's blocks are consecutive in the table, the row at the same
+  // place in each.
+  const std::size_t first = block_of(base), at = within_block(base);
+  for (; x + 8 <= x1; x += 8) std::memcpy(out + x, blocks_[first + static_cast<std::size_t>(x >> kBlockShift)] + at, 8);
+  for (; x < x1; ++x) out[x] = (*this)[base + x];
+}
+
+std::size_t SolidGrid::bytes() const {
+  return owned_blocks_ * kBlockVoxels + blocks_.size() * sizeof(std::uint8_t*) + 256 * kBlockVoxels;
 }
 
 Components label_components(const SolidGrid& grid, bool inside) {
@@ -212,19 +307,15 @@ Components label_components(const SolidGrid& grid, bool inside) {
   tbb::parallel_for(0, grid.nz(), [&](int z) {
     std::vector<Components::Run>& runs = plane_runs[static_cast<std::size_t>(z)];
     for (int y = 0; y < grid.ny(); ++y) {
-      const std::uint8_t* row = grid.data() + grid.index(0, y, z);
+      const SolidGrid::Row row = grid.row(y, z);
       // Runs are long: step 8 voxels at a time while a word's inside bits
       // all agree.
       const int n = grid.nx();
       int x = 0;
       auto skip_while = [&](bool value) {
         const std::uint64_t all = value ? kInsideBits : 0;
-        while (x + 8 <= n) {
-          std::uint64_t word;
-          std::memcpy(&word, row + x, 8);
-          if ((word & kInsideBits) != all) break;
-          x += 8;
-        }
+        while (x < n && (x & 7) != 0 && bool(row[x] & kInside) == value) ++x;
+        while (x + 8 <= n && (x & 7) == 0 && (row.word(x) & kInsideBits) == all) x += 8;
         while (x < n && bool(row[x] & kInside) == value) ++x;
       };
       while (x < n) {
@@ -307,6 +398,8 @@ SolidTopology topology_of(const SolidGrid& grid, const Components& solid) {
   const std::int64_t chi_x4 = tbb::parallel_reduce(
       tbb::blocked_range<int>(0, std::max(0, grid.nz() - 1)), std::int64_t{0},
       [&](const tbb::blocked_range<int>& zs, std::int64_t chi_x4) {
+        std::array<std::vector<std::uint8_t>, 4> rows_flags;
+        for (auto& r : rows_flags) r.resize(static_cast<std::size_t>(grid.nx()));
         for (int z = zs.begin(); z < zs.end(); ++z)
           for (int y = 0; y + 1 < grid.ny(); ++y) {
             int lo = INT32_MAX, hi = -1;
@@ -316,16 +409,21 @@ SolidTopology topology_of(const SolidGrid& grid, const Components& solid) {
               hi = std::max(hi, row_hi[r]);
             }
             if (hi < 0) continue;
-            std::array<std::size_t, 4> base{};
-            for (int k = 0; k < 4; ++k) base[k] = grid.index(0, y + (k & 1), z + (k >> 1));
-            for (int x = std::max(0, lo - 1); x <= hi && x + 1 < grid.nx(); ++x) {
+            // The four rows' flags over the cubes visited and the words read.
+            const int x0 = std::max(0, lo - 1), x1 = std::min(grid.nx(), hi + 10);
+            std::array<const std::uint8_t*, 4> row{};
+            for (int k = 0; k < 4; ++k) {
+              grid.read_row(y + (k & 1), z + (k >> 1), rows_flags[k].data(), x0, x1);
+              row[k] = rows_flags[k].data();
+            }
+            for (int x = x0; x <= hi && x + 1 < grid.nx(); ++x) {
               // Eight cubes at once that are all inside contribute nothing.
-              if (x + 9 < grid.nx()) {
+              if (x + 9 < x1) {
                 bool uniform = true;
                 for (int k = 0; k < 4 && uniform; ++k) {
                   std::uint64_t a, b;
-                  std::memcpy(&a, grid.data() + base[k] + x, 8);
-                  std::memcpy(&b, grid.data() + base[k] + x + 1, 8);
+                  std::memcpy(&a, row[k] + x, 8);
+                  std::memcpy(&b, row[k] + x + 1, 8);
                   uniform = (a & kInsideBits) == kInsideBits && (b & kInsideBits) == kInsideBits;
                 }
                 if (uniform) {
@@ -335,8 +433,8 @@ SolidTopology topology_of(const SolidGrid& grid, const Components& solid) {
               }
               int mask = 0;
               for (int k = 0; k < 4; ++k) {
-                mask |= (grid[base[k] + x] & kInside) << (2 * k);
-                mask |= (grid[base[k] + x + 1] & kInside) << (2 * k + 1);
+                mask |= (row[k][x] & kInside) << (2 * k);
+                mask |= (row[k][x + 1] & kInside) << (2 * k + 1);
               }
               chi_x4 += table[mask];
             }

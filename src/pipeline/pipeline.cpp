@@ -39,10 +39,12 @@ Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
 
 // What the stages after the merge add to it, per voxel of the grid and per
 // SEEN voxel (docs/evidence/memory.md: measured on the bunny and the
-// dragon). The cut's graph and the handle stage's solid grid are dense
-// over the doubtful part of the box, about a byte a voxel; the mesh, the
+// dragon). The cut's graph holds about 0.8 bytes per UNSEEN voxel, the
+// handle stage's solid grid (shared blocks away from the surface) about
+// 0.2 bytes per voxel, one after the other: half a byte a voxel covers
+// either where UNSEEN voxels are up to about half the grid. The mesh, the
 // caps and the topology report grow with the surface, i.e. with SEEN.
-constexpr double kAfterMergeBytesPerVoxel = 1.0;
+constexpr double kAfterMergeBytesPerVoxel = 0.5;
 constexpr double kAfterMergeBytesPerSeen = 12.0;
 
 std::uint64_t after_merge_bytes(Dims dims, std::uint64_t seen) {

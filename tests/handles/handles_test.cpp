@@ -135,6 +135,95 @@ TEST(DigitalTopology, MatchesTheMarchingCubesMeshOnRandomFlips) {
   EXPECT_GT(not_simple, 50);
 }
 
+// The grid in blocks against a plain array of the same flags: a random
+// volume of large uniform regions (blocks shared) and noise (blocks of
+// their own), with sizes that end inside a block. Reads, rows, the 27
+// neighbours of every voxel, writes, and a transform over all flags agree
+// with the array; only the blocks written to get storage of their own.
+TEST(SolidGrid, BlocksHoldWhatADenseArrayHolds) {
+  std::mt19937 rng(11);
+  const Dims d{101, 99, 97};
+  std::vector<std::uint8_t> inside(static_cast<std::size_t>(d.count()));
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y)
+      for (int x = 0; x < d.x; ++x) {
+        const bool noisy = x >= 30 && x < 40 && y >= 30 && y < 40 && z >= 30 && z < 40;
+        inside[x + std::size_t(d.x) * (y + std::size_t(d.y) * z)] =
+            noisy ? std::uniform_int_distribution<int>(0, 1)(rng)
+                  : (x - 50) * (x - 50) + (y - 49) * (y - 49) + (z - 48) * (z - 48) < 40 * 40;
+      }
+  const Volume v = binary_volume(d, inside);
+  detail::SolidGrid grid(v, nullptr, kAnyEvidence, 3);
+  const int nx = grid.nx(), ny = grid.ny(), nz = grid.nz();
+  // The reference: the same flags, x fastest, from the volume's inside.
+  std::vector<std::uint8_t> dense(std::size_t(nx) * ny * nz);
+  auto at = [&](int x, int y, int z) -> std::uint8_t& {
+    return dense[x + std::size_t(nx) * (y + std::size_t(ny) * z)];
+  };
+  const auto o = grid.offset();
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const int vx = x + o[0], vy = y + o[1], vz = z + o[2];
+        const bool in_volume = vx >= 0 && vy >= 0 && vz >= 0 && vx < d.x && vy < d.y && vz < d.z;
+        const bool in = in_volume && inside[vx + std::size_t(d.x) * (vy + std::size_t(d.y) * vz)];
+        std::uint8_t& f = at(x, y, z);
+        f = static_cast<std::uint8_t>(
+            (in_volume ? static_cast<int>(in ? volume::State::kUnseen : volume::State::kEmpty) : detail::kBeyond)
+            << detail::kEvidenceShift);
+        if (in) f |= detail::kInside | detail::kOrigInside;
+        if (in_volume) f |= detail::kFlippable;  // kAnyEvidence: everything in the volume may flip
+      }
+  // The uniform regions (the ball's core, the box's corners) are shared.
+  const std::size_t own_blocks = grid.own_blocks();
+  EXPECT_GT(own_blocks, 0u);
+  EXPECT_LT(own_blocks * 512, dense.size() * 2 / 3);
+  auto expect_same = [&](const std::string& when) {
+    std::vector<std::uint8_t> row(static_cast<std::size_t>(nx));
+    int wrong = 0;
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y) {
+        grid.read_row(y, z, row.data());
+        const detail::SolidGrid::Row view = grid.row(y, z);
+        for (int x = 0; x < nx; ++x) {
+          const std::size_t i = grid.index(x, y, z);
+          ASSERT_EQ(grid.coords(i), (std::array<int, 3>{x, y, z}));
+          wrong += grid[i] != at(x, y, z) || row[x] != at(x, y, z) || view[x] != at(x, y, z);
+          if (x % 8 == 0 && x + 8 <= nx) {
+            std::uint64_t word = 0;
+            for (int k = 0; k < 8; ++k) word |= std::uint64_t{at(x + k, y, z)} << (8 * k);
+            wrong += view.word(x) != word;
+          }
+          if (x == 0 || y == 0 || z == 0 || x == nx - 1 || y == ny - 1 || z == nz - 1) continue;
+          const auto around = grid.neighbourhood(i);
+          for (int b = 0; b < 27; ++b) {
+            const std::uint8_t want = at(x + b % 3 - 1, y + b / 3 % 3 - 1, z + b / 9 - 1);
+            wrong += around[b] != want || grid[i + grid.neighbour_offsets()[b]] != want;
+          }
+        }
+      }
+    EXPECT_EQ(wrong, 0) << when;
+  };
+  expect_same("as built");
+
+  // Writes: a flag set far from the noise, in a few voxels.
+  for (int k = 0; k < 40; ++k) {
+    const int x = std::uniform_int_distribution<int>(0, nx - 1)(rng),
+              y = std::uniform_int_distribution<int>(0, ny - 1)(rng),
+              z = std::uniform_int_distribution<int>(0, nz - 1)(rng);
+    grid.toggle(grid.index(x, y, z), detail::kInside);
+    at(x, y, z) ^= detail::kInside;
+    grid.add(grid.index(x, y, z), detail::kMark);
+    at(x, y, z) |= detail::kMark;
+  }
+  expect_same("after writes");
+  EXPECT_GT(grid.own_blocks(), own_blocks);
+  EXPECT_LE(grid.own_blocks(), own_blocks + 40);
+  grid.transform_flags([](std::uint64_t w) { return w & ~(detail::kEveryByte * detail::kMark); });
+  for (std::uint8_t& f : dense) f &= ~detail::kMark;
+  expect_same("after a transform");
+}
+
 TEST(SolidTopology, EqualsTheMeshReportOnRandomVolumes) {
   std::mt19937 rng(11);
   for (int trial = 0; trial < 200; ++trial) {
