@@ -297,9 +297,17 @@ BrickResult merge_brick(const Plan& plan, std::size_t index, const std::filesyst
   const std::string brick_name = brick_words(plan, index);
   check_memory(brick.memory_bytes, plan.max_memory_bytes, brick_name, "its merge and its scans; use more bricks");
   Stopwatch clock;
-  const std::vector<scan::AlignedScan> scans = read_scans(plan, brick.scans, plan.merge.threads, brick_name);
+  std::vector<scan::AlignedScan> scans = read_scans(plan, brick.scans, plan.merge.threads, brick_name);
   merge::MergeOptions opts = plan.merge;
   opts.region = brick.box;
+  // Once the depth images are rendered the scans are read no more: freed
+  // there, the brick's peak holds the images without the scans.
+  opts.images_rendered = [&] {
+    for (scan::AlignedScan& s : scans) {
+      s.mesh = {};
+      s.scan = {};
+    }
+  };
   merge::MergeResult merged = merge::merge_scans_with_evidence(scans, opts);
   merged.volume.set_evidence({.weak = std::move(merged.weak_evidence)});
   volume::write_volume(merged.volume, output);

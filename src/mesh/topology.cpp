@@ -4,6 +4,7 @@
 #include <array>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,61 +32,72 @@ void validate_indices(std::span<const Triangle> tris, std::size_t vertex_count, 
                          std::to_string(vertex_count));
 }
 
-EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_count) {
+EdgeKeys sort_edge_keys(std::span<const Triangle> tris, std::size_t vertex_count) {
   // Counting sort by the lower endpoint keeps this linear and cache friendly;
   // the per-vertex buckets are as small as the vertex valences.
-  std::vector<std::uint32_t> start(vertex_count + 1, 0);
+  EdgeKeys out;
+  std::vector<std::uint32_t>& start = out.start;
+  start.assign(vertex_count + 1, 0);
   for (const Triangle& t : tris)
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t a = t[k], b = t[(k + 1) % 3];
       if (a != b) ++start[std::min(a, b) + 1];
     }
   for (std::size_t v = 0; v < vertex_count; ++v) start[v + 1] += start[v];
-  // Key: higher endpoint in the top half, occurrence in the bottom half.
-  std::vector<std::uint64_t> keys(start[vertex_count]);
-  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t f = 0; f < tris.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t a = tris[f][k], b = tris[f][(k + 1) % 3];
-      if (a == b) continue;
-      keys[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | static_cast<std::uint32_t>(3 * f + k);
-    }
-  // Each bucket sorted and its distinct edges counted, in parallel; then
-  // each vertex's edges written from the running count (the same table as
-  // one pass in vertex order).
-  std::vector<std::uint32_t> edge_first(vertex_count + 1, 0);
+  std::vector<std::uint64_t>& keys = out.keys;
+  keys.resize(start[vertex_count]);
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < tris.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = tris[f][k], b = tris[f][(k + 1) % 3];
+        if (a == b) continue;
+        keys[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | static_cast<std::uint32_t>(3 * f + k);
+      }
+  }
+  // Each bucket sorted and its distinct edges counted, in parallel.
+  out.edge_first.assign(vertex_count + 1, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertex_count, 4096), [&](const auto& range) {
     for (std::size_t v = range.begin(); v < range.end(); ++v) {
       std::sort(keys.begin() + start[v], keys.begin() + start[v + 1]);
       std::uint32_t distinct = 0;
       for (std::uint32_t i = start[v]; i < start[v + 1]; ++i)
-        distinct += i == start[v] || (keys[i - 1] >> 32) != (keys[i] >> 32);
-      edge_first[v + 1] = distinct;
+        distinct += i == start[v] || EdgeKeys::higher(keys[i - 1]) != EdgeKeys::higher(keys[i]);
+      out.edge_first[v + 1] = distinct;
     }
   });
-  for (std::size_t v = 0; v < vertex_count; ++v) edge_first[v + 1] += edge_first[v];
+  for (std::size_t v = 0; v < vertex_count; ++v) out.edge_first[v + 1] += out.edge_first[v];
+  return out;
+}
+
+EdgeTable build_edge_table(EdgeKeys sorted) {
+  // Each vertex's edges written from the running count (the same table as
+  // one pass in vertex order).
+  const std::vector<std::uint32_t>& start = sorted.start;
+  const std::vector<std::uint64_t>& keys = sorted.keys;
+  const std::size_t vertex_count = start.size() - 1;
   EdgeTable table;
   table.occ.resize(keys.size());
-  table.first.resize(edge_first[vertex_count] + std::size_t{1});
-  table.lo.resize(edge_first[vertex_count]);
-  table.hi.resize(edge_first[vertex_count]);
+  table.first.resize(sorted.edge_count() + std::size_t{1});
+  table.lo.resize(sorted.edge_count());
+  table.hi.resize(sorted.edge_count());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertex_count, 4096), [&](const auto& range) {
-    for (std::size_t v = range.begin(); v < range.end(); ++v) {
-      std::uint32_t e = edge_first[v];
-      for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
-        const auto h = static_cast<std::uint32_t>(keys[i] >> 32);
-        if (i == start[v] || static_cast<std::uint32_t>(keys[i - 1] >> 32) != h) {
-          table.lo[e] = static_cast<std::uint32_t>(v);
-          table.hi[e] = h;
-          table.first[e] = i;
-          ++e;
-        }
-        table.occ[i] = static_cast<std::uint32_t>(keys[i]);
-      }
-    }
+    std::uint32_t e = sorted.edge_first[range.begin()];
+    sorted.for_each_edge(range.begin(), range.end(),
+                         [&](std::uint32_t v, std::uint32_t h, std::uint32_t i0, std::uint32_t i1) {
+                           table.lo[e] = v;
+                           table.hi[e] = h;
+                           table.first[e] = i0;
+                           ++e;
+                           for (std::uint32_t i = i0; i < i1; ++i) table.occ[i] = EdgeKeys::occurrence(keys[i]);
+                         });
   });
   table.first.back() = static_cast<std::uint32_t>(keys.size());
   return table;
+}
+
+EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_count) {
+  return build_edge_table(sort_edge_keys(tris, vertex_count));
 }
 
 std::vector<std::uint32_t> corner_fans(std::span<const Triangle> tris, const EdgeTable& edges) {
@@ -220,7 +232,8 @@ namespace {
 // between its two lowest vertices, among that edge's (usually two)
 // occurrences. Faces that repeat a vertex have no such edge and are sorted
 // apart (there are few).
-std::size_t count_duplicate_faces(std::span<const detail::Triangle> tris, const detail::EdgeTable& edges) {
+std::size_t count_duplicate_faces(std::span<const detail::Triangle> tris, const detail::EdgeKeys& edges) {
+  using detail::EdgeKeys;
   using detail::Triangle;
   auto sorted = [](Triangle t) {
     std::sort(t.begin(), t.end());
@@ -228,20 +241,21 @@ std::size_t count_duplicate_faces(std::span<const detail::Triangle> tris, const 
   };
   // Edge by edge, in parallel (a count: the same in any order).
   std::size_t duplicates = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, edges.edge_count(), 4096), std::size_t{0},
+      tbb::blocked_range<std::size_t>(0, edges.start.size() - 1, 4096), std::size_t{0},
       [&](const tbb::blocked_range<std::size_t>& range, std::size_t n) {
         std::vector<std::uint32_t> thirds;
-        for (std::size_t e = range.begin(); e < range.end(); ++e) {
-          if (edges.occurrences(e) < 2) continue;
-          thirds.clear();
-          for (std::uint32_t i = edges.first[e]; i < edges.first[e + 1]; ++i) {
-            const Triangle t = sorted(tris[edges.occ[i] / 3]);
-            if (t[0] == edges.lo[e] && t[1] == edges.hi[e] && t[1] != t[2]) thirds.push_back(t[2]);
-          }
-          // A face lists this edge once: its occurrences are distinct faces.
-          std::sort(thirds.begin(), thirds.end());
-          for (std::size_t k = 1; k < thirds.size(); ++k) n += thirds[k] == thirds[k - 1];
-        }
+        edges.for_each_edge(range.begin(), range.end(),
+                            [&](std::uint32_t lo, std::uint32_t hi, std::uint32_t i0, std::uint32_t i1) {
+                              if (i1 - i0 < 2) return;
+                              thirds.clear();
+                              for (std::uint32_t i = i0; i < i1; ++i) {
+                                const Triangle t = sorted(tris[EdgeKeys::occurrence(edges.keys[i]) / 3]);
+                                if (t[0] == lo && t[1] == hi && t[1] != t[2]) thirds.push_back(t[2]);
+                              }
+                              // A face lists this edge once: its occurrences are distinct faces.
+                              std::sort(thirds.begin(), thirds.end());
+                              for (std::size_t k = 1; k < thirds.size(); ++k) n += thirds[k] == thirds[k - 1];
+                            });
         return n;
       },
       std::plus<>());
@@ -339,29 +353,40 @@ TopologyReport topology_report(const Mesh& mesh) {
   for (std::size_t v = 0; v < nv; ++v) report.vertices += referenced[v];
   report.isolated_vertices = nv - report.vertices;
 
-  const detail::EdgeTable edges = detail::build_edge_table(tris, nv);
-  report.duplicate_faces = count_duplicate_faces(tris, edges);
-  report.edges = edges.edge_count();
-  for (std::size_t e = 0; e < edges.edge_count(); ++e) {
-    const std::uint32_t n = edges.occurrences(e);
-    if (n == 1) ++report.boundary_edges;
-    if (n >= 3) {
+  // The counts need only the sorted edge keys; the edge table (twice their
+  // memory) is made only for a mesh with a boundary or a pinched vertex.
+  detail::EdgeKeys keys = detail::sort_edge_keys(tris, nv);
+  report.duplicate_faces = count_duplicate_faces(tris, keys);
+  report.edges = keys.edge_count();
+  keys.for_each_edge(0, nv, [&](std::uint32_t lo, std::uint32_t hi, std::uint32_t i0, std::uint32_t i1) {
+    if (i1 - i0 == 1) ++report.boundary_edges;
+    if (i1 - i0 >= 3) {
       ++report.nonmanifold_edges;
-      nonmanifold[edges.lo[e]] = nonmanifold[edges.hi[e]] = 1;
+      nonmanifold[lo] = nonmanifold[hi] = 1;
     }
-  }
+  });
+  std::vector<std::uint32_t> edges_from(nv);  // edges by lower endpoint
+  for (std::size_t v = 0; v < nv; ++v) edges_from[v] = keys.edge_first[v + 1] - keys.edge_first[v];
   // A closed mesh, every edge in two faces, whose vertices are each one fan
   // (what extraction makes) has no boundary to trace and no corner fans to
   // split: the corners' union is skipped.
   const bool closed_edges = report.boundary_edges == 0 && report.nonmanifold_edges == 0 && repeated_index_faces == 0;
   std::vector<std::uint32_t> fan;
   detail::BoundaryLoops loops;
-  if (!closed_edges || has_pinched_vertex(tris, nv)) {
-    fan = detail::corner_fans(tris, edges);
+  std::optional<detail::EdgeTable> edges;
+  if (!closed_edges) {
+    edges = detail::build_edge_table(std::move(keys));
+  } else {
+    keys = {};
+    if (has_pinched_vertex(tris, nv)) edges = detail::build_edge_table(tris, nv);
+  }
+  if (edges) {
+    fan = detail::corner_fans(tris, *edges);
     std::vector<std::uint32_t> fans_at(nv, 0);
     for (std::uint32_t c = 0; c < fan.size(); ++c)
       if (fan[c] == c && ++fans_at[tris[c / 3][c % 3]] > 1) nonmanifold[tris[c / 3][c % 3]] = 1;
-    loops = detail::trace_boundary_loops(tris, edges, fan, nv);
+    loops = detail::trace_boundary_loops(tris, *edges, fan, nv);
+    edges.reset();
   }
   for (std::size_t v = 0; v < nv; ++v) report.nonmanifold_vertices += nonmanifold[v];
   report.boundary_loops = loops.count();
@@ -388,7 +413,8 @@ TopologyReport topology_report(const Mesh& mesh) {
   for (const Triangle& t : tris) ++comp_of(t[0]).f;
   for (std::uint32_t v = 0; v < nv; ++v)
     if (referenced[v]) ++comp_of(v).v;
-  for (std::size_t e = 0; e < edges.edge_count(); ++e) ++comp_of(edges.lo[e]).e;
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (edges_from[v] > 0) comp_of(v).e += edges_from[v];
   for (std::size_t l = 0; l < loops.count(); ++l) ++comp_of(loops.vertices[loops.first[l]]).b;
 
   report.components = comps.size();

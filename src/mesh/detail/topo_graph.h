@@ -45,7 +45,36 @@ struct EdgeTable {
   std::uint32_t occurrences(std::size_t e) const { return first[e + 1] - first[e]; }
 };
 
+// The occurrences bucketed by their edge's lower endpoint v and sorted in
+// each bucket: keys[start[v] .. start[v + 1]) hold (higher endpoint << 32
+// | occurrence), so an edge is a run of equal higher endpoints; the edges
+// of lower endpoints before v number edge_first[v]. Half the memory of the
+// EdgeTable made from it.
+struct EdgeKeys {
+  std::vector<std::uint32_t> start;       // vertex count + 1
+  std::vector<std::uint64_t> keys;        // one per occurrence
+  std::vector<std::uint32_t> edge_first;  // vertex count + 1
+
+  std::size_t edge_count() const { return edge_first.back(); }
+  static std::uint32_t higher(std::uint64_t key) { return static_cast<std::uint32_t>(key >> 32); }
+  static std::uint32_t occurrence(std::uint64_t key) { return static_cast<std::uint32_t>(key); }
+  // f(v, higher endpoint, first key, end key) for each edge of lower
+  // endpoint v in [v0, v1), in order.
+  template <class F>
+  void for_each_edge(std::size_t v0, std::size_t v1, F f) const {
+    for (std::size_t v = v0; v < v1; ++v)
+      for (std::uint32_t i = start[v]; i < start[v + 1];) {
+        std::uint32_t j = i + 1;
+        while (j < start[v + 1] && higher(keys[j]) == higher(keys[i])) ++j;
+        f(static_cast<std::uint32_t>(v), higher(keys[i]), i, j);
+        i = j;
+      }
+  }
+};
+
 // O(F) bucket by lower endpoint, then a sort inside each (small) bucket.
+EdgeKeys sort_edge_keys(std::span<const Triangle> tris, std::size_t vertex_count);
+EdgeTable build_edge_table(EdgeKeys sorted);
 EdgeTable build_edge_table(std::span<const Triangle> tris, std::size_t vertex_count);
 
 // Corner c = 3 * face + k is the face's corner at vertex tris[face][k].
