@@ -126,8 +126,9 @@ Campaign plan_campaign(const std::filesystem::path& conf, const pipeline::Recons
     check_memory(plan.bricks[b].memory_bytes, opts.max_memory_bytes, brick_words(plan, b),
                  fmt::format("its merge and its {} scans; use more bricks", plan.bricks[b].scans.size()));
   const Dims d = plan.merge.grid->dims;
-  check_memory(pipeline::estimate_memory_bytes(d, seen_voxels), opts.max_memory_bytes,
-               "the stages after the merge (one process, on the assembled volume)",
+  // The assembled volume, with its evidence, and the stages on it.
+  check_memory(merge::volume_bytes(d, seen_voxels, true) + pipeline::estimate_memory_bytes(d, seen_voxels),
+               opts.max_memory_bytes, "the stages after the merge (one process, on the assembled volume)",
                fmt::format("a {} x {} x {} grid, about {} SEEN voxels", d.x, d.y, d.z, seen_voxels));
   if (opts.evaluate) {
     for (scan::AlignedScan& s : scans) s.mesh = {};

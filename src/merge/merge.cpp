@@ -1190,8 +1190,7 @@ MergeEstimate estimate_region(std::span<const ScanFootprint> scans, std::span<co
                               const MergeOptions& opts, const Grid& grid, Box region, bool with_evidence) {
   MergeEstimate e;
   e.dims = {region.x1 - region.x0 + 1, region.y1 - region.y0 + 1, region.z1 - region.z0 + 1};
-  const std::uint64_t lines = static_cast<std::uint64_t>(e.dims.y) * static_cast<std::uint64_t>(e.dims.z);
-  e.index_bytes = lines * sizeof(volume::EncodedLine) * (with_evidence ? 2 : 1);
+  e.index_bytes = volume_bytes(e.dims, 0, with_evidence);
   double spacing = 0;
   for (const std::size_t i : used) {
     const ScanFootprint& f = scans[i];
@@ -1236,7 +1235,7 @@ MergeEstimate estimate_region(std::span<const ScanFootprint> scans, std::span<co
   // thick on average.
   const double seen = area_m2 / (opts.voxel_size_m * opts.voxel_size_m) * 2.0 * opts.ramp_voxels;
   e.seen_voxels = static_cast<std::uint64_t>(std::min(seen, static_cast<double>(e.dims.count())));
-  e.bytes = e.image_bytes + e.index_bytes + e.seen_voxels * kSeenVoxelBytes;
+  e.bytes = e.image_bytes + volume_bytes(e.dims, e.seen_voxels, with_evidence);
   return e;
 }
 
@@ -1349,6 +1348,11 @@ MergeResult merge(std::span<const scan::AlignedScan> scans, const MergeOptions& 
 }
 
 }  // namespace
+
+std::uint64_t volume_bytes(Dims dims, std::uint64_t seen_voxels, bool with_evidence) {
+  const std::uint64_t lines = static_cast<std::uint64_t>(dims.y) * static_cast<std::uint64_t>(dims.z);
+  return lines * sizeof(volume::EncodedLine) * (with_evidence ? 2 : 1) + seen_voxels * kSeenVoxelBytes;
+}
 
 MergeEstimate estimate_merge_memory(std::span<const scan::AlignedScan> scans, const MergeOptions& opts,
                                     bool with_evidence) {

@@ -92,6 +92,10 @@ struct MergeEstimate {
   std::uint64_t seen_voxels = 0;  // estimated: scan surface area x the band's thickness
   std::uint64_t bytes = 0;        // the whole merge: images + index + SEEN voxels (+ evidence lines)
 };
+// The bytes a merged volume of `dims` with `seen_voxels` SEEN voxels holds:
+// its line index (and the evidence's, with_evidence) and its SEEN voxels.
+std::uint64_t volume_bytes(Dims dims, std::uint64_t seen_voxels, bool with_evidence);
+
 // The grid merge_scans makes for these scans and options (opts.grid if
 // set). InputError as merge_scans. O(scan vertices).
 MergeGrid merge_grid(std::span<const scan::AlignedScan> scans, const MergeOptions& opts = {});

@@ -37,15 +37,16 @@ Mesh drop_small_components(const Mesh& mesh, std::size_t min_faces) {
   return mesh::compact(kept);
 }
 
-// What the stages after the merge add to it, per voxel of the grid and per
-// SEEN voxel (docs/evidence/memory.md: measured on the bunny and the
-// dragon). The cut's graph holds about 0.8 bytes per UNSEEN voxel, the
-// handle stage's solid grid (shared blocks away from the surface) about
-// 0.2 bytes per voxel, one after the other: half a byte a voxel covers
-// either where UNSEEN voxels are up to about half the grid. The mesh, the
-// caps and the topology report grow with the surface, i.e. with SEEN.
+// What the stages after the merge add to the merged volume, per voxel of
+// the grid and per SEEN voxel (docs/evidence/memory.md: measured on the
+// bunny, the dragon and the statue). The cut's graph holds about 0.8 bytes
+// per UNSEEN voxel, the handle stage's grid (shared blocks away from the
+// surface) about 0.2 bytes per voxel, one after the other: half a byte a
+// voxel covers either where UNSEEN voxels are up to about half the grid.
+// The mesh, the caps and the topology report grow with the surface, i.e.
+// with SEEN.
 constexpr double kAfterMergeBytesPerVoxel = 0.5;
-constexpr double kAfterMergeBytesPerSeen = 12.0;
+constexpr double kAfterMergeBytesPerSeen = 8.0;
 
 std::uint64_t after_merge_bytes(Dims dims, std::uint64_t seen) {
   return static_cast<std::uint64_t>(kAfterMergeBytesPerVoxel * static_cast<double>(dims.count()) +
