@@ -1,5 +1,5 @@
-// The dense working grid, its components by runs, and its genus from the
-// Euler characteristic of the outside.
+// The working grid in blocks, its components by runs, and its genus from
+// the Euler characteristic of the outside.
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -108,13 +108,14 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
   z_shift_ = y_shift_ + bits_for(ny_);
   x_mask_ = (std::size_t{1} << y_shift_) - 1;
   y_mask_ = (std::size_t{1} << (z_shift_ - y_shift_)) - 1;
-  bx_bits_ = y_shift_ - kBlockShift;
-  by_bits_ = z_shift_ - y_shift_ - kBlockShift;
-  bx_mask_ = (std::size_t{1} << bx_bits_) - 1;
-  by_field_ = ((std::size_t{1} << by_bits_) - 1) << bx_bits_;
-  bz_field_ = ~std::size_t{0} << (bx_bits_ + by_bits_);
+  y_block_shift_ = y_shift_ + kBlockShift;
+  z_block_shift_ = z_shift_ + kBlockShift;
+  bx_mask_ = (std::size_t{1} << (y_shift_ - kBlockShift)) - 1;
+  by_mask_ = (std::size_t{1} << (z_shift_ - y_shift_ - kBlockShift)) - 1;
+  nbx_ = static_cast<std::size_t>(nx_ + 7) / 8;
+  nby_ = static_cast<std::size_t>(ny_ + 7) / 8;
   const int layers = (nz_ + 7) / 8;
-  blocks_.assign((std::size_t{1} << (bx_bits_ + by_bits_)) * static_cast<std::size_t>(layers), nullptr);
+  blocks_.assign(nbx_ * nby_ * static_cast<std::size_t>(layers), nullptr);
   shared_ = std::make_unique_for_overwrite<std::uint8_t[]>(256 * kBlockVoxels);
   for (int v = 0; v < 256; ++v) std::memset(shared_.get() + v * kBlockVoxels, v, kBlockVoxels);
   owned_.resize(static_cast<std::size_t>(layers));
@@ -226,7 +227,6 @@ SolidGrid::SolidGrid(const volume::Volume& filled, const volume::Volume* before_
 }
 
 void SolidGrid::store_layer(int layer, const std::vector<std::uint8_t>& planes, int row_bytes, int rows) {
-  const int bxs = row_bytes / 8, bys = rows / 8;
   const std::size_t plane = std::size_t(rows) * row_bytes;
   auto voxel_at = [&](int bx, int by, std::size_t k) {  // k: z, y, x within the block
     return planes.data() + (k >> 6) * plane + (std::size_t(8 * by) + (k >> 3 & 7)) * row_bytes + 8 * bx;
@@ -241,15 +241,12 @@ void SolidGrid::store_layer(int layer, const std::vector<std::uint8_t>& planes, 
     }
     return true;
   };
-  const std::size_t first_block = std::size_t(layer) << (bx_bits_ + by_bits_);
-  const std::uint8_t beyond = std::uint8_t(kBeyond << kEvidenceShift);
+  const std::size_t layer_blocks = nbx_ * nby_, first_block = std::size_t(layer) * layer_blocks;
   std::size_t own = 0;
-  for (std::size_t b = 0; b < (std::size_t{1} << (bx_bits_ + by_bits_)); ++b) {
-    const int bx = static_cast<int>(b & bx_mask_), by = static_cast<int>(b >> bx_bits_);
+  for (std::size_t b = 0; b < layer_blocks; ++b) {
+    const int bx = static_cast<int>(b % nbx_), by = static_cast<int>(b / nbx_);
     std::uint8_t*& block = blocks_[first_block + b];
-    if (bx >= bxs || by >= bys)
-      block = shared(beyond);
-    else if (uniform(bx, by))
+    if (uniform(bx, by))
       block = shared(*voxel_at(bx, by, 0));
     else
       ++own;  // given storage below
@@ -257,10 +254,10 @@ void SolidGrid::store_layer(int layer, const std::vector<std::uint8_t>& planes, 
   if (own == 0) return;
   owned_[static_cast<std::size_t>(layer)] = std::make_unique_for_overwrite<std::uint8_t[]>(own * kBlockVoxels);
   std::uint8_t* next = owned_[static_cast<std::size_t>(layer)].get();
-  for (std::size_t b = 0; b < (std::size_t{1} << (bx_bits_ + by_bits_)); ++b) {
+  for (std::size_t b = 0; b < layer_blocks; ++b) {
     std::uint8_t*& block = blocks_[first_block + b];
     if (block) continue;
-    const int bx = static_cast<int>(b & bx_mask_), by = static_cast<int>(b >> bx_bits_);
+    const int bx = static_cast<int>(b % nbx_), by = static_cast<int>(b / nbx_);
     for (std::size_t k = 0; k < kBlockVoxels; k += 8) std::memcpy(next + k, voxel_at(bx, by, k), 8);
     block = next;
     next += kBlockVoxels;

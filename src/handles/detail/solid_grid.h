@@ -74,18 +74,20 @@ class SolidGrid {
 
   // Voxel i's flags.
   std::uint8_t operator[](std::size_t i) const { return blocks_[block_of(i)][within_block(i)]; }
-  // Sets voxel i's flags (storage for its block only if they change).
+  // Sets voxel i's flags (storage for its block only if they change). From
+  // one thread at a time.
   void set(std::size_t i, std::uint8_t flags) {
-    const std::size_t b = block_of(i);
-    std::uint8_t* block = blocks_[b];
-    const std::size_t at = within_block(i);
-    if (block[at] == flags) return;
-    if (is_shared(block)) block = own_block(b);
-    block[at] = flags;
+    update(i, [flags](std::uint8_t) { return flags; });
   }
-  void add(std::size_t i, std::uint8_t bits) { set(i, static_cast<std::uint8_t>((*this)[i] | bits)); }
-  void remove(std::size_t i, std::uint8_t bits) { set(i, static_cast<std::uint8_t>((*this)[i] & ~bits)); }
-  void toggle(std::size_t i, std::uint8_t bits) { set(i, static_cast<std::uint8_t>((*this)[i] ^ bits)); }
+  void add(std::size_t i, std::uint8_t bits) {
+    update(i, [bits](std::uint8_t f) { return static_cast<std::uint8_t>(f | bits); });
+  }
+  void remove(std::size_t i, std::uint8_t bits) {
+    update(i, [bits](std::uint8_t f) { return static_cast<std::uint8_t>(f & ~bits); });
+  }
+  void toggle(std::size_t i, std::uint8_t bits) {
+    update(i, [bits](std::uint8_t f) { return static_cast<std::uint8_t>(f ^ bits); });
+  }
   // Copies the flags of voxels x0 .. x1 - 1 of row (y, z) to out[x0 .. x1).
   void read_row(int y, int z, std::uint8_t* out) const { read_row(y, z, out, 0, nx_); }
   void read_row(int y, int z, std::uint8_t* out, int x0, int x1) const;
@@ -143,8 +145,8 @@ class SolidGrid {
     }
     // Per axis and step -1, 0, +1: the block's offset in the table (a
     // neighbour block where the step leaves i's) and the offset within it.
-    const std::array<std::ptrdiff_t, 3> stride{1, std::ptrdiff_t{1} << bx_bits_,
-                                               std::ptrdiff_t{1} << (bx_bits_ + by_bits_)};
+    const std::array<std::ptrdiff_t, 3> stride{1, static_cast<std::ptrdiff_t>(nbx_),
+                                               static_cast<std::ptrdiff_t>(nbx_ * nby_)};
     std::array<std::array<std::ptrdiff_t, 3>, 3> step{}, within{};
     for (int axis = 0; axis < 3; ++axis)
       for (int d = 0; d < 3; ++d) {
@@ -177,24 +179,30 @@ class SolidGrid {
     return o;
   }();
 
-  // Block (x >> 3) + 2^(a-3) ((y >> 3) + 2^(b-3) (z >> 3)): each axis's
-  // block bits moved down by a constant, 3, 6 or 9.
+  // Block (x >> 3) + nbx ((y >> 3) + nby (z >> 3)).
   std::size_t block_of(std::size_t i) const {
-    return (i >> 3 & bx_mask_) | (i >> 6 & by_field_) | (i >> 9 & bz_field_);
+    return (i >> 3 & bx_mask_) + nbx_ * ((i >> y_block_shift_ & by_mask_) + nby_ * (i >> z_block_shift_));
   }
   // (x & 7) + 8 (y & 7) + 64 (z & 7).
   std::size_t within_block(std::size_t i) const {
     return (i & 7) | (i >> (y_shift_ - 3) & 0x38) | (i >> (z_shift_ - 6) & 0x1c0);
   }
-  std::uint64_t row_word(std::size_t i) const {  // i at a multiple of 8 in x
-    std::uint64_t w;
-    std::memcpy(&w, blocks_[block_of(i)] + within_block(i), 8);
-    return w;
-  }
   bool is_shared(const std::uint8_t* block) const {
-    return block >= shared_.get() && block < shared_.get() + 256 * kBlockVoxels;
+    return reinterpret_cast<std::uintptr_t>(block) - reinterpret_cast<std::uintptr_t>(shared_.get()) <
+           256 * kBlockVoxels;
   }
   std::uint8_t* shared(std::uint8_t value) const { return shared_.get() + value * kBlockVoxels; }
+  // Voxel i's flags replaced by f(flags), with one lookup of its block.
+  template <class F>
+  void update(std::size_t i, F f) {
+    const std::size_t b = block_of(i);
+    std::uint8_t* block = blocks_[b];
+    const std::size_t at = within_block(i);
+    const std::uint8_t flags = f(block[at]);
+    if (block[at] == flags) return;
+    if (is_shared(block)) block = own_block(b);
+    block[at] = flags;
+  }
   // Gives block b storage of its own, holding its flags. Not thread-safe.
   std::uint8_t* own_block(std::size_t b);
   // Shares or stores the blocks of layer `layer` (block z), from its eight
@@ -205,8 +213,9 @@ class SolidGrid {
   std::array<int, 3> offset_{};
   int y_shift_ = 0, z_shift_ = 0;
   std::size_t x_mask_ = 0, y_mask_ = 0;
-  int bx_bits_ = 0, by_bits_ = 0;
-  std::size_t bx_mask_ = 0, by_field_ = 0, bz_field_ = 0;
+  int y_block_shift_ = 0, z_block_shift_ = 0;
+  std::size_t bx_mask_ = 0, by_mask_ = 0;
+  std::size_t nbx_ = 0, nby_ = 0;  // blocks along x and y
   // Per block (x fastest): its 512 bytes, z, y, x within it, x fastest;
   // either shared_ (value * 512 on) or storage of its own in owned_.
   std::vector<std::uint8_t*> blocks_;
