@@ -233,8 +233,7 @@ struct Seeds {
 };
 
 Seeds find_seeds(const SolidGrid& grid, bool fills, bool cuts) {
-  // Plane by plane in parallel (the scan only reads): counted, then
-  // written in scan order.
+  // Plane by plane in parallel (the scan only reads), in scan order.
   auto scan_plane = [&](int z, auto&& emit) {
     for (int y = 1; y + 1 < grid.ny(); ++y) {
       const std::size_t base = grid.index(0, y, z);
@@ -256,26 +255,25 @@ Seeds find_seeds(const SolidGrid& grid, bool fills, bool cuts) {
       }
     }
   };
-  const std::size_t planes = static_cast<std::size_t>(std::max(1, grid.nz()));
-  std::vector<std::size_t> fill_first(planes, 0), cut_first(planes, 0);
+  // Each plane's seeds in its own lists, then joined in plane order.
+  std::vector<Seeds> plane_seeds(static_cast<std::size_t>(std::max(1, grid.nz())));
   tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
-    std::size_t fill = 0, cut = 0;
-    scan_plane(z, [&](std::size_t, bool inside) { ++(inside ? cut : fill); });
-    fill_first[static_cast<std::size_t>(z)] = fill;
-    cut_first[static_cast<std::size_t>(z)] = cut;
+    Seeds& own = plane_seeds[static_cast<std::size_t>(z)];
+    scan_plane(z, [&](std::size_t i, bool inside) { (inside ? own.cut : own.fill).push_back(i); });
   });
   Seeds seeds;
   std::size_t fill = 0, cut = 0;
-  for (std::size_t z = 0; z < planes; ++z) {
-    fill += std::exchange(fill_first[z], fill);
-    cut += std::exchange(cut_first[z], cut);
+  for (const Seeds& p : plane_seeds) {
+    fill += p.fill.size();
+    cut += p.cut.size();
   }
-  seeds.fill.resize(fill);
-  seeds.cut.resize(cut);
-  tbb::parallel_for(1, grid.nz() - 1, [&](int z) {
-    std::size_t at_fill = fill_first[static_cast<std::size_t>(z)], at_cut = cut_first[static_cast<std::size_t>(z)];
-    scan_plane(z, [&](std::size_t i, bool inside) { (inside ? seeds.cut[at_cut++] : seeds.fill[at_fill++]) = i; });
-  });
+  seeds.fill.reserve(fill);
+  seeds.cut.reserve(cut);
+  for (Seeds& p : plane_seeds) {
+    seeds.fill.insert(seeds.fill.end(), p.fill.begin(), p.fill.end());
+    seeds.cut.insert(seeds.cut.end(), p.cut.begin(), p.cut.end());
+    p = {};
+  }
   return seeds;
 }
 
