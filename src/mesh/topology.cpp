@@ -353,8 +353,9 @@ TopologyReport topology_report(const Mesh& mesh) {
   for (std::size_t v = 0; v < nv; ++v) report.vertices += referenced[v];
   report.isolated_vertices = nv - report.vertices;
 
-  // The counts need only the sorted edge keys; the edge table (twice their
-  // memory) is made only for a mesh with a boundary or a pinched vertex.
+  // The counts need only the sorted edge keys; the edge table, which would
+  // be held beside them, is made only for a mesh with a boundary, a
+  // non-manifold edge or a pinched vertex.
   detail::EdgeKeys keys = detail::sort_edge_keys(tris, nv);
   report.duplicate_faces = count_duplicate_faces(tris, keys);
   report.edges = keys.edge_count();

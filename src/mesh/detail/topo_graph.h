@@ -48,8 +48,8 @@ struct EdgeTable {
 // The occurrences bucketed by their edge's lower endpoint v and sorted in
 // each bucket: keys[start[v] .. start[v + 1]) hold (higher endpoint << 32
 // | occurrence), so an edge is a run of equal higher endpoints; the edges
-// of lower endpoints before v number edge_first[v]. Half the memory of the
-// EdgeTable made from it.
+// of lower endpoints before v number edge_first[v]. 8 bytes an occurrence,
+// against 4 and 12 an edge more for the EdgeTable made from it.
 struct EdgeKeys {
   std::vector<std::uint32_t> start;       // vertex count + 1
   std::vector<std::uint64_t> keys;        // one per occurrence
