@@ -135,11 +135,12 @@ TEST(DigitalTopology, MatchesTheMarchingCubesMeshOnRandomFlips) {
   EXPECT_GT(not_simple, 50);
 }
 
-// The grid in blocks against a plain array of the same flags: a random
-// volume of large uniform regions (blocks shared) and noise (blocks of
-// their own), with sizes that end inside a block. Reads, rows, the 27
-// neighbours of every voxel, writes, and a transform over all flags agree
-// with the array; only the blocks written to get storage of their own.
+// The grid in blocks against a plain array of the same flags: a ball (its
+// core and the box's corners are shared blocks) with a cube of random
+// voxels (blocks of their own), in a grid whose sizes end inside a block.
+// Reads, rows, the 27 neighbours of every voxel, writes, and a transform
+// over all flags agree with the array; only the blocks written to get
+// storage of their own.
 TEST(SolidGrid, BlocksHoldWhatADenseArrayHolds) {
   std::mt19937 rng(11);
   const Dims d{101, 99, 97};
