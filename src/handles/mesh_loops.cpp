@@ -23,8 +23,8 @@ class GridSampler final : public mesh::ScalarSampler {
   explicit GridSampler(const SolidGrid& grid) : grid_(grid) {}
   Dims dims() const override { return {grid_.nx(), grid_.ny(), grid_.nz()}; }
   void sample_row(int y, int z, std::span<float> out) const override {
-    const std::size_t base = grid_.index(0, y, z);
-    for (int x = 0; x < grid_.nx(); ++x) out[x] = grid_.is_inside(base + x) ? -1.0f : 1.0f;
+    const SolidGrid::Row row = grid_.row(y, z);
+    for (int x = 0; x < grid_.nx(); ++x) out[x] = (row[x] & kInside) ? -1.0f : 1.0f;
   }
 
  private:

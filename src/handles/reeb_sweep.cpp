@@ -52,9 +52,9 @@ class SliceReader {
       buffer_.resize(area * kBlock);
       for (int v = 0; v < nv_; ++v)
         for (int u = 0; u < nu_; ++u) {
-          const std::size_t src = grid_.index(w, u, v);
+          const SolidGrid::Row row = grid_.row(u, v);
           const std::size_t at = std::size_t(u) + std::size_t(nu_) * v;
-          for (int b = 0; b < count; ++b) buffer_[area * b + at] = grid_[src + b];
+          for (int b = 0; b < count; ++b) buffer_[area * b + at] = row[w + b];
         }
     }
     return buffer_.data() + area * static_cast<std::size_t>(w - block_w0_);

@@ -282,18 +282,14 @@ std::uint8_t* SolidGrid::own_block(std::size_t b) {
 }
 
 void SolidGrid::read_row(int y, int z, std::uint8_t* out, int x0, int x1) const {
-  const std::size_t base = index(0, y, z);
+  const Row r = row(y, z);
   int x = x0;
-  for (; x < x1 && (x & 7) != 0; ++x) out[x] = (*this)[base + x];
-  // The row's blocks are consecutive in the table, the row at the same
-  // place in each.
-  const std::size_t first = block_of(base), at = within_block(base);
-  for (; x + 8 <= x1; x += 8) std::memcpy(out + x, blocks_[first + static_cast<std::size_t>(x >> kBlockShift)] + at, 8);
-  for (; x < x1; ++x) out[x] = (*this)[base + x];
-}
-
-std::size_t SolidGrid::bytes() const {
-  return owned_blocks_ * kBlockVoxels + blocks_.size() * sizeof(std::uint8_t*) + 256 * kBlockVoxels;
+  for (; x < x1 && (x & 7) != 0; ++x) out[x] = r[x];
+  for (; x + 8 <= x1; x += 8) {
+    const std::uint64_t w = r.word(x);
+    std::memcpy(out + x, &w, 8);
+  }
+  for (; x < x1; ++x) out[x] = r[x];
 }
 
 Components label_components(const SolidGrid& grid, bool inside) {

@@ -117,9 +117,7 @@ class SolidGrid {
   // alone. In parallel.
   template <class F>
   void transform_flags(F f);
-  // Bytes held: the blocks with storage of their own, the shared blocks
-  // and the block table.
-  std::size_t bytes() const;
+  // How many blocks have storage of their own (512 bytes each).
   std::size_t own_blocks() const { return owned_blocks_; }
 
   bool is_inside(std::size_t i) const { return (*this)[i] & kInside; }
